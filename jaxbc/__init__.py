@@ -1,0 +1,52 @@
+"""jaxbc: Johnson–Jackson wall boundary conditions for granular flows, in JAX.
+
+The specularity coefficient is derived from particle–wall collision physics
+(Li & Benyahia, AIChE J. 58 (2012) 2058–2068) instead of guessed. Every public function is
+jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
+"""
+
+from . import boundary, collision, correlations, exact, special
+from .boundary import (
+    bagnold_g0,
+    collisional_wall_stress,
+    energy_flux_residual,
+    granular_energy_flux,
+    jenkins_no_sliding_ratio,
+    jenkins_sliding_ratio,
+    normalised_stress_ratio,
+    slip_residual,
+    stress_ratio,
+    wall_dissipation,
+)
+from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter
+from .correlations import EQ44_COEFFICIENTS, phi0_eq44
+from .specularity import effective_specularity, specularity, specularity_times_slip
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CollisionLaw",
+    "EQ44_COEFFICIENTS",
+    "RigidBody",
+    "WuEtAl",
+    "bagnold_g0",
+    "boundary",
+    "collision",
+    "collisional_wall_stress",
+    "correlations",
+    "effective_specularity",
+    "energy_flux_residual",
+    "exact",
+    "granular_energy_flux",
+    "jenkins_no_sliding_ratio",
+    "jenkins_sliding_ratio",
+    "k_parameter",
+    "normalised_stress_ratio",
+    "phi0_eq44",
+    "slip_residual",
+    "special",
+    "specularity",
+    "specularity_times_slip",
+    "stress_ratio",
+    "wall_dissipation",
+]

@@ -1,0 +1,176 @@
+r"""Exact effective specularity coefficient, rigid-body law, planar step (Eq. 39–41).
+
+MODEL.md gives the closed form
+
+.. math::
+
+    \phi'(r,k) = \tfrac27\Big[2T(cv,k) + \big(k\,\mathrm{erf}(v/\sqrt2)/\sqrt{2\pi}
+                 - N(cv)\,\mathrm{erf}(kcv/\sqrt2)/c\big)/v\Big],
+    \qquad v=\sqrt3 r,\; c = 1/\sqrt{1+k^2}.
+
+Evaluated as written it is 0/0 at ``r = 0`` and loses ``log10(k)`` digits to cancellation at
+large ``k``. We evaluate the same function through an equivalent positive integral. From
+``d(v phi')/dv = (4/7) T(cv, k)`` and Owen's ``T(h,a) = (1/2pi) int_0^{asinh a}
+exp(-h^2 cosh^2 u / 2) sech u du`` (the substitution ``x = sinh u``),
+
+.. math::
+
+    \phi'(r,k) = \frac{1}{7\sqrt\pi}\int_0^{\operatorname{asinh} k}
+                 E(z\cosh u)\,\operatorname{sech}u\,du,
+    \qquad E(w) = \frac{\operatorname{erf} w}{w},\; z = \frac{v c}{\sqrt2}.
+
+``w = z cosh u`` runs from ``z`` to ``x = v/sqrt2``. The integral is split where ``w`` crosses
+1 and ``X`` (``erfc(X)`` below rounding):
+
+1. ``w <= 1``: the Taylor series of ``E`` integrated term by term against the positive moments
+   ``J_n = int cosh^(2n-1) u du`` (a stable upward recursion); no cancellation.
+2. ``1 <= w <= X``: Gauss–Legendre in ``u`` (the integrand is smooth over a width ``<= 2.6``).
+3. ``w >= X``: ``E(w) = 1/w`` to rounding, so the piece is ``(tanh U - tanh u_X) / z``, written
+   without cancellation.
+
+The derivatives are elementary and computed in the same pass (``custom_jvp``):
+``dI/dU = E(x) c`` and ``dI/dz = int E'(z cosh u) du`` over the same three pieces.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .special import ERFC_PIECES_RANGE, erf_over_x, erfc_pieces
+
+__all__ = ["phi_prime_exact"]
+
+_SQRT_PI = math.sqrt(math.pi)
+_TWO_OVER_SQRT_PI = 2.0 / _SQRT_PI
+
+
+def _settings(dtype):
+    """(series terms, Gauss–Legendre nodes, cut-off X) reaching rounding in ``dtype``."""
+    if jnp.finfo(dtype).bits >= 64:
+        return 18, 24, 6.5
+    return 11, 12, 4.0
+
+
+def _integral(x, k):
+    """``I(x, k)``, ``dI/dz`` at fixed ``U``, with ``z = x c``; ``x >= 0``, ``k >= 0``."""
+    dtype = x.dtype
+    n_series, n_gl, X = _settings(dtype)
+    one = jnp.ones((), dtype)
+    c = 1.0 / jnp.hypot(one, k)
+    z = x * c
+    U = jnp.arcsinh(k)
+
+    # Region 1: w = z cosh u <= 1, i.e. u in [0, ua].
+    all_small = x <= 1.0  # z cosh U = x, so the whole range is in region 1
+    has1 = all_small | (z < 1.0)
+    z_safe = jnp.where(has1, z, 0.5)
+    p = jnp.where(all_small, x, one)  # z cosh(ua)
+    zs = jnp.where(all_small, x * k * c, jnp.sqrt(jnp.maximum(1.0 - z_safe**2, 0.0)))  # z sinh(ua)
+    K = jnp.where(all_small, jnp.arctan(k), jnp.arccos(z_safe))  # J_0 = gd(ua)
+    z2 = z_safe * z_safe
+    p2 = p * p
+    s = K
+    ds = jnp.zeros_like(x)  # d/dz of the series, divided by nothing: uses K_n / z directly
+    Kz = jnp.zeros_like(x)  # K_n / z
+    p_pow = jnp.ones_like(x)  # p^(2n-2)
+    fact = 1.0
+    for n in range(1, n_series):
+        if n == 1:
+            Kz = zs
+        else:
+            p_pow = p_pow * p2
+            Kz = (p_pow * zs + (2 * n - 2) * z2 * Kz) / (2 * n - 1)
+        fact *= n
+        coef = (-1.0) ** n / (fact * (2 * n + 1))
+        s = s + coef * (Kz * z_safe)
+        ds = ds + (coef * 2 * n) * Kz
+    I1 = jnp.where(has1, _TWO_OVER_SQRT_PI * s, 0.0)
+    dI1 = jnp.where(has1, _TWO_OVER_SQRT_PI * ds, 0.0)
+
+    # Region 2: 1 <= w <= X. With y = u + log z, w = (e^y + z^2 e^-y)/2 and sech u = z/w,
+    # so nothing overflows however small z is.
+    zp = jnp.where(z > 0, z, one)
+    y_top = jnp.log(x * (1.0 + k * c))  # y at u = U
+    ya = jnp.where(z < 1.0, jnp.log1p(jnp.sqrt(jnp.maximum(1.0 - zp * zp, 0.0))), jnp.log(zp))
+    yb = jnp.where(
+        x <= X,
+        y_top,
+        jnp.where(z < X, jnp.log(X + jnp.sqrt(jnp.maximum(X * X - zp * zp, 0.0))), jnp.log(zp)),
+    )
+    has2 = (~all_small) & (z > 0) & (yb > ya)
+    ya = jnp.where(has2, ya, 0.0)
+    whole_range = (z >= 1.0) & (x <= X)  # region 2 is all of [0, U]: its width is U exactly
+    half = jnp.where(has2, 0.5 * jnp.where(whole_range, U, yb - ya), 0.0)
+    zz = jnp.where(has2, z, one)
+    t, wts = np.polynomial.legendre.leggauss(n_gl)
+    I2 = jnp.zeros_like(x)
+    dI2 = jnp.zeros_like(x)
+    for ti, wi in zip(t, wts):
+        ey = jnp.exp(ya + half * (1.0 + ti))
+        w = 0.5 * (ey + zz * zz / ey)
+        gauss, erfc_w = erfc_pieces(jnp.clip(w, *ERFC_PIECES_RANGE))
+        erf_w = 1.0 - erfc_w
+        I2 = I2 + wi * erf_w / (w * w)
+        dI2 = dI2 + wi * (_TWO_OVER_SQRT_PI * gauss - erf_w / w) / w
+    I2 = half * zz * I2
+    dI2 = half * dI2
+
+    # Region 3: w >= X, E(w) = 1/w; piece = (tanh U - tanh ub) / z.
+    a = k * c  # tanh U
+    b = jnp.sqrt(jnp.maximum(1.0 - (z / X) ** 2, 0.0))  # tanh ub
+    x_pos = jnp.where(x > X, x, 2.0 * X)
+    mid = c * (x_pos - X) * (x_pos + X) / (X * X * x_pos * jnp.where(a + b > 0, a + b, one))
+    I3 = jnp.where(z >= X, k / x_pos, jnp.where(x > X, mid, 0.0))
+    dI3 = -I3 / jnp.where(x > X, zp, one)
+
+    return I1 + I2 + I3, dI1 + dI2 + dI3, c, z
+
+
+def _value_and_partials(r, k):
+    s = jnp.sign(r)
+    x = math.sqrt(1.5) * jnp.abs(r)
+    I, dIdz, c, z = _integral(x, k)
+    norm = 1.0 / (7.0 * _SQRT_PI)
+    phi = norm * I
+    dphi_dr = norm * math.sqrt(1.5) * s * c * dIdz
+    dphi_dk = norm * (c * c) * (erf_over_x(x) - k * z * dIdz)
+    return phi, dphi_dr, dphi_dk
+
+
+@jax.custom_jvp
+def _phi(r, k):
+    return _value_and_partials(r, k)[0]
+
+
+@_phi.defjvp
+def _phi_jvp(primals, tangents):
+    r, k = primals
+    dr, dk = tangents
+    phi, pr, pk = _value_and_partials(r, k)
+    return phi, pr * dr + pk * dk
+
+
+def phi_prime_exact(r, k):
+    r"""Exact effective specularity coefficient ``phi'(r, k)``, rigid body, planar step.
+
+    The closed form of MODEL.md (Eq. 39–41 integrated exactly; the paper's Eq. 42/A5 is its
+    small-``k`` series), evaluated to rounding for every ``r`` and ``k >= 0``.
+
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip ``u / sqrt(3 Theta)``; ``phi'`` is even in ``r``; ``r = +-inf`` gives 0.
+    k : array_like
+        ``(7/2) mu (1 + e_n)``, ``k >= 0`` (not checked here; see ``effective_specularity``).
+
+    Returns
+    -------
+    jax.Array
+        ``phi'`` in ``[0, 1/7]``, in the floating dtype of the inputs.
+    """
+    r, k = jnp.broadcast_arrays(r, k)
+    return _phi(r, k)
