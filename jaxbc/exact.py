@@ -109,7 +109,7 @@ def _integral(x, k):
     t, wts = np.polynomial.legendre.leggauss(n_gl)
     I2 = jnp.zeros_like(x)
     dI2 = jnp.zeros_like(x)
-    for ti, wi in zip(t, wts):
+    for ti, wi in zip(t, wts, strict=True):
         ey = jnp.exp(ya + half * (1.0 + ti))
         w = 0.5 * (ey + zz * zz / ey)
         gauss, erfc_w = erfc_pieces(jnp.clip(w, *ERFC_PIECES_RANGE))

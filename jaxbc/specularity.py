@@ -1,4 +1,4 @@
-"""The specularity coefficient: effective ``phi'(r, k)`` (Eq. 39–44) and ``phi`` with spin (Eq. 45–46).
+"""Specularity coefficients: effective ``phi'(r, k)`` (Eq. 39–44), ``phi`` with spin (Eq. 45–46).
 
 ``effective_specularity`` dispatches on ``(law, kinematics, method)`` through ``METHODS``, a
 table that other modules extend (``register_method``). ``method="auto"`` takes the first
