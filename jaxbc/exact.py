@@ -107,15 +107,20 @@ def _integral(x, k):
     half = jnp.where(has2, 0.5 * jnp.where(whole_range, U, yb - ya), 0.0)
     zz = jnp.where(has2, z, one)
     t, wts = np.polynomial.legendre.leggauss(n_gl)
-    I2 = jnp.zeros_like(x)
-    dI2 = jnp.zeros_like(x)
-    for ti, wi in zip(t, wts, strict=True):
-        ey = jnp.exp(ya + half * (1.0 + ti))
+    nodes = jnp.asarray(np.stack([t, wts], axis=1), dtype)
+
+    def node(carry, tw):
+        # A scan keeps the program small (fast compilation) and each node one fused loop.
+        acc, dacc = carry
+        ey = jnp.exp(ya + half * (1.0 + tw[0]))
         w = 0.5 * (ey + zz * zz / ey)
         gauss, erfc_w = erfc_pieces(jnp.clip(w, *ERFC_PIECES_RANGE))
         erf_w = 1.0 - erfc_w
-        I2 = I2 + wi * erf_w / (w * w)
-        dI2 = dI2 + wi * (_TWO_OVER_SQRT_PI * gauss - erf_w / w) / w
+        acc = acc + tw[1] * erf_w / (w * w)
+        dacc = dacc + tw[1] * (_TWO_OVER_SQRT_PI * gauss - erf_w / w) / w
+        return (acc, dacc), None
+
+    (I2, dI2), _ = jax.lax.scan(node, (jnp.zeros_like(x), jnp.zeros_like(x)), nodes)
     I2 = half * zz * I2
     dI2 = half * dI2
 
