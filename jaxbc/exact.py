@@ -55,13 +55,14 @@ def _settings(dtype):
     return 11, 12, 4.0
 
 
-def _integral(x, k):
-    """``I(x, k)``, ``dI/dz`` at fixed ``U``, with ``z = x c``; ``x >= 0``, ``k >= 0``."""
-    dtype = x.dtype
+def _integral(ra, k, derivative=True):
+    """``I``, ``dI/dz`` at fixed ``U``, with ``x = sqrt(3/2) |r|``, ``z = x c``; ``k >= 0``."""
+    dtype = ra.dtype
     n_series, n_gl, X = _settings(dtype)
     one = jnp.ones((), dtype)
     c = 1.0 / jnp.hypot(one, k)
-    z = x * c
+    x = math.sqrt(1.5) * ra
+    z = math.sqrt(1.5) * (ra * c)  # r c first: r and k may both be near the largest float
     U = jnp.arcsinh(k)
 
     # Region 1: w = z cosh u <= 1, i.e. u in [0, ua].
@@ -69,7 +70,9 @@ def _integral(x, k):
     has1 = all_small | (z < 1.0)
     z_safe = jnp.where(has1, z, 0.5)
     p = jnp.where(all_small, x, one)  # z cosh(ua)
-    zs = jnp.where(all_small, x * k * c, jnp.sqrt(jnp.maximum(1.0 - z_safe**2, 0.0)))  # z sinh(ua)
+    zs = jnp.where(
+        all_small, x * (k * c), jnp.sqrt(jnp.maximum(1.0 - z_safe**2, 0.0))
+    )  # z sinh(ua)
     K = jnp.where(all_small, jnp.arctan(k), jnp.arccos(z_safe))  # J_0 = gd(ua)
     z2 = z_safe * z_safe
     p2 = p * p
@@ -117,7 +120,8 @@ def _integral(x, k):
         gauss, erfc_w = erfc_pieces(jnp.clip(w, *ERFC_PIECES_RANGE))
         erf_w = 1.0 - erfc_w
         acc = acc + tw[1] * erf_w / (w * w)
-        dacc = dacc + tw[1] * (_TWO_OVER_SQRT_PI * gauss - erf_w / w) / w
+        if derivative:  # loop-carried values are not pruned by XLA, so skip them here
+            dacc = dacc + tw[1] * (_TWO_OVER_SQRT_PI * gauss - erf_w / w) / w
         return (acc, dacc), None
 
     (I2, dI2), _ = jax.lax.scan(node, (jnp.zeros_like(x), jnp.zeros_like(x)), nodes)
@@ -128,27 +132,31 @@ def _integral(x, k):
     a = k * c  # tanh U
     b = jnp.sqrt(jnp.maximum(1.0 - (z / X) ** 2, 0.0))  # tanh ub
     x_pos = jnp.where(x > X, x, 2.0 * X)
-    mid = c * (x_pos - X) * (x_pos + X) / (X * X * x_pos * jnp.where(a + b > 0, a + b, one))
-    I3 = jnp.where(z >= X, k / x_pos, jnp.where(x > X, mid, 0.0))
+    q = X / x_pos  # x may be inf while z = x c is finite
+    mid = z * (1.0 - q) * (1.0 + q) / (X * X * jnp.where(a + b > 0, a + b, one))
+    k_over_x = (k / jnp.where(ra > 0, ra, one)) / math.sqrt(1.5)
+    I3 = jnp.where(z >= X, k_over_x, jnp.where(x > X, mid, 0.0))
     dI3 = -I3 / jnp.where(x > X, zp, one)
 
-    return I1 + I2 + I3, dI1 + dI2 + dI3, c, z
+    dIdz = dI1 + dI2 + dI3
+    z_dIdz = jnp.where(z >= X, -I3, z * dIdz)  # regions 1-2 are empty there; z may be inf
+    return I1 + I2 + I3, dIdz, z_dIdz, c
 
 
-def _value_and_partials(r, k):
+def _value_and_partials(r, k, derivative=True):
     s = jnp.sign(r)
     x = math.sqrt(1.5) * jnp.abs(r)
-    I, dIdz, c, z = _integral(x, k)
+    I, dIdz, z_dIdz, c = _integral(jnp.abs(r), k, derivative)
     norm = 1.0 / (7.0 * _SQRT_PI)
-    phi = norm * I
+    phi = jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, norm * I)
     dphi_dr = norm * math.sqrt(1.5) * s * c * dIdz
-    dphi_dk = norm * (c * c) * (erf_over_x(x) - k * z * dIdz)
+    dphi_dk = norm * c * (c * erf_over_x(x) - (k * c) * z_dIdz)
     return phi, dphi_dr, dphi_dk
 
 
 @jax.custom_jvp
 def _phi(r, k):
-    return _value_and_partials(r, k)[0]
+    return _value_and_partials(r, k, derivative=False)[0]
 
 
 @_phi.defjvp

@@ -149,7 +149,8 @@ def _normalised_slip(u, theta):
     """``u / sqrt(3 Theta)``, with ``Theta = 0`` giving ``+-inf`` (0 when ``u = 0``)."""
     pos = theta > 0
     root = jnp.sqrt(3.0 * jnp.where(pos, theta, 1.0))
-    return jnp.where(pos, u / root, jnp.where(u == 0, 0.0, jnp.sign(u) * jnp.inf))
+    at_zero = jnp.where(u == 0, 0.0, jnp.sign(u) * jnp.inf)
+    return jnp.where(pos, u / root, jnp.where(theta == 0, at_zero, jnp.nan))  # NaN stays NaN
 
 
 def _check_wall(theta, mu, e_w, d_p):

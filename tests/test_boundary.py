@@ -1,0 +1,104 @@
+"""Johnson–Jackson wall terms against Eq. 27–31 as printed, and Jenkins' limits."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxbc
+
+RHO, D_P, A_MAX = 2500.0, 1e-3, 0.65
+
+
+def eq30_printed(phi, theta, alpha, u):
+    return (
+        phi
+        * math.sqrt(3 * theta)
+        * math.pi
+        * RHO
+        * alpha
+        * abs(u)
+        / (6 * A_MAX * (1 - (alpha / A_MAX) ** (1 / 3)))
+    )
+
+
+def eq29_printed(theta, alpha, e_w):
+    return (
+        0.25
+        * math.pi
+        * RHO
+        * D_P**3
+        * theta
+        * (1 - e_w**2)
+        * math.sqrt(3 * theta)
+        / (D_P * ((A_MAX / alpha) ** (1 / 3) - 1))
+        / (D_P**2 * (A_MAX / alpha) ** (2 / 3))
+    )
+
+
+@pytest.mark.parametrize("alpha", [0.05, 0.3, 0.6])
+def test_wall_stress_and_dissipation_match_printed_equations(alpha):
+    theta, u, e_w = 0.02, 0.4, 0.9
+    s = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=0.25)
+    assert float(s) == pytest.approx(eq30_printed(0.25, theta, alpha, u), rel=1e-13)
+    d = jaxbc.wall_dissipation(theta, alpha, rho_p=RHO, alpha_max=A_MAX, e_w=e_w)
+    assert float(d) == pytest.approx(eq29_printed(theta, alpha, e_w), rel=1e-13)
+
+
+def test_computed_phi_and_user_g0():
+    theta, u, alpha = 0.02, 0.4, 0.3
+    phi = float(jaxbc.specularity(u, theta, mu=0.3, e_w=0.9))
+    s = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, mu=0.3, e_w=0.9)
+    assert float(s) == pytest.approx(eq30_printed(phi, theta, alpha, u), rel=1e-13)
+    g0 = 3.7
+    s2 = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=0.2, g0=g0)
+    manual = math.pi * math.sqrt(3) / 6 * RHO * alpha * g0 / A_MAX * math.sqrt(theta) * 0.2 * u
+    assert float(s2) == pytest.approx(manual, rel=1e-14)
+
+
+def test_energy_flux_and_residuals():
+    theta, u, alpha, e_w = 0.02, 0.4, 0.3, 0.9
+    kw = dict(rho_p=RHO, alpha_max=A_MAX, e_w=e_w)
+    s = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=0.2)
+    d = jaxbc.wall_dissipation(theta, alpha, **kw)
+    net = jaxbc.granular_energy_flux(u, theta, alpha, phi=0.2, **kw)
+    assert float(net) == pytest.approx(float(u * s - d), rel=1e-14)
+    assert float(jaxbc.energy_flux_residual(float(net), u, theta, alpha, phi=0.2, **kw)) == 0.0
+    res = jaxbc.slip_residual(-float(s), u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=0.2)
+    assert float(res) == pytest.approx(0.0, abs=1e-12)
+    # u_slip = 0 with spin: finite stress, finite gradient (the product phi*u is used).
+    f = lambda v: jaxbc.collisional_wall_stress(  # noqa: E731
+        v, theta, alpha, rho_p=RHO, alpha_max=A_MAX, mu=0.3, e_w=e_w, d_p=D_P, dudn=50.0
+    )
+    assert bool(jnp.isfinite(f(0.0))) and bool(jnp.isfinite(jax.grad(f)(0.0)))
+
+
+def test_stress_ratio_limits():
+    """S/N -> mu for all sliding (Eq. 47); R -> k as r -> inf (MODEL.md)."""
+    for mu, e_n in [(0.1, 0.9), (0.3, 0.7), (0.8, 1.0)]:
+        k = 3.5 * mu * (1 + e_n)
+        r = 1e4
+        phi_p = jaxbc.effective_specularity(r, k)
+        assert float(jaxbc.stress_ratio(r, phi_p, e_n)) == pytest.approx(mu, rel=1e-9)
+        assert float(jaxbc.normalised_stress_ratio(r, phi_p, e_n)) == pytest.approx(k, rel=1e-9)
+        assert float(jaxbc.jenkins_sliding_ratio(mu)) == mu
+    r = np.array([0.0, 0.5, 1.0])
+    np.testing.assert_allclose(jaxbc.jenkins_no_sliding_ratio(r, 0.9), 3 / 7 / 1.9 * r)
+
+
+@pytest.mark.parametrize(
+    "call,name",
+    [
+        (lambda: jaxbc.wall_dissipation(-1.0, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=0.9), "theta"),
+        (lambda: jaxbc.wall_dissipation(0.1, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=1.1), "e_w"),
+        (lambda: jaxbc.bagnold_g0(-0.1, A_MAX), "alpha"),
+        (lambda: jaxbc.bagnold_g0(0.1, 1.5), "alpha_max"),
+        (lambda: jaxbc.jenkins_no_sliding_ratio(1.0, 0.9, beta0=2.0), "beta0"),
+        (lambda: jaxbc.collisional_wall_stress(0.1, 0.1, 0.3, rho_p=RHO, alpha_max=A_MAX), "phi"),
+    ],
+)
+def test_bad_input(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()

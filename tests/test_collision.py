@@ -1,0 +1,91 @@
+"""Single collisions: conservation of angular momentum about the contact point, Eq. 15–26."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxbc import RigidBody, WuEtAl
+
+
+@pytest.mark.parametrize("law", [RigidBody(0.3, 0.9), WuEtAl(0.35, 1.0), WuEtAl(0.1, 0.5, nu=0.25)])
+def test_contact_angular_momentum_conserved(law):
+    """No torque about the contact point: c_t + (2/5) R omega is unchanged (I = 2mR^2/5)."""
+    rng = np.random.default_rng(0)
+    c_n = rng.uniform(0.1, 2, 200)
+    c_t = rng.normal(0, 2, 200)
+    spin = rng.normal(0, 1, 200)
+    _, c_tr, spin_r = law.rebound(c_n, c_t, spin)
+    np.testing.assert_allclose(c_tr + 0.4 * spin_r, c_t + 0.4 * spin, rtol=1e-13, atol=1e-14)
+
+
+def test_rigid_no_sliding_and_sliding_branches():
+    law = RigidBody(0.3, 0.9)
+    k = 3.5 * 0.3 * 1.9
+    c_n, spin = 1.0, 0.2
+    # No sliding (|c~_t| <= k c_n, Eq. 15): contact point ends at rest, Eq. 16–17.
+    c_t = spin + 0.9 * k
+    cnr, ctr, sr = law.rebound(c_n, c_t, spin)
+    assert float(ctr - sr) == pytest.approx(0.0, abs=1e-15)
+    assert float(ctr) == pytest.approx(5 / 7 * c_t + 2 / 7 * spin, rel=1e-15)
+    assert float(cnr) == pytest.approx(-0.9)
+    # Sliding (Eq. 18–19): Coulomb impulse mu (1+e_n) c_n.
+    c_t = spin + 1.1 * k
+    _, ctr, _ = law.rebound(c_n, c_t, spin)
+    assert float(c_t - ctr) == pytest.approx(0.3 * 1.9 * c_n, rel=1e-15)
+    # Eq. 20 for e_t, both branches.
+    for c_t in (0.5, 3.0):
+        theta_i = np.arctan2(c_t, c_n)
+        slip = c_t - spin
+        if abs(slip) <= k * c_n:
+            eq20 = 5 / 7 + 2 / 7 * spin / c_t
+        else:
+            eq20 = 1 - np.sign(slip) * 0.3 * 1.9 / np.tan(theta_i)
+        assert float(law.tangential_restitution(c_n, c_t, spin)) == pytest.approx(eq20, rel=1e-14)
+
+
+def test_wu_impulse_ratio_eq21_23():
+    law = WuEtAl(0.35, 1.0)
+    kappa = 2 * (1 - 0.3) / (2 - 0.3)
+    assert float(law.psi_crit) == pytest.approx((7 * kappa - 1) / kappa)
+    assert float(law.psi_crit) == pytest.approx(5.786, abs=5e-4)
+    below = float(law.g(law.psi_crit - 1e-9))
+    assert below == pytest.approx(0.9955, abs=5e-4)
+    assert float(law.g(6.0)) == 1.0
+    psi = jnp.linspace(-8, 8, 33)
+    np.testing.assert_array_equal(law.g(psi), law.g(-psi))  # even (Eq. 21 extended)
+    p = 2.0
+    assert float(law.g(p)) == pytest.approx(-0.0074 * p**3 + 0.0563 * p**2 + 0.094 * p)
+    # Eq. 25: Psi_cr odd in psi.
+    np.testing.assert_allclose(law.rebound_patch_velocity(psi), -law.rebound_patch_velocity(-psi))
+
+
+def test_wu_e_t_eq24():
+    law = WuEtAl(0.35, 0.8)
+    c_n, c_t = 1.0, 0.4
+    psi = 2 * (c_t / c_n) / ((1 + 0.8) * 0.35)
+    eq24 = 1 - np.sign(psi) * float(law.g(psi)) * (1 + 0.8) * 0.35 * c_n / c_t
+    assert float(law.tangential_restitution(c_n, c_t)) == pytest.approx(eq24, rel=1e-14)
+
+
+def test_laws_are_pytrees_grad_and_vmap():
+    f = lambda law: law.tangential_impulse(1.0, 2.0, 0.0)  # noqa: E731
+    g = jax.grad(f)(RigidBody(0.1, 0.5))
+    assert float(g.mu) == pytest.approx(1.5)  # sliding: mu (1+e_n) c_n
+    laws = RigidBody(jnp.array([0.1, 0.2]), jnp.array([0.5, 0.9]))
+    out = jax.vmap(lambda law: law.tangential_impulse(1.0, 2.0))(laws)
+    np.testing.assert_allclose(out, [0.15, 0.38])
+    assert float(jax.jit(f)(WuEtAl(0.3, 0.9))) > 0
+
+
+@pytest.mark.parametrize(
+    "make,msg",
+    [
+        (lambda: RigidBody(-0.1, 0.5), "mu"),
+        (lambda: RigidBody(0.1, 1.5), "e_n"),
+        (lambda: WuEtAl(0.1, 0.5, nu=1.0), "nu"),
+    ],
+)
+def test_bad_parameters_raise(make, msg):
+    with pytest.raises(ValueError, match=msg):
+        make()
