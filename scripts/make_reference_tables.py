@@ -1,4 +1,4 @@
-"""Regenerate tests/data/rigid_planar_reference.json (mpmath, 40 digits; a few minutes).
+"""Regenerate jaxbc/data/rigid_planar_reference.json (mpmath, 40 digits; a few minutes).
 
 Usage: python scripts/make_reference_tables.py
 """
@@ -47,7 +47,7 @@ def main():
     pairs = [(r, k) for r in R_GRID for k in K_GRID]
     with ProcessPoolExecutor() as pool:
         rows = list(pool.map(_row, pairs))
-    out = ROOT / "tests" / "data" / "rigid_planar_reference.json"
+    out = ROOT / "jaxbc" / "data" / "rigid_planar_reference.json"
     doc = {
         "what": "phi'(r,k) rigid body, planar step, and its partial derivatives",
         "source": "integral definition (MODEL.md Eq. 39-41), mpmath 40 digits",

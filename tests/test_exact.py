@@ -17,7 +17,7 @@ import jaxbc
 from tests.reference.rigid_planar import phi_prime as reference
 
 DATA = json.loads(
-    (pathlib.Path(__file__).parent / "data" / "rigid_planar_reference.json").read_text()
+    (pathlib.Path(jaxbc.__file__).parent / "data" / "rigid_planar_reference.json").read_text()
 )
 ROWS = DATA["rows"]
 R = np.array([float(row["r"]) for row in ROWS])

@@ -1,0 +1,102 @@
+"""Print ``phi'`` on a small ``(r, k)`` table by every available method, with its error and speed.
+
+Errors are measured against the shipped 32-digit mpmath evaluation of the integral definition
+(``jaxbc/data/rigid_planar_reference.json``: 182 points, ``0 <= r <= 1000``,
+``1e-4 <= k <= 1000``), over all of it and over ``0.05 <= k <= 10``, where Eq. 44 was fitted;
+speed is the throughput on ``10^5`` points after compilation, median of 3 runs. Usage::
+
+    python -m jaxbc.table [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+import time
+
+import jax
+import numpy as np
+
+R_VALUES = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0)
+K_VALUES = (0.1, 0.5, 0.95, 3.0, 10.0)
+REFERENCE = "rigid_planar_reference.json"
+
+
+def _throughput(fn, n=100_000):
+    import jax.numpy as jnp
+
+    rng = np.random.default_rng(0)
+    r = jnp.asarray(rng.uniform(0.0, 5.0, n))
+    k = jnp.asarray(rng.uniform(0.01, 10.0, n))
+    f = jax.jit(fn)
+    jax.block_until_ready(f(r, k))
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        jax.block_until_ready(f(r, k))
+        times.append(time.perf_counter() - t0)
+    return n / float(np.median(times))
+
+
+def compute():
+    """Return the table as a dict: grid, values per method, max relative error, throughput."""
+    import jaxbc
+    from jaxbc.specularity import METHODS
+
+    r, k = (a.ravel() for a in np.meshgrid(R_VALUES, K_VALUES, indexing="ij"))
+    ref = json.loads((pathlib.Path(jaxbc.__file__).parent / "data" / REFERENCE).read_text())
+    rr = np.array([float(row["r"]) for row in ref["rows"]])
+    kr = np.array([float(row["k"]) for row in ref["rows"]])
+    phi_ref = np.array([float(row["phi"]) for row in ref["rows"]])
+    fitted = (kr >= 0.05) & (kr <= 10)
+    methods = sorted(METHODS[("rigid", "planar")], key=lambda m: m != "exact")
+    out = {"r": r.tolist(), "k": k.tolist(), "methods": {}}
+    for m in methods:
+        fn = lambda a, b, m=m: jaxbc.effective_specularity(a, b, method=m)  # noqa: E731
+        rel = np.abs(np.asarray(fn(rr, kr)) / phi_ref - 1.0)
+        out["methods"][m] = {
+            "values": np.asarray(fn(r, k)).tolist(),
+            "max_rel_error": float(np.max(rel)),
+            "max_rel_error_fitted_range": float(np.max(rel[fitted])),
+            "points_per_s": _throughput(fn),
+        }
+    return out
+
+
+def render(table) -> str:
+    """Format :func:`compute`'s result as text."""
+    methods = list(table["methods"])
+    lines = ["phi'(r, k), rigid body, planar step (Li & Benyahia 2012, Eq. 39-44); float64", ""]
+    head = f"{'r':>6s} {'k':>6s} " + " ".join(f"{m:>12s}" for m in methods)
+    lines += [head, "-" * len(head)]
+    for i, (r, k) in enumerate(zip(table["r"], table["k"], strict=True)):
+        vals = " ".join(f"{table['methods'][m]['values'][i]:12.6g}" for m in methods)
+        lines.append(f"{r:6g} {k:6g} {vals}")
+    lines += [
+        "",
+        "max relative error against 32-digit quadrature of the integral definition",
+        f"{'method':>12s} {'all (r, k)':>12s} {'0.05<=k<=10':>12s} {'Mpoints/s':>10s}",
+    ]
+    for m in methods:
+        d = table["methods"][m]
+        lines.append(
+            f"{m:>12s} {d['max_rel_error']:12.2e} {d['max_rel_error_fitted_range']:12.2e}"
+            f" {d['points_per_s'] / 1e6:10.2f}"
+        )
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m jaxbc.table", description=__doc__.splitlines()[0])
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    args = p.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)  # an application, not the library
+    table = compute()
+    print(json.dumps(table) if args.json else render(table))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
