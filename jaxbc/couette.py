@@ -393,77 +393,83 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale):
 # Block-tridiagonal bordered linear algebra. Unknown rows ("triples") couple to rows at most two
 # away (the wall gradients); pairing triples gives 6x6 blocks that couple only to neighbours.
 
+_SIGMA0 = 0.0
+_SIGMA_MIN = 1e-3
 _COLOURS = 5  # triples j and j + 5 never meet in one equation
+
+
+def _band_index(rows: int):
+    """Static gather indices for the pair blocks ``[K, shift, a, b]`` (see :func:`_jacobian`).
+
+    Pair ``K`` holds triples ``2K + a``; its block against pair ``K + shift`` holds
+    ``d r[2K + a] / d x[2(K + shift) + b]``, read from the colour of column triple ``j``.
+    """
+    m = rows // 2
+    k, s, a, b = np.meshgrid(np.arange(m), np.arange(-1, 2), [0, 1], [0, 1], indexing="ij")
+    row = 2 * k + a
+    col = 2 * (k + s) + b
+    ok = (col >= 0) & (col < rows) & (np.abs(col - row) <= 2)
+    return row, np.mod(col, _COLOURS), ok
 
 
 def _jacobian(lin, vjp_mean, shape, dtype):
     """Blocks of the Jacobian of a linear map ``lin(dx, dp) -> (dr, dmean)``.
 
-    Returns ``(lower, diag, upper)`` of shape ``(M, 6, 6)`` (pairs of triples), the pressure
-    column ``b`` ``(M, 6)`` and the mean-volume-fraction row ``c`` ``(M, 6)``.
+    Column triples ``j`` and ``j + 5`` never meet in one equation, so 15 coloured JVPs (plus
+    one for the pressure column) give every band entry; the dense mean-volume-fraction row
+    comes from one VJP. Returns ``(lower, diag, upper)`` of shape ``(M, 6, 6)`` (pairs of
+    triples), the pressure column ``b`` and the mean row ``c``, both ``(M, 6)``.
     """
     rows = shape[0]
-    j = np.arange(rows)
-    seeds = np.zeros((_COLOURS, 3, rows, 3))
-    for m in range(_COLOURS):
-        for c in range(3):
-            seeds[m, c, j % _COLOURS == m, c] = 1.0
-    seeds = jnp.asarray(seeds.reshape(_COLOURS * 3, rows, 3), dtype)
-    zero_p = jnp.zeros((), dtype)
-    jv, _ = jax.vmap(lambda s: lin(s, zero_p))(seeds)
-    jv = jv.reshape(_COLOURS, 3, rows, 3)  # [colour, column comp, row triple, row comp]
-    b, _ = lin(jnp.zeros(shape, dtype), jnp.ones((), dtype))
-    c = vjp_mean()
-
-    def block(i, o):  # d r[i] / d x[i + o], shape (3, 3), zero outside the band
-        jj = i + o
-        ok = (jj >= 0) & (jj < rows) & (abs(o) <= 2)
-        if abs(o) > 2:
-            return jnp.zeros((i.shape[0], 3, 3), dtype)
-        blk = jnp.swapaxes(jv[np.mod(jj, _COLOURS), :, i, :], 1, 2)  # (pairs, row, column)
-        return jnp.where(ok[:, None, None], blk, 0.0)
-
-    i = np.arange(0, rows, 2)
-
-    def pair_block(shift):  # rows (2K, 2K+1) against columns (2(K+shift), 2(K+shift)+1)
-        top = jnp.concatenate([block(i, 2 * shift), block(i, 2 * shift + 1)], axis=2)
-        bot = jnp.concatenate([block(i + 1, 2 * shift - 1), block(i + 1, 2 * shift)], axis=2)
-        return jnp.concatenate([top, bot], axis=1)
-
     m = rows // 2
-    return (
-        pair_block(-1),
-        pair_block(0),
-        pair_block(1),
-        b.reshape(m, 6),
-        c.reshape(m, 6),
-    )
+    seeds = np.zeros((_COLOURS, 3, rows, 3))
+    for colour in range(_COLOURS):
+        for comp in range(3):
+            seeds[colour, comp, np.arange(rows) % _COLOURS == colour, comp] = 1.0
+    seeds = np.concatenate([seeds.reshape(-1, rows, 3), np.zeros((1, rows, 3))])
+    p_seeds = np.zeros(seeds.shape[0])
+    p_seeds[-1] = 1.0
+    jv, _ = jax.vmap(lin)(jnp.asarray(seeds, dtype), jnp.asarray(p_seeds, dtype))
+    b = jv[-1]
+    # [row triple, colour, row comp, column comp]
+    jvt = jnp.transpose(jv[:-1].reshape(_COLOURS, 3, rows, 3), (2, 0, 3, 1))
+    row, colour, ok = _band_index(rows)
+    blocks = jnp.where(ok[..., None, None], jvt[row, colour], 0.0)  # [K, s, a, b, r, c]
+    blocks = jnp.transpose(blocks, (0, 1, 2, 4, 3, 5)).reshape(m, 3, 6, 6)
+    c = vjp_mean()
+    return blocks[:, 0], blocks[:, 1], blocks[:, 2], b.reshape(m, 6), c.reshape(m, 6)
 
 
-def _block_solve(lower, diag, upper, rhs):
-    """Solve a block-tridiagonal system (block Thomas with pivoted dense block solves).
+def _block_factor(lower, diag, upper):
+    """Block-Thomas factorisation (pivoted LU of each eliminated diagonal block)."""
 
-    ``rhs`` has shape ``(M, 6, k)``.
-    """
+    def forward(c_prev, blocks):
+        lo, di, up = blocks
+        lu = jax.scipy.linalg.lu_factor(di - lo @ c_prev)
+        c_new = jax.scipy.linalg.lu_solve(lu, up)
+        return c_new, (lu, c_new)
 
-    def forward(carry, blocks):
-        c_prev, r_prev = carry
-        lo, di, up, r = blocks
-        d = di - lo @ c_prev
-        cr = jnp.linalg.solve(d, jnp.concatenate([up, r - lo @ r_prev], axis=1))
-        c_new, r_new = cr[:, :6], cr[:, 6:]
-        return (c_new, r_new), (c_new, r_new)
+    _, (lus, cs) = jax.lax.scan(forward, jnp.zeros((6, 6), diag.dtype), (lower, diag, upper))
+    return lower, lus, cs
 
-    k = rhs.shape[-1]
-    init = (jnp.zeros((6, 6), diag.dtype), jnp.zeros((6, k), diag.dtype))
-    _, (cs, rs) = jax.lax.scan(forward, init, (lower, diag, upper, rhs))
+
+def _block_substitute(factors, rhs):
+    """Solve with :func:`_block_factor` output; linear in ``rhs`` ``(M, 6)`` (transposable)."""
+    lower, lus, cs = factors
+
+    def forward(r_prev, blocks):
+        lo, lu, r = blocks
+        r_new = jax.scipy.linalg.lu_solve(lu, r - lo @ r_prev)
+        return r_new, r_new
+
+    _, rs = jax.lax.scan(forward, jnp.zeros(6, rhs.dtype), (lower, lus, rhs))
 
     def backward(x_next, blocks):
         c, r = blocks
         x = r - c @ x_next
         return x, x
 
-    _, xs = jax.lax.scan(backward, jnp.zeros((6, k), diag.dtype), (cs, rs), reverse=True)
+    _, xs = jax.lax.scan(backward, jnp.zeros(6, rhs.dtype), (cs, rs), reverse=True)
     return xs
 
 
@@ -471,15 +477,15 @@ def _bordered_solve(jac, r, mean):
     """Solve ``[A b; c 0] [dx; dp] = [r; mean]`` by the Schur complement of ``A``."""
     lower, diag, upper, b, c = jac
     m = diag.shape[0]
-    rhs = jnp.stack([r.reshape(m, 6), b], axis=-1)
-    sol = _block_solve(lower, diag, upper, rhs)
-    y, z = sol[..., 0], sol[..., 1]
+    factors = _block_factor(lower, diag, upper)
+    y = _block_substitute(factors, r.reshape(m, 6))
+    z = _block_substitute(factors, b)
     dp = (jnp.sum(c * y) - mean) / jnp.sum(c * z)
     return (y - z * dp).reshape(r.shape), dp
 
 
-def _linear_solve(fun_lin, rows, dtype, rhs):
-    """Solve ``fun_lin(dx) = rhs`` for the linear map ``fun_lin`` on ``(x, log P)``."""
+def _assemble(fun_lin, rows, dtype):
+    """Jacobian blocks of the linear map ``fun_lin`` on ``(x, log P)``."""
     shape = (rows, 3)
 
     def vjp_mean():
@@ -487,8 +493,27 @@ def _linear_solve(fun_lin, rows, dtype, rhs):
         ((cx, _),) = pull((jnp.zeros(shape, dtype), jnp.ones((), dtype)))
         return cx
 
-    jac = _jacobian(lambda dx, dp: fun_lin((dx, dp)), vjp_mean, shape, dtype)
-    return _bordered_solve(jac, rhs[0], rhs[1])
+    return _jacobian(lambda dx, dp: fun_lin((dx, dp)), vjp_mean, shape, dtype)
+
+
+def _linear_solve(fun_lin, rows, dtype, rhs):
+    """Solve ``fun_lin(dx) = rhs`` for the linear map ``fun_lin`` on ``(x, log P)``."""
+    return _bordered_solve(_assemble(fun_lin, rows, dtype), rhs[0], rhs[1])
+
+
+def _pseudo_time(jac, sigma):
+    """Subtract ``sigma |J_ii|`` on the diagonal of the cell momentum and energy rows.
+
+    Pseudo-transient continuation: ``(J - sigma D) dx = -F`` is a backward-Euler step of
+    ``dx/dt = F`` (diffusion makes these diagonals negative); ``sigma -> 0`` is Newton.
+    """
+    lower, diag, upper, b, c = jac
+    m = diag.shape[0]
+    mask = np.zeros((2 * m, 3))
+    mask[1:-1, :2] = 1.0  # cells: momentum, energy
+    d = jnp.abs(jnp.diagonal(diag, axis1=1, axis2=2)) * mask.reshape(m, 6)
+    diag = diag - jnp.eye(6, dtype=diag.dtype) * (sigma * d)[:, None, :]
+    return lower, diag, upper, b, c
 
 
 def _sqnorm(r):
@@ -499,44 +524,54 @@ def _maxnorm(r):
     return jnp.maximum(jnp.max(jnp.abs(r[0])), jnp.abs(r[1]))
 
 
-def _newton(fun, x0, tol, max_iter, max_step=2.0):
-    """Newton with Armijo backtracking on ``|F|^2``; steps in log variables capped at 2."""
+def _newton(fun, x0, tol, max_iter, max_step=2.0, sigma0=None):
+    """Newton's method, globalised by a backtracking line search and pseudo-time damping.
+
+    The direction solves ``(J - sigma D) dx = -F`` (:func:`_pseudo_time`); the step is capped
+    at ``max_step`` in the log variables and halved until ``|F|^2`` decreases (Armijo). If 12
+    halvings do not do, the step is rejected and ``sigma`` raised tenfold; after an accepted
+    step ``sigma`` follows the residual (switched evolution relaxation), so the iteration ends
+    as Newton, quadratically.
+    """
     rows = x0[0].shape[0]
     dtype = x0[0].dtype
 
     def step(state):
-        x, fx, it, _ = state
-        _, lin = jax.linearize(fun, x)
-        dx, dp = _linear_solve(lin, rows, dtype, (-fx[0], -fx[1]))
+        x, it, _, sigma = state
+        fx, lin = jax.linearize(fun, x)
+        jac = _pseudo_time(_assemble(lin, rows, dtype), sigma)
+        dx, dp = _bordered_solve(jac, -fx[0], -fx[1])
         big = jnp.maximum(jnp.max(jnp.abs(dx[:, 1:])), jnp.abs(dp))
         lam0 = jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
         f0 = _sqnorm(fx)
 
-        def trial(lam):
+        def ls_cond(s):
+            lam, _, _, m, k = s
+            return (m > (1.0 - 1e-4 * lam) * f0) & (k < 12)
+
+        def ls_body(s):  # the first pass tries lam0
+            lam = 0.5 * s[0]
             xn = (x[0] + lam * dx, x[1] + lam * dp)
             fn = fun(xn)
             m = _sqnorm(fn)
-            return xn, fn, jnp.where(jnp.isfinite(m), m, jnp.inf)
+            return lam, xn, _maxnorm(fn), jnp.where(jnp.isfinite(m), m, jnp.inf), s[4] + 1
 
-        def ls_cond(s):
-            lam, _, _, m, k = s
-            return (m > (1.0 - 1e-4 * lam) * f0) & (k < 30)
-
-        def ls_body(s):
-            lam = 0.5 * s[0]
-            xn, fn, m = trial(lam)
-            return lam, xn, fn, m, s[4] + 1
-
-        xn, fn, m = trial(lam0)
-        _, xn, fn, m, _ = jax.lax.while_loop(ls_cond, ls_body, (lam0, xn, fn, m, 0))
-        return xn, fn, it + 1, _maxnorm(fn)
+        inf = jnp.asarray(jnp.inf, dtype)
+        lam, xn, resn, m, _ = jax.lax.while_loop(ls_cond, ls_body, (2.0 * lam0, x, inf, inf, 0))
+        ok = m <= (1.0 - 1e-4 * lam) * f0
+        ratio = jnp.sqrt(m / f0)
+        sigma_n = jnp.where(ok, sigma * jnp.clip(ratio, 0.01, 1.0), 10.0 * sigma + _SIGMA_MIN)
+        x = jax.tree_util.tree_map(lambda a, b: jnp.where(ok, a, b), xn, x)
+        res = jnp.where(ok, resn, _maxnorm(fx))
+        return x, it + 1, res, sigma_n
 
     def cond(state):
-        return (state[3] > tol) & (state[2] < max_iter)
+        return (state[2] > tol) & (state[1] < max_iter)
 
-    f0 = fun(x0)
-    x, fx, it, res = jax.lax.while_loop(cond, step, (x0, f0, jnp.asarray(0), _maxnorm(f0)))
-    return x, (it, res)
+    sigma0 = _SIGMA0 if sigma0 is None else sigma0
+    init = (x0, jnp.asarray(0), jnp.asarray(jnp.inf, dtype), jnp.asarray(sigma0, dtype))
+    x, it, res, _ = jax.lax.while_loop(cond, step, init)
+    return x, (it.astype(dtype), res)  # float aux: custom_root gives aux zero tangents
 
 
 def _initial_guess(n, mat: Material, alpha_mean):
@@ -596,7 +631,7 @@ def _dimensional(xp, aux, flow, material, bottom, top, tol):
         wall_shear_stress=bad(jnp.stack([s_b, -s_t]) * stress),
         pressure=bad(jnp.exp(logp) * stress),
         converged=converged,
-        iterations=it,
+        iterations=it.astype(jnp.int32),
         residual=res,
     )
 
@@ -699,11 +734,12 @@ def _solve_impl(flow, material, bottom, top, n, tol, max_iter):
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)
     flow, material, bottom, top = map(cast, (flow, material, bottom, top))
+    tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
     (xp, aux), _ = _solve_unit(flow, material, bottom, top, n, tol, max_iter)
     return _dimensional(xp, aux, flow, material, bottom, top, tol)
 
 
-_solve_jit = jax.jit(_solve_impl, static_argnums=(4, 5, 6))
+_solve_jit = jax.jit(_solve_impl, static_argnums=(4,))
 
 
 def energy_budget(
