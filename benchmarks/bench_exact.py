@@ -1,4 +1,4 @@
-"""Speed of the exact phi' (rigid body, planar) against a NumPy/SciPy evaluation of the same formula.
+"""Speed of the exact phi' (rigid body, planar) against NumPy/SciPy evaluating the same formula.
 
 Ratios are measured in one run: medians of several repeats, after compilation.
 
@@ -44,13 +44,15 @@ def median_time(fn, repeats):
 
 
 FIRST_CALL = """
-import time, jax
+import time
+t0 = time.perf_counter()
+import jax
 jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp
-t0 = time.perf_counter()
-from jaxbc.exact import phi_prime_exact
+r = jax.block_until_ready(jnp.linspace(0.0, 5.0, 1000))  # JAX's own start-up ends here
 t1 = time.perf_counter()
-jax.block_until_ready(phi_prime_exact(jnp.linspace(0.0, 5.0, 1000), 2.0))
+from jaxbc.exact import phi_prime_exact
+jax.block_until_ready(phi_prime_exact(r, 2.0))
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1)
 """
@@ -77,7 +79,7 @@ def main(argv=None):
     t_val = median_time(lambda: value(rj, kj), args.repeats)
     t_both = median_time(lambda: both(rj, kj), args.repeats)
     out = subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True)
-    t_import, t_first = (float(x) for x in out.stdout.split())
+    t_jax, t_first = (float(x) for x in out.stdout.split())
 
     rows = [
         ("numpy + scipy.special.owens_t (baseline)", t_np),
@@ -89,7 +91,10 @@ def main(argv=None):
     for name, t in rows:
         print(f"{name:44s} {t * 1e3:10.1f} {args.n / t / 1e6:10.2f} {t_np / t:11.2f}x")
     print(f"value+gradients throughput / value throughput: {t_val / t_both:.2f}")
-    print(f"first call incl. compilation (1000 points): {t_first:.2f} s (import {t_import:.2f} s)")
+    print(
+        f"first call incl. import, tracing, compilation (1000 points): {t_first:.2f} s"
+        f" (after JAX's own start-up, {t_jax:.2f} s)"
+    )
     if args.json:
         doc = {
             "n": args.n,
