@@ -49,9 +49,15 @@ search in ``(u, log Theta, logit(alpha/alpha_max), log P)``; the Jacobian is blo
 ``O(N)``. Derivatives of the solution with respect to every parameter come from the implicit
 function theorem (:func:`jax.lax.custom_root`), never from the iterations.
 
-Documented convergence range from the uniform initial guess (checked in the tests and
-benchmarks): ``0.05 <= alpha_mean <= 0.5`` (Bagnold, ``alpha_max = 0.65``), ``10 <= H/d_p <= 100``,
-``0.7 <= e <= 0.99``, ``0.7 <= e_w <= 1``, ``0 <= mu_w <= 1`` or constant ``0 < phi <= 1``.
+Initial guess: uniform ``alpha = alpha_mean`` and uniform ``Theta`` (the homogeneous simple-shear
+balance ``mu_s (U_w/H)^2 = gamma``), linear ``u`` without slip. From it Newton converged (to
+``1e-12``, in 4–20 iterations) over, one parameter at a time about ``alpha_mean = 0.3``,
+``H/d_p = 20``, ``e = e_w = 0.9``, ``mu_w = 0.3`` (Bagnold, ``alpha_max = 0.65``, 32 cells, methods
+"fit", "exact" with spin, constant): ``0.02 <= alpha_mean <= 0.6``, ``5 <= H/d_p <= 100``,
+``0.5 <= e <= 1``, ``0.5 <= e_w <= 1``, ``0.05 <= mu_w <= 1`` (to 2 with "exact"; "fit" is
+Eq. 44's range ``k < 10``), constant ``0.05 <= phi <= 0.8``. Beyond, the core approaches random
+close packing (``alpha -> alpha_max``, ``Theta -> 0``: a plug that needs frictional stresses,
+not modelled) or ``phi -> 0`` removes the shear; non-convergence is then reported.
 """
 
 from __future__ import annotations
@@ -393,7 +399,7 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale):
 # Block-tridiagonal bordered linear algebra. Unknown rows ("triples") couple to rows at most two
 # away (the wall gradients); pairing triples gives 6x6 blocks that couple only to neighbours.
 
-_SIGMA0 = 0.0
+_SIGMA0 = 0.0  # start as plain Newton; pseudo-time only after a failed line search
 _SIGMA_MIN = 1e-3
 _COLOURS = 5  # triples j and j + 5 never meet in one equation
 
@@ -575,7 +581,7 @@ def _newton(fun, x0, tol, max_iter, max_step=2.0, sigma0=None):
 
 
 def _initial_guess(n, mat: Material, alpha_mean):
-    """Uniform state: u = U_w/2, alpha = alpha_mean, Theta from homogeneous simple shear."""
+    """Uniform ``alpha = alpha_mean`` and ``Theta`` (homogeneous simple shear), linear ``u``."""
     one = jnp.ones((), jnp.result_type(alpha_mean, float))
     mu1 = shear_viscosity(alpha_mean, one, mat)  # ~ sqrt(Theta)
     gam1 = dissipation_rate(alpha_mean, one, mat)  # ~ Theta^1.5
@@ -583,6 +589,9 @@ def _initial_guess(n, mat: Material, alpha_mean):
     z0 = jnp.log(alpha_mean / (mat.alpha_max - alpha_mean))
     row = jnp.stack([0.5 * one, jnp.log(theta0), z0])
     x = jnp.broadcast_to(row, (n + 2, 3))
+    # simple shear without slip: a uniform u would start both walls at full slip
+    y = jnp.concatenate([jnp.zeros(1), (jnp.arange(n) + 0.5) / n, jnp.ones(1)]).astype(one.dtype)
+    x = x.at[:, 0].set(y)
     logp = jnp.log(solids_pressure(alpha_mean, theta0, mat))
     return (x, logp), mu1 * jnp.sqrt(theta0)
 
