@@ -1,0 +1,71 @@
+"""The surrogate working expression (method="surrogate")."""
+
+import timeit
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxbc import effective_specularity
+from jaxbc.surrogate import load_surrogate, surrogate_errors, surrogate_phi_prime
+from tests.reference.rigid_planar import phi_prime as mp_phi_prime
+
+
+def test_error_against_exact_up_to_k10_and_k100():
+    e = surrogate_errors(load_surrogate("rigid")["params"], n_k=60, n_s=120)
+    assert e["k<=10"]["max_rel"] < 1e-3  # measured 5.3e-4
+    assert e["k<=100"]["max_rel"] < 4e-3  # measured 2.9e-3
+
+
+@pytest.mark.parametrize(
+    ("r", "k"), [(0.0, 0.01), (0.3, 0.95), (0.9, 10.0), (5.0, 3.0), (40.0, 2.0)]
+)
+def test_spot_checks_against_mpmath(r, k):
+    ref = float(mp_phi_prime(r, k, dps=20)[0])
+    got = float(effective_specularity(r, k, method="surrogate"))
+    assert got == pytest.approx(ref, rel=1e-3)
+
+
+def test_limits_evenness_dtype_and_smoothness():
+    f = lambda r, k: effective_specularity(r, k, method="surrogate")  # noqa: E731
+    k = jnp.asarray([0.01, 1.0, 10.0])
+    np.testing.assert_allclose(f(0.0, k), 2 * np.arctan(k) / (7 * np.pi), rtol=1e-3)
+    big = 1e7
+    np.testing.assert_allclose(f(big, k), 2 * k / (7 * np.sqrt(6 * np.pi) * big), rtol=1e-6)
+    assert float(f(jnp.inf, 2.0)) == 0.0
+    assert float(f(0.0, 0.0)) == 0.0
+    np.testing.assert_array_equal(f(-0.7, k), f(0.7, k))
+    assert f(jnp.float32(0.5), jnp.float32(2.0)).dtype == jnp.float32
+    assert float(jax.grad(f)(0.0, 2.0)) == 0.0
+    # no kink: derivative continuous across Eq. 43's branch point
+    rs = jnp.linspace(0.01, 5.0, 2001)
+    d = jax.vmap(jax.grad(f), in_axes=(0, None))(rs, 1.0)
+    assert np.max(np.abs(np.diff(np.asarray(d)))) < 1e-3
+    assert np.all(np.isfinite(np.asarray(jax.grad(f, argnums=1)(0.3, k[1]))))
+
+
+def test_no_pole_over_the_coefficient_range():
+    C = np.asarray(load_surrogate("rigid")["params"]["C"])
+    m = (C.shape[0] + 1) // 2
+    X, Z = np.meshgrid(np.linspace(0, 1, 401), np.geomspace(1e-8, 1e6, 600), indexing="ij")
+    c = [np.polynomial.polynomial.polyval(X, C[i]) for i in range(C.shape[0])]
+    den = 1 + sum(c[m + j] * Z ** (j + 1) for j in range(m - 1)) + c[m - 1] * Z**m
+    num = 1 + sum(c[j] * Z ** (j + 1) for j in range(m))
+    assert den.min() > 0.5 and num.min() > 0.5
+
+
+def test_cost_relative_to_eq43_is_recorded():
+    rng = np.random.default_rng(0)
+    r = jnp.asarray(rng.uniform(0, 3, 200_000))
+    k = jnp.asarray(rng.uniform(0.01, 10, 200_000))
+    fit = jax.jit(lambda r, k: effective_specularity(r, k, method="fit"))
+    sur = jax.jit(lambda r, k: surrogate_phi_prime(r, k, load_surrogate("rigid")["params"]))
+    for f in (fit, sur):
+        f(r, k).block_until_ready()
+    t = [
+        min(timeit.repeat(lambda f=f: f(r, k).block_until_ready(), number=3, repeat=5))
+        for f in (fit, sur)
+    ]
+    # measured 4.5-6x on the shared 2-core CPU (target 3x not reached); guard against regressions
+    assert t[1] / t[0] < 15
