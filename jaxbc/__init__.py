@@ -6,6 +6,7 @@ jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
 """
 
 from . import boundary, collision, correlations, exact, special
+from . import export, fit, surrogate  # surrogate registers method="surrogate"
 from .boundary import (
     bagnold_g0,
     collisional_wall_stress,
@@ -37,6 +38,8 @@ __all__ = [
     "effective_specularity",
     "energy_flux_residual",
     "exact",
+    "export",
+    "fit",
     "granular_energy_flux",
     "jenkins_no_sliding_ratio",
     "jenkins_sliding_ratio",
@@ -48,5 +51,6 @@ __all__ = [
     "specularity",
     "specularity_times_slip",
     "stress_ratio",
+    "surrogate",
     "wall_dissipation",
 ]
