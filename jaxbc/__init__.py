@@ -5,8 +5,8 @@ The specularity coefficient is derived from particle–wall collision physics
 jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
 """
 
-from . import boundary, collision, correlations, exact, special
-from . import export, fit, surrogate  # surrogate registers method="surrogate"
+# (importing surrogate registers method="surrogate")
+from . import boundary, collision, correlations, exact, export, fit, special, surrogate
 from .boundary import (
     bagnold_g0,
     collisional_wall_stress,
