@@ -78,6 +78,7 @@ DEFAULT_NODES: dict[tuple[str, str], int] = {
 _SQRT2 = math.sqrt(2.0)
 _SQRT3 = math.sqrt(3.0)
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
+_CUT = 2.5  # the inner window is also split at max(v, _CUT)
 _WU_POLY = (0.094, 0.0563, -0.0074)  # c1, c2, c3 of Eq. 21 (psi, psi^2, psi^3)
 
 
@@ -91,6 +92,11 @@ def _check_nodes(n) -> int:
             f"nodes={n!r} is not a shipped rule; available node counts: {list(QUADRATURE_SIZES)}."
         )
     return int(n)
+
+
+def _inner_nodes(n: int) -> int:
+    """Nodes per piece of the inner rule for ``nodes = n``: the largest size <= 2n/3."""
+    return max([m for m in QUADRATURE_SIZES if 3 * m <= 2 * n] or [QUADRATURE_SIZES[0]])
 
 
 def halfrange_gauss_hermite(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -227,12 +233,18 @@ def _wu_planar_M(v, a, psi_c, poly):
     n1, n2, n3 = _trunc_moments(-b, 0.0, v)
     inv_a = 1.0 / a
     slide = a * (_Q(b - v) - _Q(b + v))
-    return (
-        7.0 * c1 * (p1 + n1)
-        + 49.0 * c2 * inv_a * (p2 - n2)
-        + 343.0 * c3 * inv_a**2 * (p3 + n3)
-        + slide
-    )
+    poly = 7.0 * c1 * (p1 + n1) + 49.0 * c2 * inv_a * (p2 - n2) + 343.0 * c3 * inv_a**2 * (p3 + n3)
+    # small b: the moments cancel; Gauss-Legendre (8 nodes) on the odd part over [0, b] instead,
+    # int_0^b h(w) N(w - v) (1 - exp(-2 w v)) dw, exact to rounding for b <= 1
+    x, wts = gauss_legendre(8)
+    bs = jnp.minimum(b, 1.0)
+    gl = jnp.zeros_like(poly)
+    for xi, wi in zip(x, wts, strict=True):
+        w = 0.5 * bs * (xi + 1.0)
+        h = ((343.0 * c3 * inv_a * w + 49.0 * c2) * inv_a * w + 7.0 * c1) * w
+        gl = gl + wi * h * _N(w - v) * (-jnp.expm1(-2.0 * w * v))
+    poly = jnp.where(b < 1.0, 0.5 * bs * gl, poly)
+    return poly + slide
 
 
 def _wu_planar_limit(a, psi_c, poly):
@@ -278,7 +290,12 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     extra = 1.5 if kinematics == "full" else 0.0
     lo = jnp.maximum(v - L, 0.0)
     hi = v + L + extra
-    edges = [lo] + [jnp.clip(a * b / 7.0, lo, hi) for b in law.breaks] + [hi]
+    # pieces: the window split at the centre v (halves the length each rule must resolve) and
+    # at the law's kinks |w| = a psi_b / 7
+    cuts = [jnp.maximum(v, _CUT)] + [a * b / 7.0 for b in law.breaks]
+    cuts = jnp.sort(jnp.stack(cuts, axis=-1), axis=-1)
+    cuts = jnp.clip(cuts, lo[..., None], hi[..., None])
+    edges = [lo] + [cuts[..., i] for i in range(cuts.shape[-1])] + [hi]
     vpos = v > 0
     vs = jnp.where(vpos, v, 1.0)
     total = jnp.zeros_like(a)
@@ -363,7 +380,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     elif law.kind == "wu" and kinematics == "planar":
         mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
     else:
-        mean = lambda vv, a: _inner_quadrature(vv, a, law, kinematics, n, L)  # noqa: E731
+        mean = lambda vv, a: _inner_quadrature(vv, a, law, kinematics, _inner_nodes(n), L)  # noqa: E731
 
     extra = 1.5 if kinematics == "full" else 0.0
     ref = law.psi_sat if law.psi_sat is not None else (law.breaks[-1] if law.breaks else 7.0)
