@@ -203,7 +203,14 @@ def _cmd_bench(args):
 
 
 def _cmd_figures(args):
-    from . import figures
+    try:
+        from . import figures
+    except ImportError:
+        print(
+            "python -m jaxbc figures: jaxbc.figures is not available yet in this checkout.",
+            file=sys.stderr,
+        )
+        return 1
 
     say = _progress(args.quiet or args.json)
     written = figures.write_all(args.out, only=args.only, progress=say)
