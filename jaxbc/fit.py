@@ -21,6 +21,7 @@ calling script), and they cast every input to float64.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -48,8 +49,8 @@ __all__ = [
 #: ``(p, steps)`` stages: least squares, then growing ``p`` towards the max norm.
 MINIMAX_SCHEDULE: tuple[tuple[float, int], ...] = (
     (2.0, 300),
-    (8.0, 200),
-    (32.0, 200),
+    (8.0, 300),
+    (32.0, 300),
     (128.0, 300),
 )
 
@@ -125,13 +126,47 @@ def _errors(model, params, r, k, target, weights, kind):
 
 
 def _lp_loss(e, p):
-    """``(mean |e|^p)^(1/p)``, scaled by ``max |e|`` so that large ``p`` neither under- nor
-    overflows; ``p = 2`` returns the mean square (plain least squares)."""
-    if p == 2.0:
-        return jnp.mean(e * e)
+    """``max|e| (mean (|e|/max|e|)^p)^(1/p)`` (``p`` may be traced), the ``L_p`` mean of the
+    errors, scaled by ``max |e|`` so that large ``p`` neither under- nor overflows."""
     a = jnp.abs(e)
     m = jax.lax.stop_gradient(jnp.max(a)) + 1e-300
     return m * jnp.mean((a / m) ** p) ** (1.0 / p)
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled_run(model, loss, optimizer, learning_rate, steps):
+    """One jitted ``lax.scan`` of ``steps`` optimiser steps (cached: one compilation per
+    model, settings and data shapes; ``p`` is an argument)."""
+
+    def run(params, r, k, target, w, p):
+        def loss_fn(q):
+            return _lp_loss(_errors(model, q, r, k, target, w, loss), p)
+
+        if optimizer == "lbfgs":
+            opt = optax.lbfgs()
+            vg = optax.value_and_grad_from_state(loss_fn)
+
+            def step(carry, _):
+                q, state = carry
+                value, grad = vg(q, state=state)
+                updates, state = opt.update(
+                    grad, state, q, value=value, grad=grad, value_fn=loss_fn
+                )
+                return (optax.apply_updates(q, updates), state), value
+        else:
+            opt = optax.adam(learning_rate)
+            vg = jax.value_and_grad(loss_fn)
+
+            def step(carry, _):
+                q, state = carry
+                value, grad = vg(q)
+                updates, state = opt.update(grad, state, q)
+                return (optax.apply_updates(q, updates), state), value
+
+        (q, _), values = jax.lax.scan(step, (params, opt.init(params)), None, length=steps)
+        return q, values
+
+    return jax.jit(run)
 
 
 def fit(
@@ -226,39 +261,8 @@ def fit(
     history = []
     ends = []
     for p, steps in schedule:
-        p = float(p)
-
-        def loss_fn(q, p=p):
-            return _lp_loss(_errors(model, q, r, k, target, w, loss), p)
-
-        if optimizer == "lbfgs":
-            opt = optax.lbfgs()
-            vg = optax.value_and_grad_from_state(loss_fn)
-
-            def step(carry, _, opt=opt, vg=vg, loss_fn=loss_fn):
-                q, state = carry
-                value, grad = vg(q, state=state)
-                updates, state = opt.update(
-                    grad, state, q, value=value, grad=grad, value_fn=loss_fn
-                )
-                q = optax.apply_updates(q, updates)
-                return (q, state), value
-        else:
-            opt = optax.adam(learning_rate)
-            vg = jax.value_and_grad(loss_fn)
-
-            def step(carry, _, opt=opt, vg=vg):
-                q, state = carry
-                value, grad = vg(q)
-                updates, state = opt.update(grad, state, q)
-                return (optax.apply_updates(q, updates), state), value
-
-        run = jax.jit(
-            lambda q, opt=opt, step=step, steps=int(steps): jax.lax.scan(
-                step, (q, opt.init(q)), None, length=steps
-            )
-        )
-        (new, _), values = run(params)
+        run = _compiled_run(model, loss, optimizer, float(learning_rate), int(steps))
+        new, values = run(params, r, k, target, w, jnp.float64(p))
         values = np.asarray(values)
         # keep the stage's result only if it is finite (a line search can fail at huge p)
         if all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree_util.tree_leaves(new)):
