@@ -71,7 +71,10 @@ def main(argv=None):
     rj, kj = jnp.asarray(r), jnp.asarray(k)
 
     value = jax.jit(phi_prime_exact)
-    both = jax.jit(jax.vmap(jax.value_and_grad(phi_prime_exact, argnums=(0, 1))))
+    # Value and both partials as a user gets them from autodiff: one VJP pass, cotangent 1.
+    both = jax.jit(
+        lambda a, b: (lambda v, f: (v, f(jnp.ones_like(v))))(*jax.vjp(phi_prime_exact, a, b))
+    )
     jax.block_until_ready(value(rj, kj))
     jax.block_until_ready(both(rj, kj))
 

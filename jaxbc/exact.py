@@ -42,7 +42,7 @@ import numpy as np
 
 from .special import ERFC_PIECES_RANGE, erf_over_x, erfc_pieces
 
-__all__ = ["phi_prime_exact"]
+__all__ = ["phi_prime_exact", "phi_prime_exact_and_partials"]
 
 _SQRT_PI = math.sqrt(math.pi)
 _TWO_OVER_SQRT_PI = 2.0 / _SQRT_PI
@@ -154,16 +154,33 @@ def _value_and_partials(r, k, derivative=True):
     return phi, dphi_dr, dphi_dk
 
 
+_CHUNK = 2048
+
+
+def _chunked(fn, r, k):
+    """Apply the elementwise ``fn`` in cache-sized blocks (2-3x faster on CPU for big arrays).
+
+    XLA materialises each quadrature node's intermediates; in blocks they stay in cache.
+    """
+    n = r.size
+    if n <= _CHUNK:
+        return fn(r, k)
+    m = -(-n // _CHUNK) * _CHUNK
+    blocks = [jnp.pad(a.ravel(), (0, m - n)).reshape(-1, _CHUNK) for a in (r, k)]
+    out = jax.lax.map(lambda rk: fn(*rk), tuple(blocks))
+    return jax.tree_util.tree_map(lambda o: o.reshape(-1)[:n].reshape(r.shape), out)
+
+
 @jax.custom_jvp
 def _phi(r, k):
-    return _value_and_partials(r, k, derivative=False)[0]
+    return _chunked(lambda a, b: _value_and_partials(a, b, derivative=False)[0], r, k)
 
 
 @_phi.defjvp
 def _phi_jvp(primals, tangents):
     r, k = primals
     dr, dk = tangents
-    phi, pr, pk = _value_and_partials(r, k)
+    phi, pr, pk = _chunked(_value_and_partials, r, k)
     return phi, pr * dr + pk * dk
 
 
@@ -187,3 +204,13 @@ def phi_prime_exact(r, k):
     """
     r, k = jnp.broadcast_arrays(r, k)
     return _phi(r, k)
+
+
+def phi_prime_exact_and_partials(r, k):
+    """``(phi', d phi'/dr, d phi'/dk)`` in one pass, elementwise (what the JVP rule uses).
+
+    Cheaper than two reverse-mode passes when a solver needs both partial derivatives at many
+    wall faces. Arguments as for :func:`phi_prime_exact`.
+    """
+    r, k = jnp.broadcast_arrays(r, k)
+    return _chunked(_value_and_partials, r, k)
