@@ -708,9 +708,9 @@ def solve_couette(
         Number of uniform cells, even, ``>= 4`` (static).
     tol : float, optional
         Newton tolerance on the max-norm of the scaled residual; default ``1e-12`` in float64,
-        ``1e-4`` in float32 (static).
+        ``1e-4`` in float32 (may be traced).
     max_iter : int
-        Newton iteration limit (static).
+        Newton iteration limit (may be traced).
 
     Returns
     -------
@@ -730,10 +730,10 @@ def solve_couette(
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     if tol is None:
         tol = _default_tol(dtype)
-    sol = _solve_jit(flow, material, bottom, top, int(n_cells), float(tol), int(max_iter))
+    sol = _solve_jit(flow, material, bottom, top, int(n_cells), tol, max_iter)
     if is_concrete(sol.converged) and not bool(np.all(np.asarray(sol.converged))):
         raise CouetteConvergenceError(
-            f"Couette solve did not converge in {max_iter} Newton iterations "
+            f"Couette solve did not converge in {int(np.max(sol.iterations))} Newton iterations "
             f"(max scaled residual {np.max(np.asarray(sol.residual)):.3e} > tol {tol:g})."
         )
     return sol

@@ -1,0 +1,205 @@
+"""Granular plane Couette flow between Johnson–Jackson walls: independent checks.
+
+Conservation laws evaluated from the returned profiles with the public closures and the core
+wall terms, grid convergence, central finite differences of the converged solution.
+"""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxbc
+from jaxbc.couette import (
+    CouetteConvergenceError,
+    CouetteFlow,
+    Material,
+    Wall,
+    dissipation_rate,
+    radial_distribution,
+    shear_viscosity,
+    solids_pressure,
+    solve_couette,
+)
+
+jax.config.update("jax_enable_x64", True)
+
+FLOW = CouetteFlow(wall_speed=1.5, gap=0.02, alpha_mean=0.3)
+MAT = Material(e=0.9, d_p=1e-3, rho_p=2500.0)
+# Different wall models on the two walls: exact phi' with spin below, Eq. 43/44 above.
+BOTTOM = Wall(mu=0.25, e_w=0.9, method="exact", spin=True)
+TOP = Wall(mu=0.4, e_w=0.8, method="fit")
+
+
+@pytest.fixture(scope="module")
+def sol32():
+    return solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=32)
+
+
+def wall_stress(u_slip, theta, alpha, wall, dudn):
+    """Core Eq. 30 at a wall state (the solver's slip condition, evaluated independently)."""
+    kw = dict(rho_p=MAT.rho_p, alpha_max=MAT.alpha_max, g0=radial_distribution(alpha, MAT))
+    if wall.spin:
+        kw.update(d_p=MAT.d_p, dudn=dudn)
+    return jaxbc.collisional_wall_stress(
+        u_slip, theta, alpha, mu=wall.mu, e_w=wall.e_w, method=wall.method, **kw
+    )
+
+
+def face_stresses(s):
+    """Shear stress on every face from the profiles: centred inside, one-sided at the walls."""
+    n = s.u.shape[0]
+    h = FLOW.gap / n
+    mu = shear_viscosity(s.alpha, s.theta, MAT)
+    mu_w = shear_viscosity(s.alpha_wall, s.theta_wall, MAT)
+    inner = 0.5 * (mu[1:] + mu[:-1]) * np.diff(s.u) / h
+    du_b = (9 * s.u[0] - s.u[1] - 8 * s.u_wall[0]) / (3 * h)
+    du_t = (8 * s.u_wall[1] - 9 * s.u[-1] + s.u[-2]) / (3 * h)
+    return np.concatenate([[mu_w[0] * du_b], inner, [mu_w[1] * du_t]]), du_b, du_t
+
+
+def test_converged(sol32):
+    assert bool(sol32.converged) and float(sol32.residual) < 1e-12
+    assert 0 < int(sol32.iterations) < 30
+
+
+def test_shear_stress_uniform_and_equal_to_wall_stress(sol32):
+    s = sol32
+    tau, du_b, du_t = face_stresses(s)
+    ref = float(s.wall_shear_stress[0])
+    assert ref > 0
+    np.testing.assert_allclose(tau, ref, rtol=1e-10)
+    # slip conditions (Eq. 31) with the core wall stress; the top slip gradient into the flow
+    s_b = wall_stress(s.slip[0], s.theta_wall[0], s.alpha_wall[0], BOTTOM, du_b)
+    s_t = wall_stress(s.slip[1], s.theta_wall[1], s.alpha_wall[1], TOP, -du_t)
+    np.testing.assert_allclose([float(s_b), -float(s_t)], ref, rtol=1e-10)
+
+
+def test_pressure_uniform(sol32):
+    s = sol32
+    p_cells = solids_pressure(s.alpha, s.theta, MAT)
+    p_walls = solids_pressure(s.alpha_wall, s.theta_wall, MAT)
+    np.testing.assert_allclose(p_cells, float(s.pressure), rtol=1e-11)
+    np.testing.assert_allclose(p_walls, float(s.pressure), rtol=1e-11)
+    np.testing.assert_allclose(np.mean(s.alpha), FLOW.alpha_mean, rtol=1e-12)
+    # not trivially uniform: the walls are energy sources, the core denser
+    assert float(np.ptp(s.alpha)) > 0.05
+
+
+def test_global_energy_balance(sol32):
+    s = sol32
+    n = s.u.shape[0]
+    h = FLOW.gap / n
+    _, du_b, du_t = face_stresses(s)
+    work = FLOW.wall_speed * -float(
+        wall_stress(s.slip[1], s.theta_wall[1], s.alpha_wall[1], TOP, -du_t)
+    )
+    bulk = h * float(np.sum(dissipation_rate(s.alpha, s.theta, MAT)))
+    walls = [
+        float(
+            jaxbc.wall_dissipation(
+                s.theta_wall[i],
+                s.alpha_wall[i],
+                rho_p=MAT.rho_p,
+                alpha_max=MAT.alpha_max,
+                e_w=w.e_w,
+                g0=radial_distribution(s.alpha_wall[i], MAT),
+            )
+        )
+        for i, w in enumerate((BOTTOM, TOP))
+    ]
+    assert abs(work - bulk - sum(walls)) <= 1e-8 * work
+    budget = jaxbc.couette.energy_budget(s, FLOW, MAT, BOTTOM, TOP)
+    assert abs(float(budget["imbalance"])) <= 1e-8 * work
+
+
+def test_slip_second_order_grid_convergence(sol32):
+    slips = [np.asarray(solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=16).slip)]
+    slips += [np.asarray(sol32.slip)]
+    slips += [np.asarray(solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=n).slip) for n in (64, 128)]
+    d = np.abs(np.diff(np.array(slips), axis=0))
+    orders = np.log2(d[:-1] / d[1:])
+    assert np.all(orders[-1] > 1.85) and np.all(orders[-1] < 2.15), orders
+    assert np.all(orders > 1.7), orders
+
+
+PARAMS = ("bottom.mu", "bottom.e_w", "top.mu", "top.e_w", "e", "d_p", "U_w", "alpha_mean")
+P0 = np.array([0.25, 0.9, 0.4, 0.8, 0.9, 1e-3, 1.5, 0.3])
+
+
+def outputs(p, n_cells=32):
+    bottom = Wall(mu=p[0], e_w=p[1], method="exact", spin=True)
+    top = Wall(mu=p[2], e_w=p[3], method="fit")
+    mat = Material(e=p[4], d_p=p[5], rho_p=2500.0)
+    flow = CouetteFlow(wall_speed=p[6], gap=0.02, alpha_mean=p[7])
+    s = solve_couette(flow, mat, bottom, top, n_cells=n_cells)
+    return jnp.stack([s.slip[0], s.slip[1], s.wall_shear_stress[0], s.theta_wall[0], s.u[5]])
+
+
+def test_gradients_match_central_differences():
+    jac = np.asarray(jax.jit(jax.jacrev(outputs))(jnp.asarray(P0)))
+    assert np.all(np.isfinite(jac))
+    for j, name in enumerate(PARAMS):
+        h = 1e-3 * P0[j]
+
+        def at(k):
+            p = P0.copy()
+            p[j] += k * h
+            return np.asarray(outputs(p))
+
+        fd = (8 * (at(1) - at(-1)) - (at(2) - at(-2))) / (12 * h)  # fourth-order central
+        scale = np.abs(fd) + 1e-3 * np.max(np.abs(fd))  # components that barely move
+        err = np.max(np.abs(jac[:, j] - fd) / scale)
+        assert err < 1e-6, (name, jac[:, j], fd)
+
+
+def test_non_convergence_is_reported_eager():
+    with pytest.raises(CouetteConvergenceError, match="did not converge"):
+        solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=32, max_iter=1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(bottom=Wall(e_w=1.5)), "e_w"),
+        (dict(flow=CouetteFlow(alpha_mean=0.7)), "alpha_mean"),
+        (dict(material=Material(e=0.0)), "e"),
+        (dict(bottom=Wall(mu=-0.1)), "mu"),
+        (dict(bottom=Wall(method="constant")), "phi"),
+    ],
+)
+def test_bad_input_raises(kwargs, name):
+    args = dict(flow=FLOW, material=MAT, bottom=TOP) | kwargs
+    with pytest.raises(ValueError, match=name):
+        solve_couette(args["flow"], args["material"], args["bottom"], n_cells=16)
+    with pytest.raises(ValueError, match="n_cells"):
+        solve_couette(FLOW, MAT, TOP, n_cells=15)
+
+
+def test_closures_dilute_limits():
+    # Chapman–Enskog dilute elastic limits of Lun et al. (1984)
+    mat = Material(e=1.0, d_p=1e-3, rho_p=2500.0, lun_alpha=1.0, radial="carnahan_starling")
+    theta, a = 0.01, 1e-9
+    mu0 = 5 / 96 * 2500.0 * 1e-3 * math.sqrt(math.pi * theta)
+    np.testing.assert_allclose(shear_viscosity(a, theta, mat), mu0, rtol=1e-6)
+    np.testing.assert_allclose(solids_pressure(a, theta, mat), 2500.0 * a * theta, rtol=1e-6)
+    assert float(dissipation_rate(0.3, theta, mat)) == 0.0
+    # Carnahan–Starling g0 at alpha = 0.3: (1 - 0.15)/0.7^3
+    cs = Material(radial="carnahan_starling")
+    np.testing.assert_allclose(radial_distribution(0.3, cs), 0.85 / 0.343, rtol=1e-14)
+
+
+def test_under_jit_flag_and_carnahan_starling_constant_phi():
+    mat = Material(radial="carnahan_starling")
+    wall = Wall(e_w=0.9, phi=0.3, method="constant")
+    solve = jax.jit(lambda it: solve_couette(FLOW, mat, wall, n_cells=16, max_iter=it))
+    s = solve(1)  # too few iterations: flagged, and no plausible numbers
+    assert not bool(s.converged)
+    assert np.all(np.isnan(np.asarray(s.u))) and np.isnan(float(s.pressure))
+    s = solve(60)
+    assert bool(s.converged)
+    b = jaxbc.couette.energy_budget(s, FLOW, mat, wall)
+    assert abs(float(b["imbalance"])) <= 1e-8 * float(b["wall_work"])
+    np.testing.assert_allclose(s.slip[0], -s.slip[1], rtol=1e-9)  # symmetric walls
