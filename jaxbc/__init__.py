@@ -20,12 +20,20 @@ from .boundary import (
     wall_dissipation,
 )
 from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter
+from . import couette
+from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
 from .correlations import EQ44_COEFFICIENTS, phi0_eq44
 from .specularity import effective_specularity, specularity, specularity_times_slip
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "CouetteFlow",
+    "CouetteSolution",
+    "Material",
+    "Wall",
+    "couette",
+    "solve_couette",
     "CollisionLaw",
     "EQ44_COEFFICIENTS",
     "RigidBody",

@@ -144,7 +144,7 @@ def test_gradients_match_central_differences():
     for j, name in enumerate(PARAMS):
         h = 1e-3 * P0[j]
 
-        def at(k):
+        def at(k, j=j, h=h):
             p = P0.copy()
             p[j] += k * h
             return np.asarray(outputs(p))
