@@ -6,7 +6,7 @@ jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
 """
 
 # (importing surrogate registers method="surrogate")
-from . import boundary, collision, correlations, exact, export, fit, special, surrogate
+from . import boundary, collision, correlations, couette, exact, export, fit, special, surrogate
 from .boundary import (
     bagnold_g0,
     collisional_wall_stress,
@@ -20,9 +20,8 @@ from .boundary import (
     wall_dissipation,
 )
 from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter
-from . import couette
-from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
 from .correlations import EQ44_COEFFICIENTS, phi0_eq44
+from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
 from .specularity import effective_specularity, specularity, specularity_times_slip
 
 __version__ = "0.1.0"
