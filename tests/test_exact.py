@@ -139,3 +139,18 @@ def test_mpmath_live_random_points():
         k = float(10 ** rng.uniform(-2, 2.5))
         val = float(reference(mp.mpf(r), mp.mpf(k), dps=25)[0])
         assert float(phi_exact(r, k)) == pytest.approx(val, rel=1e-13)
+
+
+def test_float32_dense_against_validated_float64():
+    """float32 on a dense random set; the float64 values are the reference (validated above)."""
+    rng = np.random.default_rng(3)
+    r = np.concatenate([rng.uniform(0, 3, 3000), 10 ** rng.uniform(-6, 2, 3000), [0.0, 100.0]])
+    k = np.concatenate([10 ** rng.uniform(-2, 2, 6000), [0.01, 100.0]])
+    ref = np.asarray(phi_exact(r, k))
+    got = np.asarray(phi_exact(jnp.asarray(r, jnp.float32), jnp.asarray(k, jnp.float32)))
+    # compare at the float32-rounded inputs, so only the evaluation error is measured
+    ref32 = np.asarray(
+        phi_exact(r.astype(np.float32).astype(float), k.astype(np.float32).astype(float))
+    )
+    assert np.max(np.abs(got / ref32 - 1)) < 1e-5
+    assert np.max(np.abs(got / ref - 1)) < 1e-5
