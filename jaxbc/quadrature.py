@@ -239,7 +239,7 @@ def _wu_planar_M(v, a, psi_c, poly):
     x, wts = gauss_legendre(8)
     bs = jnp.minimum(b, 1.0)
     gl = jnp.zeros_like(poly)
-    for xi, wi in zip(x, wts, strict=True):
+    for xi, wi in zip(x.tolist(), wts.tolist(), strict=True):
         w = 0.5 * bs * (xi + 1.0)
         h = ((343.0 * c3 * inv_a * w + 49.0 * c2) * inv_a * w + 7.0 * c1) * w
         gl = gl + wi * h * _N(w - v) * (-jnp.expm1(-2.0 * w * v))
@@ -367,6 +367,8 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
 def _phi_prime(r, k, law: _Law, kinematics, n):
     dtype = r.dtype
     L, T_max, v0, v_max = _settings(dtype)
+    r_inf = jnp.isinf(r)
+    r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
     r2 = r * r
     pos = r2 > 0
     v = jnp.where(pos, _SQRT3 * jnp.sqrt(jnp.where(pos, r2, 1.0)), 0.0)  # grad 0 at r = 0
@@ -434,7 +436,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
 
     phi = (2.0 / 7.0) * (slide + integral + tail)
     phi = jnp.where(kz, phi, 0.0)
-    phi = jnp.where(jnp.isinf(r), 0.0, phi)
+    phi = jnp.where(r_inf, 0.0, phi)
     if law.kind == "user":
         if is_concrete(bad) and bool(np.any(np.asarray(bad))):
             raise ValueError(
@@ -491,10 +493,10 @@ def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=N
     return _phi_prime(r, k, info, kinematics, n)
 
 
-def _registered(kinematics):
+def _registered(name, kinematics):
     def fn(r, k, law, nodes=None, **_):
         r, k = jnp.broadcast_arrays(r, k)
-        info = _resolve_law(law, r.dtype)
+        info = _resolve_law(name if law is None else law, r.dtype)
         n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else _check_nodes(nodes)
         return _phi_prime(r, k, info, kinematics, n)
 
@@ -506,7 +508,7 @@ def _register():
 
     for kin in ("planar", "full"):
         for name in ("rigid", "wu", "user"):
-            register_method(name, kin, "quadrature", _registered(kin))
+            register_method(name, kin, "quadrature", _registered(name, kin))
 
 
 _register()
