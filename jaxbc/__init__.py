@@ -6,7 +6,19 @@ jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
 """
 
 # (importing surrogate registers method="surrogate")
-from . import boundary, collision, correlations, couette, exact, export, fit, special, surrogate
+from . import (
+    boundary,
+    collision,
+    correlations,
+    couette,
+    exact,
+    export,
+    fit,
+    montecarlo,
+    quadrature,
+    special,
+    surrogate,
+)
 from .boundary import (
     bagnold_g0,
     collisional_wall_stress,
@@ -22,6 +34,8 @@ from .boundary import (
 from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter
 from .correlations import EQ44_COEFFICIENTS, phi0_eq44
 from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
+from .montecarlo import effective_specularity_mc
+from .quadrature import phi_prime_quadrature
 from .specularity import effective_specularity, specularity, specularity_times_slip
 
 __version__ = "0.1.0"
@@ -32,6 +46,10 @@ __all__ = [
     "Material",
     "Wall",
     "couette",
+    "effective_specularity_mc",
+    "montecarlo",
+    "phi_prime_quadrature",
+    "quadrature",
     "solve_couette",
     "CollisionLaw",
     "EQ44_COEFFICIENTS",
