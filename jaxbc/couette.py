@@ -358,7 +358,7 @@ def _fluxes(x, mat: Material, wall_speed=1.0):
     return tau, q, u_face, (du_b, du_t)
 
 
-def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale):
+def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None):
     """Scaled residuals, same structure as the unknowns ``(x, log P)``.
 
     Row 0 / ``N+1`` (walls): slip (Eq. 31), energy flux (Eq. 28), pressure. Cell rows:
@@ -387,6 +387,10 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale):
     flux_b = q[0] - (u[0] * s_b - d_b)  # flux into the flow at y = 0 is +q
     flux_t = -q[-1] - ((u[-1] - 1.0) * s_t - d_t)  # and -q at y = H
 
+    if scale is None:
+        # Flux rows relative to the current viscous stress scale: with a fixed scale the
+        # collapsed state Theta -> 0 (where every flux vanishes) would attract the line search.
+        scale = jax.lax.stop_gradient(jnp.mean(shear_viscosity(al_c, th_c, mat)))
     wall_b = jnp.stack([slip_b, flux_b, log_p[0] * scale])
     wall_t = jnp.stack([slip_t, flux_t, log_p[-1] * scale])
     cell = jnp.stack([mom, energy, log_p[cells] * scale], axis=1)
@@ -598,11 +602,10 @@ def _initial_guess(n, mat: Material, alpha_mean):
 
 def _solve_unit(flow, material, bottom, top, n, tol, max_iter):
     mat = _unit_material(material, flow)
-    x0, scale = _initial_guess(n, mat, flow.alpha_mean)
-    scale = jax.lax.stop_gradient(scale)
+    x0, _ = _initial_guess(n, mat, flow.alpha_mean)
 
     def fun(xp):
-        return _residual(xp, mat, bottom, top, flow.alpha_mean, scale)
+        return _residual(xp, mat, bottom, top, flow.alpha_mean)
 
     def tangent_solve(lin, y):
         return _linear_solve(lin, n + 2, x0[0].dtype, y)
