@@ -46,6 +46,7 @@ _SQRT_6PI = math.sqrt(6.0 * math.pi)
 #: Fig. 6 and Fig. 9 cases: (a) e_n = 0.9 with these mu; (b) mu = 0.3 with these e_n.
 FIG6_MU = (0.1, 0.2, 0.3, 0.4)
 FIG6_E_N = (0.5, 0.7, 0.9, 1.0)
+_CHUNK = 512
 _MISSING = "Wu et al. / full kinematics need jaxbc.quadrature (not available): curves omitted"
 
 
@@ -116,10 +117,31 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
         method = "exact" if (law, kinematics) == ("rigid", "planar") else "quadrature"
     if method == "quadrature":
         quadrature_available()  # registers it
-    r = np.asarray(r, np.float64)[None, :]
-    k = np.asarray(k, np.float64)[:, None]
-    out = effective_specularity(r, k, law=_law_object(law), kinematics=kinematics, method=method)
-    return np.asarray(out, np.float64)
+    rr, kk = np.broadcast_arrays(
+        np.asarray(r, np.float64)[None, :], np.asarray(k, np.float64)[:, None]
+    )
+    # fixed-size chunks: every figure reuses one compiled program per method (compilation,
+    # not evaluation, dominates the cost of a figure)
+    flat_r, flat_k = rr.ravel(), kk.ravel()
+    n = flat_r.size
+    pad = -n % _CHUNK
+    flat_r = np.concatenate([flat_r, np.zeros(pad)])
+    flat_k = np.concatenate([flat_k, np.ones(pad)])
+    law_obj = _law_object(law)
+    out = [
+        np.asarray(
+            effective_specularity(
+                flat_r[i : i + _CHUNK],
+                flat_k[i : i + _CHUNK],
+                law=law_obj,
+                kinematics=kinematics,
+                method=method,
+            ),
+            np.float64,
+        )
+        for i in range(0, flat_r.size, _CHUNK)
+    ]
+    return np.concatenate(out)[:n].reshape(rr.shape)
 
 
 @functools.lru_cache(maxsize=8)
