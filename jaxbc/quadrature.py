@@ -48,7 +48,7 @@ from importlib import resources
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax.scipy.special import erf, erfc, exp1, i0e, i1e
+from jax.scipy.special import erf, erfc, i0e, i1e
 
 from ._domain import as_float, check_choice, check_range, is_concrete
 from .collision import RigidBody, WuEtAl
@@ -144,6 +144,27 @@ def _Q(x):
     return 0.5 * erfc(x / _SQRT2)
 
 
+def _exp1(x):
+    """Exponential integral ``E_1(x)``, ``x > 0``, to ~1e-13 relative (small, fast program).
+
+    Series ``-gamma - ln x - sum (-x)^n / (n n!)`` for ``x < 3``; continued fraction
+    ``e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))`` (30 levels) above.
+    """
+    small = x < 3.0
+    xs = jnp.where(small, x, 1.0)
+    term = jnp.ones_like(x)
+    acc = jnp.zeros_like(x)
+    for n in range(1, 36):
+        term = term * (-xs) / n
+        acc = acc + term / n
+    series = -0.5772156649015329 - jnp.log(xs) - acc
+    xl = jnp.where(small, 3.0, x)
+    f = xl + 61.0
+    for n in range(30, 0, -1):
+        f = xl + (2 * n - 1) - (n * n) / f
+    return jnp.where(small, series, jnp.exp(-xl) / f)
+
+
 def _safe_div(x, y):
     """``x / y`` with ``y == 0`` giving 0 (gradients finite)."""
     ok = y != 0
@@ -229,21 +250,29 @@ def _trunc_moments(lo, hi, v):
 def _wu_planar_M(v, a, psi_c, poly):
     c1, c2, c3 = poly
     b = a * psi_c / 7.0
-    p1, p2, p3 = _trunc_moments(0.0, b, v)
-    n1, n2, n3 = _trunc_moments(-b, 0.0, v)
+    zero = jnp.zeros_like(b)
+    lo = jnp.stack([zero, -b], axis=-1)  # [0, b] and [-b, 0]
+    hi = jnp.stack([b, zero], axis=-1)
+    t1, t2, t3 = _trunc_moments(lo, hi, v[..., None])
     inv_a = 1.0 / a
     slide = a * (_Q(b - v) - _Q(b + v))
-    poly = 7.0 * c1 * (p1 + n1) + 49.0 * c2 * inv_a * (p2 - n2) + 343.0 * c3 * inv_a**2 * (p3 + n3)
+    poly = (
+        7.0 * c1 * (t1[..., 0] + t1[..., 1])
+        + 49.0 * c2 * inv_a * (t2[..., 0] - t2[..., 1])
+        + 343.0 * c3 * inv_a**2 * (t3[..., 0] + t3[..., 1])
+    )
     # small b: the moments cancel; Gauss-Legendre (8 nodes) on the odd part over [0, b] instead,
     # int_0^b h(w) N(w - v) (1 - exp(-2 w v)) dw, exact to rounding for b <= 1
     x, wts = gauss_legendre(8)
-    bs = jnp.minimum(b, 1.0)
-    gl = jnp.zeros_like(poly)
-    for xi, wi in zip(x.tolist(), wts.tolist(), strict=True):
-        w = 0.5 * bs * (xi + 1.0)
-        h = ((343.0 * c3 * inv_a * w + 49.0 * c2) * inv_a * w + 7.0 * c1) * w
-        gl = gl + wi * h * _N(w - v) * (-jnp.expm1(-2.0 * w * v))
-    poly = jnp.where(b < 1.0, 0.5 * bs * gl, poly)
+    x = jnp.asarray(x, a.dtype)
+    wts = jnp.asarray(wts, a.dtype)
+    bs = jnp.minimum(b, 1.0)[..., None]
+    w = 0.5 * bs * (x + 1.0)
+    ia = inv_a[..., None]
+    vv = v[..., None]
+    h = ((343.0 * c3 * ia * w + 49.0 * c2) * ia * w + 7.0 * c1) * w
+    gl = 0.5 * bs[..., 0] * jnp.sum(wts * h * _N(w - vv) * (-jnp.expm1(-2.0 * w * vv)), axis=-1)
+    poly = jnp.where(b < 1.0, gl, poly)
     return poly + slide
 
 
@@ -295,32 +324,29 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     cuts = [jnp.maximum(v, _CUT)] + [a * b / 7.0 for b in law.breaks]
     cuts = jnp.sort(jnp.stack(cuts, axis=-1), axis=-1)
     cuts = jnp.clip(cuts, lo[..., None], hi[..., None])
-    edges = [lo] + [cuts[..., i] for i in range(cuts.shape[-1])] + [hi]
-    vpos = v > 0
-    vs = jnp.where(vpos, v, 1.0)
-    total = jnp.zeros_like(a)
-    bad = jnp.zeros(a.shape, bool)
-    for p, q in zip(edges[:-1], edges[1:], strict=True):
-        h = 0.5 * (q - p)
-        xs = p[..., None] + h[..., None] * (x + 1.0)  # |w| nodes
-        an = a[..., None]
-        vn = v[..., None]
-        psi = 7.0 * xs / an
-        g = jnp.asarray(law.g(psi), dtype)
-        bad = bad | jnp.any(~jnp.isfinite(g) | (g < 0), axis=-1)
-        if kinematics == "planar":
-            # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
-            ker = jnp.where(
-                vpos[..., None], -jnp.expm1(-2.0 * xs * vs[..., None]) / vs[..., None], 2.0 * xs
-            )
-            dens = _N(xs - vn) * ker
-        else:
-            z = xs * vn
-            zpos = z > 0
-            zs = jnp.where(zpos, z, 1.0)
-            i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5)  # I1e(z)/z
-            dens = xs * xs * jnp.exp(-0.5 * (xs - vn) ** 2) * i1_over
-        total = total + h * jnp.sum(w * an * jnp.where(jnp.isfinite(g), g, 0.0) * dens, axis=-1)
+    p = jnp.concatenate([lo[..., None], cuts], axis=-1)  # piece starts (..., P)
+    q = jnp.concatenate([cuts, hi[..., None]], axis=-1)  # piece ends
+    h = 0.5 * (q - p)
+    shape = p.shape[:-1] + (p.shape[-1] * m,)
+    xs = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # |w| nodes (..., P m)
+    wt = (h[..., None] * w).reshape(shape)
+    an = a[..., None]
+    vn = v[..., None]
+    g = jnp.asarray(law.g(7.0 * xs / an), dtype)
+    bad = jnp.any(~jnp.isfinite(g) | (g < 0), axis=-1)
+    g = jnp.where(jnp.isfinite(g), g, 0.0)
+    if kinematics == "planar":
+        # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
+        vpos = vn > 0
+        vs = jnp.where(vpos, vn, 1.0)
+        dens = _N(xs - vn) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
+    else:
+        z = xs * vn
+        zpos = z > 0
+        zs = jnp.where(zpos, z, 1.0)
+        i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5)  # I1e(z)/z
+        dens = xs * xs * jnp.exp(-0.5 * (xs - vn) ** 2) * i1_over
+    total = jnp.sum(wt * an * g * dens, axis=-1)
     return total, bad
 
 
@@ -355,7 +381,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
         m2 = mean_abs + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
         m3 = v * v + 4.0
     Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
-    inv_t = 0.5 * _INV_SQRT_2PI * exp1(0.5 * Ts * Ts)  # int_T^inf N/t
+    inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts)  # int_T^inf N/t
     inv_t2 = _N(Ts) / Ts - _Q(Ts)  # int_T^inf N/t^2
     return 7.0 * c1 * qt + 49.0 * c2 * m2 * inv_t / k + 343.0 * c3 * m3 * inv_t2 / (k * k)
 
