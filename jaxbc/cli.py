@@ -73,16 +73,19 @@ def _parser() -> _Parser:
 
 
 def _cmd_phi(args):
+    from .collision import WuEtAl
     from .specularity import effective_specularity, specularity
 
-    kw = dict(mu=args.mu, e_w=args.e_w, law=args.law, method=args.method)
+    # the law as an instance: by name, the quadrature method would not see which law is meant
+    law = WuEtAl(args.mu, args.e_w) if args.law == "wu" else args.law
+    kw = dict(mu=args.mu, e_w=args.e_w, law=law, method=args.method)
     if (args.d_p is None) != (args.dudn is None):
         raise ValueError("the spin correction needs both --d-p and --dudn (or neither).")
     phi = float(specularity(args.slip, args.theta, d_p=args.d_p, dudn=args.dudn, **kw))
     u = args.slip if args.d_p is None else args.slip - 0.25 * args.d_p * args.dudn
     r = u / (3.0 * args.theta) ** 0.5 if args.theta > 0 else float("inf")
     k = 3.5 * args.mu * (1.0 + args.e_w)
-    phi_p = float(effective_specularity(r, k, law=args.law, method=args.method))
+    phi_p = float(effective_specularity(r, k, law=law, method=args.method))
     out = {"r": r, "k": k, "phi_prime": phi_p, "phi": phi, "law": args.law, "method": args.method}
     if args.json:
         print(json.dumps(out))

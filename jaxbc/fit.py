@@ -87,7 +87,22 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
 
     require_float64()
     r, k = jnp.broadcast_arrays(_f64(r), _f64(k))
-    return effective_specularity(r, k, law=law, kinematics=kinematics, method=method, **options)
+    return effective_specularity(
+        r, k, law=_law_instance(law), kinematics=kinematics, method=method, **options
+    )
+
+
+def _law_instance(law):
+    """``"wu"`` as a :class:`~jaxbc.WuEtAl` instance (its ``k`` is not used: ``k`` is passed).
+
+    A law given by name reaches a registered method as ``None``, which the quadrature method
+    reads as the rigid body; an instance says which law is meant.
+    """
+    if isinstance(law, str) and law == "wu":
+        from .collision import WuEtAl
+
+        return WuEtAl(1.0, 1.0)
+    return law
 
 
 @dataclasses.dataclass(frozen=True)

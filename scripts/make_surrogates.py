@@ -19,6 +19,7 @@ import jax
 
 jax.config.update("jax_enable_x64", True)  # a script: float64 for the fit
 
+import jaxbc.quadrature  # noqa: E402, F401  (registers method="quadrature" for the Wu law)
 from jaxbc.surrogate import fit_surrogate, surrogate_errors, surrogate_record  # noqa: E402
 
 REFERENCE = {"rigid": "exact", "wu": "quadrature"}
