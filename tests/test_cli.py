@@ -175,3 +175,38 @@ def test_mfix_phip0():
     assert val == pytest.approx(2 * np.arctan(1.995) / (7 * np.pi), rel=1e-9)
     with pytest.raises(ValueError, match="e_w"):
         mfix_phip0(0.3, 2.0)
+
+
+def test_figures_written_as_png(tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert main(["figures", "--out", str(out), "--only", "fig2", "fig3", "fig7", "--json"]) == 0
+    files = json.loads(capsys.readouterr().out)["figures"]
+    assert [Path(f).name for f in files] == ["fig2.png", "fig3.png", "fig7.png"]
+    for f in files:
+        assert Path(f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_figures_unknown_name_status_2(tmp_path, capsys):
+    assert main(["figures", "--out", str(tmp_path), "--only", "fig99"]) == 2
+    assert "fig99" in capsys.readouterr().err
+
+
+def test_import_jaxbc_does_not_import_matplotlib():
+    code = (
+        "import sys, jaxbc, jaxbc.figures; "
+        "print(any(m.startswith('matplotlib') for m in sys.modules))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip() == "False"
+
+
+def test_phi_law_wu_is_not_the_rigid_body(capsys):
+    import jaxbc.quadrature  # noqa: F401  (registers method="quadrature")
+
+    args = ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.9", "--json"]
+    assert main([*args, "--law", "wu"]) == 0
+    wu = json.loads(capsys.readouterr().out)["phi_prime"]
+    assert main(args) == 0
+    rigid = json.loads(capsys.readouterr().out)["phi_prime"]
+    assert wu == pytest.approx(0.0998174, rel=1e-5)
+    assert rigid == pytest.approx(0.0876802, rel=1e-5)
