@@ -20,6 +20,7 @@ NAMES = [
     "effective_specularity",
     "stress_ratio",
     "refit",
+    "speed_vs_error",
 ]
 TIME_LIMIT_S = 90  # per notebook; each takes well under a minute on a quiet 2-core CPU
 
