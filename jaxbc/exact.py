@@ -155,20 +155,33 @@ def _value_and_partials(r, k, derivative=True):
 
 
 _CHUNK = 2048
+_GROUPS = 8  # a leading axis of 8 contiguous groups: a flat array sharded over 1, 2, 4 or 8
+# devices keeps its sharding through the blocking below (no all-gather).
 
 
 def _chunked(fn, r, k):
-    """Apply the elementwise ``fn`` in cache-sized blocks (2-3x faster on CPU for big arrays).
+    """Apply the elementwise ``fn`` in cache-sized blocks (1.6-2.2x faster on CPU).
 
-    XLA materialises each quadrature node's intermediates; in blocks they stay in cache.
+    XLA materialises each quadrature node's intermediates; in blocks they stay in cache. The
+    blocks are taken inside ``_GROUPS`` contiguous groups and the loop runs over the blocks of
+    all groups at once, so arrays sharded along their flattened axis stay sharded.
     """
     n = r.size
-    if n <= _CHUNK:
+    g = _GROUPS if n % _GROUPS == 0 else 1
+    m = n // g
+    if m <= _CHUNK:
         return fn(r, k)
-    m = -(-n // _CHUNK) * _CHUNK
-    blocks = [jnp.pad(a.ravel(), (0, m - n)).reshape(-1, _CHUNK) for a in (r, k)]
-    out = jax.lax.map(lambda rk: fn(*rk), tuple(blocks))
-    return jax.tree_util.tree_map(lambda o: o.reshape(-1)[:n].reshape(r.shape), out)
+    mp = -(-m // _CHUNK) * _CHUNK
+
+    def to_blocks(a):
+        a = jnp.pad(a.reshape(g, m), ((0, 0), (0, mp - m)))
+        return jnp.moveaxis(a.reshape(g, mp // _CHUNK, _CHUNK), 1, 0)
+
+    def from_blocks(o):
+        return jnp.moveaxis(o, 0, 1).reshape(g, mp)[:, :m].reshape(r.shape)
+
+    out = jax.lax.map(lambda rk: fn(*rk), (to_blocks(r), to_blocks(k)))
+    return jax.tree_util.tree_map(from_blocks, out)
 
 
 @jax.custom_jvp
