@@ -164,6 +164,7 @@ def fit_surrogate(
     n_k: int = 60,
     n_s: int = 110,
     init=None,
+    final_schedule=None,
     progress: Callable[[str], None] | None = None,
 ) -> dict:
     """Fit the surrogate's coefficients with :func:`jaxbc.fit.fit` (float64 required).
@@ -188,6 +189,9 @@ def fit_surrogate(
         Sample grid (see :func:`surrogate_sample_points`).
     init : dict, optional
         Starting parameters (default: a fixed guess).
+    final_schedule : sequence of (p, steps), optional
+        Schedule of the last stage (default ``((2, steps), (8, steps), (32, steps))``); e.g.
+        ``((32, 1000), (128, 1000))`` to continue a minimax fit from ``init``.
     progress : callable, optional
         Receives one line per stage.
 
@@ -224,7 +228,8 @@ def fit_surrogate(
         r, k = surrogate_sample_points(k_min, upper, n_k, n_s)
         target = target_phi_prime(r, k, **opts)
         last = i == len(uppers) - 1
-        schedule = ((2.0, steps), (8.0, steps), (32.0, steps)) if last else ((2.0, steps),)
+        final = final_schedule or ((2.0, steps), (8.0, steps), (32.0, steps))
+        schedule = tuple(final) if last else ((2.0, steps),)
         say(f"surrogate[{law}]: k in [{k_min:g}, {upper:g}], {len(r)} points")
         res = fit(
             _surrogate_model,

@@ -210,3 +210,11 @@ def test_phi_law_wu_is_not_the_rigid_body(capsys):
     rigid = json.loads(capsys.readouterr().out)["phi_prime"]
     assert wu == pytest.approx(0.0998174, rel=1e-5)
     assert rigid == pytest.approx(0.0876802, rel=1e-5)
+
+
+def test_refit_eq44_for_wu(capsys):
+    assert main(["refit", "--law", "wu", "--no-surrogate", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    paper, refit = out["eq44_errors"]["paper"], out["eq44_errors"]["refit"]
+    # the paper's coefficients miss Wu's phi'_0 by 17%; the refit by under 1%
+    assert paper["phi0_max_rel"] > 0.15 and refit["phi0_max_rel"] < 0.01
