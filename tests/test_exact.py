@@ -87,18 +87,16 @@ def test_infinite_r_gives_zero_and_nan_propagates():
 
 
 def test_limits_derived_on_paper():
-    k = np.array([1e-4, 0.1, 1.0, 7.0, 1e3, 1e8])
-    # r = 0: 2 atan(k)/(7 pi); k -> inf: 1/7.
+    k = np.array([1e-4, 0.1, 1.0, 7.0, 1e3, 1e8, 1e300])
+    # r = 0: 2 atan(k)/(7 pi), which tends to 1/7 (no sliding) as k -> inf.
     np.testing.assert_allclose(phi_exact(0.0, k), 2 * np.arctan(k) / (7 * np.pi), rtol=1e-14)
-    assert float(phi_exact(0.0, 1e300)) == pytest.approx(1 / 7, rel=1e-14)
     # r -> inf (all sliding, Eq. 43 second branch): 2k / (7 sqrt(6 pi) r).
-    r = 1e4
     kk = np.array([1e-3, 0.5, 3.0, 50.0])
     np.testing.assert_allclose(
-        phi_exact(r, kk), 2 * kk / (7 * math.sqrt(6 * math.pi) * r), rtol=1e-12
+        phi_exact(1e4, kk), 2 * kk / (7 * math.sqrt(6 * math.pi) * 1e4), rtol=1e-12
     )
     # k -> 0: phi' ~ k * (its r-dependent slope), i.e. phi'/k converges.
-    a, b = (float(phi_exact(0.7, kv)) / kv for kv in (1e-6, 1e-7))
+    a, b = np.asarray(phi_exact(0.7, np.array([1e-6, 1e-7]))) / np.array([1e-6, 1e-7])
     assert a == pytest.approx(b, rel=1e-5)
 
 
@@ -115,7 +113,10 @@ def test_derivative_identity_with_owens_t():
     np.testing.assert_allclose(lhs, 4 / 7 * owens_t(c * v, k), rtol=1e-12, atol=1e-17)
 
 
-@settings(max_examples=60, deadline=None)
+_props = jax.jit(phi_exact)
+
+
+@settings(max_examples=25, deadline=None)
 @given(
     r=st.floats(0, 200, allow_subnormal=False),
     dr=st.floats(1e-3, 5),
@@ -123,12 +124,22 @@ def test_derivative_identity_with_owens_t():
     dk=st.floats(1e-3, 5),
 )
 def test_properties_even_monotone_bounded(r, dr, k, dk):
-    f = lambda a, b: float(phi_exact(a, b))  # noqa: E731
-    p = f(r, k)
-    assert f(-r, k) == p
+    p, p_neg, p_dr, p_dk = np.asarray(
+        _props(jnp.array([r, -r, r + dr, r]), jnp.array([k, k, k, k + dk]))
+    )
+    assert p_neg == p
     assert 0 <= p <= 1 / 7
-    assert f(r + dr, k) <= p * (1 + 1e-14)  # decreasing in |r|
-    assert f(r, k + dk) >= p * (1 - 1e-14)  # increasing in k
+    assert p_dr <= p * (1 + 1e-14)  # decreasing in |r|
+    assert p_dk >= p * (1 - 1e-14)  # increasing in k
+
+
+def test_properties_on_a_dense_grid():
+    r = np.linspace(0, 12, 600)
+    k = np.geomspace(1e-3, 1e3, 400)
+    phi = np.asarray(phi_exact(r[None, :], k[:, None]))
+    assert np.all(np.diff(phi, axis=1) <= 1e-16)  # decreasing in r
+    assert np.all(np.diff(phi, axis=0) >= -1e-16)  # increasing in k
+    assert np.all((phi >= 0) & (phi <= 1 / 7))
 
 
 def test_mpmath_live_random_points():
