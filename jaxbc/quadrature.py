@@ -36,7 +36,7 @@ small ``v_0`` where the closed forms would cancel; every branch is guarded (doub
 gradients stay finite.
 
 The node tables are ``jaxbc/data/halfrange_gh.json`` (made by
-``scripts/make_halfrange_rules.py`` in 80-digit arithmetic).
+``scripts/make_halfrange_rules.py`` in ``4n + 60``-digit arithmetic).
 """
 
 from __future__ import annotations
