@@ -17,14 +17,17 @@ cross (the branch point of Eq. 43, halved) and ``t = (r / r_c)^2``,
     \phi' = \phi'_0(k)\, \frac{G(t, x)}{\sqrt{1 + t}}, \qquad
     G = \frac{1 + a_1 t + \dots + a_M t^M}{1 + b_1 t + \dots + b_{M-1} t^{M-1} + a_M t^M},
 
-whose coefficients are squares of polynomials in ``x`` (so ``G > 0`` and has no pole for
-``t >= 0``). ``G(0) = 1`` and ``G -> 1`` as ``t -> inf`` give both limits exactly; ``G`` is a
-function of ``r^2``, so ``phi'`` is even and smooth (C-infinity) in ``r`` and ``k``. The cost is
-a few dozen multiply-adds, two square roots and two divisions (no transcendental functions).
+whose coefficients are polynomials in ``x`` (the shipped sets keep numerator and denominator
+above 0.5 for ``0 <= x <= 1``, ``t >= 0``: no pole; tests check it). ``G(0) = 1`` and ``G -> 1``
+as ``t -> inf`` give both limits exactly; ``G`` is a function of ``r^2``, so ``phi'`` is even and
+smooth (C-infinity) in ``r`` and ``k``. The cost is a few dozen multiply-adds, two square roots,
+one reciprocal square root and two divisions (no transcendental functions).
 
 Coefficients are fitted with :func:`jaxbc.fit.fit` (``scripts/make_surrogates.py``,
 :func:`fit_surrogate`) and shipped in ``jaxbc/data/surrogate_<law>.json`` with their measured
-errors.
+errors: rigid body (against the exact ``phi'``; 5.3e-4 for ``0.01 <= k <= 10``, 2.9e-3 up to
+``k = 100``) and Wu et al. (against ``method="quadrature"``; 9.9e-4 for ``0.01 <= k <= 10``;
+fitted there only, about 10% at ``k = 100``, where Wu's ``phi'`` falls towards 0.094).
 """
 
 from __future__ import annotations

@@ -11,6 +11,9 @@ from jaxbc import effective_specularity
 from jaxbc.surrogate import load_surrogate, surrogate_errors, surrogate_phi_prime
 from tests.reference.rigid_planar import phi_prime as mp_phi_prime
 
+#: bound on the Wu surrogate's max relative error, k <= 10 (shipped record: 9.9e-4)
+WU_K10 = 1e-3
+
 
 def test_error_against_exact_up_to_k10_and_k100():
     e = surrogate_errors(load_surrogate("rigid")["params"], n_k=60, n_s=120)
@@ -69,3 +72,47 @@ def test_cost_relative_to_eq43_is_recorded():
     ]
     # measured 4.5-6x on the shared 2-core CPU (target 3x not reached); guard against regressions
     assert t[1] / t[0] < 15
+
+
+# ---- Wu et al. (fitted to method="quadrature"; scripts/make_surrogates.py wu)
+
+
+def test_wu_surrogate_error_against_quadrature():
+    import jaxbc.quadrature  # noqa: F401  (registers method="quadrature")
+
+    rec = load_surrogate("wu")
+    e = surrogate_errors(rec["params"], law="wu", method="quadrature", n_k=50, n_s=100)
+    assert e["k<=10"]["max_rel"] < WU_K10  # the shipped record's own dense-grid value
+    assert rec["max_rel_error"]["k<=10"]["max_rel"] < WU_K10
+    # fitted on k <= 10 only: beyond, Wu's phi' peaks (k = 6.5) and falls to 0.094, and the
+    # surrogate extrapolates badly (about 11% at k = 100)
+    assert e["k<=100"]["max_rel"] < 0.15
+
+
+def test_wu_surrogate_registered_limits_and_no_pole():
+    import jaxbc.quadrature  # noqa: F401
+    from jaxbc import WuEtAl
+
+    r = jnp.asarray([0.0, 0.3, 1.0, 3.0, 20.0])[:, None]
+    k = jnp.asarray([0.01, 0.5, 2.0, 6.5, 10.0])[None, :]
+    sur = effective_specularity(r, k, law="wu", method="surrogate")
+    ref = effective_specularity(r, k, law=WuEtAl(1.0, 1.0), method="quadrature")
+    np.testing.assert_allclose(sur, ref, rtol=WU_K10)
+    big = 1e7
+    np.testing.assert_allclose(
+        effective_specularity(big, k[0], law="wu", method="surrogate"),
+        2 * k[0] / (7 * np.sqrt(6 * np.pi) * big),
+        rtol=1e-6,
+    )
+    assert float(effective_specularity(jnp.inf, 2.0, law="wu", method="surrogate")) == 0.0
+    np.testing.assert_array_equal(
+        effective_specularity(-0.7, k[0], law="wu", method="surrogate"),
+        effective_specularity(0.7, k[0], law="wu", method="surrogate"),
+    )
+    C = np.asarray(load_surrogate("wu")["params"]["C"])
+    m = (C.shape[0] + 1) // 2
+    X, Z = np.meshgrid(np.linspace(0, 1, 401), np.geomspace(1e-8, 1e6, 600), indexing="ij")
+    c = [np.polynomial.polynomial.polyval(X, C[i]) for i in range(C.shape[0])]
+    den = 1 + sum(c[m + j] * Z ** (j + 1) for j in range(m - 1)) + c[m - 1] * Z**m
+    num = 1 + sum(c[j] * Z ** (j + 1) for j in range(m))
+    assert den.min() > 0.5 and num.min() > 0.5
