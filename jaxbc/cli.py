@@ -109,10 +109,10 @@ def _cmd_refit(args):
     result["eq44_errors"] = eq.errors
     sur = None
     if not args.no_surrogate:
-        from .surrogate import fit_surrogate, surrogate_errors, surrogate_record
+        from .surrogate import fit_surrogate_shipped, surrogate_errors, surrogate_record
 
         say(f"fitting the surrogate to phi'(r,k) of the {args.law} law, 0.01 <= k <= 10")
-        res = fit_surrogate(args.law, method=method, progress=say)
+        res = fit_surrogate_shipped(args.law, method=method, progress=say)
         say("measuring the surrogate on a dense grid")
         errs = surrogate_errors(res["params"], law=args.law, method=method)
         sur = surrogate_record(res, errs)

@@ -47,8 +47,10 @@ import numpy as np
 from .specularity import register_method
 
 __all__ = [
+    "FIT_CHAINS",
     "SURROGATE_LAWS",
     "fit_surrogate",
+    "fit_surrogate_shipped",
     "load_surrogate",
     "surrogate_errors",
     "surrogate_from_params",
@@ -255,6 +257,61 @@ def fit_surrogate(
         "k_fit_range": (k_min, k_max),
         "seconds": time.perf_counter() - t0,
     }
+
+
+#: Laws whose shipped coefficients come from a chain of warm-started fits (one fit from the fixed
+#: start does not reach 1e-3 for Wu et al.): stages ``(dq, da, steps, final_schedule)``, the
+#: polynomial degrees in ``x`` zero-padded from the previous stage.
+FIT_CHAINS: dict[str, tuple] = {
+    "wu": (
+        (6, 8, 400, None),  # from the fixed start, with continuation in k_max
+        (6, 8, 1000, None),
+        (6, 8, 1500, None),
+        (8, 10, 800, ((8.0, 800), (32.0, 800), (128.0, 800))),
+        (10, 12, 1000, ((16.0, 1000), (64.0, 1000), (256.0, 1000))),
+        (10, 12, 1000, ((64.0, 1000), (256.0, 1000), (1024.0, 1000))),
+    )
+}
+
+
+def _pad(params, dq, da):
+    C = np.asarray(params["C"])
+    A = np.asarray(params["A"])
+    C = np.pad(C, ((0, 0), (0, dq + 1 - C.shape[1])))
+    A = np.pad(A, (0, da - A.shape[0]))
+    return {"A": jnp.asarray(A), "C": jnp.asarray(C)}
+
+
+def fit_surrogate_shipped(
+    law: str = "rigid",
+    *,
+    method: str = "auto",
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Fit the surrogate as shipped for ``law``: :func:`fit_surrogate` with its defaults, or the
+    chain of warm-started fits in :data:`FIT_CHAINS` (deterministic; Wu et al.: a few minutes).
+
+    Returns
+    -------
+    dict
+        As :func:`fit_surrogate`; ``seconds`` sums the chain.
+    """
+    chain = FIT_CHAINS.get(law) if isinstance(law, str) else None
+    if not chain:
+        return fit_surrogate(law, method=method, progress=progress)
+    res, seconds = None, 0.0
+    for i, (dq, da, steps, final) in enumerate(chain):
+        if progress:
+            progress(
+                f"surrogate[{law}] chain {i + 1}/{len(chain)}: dq={dq}, da={da}, {steps} steps"
+            )
+        kw = dict(dq=dq, da=da, steps=steps, final_schedule=final, progress=progress)
+        if res is not None:
+            kw.update(init=_pad(res["params"], dq, da), continuation=())
+        res = fit_surrogate(law, method=method, **kw)
+        seconds += res["seconds"]
+    res["seconds"] = seconds
+    return res
 
 
 def surrogate_errors(

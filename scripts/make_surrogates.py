@@ -5,7 +5,7 @@ quadrature method is available, to the Wu et al. law) with :func:`jaxbc.fit.fit`
 float64, deterministic), measures the max relative error on a dense grid and writes the JSON.
 
 Usage: ``python scripts/make_surrogates.py [rigid] [wu] [--out DIR]`` (rigid: about 15 s;
-wu: a chain of warm-started fits, :data:`WU_CHAIN`, a few minutes).
+wu: a chain of warm-started fits, ``jaxbc.surrogate.FIT_CHAINS["wu"]``, a few minutes).
 """
 
 from __future__ import annotations
@@ -17,57 +17,22 @@ import time
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
-import numpy as np
 
 jax.config.update("jax_enable_x64", True)  # a script: float64 for the fit
 
 import jaxbc.quadrature  # noqa: E402, F401  (registers method="quadrature" for the Wu law)
-from jaxbc.surrogate import fit_surrogate, surrogate_errors, surrogate_record  # noqa: E402
-
-REFERENCE = {"rigid": "exact", "wu": "quadrature"}
-
-#: Wu et al.: one fit from the fixed start does not reach the rigid law's accuracy; the shipped
-#: coefficients come from this chain of warm-started fits (deterministic), each stage
-#: ``(dq, da, steps, final_schedule)``: polynomial degrees in ``x`` (zero-padded from the
-#: previous stage), steps per stage and the minimax schedule of the last stage.
-WU_CHAIN = (
-    (6, 8, 400, None),  # from the fixed start, with continuation in k_max
-    (6, 8, 1000, None),
-    (6, 8, 1500, None),
-    (8, 10, 800, ((8.0, 800), (32.0, 800), (128.0, 800))),
-    (10, 12, 1000, ((16.0, 1000), (64.0, 1000), (256.0, 1000))),
-    (10, 12, 1000, ((64.0, 1000), (256.0, 1000), (1024.0, 1000))),
+from jaxbc.surrogate import (  # noqa: E402
+    fit_surrogate_shipped,
+    surrogate_errors,
+    surrogate_record,
 )
 
-
-def _pad(params, dq, da):
-    C = np.asarray(params["C"])
-    A = np.asarray(params["A"])
-    C = np.pad(C, ((0, 0), (0, dq + 1 - C.shape[1])))
-    A = np.pad(A, (0, da - A.shape[0]))
-    return {"A": jnp.asarray(A), "C": jnp.asarray(C)}
-
-
-def _fit(law, method, progress):
-    if law != "wu":
-        return fit_surrogate(law, method=method, progress=progress)
-    res, seconds = None, 0.0
-    for i, (dq, da, steps, final) in enumerate(WU_CHAIN):
-        if progress:
-            progress(f"wu chain stage {i + 1}/{len(WU_CHAIN)}: dq={dq}, da={da}, {steps} steps")
-        kw = dict(dq=dq, da=da, steps=steps, final_schedule=final, progress=progress)
-        if res is not None:
-            kw.update(init=_pad(res["params"], dq, da), continuation=())
-        res = fit_surrogate(law, method=method, **kw)
-        seconds += res["seconds"]
-    res["seconds"] = seconds
-    return res
+REFERENCE = {"rigid": "exact", "wu": "quadrature"}
 
 
 def make(law: str, out: Path, progress=None) -> dict:
     method = REFERENCE[law]
-    res = _fit(law, method, progress)
+    res = fit_surrogate_shipped(law, method=method, progress=progress)
     errs = surrogate_errors(res["params"], law=law, method=method)
     rec = surrogate_record(res, errs)
     out.mkdir(parents=True, exist_ok=True)
