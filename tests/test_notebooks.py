@@ -45,14 +45,14 @@ def test_every_notebook_is_listed():
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_notebook_runs(name, kernel_name, tmp_path):
+def test_notebook_runs(name, kernel_name):
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
     t0 = time.perf_counter()
     client = nbclient.NotebookClient(
         nb,
         kernel_name=kernel_name,
         timeout=TIME_LIMIT_S,
-        resources={"metadata": {"path": str(tmp_path)}},
+        resources={"metadata": {"path": str(NOTEBOOKS)}},  # run from notebooks/, as Jupyter
     )
     client.execute()
     elapsed = time.perf_counter() - t0
