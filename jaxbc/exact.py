@@ -60,20 +60,22 @@ def _integral(ra, k, derivative=True):
     dtype = ra.dtype
     n_series, n_gl, X = _settings(dtype)
     one = jnp.ones((), dtype)
-    c = 1.0 / jnp.hypot(one, k)
+    hyp = jnp.hypot(one, k)
+    c = 1.0 / hyp
     x = math.sqrt(1.5) * ra
-    z = math.sqrt(1.5) * (ra * c)  # r c first: r and k may both be near the largest float
+    z = math.sqrt(1.5) * (ra / hyp)  # not ra * c: c underflows when k is near the largest float
     U = jnp.arcsinh(k)
 
     # Region 1: w = z cosh u <= 1, i.e. u in [0, ua].
     all_small = x <= 1.0  # z cosh U = x, so the whole range is in region 1
     has1 = all_small | (z < 1.0)
     z_safe = jnp.where(has1, z, 0.5)
+    # The split points enter both neighbouring pieces: each is computed once, without
+    # cancellation ((1-z)(1+z), not 1-z^2), so the pieces meet consistently to rounding.
+    sq1 = jnp.sqrt(jnp.maximum((1.0 - z_safe) * (1.0 + z_safe), 0.0))  # z sinh(ua), ua = acosh(1/z)
     p = jnp.where(all_small, x, one)  # z cosh(ua)
-    zs = jnp.where(
-        all_small, x * (k * c), jnp.sqrt(jnp.maximum(1.0 - z_safe**2, 0.0))
-    )  # z sinh(ua)
-    K = jnp.where(all_small, jnp.arctan(k), jnp.arccos(z_safe))  # J_0 = gd(ua)
+    zs = jnp.where(all_small, x * (k * c), sq1)  # z sinh(ua)
+    K = jnp.where(all_small, jnp.arctan(k), jnp.arctan2(sq1, z_safe))  # J_0 = gd(ua)
     z2 = z_safe * z_safe
     p2 = p * p
     s = K
@@ -97,17 +99,16 @@ def _integral(ra, k, derivative=True):
     # Region 2: 1 <= w <= X. With y = u + log z, w = (e^y + z^2 e^-y)/2 and sech u = z/w,
     # so nothing overflows however small z is.
     zp = jnp.where(z > 0, z, one)
+    sqX = jnp.sqrt(jnp.maximum((X - zp) * (X + zp), 0.0))  # z sinh(ub), ub = acosh(X/z)
     y_top = jnp.log(x * (1.0 + k * c))  # y at u = U
-    ya = jnp.where(z < 1.0, jnp.log1p(jnp.sqrt(jnp.maximum(1.0 - zp * zp, 0.0))), jnp.log(zp))
-    yb = jnp.where(
-        x <= X,
-        y_top,
-        jnp.where(z < X, jnp.log(X + jnp.sqrt(jnp.maximum(X * X - zp * zp, 0.0))), jnp.log(zp)),
-    )
+    ya = jnp.where(z < 1.0, jnp.log1p(sq1), jnp.log(zp))
+    yb = jnp.where(x <= X, y_top, jnp.where(z < X, jnp.log(X + sqX), jnp.log(zp)))
     has2 = (~all_small) & (z > 0) & (yb > ya)
     ya = jnp.where(has2, ya, 0.0)
-    whole_range = (z >= 1.0) & (x <= X)  # region 2 is all of [0, U]: its width is U exactly
-    half = jnp.where(has2, 0.5 * jnp.where(whole_range, U, yb - ya), 0.0)
+    # Widths that start at u = 0 are computed directly (U, or asinh(sinh ub)), not as
+    # differences of logarithms.
+    width = jnp.where(z >= 1.0, jnp.where(x <= X, U, jnp.arcsinh(sqX / zp)), yb - ya)
+    half = jnp.where(has2, 0.5 * width, 0.0)
     zz = jnp.where(has2, z, one)
     t, wts = np.polynomial.legendre.leggauss(n_gl)
     nodes = jnp.asarray(np.stack([t, wts], axis=1), dtype)
@@ -129,13 +130,12 @@ def _integral(ra, k, derivative=True):
     dI2 = half * dI2
 
     # Region 3: w >= X, E(w) = 1/w; piece = (tanh U - tanh ub) / z.
-    a = k * c  # tanh U
-    b = jnp.sqrt(jnp.maximum(1.0 - (z / X) ** 2, 0.0))  # tanh ub
-    x_pos = jnp.where(x > X, x, 2.0 * X)
-    q = X / x_pos  # x may be inf while z = x c is finite
-    mid = z * (1.0 - q) * (1.0 + q) / (X * X * jnp.where(a + b > 0, a + b, one))
-    k_over_x = (k / jnp.where(ra > 0, ra, one)) / math.sqrt(1.5)
-    I3 = jnp.where(z >= X, k_over_x, jnp.where(x > X, mid, 0.0))
+    a = k / hyp  # tanh U
+    b = sqX / X  # tanh ub, from the same sqX as region 2's width: the pieces meet exactly
+    # a - b directly unless it cancels; then (a^2 - b^2)/(a + b) = (z^2/X^2 - c^2)/(a + b).
+    direct = (a - b) / zp
+    alg = (zp - c * X) * (zp + c * X) / (X * X * jnp.where(a + b > 0, a + b, one) * zp)
+    I3 = jnp.where(x > X, jnp.where(b <= 0.5 * a, direct, alg), 0.0)
     dI3 = -I3 / jnp.where(x > X, zp, one)
 
     dIdz = dI1 + dI2 + dI3

@@ -165,3 +165,21 @@ def test_float32_dense_against_validated_float64():
     )
     assert np.max(np.abs(got / ref32 - 1)) < 1e-5
     assert np.max(np.abs(got / ref - 1)) < 1e-5
+
+
+@pytest.mark.parametrize("k", [0.05, 2.0, 1000.0])
+def test_split_points_of_the_evaluation(k):
+    """Where the evaluation switches pieces (w = 1 and w = 6.5 at either end of the range).
+
+    ``x = sqrt(3/2) r`` is the largest and ``z = x / sqrt(1+k^2)`` the smallest ``w``; inputs one
+    ulp either side of each switch must agree with the integral definition.
+    """
+    hyp = math.hypot(1.0, k)
+    xs = []
+    for w in (1.0, 6.5):
+        for x in (w, w * hyp):
+            xs += [x * (1 - 1e-15), x, x * (1 + 1e-15), x * (1 + 1e-6)]
+    r = np.array(xs) / math.sqrt(1.5)
+    got = np.asarray(phi_exact(r, k))
+    ref = np.array([float(reference(ri, k, dps=25)[0]) for ri in r])
+    assert np.max(np.abs(got / ref - 1)) < 1e-14

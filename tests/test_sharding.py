@@ -23,7 +23,7 @@ SCRIPT = textwrap.dedent(
     mesh = Mesh(np.array(devices), ("faces",))
     faces = NamedSharding(mesh, P("faces"))
 
-    n = 4 * 1024  # wall faces
+    n = 8 * 2560  # wall faces: enough for the exact path's blocked evaluation to engage
     rng = np.random.default_rng(1)
     u = rng.normal(0.0, 0.5, n)            # signed slip, m/s
     theta = rng.uniform(1e-4, 0.05, n)     # granular temperature
@@ -50,7 +50,6 @@ SCRIPT = textwrap.dedent(
     args = (r, k, u, theta, alpha, mu, e_w, dudn)
     one = jax.jit(terms)(*[jax.device_put(a, devices[0]) for a in args])
     sharded_args = [jax.device_put(a, faces) for a in args]
-    # Outputs kept sharded (the exact phi' path would otherwise come back replicated).
     many = jax.jit(terms, out_shardings=faces)(*sharded_args)
     plain = jax.jit(terms)(*sharded_args)  # default propagation: same values
     eps = np.finfo(np.float64).eps
@@ -58,6 +57,8 @@ SCRIPT = textwrap.dedent(
         out = many[name]
         assert out.sharding.is_equivalent_to(faces, out.ndim), (name, out.sharding)
         assert len(out.addressable_shards) == 4
+        # default propagation keeps the face sharding too (no gather anywhere)
+        assert plain[name].sharding.is_equivalent_to(faces, out.ndim), (name, plain[name].sharding)
         a = np.asarray(ref)
         assert np.all(np.isfinite(a)), name
         for b in (np.asarray(out), np.asarray(plain[name])):
