@@ -70,7 +70,8 @@ def test_cost_relative_to_eq43_is_recorded():
         min(timeit.repeat(lambda f=f: f(r, k).block_until_ready(), number=3, repeat=5))
         for f in (fit, sur)
     ]
-    # measured 4.5-6x on the shared 2-core CPU (target 3x not reached); guard against regressions
+    # same-run medians on the shared 2-core CPU: 3.1-3.7x at 2e5 points, 1.7-8x at 1e6 (load-
+    # dependent; target 3x not reliably met; Wu surrogate about 1.5x the rigid one); a guard
     assert t[1] / t[0] < 15
 
 
