@@ -48,6 +48,9 @@ register_method(
 )
 
 
+_DEFAULT_LAWS = {"rigid": lambda: RigidBody(1.0, 1.0), "wu": lambda: WuEtAl(1.0, 1.0)}
+
+
 def _law_name(law) -> str:
     if isinstance(law, str):
         return check_choice("law", law, LAWS)
@@ -136,7 +139,8 @@ def effective_specularity(
     _, fn = _resolve(name, kinematics, method)
     k = check_range("k", k, 0.0)
     r, k = as_float(r, k)
-    law_obj = {"rigid": None, "wu": None}.get(law) if isinstance(law, str) else law
+    # A law given by name: an instance with its default shape (only g matters; k is passed).
+    law_obj = _DEFAULT_LAWS[name]() if isinstance(law, str) else law
     options = {}
     if nodes is not None:
         options["nodes"] = nodes

@@ -4,6 +4,7 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import pytest
 
 import jaxbc
@@ -110,3 +111,16 @@ def test_traced_out_of_domain_gives_nan():
     assert bool(jnp.isnan(g(0.5, -2.0)))
     out = jax.vmap(jaxbc.effective_specularity)(jnp.array([0.5, 0.5]), jnp.array([1.0, -1.0]))
     assert bool(jnp.isfinite(out[0])) and bool(jnp.isnan(out[1]))
+
+
+def test_law_by_name_uses_that_law():
+    """law="wu" means Wu et al. (checked against mpmath in test_quadrature), not rigid."""
+    r = jnp.array([0.0, 0.5, 2.0])
+    by_name = jaxbc.effective_specularity(r, 2.0, law="wu")
+    by_instance = jaxbc.effective_specularity(r, 2.0, law=jaxbc.WuEtAl(0.3, 0.9))
+    np.testing.assert_array_equal(by_name, by_instance)
+    rigid = jaxbc.effective_specularity(r, 2.0, law="rigid")
+    assert bool(jnp.all(jnp.abs(by_name / rigid - 1) > 1e-3))
+    full = jaxbc.effective_specularity(0.0, 2.0, law="rigid", kinematics="full")
+    c = 1 / math.sqrt(5.0)
+    assert float(full) == pytest.approx(2 / 7 * ((1 - c) / 2 + 0.5 * (1 - 2 * c)), rel=1e-9)
