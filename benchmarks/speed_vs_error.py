@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -270,7 +271,14 @@ def main(argv=None):
     )
     add(owens_t_row(R, K, ref, pts, repeats))
     add(plain_gh_row(R, K, ref, pts, repeats))
-    add(quadax_row(R, K, ref, 20 if quick else 400, repeats))
+    try:
+        import quadax  # noqa: F401  (optional peer: pip install -e ".[bench]")
+    except ImportError:
+        print(
+            "quadax not installed (pip install -e '.[bench]'): its row is left out", file=sys.stderr
+        )
+    else:
+        add(quadax_row(R, K, ref, 20 if quick else 400, repeats))
     add(scipy_quad_row(R, K, ref, 10 if quick else 200))
     m = min(n_pts, 20_000)  # full kinematics is ~100x slower: fewer points for its rows
     law_pts = (pts[0][:m], pts[1][:m])
@@ -294,12 +302,12 @@ def main(argv=None):
             )
     # ratios measured in this run
     q = next(x for x in rows if x["method"] == "quadrature rigid planar n=24")
-    qa = next(x for x in rows if x["method"].startswith("quadax"))
+    qa = next((x for x in rows if x["method"].startswith("quadax")), None)
     summary = {
         "default_nodes": 24,
         "rigid_planar_default_values_per_s": q["values_per_s"],
-        "ratio_vs_quadax": q["values_per_s"] / qa["values_per_s"],
-        "quadax_max_rel_err": qa["max_rel_err"],
+        "ratio_vs_quadax": q["values_per_s"] / qa["values_per_s"] if qa else None,
+        "quadax_max_rel_err": qa["max_rel_err"] if qa else None,
         "quadrature_max_rel_err": q["max_rel_err"],
         "devices": str(jax.devices()),
         "points": n_pts,
