@@ -440,6 +440,27 @@ def fig7_phi0_vs_k(r_values: Sequence[float] = (0.01, 0.001, 0.0001), k_max: flo
     return fig
 
 
+def _approximation_vs_exact(method, label, title, ks, r, ylim=None):
+    """Two panels: ``phi'`` by ``method`` (dashed) and exact (solid); its relative error."""
+    exact = phi_prime_curves(r, ks)
+    approx = phi_prime_curves(r, ks, method=method)
+    fig, (a, b) = _figure(2)
+    for i, color in enumerate(_colors(len(ks))):
+        a.loglog(r, exact[i], "-", color=color, label=f"k = {ks[i]:g}")
+        a.loglog(r, approx[i], "--", color=color)
+        b.semilogx(r, approx[i] / exact[i] - 1, color=color, label=f"k = {ks[i]:g}")
+    a.set(xlabel="r", ylabel="$\\phi'$")
+    if ylim is not None:
+        a.set(ylim=ylim)
+    a.set_title(f"{title}: {label} (dashed) vs exact (solid)")
+    b.set(xlabel="r", ylabel=f"{label} / exact $-$ 1")
+    b.axhline(0, color="0.8", lw=0.6)
+    b.set_title(f"relative error of {label}")
+    a.legend(loc="lower left", fontsize=7)
+    b.legend(loc="best", fontsize=7)
+    return fig
+
+
 def fig8_eq43_vs_exact(ks: Sequence[float] = (0.1, 0.5, 1.0, 2.0, 5.0, 10.0), n_r: int = 200):
     """Fig. 8: Eq. 43 (with Eq. 44, as MFiX) against the exact rigid-body ``phi'`` for several
     ``k``; (b) its relative error (the kink where the branches meet).
@@ -449,21 +470,7 @@ def fig8_eq43_vs_exact(ks: Sequence[float] = (0.1, 0.5, 1.0, 2.0, 5.0, 10.0), n_
     matplotlib.figure.Figure
     """
     r = np.geomspace(1e-3, 1e2, n_r)
-    exact = phi_prime_curves(r, ks)
-    fit = phi_prime_curves(r, ks, method="fit")
-    fig, (a, b) = _figure(2)
-    for i, color in enumerate(_colors(len(ks))):
-        a.loglog(r, exact[i], "-", color=color, label=f"k = {ks[i]:g}")
-        a.loglog(r, fit[i], "--", color=color)
-        b.semilogx(r, fit[i] / exact[i] - 1, color=color, label=f"k = {ks[i]:g}")
-    a.set(xlabel="r", ylabel="$\\phi'$", ylim=(1e-3, 0.2))
-    a.set_title("Fig. 8: Eq. 43 (dashed) vs exact (solid)")
-    b.set(xlabel="r", ylabel="Eq. 43 / exact $-$ 1")
-    b.axhline(0, color="0.8", lw=0.6)
-    b.set_title("relative error of Eq. 43–44")
-    a.legend(loc="lower left", fontsize=7)
-    b.legend(loc="best", fontsize=7)
-    return fig
+    return _approximation_vs_exact("fit", "Eq. 43–44", "Fig. 8", ks, r, ylim=(1e-3, 0.2))
 
 
 def figA1_series_vs_exact(ks: Sequence[float] = (0.1, 0.5, 0.8, 0.95), n_r: int = 200):
@@ -475,21 +482,7 @@ def figA1_series_vs_exact(ks: Sequence[float] = (0.1, 0.5, 0.8, 0.95), n_r: int 
     matplotlib.figure.Figure
     """
     r = np.geomspace(1e-2, 1e2, n_r)
-    exact = phi_prime_curves(r, ks)
-    series = phi_prime_curves(r, ks, method="series")
-    fig, (a, b) = _figure(2)
-    for i, color in enumerate(_colors(len(ks))):
-        a.loglog(r, exact[i], "-", color=color, label=f"k = {ks[i]:g}")
-        a.loglog(r, series[i], "--", color=color)
-        b.semilogx(r, series[i] / exact[i] - 1, color=color, label=f"k = {ks[i]:g}")
-    a.set(xlabel="r", ylabel="$\\phi'$")
-    a.set_title("Fig. A1: Eq. A5 (dashed) vs exact (solid)")
-    b.set(xlabel="r", ylabel="Eq. A5 / exact $-$ 1")
-    b.axhline(0, color="0.8", lw=0.6)
-    b.set_title("relative error of Eq. A5")
-    a.legend(loc="lower left", fontsize=7)
-    b.legend(loc="best", fontsize=7)
-    return fig
+    return _approximation_vs_exact("series", "Eq. A5", "Fig. A1", ks, r)
 
 
 def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
