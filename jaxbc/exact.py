@@ -51,7 +51,7 @@ _TWO_OVER_SQRT_PI = 2.0 / _SQRT_PI
 def _settings(dtype):
     """(series terms, Gauss–Legendre nodes, cut-off X) reaching rounding in ``dtype``."""
     if jnp.finfo(dtype).bits >= 64:
-        return 18, 24, 6.5
+        return 18, 20, 6.0
     return 11, 12, 4.0
 
 
