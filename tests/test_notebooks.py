@@ -21,6 +21,7 @@ NAMES = [
     "stress_ratio",
     "refit",
     "speed_vs_error",
+    "couette",
 ]
 TIME_LIMIT_S = 90  # per notebook; each takes well under a minute on a quiet 2-core CPU
 
@@ -39,9 +40,8 @@ def kernel_name():
 
 
 def test_every_notebook_is_listed():
-    # notebooks/couette.ipynb belongs to the Couette solver's own tests
-    present = {p.stem for p in NOTEBOOKS.glob("*.ipynb")} - {"couette"}
-    assert present == set(NAMES) - {"couette"}
+    present = {p.stem for p in NOTEBOOKS.glob("*.ipynb")}
+    assert present == set(NAMES)
 
 
 @pytest.mark.parametrize("name", NAMES)
