@@ -9,10 +9,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import subprocess
 import sys
-import time
 
 import jax
 
@@ -20,28 +18,9 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
-from scipy.special import erf, owens_t  # noqa: E402
+from speed_vs_error import median_time, phi_numpy  # noqa: E402  (same folder)
 
 from jaxbc.exact import phi_prime_exact  # noqa: E402
-
-
-def phi_numpy(r, k):
-    """MODEL.md's closed form, vectorised NumPy with scipy.special.owens_t (the baseline)."""
-    v = math.sqrt(3.0) * r
-    c = 1.0 / np.sqrt(1.0 + k * k)
-    n = np.exp(-0.5 * (c * v) ** 2) / math.sqrt(2 * math.pi)
-    a = k * erf(v / math.sqrt(2)) / math.sqrt(2 * math.pi) - n / c * erf(k * c * v / math.sqrt(2))
-    return (2 / 7) * (2 * owens_t(c * v, k) + a / v)
-
-
-def median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
-
 
 FIRST_CALL = """
 import time

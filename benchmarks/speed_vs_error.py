@@ -53,7 +53,7 @@ def law_set(law, kin):
     return f("r"), f("k"), f("phi")
 
 
-def _median_time(fn, repeats):
+def median_time(fn, repeats):
     ts = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -74,7 +74,7 @@ def jax_row(name, f, R, K, ref, pts, repeats, grads=True, dtype=jnp.float64):
         err = float("nan")
     r, k = jnp.asarray(pts[0], dtype), jnp.asarray(pts[1], dtype)
     compiled(r, k)
-    t = _median_time(lambda: compiled(r, k), repeats)
+    t = median_time(lambda: compiled(r, k), repeats)
     row = {"method": name, "max_rel_err": err, "values_per_s": r.size / t, "compile_s": compile_s}
     if grads:  # elementwise d/dr and d/dk by forward mode (two jvps): the cheap way for maps
 
@@ -85,7 +85,7 @@ def jax_row(name, f, R, K, ref, pts, repeats, grads=True, dtype=jnp.float64):
 
         c2 = jax.jit(vg).lower(r, k).compile()
         c2(r, k)
-        row["values_grads_per_s"] = r.size / _median_time(lambda: c2(r, k), repeats)
+        row["values_grads_per_s"] = r.size / median_time(lambda: c2(r, k), repeats)
     return row
 
 
@@ -130,23 +130,26 @@ def scipy_quad_row(R, K, ref, n_sub):
     }
 
 
-def owens_t_row(R, K, ref, pts, repeats):
+def phi_numpy(r, k):
+    """MODEL.md's closed form in vectorised NumPy with ``scipy.special.owens_t`` (a peer)."""
     from scipy.special import erf, owens_t
 
-    def f(r, k):
-        v = math.sqrt(3) * np.abs(r)
-        c = 1 / np.sqrt(1 + k * k)
-        n = np.exp(-0.5 * (c * v) ** 2) / math.sqrt(2 * math.pi)
-        with np.errstate(all="ignore"):
-            out = (2 / 7) * (
-                2 * owens_t(c * v, k)
-                + (k * erf(v / SQ2) / math.sqrt(2 * math.pi) - n / c * erf(k * c * v / SQ2)) / v
-            )
-        return np.where(v == 0, 2 * np.arctan(k) / (7 * math.pi), out)
+    v = math.sqrt(3) * np.abs(r)
+    c = 1 / np.sqrt(1 + k * k)
+    n = np.exp(-0.5 * (c * v) ** 2) / math.sqrt(2 * math.pi)
+    with np.errstate(all="ignore"):
+        out = (2 / 7) * (
+            2 * owens_t(c * v, k)
+            + (k * erf(v / SQ2) / math.sqrt(2 * math.pi) - n / c * erf(k * c * v / SQ2)) / v
+        )
+    return np.where(v == 0, 2 * np.arctan(k) / (7 * math.pi), out)
 
+
+def owens_t_row(R, K, ref, pts, repeats):
+    f = phi_numpy
     got = f(R, K)
     err = float(np.nanmax(np.abs(got / ref - 1)))
-    t = _median_time(lambda: f(*pts), repeats)
+    t = median_time(lambda: f(*pts), repeats)
     return {
         "method": "NumPy/SciPy closed form (owens_t)",
         "max_rel_err": err,
@@ -184,7 +187,7 @@ def quadax_row(R, K, ref, n_sub, repeats):
     compile_s = time.perf_counter() - t0
     got = np.asarray(c(r, k))
     err = float(np.nanmax(np.abs(got / ref[idx] - 1)))
-    t = _median_time(lambda: c(r, k), repeats)
+    t = median_time(lambda: c(r, k), repeats)
     return {
         "method": f"quadax.quadgk (JAX, {n_sub} pts)",
         "max_rel_err": err,
