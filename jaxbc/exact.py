@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .special import ERFC_PIECES_RANGE, erf_over_x, erfc_pieces
+from .special import erf_over_x, erfc_pieces
 
 __all__ = ["phi_prime_exact", "phi_prime_exact_and_partials"]
 
@@ -117,12 +117,13 @@ def _integral(ra, k, derivative=True):
         # A scan keeps the program small (fast compilation) and each node one fused loop.
         acc, dacc = carry
         ey = jnp.exp(ya + half * (1.0 + tw[0]))
-        w = 0.5 * (ey + zz * zz / ey)
-        gauss, erfc_w = erfc_pieces(jnp.clip(w, *ERFC_PIECES_RANGE))
+        w = 0.5 * (ey + zz * zz / ey)  # in [1, X] (exactly 1 where the piece is empty)
+        gauss, erfc_w = erfc_pieces(w)
         erf_w = 1.0 - erfc_w
-        acc = acc + tw[1] * erf_w / (w * w)
+        iw = 1.0 / w
+        acc = acc + tw[1] * erf_w * iw * iw
         if derivative:  # loop-carried values are not pruned by XLA, so skip them here
-            dacc = dacc + tw[1] * (_TWO_OVER_SQRT_PI * gauss - erf_w / w) / w
+            dacc = dacc + tw[1] * (_TWO_OVER_SQRT_PI * gauss - erf_w * iw) * iw
         return (acc, dacc), None
 
     (I2, dI2), _ = jax.lax.scan(node, (jnp.zeros_like(x), jnp.zeros_like(x)), nodes)

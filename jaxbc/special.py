@@ -56,12 +56,13 @@ def erfc_pieces(w):
     outside it the result is not accurate (callers keep w inside).
     """
     coeffs = _ERFCX_F64 if jnp.finfo(w.dtype).bits >= 64 else _ERFCX_F32
-    t = (w - _L) / (w + _L)
+    d = 1.0 / ((w + _L) * (1.0 + 2.0 * w))  # one division for both quotients
+    t = (w - _L) * (1.0 + 2.0 * w) * d
     g = jnp.full_like(w, coeffs[0])
     for c in coeffs[1:]:
         g = g * t + c
     gauss = jnp.exp(-w * w)
-    return gauss, gauss * g / (1.0 + 2.0 * w)
+    return gauss, gauss * g * ((w + _L) * d)
 
 
 def erf_over_x(x):
