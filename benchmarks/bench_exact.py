@@ -31,9 +31,10 @@ import jax.numpy as jnp
 r = jax.block_until_ready(jnp.linspace(0.0, 5.0, 1000))  # JAX's own start-up ends here
 t1 = time.perf_counter()
 from jaxbc.exact import phi_prime_exact
-jax.block_until_ready(phi_prime_exact(r, 2.0))
 t2 = time.perf_counter()
-print(t1 - t0, t2 - t1)
+jax.block_until_ready(phi_prime_exact(r, 2.0))
+t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2)
 """
 
 
@@ -61,7 +62,7 @@ def main(argv=None):
     t_val = median_time(lambda: value(rj, kj), args.repeats)
     t_both = median_time(lambda: both(rj, kj), args.repeats)
     out = subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True)
-    t_jax, t_first = (float(x) for x in out.stdout.split())
+    t_jax, t_import, t_first = (float(x) for x in out.stdout.split())
 
     rows = [
         ("numpy + scipy.special.owens_t (baseline)", t_np),
@@ -74,8 +75,8 @@ def main(argv=None):
         print(f"{name:44s} {t * 1e3:10.1f} {args.n / t / 1e6:10.2f} {t_np / t:11.2f}x")
     print(f"value+gradients throughput / value throughput: {t_val / t_both:.2f}")
     print(
-        f"first call incl. import, tracing, compilation (1000 points): {t_first:.2f} s"
-        f" (after JAX's own start-up, {t_jax:.2f} s)"
+        f"first call, tracing + compilation + run (1000 points): {t_first:.2f} s"
+        f" (import jaxbc {t_import:.2f} s, JAX's own start-up {t_jax:.2f} s)"
     )
     if args.json:
         doc = {
@@ -83,6 +84,7 @@ def main(argv=None):
             "seconds": {name: t for name, t in rows},
             "grad_over_value_throughput": t_val / t_both,
             "first_call_s": t_first,
+            "import_s": t_import,
         }
         with open(args.json, "w") as fh:
             json.dump(doc, fh, indent=1)

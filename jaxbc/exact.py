@@ -198,6 +198,12 @@ def _phi_jvp(primals, tangents):
     return phi, pr * dr + pk * dk
 
 
+# Compiled once per shape and dtype: an eager call would otherwise dispatch (and compile) each
+# of the few hundred operations separately. Inside a user's jit these are simply inlined.
+_phi_compiled = jax.jit(_phi)
+_partials_compiled = jax.jit(lambda r, k: _chunked(_value_and_partials, r, k))
+
+
 def phi_prime_exact(r, k):
     r"""Exact effective specularity coefficient ``phi'(r, k)``, rigid body, planar step.
 
@@ -217,7 +223,7 @@ def phi_prime_exact(r, k):
         ``phi'`` in ``[0, 1/7]``, in the floating dtype of the inputs.
     """
     r, k = jnp.broadcast_arrays(r, k)
-    return _phi(r, k)
+    return _phi_compiled(r, k)
 
 
 def phi_prime_exact_and_partials(r, k):
@@ -227,4 +233,4 @@ def phi_prime_exact_and_partials(r, k):
     wall faces. Arguments as for :func:`phi_prime_exact`.
     """
     r, k = jnp.broadcast_arrays(r, k)
-    return _chunked(_value_and_partials, r, k)
+    return _partials_compiled(r, k)

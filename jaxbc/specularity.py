@@ -7,8 +7,10 @@ registered method of ``AUTO_ORDER`` available for the combination: the most accu
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
+import jax
 import jax.numpy as jnp
 
 from ._domain import as_float, check_choice, check_range
@@ -141,12 +143,23 @@ def effective_specularity(
     r, k = as_float(r, k)
     # A law given by name: an instance with its default shape (only g matters; k is passed).
     law_obj = _DEFAULT_LAWS[name]() if isinstance(law, str) else law
-    options = {}
-    if nodes is not None:
-        options["nodes"] = nodes
-    if phi0 is not None:
-        options["phi0"] = phi0
-    return fn(r, k, law_obj, **options)
+    if name == "user":
+        # Not compiled here: a user law's checks (g finite, >= 0) raise in eager mode.
+        options = {} if nodes is None else {"nodes": nodes}
+        return fn(r, k, law_obj, **options)
+    return _compiled(fn, nodes)(r, k, law_obj, phi0)
+
+
+@functools.cache
+def _compiled(fn, nodes):
+    """``fn`` compiled once per shape: eagerly, its operations would each be dispatched."""
+    options = {} if nodes is None else {"nodes": nodes}
+
+    def call(r, k, law, phi0):
+        extra = {} if phi0 is None else {"phi0": phi0}
+        return fn(r, k, law, **options, **extra)
+
+    return jax.jit(call)
 
 
 def _normalised_slip(u, theta):
