@@ -166,7 +166,9 @@ def test_dispatch_and_symmetry():
     # auto picks quadrature where no closed form exists; phi' is even; r = inf and k = 0 give 0
     a = jaxbc.effective_specularity(jnp.array([1.3, -1.3, jnp.inf]), 2.0, law="wu")
     b = phi_prime_quadrature(1.3, 2.0, law="wu")
-    assert float(a[0]) == float(b) == float(a[1]) and float(a[2]) == 0.0
+    # the dispatcher compiles its call, the direct call runs eagerly: equal to an ulp
+    assert float(a[0]) == float(a[1]) == pytest.approx(float(b), rel=2.3e-16, abs=0)
+    assert float(a[2]) == 0.0
     r, k = jnp.array([-0.0, 0.0]), jnp.array([2.0, 0.0])
     full = jaxbc.effective_specularity(r, k, kinematics="full")
     assert abs(float(full[0]) - 2 / 7 * ((1 - 5**-0.5) / 2 + 0.5 * (1 - 2 * 5**-0.5))) < 1e-12
