@@ -366,6 +366,18 @@ def fig5_tangential_restitution_spin(
 # effective specularity (Fig. 6–8, A1, kinematics)
 
 
+def _fig6_panels(cases, axes):
+    """Fig. 6/9 panels: ``(panel, ax, [(case index, colour, mu, e_n, label), ...])``."""
+    for panel, ax in zip("ab", axes, strict=True):
+        idx = [i for i, c in enumerate(cases) if c[0] == panel]
+        rows = []
+        for i, color in zip(idx, _colors(len(idx)), strict=True):
+            _, mu, e = cases[i]
+            lab = f"$\\mu$ = {mu}" if panel == "a" else f"$e_n$ = {e}"
+            rows.append((i, color, mu, e, lab))
+        yield panel, ax, rows
+
+
 def fig6_effective_specularity(n_r: int = 120):
     r"""Fig. 6: ``phi'`` against ``r``: (a) ``e_n = 0.9``, ``mu = 0.1 .. 0.4``; (b) ``mu = 0.3``,
     ``e_n = 0.5 .. 1``; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
@@ -383,11 +395,8 @@ def fig6_effective_specularity(n_r: int = 120):
     with_wu = quadrature_available()
     r, cases, k, rigid, wu = _fig6_data(n_r, with_wu)
     fig, axes = _figure(2)
-    for panel, ax in zip("ab", axes, strict=True):
-        idx = [i for i, c in enumerate(cases) if c[0] == panel]
-        for i, color in zip(idx, _colors(len(idx)), strict=True):
-            _, mu, e = cases[i]
-            lab = f"$\\mu$ = {mu}" if panel == "a" else f"$e_n$ = {e}"
+    for panel, ax, cases_in_panel in _fig6_panels(cases, axes):
+        for i, color, _, _, lab in cases_in_panel:
             ax.loglog(r, rigid[i], "-", color=color, label=f"{lab} (k = {k[i]:.3g})")
             if wu is not None:
                 ax.loglog(r, wu[i], "--", color=color)
@@ -539,12 +548,9 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
     with_wu = quadrature_available()
     r, cases, k, rigid, wu = _fig6_data(n_r, with_wu)
     fig, axes = _figure(2)
-    for panel, ax in zip("ab", axes, strict=True):
-        idx = [i for i, c in enumerate(cases) if c[0] == panel]
-        for i, color in zip(idx, _colors(len(idx)), strict=True):
-            _, mu, e = cases[i]
+    for panel, ax, cases_in_panel in _fig6_panels(cases, axes):
+        for i, color, mu, e, lab in cases_in_panel:
             scale = 3.5 * (1 + e) / (1 + beta0)
-            lab = f"$\\mu$ = {mu}" if panel == "a" else f"$e_n$ = {e}"
             ax.loglog(
                 r,
                 np.asarray(normalised_stress_ratio(r, rigid[i], e, beta0)),
@@ -557,7 +563,7 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
                     r, np.asarray(normalised_stress_ratio(r, wu[i], e, beta0)), "--", color=color
                 )
             ax.axhline(scale * float(jenkins_sliding_ratio(mu)), color=color, ls=":", lw=0.9)
-        e0 = cases[idx[0]][2]
+        e0 = cases_in_panel[0][3]
         jn = 3.5 * (1 + e0) / (1 + beta0) * np.asarray(jenkins_no_sliding_ratio(r, e0, beta0))
         ax.loglog(r, np.where(jn < 20, jn, np.nan), "k-.", lw=0.9, label="Jenkins, no sliding")
         ax.set(xlabel="r", ylabel="R", ylim=(1e-2, 10))

@@ -48,8 +48,9 @@ def test_limits_evenness_dtype_and_smoothness():
     assert np.all(np.isfinite(np.asarray(jax.grad(f, argnums=1)(0.3, k[1]))))
 
 
-def test_no_pole_over_the_coefficient_range():
-    C = np.asarray(load_surrogate("rigid")["params"]["C"])
+@pytest.mark.parametrize("law", ["rigid", "wu"])
+def test_no_pole_over_the_coefficient_range(law):
+    C = np.asarray(load_surrogate(law)["params"]["C"])
     m = (C.shape[0] + 1) // 2
     X, Z = np.meshgrid(np.linspace(0, 1, 401), np.geomspace(1e-8, 1e6, 600), indexing="ij")
     c = [np.polynomial.polynomial.polyval(X, C[i]) for i in range(C.shape[0])]
@@ -110,10 +111,3 @@ def test_wu_surrogate_registered_limits_and_no_pole():
         effective_specularity(-0.7, k[0], law="wu", method="surrogate"),
         effective_specularity(0.7, k[0], law="wu", method="surrogate"),
     )
-    C = np.asarray(load_surrogate("wu")["params"]["C"])
-    m = (C.shape[0] + 1) // 2
-    X, Z = np.meshgrid(np.linspace(0, 1, 401), np.geomspace(1e-8, 1e6, 600), indexing="ij")
-    c = [np.polynomial.polynomial.polyval(X, C[i]) for i in range(C.shape[0])]
-    den = 1 + sum(c[m + j] * Z ** (j + 1) for j in range(m - 1)) + c[m - 1] * Z**m
-    num = 1 + sum(c[j] * Z ** (j + 1) for j in range(m))
-    assert den.min() > 0.5 and num.min() > 0.5
