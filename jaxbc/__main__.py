@@ -1,7 +1,7 @@
-"""``python -m jaxbc``: see :mod:`jaxbc.cli`."""
+"""``python -m jaxbc``: see :mod:`jaxbc.apps.cli`."""
 
 import sys
 
-from .cli import main
+from .apps.cli import main
 
 sys.exit(main())

@@ -1,103 +1,18 @@
 """The paper's working expressions for ``phi'`` (Eq. 42 = A5, Eq. 43, Eq. 44) and MFiX's form.
 
-These are approximations of the exact rigid-body, planar ``phi'`` (:mod:`jaxbc.exact`):
-
-* Eq. 42/A5 is a truncated series in ``k``; usable for ``k < 1`` only (its error grows with
-  ``k``: about 1e-3 at ``k = 0.1`` and tens of percent near ``k = 1``; see README).
-* Eq. 43 is a linear/hyperbolic blend with a kink where its branches meet, fed by ``phi'_0``
-  from the polynomial fit Eq. 44 (valid for ``0 < k < 10``) or supplied by the user (MFiX's
-  keyword ``PHIP0``). MFiX's ``PHIP_JJ`` replaces Eq. 44 by ``2k/(7 pi)`` for ``k <= 0.2``.
+Public namespace; the implementation is in ``jaxbc._src.methods.correlations``.
 """
 
-from __future__ import annotations
-
-import math
-
-import jax.numpy as jnp
-
-from .special import erf_over_x
-
-__all__ = ["EQ44_COEFFICIENTS", "phi0_eq44", "phi_prime_fit", "phi_prime_series"]
-
-#: Eq. 44 coefficients, constant term first, at the full precision MFiX carries.
-EQ44_COEFFICIENTS = (
-    -0.0012596340709032689,
-    0.10645510095633175,
-    -0.04281476447854031,
-    0.009759402181229842,
-    -0.0012508257938705263,
-    0.00008369829630479206,
-    -0.000002269550565981776,
+from jaxbc._src.methods.correlations import (
+    EQ44_COEFFICIENTS,
+    phi0_eq44,
+    phi_prime_fit,
+    phi_prime_series,
 )
-_MFIX_LINEAR_SLOPE = 0.09094568176225006  # 2/(7 pi), used by MFiX for k <= 0.2
-_SQRT_6PI = math.sqrt(6.0 * math.pi)
 
-
-def phi0_eq44(k, coefficients=EQ44_COEFFICIENTS, *, small_k_linear=True):
-    """``phi'_0(k)``, the ``r -> 0`` value of ``phi'``, by the polynomial fit Eq. 44.
-
-    Parameters
-    ----------
-    k : array_like
-        ``(7/2) mu (1 + e_n)``; the fit was made on ``0 < k < 10``.
-    coefficients : sequence
-        Polynomial coefficients, constant term first (default: Eq. 44). Differentiable, so a
-        refit can pass its own.
-    small_k_linear : bool
-        Use ``2k/(7 pi)`` for ``k <= 0.2`` as MFiX does (Eq. 44 is negative at ``k = 0``).
-    """
-    k = jnp.asarray(k)
-    poly = jnp.zeros_like(k)
-    for c in reversed(tuple(coefficients)):
-        poly = poly * k + c
-    if small_k_linear:
-        poly = jnp.where(k <= 0.2, _MFIX_LINEAR_SLOPE * k, poly)
-    return poly
-
-
-def phi_prime_fit(r, k, phi0=None):
-    """``phi'`` by the working expression Eq. 43, as MFiX's ``PHIP_JJ`` evaluates it.
-
-    ``phi' = phi0 - 7 sqrt(6 pi) phi0^2 r / (8k)`` for ``r <= 4k / (7 sqrt(6 pi) phi0)``,
-    else ``2k / (7 sqrt(6 pi) r)`` (all sliding). Even in ``r``.
-
-    Parameters
-    ----------
-    r, k : array_like
-        Normalised slip and ``k``.
-    phi0 : array_like, optional
-        ``phi'_0``; default Eq. 44 with MFiX's small-``k`` branch (:func:`phi0_eq44`).
-    """
-    r = jnp.abs(r)
-    phi0 = phi0_eq44(k) if phi0 is None else jnp.asarray(phi0)
-    k_safe = jnp.where(k > 0, k, 1.0)
-    r_safe = jnp.where(r > 0, r, 1.0)
-    linear = phi0 - 7.0 * _SQRT_6PI * phi0**2 / (8.0 * k_safe) * r
-    sliding = 2.0 * k / (7.0 * _SQRT_6PI * r_safe)
-    first = r * (7.0 * _SQRT_6PI * phi0) <= 4.0 * k  # r <= 4k/(7 sqrt(6pi) phi0), no division
-    return jnp.where(k > 0, jnp.where(first, linear, sliding), 0.0)
-
-
-def phi_prime_series(r, k):
-    """``phi'`` by the paper's analytic approximation Eq. 42 (= Eq. A5), as printed.
-
-    A series in ``k`` truncated at ``k^5``: good for small ``k``, off by tens of percent as
-    ``k -> 1`` and useless beyond (the paper recommends Eq. 43 there). Written with
-    ``erf(x)/x`` so that ``r = 0`` is its limit, not 0/0.
-    """
-    r = jnp.abs(r)
-    c2 = 1.0 / (1.0 + k * k)
-    a = math.sqrt(1.5)
-    r2 = r * r
-    poly = 15.0 + 5.0 * k**2 * (-4.0 + 3.0 * r2) + 3.0 * k**4 * (6.0 - 11.0 * r2 + 3.0 * r2 * r2)
-    first = 2.0 * jnp.exp(-1.5 * r2) * k * math.sqrt(3.0 * math.pi) * poly
-    # 15 sqrt2 pi (erf(a r) k - c exp(-1.5 c^2 r^2) erf(a k c r)) / r, with erf(y)/y:
-    second = (
-        15.0
-        * math.sqrt(2.0)
-        * math.pi
-        * a
-        * k
-        * (erf_over_x(a * r) - c2 * jnp.exp(-1.5 * c2 * r2) * erf_over_x(a * k * jnp.sqrt(c2) * r))
-    )
-    return (first + second) / (105.0 * math.sqrt(3.0) * math.pi**1.5)
+__all__ = [
+    "EQ44_COEFFICIENTS",
+    "phi0_eq44",
+    "phi_prime_fit",
+    "phi_prime_series",
+]

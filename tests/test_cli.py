@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from jaxbc import effective_specularity, specularity
-from jaxbc.cli import main
+from jaxbc.apps.cli import main
 from jaxbc.export import eq44_c, eq44_fortran, mfix_phip0, surrogate_c, surrogate_fortran
 from jaxbc.surrogate import load_surrogate
 
@@ -193,7 +193,7 @@ def test_figures_unknown_name_status_2(tmp_path, capsys):
 
 def test_import_jaxbc_does_not_import_matplotlib():
     code = (
-        "import sys, jaxbc, jaxbc.figures; "
+        "import sys, jaxbc, jaxbc.apps.figures; "
         "print(any(m.startswith('matplotlib') for m in sys.modules))"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -73,8 +73,8 @@ def _parser() -> _Parser:
 
 
 def _cmd_phi(args):
-    from .collision import WuEtAl
-    from .specularity import effective_specularity, specularity
+    from jaxbc._src.collision import WuEtAl
+    from jaxbc._src.methods.specularity import effective_specularity, specularity
 
     # the law as an instance: by name, the quadrature method would not see which law is meant
     law = WuEtAl(args.mu, args.e_w) if args.law == "wu" else args.law
@@ -97,8 +97,8 @@ def _cmd_phi(args):
 
 
 def _cmd_refit(args):
-    from . import export
-    from .fit import refit_eq44
+    from jaxbc._src.fitting import export
+    from jaxbc._src.fitting.fit import refit_eq44
 
     say = _progress(args.quiet or args.json)
     method = "auto" if args.law == "rigid" else "quadrature"
@@ -109,7 +109,11 @@ def _cmd_refit(args):
     result["eq44_errors"] = eq.errors
     sur = None
     if not args.no_surrogate:
-        from .surrogate import fit_surrogate_shipped, surrogate_errors, surrogate_record
+        from jaxbc._src.methods.surrogate import (
+            fit_surrogate_shipped,
+            surrogate_errors,
+            surrogate_record,
+        )
 
         say(f"fitting the surrogate to phi'(r,k) of the {args.law} law, 0.01 <= k <= 10")
         res = fit_surrogate_shipped(args.law, method=method, progress=say)
@@ -148,7 +152,7 @@ def _cmd_refit(args):
 
 
 def _paper():
-    from .correlations import EQ44_COEFFICIENTS
+    from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS
 
     return EQ44_COEFFICIENTS
 
@@ -207,7 +211,7 @@ def _cmd_bench(args):
 
 def _cmd_figures(args):
     try:
-        from . import figures
+        from jaxbc.apps import figures
     except ImportError:
         print(
             "python -m jaxbc figures: jaxbc.figures is not available yet in this checkout.",
@@ -231,7 +235,7 @@ def main(argv=None) -> int:
 
     jax.config.update("jax_enable_x64", True)  # the application's own process only
     try:  # registers method="quadrature" (Wu et al., full kinematics) where available
-        from . import quadrature  # noqa: F401
+        from jaxbc import quadrature  # noqa: F401
     except ImportError:  # pragma: no cover
         pass
     parser = _parser()

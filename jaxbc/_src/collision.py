@@ -1,0 +1,161 @@
+"""Single particle–wall collision laws with in-plane spin (Eq. 1–26, 33–34).
+
+Each law is a frozen dataclass registered as a JAX pytree, so its parameters can be
+differentiated, vmapped and passed through ``jit``. A law is characterised by its impulse ratio
+``g(psi) = f/mu`` as a function of the normalised contact-patch angle
+``psi = 7 c~_t,i / (k c_n,i)`` (MODEL.md); everything else (rebound velocities, ``e_t``, the
+tangential momentum given to the wall) follows from ``g``. A user law is any pytree with the
+attributes ``mu``, ``e_n`` and a method ``g(psi)``; subclassing :class:`CollisionLaw` gives it all
+the derived quantities below.
+
+Sign conventions: ``c_n > 0`` is the approach speed towards the wall, ``c_t`` the tangential
+velocity of the centre, ``omega`` the in-plane spin, ``R omega`` positive when it reduces the
+contact-point velocity ``c~_t = c_t - R omega`` (Eq. 7).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from jaxbc._src.domain import check_range
+
+__all__ = ["CollisionLaw", "RigidBody", "WuEtAl", "k_parameter"]
+
+
+def k_parameter(mu, e_n):
+    """``k = (7/2) mu (1 + e_n)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``."""
+    return 3.5 * mu * (1.0 + e_n)
+
+
+def _pytree(cls):
+    """Register a frozen dataclass as a pytree whose fields are all leaves."""
+    cls = dataclasses.dataclass(frozen=True)(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    jax.tree_util.register_dataclass(cls, data_fields=names, meta_fields=[])
+    return cls
+
+
+class CollisionLaw:
+    """Derived single-collision quantities shared by every law (Eq. 12–14, 20, 24–26, 33–34)."""
+
+    mu: jax.Array
+    e_n: jax.Array
+
+    def __post_init__(self):
+        object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0))
+        object.__setattr__(self, "e_n", check_range("e_n", self.e_n, 0.0, 1.0))
+
+    @property
+    def k(self):
+        """``k = (7/2) mu (1 + e_n)``."""
+        return k_parameter(self.mu, self.e_n)
+
+    def g(self, psi):  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def psi(self, c_n, c_t, spin_velocity=0.0):
+        """Normalised contact-patch angle ``psi = 2 tan(theta_ci) / ((1+e_n) mu)`` (Eq. 21)."""
+        return 7.0 * (c_t - spin_velocity) / (self.k * c_n)
+
+    def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
+        """``f = |J_t|/|J_n| = mu g(|psi|)`` (Eq. 14, 21)."""
+        return self.mu * self.g(jnp.abs(self.psi(c_n, c_t, spin_velocity)))
+
+    def tangential_impulse(self, c_n, c_t, spin_velocity=0.0):
+        """Tangential momentum the particle gives the wall, per unit mass (Eq. 33–34).
+
+        ``M_t / m = (2k/7) c_n g(|psi|) sign(c~_t)``; for the rigid body this is
+        ``(2/7) c~_t`` without sliding and ``mu (1+e_n) c_n sign(c~_t)`` with sliding.
+        """
+        slip = c_t - spin_velocity
+        psi = 7.0 * slip / (self.k * c_n)
+        return (2.0 / 7.0) * self.k * c_n * self.g(jnp.abs(psi)) * jnp.sign(slip)
+
+    def rebound(self, c_n, c_t, spin_velocity=0.0):
+        """Rebound ``(c_n,r, c_t,r, R omega_r)`` of one collision (Eq. 9–11, 16–19).
+
+        ``c_n,r = -e_n c_n`` (away from the wall); tangential momentum and angular momentum
+        change by the impulse ``J_t = -m M_t``, with ``I = (2/5) m R^2`` (Eq. 11).
+        """
+        jt = -self.tangential_impulse(c_n, c_t, spin_velocity)
+        # Eq. 11 with I = 2mR^2/5: R d(omega) = -(5/2) J_t / m, so R omega_r = R omega_i - (5/2) J_t
+        return -self.e_n * c_n, c_t + jt, spin_velocity - 2.5 * jt
+
+    def tangential_restitution(self, c_n, c_t, spin_velocity=0.0):
+        """``e_t = c_t,r / c_t,i`` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.)."""
+        return 1.0 - self.tangential_impulse(c_n, c_t, spin_velocity) / c_t
+
+    def rebound_patch_velocity(self, psi):
+        """``Psi_cr = psi - 7 sign(psi) g(|psi|)`` (Eq. 25–26)."""
+        return psi - 7.0 * jnp.sign(psi) * self.g(jnp.abs(psi))
+
+    def slides(self, c_n, c_t, spin_velocity=0.0):
+        """True where the contact slides throughout (``g = 1``; Eq. 15 / ``psi >= psi_crit``)."""
+        return self.g(jnp.abs(self.psi(c_n, c_t, spin_velocity))) >= 1.0
+
+
+@_pytree
+class RigidBody(CollisionLaw):
+    """Rigid-body collision with Coulomb friction (Eq. 15–20).
+
+    ``g(psi) = min(psi/7, 1)``: no sliding for ``psi <= 7`` (Eq. 15), sliding beyond.
+
+    Parameters
+    ----------
+    mu : array_like
+        Particle–wall friction coefficient, ``mu >= 0``.
+    e_n : array_like
+        Normal particle–wall restitution coefficient, ``0 <= e_n <= 1``.
+    """
+
+    mu: jax.Array
+    e_n: jax.Array
+
+    def g(self, psi):
+        """Impulse ratio ``f/mu = min(|psi|/7, 1)``."""
+        return jnp.minimum(jnp.abs(psi) / 7.0, 1.0)
+
+
+# Eq. 21 fitted for nu = 0.3 (Wu et al. 2009 data).
+_WU_POLY = (-0.0074, 0.0563, 0.094)
+
+
+@_pytree
+class WuEtAl(CollisionLaw):
+    """Semi-analytical elastoplastic collision law of Wu et al. (Eq. 21–26).
+
+    ``f/mu = -0.0074 psi^3 + 0.0563 psi^2 + 0.094 psi`` for ``|psi| < psi_crit``, 1 beyond,
+    with ``psi_crit = (7 kappa - 1)/kappa`` and ``kappa = 2(1-nu)/(2-nu)`` (Eq. 22–23). The
+    polynomial was fitted for ``nu = 0.3`` (``psi_crit = 5.786``, where it reaches 0.9955).
+
+    Parameters
+    ----------
+    mu, e_n : array_like
+        As for :class:`RigidBody`.
+    nu : array_like
+        Poisson ratio, ``0 <= nu < 1`` (default 0.3, the value Eq. 21 was fitted for).
+    """
+
+    mu: jax.Array
+    e_n: jax.Array
+    nu: jax.Array = 0.3
+
+    def __post_init__(self):
+        super().__post_init__()
+        object.__setattr__(self, "nu", check_range("nu", self.nu, 0.0, 1.0, hi_open=True))
+
+    @property
+    def psi_crit(self):
+        """``psi_crit = (7 kappa - 1)/kappa``, ``kappa = 2(1-nu)/(2-nu)`` (Eq. 22–23)."""
+        kappa = 2.0 * (1.0 - self.nu) / (2.0 - self.nu)
+        return (7.0 * kappa - 1.0) / kappa
+
+    def g(self, psi):
+        """Impulse ratio ``f/mu`` of Eq. 21, even in ``psi``."""
+        a = jnp.abs(psi)
+        c3, c2, c1 = _WU_POLY
+        poly = ((c3 * a + c2) * a + c1) * a
+        return jnp.where(a < self.psi_crit, poly, 1.0)

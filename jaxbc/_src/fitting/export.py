@@ -1,0 +1,238 @@
+"""Export working expressions for codes that cannot call JAX: JSON, C and Fortran snippets.
+
+Every snippet states its measured max relative error in a comment. Exported:
+
+* Eq. 44 (any coefficient set, e.g. a refit from :func:`jaxbc.fit.refit_eq44`) as a function
+  ``phip0(k)``, with MFiX's ``2k/(7 pi)`` branch for ``k <= 0.2``;
+* the surrogate of :mod:`jaxbc.surrogate` as ``phip(r, k)``;
+* MFiX's ``PHIP0`` keyword for given ``mu`` and ``e_w``: the exact ``phi'(0, k) =
+  2 atan(k)/(7 pi)`` (MODEL.md) instead of Eq. 44.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from jaxbc._src.domain import check_range
+from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS
+
+__all__ = [
+    "eq44_c",
+    "eq44_fortran",
+    "mfix_phip0",
+    "surrogate_c",
+    "surrogate_fortran",
+    "to_json",
+]
+
+
+def _f(v: float) -> str:
+    return repr(float(v))
+
+
+def _fd(v: float) -> str:
+    """Fortran double-precision literal."""
+    s = f"{float(v):.17e}"
+    mant, exp = s.split("e")
+    return f"{mant}d{int(exp)}"
+
+
+def to_json(record: dict) -> str:
+    """JSON text of a coefficient record (numpy arrays become lists)."""
+
+    def conv(o):
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, (np.floating, np.integer)):
+            return o.item()
+        if isinstance(o, tuple):
+            return list(o)
+        raise TypeError(type(o))
+
+    return json.dumps(record, indent=1, default=conv) + "\n"
+
+
+def eq44_c(coefficients=EQ44_COEFFICIENTS, *, max_rel_error=None, name="jaxbc_phip0") -> str:
+    """C function ``double name(double k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch."""
+    cs = list(coefficients)
+    horner = _f(cs[-1])
+    for c in cs[-2::-1]:
+        horner = f"({horner} * k + {_f(c)})"
+    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error:.3g}."
+    return (
+        f"/* phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.{err} */\n"
+        f"double {name}(double k)\n{{\n"
+        f"    if (k <= 0.2) return 0.09094568176225006 * k;\n"
+        f"    return {horner};\n}}\n"
+    )
+
+
+def eq44_fortran(coefficients=EQ44_COEFFICIENTS, *, max_rel_error=None, name="jaxbc_phip0") -> str:
+    """Fortran function ``name(k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch."""
+    cs = list(coefficients)
+    horner = _fd(cs[-1])
+    for c in cs[-2::-1]:
+        horner = f"({horner}*k + {_fd(c)})"
+    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error:.3g}."
+    lines = [
+        f"! phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.{err}",
+        f"pure double precision function {name}(k)",
+        "  implicit none",
+        "  double precision, intent(in) :: k",
+        "  if (k <= 0.2d0) then",
+        f"    {name} = 9.094568176225006d-2*k",
+        "  else",
+        f"    {name} = &",
+        f"      {horner}",
+        "  end if",
+        f"end function {name}",
+    ]
+    return "\n".join(_wrap_fortran(lines)) + "\n"
+
+
+def _wrap_fortran(lines, width=100):
+    out = []
+    for line in lines:
+        while len(line) > width:
+            cut = line.rfind(" ", 0, width - 2)
+            out.append(line[:cut] + " &")
+            line = "      " + line[cut + 1 :]
+        out.append(line)
+    return out
+
+
+def _surrogate_parts(params):
+    A = [float(v) for v in np.ravel(params["A"])]
+    C = [[float(v) for v in row] for row in np.asarray(params["C"])]
+    return A, C
+
+
+def surrogate_c(params, *, max_rel_error=None, name="jaxbc_phip") -> str:
+    """C function ``double name(double r, double k)``: the surrogate ``phi'`` (C99, <math.h>)."""
+    A, C = _surrogate_parts(params)
+    m = (len(C) + 1) // 2
+    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error}."
+    L = [
+        f"/* Effective specularity coefficient phi'(r, k), jaxbc surrogate.{err}",
+        "   r = u/sqrt(3 Theta), k = 3.5 mu (1 + e_w). Needs <math.h>. */",
+        f"double {name}(double r, double k)",
+        "{",
+        f"    static const double A[{len(A)}] = {{{', '.join(map(_f, A))}}};",
+        f"    static const double C[{len(C)}][{len(C[0])}] = {{",
+    ]
+    L += ["        {" + ", ".join(map(_f, row)) + "}," for row in C]
+    L += [
+        "    };",
+        f"    double c[{len(C)}], kc = k < 1e15 ? k : 1e15, h = sqrt(1.0 + kc * kc);",
+        "    double w = 1.0 / (1.0 + h), x = kc * w, x2 = x * x, P = 0.0, a, t, z, num, den;",
+        f"    for (int j = {len(A) - 1}; j >= 0; --j) P = P * x2 + A[j];",
+        "    P = 1.0 + x2 * P;",
+        f"    for (int i = 0; i < {len(C)}; ++i) {{",
+        "        c[i] = 0.0;",
+        f"        for (int j = {len(C[0]) - 1}; j >= 0; --j) c[i] = c[i] * x + C[i][j];",
+        "    }",
+        "    a = 2.0 * P * w;",
+        f"    t = {_f(6.0 / math.pi)} * (r * a) * (r * a);",
+        f"    z = (sqrt(1.0 + 1.5 * r * r) - 1.0) * ({_f(2.0 / math.sqrt(math.pi))} * a);",
+        "    if (z > 1e6) z = 1e6;",
+        f"    num = c[{m - 1}];",
+        f"    for (int i = {m - 2}; i >= 0; --i) num = num * z + c[i];",
+        f"    den = c[{m - 1}];",
+        f"    for (int i = {2 * m - 2}; i >= {m}; --i) den = den * z + c[i];",
+        f"    return {_f(4.0 / (7.0 * math.pi))} * x * P * (1.0 + z * num) / (1.0 + z * den)"
+        " / sqrt(1.0 + t);",
+        "}",
+    ]
+    return "\n".join(L) + "\n"
+
+
+def surrogate_fortran(params, *, max_rel_error=None, name="jaxbc_phip") -> str:
+    """Fortran function ``name(r, k)``: the surrogate ``phi'`` (double precision)."""
+    A, C = _surrogate_parts(params)
+    m = (len(C) + 1) // 2
+    nA, nC, nQ = len(A), len(C), len(C[0])
+    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error}."
+    cflat = [v for j in range(nQ) for v in (C[i][j] for i in range(nC))]  # column major
+    L = [
+        f"! Effective specularity coefficient phi'(r, k), jaxbc surrogate.{err}",
+        "! r = u/sqrt(3 Theta), k = 3.5 mu (1 + e_w).",
+        f"pure double precision function {name}(r, k)",
+        "  implicit none",
+        "  double precision, intent(in) :: r, k",
+        f"  double precision, parameter :: A({nA}) = (/ " + ", ".join(map(_fd, A)) + " /)",
+        f"  double precision, parameter :: C({nC},{nQ}) = reshape((/ "
+        + ", ".join(map(_fd, cflat))
+        + f" /), (/ {nC}, {nQ} /))",
+        f"  double precision :: cc({nC}), kc, h, w, x, x2, P, a, t, z, num, den",
+        "  integer :: i, j",
+        "  kc = min(k, 1d15)",
+        "  h = sqrt(1d0 + kc*kc)",
+        "  w = 1d0/(1d0 + h)",
+        "  x = kc*w",
+        "  x2 = x*x",
+        "  P = 0d0",
+        f"  do j = {nA}, 1, -1",
+        "    P = P*x2 + A(j)",
+        "  end do",
+        "  P = 1d0 + x2*P",
+        f"  do i = 1, {nC}",
+        "    cc(i) = 0d0",
+        f"    do j = {nQ}, 1, -1",
+        "      cc(i) = cc(i)*x + C(i, j)",
+        "    end do",
+        "  end do",
+        "  a = 2d0*P*w",
+        f"  t = {_fd(6.0 / math.pi)}*(r*a)**2",
+        f"  z = min((sqrt(1d0 + 1.5d0*r*r) - 1d0)*({_fd(2.0 / math.sqrt(math.pi))}*a), 1d6)",
+        f"  num = cc({m})",
+        f"  do i = {m - 1}, 1, -1",
+        "    num = num*z + cc(i)",
+        "  end do",
+        f"  den = cc({m})",
+        f"  do i = {2 * m - 1}, {m + 1}, -1",
+        "    den = den*z + cc(i)",
+        "  end do",
+        f"  {name} = {_fd(4.0 / (7.0 * math.pi))}*x*P*(1d0 + z*num)/(1d0 + z*den)/sqrt(1d0 + t)",
+        f"end function {name}",
+    ]
+    return "\n".join(_wrap_fortran(L)) + "\n"
+
+
+def mfix_phip0(mu: float, e_w: float) -> str:
+    """MFiX input line setting ``PHIP0`` to the exact ``phi'(0, k) = 2 atan(k)/(7 pi)``.
+
+    Parameters
+    ----------
+    mu : float
+        Particle–wall friction coefficient, ``mu >= 0``.
+    e_w : float
+        Particle–wall restitution coefficient, ``0 <= e_w <= 1``.
+
+    Returns
+    -------
+    str
+        ``"PHIP0 = ..."`` with a comment giving ``k`` and Eq. 44's value and error there.
+
+    Raises
+    ------
+    ValueError
+        For ``mu`` or ``e_w`` out of range.
+    """
+    check_range("mu", mu, 0.0)
+    check_range("e_w", e_w, 0.0, 1.0)
+    k = 3.5 * float(mu) * (1.0 + float(e_w))
+    exact = 2.0 * math.atan(k) / (7.0 * math.pi)
+    eq44 = (
+        0.09094568176225006 * k
+        if k <= 0.2
+        else float(np.polynomial.polynomial.polyval(k, EQ44_COEFFICIENTS))
+    )
+    rel = abs(eq44 / exact - 1.0) if exact > 0 else 0.0
+    return (
+        f"PHIP0 = {exact:.10g}  ! exact phi'(0,k) = 2 atan(k)/(7 pi), k = {k:.6g} "
+        f"(mu = {float(mu):g}, e_w = {float(e_w):g}); Eq. 44 gives {eq44:.6g} "
+        f"(rel. error {rel:.2g}); max rel. error 0 (exact)"
+    )

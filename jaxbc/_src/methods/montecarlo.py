@@ -1,0 +1,126 @@
+r"""Monte Carlo estimate of the effective specularity coefficient (Eq. 35–41, MODEL.md).
+
+Particles approaching the wall are drawn from the isotropic Maxwellian (Eq. 36–38) in units of
+``sqrt(Theta)``: tangential velocity ``(u + C_y, C_z)`` with ``u = sqrt(3) r``, and normal
+velocity ``c_n``. Each one collides once with the wall under the given law, which returns the
+tangential momentum it gives the wall, ``M_t/m = (2k/7) c_n g(|psi|) e_t``, ``psi = 7 |c~_t| /
+(k c_n)``, ``e_t`` the direction of the contact-point velocity (Eq. 33–34); with the planar step of
+Eq. 40, ``c~_t = u + C_y`` is a scalar and ``e_t = sign(c~_t)``. The component along the slip,
+divided by ``m u``, is averaged as in MODEL.md:
+
+.. math::
+
+    \phi' = \frac1u \int_{C_x > 0} N_3(C)\, M_t(C)/m \, dC,
+
+the half-range average that is *not* renormalised (``int_0^inf N = 1/2``). The normal speeds are
+drawn from the flux-weighted (Rayleigh) density ``t exp(-t^2/2)`` of the particles that reach the
+wall, so each collision carries the weight ``1/(sqrt(2 pi) c_n)``: the estimator per particle,
+``(2k/7) g(|psi|) (e_t . e_u) / (sqrt(2 pi) u)``, is bounded. Antithetic pairs ``C_y -> -C_y``
+keep its variance bounded as ``u -> 0``; at ``r = 0`` the limit ``d/du`` (score function
+``E[M_t C_y]``) is estimated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+
+from jaxbc._src.domain import as_float, check_choice, check_range
+from jaxbc._src.collision import RigidBody, WuEtAl
+
+__all__ = ["effective_specularity_mc"]
+
+_INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
+
+
+def _law_object(law):
+    if isinstance(law, str):
+        check_choice("law", law, ("rigid", "wu"))
+        return RigidBody(1.0, 1.0) if law == "rigid" else WuEtAl(1.0, 1.0)
+    if not callable(getattr(law, "g", None)):
+        raise ValueError(f"law {law!r} has no impulse-ratio method g(psi).")
+    return law
+
+
+def _impulse_per_cn(law, k, c_n, slip):
+    """``|M_t| / (m c_n) = (2k/7) g(7 |c~_t| / (k c_n))`` (Eq. 21, 34) for one collision."""
+    return (2.0 / 7.0) * k * law.g(7.0 * jnp.abs(slip) / (k * c_n))
+
+
+def effective_specularity_mc(
+    key: jax.Array,
+    r,
+    k=None,
+    *,
+    law="rigid",
+    kinematics: str = "planar",
+    n_samples: int = 1_000_000,
+) -> tuple[jax.Array, jax.Array]:
+    r"""Monte Carlo estimate of ``phi'(r, k)`` with its standard error (Eq. 35–41).
+
+    Samples ``n_samples`` impacting particles (in antithetic pairs), applies the single
+    collision law to each (Eq. 14–26, 33–34), and averages the tangential momentum given to the
+    wall as in MODEL.md. An independent check of :func:`jaxbc.quadrature.phi_prime_quadrature`.
+
+    Parameters
+    ----------
+    key : jax.Array
+        A ``jax.random`` key.
+    r : array_like
+        Normalised slip ``u / sqrt(3 Theta)`` (scalar; ``vmap`` for many).
+    k : array_like, optional
+        ``k = (7/2) mu (1 + e_n)`` (Eq. 15); default the law's ``k``.
+    law : {"rigid", "wu"} or collision law pytree
+        Any object with an impulse-ratio method ``g(psi)`` (Eq. 21).
+    kinematics : {"planar", "full"}
+        ``"planar"``: the step ``|(u + C_y, C_z)| ~ |u + C_y|`` of Eq. 40; ``"full"``: 3-D
+        velocities, the impulse along the 2-D contact-point velocity.
+    n_samples : int
+        Number of particles (rounded up to even).
+
+    Returns
+    -------
+    estimate, stderr : jax.Array
+        The estimate of ``phi'`` and its standard error (one standard deviation).
+    """
+    check_choice("kinematics", kinematics, ("planar", "full"))
+    if k is None:
+        if isinstance(law, str):
+            raise ValueError("k is required when law is given by name.")
+        k = law.k
+    k = check_range("k", k, 0.0)
+    r, k = as_float(r, k)
+    law = _law_object(law)
+    dtype = r.dtype
+    n_pairs = (int(n_samples) + 1) // 2
+    k_n, k_y, k_z = jax.random.split(key, 3)
+    # flux-weighted normal speeds (Rayleigh), tangential fluctuations (standard normal)
+    tiny = jnp.finfo(dtype).tiny
+    c_n = jnp.sqrt(-2.0 * jnp.log(jax.random.uniform(k_n, (n_pairs,), dtype, tiny, 1.0)))
+    c_y = jax.random.normal(k_y, (n_pairs,), dtype)
+    c_z = jax.random.normal(k_z, (n_pairs,), dtype)
+    u = math.sqrt(3.0) * jnp.abs(r)
+    ks = jnp.where(k > 0, k, 1.0)
+
+    def along_u(cy):
+        """Component along the slip of the impulse of a particle with ``C_y = cy``."""
+        wy = u + cy
+        if kinematics == "planar":
+            return _impulse_per_cn(law, ks, c_n, wy) * jnp.sign(wy)
+        speed = jnp.hypot(wy, c_z)
+        cos = jnp.where(speed > 0, wy / jnp.where(speed > 0, speed, 1.0), 0.0)
+        return _impulse_per_cn(law, ks, c_n, speed) * cos
+
+    plus, minus = along_u(c_y), along_u(-c_y)
+    upos = u > 0
+    us = jnp.where(upos, u, 1.0)
+    # antithetic pair / u; at u = 0 the score-function estimate of d/du (E[M C_y])
+    per_pair = jnp.where(upos, 0.5 * (plus + minus) / us, 0.5 * (plus - minus) * c_y)
+    per_pair = _INV_SQRT_2PI * per_pair  # the flux weight 1/(sqrt(2 pi) c_n) times c_n
+    est = jnp.mean(per_pair)
+    err = jnp.std(per_pair) / math.sqrt(n_pairs)
+    est = jnp.where(k > 0, est, 0.0)
+    err = jnp.where(k > 0, err, 0.0)
+    return est, err

@@ -1,0 +1,540 @@
+r"""Effective specularity coefficient by quadrature, for any collision law (Eq. 35–41, MODEL.md).
+
+With ``t = C_x / sqrt(Theta)`` and ``v = sqrt(3) r`` (MODEL.md),
+
+.. math::
+
+    \phi'(r, k) = \frac{2}{7}\,\frac1v \int_0^\infty N(t)\, M(v, k t)\, dt,
+
+where the inner mean ``M(v, a)`` over the tangential velocity ``w`` of the impacting particles is
+
+* planar (the paper's step in Eq. 40): ``M = E[a g(7|w|/a) sign(w)]``, ``w ~ N(v, 1)``;
+* full kinematics: ``M = E[a g(7|w|/a) w_1/|w|]``, ``w ~ N((v, 0), I_2)``, in polar form
+  ``M = int_0^inf a g(7 rho/a) rho exp(-(rho^2 + v^2)/2) I_1(rho v) d rho``.
+
+``g = f/mu`` is the law's impulse ratio (Eq. 21; ``min(psi/7, 1)`` for the rigid body, Eq. 15–19).
+
+**Outer integral.** ``M(v, k t)`` changes only for ``k t`` in ``[v - L, v + L] * 7/psi_sat``
+(``psi_sat`` the angle beyond which ``g = 1``, ``L`` a few standard deviations of ``w``): below,
+every collision slides and ``M = a E[sign w]`` (resp. ``a E[w_1/|w|]``); above, no collision
+reaches ``psi_sat`` and ``M`` is a polynomial in ``1/a``. Both outer pieces are integrated in
+closed form (``int N(t) t``, ``Q``, ``E_1``) and only the window in between needs nodes. For
+``k < 1`` the window is wider than the Gaussian and a half-range Gauss–Hermite rule (weight
+``exp(-t^2/2)`` on ``[0, inf)``, shifted to the window's start) is used; for ``k >= 1`` the
+integrand changes over a width ``~ 1/k`` near ``t = v/k`` and a Gauss–Legendre rule on the window
+is used instead. The choice is made per point, with the same node count. User laws without a
+known ``psi_sat`` get the window ``[0, 7 (v + L) / (psi_ref k)]`` and a half-range Gauss–Hermite
+rule on the rest.
+
+**Inner mean.** Rigid body and Wu et al. (piecewise polynomial ``g``), planar: truncated Gaussian
+moments, in closed form. Other laws, and the full kinematics: Gauss–Legendre over the window
+``|w| in [v - L, v + L]`` split at the law's kinks ``|w| = a psi_b / 7``, on the odd part
+``int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx`` (planar) or the Bessel form above (full).
+
+**r = 0** is the limit ``d M / d v`` at ``v = 0``, joined smoothly (``v^2``) to the value at a
+small ``v_0`` where the closed forms would cancel; every branch is guarded (double ``where``) so
+gradients stay finite.
+
+The node tables are ``jaxbc/data/halfrange_gh.json`` (made by
+``scripts/make_halfrange_rules.py`` in ``4n + 60``-digit arithmetic).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from importlib import resources
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.scipy.special import erf, erfc, i0e, i1e
+
+from jaxbc._src.domain import as_float, check_choice, check_range, is_concrete
+from jaxbc._src.collision import RigidBody, WuEtAl
+
+__all__ = [
+    "DEFAULT_NODES",
+    "QUADRATURE_SIZES",
+    "gauss_legendre",
+    "halfrange_gauss_hermite",
+    "phi_prime_quadrature",
+]
+
+_DATA = json.loads(resources.files("jaxbc").joinpath("data/halfrange_gh.json").read_text())
+#: Node counts of the shipped rules.
+QUADRATURE_SIZES: tuple[int, ...] = tuple(_DATA["sizes"])
+#: Default ``nodes`` per ``(law, kinematics)``: the cheapest shipped count meeting the accuracy
+#: targets (``benchmarks/speed_vs_error.py``).
+DEFAULT_NODES: dict[tuple[str, str], int] = {
+    ("rigid", "planar"): 24,
+    ("wu", "planar"): 24,
+    ("user", "planar"): 24,
+    ("rigid", "full"): 24,
+    ("wu", "full"): 24,
+    ("user", "full"): 24,
+}
+
+_SQRT2 = math.sqrt(2.0)
+_SQRT3 = math.sqrt(3.0)
+_INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
+_CUT = 2.5  # the inner window is also split at max(v, _CUT)
+_WU_POLY = (0.094, 0.0563, -0.0074)  # c1, c2, c3 of Eq. 21 (psi, psi^2, psi^3)
+
+
+def _check_nodes(n) -> int:
+    if (
+        isinstance(n, bool)
+        or not isinstance(n, (int, np.integer))
+        or int(n) not in QUADRATURE_SIZES
+    ):
+        raise ValueError(
+            f"nodes={n!r} is not a shipped rule; available node counts: {list(QUADRATURE_SIZES)}."
+        )
+    return int(n)
+
+
+def _inner_nodes(n: int) -> int:
+    """Nodes per piece of the inner rule for ``nodes = n``: the largest size <= 2n/3."""
+    return max([m for m in QUADRATURE_SIZES if 3 * m <= 2 * n] or [QUADRATURE_SIZES[0]])
+
+
+def halfrange_gauss_hermite(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Half-range Gauss–Hermite rule: ``sum w_i f(t_i) = int_0^inf exp(-t^2/2) f(t) dt``.
+
+    Exact for polynomials of degree ``< 2n``; float64 nodes and weights from
+    ``jaxbc/data/halfrange_gh.json``.
+
+    Raises
+    ------
+    ValueError
+        If ``n`` is not one of :data:`QUADRATURE_SIZES`.
+    """
+    rule = _DATA["halfrange_hermite"][str(_check_nodes(n))]
+    return np.array(rule["nodes"]), np.array(rule["weights"])
+
+
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre rule on ``[-1, 1]`` from the same table (``n`` in ``QUADRATURE_SIZES``)."""
+    rule = _DATA["legendre"][str(_check_nodes(n))]
+    return np.array(rule["nodes"]), np.array(rule["weights"])
+
+
+# --------------------------------------------------------------------------------------------
+# Settings per dtype
+
+
+def _settings(dtype):
+    """(L, T_max, v0, v_max) for ``dtype``: window half-width in units of the w spread, end of
+    the Gaussian, the small-v switch and a clamp that keeps r = inf finite."""
+    if jnp.finfo(dtype).bits >= 64:
+        return 7.5, 9.0, 1e-3, 1e150
+    return 5.0, 6.0, 3e-2, 1e18
+
+
+def _N(x):
+    return _INV_SQRT_2PI * jnp.exp(-0.5 * x * x)
+
+
+def _Phi(x):
+    return 0.5 * erfc(-x / _SQRT2)
+
+
+def _Q(x):
+    return 0.5 * erfc(x / _SQRT2)
+
+
+def _exp1(x):
+    """Exponential integral ``E_1(x)``, ``x > 0``, to ~1e-13 relative (small, fast program).
+
+    Series ``-gamma - ln x - sum (-x)^n / (n n!)`` for ``x < 3``; continued fraction
+    ``e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))`` (30 levels) above.
+    """
+    small = x < 3.0
+    xs = jnp.where(small, x, 1.0)
+    term = jnp.ones_like(x)
+    acc = jnp.zeros_like(x)
+    for n in range(1, 36):
+        term = term * (-xs) / n
+        acc = acc + term / n
+    series = -0.5772156649015329 - jnp.log(xs) - acc
+    xl = jnp.where(small, 3.0, x)
+    f = xl + 61.0
+    for n in range(30, 0, -1):
+        f = xl + (2 * n - 1) - (n * n) / f
+    return jnp.where(small, series, jnp.exp(-xl) / f)
+
+
+def _safe_div(x, y):
+    """``x / y`` with ``y == 0`` giving 0 (gradients finite)."""
+    ok = y != 0
+    return jnp.where(ok, x / jnp.where(ok, y, 1.0), 0.0)
+
+
+# --------------------------------------------------------------------------------------------
+# Laws
+
+
+class _Law:
+    """What the integrator needs to know about a law.
+
+    g: impulse ratio f/mu; breaks: psi where g is not smooth (ascending); psi_sat: psi beyond
+    which g == 1 (or None); kind: "rigid", "wu" or "user".
+    """
+
+    def __init__(self, kind, g, breaks, psi_sat, poly=None):
+        self.kind, self.g, self.breaks, self.psi_sat, self.poly = kind, g, breaks, psi_sat, poly
+
+
+def _resolve_law(law, dtype) -> _Law:
+    if law is None or (isinstance(law, str) and law == "rigid"):
+        law = RigidBody(1.0, 1.0)
+    elif isinstance(law, str) and law == "wu":
+        law = WuEtAl(1.0, 1.0)
+    elif isinstance(law, str):
+        check_choice("law", law, ("rigid", "wu"))
+    if isinstance(law, RigidBody):
+        seven = jnp.asarray(7.0, dtype)
+        return _Law("rigid", law.g, (seven,), seven)
+    if isinstance(law, WuEtAl):
+        pc = jnp.asarray(law.psi_crit, dtype)
+        return _Law("wu", law.g, (pc,), pc, poly=_WU_POLY)
+    if not callable(getattr(law, "g", None)):
+        raise ValueError(f"law {law!r} has no impulse-ratio method g(psi).")
+    breaks = tuple(jnp.asarray(b, dtype) for b in getattr(law, "psi_breaks", ()) or ())
+    psi_sat = getattr(law, "psi_sat", None)
+    psi_sat = None if psi_sat is None else jnp.asarray(psi_sat, dtype)
+    return _Law("user", law.g, breaks, psi_sat)
+
+
+# --------------------------------------------------------------------------------------------
+# Inner means M(v, a)/v, planar, closed form
+
+
+def _rigid_planar_mean(v, a, small, v0):
+    """``M(v, a) / v`` for the rigid body, ``M = E[clip(w, -a, a)]``, ``w ~ N(v, 1)``.
+
+    ``M = min(a, v) - psi(-|a - v|) + psi(-a - v)`` with ``psi(x) = x P(x) + N(x)`` (no
+    cancellation). Where ``small`` (``v < v0``) the Taylor series
+    ``M/v = erf(a/sqrt2) - 2 N(a) [He_1(a) v^2/3! + He_3(a) v^4/5!]`` is used instead; both
+    branches share the two erfc and exp calls.
+    """
+    vd = jnp.where(small, v0, v)
+    y1 = jnp.where(small, a, jnp.abs(a - vd))
+    y2 = a + vd
+    e1 = erfc(y1 / _SQRT2)
+    n1 = _N(y1)
+    e2 = erfc(y2 / _SQRT2)
+    n2 = _N(y2)
+    big = jnp.minimum(a, vd) - (n1 - 0.5 * y1 * e1) + (n2 - 0.5 * y2 * e2)
+    direct = big / vd
+    v2 = v * v
+    series = (1.0 - e1) - 2.0 * n1 * (a * v2 / 6.0 + (a * a - 3.0) * a * v2 * v2 / 120.0)
+    return jnp.where(small, series, direct)
+
+
+def _trunc_moments(lo, hi, v):
+    """``E[w^j 1{lo < w < hi}]``, ``j = 0..3``, ``w ~ N(v, 1)``."""
+    al, be = lo - v, hi - v
+    m0 = jnp.where(al > 0, _Q(al) - _Q(be), _Phi(be) - _Phi(al))
+    na, nb = _N(al), _N(be)
+    m1 = na - nb
+    m2 = m0 + al * na - be * nb
+    m3 = 2.0 * m1 + al * al * na - be * be * nb
+    t1 = m1 + v * m0
+    t2 = m2 + 2.0 * v * m1 + v * v * m0
+    t3 = m3 + 3.0 * v * m2 + 3.0 * v * v * m1 + v**3 * m0
+    return t1, t2, t3
+
+
+def _wu_planar_M(v, a, psi_c, poly):
+    c1, c2, c3 = poly
+    b = a * psi_c / 7.0
+    zero = jnp.zeros_like(b)
+    lo = jnp.stack([zero, -b], axis=-1)  # [0, b] and [-b, 0]
+    hi = jnp.stack([b, zero], axis=-1)
+    t1, t2, t3 = _trunc_moments(lo, hi, v[..., None])
+    inv_a = 1.0 / a
+    slide = a * (_Q(b - v) - _Q(b + v))
+    poly = (
+        7.0 * c1 * (t1[..., 0] + t1[..., 1])
+        + 49.0 * c2 * inv_a * (t2[..., 0] - t2[..., 1])
+        + 343.0 * c3 * inv_a**2 * (t3[..., 0] + t3[..., 1])
+    )
+    # small b: the moments cancel; Gauss-Legendre (8 nodes) on the odd part over [0, b] instead,
+    # int_0^b h(w) N(w - v) (1 - exp(-2 w v)) dw, exact to rounding for b <= 1
+    x, wts = gauss_legendre(8)
+    x = jnp.asarray(x, a.dtype)
+    wts = jnp.asarray(wts, a.dtype)
+    bs = jnp.minimum(b, 1.0)[..., None]
+    w = 0.5 * bs * (x + 1.0)
+    ia = inv_a[..., None]
+    vv = v[..., None]
+    h = ((343.0 * c3 * ia * w + 49.0 * c2) * ia * w + 7.0 * c1) * w
+    gl = 0.5 * bs[..., 0] * jnp.sum(wts * h * _N(w - vv) * (-jnp.expm1(-2.0 * w * vv)), axis=-1)
+    poly = jnp.where(b < 1.0, gl, poly)
+    return poly + slide
+
+
+def _wu_planar_limit(a, psi_c, poly):
+    """``dM/dv`` at ``v = 0`` (the jump of ``g`` at ``psi_c`` contributes ``2 J N(b)``)."""
+    c1, c2, c3 = poly
+    b = a * psi_c / 7.0
+    nb = _N(b)
+    erfb = erf(b / _SQRT2)
+    # int_{-b}^{b} z^2 N(z) dz, with a series for small b (cancellation)
+    bs = jnp.minimum(b, 0.5)
+    ser = jnp.zeros_like(b)
+    for j in range(7):
+        ser = ser + (-0.5) ** j / math.factorial(j) * bs ** (2 * j + 3) / (2 * j + 3)
+    z2 = jnp.where(b < 0.5, 2.0 * _INV_SQRT_2PI * ser, erfb - 2.0 * b * nb)
+    d0 = _INV_SQRT_2PI * (-jnp.expm1(-0.5 * b * b))  # N(0) - N(b)
+    jump = a * (1.0 - (c1 * psi_c + c2 * psi_c**2 + c3 * psi_c**3))
+    return 7.0 * c1 * erfb + 196.0 * c2 / a * d0 + 1029.0 * c3 / (a * a) * z2 + 2.0 * jump * nb
+
+
+def _wu_planar_mean(v, a, small, v0, law: _Law):
+    vd = jnp.where(small, v0, v)
+    a = jnp.maximum(a, jnp.finfo(a.dtype).tiny ** 0.25)
+    direct = _wu_planar_M(vd, a, law.psi_sat, law.poly) / vd
+    lim = _wu_planar_limit(a, law.psi_sat, law.poly)
+    return jnp.where(small, lim + (direct - lim) * (v / v0) ** 2, direct)
+
+
+# --------------------------------------------------------------------------------------------
+# Inner means by quadrature (any law; full kinematics)
+
+
+def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
+    """``M(v, a)/v`` by Gauss–Legendre over ``|w|`` in the window, split at the law's kinks.
+
+    ``v`` and ``a`` broadcast; returns their broadcast shape. ``v = 0`` gives the limit.
+    """
+    x, w = gauss_legendre(m)
+    dtype = a.dtype
+    x = jnp.asarray(x, dtype)
+    w = jnp.asarray(w, dtype)
+    v, a = jnp.broadcast_arrays(v, a)
+    a = jnp.maximum(a, jnp.finfo(dtype).tiny ** 0.5)  # a = 0 only on zero-width panels
+    extra = 1.5 if kinematics == "full" else 0.0
+    lo = jnp.maximum(v - L, 0.0)
+    hi = v + L + extra
+    # pieces: the window split at the centre v (halves the length each rule must resolve) and
+    # at the law's kinks |w| = a psi_b / 7
+    cuts = [jnp.maximum(v, _CUT)] + [a * b / 7.0 for b in law.breaks]
+    cuts = jnp.sort(jnp.stack(cuts, axis=-1), axis=-1)
+    cuts = jnp.clip(cuts, lo[..., None], hi[..., None])
+    p = jnp.concatenate([lo[..., None], cuts], axis=-1)  # piece starts (..., P)
+    q = jnp.concatenate([cuts, hi[..., None]], axis=-1)  # piece ends
+    h = 0.5 * (q - p)
+    shape = p.shape[:-1] + (p.shape[-1] * m,)
+    xs = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # |w| nodes (..., P m)
+    wt = (h[..., None] * w).reshape(shape)
+    an = a[..., None]
+    vn = v[..., None]
+    g = jnp.asarray(law.g(7.0 * xs / an), dtype)
+    bad = jnp.any(~jnp.isfinite(g) | (g < 0), axis=-1)
+    g = jnp.where(jnp.isfinite(g), g, 0.0)
+    if kinematics == "planar":
+        # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
+        vpos = vn > 0
+        vs = jnp.where(vpos, vn, 1.0)
+        dens = _N(xs - vn) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
+    else:
+        z = xs * vn
+        zpos = z > 0
+        zs = jnp.where(zpos, z, 1.0)
+        i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5)  # I1e(z)/z
+        dens = xs * xs * jnp.exp(-0.5 * (xs - vn) ** 2) * i1_over
+    total = jnp.sum(wt * an * g * dens, axis=-1)
+    return total, bad
+
+
+# --------------------------------------------------------------------------------------------
+# Sliding and tail pieces of the outer integral, in closed form
+
+
+def _slide_factor(v, kinematics):
+    """``E[sign w] / v`` (planar) or ``E[w_1/|w|] / v`` (full) at the clamped ``v``."""
+    if kinematics == "planar":
+        vs = jnp.where(v > 0, v, 1.0)
+        return jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
+    x = 0.25 * v * v
+    return math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
+
+
+def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
+    """``int_T^inf N(t) M(v, k t)/v dt`` where ``M`` is a polynomial in ``1/(kt)``."""
+    qt = _Q(T)
+    if law.kind == "rigid":
+        return qt
+    c1, c2, c3 = law.poly
+    vs = jnp.where(v > 0, v, 1.0)
+    erf_over = jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
+    if kinematics == "planar":
+        # E[w|w|]/v and E[w^3]/v, w ~ N(v, 1)
+        m2 = (v * v + 1.0) * erf_over + 2.0 * _N(v)
+        m3 = v * v + 3.0
+    else:
+        x = 0.25 * v * v
+        mean_abs = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * i0e(x) + 2.0 * x * i1e(x))
+        m2 = mean_abs + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
+        m3 = v * v + 4.0
+    Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
+    inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts)  # int_T^inf N/t
+    inv_t2 = _N(Ts) / Ts - _Q(Ts)  # int_T^inf N/t^2
+    return 7.0 * c1 * qt + 49.0 * c2 * m2 * inv_t / k + 343.0 * c3 * m3 * inv_t2 / (k * k)
+
+
+# --------------------------------------------------------------------------------------------
+# The integrator
+
+
+def _phi_prime(r, k, law: _Law, kinematics, n):
+    dtype = r.dtype
+    L, T_max, v0, v_max = _settings(dtype)
+    r_inf = jnp.isinf(r)
+    r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
+    r2 = r * r
+    pos = r2 > 0
+    v = jnp.where(pos, _SQRT3 * jnp.sqrt(jnp.where(pos, r2, 1.0)), 0.0)  # grad 0 at r = 0
+    v = jnp.minimum(v, v_max)
+    kz = k > 0
+    ks = jnp.where(kz, k, 1.0)
+    small = v < v0
+
+    if law.kind == "rigid" and kinematics == "planar":
+        mean = lambda vv, a: (_rigid_planar_mean(vv, a, small, v0), False)  # noqa: E731
+    elif law.kind == "wu" and kinematics == "planar":
+        mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
+    else:
+        mean = lambda vv, a: _inner_quadrature(vv, a, law, kinematics, _inner_nodes(n), L)  # noqa: E731
+
+    extra = 1.5 if kinematics == "full" else 0.0
+    ref = law.psi_sat if law.psi_sat is not None else (law.breaks[-1] if law.breaks else 7.0)
+    scale = 7.0 / ref
+    t_lo = jnp.minimum(scale * jnp.maximum(v - L, 0.0) / ks, T_max)
+    t_hi_raw = scale * (v + L + extra) / ks
+    t_hi = jnp.minimum(t_hi_raw, T_max)
+    if law.psi_sat is not None:  # every collision slides below t_lo: closed form
+        slide = ks * _slide_factor(v, kinematics) * (_INV_SQRT_2PI - _N(t_lo))
+    else:
+        slide = jnp.zeros_like(v)
+    use_gh = ks < 1.0
+
+    xg, wg = gauss_legendre(n)
+    th, wh = halfrange_gauss_hermite(n)
+    wh = wh * np.exp(0.5 * th * th)  # weights for the integrand N(t) f(t) itself
+    half = 0.5 * (t_hi - t_lo)
+    analytic_tail = law.kind in ("rigid", "wu")
+    if analytic_tail:
+        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics))
+    else:
+        tail = jnp.zeros_like(v)
+    gh_start = t_lo if law.psi_sat is not None else jnp.zeros_like(t_lo)
+
+    def panels(xi, wi, ti, whi):
+        """(t, weight) of node i in each panel of the outer integral."""
+        # window: half-range Gauss-Hermite from its start (k < 1) or Gauss-Legendre on it
+        out = [
+            (
+                jnp.where(use_gh, gh_start + ti, t_lo + half * (xi + 1.0)),
+                jnp.where(use_gh, whi, half * wi),
+            )
+        ]
+        if law.psi_sat is None:  # no closed form below t_lo: Gauss-Legendre on [0, t_lo]
+            out.append((0.5 * t_lo * (xi + 1.0), jnp.where(use_gh, 0.0, 0.5 * t_lo * wi)))
+        if not analytic_tail:  # half-range Gauss-Hermite on [t_hi, inf)
+            out.append((t_hi + ti, jnp.where(use_gh, 0.0, whi)))
+        return out
+
+    def body(carry, node):
+        acc, bad = carry
+        for t, wt in panels(*node):
+            m, b = mean(v, ks * t)
+            acc = acc + wt * _N(t) * m
+            bad = bad | b
+        return (acc, bad), None
+
+    consts = tuple(jnp.asarray(c, dtype) for c in (xg, wg, th, wh))
+    init = (jnp.zeros_like(v), jnp.zeros(v.shape, bool))
+    (integral, bad), _ = jax.lax.scan(body, init, consts)
+
+    phi = (2.0 / 7.0) * (slide + integral + tail)
+    phi = jnp.where(kz, phi, 0.0)
+    phi = jnp.where(r_inf, 0.0, phi)
+    if law.kind == "user":
+        if is_concrete(bad) and bool(np.any(np.asarray(bad))):
+            raise ValueError(
+                "the law's impulse ratio g(psi) is not finite or is negative at some "
+                "quadrature points; g must map psi >= 0 to finite values >= 0."
+            )
+        phi = jnp.where(bad, jnp.nan, phi)
+    return phi
+
+
+def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
+    r"""Effective specularity coefficient ``phi'(r, k)`` by quadrature (Eq. 39–41, MODEL.md).
+
+    Works for the rigid-body law (Eq. 15–19), the law of Wu et al. (Eq. 21–23) and any user law
+    with an impulse-ratio method ``g(psi)``, with the paper's planar step (Eq. 40) or the full
+    kinematics. Differentiable in ``r``, ``k`` and the law's parameters.
+
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip ``u / sqrt(3 Theta)`` (``phi'`` is even in ``r``; ``+-inf`` gives 0).
+    k : array_like, optional
+        ``k = (7/2) mu (1 + e_n) >= 0`` (Eq. 15); default the law's ``k``.
+    law : {"rigid", "wu"} or collision law pytree
+        A user law may also define ``psi_breaks`` (ascending ``psi`` where ``g`` is not smooth)
+        and ``psi_sat`` (``g = 1`` for ``psi >= psi_sat``); both speed up and sharpen the rule.
+    kinematics : {"planar", "full"}
+        With or without the planar step ``|(u + C_y, C_z)| ~ |u + C_y|`` of Eq. 40.
+    nodes : int, optional
+        Nodes of the outer (and, where used, of each inner) rule; one of
+        :data:`QUADRATURE_SIZES`. Default :data:`DEFAULT_NODES`.
+
+    Returns
+    -------
+    jax.Array
+        ``phi'`` in the floating dtype of ``r`` and ``k``.
+
+    Raises
+    ------
+    ValueError
+        For ``nodes`` not shipped, concrete ``k < 0``, or (eager mode) a user law whose ``g`` is
+        not finite or negative at the quadrature points; under ``jit`` such entries are NaN.
+    """
+    if k is None:
+        if isinstance(law, str):
+            raise ValueError("k is required when law is given by name.")
+        k = law.k
+    check_choice("kinematics", kinematics, ("planar", "full"))
+    k = check_range("k", k, 0.0)
+    r, k = as_float(r, k)
+    r, k = jnp.broadcast_arrays(r, k)
+    info = _resolve_law(law, r.dtype)
+    n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else _check_nodes(nodes)
+    return _phi_prime(r, k, info, kinematics, n)
+
+
+def _registered(name, kinematics):
+    def fn(r, k, law, nodes=None, **_):
+        r, k = jnp.broadcast_arrays(r, k)
+        info = _resolve_law(name if law is None else law, r.dtype)
+        n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else _check_nodes(nodes)
+        return _phi_prime(r, k, info, kinematics, n)
+
+    return fn
+
+
+def _register():
+    from jaxbc._src.methods.specularity import register_method
+
+    for kin in ("planar", "full"):
+        for name in ("rigid", "wu", "user"):
+            register_method(name, kin, "quadrature", _registered(name, kin))
+
+
+_register()

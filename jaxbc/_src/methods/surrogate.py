@@ -1,0 +1,401 @@
+r"""A smooth surrogate working expression for ``phi'(r, k)`` (``method="surrogate"``).
+
+Eq. 43 has a kink where its two branches meet and a linear start in ``r`` (the exact ``phi'``
+is even and analytic in ``r``). The surrogate keeps the two exact limits of MODEL.md and fits a
+smooth correction between them:
+
+* ``phi'(0, k) = 2 atan(k) / (7 pi)``, with ``atan(k) = 2 x P(x^2)``, ``x = k / (1 + sqrt(1 +
+  k^2))`` (the half-angle argument, ``0 <= x < 1``) and ``P`` a fitted polynomial (for the rigid
+  law ``P`` approximates ``atan(x)/x``; for other laws it absorbs their ``phi'(0, k)``);
+* ``phi' -> 2k / (7 sqrt(6 pi) r)`` as ``r -> inf`` (all sliding), built in exactly.
+
+With ``phi'_0`` the first, ``r_c = 2k / (7 sqrt(6 pi) phi'_0)`` the slip where the two limits
+cross (the branch point of Eq. 43, halved) and ``t = (r / r_c)^2``,
+
+.. math::
+
+    \phi' = \phi'_0(k)\, \frac{G(t, x)}{\sqrt{1 + t}}, \qquad
+    G = \frac{1 + a_1 t + \dots + a_M t^M}{1 + b_1 t + \dots + b_{M-1} t^{M-1} + a_M t^M},
+
+whose coefficients are polynomials in ``x`` (the shipped sets keep numerator and denominator
+above 0.5 for ``0 <= x <= 1``, ``t >= 0``: no pole; tests check it). ``G(0) = 1`` and ``G -> 1``
+as ``t -> inf`` give both limits exactly; ``G`` is a function of ``r^2``, so ``phi'`` is even and
+smooth (C-infinity) in ``r`` and ``k``. The cost is a few dozen multiply-adds, two square roots,
+one reciprocal square root and two divisions (no transcendental functions).
+
+Coefficients are fitted with :func:`jaxbc.fit.fit` (``scripts/make_surrogates.py``,
+:func:`fit_surrogate`) and shipped in ``jaxbc/data/surrogate_<law>.json`` with their measured
+errors: rigid body (against the exact ``phi'``; 5.3e-4 for ``0.01 <= k <= 10``, 2.9e-3 up to
+``k = 100``) and Wu et al. (against ``method="quadrature"``; 9.9e-4 for ``0.01 <= k <= 10``;
+fitted there only, about 10% at ``k = 100``, where Wu's ``phi'`` falls towards 0.094).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import time
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxbc._src.methods.specularity import register_method
+
+__all__ = [
+    "FIT_CHAINS",
+    "SURROGATE_LAWS",
+    "fit_surrogate",
+    "fit_surrogate_shipped",
+    "load_surrogate",
+    "surrogate_errors",
+    "surrogate_from_params",
+    "surrogate_phi_prime",
+    "surrogate_sample_points",
+]
+
+#: Numerator degree ``M`` of ``G`` in ``t`` and polynomial degree of its coefficients in ``x``.
+M_DEFAULT = 5
+DQ_DEFAULT = 4
+DA_DEFAULT = 6
+_Z_MAX = 1e6  # beyond, G = 1 to 1e-6 or better; keeps zeta^M finite in float32
+SURROGATE_LAWS = ("rigid", "wu")
+_SQRT_6PI = math.sqrt(6.0 * math.pi)
+
+
+def _horner(coeffs, x):
+    n = len(coeffs)
+    out = coeffs[n - 1] * x + coeffs[n - 2] if n > 1 else jnp.zeros_like(x) + coeffs[0]
+    for j in range(n - 3, -1, -1):
+        out = out * x + coeffs[j]
+    return out
+
+
+def surrogate_phi_prime(r, k, params):
+    r"""Evaluate the surrogate ``phi'(r, k)`` for given coefficients (module docstring).
+
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip; even, ``+-inf`` gives 0.
+    k : array_like
+        ``(7/2) mu (1 + e_n) >= 0``.
+    params : dict
+        ``{"A": (DA,), "C": (2M-1, DQ+1)}``: ``P(x^2) = 1 + x^2 sum_j A_j x^(2j)``; row ``i``
+        of ``C`` holds the polynomial in ``x`` whose square is the ``i``-th rational coefficient
+        (``a_1..a_M``, then ``b_1..b_(M-1)``).
+
+    Returns
+    -------
+    jax.Array
+        ``phi'`` in the dtype of ``r`` and ``k``.
+    """
+    r, k = jnp.broadcast_arrays(r, k)
+    A, C = params["A"], params["C"]
+    if not any(isinstance(v, jax.core.Tracer) for v in jax.tree_util.tree_leaves(params)):
+        # concrete coefficients: Python floats, folded into the program as constants
+        A = [float(v) for v in np.ravel(A)]
+        C = [[float(v) for v in row] for row in np.asarray(C)]
+    m = (len(C) + 1) // 2
+    kc = jnp.minimum(k, 1e15)  # k -> inf: x -> 1; keeps k^2 finite in float32
+    h = jnp.sqrt(1.0 + kc * kc)
+    w = 1.0 / (1.0 + h)
+    x = kc * w
+    x2 = x * x
+    P = 1.0 + x2 * _horner(A, x2)
+    phi0 = (4.0 / (7.0 * math.pi)) * x * P
+    a = 2.0 * P * w  # atan(k)/k for the rigid law
+    t = (6.0 / math.pi) * (r * a) ** 2  # (r / r_c)^2
+    # zeta ~ t / 2 (in units of r_c^2 / 1.5) for r << 1, -> r / r_c for r >> 1: a smooth,
+    # even variable for the linear no-sliding decrease of phi' at large k (MODEL.md)
+    zeta = (jnp.sqrt(1.0 + 1.5 * r * r) - 1.0) * ((2.0 / math.sqrt(math.pi)) * a)
+    zc = jnp.minimum(zeta, _Z_MAX)
+    c = [_horner(C[i], x) for i in range(len(C))]
+    num = c[m - 1]
+    for ci in c[m - 2 :: -1]:
+        num = num * zc + ci
+    den = c[m - 1]
+    for ci in c[: m - 1 : -1]:
+        den = den * zc + ci
+    G = (1.0 + zc * num) / (1.0 + zc * den)
+    return phi0 * G * jax.lax.rsqrt(1.0 + t)
+
+
+def _surrogate_model(params, r, k):
+    return surrogate_phi_prime(r, k, params)
+
+
+def surrogate_sample_points(k_min=0.01, k_max=10.0, n_k=80, n_s=140, law="rigid"):
+    """Fitting/measuring points: ``k`` geometric, ``r = s r_c(k)`` with ``s`` in
+    ``{0} U [1e-3, 1e4]`` geometric (``r_c`` of the rigid law), as float64 numpy arrays."""
+    ks = np.geomspace(k_min, k_max, n_k)
+    ss = np.concatenate([[0.0], np.geomspace(1e-3, 1e4, n_s)])
+    K, S = np.meshgrid(ks, ss, indexing="ij")
+    rc = K * math.sqrt(math.pi / 6.0) / np.arctan(K)
+    return (S * rc).ravel(), K.ravel()
+
+
+def _initial_params(m, dq, da):
+    """Start: ``P`` a truncated Taylor series of ``atan(x)/x``; ``G`` a fixed rational fitted
+    (once, by least squares, in this parametrisation) to the exact ``phi'`` at ``k = 0.01``."""
+    A = np.zeros(da)
+    for j in range(min(da, 3)):
+        A[j] = (-1.0) ** (j + 1) / (2 * j + 3)
+    C = np.zeros((2 * m - 1, dq + 1))
+    base = {
+        3: [1.438, 0.358, 0.141, 1.196, 0.292],
+        5: [1.406, 0.351, 0.88, -0.047, 0.331, 0.869, 0.638, 0.723, -0.048],
+    }.get(m, [0.5] * (2 * m - 1))
+    C[:, 0] = base
+    return {"A": jnp.asarray(A), "C": jnp.asarray(C)}
+
+
+def fit_surrogate(
+    law="rigid",
+    *,
+    kinematics: str = "planar",
+    method: str = "auto",
+    m: int = M_DEFAULT,
+    dq: int = DQ_DEFAULT,
+    da: int = DA_DEFAULT,
+    k_min: float = 0.01,
+    k_max: float = 10.0,
+    continuation=(0.5, 2.0, 5.0),
+    steps: int = 400,
+    n_k: int = 60,
+    n_s: int = 110,
+    init=None,
+    final_schedule=None,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Fit the surrogate's coefficients with :func:`jaxbc.fit.fit` (float64 required).
+
+    Stages: (1) ``P`` alone against ``phi'(0, k)``; (2) everything, least squares, widening the
+    ``k`` interval through ``continuation`` up to ``k_max``; (3) minimax refinement (growing
+    ``p``). Deterministic: fixed starting point, L-BFGS.
+
+    Parameters
+    ----------
+    law, kinematics, method
+        Reference ``phi'`` (e.g. ``law="wu", method="quadrature"``).
+    m, dq, da : int
+        Degrees (see :func:`surrogate_phi_prime`).
+    k_min, k_max : float
+        Fitting interval of ``k``.
+    continuation : sequence of float
+        Intermediate upper ends of the ``k`` interval.
+    steps : int
+        L-BFGS steps per stage.
+    n_k, n_s : int
+        Sample grid (see :func:`surrogate_sample_points`).
+    init : dict, optional
+        Starting parameters (default: a fixed guess).
+    final_schedule : sequence of (p, steps), optional
+        Schedule of the last stage (default ``((2, steps), (8, steps), (32, steps))``); e.g.
+        ``((32, 1000), (128, 1000))`` to continue a minimax fit from ``init``.
+    progress : callable, optional
+        Receives one line per stage.
+
+    Returns
+    -------
+    dict
+        ``{"params", "loss_history", "seconds", "law", ...}``; JSON-ready via
+        :func:`surrogate_record`.
+    """
+    from jaxbc._src.fitting.fit import fit, require_float64, target_phi_prime
+
+    require_float64()
+    t0 = time.perf_counter()
+    say = progress or (lambda s: None)
+    params = _initial_params(m, dq, da) if init is None else init
+    history = []
+    opts = dict(law=law, kinematics=kinematics, method=method)
+
+    # (1) phi'(0, k) alone
+    kk = np.geomspace(k_min, max(k_max, 100.0), 200)
+    t_phi0 = target_phi_prime(np.zeros_like(kk), kk, **opts)
+
+    def model0(A, r, k):
+        return surrogate_phi_prime(r, k, {"A": A, "C": params["C"]})
+
+    say(f"surrogate[{law}]: phi'(0,k) polynomial")
+    res = fit(model0, params["A"], np.zeros_like(kk), kk, t_phi0, schedule=((2.0, steps),))
+    params = {"A": res.params, "C": params["C"]}
+    history.append(res.loss_history)
+
+    # (2) continuation in k_max, least squares; (3) minimax on the full interval
+    uppers = [u for u in continuation if u < k_max] + [k_max]
+    for i, upper in enumerate(uppers):
+        r, k = surrogate_sample_points(k_min, upper, n_k, n_s)
+        target = target_phi_prime(r, k, **opts)
+        last = i == len(uppers) - 1
+        final = final_schedule or ((2.0, steps), (8.0, steps), (32.0, steps))
+        schedule = tuple(final) if last else ((2.0, steps),)
+        say(f"surrogate[{law}]: k in [{k_min:g}, {upper:g}], {len(r)} points")
+        res = fit(
+            _surrogate_model,
+            params,
+            r,
+            k,
+            target,
+            schedule=schedule,
+            progress=progress,
+        )
+        params = res.params
+        history.append(res.loss_history)
+    return {
+        "law": law if isinstance(law, str) else type(law).__name__,
+        "kinematics": kinematics,
+        "method": method,
+        "params": {"A": np.asarray(params["A"]), "C": np.asarray(params["C"])},
+        "loss_history": np.concatenate(history),
+        "fit_max_rel_error": res.max_rel_error,
+        "k_fit_range": (k_min, k_max),
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+#: Laws whose shipped coefficients come from a chain of warm-started fits (one fit from the fixed
+#: start does not reach 1e-3 for Wu et al.): stages ``(dq, da, steps, final_schedule)``, the
+#: polynomial degrees in ``x`` zero-padded from the previous stage.
+FIT_CHAINS: dict[str, tuple] = {
+    "wu": (
+        (6, 8, 400, None),  # from the fixed start, with continuation in k_max
+        (6, 8, 1000, None),
+        (6, 8, 1500, None),
+        (8, 10, 800, ((8.0, 800), (32.0, 800), (128.0, 800))),
+        (10, 12, 1000, ((16.0, 1000), (64.0, 1000), (256.0, 1000))),
+        (10, 12, 1000, ((64.0, 1000), (256.0, 1000), (1024.0, 1000))),
+    )
+}
+
+
+def _pad(params, dq, da):
+    C = np.asarray(params["C"])
+    A = np.asarray(params["A"])
+    C = np.pad(C, ((0, 0), (0, dq + 1 - C.shape[1])))
+    A = np.pad(A, (0, da - A.shape[0]))
+    return {"A": jnp.asarray(A), "C": jnp.asarray(C)}
+
+
+def fit_surrogate_shipped(
+    law: str = "rigid",
+    *,
+    method: str = "auto",
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Fit the surrogate as shipped for ``law``: :func:`fit_surrogate` with its defaults, or the
+    chain of warm-started fits in :data:`FIT_CHAINS` (deterministic; Wu et al.: a few minutes).
+
+    Returns
+    -------
+    dict
+        As :func:`fit_surrogate`; ``seconds`` sums the chain.
+    """
+    chain = FIT_CHAINS.get(law) if isinstance(law, str) else None
+    if not chain:
+        return fit_surrogate(law, method=method, progress=progress)
+    res, seconds = None, 0.0
+    for i, (dq, da, steps, final) in enumerate(chain):
+        if progress:
+            progress(
+                f"surrogate[{law}] chain {i + 1}/{len(chain)}: dq={dq}, da={da}, {steps} steps"
+            )
+        kw = dict(dq=dq, da=da, steps=steps, final_schedule=final, progress=progress)
+        if res is not None:
+            kw.update(init=_pad(res["params"], dq, da), continuation=())
+        res = fit_surrogate(law, method=method, **kw)
+        seconds += res["seconds"]
+    res["seconds"] = seconds
+    return res
+
+
+def surrogate_errors(
+    params,
+    *,
+    law="rigid",
+    kinematics: str = "planar",
+    method: str = "auto",
+    k_ranges=((0.01, 10.0), (0.01, 100.0)),
+    n_k: int = 120,
+    n_s: int = 200,
+) -> dict:
+    """Max relative error of the surrogate against ``phi'`` on dense grids (float64).
+
+    Returns ``{"k<=K": {"max_rel": e, "r": r, "k": k}}`` for each ``(k_lo, K)`` in
+    ``k_ranges``; ``r`` covers ``{0} U [1e-3 r_c, 1e4 r_c]`` (and beyond, the asymptote holds).
+    """
+    from jaxbc._src.fitting.fit import require_float64, target_phi_prime
+
+    require_float64()
+    out = {}
+    for lo, hi in k_ranges:
+        r, k = surrogate_sample_points(lo, hi, n_k, n_s)
+        # offset the grid from the fitting nodes
+        r = r * 1.0137
+        ref = np.asarray(target_phi_prime(r, k, law=law, kinematics=kinematics, method=method))
+        approx = np.asarray(surrogate_phi_prime(jnp.asarray(r), jnp.asarray(k), params))
+        e = np.abs(approx / np.where(ref > 0, ref, 1.0) - 1.0)
+        i = int(np.argmax(e))
+        out[f"k<={hi:g}"] = {"max_rel": float(e[i]), "r": float(r[i]), "k": float(k[i])}
+    return out
+
+
+def surrogate_record(result: dict, errors: dict) -> dict:
+    """JSON-ready dict of a fitted surrogate (coefficients, degrees, measured errors)."""
+    p = result["params"]
+    return {
+        "form": "jaxbc.surrogate v1: phi' = phi0(k) G(zeta,x) / sqrt(1+t) (see jaxbc/surrogate.py)",
+        "law": result["law"],
+        "kinematics": result["kinematics"],
+        "reference_method": result["method"],
+        "A": [float(v) for v in np.asarray(p["A"])],
+        "C": [[float(v) for v in row] for row in np.asarray(p["C"])],
+        "k_fit_range": list(result["k_fit_range"]),
+        "max_rel_error": errors,
+        "fit_seconds": round(float(result["seconds"]), 2),
+    }
+
+
+def _data_path(law: str) -> Path:
+    return Path(str(resources.files("jaxbc") / "data" / f"surrogate_{law}.json"))
+
+
+@functools.cache
+def load_surrogate(law: str = "rigid") -> dict:
+    """The shipped surrogate record for ``law`` (``jaxbc/data/surrogate_<law>.json``).
+
+    Raises
+    ------
+    ValueError
+        If no surrogate is shipped for ``law``.
+    """
+    path = _data_path(law)
+    if not path.exists():
+        raise ValueError(f"no surrogate shipped for law {law!r} (expected {path.name}).")
+    rec = json.loads(path.read_text())
+    rec["params"] = {"A": tuple(rec["A"]), "C": tuple(tuple(row) for row in rec["C"])}
+    return rec
+
+
+def surrogate_from_params(params) -> Callable:
+    """``fn(r, k)`` evaluating the surrogate with fixed ``params``."""
+    return lambda r, k: surrogate_phi_prime(r, k, params)
+
+
+def _register():
+    for law in SURROGATE_LAWS:
+        if not _data_path(law).exists():
+            continue
+
+        def fn(r, k, law_obj, _law=law, **_):
+            return surrogate_phi_prime(r, k, load_surrogate(_law)["params"])
+
+        register_method(law, "planar", "surrogate", fn)
+
+
+_register()
