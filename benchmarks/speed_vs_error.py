@@ -1,4 +1,4 @@
-"""Speed versus error of the ways to compute phi'(r, k) (Eq. 39-44, MODEL.md).
+"""Speed versus error of the ways to compute phi'(r, k) (Eq. 39-44, docs/model.md).
 
 One row per method and node count: the maximum relative error over a fixed (r, k) set (against
 the exact closed form for the rigid body with the planar step, against the mpmath table
@@ -131,7 +131,7 @@ def scipy_quad_row(R, K, ref, n_sub):
 
 
 def phi_numpy(r, k):
-    """MODEL.md's closed form in vectorised NumPy with ``scipy.special.owens_t`` (a peer)."""
+    """docs/model.md's closed form in vectorised NumPy with ``scipy.special.owens_t`` (a peer)."""
     from scipy.special import erf, owens_t
 
     v = math.sqrt(3) * np.abs(r)

@@ -1,4 +1,4 @@
-"""Monte Carlo estimate of the effective specularity coefficient (Eq. 35–41, MODEL.md).
+"""Monte Carlo estimate of the effective specularity coefficient (Eq. 35–41, docs/model.md).
 
 Public namespace; the implementation is in ``jaxbc._src.methods.montecarlo``.
 """

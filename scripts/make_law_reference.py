@@ -1,6 +1,6 @@
 """High-precision reference values of phi'(r, k) for the Wu et al. law and the full kinematics.
 
-Writes ``tests/data/law_reference.json``. The integral definition (MODEL.md, Eq. 39-41) is
+Writes ``tests/data/law_reference.json``. The integral definition (docs/model.md, Eq. 39-41) is
 
     phi'(r, k) = (2/7) (1/v) int_0^inf dt N(t) E_w[ k t g(7|w|/(k t)) s(w) ],   v = sqrt(3) r,
 

@@ -50,7 +50,7 @@ def main():
     out = ROOT / "jaxbc" / "data" / "rigid_planar_reference.json"
     doc = {
         "what": "phi'(r,k) rigid body, planar step, and its partial derivatives",
-        "source": "integral definition (MODEL.md Eq. 39-41), mpmath 40 digits",
+        "source": "integral definition (docs/model.md Eq. 39-41), mpmath 40 digits",
         "script": "scripts/make_reference_tables.py",
         "rows": rows,
     }

@@ -76,7 +76,7 @@ def test_energy_flux_and_residuals():
 
 
 def test_stress_ratio_limits():
-    """S/N -> mu for all sliding (Eq. 47); R -> k as r -> inf (MODEL.md)."""
+    """S/N -> mu for all sliding (Eq. 47); R -> k as r -> inf (docs/model.md)."""
     for mu, e_n in [(0.1, 0.9), (0.3, 0.7), (0.8, 1.0)]:
         k = 3.5 * mu * (1 + e_n)
         r = 1e4

@@ -101,7 +101,7 @@ def test_limits_derived_on_paper():
 
 
 def test_derivative_identity_with_owens_t():
-    """d(v phi')/dv = (4/7) T(c v, k) (MODEL.md), with T from scipy.special.owens_t."""
+    """d(v phi')/dv = (4/7) T(c v, k) (docs/model.md), with T from scipy.special.owens_t."""
     rs = np.array([0.05, 0.3, 1.0, 2.5, 6.0])
     ks = np.array([0.2, 1.0, 4.0, 20.0])
     r, k = (a.ravel() for a in np.meshgrid(rs, ks))

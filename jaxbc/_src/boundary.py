@@ -184,7 +184,7 @@ def jenkins_no_sliding_ratio(r, e_n, beta0=0.0):
 
 
 def stress_ratio(r, phi_prime, e_n):
-    r"""Wall stress ratio of this model, ``S/N = sqrt(6 pi) r phi' / (1 + e_n)`` (MODEL.md).
+    r"""Wall stress ratio of this model, ``S/N = sqrt(6 pi) r phi' / (1 + e_n)`` (docs/model.md).
 
     The normal impulse is averaged over the same half range, ``m (1+e_n) sqrt(Theta/(2 pi))``.
     """

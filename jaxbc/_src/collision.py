@@ -3,7 +3,7 @@
 Each law is a frozen dataclass registered as a JAX pytree, so its parameters can be
 differentiated, vmapped and passed through ``jit``. A law is characterised by its impulse ratio
 ``g(psi) = f/mu`` as a function of the normalised contact-patch angle
-``psi = 7 c~_t,i / (k c_n,i)`` (MODEL.md); everything else (rebound velocities, ``e_t``, the
+``psi = 7 c~_t,i / (k c_n,i)`` (docs/model.md); everything else (rebound velocities, ``e_t``, the
 tangential momentum given to the wall) follows from ``g``. A user law is any pytree with the
 attributes ``mu``, ``e_n`` and a method ``g(psi)``; subclassing :class:`CollisionLaw` gives it all
 the derived quantities below.

@@ -381,7 +381,7 @@ def _fig6_panels(cases, axes):
 def fig6_effective_specularity(n_r: int = 120):
     r"""Fig. 6: ``phi'`` against ``r``: (a) ``e_n = 0.9``, ``mu = 0.1 .. 0.4``; (b) ``mu = 0.3``,
     ``e_n = 0.5 .. 1``; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
-    ``2k / (7 sqrt(6 pi) r)`` and no-sliding ``1/7`` limits (MODEL.md).
+    ``2k / (7 sqrt(6 pi) r)`` and no-sliding ``1/7`` limits (docs/model.md).
 
     Parameters
     ----------
@@ -496,7 +496,7 @@ def figA1_series_vs_exact(ks: Sequence[float] = (0.1, 0.5, 0.8, 0.95), n_r: int 
 
 def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
     r"""Planar step of Eq. 40 against the full kinematics: (a) ``phi'`` of both (rigid body);
-    (b) ``phi'_planar / phi'_full - 1`` for the rigid body and Wu et al. (MODEL.md: 27% as
+    (b) ``phi'_planar / phi'_full - 1`` for the rigid body and Wu et al. (docs/model.md: 27% as
     ``k -> 0``, 21% at ``k = 0.5`` for small ``r``, about 2% at ``r = 3``).
 
     Returns

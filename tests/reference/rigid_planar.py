@@ -1,6 +1,6 @@
 """High-precision reference for the rigid-body, planar effective specularity coefficient.
 
-Evaluates the *integral definition* (MODEL.md, Eq. 39-41), not the closed form:
+Evaluates the *integral definition* (docs/model.md, Eq. 39-41), not the closed form:
 
     phi'(r, k) = (2/7) (1/v) int_0^inf N(t) M(v, k t) dt,   v = sqrt(3) r,
     M(v, a) = E[clip(w, -a, a)],  w ~ N(v, 1),

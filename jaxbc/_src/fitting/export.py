@@ -6,7 +6,7 @@ Every snippet states its measured max relative error in a comment. Exported:
   ``phip0(k)``, with MFiX's ``2k/(7 pi)`` branch for ``k <= 0.2``;
 * the surrogate of :mod:`jaxbc.surrogate` as ``phip(r, k)``;
 * MFiX's ``PHIP0`` keyword for given ``mu`` and ``e_w``: the exact ``phi'(0, k) =
-  2 atan(k)/(7 pi)`` (MODEL.md) instead of Eq. 44.
+  2 atan(k)/(7 pi)`` (docs/model.md) instead of Eq. 44.
 """
 
 from __future__ import annotations

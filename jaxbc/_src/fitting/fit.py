@@ -9,7 +9,7 @@ optax's L-BFGS (with its zoom line search) or Adam; the whole run is one compile
 seeded and deterministic.
 
 :func:`refit_eq44` refits the seven coefficients of Eq. 44 (the polynomial for
-``phi'_0(k) = phi'(0, k)``) against the exact ``phi'_0 = 2 atan(k) / (7 pi)`` (MODEL.md) or any
+``phi'_0(k) = phi'(0, k)``) against the exact ``phi'_0 = 2 atan(k) / (7 pi)`` (docs/model.md) or any
 other law's ``phi'(0, k)``. It works in a Chebyshev basis on the fitting interval (well
 conditioned) and reports the coefficients in Eq. 44's monomial form, constant term first.
 
@@ -357,7 +357,7 @@ class Eq44Fit:
 
 def _phi0_target(k, law, kinematics, method):
     if law == "rigid" and kinematics == "planar" and method in ("auto", "exact"):
-        return 2.0 * jnp.arctan(k) / (7.0 * math.pi)  # MODEL.md, exact
+        return 2.0 * jnp.arctan(k) / (7.0 * math.pi)  # docs/model.md, exact
     return target_phi_prime(jnp.zeros_like(k), k, law=law, kinematics=kinematics, method=method)
 
 
@@ -439,7 +439,7 @@ def refit_eq44(
 
     Fits ``phi'_0(k) = sum_j c_j k^j`` (``j = 0..6``) to ``phi'(0, k)`` of the given law on
     ``k_min <= k <= k_max``; for the default (exact rigid, planar) the target is
-    ``2 atan(k) / (7 pi)`` (MODEL.md). Internally the polynomial is written in the Chebyshev
+    ``2 atan(k) / (7 pi)`` (docs/model.md). Internally the polynomial is written in the Chebyshev
     basis of ``[k_min, k_max]`` (well conditioned); the result is converted back to the
     monomial form of Eq. 44. The default ``k_min = 0.2`` is where MFiX switches to
     ``2k/(7 pi)``; ``loss="relative"`` minimises the relative error there.

@@ -1,6 +1,6 @@
 r"""Exact effective specularity coefficient, rigid-body law, planar step (Eq. 39–41).
 
-MODEL.md gives the closed form
+docs/model.md gives the closed form
 
 .. math::
 
@@ -207,7 +207,7 @@ _partials_compiled = jax.jit(lambda r, k: _chunked(_value_and_partials, r, k))
 def phi_prime_exact(r, k):
     r"""Exact effective specularity coefficient ``phi'(r, k)``, rigid body, planar step.
 
-    The closed form of MODEL.md (Eq. 39–41 integrated exactly; the paper's Eq. 42/A5 is its
+    The closed form of docs/model.md (Eq. 39–41 integrated exactly; the paper's Eq. 42/A5 is its
     small-``k`` series), evaluated to rounding for every ``r`` and ``k >= 0``.
 
     Parameters

@@ -1,4 +1,4 @@
-r"""Monte Carlo estimate of the effective specularity coefficient (Eq. 35–41, MODEL.md).
+r"""Monte Carlo estimate of the effective specularity coefficient (Eq. 35–41, docs/model.md).
 
 Particles approaching the wall are drawn from the isotropic Maxwellian (Eq. 36–38) in units of
 ``sqrt(Theta)``: tangential velocity ``(u + C_y, C_z)`` with ``u = sqrt(3) r``, and normal
@@ -6,7 +6,7 @@ velocity ``c_n``. Each one collides once with the wall under the given law, whic
 tangential momentum it gives the wall, ``M_t/m = (2k/7) c_n g(|psi|) e_t``, ``psi = 7 |c~_t| /
 (k c_n)``, ``e_t`` the direction of the contact-point velocity (Eq. 33–34); with the planar step of
 Eq. 40, ``c~_t = u + C_y`` is a scalar and ``e_t = sign(c~_t)``. The component along the slip,
-divided by ``m u``, is averaged as in MODEL.md:
+divided by ``m u``, is averaged as in docs/model.md:
 
 .. math::
 
@@ -27,8 +27,8 @@ import math
 import jax
 import jax.numpy as jnp
 
-from jaxbc._src.domain import as_float, check_choice, check_range
 from jaxbc._src.collision import RigidBody, WuEtAl
+from jaxbc._src.domain import as_float, check_choice, check_range
 
 __all__ = ["effective_specularity_mc"]
 
@@ -62,7 +62,7 @@ def effective_specularity_mc(
 
     Samples ``n_samples`` impacting particles (in antithetic pairs), applies the single
     collision law to each (Eq. 14–26, 33–34), and averages the tangential momentum given to the
-    wall as in MODEL.md. An independent check of :func:`jaxbc.quadrature.phi_prime_quadrature`.
+    wall as in docs/model.md. An independent check of :func:`jaxbc.quadrature.phi_prime_quadrature`.
 
     Parameters
     ----------

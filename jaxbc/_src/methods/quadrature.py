@@ -1,6 +1,6 @@
-r"""Effective specularity coefficient by quadrature, for any collision law (Eq. 35–41, MODEL.md).
+r"""Effective specularity coefficient by quadrature, for any collision law (Eq. 35–41, docs/model.md).
 
-With ``t = C_x / sqrt(Theta)`` and ``v = sqrt(3) r`` (MODEL.md),
+With ``t = C_x / sqrt(Theta)`` and ``v = sqrt(3) r`` (docs/model.md),
 
 .. math::
 
@@ -50,8 +50,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.scipy.special import erf, erfc, i0e, i1e
 
-from jaxbc._src.domain import as_float, check_choice, check_range, is_concrete
 from jaxbc._src.collision import RigidBody, WuEtAl
+from jaxbc._src.domain import as_float, check_choice, check_range, is_concrete
 
 __all__ = [
     "DEFAULT_NODES",
@@ -474,7 +474,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
 
 
 def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
-    r"""Effective specularity coefficient ``phi'(r, k)`` by quadrature (Eq. 39–41, MODEL.md).
+    r"""Effective specularity coefficient ``phi'(r, k)`` by quadrature (Eq. 39–41, docs/model.md).
 
     Works for the rigid-body law (Eq. 15–19), the law of Wu et al. (Eq. 21–23) and any user law
     with an impulse-ratio method ``g(psi)``, with the paper's planar step (Eq. 40) or the full

@@ -13,8 +13,8 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 
-from jaxbc._src.domain import as_float, check_choice, check_range
 from jaxbc._src.collision import CollisionLaw, RigidBody, WuEtAl, k_parameter
+from jaxbc._src.domain import as_float, check_choice, check_range
 from jaxbc._src.methods.correlations import phi_prime_fit, phi_prime_series
 from jaxbc._src.methods.exact import phi_prime_exact
 
@@ -94,7 +94,7 @@ def _resolve(law_name: str, kinematics: str, method: str) -> tuple[str, Callable
 def effective_specularity(
     r, k=None, *, law="rigid", kinematics="planar", method="auto", nodes=None, phi0=None
 ):
-    r"""Effective specularity coefficient ``phi'(r, k)`` (Eq. 39–41, MODEL.md).
+    r"""Effective specularity coefficient ``phi'(r, k)`` (Eq. 39–41, docs/model.md).
 
     The tangential momentum given to a flat wall per collision, averaged over the particles that
     approach it under an isotropic Maxwellian, divided by ``m u``.

@@ -1,7 +1,7 @@
 r"""A smooth surrogate working expression for ``phi'(r, k)`` (``method="surrogate"``).
 
 Eq. 43 has a kink where its two branches meet and a linear start in ``r`` (the exact ``phi'``
-is even and analytic in ``r``). The surrogate keeps the two exact limits of MODEL.md and fits a
+is even and analytic in ``r``). The surrogate keeps the two exact limits of docs/model.md and fits a
 smooth correction between them:
 
 * ``phi'(0, k) = 2 atan(k) / (7 pi)``, with ``atan(k) = 2 x P(x^2)``, ``x = k / (1 + sqrt(1 +
@@ -111,7 +111,7 @@ def surrogate_phi_prime(r, k, params):
     a = 2.0 * P * w  # atan(k)/k for the rigid law
     t = (6.0 / math.pi) * (r * a) ** 2  # (r / r_c)^2
     # zeta ~ t / 2 (in units of r_c^2 / 1.5) for r << 1, -> r / r_c for r >> 1: a smooth,
-    # even variable for the linear no-sliding decrease of phi' at large k (MODEL.md)
+    # even variable for the linear no-sliding decrease of phi' at large k (docs/model.md)
     zeta = (jnp.sqrt(1.0 + 1.5 * r * r) - 1.0) * ((2.0 / math.sqrt(math.pi)) * a)
     zc = jnp.minimum(zeta, _Z_MAX)
     c = [_horner(C[i], x) for i in range(len(C))]

@@ -70,8 +70,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import check_choice, check_range, is_concrete
 from jaxbc._src.boundary import collisional_wall_stress, wall_dissipation
+from jaxbc._src.domain import check_choice, check_range, is_concrete
 
 __all__ = [
     "CouetteConvergenceError",
