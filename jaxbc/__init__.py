@@ -5,7 +5,6 @@ The specularity coefficient is derived from particle–wall collision physics
 jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
 """
 
-# (importing surrogate registers method="surrogate")
 from . import (
     boundary,
     collision,
@@ -14,6 +13,7 @@ from . import (
     exact,
     export,
     fit,
+    methods,
     montecarlo,
     quadrature,
     special,
@@ -31,16 +31,31 @@ from .boundary import (
     stress_ratio,
     wall_dissipation,
 )
-from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter
+from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter, resolve_law
 from .correlations import EQ44_COEFFICIENTS, phi0_eq44
 from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
+from .methods import Exact, Fit, Method, Quadrature, Series, Surrogate
 from .montecarlo import effective_specularity_mc
 from .quadrature import phi_prime_quadrature
-from .specularity import effective_specularity, specularity, specularity_times_slip
+from .specularity import (
+    effective_specularity,
+    normalised_slip,
+    specularity,
+    specularity_times_slip,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Exact",
+    "Fit",
+    "Method",
+    "Quadrature",
+    "Series",
+    "Surrogate",
+    "methods",
+    "normalised_slip",
+    "resolve_law",
     "CouetteFlow",
     "CouetteSolution",
     "Material",

@@ -4,15 +4,19 @@ Public namespace; the implementation is in ``jaxbc._src.collision``.
 """
 
 from jaxbc._src.collision import (
+    WU_POLYNOMIAL,
     CollisionLaw,
     RigidBody,
     WuEtAl,
     k_parameter,
+    resolve_law,
 )
 
 __all__ = [
     "CollisionLaw",
     "RigidBody",
+    "WU_POLYNOMIAL",
     "WuEtAl",
     "k_parameter",
+    "resolve_law",
 ]

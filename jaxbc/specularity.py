@@ -4,19 +4,15 @@ Public namespace; the implementation is in ``jaxbc._src.methods.specularity``.
 """
 
 from jaxbc._src.methods.specularity import (
-    AUTO_ORDER,
-    METHODS,
     effective_specularity,
-    register_method,
+    normalised_slip,
     specularity,
     specularity_times_slip,
 )
 
 __all__ = [
-    "AUTO_ORDER",
-    "METHODS",
     "effective_specularity",
-    "register_method",
+    "normalised_slip",
     "specularity",
     "specularity_times_slip",
 ]

@@ -77,12 +77,12 @@ def test_energy_flux_and_residuals():
 
 def test_stress_ratio_limits():
     """S/N -> mu for all sliding (Eq. 47); R -> k as r -> inf (docs/model.md)."""
-    for mu, e_n in [(0.1, 0.9), (0.3, 0.7), (0.8, 1.0)]:
-        k = 3.5 * mu * (1 + e_n)
+    for mu, e_w in [(0.1, 0.9), (0.3, 0.7), (0.8, 1.0)]:
+        k = 3.5 * mu * (1 + e_w)
         r = 1e4
         phi_p = jaxbc.effective_specularity(r, k)
-        assert float(jaxbc.stress_ratio(r, phi_p, e_n)) == pytest.approx(mu, rel=1e-9)
-        assert float(jaxbc.normalised_stress_ratio(r, phi_p, e_n)) == pytest.approx(k, rel=1e-9)
+        assert float(jaxbc.stress_ratio(r, phi_p, e_w)) == pytest.approx(mu, rel=1e-9)
+        assert float(jaxbc.normalised_stress_ratio(r, phi_p, e_w)) == pytest.approx(k, rel=1e-9)
         assert float(jaxbc.jenkins_sliding_ratio(mu)) == mu
     r = np.array([0.0, 0.5, 1.0])
     np.testing.assert_allclose(jaxbc.jenkins_no_sliding_ratio(r, 0.9), 3 / 7 / 1.9 * r)

@@ -29,7 +29,7 @@ def test_rigid_no_sliding_and_sliding_branches():
     assert float(ctr - sr) == pytest.approx(0.0, abs=1e-15)
     assert float(ctr) == pytest.approx(5 / 7 * c_t + 2 / 7 * spin, rel=1e-15)
     assert float(cnr) == pytest.approx(-0.9)
-    # Sliding (Eq. 18–19): Coulomb impulse mu (1+e_n) c_n.
+    # Sliding (Eq. 18–19): Coulomb impulse mu (1+e_w) c_n.
     c_t = spin + 1.1 * k
     _, ctr, _ = law.rebound(c_n, c_t, spin)
     assert float(c_t - ctr) == pytest.approx(0.3 * 1.9 * c_n, rel=1e-15)
@@ -71,7 +71,7 @@ def test_wu_e_t_eq24():
 def test_laws_are_pytrees_grad_and_vmap():
     f = lambda law: law.tangential_impulse(1.0, 2.0, 0.0)  # noqa: E731
     g = jax.grad(f)(RigidBody(0.1, 0.5))
-    assert float(g.mu) == pytest.approx(1.5)  # sliding: mu (1+e_n) c_n
+    assert float(g.mu) == pytest.approx(1.5)  # sliding: mu (1+e_w) c_n
     laws = RigidBody(jnp.array([0.1, 0.2]), jnp.array([0.5, 0.9]))
     out = jax.vmap(lambda law: law.tangential_impulse(1.0, 2.0))(laws)
     np.testing.assert_allclose(out, [0.15, 0.38])
@@ -82,7 +82,7 @@ def test_laws_are_pytrees_grad_and_vmap():
     "make,msg",
     [
         (lambda: RigidBody(-0.1, 0.5), "mu"),
-        (lambda: RigidBody(0.1, 1.5), "e_n"),
+        (lambda: RigidBody(0.1, 1.5), "e_w"),
         (lambda: WuEtAl(0.1, 0.5, nu=1.0), "nu"),
     ],
 )

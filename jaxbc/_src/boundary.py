@@ -21,8 +21,9 @@ from __future__ import annotations
 import math
 
 import jax.numpy as jnp
+import numpy as np
 
-from jaxbc._src.domain import as_float, check_range
+from jaxbc._src.domain import as_float, check_number, check_range, is_concrete
 from jaxbc._src.methods.specularity import specularity_times_slip
 
 __all__ = [
@@ -41,18 +42,55 @@ __all__ = [
 _SQRT3 = math.sqrt(3.0)
 
 
-def bagnold_g0(alpha, alpha_max):
-    """Bagnold's radial distribution ``1 / (1 - (alpha/alpha_max)^(1/3))`` (Eq. 27's factor)."""
-    alpha = check_range("alpha", alpha, 0.0)
+def _alpha_fraction(alpha, alpha_max):
+    """Checked ``alpha`` and ``alpha_max``: ``0 < alpha_max <= 1``, ``0 <= alpha < alpha_max``."""
     alpha_max = check_range("alpha_max", alpha_max, 0.0, 1.0, lo_open=True)
+    alpha = check_range("alpha", alpha, 0.0)
+    if alpha is not None and is_concrete(alpha) and is_concrete(alpha_max):
+        ratio = np.asarray(alpha, float) / np.asarray(alpha_max, float)
+        check_range(
+            "alpha / alpha_max",
+            ratio,
+            0.0,
+            1.0,
+            hi_open=True,
+            hint="The solids fraction at the wall must stay below the packing limit alpha_max.",
+        )
     alpha, alpha_max = as_float(alpha, alpha_max)
+    return jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max
+
+
+def bagnold_g0(alpha, alpha_max):
+    """Bagnold's radial distribution ``1 / (1 - (alpha/alpha_max)^(1/3))`` (Eq. 27's factor).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Solids volume fraction, ``0 <= alpha < alpha_max``.
+    alpha_max : array_like
+        Packing limit, ``0 < alpha_max <= 1``.
+
+    Returns
+    -------
+    jax.Array
+        ``g0 >= 1``.
+
+    Raises
+    ------
+    ValueError
+        For concrete values out of range (non-numeric included). Under ``jit``: NaN.
+    """
+    alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
     return 1.0 / (1.0 - jnp.cbrt(alpha / alpha_max))
 
 
 def _contact(alpha, alpha_max, g0):
-    """``alpha g0 / alpha_max``."""
+    """``alpha g0 / alpha_max``, checked."""
     if g0 is None:
         g0 = bagnold_g0(alpha, alpha_max)
+    else:
+        g0 = check_range("g0", g0, 0.0, lo_open=True)
+    alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
     alpha, alpha_max, g0 = as_float(alpha, alpha_max, g0)
     return alpha * g0 / alpha_max
 
@@ -86,23 +124,52 @@ def collisional_wall_stress(
     alpha : array_like
         Solids volume fraction at the wall, ``0 <= alpha < alpha_max``.
     rho_p : array_like
-        Particle density.
+        Particle density, ``> 0``.
     alpha_max : array_like
         Packing limit, ``0 < alpha_max <= 1``.
     phi : array_like, optional
-        Specularity coefficient (constant, as MFiX and OpenFOAM take it by default). If omitted,
-        computed from ``mu``, ``e_w`` (and ``d_p``, ``dudn`` for spin) by ``law``/``method``.
+        Constant specularity coefficient, ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
+        default). If omitted, computed by :func:`jaxbc.specularity_times_slip` from ``mu``,
+        ``e_w`` (or a law instance) and ``d_p``, ``dudn`` for spin, with ``law`` and
+        ``method``.
+    mu, e_w, d_p, dudn, law, method
+        As for :func:`jaxbc.specularity`; they conflict with ``phi``.
     g0 : array_like, optional
-        Radial distribution function; default Bagnold's.
+        Radial distribution function ``> 0``; default Bagnold's (:func:`bagnold_g0`).
+
+    Returns
+    -------
+    jax.Array
+        ``S`` (Pa), along ``u_slip``: the force per unit area the particles exert on the wall.
+
+    Raises
+    ------
+    ValueError
+        For concrete values out of range or non-numeric; ``phi`` given together with any of
+        ``mu``, ``e_w``, ``d_p``, ``dudn``, a law instance or a method; neither ``phi`` nor a
+        way to compute it. Under ``jit``: NaN.
     """
     theta = check_range("theta", theta, 0.0)
+    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
     if phi is None:
-        if mu is None or e_w is None:
-            raise ValueError("give either phi, or mu and e_w to compute it.")
         phi_u = specularity_times_slip(
             u_slip, theta, mu=mu, e_w=e_w, d_p=d_p, dudn=dudn, law=law, method=method
         )
     else:
+        conflicts = [
+            n for n, v in (("mu", mu), ("e_w", e_w), ("d_p", d_p), ("dudn", dudn)) if v is not None
+        ]
+        if not isinstance(law, str):
+            conflicts.append("law")
+        if not (isinstance(method, str) and method == "auto"):
+            conflicts.append("method")
+        if conflicts:
+            raise ValueError(
+                f"phi is a constant specularity coefficient: {', '.join(conflicts)} would "
+                "compute another and conflict with it. Pass phi alone, or leave phi out."
+            )
+        check_number("u_slip", u_slip)
+        phi = check_range("phi", phi, 0.0, 1.0)
         phi_u = jnp.asarray(phi) * jnp.asarray(u_slip)
     contact = _contact(alpha, alpha_max, g0)
     theta, rho_p, phi_u = as_float(theta, rho_p, phi_u)
@@ -121,14 +188,40 @@ def slip_residual(
 ):
     r"""Residual of the partial-slip condition, Eq. 27 (Eq. 31 with the defaults).
 
-    ``traction + S + N_f tan(delta) sign(u_slip)``, where ``traction`` is the tangential
-    component ``t . (sigma_c + sigma_f) . n`` of the particle stress on the wall, with ``t``
-    along the slip direction convention of ``u_slip``. Eq. 27 divided by ``u_sl/|u_sl|``: this
-    form has no ``0/0`` at ``u_slip = 0``. A solver drives it to zero. ``stress_kwargs`` go to
-    :func:`collisional_wall_stress`.
+    ``traction + S + N_f tan(delta) sign(u_slip)``: Eq. 27 divided by ``u_sl/|u_sl|``, so
+    there is no ``0/0`` at ``u_slip = 0``. A solver drives it to zero.
+
+    Parameters
+    ----------
+    traction : array_like
+        Tangential component ``t . (sigma_c + sigma_f) . n`` of the particle stress on the wall
+        (Pa), ``t`` along the slip direction convention of ``u_slip``.
+    u_slip, theta, alpha : array_like
+        As for :func:`collisional_wall_stress`.
+    frictional_normal_stress : array_like
+        Frictional normal stress ``N_f >= 0`` (Pa); 0 gives Eq. 31.
+    tan_delta : array_like
+        Tangent of the wall's angle of internal friction, ``>= 0``.
+    **stress_kwargs
+        Keyword arguments of :func:`collisional_wall_stress` (``rho_p``, ``alpha_max``, ``phi``
+        or ``mu``/``e_w``, ...).
+
+    Returns
+    -------
+    jax.Array
+        The residual (Pa).
+
+    Raises
+    ------
+    ValueError
+        As for :func:`collisional_wall_stress`; for negative ``frictional_normal_stress`` or
+        ``tan_delta``.
     """
+    check_number("traction", traction)
+    n_f = check_range("frictional_normal_stress", frictional_normal_stress, 0.0)
+    tan_delta = check_range("tan_delta", tan_delta, 0.0)
     s = collisional_wall_stress(u_slip, theta, alpha, **stress_kwargs)
-    friction = jnp.asarray(frictional_normal_stress) * jnp.asarray(tan_delta) * jnp.sign(u_slip)
+    friction = n_f * tan_delta * jnp.sign(jnp.asarray(u_slip))
     return jnp.asarray(traction, s.dtype) + s + friction
 
 
@@ -137,26 +230,86 @@ def wall_dissipation(theta, alpha, *, rho_p, alpha_max, e_w, g0=None):
 
     ``D = (pi sqrt3 / 4) rho_p (alpha g0 / alpha_max) (1 - e_w^2) Theta^(3/2)``; Eq. 29's
     ``d_p`` factors cancel.
+
+    Parameters
+    ----------
+    theta : array_like
+        Granular temperature at the wall, ``>= 0``.
+    alpha : array_like
+        Solids volume fraction at the wall, ``0 <= alpha < alpha_max``.
+    rho_p : array_like
+        Particle density, ``> 0``.
+    alpha_max : array_like
+        Packing limit, ``0 < alpha_max <= 1``.
+    e_w : array_like
+        Particle–wall restitution coefficient, ``0 <= e_w <= 1``.
+    g0 : array_like, optional
+        Radial distribution ``> 0``; default Bagnold's.
+
+    Returns
+    -------
+    jax.Array
+        ``D >= 0`` (W/m^2).
+
+    Raises
+    ------
+    ValueError
+        For concrete values out of range or non-numeric. Under ``jit``: NaN.
     """
     theta = check_range("theta", theta, 0.0)
     e_w = check_range("e_w", e_w, 0.0, 1.0)
+    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
     contact = _contact(alpha, alpha_max, g0)
     theta, rho_p, e_w = as_float(theta, rho_p, e_w)
     return (math.pi * _SQRT3 / 4.0) * rho_p * contact * (1.0 - e_w * e_w) * theta**1.5
 
 
-def granular_energy_flux(u_slip, theta, alpha, *, rho_p, alpha_max, e_w, g0=None, **stress_kwargs):
+def granular_energy_flux(
+    u_slip, theta, alpha, *, rho_p, alpha_max, e_w=None, g0=None, **stress_kwargs
+):
     r"""Net flux of fluctuation energy from the wall into the flow, ``u_slip S - D`` (Eq. 28).
 
-    ``stress_kwargs`` (``phi`` or ``mu`` with optional ``d_p``, ``dudn``, ``law``, ``method``)
-    go to :func:`collisional_wall_stress`; ``e_w`` serves both terms.
+    Parameters
+    ----------
+    u_slip, theta, alpha, rho_p, alpha_max, g0
+        As for :func:`collisional_wall_stress`.
+    e_w : array_like, optional
+        Particle–wall restitution ``0 <= e_w <= 1``, for ``D`` (Eq. 29) and, unless ``phi`` is
+        given, for ``phi``. Taken from the law when ``law`` is a law instance (then leave it
+        out).
+    **stress_kwargs
+        ``phi``, or ``mu`` with optional ``d_p``, ``dudn``, ``law``, ``method``: as for
+        :func:`collisional_wall_stress`.
+
+    Returns
+    -------
+    jax.Array
+        ``u_slip S - D`` (W/m^2); positive when the wall feeds fluctuation energy into the flow.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`collisional_wall_stress` and :func:`wall_dissipation`; ``e_w`` missing,
+        or given together with a law instance.
     """
-    if "phi" not in stress_kwargs:
-        stress_kwargs.setdefault("e_w", e_w)
+    law = stress_kwargs.get("law", "rigid")
+    if not isinstance(law, str):
+        if e_w is not None:
+            raise ValueError(
+                f"e_w conflicts with law={type(law).__name__}(...), which carries its own e_w; "
+                "pass one of them."
+            )
+        e_w_d = law.e_w
+    else:
+        if e_w is None:
+            raise ValueError("e_w is required (wall dissipation, Eq. 29).")
+        e_w_d = e_w
+        if "phi" not in stress_kwargs:
+            stress_kwargs["e_w"] = e_w
     s = collisional_wall_stress(
         u_slip, theta, alpha, rho_p=rho_p, alpha_max=alpha_max, g0=g0, **stress_kwargs
     )
-    d = wall_dissipation(theta, alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w, g0=g0)
+    d = wall_dissipation(theta, alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w_d, g0=g0)
     return jnp.asarray(u_slip, s.dtype) * s - d
 
 
@@ -165,34 +318,130 @@ def energy_flux_residual(conductive_flux_into_flow, u_slip, theta, alpha, **kwar
 
     ``q_in - (u_slip S - D)``, with ``q_in = -n . q`` the conductive flux of fluctuation energy
     from the wall into the flow (``n`` the outward normal of the flow domain, ``q`` its
-    conductive flux). ``kwargs`` as for :func:`granular_energy_flux`.
+    conductive flux).
+
+    Parameters
+    ----------
+    conductive_flux_into_flow : array_like
+        ``q_in`` (W/m^2).
+    u_slip, theta, alpha : array_like
+        As for :func:`granular_energy_flux`.
+    **kwargs
+        As for :func:`granular_energy_flux`.
+
+    Returns
+    -------
+    jax.Array
+        The residual (W/m^2); zero where the condition holds.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`granular_energy_flux`.
     """
+    check_number("conductive_flux_into_flow", conductive_flux_into_flow)
     net = granular_energy_flux(u_slip, theta, alpha, **kwargs)
     return jnp.asarray(conductive_flux_into_flow, net.dtype) - net
 
 
 def jenkins_sliding_ratio(mu):
-    """All-sliding limit of the wall stress ratio, ``S/N = mu`` (Eq. 47)."""
+    """All-sliding limit of the wall stress ratio, ``S/N = mu`` (Eq. 47).
+
+    Parameters
+    ----------
+    mu : array_like
+        Particle–wall friction coefficient, ``>= 0``.
+
+    Returns
+    -------
+    jax.Array
+        ``S/N``.
+
+    Raises
+    ------
+    ValueError
+        For concrete ``mu < 0`` or non-numeric input. Under ``jit``: NaN.
+    """
     return jnp.asarray(check_range("mu", mu, 0.0))
 
 
-def jenkins_no_sliding_ratio(r, e_n, beta0=0.0):
-    """No-sliding limit ``S/N = (3/7) (1 + beta_0)/(1 + e_n) r`` (Eq. 48)."""
-    e_n = check_range("e_n", e_n, 0.0, 1.0)
-    beta0 = check_range("beta0", beta0, 0.0, 1.0)
-    return (3.0 / 7.0) * (1.0 + beta0) / (1.0 + e_n) * jnp.abs(jnp.asarray(r))
+def jenkins_no_sliding_ratio(r, e_w, beta0=0.0):
+    """No-sliding limit ``S/N = (3/7) (1 + beta_0)/(1 + e_w) r`` (Eq. 48).
 
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip ``u / sqrt(3 Theta)``.
+    e_w : array_like
+        Particle–wall normal restitution, ``0 <= e_w <= 1``.
+    beta0 : array_like
+        Tangential restitution of Jenkins' no-sliding collisions, ``0 <= beta0 <= 1``.
 
-def stress_ratio(r, phi_prime, e_n):
-    r"""Wall stress ratio of this model, ``S/N = sqrt(6 pi) r phi' / (1 + e_n)`` (docs/model.md).
+    Returns
+    -------
+    jax.Array
+        ``S/N``, even in ``r``.
 
-    The normal impulse is averaged over the same half range, ``m (1+e_n) sqrt(Theta/(2 pi))``.
+    Raises
+    ------
+    ValueError
+        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
     """
-    e_n = check_range("e_n", e_n, 0.0, 1.0)
-    return math.sqrt(6.0 * math.pi) * jnp.abs(jnp.asarray(r)) * phi_prime / (1.0 + e_n)
-
-
-def normalised_stress_ratio(r, phi_prime, e_n, beta0=0.0):
-    r"""``R = (7/2) (1 + e_n)/(1 + beta_0) S/N`` (Fig. 9); tends to ``k`` as ``r -> inf``."""
+    check_number("r", r)
+    e_w = check_range("e_w", e_w, 0.0, 1.0)
     beta0 = check_range("beta0", beta0, 0.0, 1.0)
-    return 3.5 * (1.0 + e_n) / (1.0 + beta0) * stress_ratio(r, phi_prime, e_n)
+    return (3.0 / 7.0) * (1.0 + beta0) / (1.0 + e_w) * jnp.abs(jnp.asarray(r))
+
+
+def stress_ratio(r, phi_prime, e_w):
+    r"""Wall stress ratio of this model, ``S/N = sqrt(6 pi) r phi' / (1 + e_w)`` (docs/model.md).
+
+    The normal impulse is averaged over the same half range, ``m (1+e_w) sqrt(Theta/(2 pi))``.
+
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip.
+    phi_prime : array_like
+        ``phi'(r, k)`` at the same points, ``>= 0``.
+    e_w : array_like
+        Particle–wall normal restitution, ``0 <= e_w <= 1``.
+
+    Returns
+    -------
+    jax.Array
+        ``S/N``, even in ``r``.
+
+    Raises
+    ------
+    ValueError
+        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+    """
+    check_number("r", r)
+    phi_prime = check_range("phi_prime", phi_prime, 0.0)
+    e_w = check_range("e_w", e_w, 0.0, 1.0)
+    return math.sqrt(6.0 * math.pi) * jnp.abs(jnp.asarray(r)) * phi_prime / (1.0 + e_w)
+
+
+def normalised_stress_ratio(r, phi_prime, e_w, beta0=0.0):
+    r"""``R = (7/2) (1 + e_w)/(1 + beta_0) S/N`` (Fig. 9); tends to ``k`` as ``r -> inf``.
+
+    Parameters
+    ----------
+    r, phi_prime, e_w
+        As for :func:`stress_ratio`.
+    beta0 : array_like
+        As for :func:`jenkins_no_sliding_ratio`.
+
+    Returns
+    -------
+    jax.Array
+        ``R``; Jenkins' no-sliding limit is ``R = r``, the all-sliding limit ``R = k``.
+
+    Raises
+    ------
+    ValueError
+        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+    """
+    beta0 = check_range("beta0", beta0, 0.0, 1.0)
+    return 3.5 * (1.0 + e_w) / (1.0 + beta0) * stress_ratio(r, phi_prime, e_w)

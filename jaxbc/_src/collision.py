@@ -5,7 +5,7 @@ differentiated, vmapped and passed through ``jit``. A law is characterised by it
 ``g(psi) = f/mu`` as a function of the normalised contact-patch angle
 ``psi = 7 c~_t,i / (k c_n,i)`` (docs/model.md); everything else (rebound velocities, ``e_t``, the
 tangential momentum given to the wall) follows from ``g``. A user law is any pytree with the
-attributes ``mu``, ``e_n`` and a method ``g(psi)``; subclassing :class:`CollisionLaw` gives it all
+attributes ``mu``, ``e_w`` and a method ``g(psi)``; subclassing :class:`CollisionLaw` gives it all
 the derived quantities below.
 
 Sign conventions: ``c_n > 0`` is the approach speed towards the wall, ``c_t`` the tangential
@@ -16,18 +16,19 @@ contact-point velocity ``c~_t = c_t - R omega`` (Eq. 7).
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
 
 from jaxbc._src.domain import check_range
 
-__all__ = ["CollisionLaw", "RigidBody", "WuEtAl", "k_parameter"]
+__all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
 
 
-def k_parameter(mu, e_n):
-    """``k = (7/2) mu (1 + e_n)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``."""
-    return 3.5 * mu * (1.0 + e_n)
+def k_parameter(mu, e_w):
+    """``k = (7/2) mu (1 + e_w)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``."""
+    return 3.5 * mu * (1.0 + e_w)
 
 
 def _pytree(cls):
@@ -39,25 +40,42 @@ def _pytree(cls):
 
 
 class CollisionLaw:
-    """Derived single-collision quantities shared by every law (Eq. 12–14, 20, 24–26, 33–34)."""
+    """Derived single-collision quantities shared by every law (Eq. 12–14, 20, 24–26, 33–34).
 
+    What the quadrature of ``phi'`` needs to know about a law is carried by the law:
+    :attr:`kind` (``"rigid"``, ``"wu"`` or ``"user"``), :attr:`psi_breaks` (ascending ``psi``
+    where ``g`` is not smooth) and :attr:`psi_sat` (``g = 1`` beyond it, or ``None``). A user
+    law may override the last two; both sharpen and speed up the quadrature.
+    """
+
+    kind: ClassVar[str] = "user"
     mu: jax.Array
-    e_n: jax.Array
+    e_w: jax.Array
+
+    @property
+    def psi_breaks(self) -> tuple:
+        """``psi`` where ``g`` is not smooth, ascending (none known for a user law)."""
+        return ()
+
+    @property
+    def psi_sat(self):
+        """``psi`` beyond which every collision slides (``g = 1``); ``None`` if unknown."""
+        return None
 
     def __post_init__(self):
         object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0))
-        object.__setattr__(self, "e_n", check_range("e_n", self.e_n, 0.0, 1.0))
+        object.__setattr__(self, "e_w", check_range("e_w", self.e_w, 0.0, 1.0))
 
     @property
     def k(self):
-        """``k = (7/2) mu (1 + e_n)``."""
-        return k_parameter(self.mu, self.e_n)
+        """``k = (7/2) mu (1 + e_w)``."""
+        return k_parameter(self.mu, self.e_w)
 
     def g(self, psi):  # pragma: no cover - overridden
         raise NotImplementedError
 
     def psi(self, c_n, c_t, spin_velocity=0.0):
-        """Normalised contact-patch angle ``psi = 2 tan(theta_ci) / ((1+e_n) mu)`` (Eq. 21)."""
+        """Normalised contact-patch angle ``psi = 2 tan(theta_ci) / ((1+e_w) mu)`` (Eq. 21)."""
         return 7.0 * (c_t - spin_velocity) / (self.k * c_n)
 
     def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
@@ -68,7 +86,7 @@ class CollisionLaw:
         """Tangential momentum the particle gives the wall, per unit mass (Eq. 33–34).
 
         ``M_t / m = (2k/7) c_n g(|psi|) sign(c~_t)``; for the rigid body this is
-        ``(2/7) c~_t`` without sliding and ``mu (1+e_n) c_n sign(c~_t)`` with sliding.
+        ``(2/7) c~_t`` without sliding and ``mu (1+e_w) c_n sign(c~_t)`` with sliding.
         """
         slip = c_t - spin_velocity
         psi = 7.0 * slip / (self.k * c_n)
@@ -77,12 +95,12 @@ class CollisionLaw:
     def rebound(self, c_n, c_t, spin_velocity=0.0):
         """Rebound ``(c_n,r, c_t,r, R omega_r)`` of one collision (Eq. 9–11, 16–19).
 
-        ``c_n,r = -e_n c_n`` (away from the wall); tangential momentum and angular momentum
+        ``c_n,r = -e_w c_n`` (away from the wall); tangential momentum and angular momentum
         change by the impulse ``J_t = -m M_t``, with ``I = (2/5) m R^2`` (Eq. 11).
         """
         jt = -self.tangential_impulse(c_n, c_t, spin_velocity)
         # Eq. 11 with I = 2mR^2/5: R d(omega) = -(5/2) J_t / m, so R omega_r = R omega_i - (5/2) J_t
-        return -self.e_n * c_n, c_t + jt, spin_velocity - 2.5 * jt
+        return -self.e_w * c_n, c_t + jt, spin_velocity - 2.5 * jt
 
     def tangential_restitution(self, c_n, c_t, spin_velocity=0.0):
         """``e_t = c_t,r / c_t,i`` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.)."""
@@ -107,20 +125,31 @@ class RigidBody(CollisionLaw):
     ----------
     mu : array_like
         Particle–wall friction coefficient, ``mu >= 0``.
-    e_n : array_like
-        Normal particle–wall restitution coefficient, ``0 <= e_n <= 1``.
+    e_w : array_like
+        Normal particle–wall restitution coefficient, ``0 <= e_w <= 1``.
     """
 
+    kind: ClassVar[str] = "rigid"
     mu: jax.Array
-    e_n: jax.Array
+    e_w: jax.Array
+
+    @property
+    def psi_breaks(self) -> tuple:
+        """``(7,)``: the onset of sliding (Eq. 15)."""
+        return (7.0,)
+
+    @property
+    def psi_sat(self):
+        """7: every collision slides beyond (Eq. 15)."""
+        return 7.0
 
     def g(self, psi):
         """Impulse ratio ``f/mu = min(|psi|/7, 1)``."""
         return jnp.minimum(jnp.abs(psi) / 7.0, 1.0)
 
 
-# Eq. 21 fitted for nu = 0.3 (Wu et al. 2009 data).
-_WU_POLY = (-0.0074, 0.0563, 0.094)
+#: Eq. 21's ``f/mu = c1 psi + c2 psi^2 + c3 psi^3``, ``(c1, c2, c3)``, fitted for ``nu = 0.3``.
+WU_POLYNOMIAL = (0.094, 0.0563, -0.0074)
 
 
 @_pytree
@@ -133,14 +162,15 @@ class WuEtAl(CollisionLaw):
 
     Parameters
     ----------
-    mu, e_n : array_like
+    mu, e_w : array_like
         As for :class:`RigidBody`.
     nu : array_like
         Poisson ratio, ``0 <= nu < 1`` (default 0.3, the value Eq. 21 was fitted for).
     """
 
+    kind: ClassVar[str] = "wu"
     mu: jax.Array
-    e_n: jax.Array
+    e_w: jax.Array
     nu: jax.Array = 0.3
 
     def __post_init__(self):
@@ -153,9 +183,53 @@ class WuEtAl(CollisionLaw):
         kappa = 2.0 * (1.0 - self.nu) / (2.0 - self.nu)
         return (7.0 * kappa - 1.0) / kappa
 
+    @property
+    def psi_breaks(self) -> tuple:
+        """``(psi_crit,)``: where Eq. 21 jumps to 1."""
+        return (self.psi_crit,)
+
+    @property
+    def psi_sat(self):
+        """``psi_crit`` (Eq. 22)."""
+        return self.psi_crit
+
     def g(self, psi):
         """Impulse ratio ``f/mu`` of Eq. 21, even in ``psi``."""
         a = jnp.abs(psi)
-        c3, c2, c1 = _WU_POLY
+        c1, c2, c3 = WU_POLYNOMIAL
         poly = ((c3 * a + c2) * a + c1) * a
         return jnp.where(a < self.psi_crit, poly, 1.0)
+
+
+_BY_NAME = {"rigid": RigidBody, "wu": WuEtAl}
+
+
+def resolve_law(law) -> CollisionLaw:
+    """The collision law meant by ``law``: a name (``"rigid"``, ``"wu"``) or a law instance.
+
+    A name gives the law with ``mu = e_w = 1`` (and ``nu = 0.3``): only its shape ``g`` matters
+    when ``k`` is passed separately. An instance is returned as is; any object with ``mu``,
+    ``e_w`` and a method ``g(psi)`` counts as a user law.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name or an object that is not a collision law.
+    """
+    if isinstance(law, str):
+        if law not in _BY_NAME:
+            raise ValueError(f"unknown law {law!r}; choose one of: 'rigid', 'wu'.")
+        return _BY_NAME[law](1.0, 1.0)
+    if isinstance(law, CollisionLaw) or (
+        callable(getattr(law, "g", None)) and hasattr(law, "mu") and hasattr(law, "e_w")
+    ):
+        return law
+    raise ValueError(
+        f"unknown law {law!r}; pass 'rigid', 'wu', a RigidBody/WuEtAl instance, or a pytree "
+        "with mu, e_w and an impulse-ratio method g(psi)."
+    )
+
+
+def law_kind(law) -> str:
+    """``"rigid"``, ``"wu"`` or ``"user"`` for a resolved law."""
+    return getattr(law, "kind", "user") if isinstance(law, CollisionLaw) else "user"

@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-__all__ = ["as_float", "check_range", "check_choice", "is_concrete"]
+__all__ = ["as_float", "check_choice", "check_number", "check_range", "is_concrete"]
 
 
 def is_concrete(x) -> bool:
@@ -35,16 +35,40 @@ def _describe(lo, hi, lo_open, hi_open) -> str:
     return f"{left}{lo:g}, {hi_s}{right}"
 
 
-def check_range(name: str, x, lo=0.0, hi=np.inf, *, lo_open=False, hi_open=False):
+def _is_placeholder(x) -> bool:
+    """True for objects JAX puts in a pytree's leaves that are not values (``None``,
+    ``ShapeDtypeStruct``, sentinels): they pass through the checks unchanged."""
+    if x is None or isinstance(x, (str, bytes, jax.Array, np.ndarray, np.generic)):
+        return x is None
+    return not isinstance(x, (int, float, complex, list, tuple))
+
+
+def check_number(name: str, x):
+    """Raise ``ValueError`` unless ``x`` is a number or an array of numbers (or traced).
+
+    Returns ``x`` unchanged. A string such as ``"0.5"`` would otherwise fail deep in NumPy.
+    """
+    if x is None or not is_concrete(x) or _is_placeholder(x):
+        return x
+    kind = np.asarray(x).dtype.kind if not isinstance(x, jax.Array) else "f"
+    if kind not in "biuf":
+        raise ValueError(f"{name} must be a real number or an array of real numbers; got {x!r}.")
+    return x
+
+
+def check_range(name: str, x, lo=0.0, hi=np.inf, *, lo_open=False, hi_open=False, hint: str = ""):
     """Check ``lo <= x <= hi`` (open ends as flagged); return ``x`` with NaN where it fails.
+
+    ``hint`` is appended to the error message (e.g. which method to use instead).
 
     Raises
     ------
     ValueError
-        If ``x`` is concrete and any entry lies outside the range.
+        If ``x`` is not numeric, or is concrete and any entry lies outside the range.
     """
-    if x is None:
-        return None
+    if x is None or _is_placeholder(x):
+        return x
+    check_number(name, x)
     bad_lo = (lambda a: a <= lo) if lo_open else (lambda a: a < lo)
     bad_hi = (lambda a: a >= hi) if hi_open else (lambda a: a > hi)
     if is_concrete(x):
@@ -54,6 +78,7 @@ def check_range(name: str, x, lo=0.0, hi=np.inf, *, lo_open=False, hi_open=False
             first = np.ravel(a[bad] if a.ndim else a)[0].item()
             raise ValueError(
                 f"{name} must lie in {_describe(lo, hi, lo_open, hi_open)}; got {first!r}."
+                + (f" {hint}" if hint else "")
             )
     x = jnp.asarray(x)
     return jnp.where(bad_lo(x) | bad_hi(x), jnp.nan, x)

@@ -12,7 +12,7 @@ says so. Numbers follow the dtype JAX gives NumPy float64 input: float32 unless 
 enabled x64 (the CLI and the notebooks do).
 
 The paper does not list every parameter of Fig. 4–5; the defaults below are stated in each
-docstring (Fig. 3's ``mu = 0.35``, ``e_n = 1``, ``c_n = 0.5`` m/s for Fig. 4; Dong and Moys'
+docstring (Fig. 3's ``mu = 0.35``, ``e_w = 1``, ``c_n = 0.5`` m/s for Fig. 4; Dong and Moys'
 44.5 mm ball with 80 rad/s spin for Fig. 5, with an assumed speed and friction).
 """
 
@@ -43,7 +43,7 @@ __all__ = [
 ]
 
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
-#: Fig. 6 and Fig. 9 cases: (a) e_n = 0.9 with these mu; (b) mu = 0.3 with these e_n.
+#: Fig. 6 and Fig. 9 cases: (a) e_w = 0.9 with these mu; (b) mu = 0.3 with these e_w.
 FIG6_MU = (0.1, 0.2, 0.3, 0.4)
 FIG6_E_N = (0.5, 0.7, 0.9, 1.0)
 _CHUNK = 512
@@ -98,7 +98,7 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
     Parameters
     ----------
     r, k : array_like
-        1-D arrays of normalised slip and ``k = (7/2) mu (1 + e_n)``.
+        1-D arrays of normalised slip and ``k = (7/2) mu (1 + e_w)``.
     law : {"rigid", "wu"}
         Collision law (Eq. 15–19 or Eq. 21–23).
     kinematics : {"planar", "full"}
@@ -203,7 +203,7 @@ def fig3_rebound_patch_velocity(psi_max: float = 15.0):
 
     ``Psi_cr = psi - 7 sign(psi) f/mu`` is odd in ``psi`` (initial spin gives ``psi < 0``). The
     relation depends on ``psi`` only; the caption's ``c_n = 0.5`` m/s, ``mu = 0.35``,
-    ``e_n = 1`` fix the physical scales of the DEM data, not the curve.
+    ``e_w = 1`` fix the physical scales of the DEM data, not the curve.
 
     Returns
     -------
@@ -239,7 +239,7 @@ def _transition_angles(law, c_n, spin):
 
 def fig4_tangential_restitution(
     mu: float = 0.35,
-    e_n: float = 1.0,
+    e_w: float = 1.0,
     c_n: float = 0.5,
     spins: Sequence[float] = (-0.5, -0.25, 0.25, 0.5),
 ):
@@ -252,7 +252,7 @@ def fig4_tangential_restitution(
 
     Parameters
     ----------
-    mu, e_n : float
+    mu, e_w : float
         Friction and normal restitution (default: Fig. 3's values).
     c_n : float
         Normal impact speed (m/s).
@@ -269,8 +269,8 @@ def fig4_tangential_restitution(
     theta = np.linspace(0.5, 89.5, 713)
     c_t = c_n * np.tan(np.radians(theta))
     laws = (
-        (RigidBody(mu, e_n), "rigid body, Eq. 20", "--"),
-        (WuEtAl(mu, e_n), "Wu et al., Eq. 24", "-"),
+        (RigidBody(mu, e_w), "rigid body, Eq. 20", "--"),
+        (WuEtAl(mu, e_w), "Wu et al., Eq. 24", "-"),
     )
     fig, (a, b) = _figure(2)
     for law, label, ls in laws:
@@ -295,7 +295,7 @@ def fig4_tangential_restitution(
             )
             for th in _transition_angles(law, c_n, spin):
                 b.axvline(th, color=color, lw=0.6, ls=":")
-    a.set_title(f"Fig. 4(a): no initial spin ($\\mu$ = {mu}, $e_n$ = {e_n})")
+    a.set_title(f"Fig. 4(a): no initial spin ($\\mu$ = {mu}, $e_w$ = {e_w})")
     b.set_title(f"Fig. 4(b): initial spin ($c_n$ = {c_n} m/s)")
     for ax in (a, b):
         ax.set(
@@ -314,12 +314,12 @@ def fig5_tangential_restitution_spin(
     omega: float = 80.0,
     d_p: float = 0.0445,
     mu: float = 0.1,
-    e_n: float = 0.8,
+    e_w: float = 0.8,
 ):
     r"""Fig. 5: ``e_t`` against the impact angle with an initial spin of 80 rad/s, (a) forward,
     (b) backward (Eq. 20 and 24; Dong and Moys' 44.5 mm steel ball).
 
-    The paper gives the ball and the spin; the impact ``speed``, ``mu`` and ``e_n`` here are
+    The paper gives the ball and the spin; the impact ``speed``, ``mu`` and ``e_w`` here are
     assumed values of a steel–steel impact. Forward spin raises the contact-point velocity
     (``R omega = -d_p omega / 2`` in the convention of Eq. 7): the ball slides throughout and
     both laws coincide; backward spin (``+d_p omega / 2``) hinders sliding.
@@ -330,7 +330,7 @@ def fig5_tangential_restitution_spin(
         Impact speed ``|c_i|`` (m/s); ``c_n = speed cos(theta_i)``, ``c_t = speed sin(theta_i)``.
     omega, d_p : float
         Spin (rad/s) and ball diameter (m).
-    mu, e_n : float
+    mu, e_w : float
         Friction and normal restitution.
 
     Returns
@@ -346,8 +346,8 @@ def fig5_tangential_restitution_spin(
     fig, axes = _figure(2)
     for ax, spin, name in ((axes[0], -r_omega, "forward"), (axes[1], r_omega, "backward")):
         for law, label, ls, color in (
-            (WuEtAl(mu, e_n), "Wu et al., Eq. 24", "-", "k"),
-            (RigidBody(mu, e_n), "rigid body, Eq. 20", "--", "C3"),
+            (WuEtAl(mu, e_w), "Wu et al., Eq. 24", "-", "k"),
+            (RigidBody(mu, e_w), "rigid body, Eq. 20", "--", "C3"),
         ):
             e_t = np.asarray(law.tangential_restitution(c_n, c_t, spin))
             ax.plot(theta, e_t, ls, color=color, label=label)
@@ -358,7 +358,7 @@ def fig5_tangential_restitution_spin(
         ax.legend(loc="best")
     axes[0].set_ylim(-3, 1.2)
     axes[1].set_ylim(0, 4)
-    _note(axes[1], f"|c| = {speed} m/s, $\\mu$ = {mu}, $e_n$ = {e_n} (assumed), d = {d_p} m")
+    _note(axes[1], f"|c| = {speed} m/s, $\\mu$ = {mu}, $e_w$ = {e_w} (assumed), d = {d_p} m")
     return fig
 
 
@@ -367,20 +367,20 @@ def fig5_tangential_restitution_spin(
 
 
 def _fig6_panels(cases, axes):
-    """Fig. 6/9 panels: ``(panel, ax, [(case index, colour, mu, e_n, label), ...])``."""
+    """Fig. 6/9 panels: ``(panel, ax, [(case index, colour, mu, e_w, label), ...])``."""
     for panel, ax in zip("ab", axes, strict=True):
         idx = [i for i, c in enumerate(cases) if c[0] == panel]
         rows = []
         for i, color in zip(idx, _colors(len(idx)), strict=True):
             _, mu, e = cases[i]
-            lab = f"$\\mu$ = {mu}" if panel == "a" else f"$e_n$ = {e}"
+            lab = f"$\\mu$ = {mu}" if panel == "a" else f"$e_w$ = {e}"
             rows.append((i, color, mu, e, lab))
         yield panel, ax, rows
 
 
 def fig6_effective_specularity(n_r: int = 120):
-    r"""Fig. 6: ``phi'`` against ``r``: (a) ``e_n = 0.9``, ``mu = 0.1 .. 0.4``; (b) ``mu = 0.3``,
-    ``e_n = 0.5 .. 1``; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
+    r"""Fig. 6: ``phi'`` against ``r``: (a) ``e_w = 0.9``, ``mu = 0.1 .. 0.4``; (b) ``mu = 0.3``,
+    ``e_w = 0.5 .. 1``; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
     ``2k / (7 sqrt(6 pi) r)`` and no-sliding ``1/7`` limits (docs/model.md).
 
     Parameters
@@ -404,7 +404,7 @@ def fig6_effective_specularity(n_r: int = 120):
             ax.loglog(r, np.where(slide < 0.2, slide, np.nan), ":", color=color, lw=0.9)
         ax.axhline(1 / 7, color="k", ls="-.", lw=0.9)
         ax.set(xlabel="$r = u/\\sqrt{3\\Theta}$", ylabel="$\\phi'$", ylim=(1e-3, 0.2))
-        ax.set_title("Fig. 6(a): $e_n$ = 0.9" if panel == "a" else "Fig. 6(b): $\\mu$ = 0.3")
+        ax.set_title("Fig. 6(a): $e_w$ = 0.9" if panel == "a" else "Fig. 6(b): $\\mu$ = 0.3")
         ax.legend(loc="lower left", fontsize=7)
         _note_lines(ax, with_wu)
     return fig
@@ -534,9 +534,9 @@ def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
 
 
 def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
-    r"""Fig. 9: ``R = (7/2) (1+e_n)/(1+beta_0) S/N`` against ``r`` for the cases of Fig. 6
-    ((a) ``e_n = 0.9``, (b) ``mu = 0.3``), both laws, with Jenkins' limits: all sliding
-    ``S/N = mu`` (Eq. 47, ``R = k``) and no sliding ``S/N = (3/7)(1+beta_0)/(1+e_n) r``
+    r"""Fig. 9: ``R = (7/2) (1+e_w)/(1+beta_0) S/N`` against ``r`` for the cases of Fig. 6
+    ((a) ``e_w = 0.9``, (b) ``mu = 0.3``), both laws, with Jenkins' limits: all sliding
+    ``S/N = mu`` (Eq. 47, ``R = k``) and no sliding ``S/N = (3/7)(1+beta_0)/(1+e_w) r``
     (Eq. 48, ``R = 3r/2``). Louge's particle-simulation data are not reproduced.
 
     Returns
@@ -572,7 +572,7 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
         ax.loglog(r, np.where(jn < 20, jn, np.nan), "k-.", lw=0.9, label="Jenkins, no sliding")
         ax.set(xlabel="r", ylabel="R", ylim=(1e-2, 10))
         ax.set_title(
-            "Fig. 9(a): $e_n$ = 0.9, $\\beta_0$ = 0"
+            "Fig. 9(a): $e_w$ = 0.9, $\\beta_0$ = 0"
             if panel == "a"
             else "Fig. 9(b): $\\mu$ = 0.3, $\\beta_0$ = 0"
         )

@@ -1,6 +1,6 @@
 r"""Gradient fitting of working expressions for ``phi'`` (optax), and the refit of Eq. 44.
 
-Any parametric working expression ``model(params, r, k) -> phi'`` (``params`` any pytree of
+Any parametric working expression ``model(r, k, params) -> phi'`` (``params`` any pytree of
 arrays) can be fitted to ``phi'`` from any law, kinematics and method of
 :func:`jaxbc.effective_specularity` with :func:`fit`. The loss is a relative (or absolute) error
 norm over the sample points; ``p = 2`` is least squares and a schedule of growing ``p``
@@ -87,22 +87,7 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
 
     require_float64()
     r, k = jnp.broadcast_arrays(_f64(r), _f64(k))
-    return effective_specularity(
-        r, k, law=_law_instance(law), kinematics=kinematics, method=method, **options
-    )
-
-
-def _law_instance(law):
-    """``"wu"`` as a :class:`~jaxbc.WuEtAl` instance (its ``k`` is not used: ``k`` is passed).
-
-    A law given by name reaches a registered method as ``None``, which the quadrature method
-    reads as the rigid body; an instance says which law is meant.
-    """
-    if isinstance(law, str) and law == "wu":
-        from jaxbc._src.collision import WuEtAl
-
-        return WuEtAl(1.0, 1.0)
-    return law
+    return effective_specularity(r, k, law=law, kinematics=kinematics, method=method, **options)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,7 +117,7 @@ class FitResult:
 
 
 def _errors(model, params, r, k, target, weights, kind):
-    pred = model(params, r, k)
+    pred = model(r, k, params)
     if kind == "relative":
         e = pred / target - 1.0
     else:
@@ -203,7 +188,7 @@ def fit(
     init_noise: float = 0.0,
     progress: Callable[[str], None] | None = None,
 ) -> FitResult:
-    r"""Fit ``model(params, r, k)`` to ``phi'`` by gradient descent (optax), float64.
+    r"""Fit ``model(r, k, params)`` to ``phi'`` by gradient descent (optax), float64.
 
     Minimises ``|| w (model/target - 1) ||_p`` (``loss="relative"``) or ``|| w (model -
     target) ||_p`` (``"absolute"``) over the sample points, for each ``(p, steps)`` of
@@ -213,7 +198,7 @@ def fit(
     Parameters
     ----------
     model : callable
-        ``model(params, r, k) -> phi'``, jit- and grad-able in ``params``.
+        ``model(r, k, params) -> phi'``, jit- and grad-able in ``params``.
     params : pytree
         Initial parameters (cast to float64).
     r, k : array_like
@@ -479,7 +464,7 @@ def refit_eq44(
     cheb0 = jnp.asarray(_monomial_to_cheb(init, k_min, k_max))
     scale = 2.0 / (k_max - k_min)
 
-    def model(c, r, k):
+    def model(r, k, c):
         u = (k - k_min) * scale - 1.0
         return _chebval(u, c)
 

@@ -39,7 +39,7 @@ def phi0_eq44(k, coefficients=EQ44_COEFFICIENTS, *, small_k_linear=True):
     Parameters
     ----------
     k : array_like
-        ``(7/2) mu (1 + e_n)``; the fit was made on ``0 < k < 10``.
+        ``(7/2) mu (1 + e_w)``; the fit was made on ``0 < k < 10``.
     coefficients : sequence
         Polynomial coefficients, constant term first (default: Eq. 44). Differentiable, so a
         refit can pass its own.
@@ -75,7 +75,7 @@ def phi_prime_fit(r, k, phi0=None):
     linear = phi0 - 7.0 * _SQRT_6PI * phi0**2 / (8.0 * k_safe) * r
     sliding = 2.0 * k / (7.0 * _SQRT_6PI * r_safe)
     first = r * (7.0 * _SQRT_6PI * phi0) <= 4.0 * k  # r <= 4k/(7 sqrt(6pi) phi0), no division
-    return jnp.where(k > 0, jnp.where(first, linear, sliding), 0.0)
+    return jnp.where(k == 0, 0.0, jnp.where(first, linear, sliding))  # NaN propagates
 
 
 def phi_prime_series(r, k):

@@ -215,7 +215,7 @@ def phi_prime_exact(r, k):
     r : array_like
         Normalised slip ``u / sqrt(3 Theta)``; ``phi'`` is even in ``r``; ``r = +-inf`` gives 0.
     k : array_like
-        ``(7/2) mu (1 + e_n)``, ``k >= 0`` (not checked here; see ``effective_specularity``).
+        ``(7/2) mu (1 + e_w)``, ``k >= 0`` (not checked here; see ``effective_specularity``).
 
     Returns
     -------

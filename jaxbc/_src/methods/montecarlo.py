@@ -71,7 +71,7 @@ def effective_specularity_mc(
     r : array_like
         Normalised slip ``u / sqrt(3 Theta)`` (scalar; ``vmap`` for many).
     k : array_like, optional
-        ``k = (7/2) mu (1 + e_n)`` (Eq. 15); default the law's ``k``.
+        ``k = (7/2) mu (1 + e_w)`` (Eq. 15); default the law's ``k``.
     law : {"rigid", "wu"} or collision law pytree
         Any object with an impulse-ratio method ``g(psi)`` (Eq. 21).
     kinematics : {"planar", "full"}

@@ -50,8 +50,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.scipy.special import erf, erfc, i0e, i1e
 
-from jaxbc._src.collision import RigidBody, WuEtAl
-from jaxbc._src.domain import as_float, check_choice, check_range, is_concrete
+from jaxbc._src.collision import WU_POLYNOMIAL, law_kind
+from jaxbc._src.domain import is_concrete
 
 __all__ = [
     "DEFAULT_NODES",
@@ -79,10 +79,16 @@ _SQRT2 = math.sqrt(2.0)
 _SQRT3 = math.sqrt(3.0)
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 _CUT = 2.5  # the inner window is also split at max(v, _CUT)
-_WU_POLY = (0.094, 0.0563, -0.0074)  # c1, c2, c3 of Eq. 21 (psi, psi^2, psi^3)
 
 
-def _check_nodes(n) -> int:
+def check_nodes(n) -> int:
+    """``n`` as an int if it is a shipped rule size.
+
+    Raises
+    ------
+    ValueError
+        If ``n`` is not one of :data:`QUADRATURE_SIZES`.
+    """
     if (
         isinstance(n, bool)
         or not isinstance(n, (int, np.integer))
@@ -110,13 +116,13 @@ def halfrange_gauss_hermite(n: int) -> tuple[np.ndarray, np.ndarray]:
     ValueError
         If ``n`` is not one of :data:`QUADRATURE_SIZES`.
     """
-    rule = _DATA["halfrange_hermite"][str(_check_nodes(n))]
+    rule = _DATA["halfrange_hermite"][str(check_nodes(n))]
     return np.array(rule["nodes"]), np.array(rule["weights"])
 
 
 def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Gauss–Legendre rule on ``[-1, 1]`` from the same table (``n`` in ``QUADRATURE_SIZES``)."""
-    rule = _DATA["legendre"][str(_check_nodes(n))]
+    rule = _DATA["legendre"][str(check_nodes(n))]
     return np.array(rule["nodes"]), np.array(rule["weights"])
 
 
@@ -186,25 +192,13 @@ class _Law:
         self.kind, self.g, self.breaks, self.psi_sat, self.poly = kind, g, breaks, psi_sat, poly
 
 
-def _resolve_law(law, dtype) -> _Law:
-    if law is None or (isinstance(law, str) and law == "rigid"):
-        law = RigidBody(1.0, 1.0)
-    elif isinstance(law, str) and law == "wu":
-        law = WuEtAl(1.0, 1.0)
-    elif isinstance(law, str):
-        check_choice("law", law, ("rigid", "wu"))
-    if isinstance(law, RigidBody):
-        seven = jnp.asarray(7.0, dtype)
-        return _Law("rigid", law.g, (seven,), seven)
-    if isinstance(law, WuEtAl):
-        pc = jnp.asarray(law.psi_crit, dtype)
-        return _Law("wu", law.g, (pc,), pc, poly=_WU_POLY)
-    if not callable(getattr(law, "g", None)):
-        raise ValueError(f"law {law!r} has no impulse-ratio method g(psi).")
-    breaks = tuple(jnp.asarray(b, dtype) for b in getattr(law, "psi_breaks", ()) or ())
+def _law_info(law, dtype) -> _Law:
+    """What the integrator needs of a resolved law (:func:`jaxbc.collision.resolve_law`)."""
+    kind = law_kind(law)
+    breaks = tuple(jnp.asarray(b, dtype) for b in (getattr(law, "psi_breaks", ()) or ()))
     psi_sat = getattr(law, "psi_sat", None)
     psi_sat = None if psi_sat is None else jnp.asarray(psi_sat, dtype)
-    return _Law("user", law.g, breaks, psi_sat)
+    return _Law(kind, law.g, breaks, psi_sat, poly=WU_POLYNOMIAL if kind == "wu" else None)
 
 
 # --------------------------------------------------------------------------------------------
@@ -473,19 +467,29 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     return phi
 
 
+def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None):
+    """``phi'`` by quadrature for checked float arrays ``r``, ``k`` and a resolved law."""
+    r, k = jnp.broadcast_arrays(r, k)
+    info = _law_info(law, r.dtype)
+    n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else check_nodes(nodes)
+    return _phi_prime(r, k, info, kinematics, n)
+
+
 def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
     r"""Effective specularity coefficient ``phi'(r, k)`` by quadrature (Eq. 39–41, docs/model.md).
 
     Works for the rigid-body law (Eq. 15–19), the law of Wu et al. (Eq. 21–23) and any user law
     with an impulse-ratio method ``g(psi)``, with the paper's planar step (Eq. 40) or the full
-    kinematics. Differentiable in ``r``, ``k`` and the law's parameters.
+    kinematics. Differentiable in ``r``, ``k`` and the law's parameters. The same as
+    ``effective_specularity(r, k, law=law, kinematics=kinematics, method=Quadrature(nodes))``.
 
     Parameters
     ----------
     r : array_like
         Normalised slip ``u / sqrt(3 Theta)`` (``phi'`` is even in ``r``; ``+-inf`` gives 0).
     k : array_like, optional
-        ``k = (7/2) mu (1 + e_n) >= 0`` (Eq. 15); default the law's ``k``.
+        ``k = (7/2) mu (1 + e_w) >= 0`` (Eq. 15), with ``law`` given by name; a law instance
+        carries its own ``k`` (passing both is an error).
     law : {"rigid", "wu"} or collision law pytree
         A user law may also define ``psi_breaks`` (ascending ``psi`` where ``g`` is not smooth)
         and ``psi_sat`` (``g = 1`` for ``psi >= psi_sat``); both speed up and sharpen the rule.
@@ -503,38 +507,13 @@ def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=N
     Raises
     ------
     ValueError
-        For ``nodes`` not shipped, concrete ``k < 0``, or (eager mode) a user law whose ``g`` is
-        not finite or negative at the quadrature points; under ``jit`` such entries are NaN.
+        For ``nodes`` not shipped, concrete ``k < 0``, ``k`` given with a law instance, or
+        (eager mode) a user law whose ``g`` is not finite or negative at the quadrature points;
+        under ``jit`` such entries are NaN.
     """
-    if k is None:
-        if isinstance(law, str):
-            raise ValueError("k is required when law is given by name.")
-        k = law.k
-    check_choice("kinematics", kinematics, ("planar", "full"))
-    k = check_range("k", k, 0.0)
-    r, k = as_float(r, k)
-    r, k = jnp.broadcast_arrays(r, k)
-    info = _resolve_law(law, r.dtype)
-    n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else _check_nodes(nodes)
-    return _phi_prime(r, k, info, kinematics, n)
+    from jaxbc._src.methods.base import Quadrature
+    from jaxbc._src.methods.specularity import effective_specularity
 
-
-def _registered(name, kinematics):
-    def fn(r, k, law, nodes=None, **_):
-        r, k = jnp.broadcast_arrays(r, k)
-        info = _resolve_law(name if law is None else law, r.dtype)
-        n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else _check_nodes(nodes)
-        return _phi_prime(r, k, info, kinematics, n)
-
-    return fn
-
-
-def _register():
-    from jaxbc._src.methods.specularity import register_method
-
-    for kin in ("planar", "full"):
-        for name in ("rigid", "wu", "user"):
-            register_method(name, kin, "quadrature", _registered(name, kin))
-
-
-_register()
+    return effective_specularity(
+        r, k, law=law, kinematics=kinematics, method=Quadrature(nodes=nodes)
+    )

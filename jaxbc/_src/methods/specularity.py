@@ -1,94 +1,29 @@
 """Specularity coefficients: effective ``phi'(r, k)`` (Eq. 39–44), ``phi`` with spin (Eq. 45–46).
 
-``effective_specularity`` dispatches on ``(law, kinematics, method)`` through ``METHODS``, a
-table that other modules extend (``register_method``). ``method="auto"`` takes the first
-registered method of ``AUTO_ORDER`` available for the combination: the most accurate one.
+:func:`effective_specularity` resolves the law (:func:`jaxbc.collision.resolve_law`) and the
+method (:func:`jaxbc.methods.as_method`: a method object, or a name; ``"auto"`` is
+:func:`jaxbc.methods.auto_method`), enforces the method's range of ``k`` and evaluates it.
 """
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable
-
 import jax
 import jax.numpy as jnp
 
-from jaxbc._src.collision import CollisionLaw, RigidBody, WuEtAl, k_parameter
-from jaxbc._src.domain import as_float, check_choice, check_range
-from jaxbc._src.methods.correlations import phi_prime_fit, phi_prime_series
-from jaxbc._src.methods.exact import phi_prime_exact
+from jaxbc._src.collision import k_parameter, law_kind, resolve_law
+from jaxbc._src.domain import as_float, check_number, check_range
+from jaxbc._src.methods.base import Method, as_method
 
 __all__ = [
-    "AUTO_ORDER",
-    "METHODS",
     "effective_specularity",
-    "register_method",
+    "normalised_slip",
     "specularity",
     "specularity_times_slip",
 ]
 
-LAWS = ("rigid", "wu")
-KINEMATICS = ("planar", "full")
-AUTO_ORDER = ("exact", "quadrature", "surrogate", "fit", "series")
 
-#: ``METHODS[(law_name, kinematics)][method] = fn(r, k, law, **options) -> phi'``.
-METHODS: dict[tuple[str, str], dict[str, Callable]] = {(a, b): {} for a in LAWS for b in KINEMATICS}
-
-
-def register_method(law_name: str, kinematics: str, method: str, fn: Callable) -> None:
-    """Make ``fn(r, k, law, **options)`` available as ``method`` for ``(law_name, kinematics)``.
-
-    ``law_name`` is ``"rigid"``, ``"wu"`` or ``"user"`` (any other collision-law pytree).
-    """
-    METHODS.setdefault((law_name, kinematics), {})[method] = fn
-
-
-register_method("rigid", "planar", "exact", lambda r, k, law, **_: phi_prime_exact(r, k))
-register_method("rigid", "planar", "series", lambda r, k, law, **_: phi_prime_series(r, k))
-register_method(
-    "rigid", "planar", "fit", lambda r, k, law, phi0=None, **_: phi_prime_fit(r, k, phi0)
-)
-
-
-_DEFAULT_LAWS = {"rigid": lambda: RigidBody(1.0, 1.0), "wu": lambda: WuEtAl(1.0, 1.0)}
-
-
-def _law_name(law) -> str:
-    if isinstance(law, str):
-        return check_choice("law", law, LAWS)
-    if isinstance(law, RigidBody):
-        return "rigid"
-    if isinstance(law, WuEtAl):
-        return "wu"
-    if isinstance(law, CollisionLaw) or callable(getattr(law, "g", None)):
-        return "user"
-    raise ValueError(
-        f"unknown law {law!r}; pass 'rigid', 'wu', a RigidBody/WuEtAl instance, "
-        "or a pytree with an impulse-ratio method g(psi)."
-    )
-
-
-def _resolve(law_name: str, kinematics: str, method: str) -> tuple[str, Callable]:
-    check_choice("kinematics", kinematics, KINEMATICS)
-    table = METHODS.get((law_name, kinematics), {})
-    if method == "auto":
-        for m in AUTO_ORDER:
-            if m in table:
-                return m, table[m]
-    elif method in table:
-        return method, table[method]
-    available = [
-        f"law={ln!r}, kinematics={kn!r}: " + ", ".join(sorted(t))
-        for (ln, kn), t in sorted(METHODS.items())
-        if t
-    ]
-    known = sorted({m for t in METHODS.values() for m in t} | {"auto"})
-    if method not in known:
-        raise ValueError(f"unknown method {method!r}; choose one of {known}.")
-    raise ValueError(
-        f"method {method!r} is not available for law={law_name!r}, kinematics={kinematics!r}. "
-        "Available: " + "; ".join(available) + "."
-    )
+def _describe_law(law) -> str:
+    return law if isinstance(law, str) else type(law).__name__
 
 
 def effective_specularity(
@@ -103,24 +38,39 @@ def effective_specularity(
     ----------
     r : array_like
         Normalised slip ``u / sqrt(3 Theta)``. ``phi'`` is even in ``r``; ``r = +-inf``
-        (``Theta -> 0``) gives the limit 0.
+        (``Theta -> 0``) gives the limit 0. NaN propagates.
     k : array_like, optional
-        ``k = (7/2) mu (1 + e_n) >= 0``. May be omitted when ``law`` is a law instance, whose
-        ``k`` is then used. ``r`` and ``k`` broadcast.
+        ``k = (7/2) mu (1 + e_w) >= 0``, with ``law`` given by name. A law instance carries its
+        own ``k`` (``law.k``): then leave ``k`` out (passing both is an error). ``r`` and ``k``
+        broadcast.
     law : {"rigid", "wu"} or collision law pytree
-        Collision law (:class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law).
+        Collision law: :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a
+        pytree with ``mu``, ``e_w`` and ``g(psi)``). By name, only the law's shape is used
+        (``nu = 0.3`` for Wu et al.).
     kinematics : {"planar", "full"}
         ``"planar"``: the paper's step ``|(u + C_y, C_z)| ~ |u + C_y|`` (Eq. 40);
         ``"full"``: without it.
-    method : str
-        ``"exact"`` (closed form, rigid/planar), ``"series"`` (Eq. 42/A5, as printed; ``k < 1``
-        only), ``"fit"`` (Eq. 43 with Eq. 44 or ``phi0``; agrees with MFiX ``PHIP_JJ``), or
-        ``"auto"``: the most accurate available. An unavailable combination raises
-        ``ValueError`` listing what is available.
+    method : str or jaxbc.methods.Method
+        A method object or its name:
+
+        * ``"exact"`` / :class:`~jaxbc.methods.Exact`: closed form, rigid law, planar step,
+          all ``k >= 0``; exact to rounding.
+        * ``"quadrature"`` / :class:`~jaxbc.methods.Quadrature`: any law, both kinematics,
+          all ``k >= 0``; 1e-10 or better at the default nodes.
+        * ``"surrogate"`` / :class:`~jaxbc.methods.Surrogate`: smooth fitted expression,
+          planar, rigid (all ``k``; 5.4e-4 for ``0.01 <= k <= 10``) or Wu et al.
+          (``k <= 10``; 9.9e-4).
+        * ``"fit"`` / :class:`~jaxbc.methods.Fit`: Eq. 43 with Eq. 44 (``k <= 10``) or a
+          given ``phi0``, rigid, planar; MFiX's ``PHIP_JJ``; 7e-2.
+        * ``"series"`` / :class:`~jaxbc.methods.Series`: Eq. 42/A5, rigid, planar, ``k < 1``.
+        * ``"auto"`` (:func:`~jaxbc.methods.auto_method`): ``"exact"`` for the rigid law with
+          the planar step, ``"quadrature"`` otherwise.
     nodes : int, optional
-        Quadrature nodes, for quadrature-based methods.
+        Quadrature nodes; only with ``method="quadrature"`` (or ``"auto"`` where it picks
+        quadrature).
     phi0 : array_like, optional
-        ``phi'_0`` for ``method="fit"`` (MFiX's ``PHIP0``); default Eq. 44.
+        ``phi'_0`` for ``method="fit"`` (MFiX's ``PHIP0``), ``0 <= phi0 <= 1/7``; default
+        Eq. 44.
 
     Returns
     -------
@@ -130,39 +80,62 @@ def effective_specularity(
     Raises
     ------
     ValueError
-        For concrete ``k < 0``, an unknown law, kinematics or method, or an unavailable
-        combination. Under ``jit``, entries with ``k < 0`` give NaN.
+        For a non-numeric ``r`` or ``k``; concrete ``k`` outside the method's range (``k < 0``
+        for every method; ``k > 10`` for ``"fit"`` without ``phi0`` and the Wu surrogate;
+        ``k >= 1`` for ``"series"``), naming the method to use instead; ``k`` given together
+        with a law instance, or omitted with a law name; an unknown law, kinematics or method;
+        a method that does not support the law or kinematics; an option (``nodes``, ``phi0``)
+        the method does not take. Under ``jit``, entries with ``k`` outside the range give NaN.
     """
-    name = _law_name(law)
-    if k is None:
-        if isinstance(law, str):
-            raise ValueError("k is required when law is given by name; pass k = 3.5*mu*(1+e_n).")
-        k = law.k
-    _, fn = _resolve(name, kinematics, method)
-    k = check_range("k", k, 0.0)
+    law_obj = resolve_law(law)
+    if isinstance(law, str):
+        if k is None:
+            raise ValueError(
+                f"k is required when law is given by name ({law!r}); pass k = 3.5*mu*(1+e_w), "
+                "or a law instance such as RigidBody(mu, e_w), which carries its own k."
+            )
+    elif k is not None:
+        raise ValueError(
+            f"k conflicts with law={_describe_law(law)}(...): a law instance carries its own "
+            "k = 3.5*mu*(1+e_w). Pass either the instance alone, or law='rigid'/'wu' with k."
+        )
+    else:
+        k = law_obj.k
+    kind = law_kind(law_obj)
+    m = as_method(method, kind, kinematics, nodes=nodes, phi0=phi0)
+    check_number("r", r)
+    lo, hi = m.k_range(kind)
+    k = check_range(
+        "k",
+        k,
+        lo,
+        hi,
+        hi_open=m.k_hi_open,
+        hint=f"That is the stated range of method {m.name!r} for law {kind!r}; "
+        f"outside it use {m.instead}.",
+    )
     r, k = as_float(r, k)
-    # A law given by name: an instance with its default shape (only g matters; k is passed).
-    law_obj = _DEFAULT_LAWS[name]() if isinstance(law, str) else law
-    if name == "user":
-        # Not compiled here: a user law's checks (g finite, >= 0) raise in eager mode.
-        options = {} if nodes is None else {"nodes": nodes}
-        return fn(r, k, law_obj, **options)
-    return _compiled(fn, nodes)(r, k, law_obj, phi0)
+    if kind == "user":
+        # not compiled here: a user law's checks (g finite, >= 0) raise in eager mode
+        return _evaluate_impl(m, r, k, law_obj, kinematics)
+    return _evaluate(m, r, k, law_obj, kinematics)
 
 
-@functools.cache
-def _compiled(fn, nodes):
-    """``fn`` compiled once per shape: eagerly, its operations would each be dispatched."""
-    options = {} if nodes is None else {"nodes": nodes}
-
-    def call(r, k, law, phi0):
-        extra = {} if phi0 is None else {"phi0": phi0}
-        return fn(r, k, law, **options, **extra)
-
-    return jax.jit(call)
+def _evaluate_impl(method: Method, r, k, law, kinematics):
+    r, k = jnp.broadcast_arrays(r, k)
+    if law_kind(law) != "user":
+        law = jax.tree_util.tree_map(lambda a: jnp.asarray(a, r.dtype), law)
+    phi = method.evaluate(r, k, law, kinematics)
+    # out-of-range k became NaN: it must stay NaN whatever guards a method has at k = 0
+    return jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
 
 
-def _normalised_slip(u, theta):
+# Compiled once per method, law type, shape and dtype: eagerly, the few hundred operations of a
+# method would each be dispatched. Inside a user's jit it is inlined.
+_evaluate = jax.jit(_evaluate_impl, static_argnums=(4,))
+
+
+def _slip_over_root(u, theta):
     """``u / sqrt(3 Theta)``, with ``Theta = 0`` giving ``+-inf`` (0 when ``u = 0``)."""
     pos = theta > 0
     root = jnp.sqrt(3.0 * jnp.where(pos, theta, 1.0))
@@ -170,44 +143,114 @@ def _normalised_slip(u, theta):
     return jnp.where(pos, u / root, jnp.where(theta == 0, at_zero, jnp.nan))  # NaN stays NaN
 
 
-def _check_wall(theta, mu, e_w, d_p):
+def _contact_slip(u_slip, theta, d_p, dudn):
+    """Checked ``(u, theta)``: ``u = u_sl - (d_p/4) du_sl/dn`` with spin (Eq. 45–46)."""
+    check_number("u_slip", u_slip)
+    check_number("dudn", dudn)
     theta = check_range("theta", theta, 0.0)
-    mu = check_range("mu", mu, 0.0)
-    e_w = check_range("e_w", e_w, 0.0, 1.0)
     d_p = check_range("d_p", d_p, 0.0, lo_open=True)
-    return theta, mu, e_w, d_p
+    if (d_p is None) != (dudn is None):
+        raise ValueError("the spin correction needs both d_p and dudn (or neither).")
+    u_slip, theta = as_float(u_slip, theta)
+    u = u_slip
+    if d_p is not None:
+        u = u_slip - 0.25 * jnp.asarray(d_p, u.dtype) * jnp.asarray(dudn, u.dtype)
+    return u, theta
+
+
+def normalised_slip(u_slip, theta, *, d_p=None, dudn=None):
+    r"""Normalised slip ``r = u / sqrt(3 Theta)`` at which ``phi'`` is evaluated (Eq. 41, 46).
+
+    ``u = u_sl`` without spin, ``u = u_sl - (d_p/4) du_sl/dn`` with it (Eq. 45–46). ``Theta = 0``
+    gives ``r = +-inf`` (``phi' = 0``) for ``u != 0`` and ``r = 0`` for ``u = 0``.
+
+    Parameters
+    ----------
+    u_slip : array_like
+        Slip velocity (signed component along the wall), m/s.
+    theta : array_like
+        Granular temperature at the wall, ``Theta >= 0`` (m^2/s^2).
+    d_p, dudn : array_like, optional
+        Particle diameter ``> 0`` (m) and ``d u_sl / dn`` (1/s), both or neither (spin).
+
+    Returns
+    -------
+    jax.Array
+        ``r``, signed like ``u``.
+
+    Raises
+    ------
+    ValueError
+        For non-numeric input, concrete ``theta < 0`` or ``d_p <= 0``, or only one of ``d_p``,
+        ``dudn``. Under ``jit`` such entries give NaN.
+    """
+    u, theta = _contact_slip(u_slip, theta, d_p, dudn)
+    return _slip_over_root(u, theta)
+
+
+def _wall_k(mu, e_w, law):
+    """``k`` for a wall: from ``mu`` and ``e_w`` with a law name, or ``None`` (the law's own)."""
+    if isinstance(law, str):
+        if mu is None or e_w is None:
+            raise ValueError(
+                f"mu and e_w are required with law={law!r}; or pass a law instance such as "
+                "RigidBody(mu, e_w), which carries them."
+            )
+        mu = check_range("mu", mu, 0.0)
+        e_w = check_range("e_w", e_w, 0.0, 1.0)
+        return k_parameter(*as_float(mu, e_w))
+    given = [n for n, v in (("mu", mu), ("e_w", e_w)) if v is not None]
+    if given:
+        raise ValueError(
+            f"{' and '.join(given)} conflict with law={_describe_law(law)}(...), which carries "
+            "its own mu and e_w. Pass either the law instance alone, or law='rigid'/'wu' with "
+            "mu and e_w."
+        )
+    return None
 
 
 def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method):
     """Return ``(u, phi'(u / sqrt(3 Theta), k))`` with ``u`` the contact-corrected slip."""
-    theta, mu, e_w, d_p = _check_wall(theta, mu, e_w, d_p)
-    if (d_p is None) != (dudn is None):
-        raise ValueError("the spin correction needs both d_p and dudn (or neither).")
-    u_slip, theta, mu, e_w = as_float(u_slip, theta, mu, e_w)
-    u = u_slip
-    if d_p is not None:
-        u = u_slip - 0.25 * jnp.asarray(d_p, u.dtype) * jnp.asarray(dudn, u.dtype)
-    k = k_parameter(mu, e_w)
-    return u, effective_specularity(_normalised_slip(u, theta), k, law=law, method=method)
+    k = _wall_k(mu, e_w, law)
+    u, theta = _contact_slip(u_slip, theta, d_p, dudn)
+    r = _slip_over_root(u, theta)
+    return u, effective_specularity(r, k, law=law, method=method)
 
 
 def specularity_times_slip(
-    u_slip, theta, *, mu, e_w, d_p=None, dudn=None, law="rigid", method="auto"
+    u_slip, theta, *, mu=None, e_w=None, d_p=None, dudn=None, law="rigid", method="auto"
 ):
     r"""``phi * u_slip``, finite everywhere, ``u_slip = 0`` with spin included.
 
     With spin (Eq. 45–46) ``phi u_sl = phi'(u / sqrt(3 Theta)) u`` where
     ``u = u_sl - (d_p/4) du_sl/dn``; without it ``phi'(u_sl / sqrt(3 Theta)) u_sl``. This is the
-    product the wall stress (Eq. 27, 30) needs. Arguments as for :func:`specularity`.
+    product the wall stress (Eq. 27, 30) needs.
+
+    Parameters
+    ----------
+    u_slip, theta, mu, e_w, d_p, dudn, law, method
+        As for :func:`specularity`.
+
+    Returns
+    -------
+    jax.Array
+        ``phi u_slip`` (m/s).
+
+    Raises
+    ------
+    ValueError
+        As for :func:`specularity`.
     """
     u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method)
     return phi_p * u
 
 
-def specularity(u_slip, theta, *, mu, e_w, d_p=None, dudn=None, law="rigid", method="auto"):
+def specularity(
+    u_slip, theta, *, mu=None, e_w=None, d_p=None, dudn=None, law="rigid", method="auto"
+):
     r"""Specularity coefficient ``phi`` of the Johnson–Jackson conditions (Eq. 41, 45–46).
 
-    Without spin ``phi = phi'(r, k)`` with ``r = u_sl / sqrt(3 Theta)`` and
+    Without spin ``phi = phi'(r, k)`` with ``r = u_sl/sqrt(3 Theta)`` and
     ``k = (7/2) mu (1 + e_w)``. With the mean spin ``omega = (1/2) du_sl/dn`` (Eq. 45)
     ``phi = (1 - R/(2 u_sl) du_sl/dn) phi'(u/sqrt(3 Theta), k)``, ``u = u_sl - R omega``
     (Eq. 46), which diverges as ``u_sl -> 0`` while ``phi u_sl`` stays finite: use
@@ -219,23 +262,33 @@ def specularity(u_slip, theta, *, mu, e_w, d_p=None, dudn=None, law="rigid", met
         Slip velocity of the particles relative to the wall (a signed component), m/s.
     theta : array_like
         Granular temperature at the wall, ``Theta >= 0`` (m^2/s^2).
-    mu : array_like
-        Particle–wall friction coefficient, ``mu >= 0``.
-    e_w : array_like
-        Particle–wall normal restitution coefficient, ``0 <= e_w <= 1``.
+    mu : array_like, optional
+        Particle–wall friction coefficient, ``mu >= 0``; required with a law name.
+    e_w : array_like, optional
+        Particle–wall normal restitution coefficient, ``0 <= e_w <= 1``; required with a law
+        name.
     d_p : array_like, optional
         Particle diameter ``> 0`` (m); with ``dudn`` enables the spin correction.
     dudn : array_like, optional
         Normal gradient of the slip velocity at the wall, ``d u_sl / dn`` (1/s).
     law : {"rigid", "wu"} or collision law pytree
-        Collision law for ``phi'``.
-    method : str
+        Collision law for ``phi'``. A law instance carries ``mu`` and ``e_w``: then leave them
+        out.
+    method : str or jaxbc.methods.Method
         Method for ``phi'`` (see :func:`effective_specularity`).
 
     Returns
     -------
     jax.Array
         ``phi``. With spin and ``u_slip = 0`` it is ``+-inf`` (or NaN if also ``u = 0``).
+
+    Raises
+    ------
+    ValueError
+        For non-numeric input, concrete values out of range (``theta < 0``, ``mu < 0``, ``e_w``
+        outside ``[0, 1]``, ``d_p <= 0``), ``mu``/``e_w`` missing with a law name or given with
+        a law instance, only one of ``d_p``/``dudn``, or anything
+        :func:`effective_specularity` refuses. Under ``jit`` such entries give NaN.
     """
     u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method)
     if d_p is None:

@@ -44,8 +44,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.methods.specularity import register_method
-
 __all__ = [
     "FIT_CHAINS",
     "SURROGATE_LAWS",
@@ -83,7 +81,7 @@ def surrogate_phi_prime(r, k, params):
     r : array_like
         Normalised slip; even, ``+-inf`` gives 0.
     k : array_like
-        ``(7/2) mu (1 + e_n) >= 0``.
+        ``(7/2) mu (1 + e_w) >= 0``.
     params : dict
         ``{"A": (DA,), "C": (2M-1, DQ+1)}``: ``P(x^2) = 1 + x^2 sum_j A_j x^(2j)``; row ``i``
         of ``C`` holds the polynomial in ``x`` whose square is the ``i``-th rational coefficient
@@ -123,10 +121,6 @@ def surrogate_phi_prime(r, k, params):
         den = den * zc + ci
     G = (1.0 + zc * num) / (1.0 + zc * den)
     return phi0 * G * jax.lax.rsqrt(1.0 + t)
-
-
-def _surrogate_model(params, r, k):
-    return surrogate_phi_prime(r, k, params)
 
 
 def surrogate_sample_points(k_min=0.01, k_max=10.0, n_k=80, n_s=140, law="rigid"):
@@ -219,7 +213,7 @@ def fit_surrogate(
     kk = np.geomspace(k_min, max(k_max, 100.0), 200)
     t_phi0 = target_phi_prime(np.zeros_like(kk), kk, **opts)
 
-    def model0(A, r, k):
+    def model0(r, k, A):
         return surrogate_phi_prime(r, k, {"A": A, "C": params["C"]})
 
     say(f"surrogate[{law}]: phi'(0,k) polynomial")
@@ -237,7 +231,7 @@ def fit_surrogate(
         schedule = tuple(final) if last else ((2.0, steps),)
         say(f"surrogate[{law}]: k in [{k_min:g}, {upper:g}], {len(r)} points")
         res = fit(
-            _surrogate_model,
+            surrogate_phi_prime,
             params,
             r,
             k,
@@ -385,17 +379,3 @@ def load_surrogate(law: str = "rigid") -> dict:
 def surrogate_from_params(params) -> Callable:
     """``fn(r, k)`` evaluating the surrogate with fixed ``params``."""
     return lambda r, k: surrogate_phi_prime(r, k, params)
-
-
-def _register():
-    for law in SURROGATE_LAWS:
-        if not _data_path(law).exists():
-            continue
-
-        def fn(r, k, law_obj, _law=law, **_):
-            return surrogate_phi_prime(r, k, load_surrogate(_law)["params"])
-
-        register_method(law, "planar", "surrogate", fn)
-
-
-_register()
