@@ -1,4 +1,4 @@
-"""Effective specularity coefficient by quadrature, for any collision law (Eq. 35–41, docs/model.md).
+"""Effective specularity coefficient by quadrature, any collision law (Eq. 35–41, docs/model.md).
 
 Public namespace; the implementation is in ``jaxbc._src.methods.quadrature``.
 """

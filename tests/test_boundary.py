@@ -59,15 +59,23 @@ def test_computed_phi_and_user_g0():
 
 
 def test_energy_flux_and_residuals():
-    theta, u, alpha, e_w = 0.02, 0.4, 0.3, 0.9
+    theta, u, alpha, e_w, phi = 0.02, 0.4, 0.3, 0.9, 0.2
     kw = dict(rho_p=RHO, alpha_max=A_MAX, e_w=e_w)
-    s = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=0.2)
-    d = jaxbc.wall_dissipation(theta, alpha, **kw)
-    net = jaxbc.granular_energy_flux(u, theta, alpha, phi=0.2, **kw)
-    assert float(net) == pytest.approx(float(u * s - d), rel=1e-14)
-    assert float(jaxbc.energy_flux_residual(float(net), u, theta, alpha, phi=0.2, **kw)) == 0.0
-    res = jaxbc.slip_residual(-float(s), u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=0.2)
-    assert float(res) == pytest.approx(0.0, abs=1e-12)
+    # Eq. 29-30 written out here, with Bagnold's g0 (docs/model.md)
+    contact = alpha / (A_MAX * (1.0 - (alpha / A_MAX) ** (1.0 / 3.0)))
+    s_ref = np.pi * np.sqrt(3.0) / 6.0 * RHO * contact * np.sqrt(theta) * phi * u
+    d_ref = np.pi * np.sqrt(3.0) / 4.0 * RHO * contact * (1.0 - e_w**2) * theta**1.5
+    s = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=phi)
+    assert float(s) == pytest.approx(s_ref, rel=1e-14)
+    assert float(jaxbc.wall_dissipation(theta, alpha, **kw)) == pytest.approx(d_ref, rel=1e-14)
+    net = jaxbc.granular_energy_flux(u, theta, alpha, phi=phi, **kw)
+    assert float(net) == pytest.approx(u * s_ref - d_ref, rel=1e-13)
+    q_in = 1.234
+    res = jaxbc.energy_flux_residual(q_in, u, theta, alpha, phi=phi, **kw)
+    assert float(res) == pytest.approx(q_in - (u * s_ref - d_ref), rel=1e-13)
+    traction = -0.75 * s_ref
+    res = jaxbc.slip_residual(traction, u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=phi)
+    assert float(res) == pytest.approx(0.25 * s_ref, rel=1e-12)
     # u_slip = 0 with spin: finite stress, finite gradient (the product phi*u is used).
     f = lambda v: jaxbc.collisional_wall_stress(  # noqa: E731
         v, theta, alpha, rho_p=RHO, alpha_max=A_MAX, mu=0.3, e_w=e_w, d_p=D_P, dudn=50.0

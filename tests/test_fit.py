@@ -2,10 +2,10 @@
 
 import jax
 import jax.numpy as jnp
+import mpmath as mp
 import numpy as np
 import pytest
 
-from jaxbc.correlations import EQ44_COEFFICIENTS
 from jaxbc.fit import fit, refit_eq44
 
 SHORT = ((2.0, 100), (32.0, 100))
@@ -15,7 +15,7 @@ def test_fit_recovers_a_line_deterministically():
     k = np.linspace(0.1, 2.0, 50)
     target = 0.3 + 0.2 * k
 
-    def model(p, r, k):
+    def model(r, k, p):
         return p[0] + p[1] * k
 
     a = fit(model, jnp.zeros(2) + 0.1, 0 * k, k, target, schedule=SHORT)
@@ -30,7 +30,7 @@ def test_fit_adam_and_targets_from_a_method():
     r = np.linspace(0.0, 1.0, 20)
     k = np.full_like(r, 0.5)
     res = fit(
-        lambda p, r, k: p * jnp.ones_like(r),
+        lambda r, k, p: p * jnp.ones_like(r),
         jnp.asarray(0.05),
         r,
         k,
@@ -45,15 +45,15 @@ def test_fit_adam_and_targets_from_a_method():
 
 def test_fit_rejects_bad_options():
     with pytest.raises(ValueError, match="loss"):
-        fit(lambda p, r, k: p, 1.0, [1.0], [1.0], [1.0], loss="l1")
+        fit(lambda r, k, p: p, 1.0, [1.0], [1.0], [1.0], loss="l1")
     with pytest.raises(ValueError, match="optimizer"):
-        fit(lambda p, r, k: p, 1.0, [1.0], [1.0], [1.0], optimizer="sgd")
+        fit(lambda r, k, p: p, 1.0, [1.0], [1.0], [1.0], optimizer="sgd")
 
 
 def test_fit_requires_float64():
     with jax.enable_x64(False):
         with pytest.raises(RuntimeError, match="float64"):
-            fit(lambda p, r, k: p, 1.0, [1.0], [1.0], [1.0])
+            fit(lambda r, k, p: p, 1.0, [1.0], [1.0], [1.0])
 
 
 def test_refit_eq44_beats_the_paper():
@@ -64,9 +64,12 @@ def test_refit_eq44_beats_the_paper():
     assert paper["phi0_max_rel"] == pytest.approx(0.0251, abs=5e-4)
     assert refit["phi0_max_rel"] < 6e-3 < paper["phi0_max_rel"]
     assert np.all(np.diff(res.loss_history[: res.stage_ends[0]]) <= 1e-15)
-    # monomial form reproduces the Chebyshev fit
-    k = np.linspace(0.2, 10, 7)
-    poly = np.polynomial.polynomial.polyval(k, res.coefficients)
-    exact = 2 * np.arctan(k) / (7 * np.pi)
-    assert np.max(np.abs(poly / exact - 1)) < 6e-3
-    assert tuple(EQ44_COEFFICIENTS) != res.coefficients
+    # the monomial coefficients, evaluated independently (mpmath, 30 digits) on a grid offset
+    # from the fitting points, give the error the table reports
+    mp.mp.dps = 30
+    ks = [mp.mpf(0.2) + (mp.mpf(10) - mp.mpf(0.2)) * j / 997 for j in range(998)]
+    err = max(
+        abs(mp.polyval(list(reversed(res.coefficients)), x) / (2 * mp.atan(x) / (7 * mp.pi)) - 1)
+        for x in ks
+    )
+    assert float(err) == pytest.approx(refit["phi0_max_rel"], rel=0.05)

@@ -4,7 +4,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import jaxbc.quadrature  # noqa: F401  (registers method="quadrature")
-from jaxbc import WuEtAl, effective_specularity, k_parameter
+from jaxbc import effective_specularity, k_parameter
 
 
 def test_phi_prime_rises_with_mu_and_e_n():
@@ -34,7 +34,6 @@ def test_all_sliding_limit():
 
 R_GRID = np.concatenate([[0.0], np.geomspace(1e-3, 100.0, 200)])
 # phi' depends on k only (nu = 0.3 fixed); the instance's own mu, e_w are not used
-WU = WuEtAl(1.0, 1.0)
 #: max over r of |phi'_Wu / phi'_rigid - 1| reaches 20% at k = 3.01 (measured)
 K_20 = 3.01
 
@@ -43,7 +42,7 @@ def _max_difference(*ks):
     """max over r of |phi'_Wu / phi'_rigid - 1| for each k of each group (one call per law)."""
     groups = [np.atleast_1d(np.asarray(k, np.float64)) for k in ks]
     k = jnp.asarray(np.concatenate(groups))[:, None]
-    wu = np.asarray(effective_specularity(R_GRID[None, :], k, law=WU, method="quadrature"))
+    wu = np.asarray(effective_specularity(R_GRID[None, :], k, law="wu", method="quadrature"))
     rigid = np.asarray(effective_specularity(R_GRID[None, :], k))
     d = np.max(np.abs(wu / rigid - 1.0), axis=1)
     return np.split(d, np.cumsum([len(g) for g in groups])[:-1])
@@ -83,11 +82,11 @@ def test_wu_phi_prime_rises_with_mu_and_e_n_up_to_k_6_4():
     r = jnp.asarray([0.0, 0.1, 0.5, 1.0, 3.0])[:, None, None]
     mu = jnp.linspace(0.05, 0.9, 12)[None, :, None]  # k <= 6.3
     e_w = jnp.linspace(0.0, 1.0, 11)[None, None, :]
-    phi = np.asarray(effective_specularity(r, k_parameter(mu, e_w), law=WU, method="quadrature"))
+    phi = np.asarray(effective_specularity(r, k_parameter(mu, e_w), law="wu", method="quadrature"))
     assert np.all(np.diff(phi, axis=1) > 0)
     assert np.all(np.diff(phi, axis=2) > 0)
     at0 = np.asarray(
-        effective_specularity(0.0, jnp.asarray([6.0, 6.5, 8.0]), law=WU, method="quadrature")
+        effective_specularity(0.0, jnp.asarray([6.0, 6.5, 8.0]), law="wu", method="quadrature")
     )
     assert at0[1] > 1 / 7 and at0[1] > at0[0] and at0[2] < at0[1]
 
@@ -95,12 +94,12 @@ def test_wu_phi_prime_rises_with_mu_and_e_n_up_to_k_6_4():
 def test_wu_limits():
     # no sliding (k -> inf): g ~ 0.094 psi, so phi'(0) -> 0.094 (not the rigid 1/7)
     np.testing.assert_allclose(
-        effective_specularity(0.0, 1e6, law=WU, method="quadrature"), 0.094, rtol=1e-3
+        effective_specularity(0.0, 1e6, law="wu", method="quadrature"), 0.094, rtol=1e-3
     )
     # all sliding (r -> inf): the same 2k / (7 sqrt(6 pi) r) as the rigid body
     r = jnp.asarray([30.0, 100.0])
     np.testing.assert_allclose(
-        effective_specularity(r, 1.0, law=WU, method="quadrature"),
+        effective_specularity(r, 1.0, law="wu", method="quadrature"),
         2 / (7 * np.sqrt(6 * np.pi) * r),
         rtol=1e-6,
     )

@@ -16,7 +16,6 @@ import pytest
 
 import jaxbc
 from jaxbc.quadrature import (
-    DEFAULT_NODES,
     QUADRATURE_SIZES,
     halfrange_gauss_hermite,
     phi_prime_quadrature,
@@ -68,8 +67,10 @@ def test_gradients_vs_finite_differences_of_mpmath(law, kin):
     nu = jnp.full_like(r, 0.3)
 
     def f(a, b, c):
-        model = jaxbc.WuEtAl(1.0, 1.0, c) if law == "wu" else law
-        return phi_prime_quadrature(a, b, law=model, kinematics=kin)
+        if law == "rigid":
+            return phi_prime_quadrature(a, b, law=law, kinematics=kin)
+        # a law instance carries its own k = 3.5 mu (1 + e_w): mu = k/7 with e_w = 1
+        return phi_prime_quadrature(a, law=jaxbc.WuEtAl(b / 7.0, 1.0, c), kinematics=kin)
 
     grads = jax.jit(jax.vmap(jax.grad(f, argnums=(0, 1, 2))))(r, k, nu)
     names = ("dr", "dk", "dnu") if law == "wu" else ("dr", "dk")
@@ -97,10 +98,17 @@ def test_full_rigid_limit_at_r0():
 
 
 class _Saturating:
-    """User law ``g = min(psi/c, 1)``: ``phi'(r, k; c) = (7/c) phi'_rigid(r, k c / 7)``."""
+    """User law ``g = min(psi/c, 1)``: ``phi'(r, k; c) = (7/c) phi'_rigid(r, k c / 7)``.
 
-    def __init__(self, c, sat=True):
-        self.c, self.sat = c, sat
+    ``e_w = 1`` and ``mu = k/7`` give ``k = 3.5 mu (1 + e_w)``.
+    """
+
+    def __init__(self, c, sat=True, k=2.0):
+        self.c, self.sat, self.mu, self.e_w = c, sat, k / 7.0, 1.0
+
+    @property
+    def k(self):
+        return 3.5 * self.mu * (1.0 + self.e_w)
 
     @property
     def psi_breaks(self):
@@ -115,7 +123,9 @@ class _Saturating:
 
 
 jax.tree_util.register_pytree_node(
-    _Saturating, lambda s: ((s.c,), s.sat), lambda sat, ch: _Saturating(ch[0], sat)
+    _Saturating,
+    lambda s: ((s.c, s.mu), s.sat),
+    lambda sat, ch: _Saturating(ch[0], sat, 7.0 * ch[1]),
 )
 
 
@@ -123,7 +133,7 @@ jax.tree_util.register_pytree_node(
 def test_user_law_value_and_parameter_gradient(sat):
     r = np.array([0.0, 0.1, 1.0, 3.0, 8.0])
     k, c = 1.7, 5.0
-    fn = lambda a, cc: phi_prime_quadrature(a, k, law=_Saturating(cc, sat), nodes=32)  # noqa: E731
+    fn = lambda a, cc: phi_prime_quadrature(a, law=_Saturating(cc, sat, k), nodes=32)  # noqa: E731
     got = np.asarray(jax.jit(fn)(r, c))
     ref = 7 / c * _exact(r, k * c / 7)
     assert np.abs(got / ref - 1).max() < 1e-9
@@ -138,28 +148,31 @@ def test_user_law_value_and_parameter_gradient(sat):
 
 
 def test_user_law_through_effective_specularity_full():
-    law = _Saturating(7.0)
-    got = jaxbc.effective_specularity(0.0, 2.0, law=law, kinematics="full")
+    law = _Saturating(7.0, k=2.0)
+    got = jaxbc.effective_specularity(0.0, law=law, kinematics="full")
     c = 1 / math.sqrt(5.0)
     assert abs(float(got) / ((2 / 7) * ((1 - c) / 2 + 0.5 * (1 - 2 * c))) - 1) < 1e-9
 
 
 def test_bad_user_law():
     class Bad:
+        mu, e_w = 1.0 / 7.0, 1.0  # k = 1
+
         def g(self, psi):
             return jnp.where(psi > 3.0, -1.0, psi / 7.0)
 
     with pytest.raises(ValueError, match="not finite or is negative"):
-        phi_prime_quadrature(1.0, 1.0, law=Bad())
-    assert np.isnan(float(jax.jit(lambda r: phi_prime_quadrature(r, 1.0, law=Bad()))(1.0)))
+        phi_prime_quadrature(1.0, law=Bad())
+    assert np.isnan(float(jax.jit(lambda r: phi_prime_quadrature(r, law=Bad()))(1.0)))
 
 
 def test_nodes_outside_tables():
     with pytest.raises(ValueError, match=str(list(QUADRATURE_SIZES)).replace("[", r"\[")):
         phi_prime_quadrature(1.0, 1.0, nodes=23)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"nodes=7 is not a shipped rule"):
         jaxbc.effective_specularity(1.0, 1.0, law="wu", nodes=7)
-    assert DEFAULT_NODES[("rigid", "planar")] in QUADRATURE_SIZES
+    with pytest.raises(ValueError, match=r"nodes=16.0 is not a shipped rule"):
+        jaxbc.Quadrature(nodes=16.0)
 
 
 def test_dispatch_and_symmetry():

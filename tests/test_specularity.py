@@ -117,8 +117,8 @@ def test_law_by_name_uses_that_law():
     """law="wu" means Wu et al. (checked against mpmath in test_quadrature), not rigid."""
     r = jnp.array([0.0, 0.5, 2.0])
     by_name = jaxbc.effective_specularity(r, 2.0, law="wu")
-    by_instance = jaxbc.effective_specularity(r, 2.0, law=jaxbc.WuEtAl(0.3, 0.9))
-    np.testing.assert_array_equal(by_name, by_instance)
+    by_instance = jaxbc.effective_specularity(r, law=jaxbc.WuEtAl(2.0 / 3.5 / 1.9, 0.9))
+    np.testing.assert_allclose(by_name, by_instance, rtol=1e-14)
     rigid = jaxbc.effective_specularity(r, 2.0, law="rigid")
     assert bool(jnp.all(jnp.abs(by_name / rigid - 1) > 1e-3))
     full = jaxbc.effective_specularity(0.0, 2.0, law="rigid", kinematics="full")

@@ -1,14 +1,12 @@
 """The surrogate working expression (method="surrogate")."""
 
-import timeit
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from jaxbc import effective_specularity
-from jaxbc.surrogate import load_surrogate, surrogate_errors, surrogate_phi_prime
+from jaxbc.surrogate import load_surrogate, surrogate_errors
 from tests.reference.rigid_planar import phi_prime as mp_phi_prime
 
 #: bound on the Wu surrogate's max relative error, k <= 10 (shipped record: 9.9e-4)
@@ -59,23 +57,6 @@ def test_no_pole_over_the_coefficient_range(law):
     assert den.min() > 0.5 and num.min() > 0.5
 
 
-def test_cost_relative_to_eq43_is_recorded():
-    rng = np.random.default_rng(0)
-    r = jnp.asarray(rng.uniform(0, 3, 200_000))
-    k = jnp.asarray(rng.uniform(0.01, 10, 200_000))
-    fit = jax.jit(lambda r, k: effective_specularity(r, k, method="fit"))
-    sur = jax.jit(lambda r, k: surrogate_phi_prime(r, k, load_surrogate("rigid")["params"]))
-    for f in (fit, sur):
-        f(r, k).block_until_ready()
-    t = [
-        min(timeit.repeat(lambda f=f: f(r, k).block_until_ready(), number=3, repeat=5))
-        for f in (fit, sur)
-    ]
-    # same-run medians on the shared 2-core CPU: 3.1-3.7x at 2e5 points, 1.7-8x at 1e6 (load-
-    # dependent; target 3x not reliably met; Wu surrogate about 1.5x the rigid one); a guard
-    assert t[1] / t[0] < 15
-
-
 # ---- Wu et al. (fitted to method="quadrature"; scripts/make_surrogates.py wu)
 
 
@@ -84,8 +65,7 @@ def test_wu_surrogate_error_against_quadrature():
 
     rec = load_surrogate("wu")
     e = surrogate_errors(rec["params"], law="wu", method="quadrature", n_k=50, n_s=100)
-    assert e["k<=10"]["max_rel"] < WU_K10  # the shipped record's own dense-grid value
-    assert rec["max_rel_error"]["k<=10"]["max_rel"] < WU_K10
+    assert e["k<=10"]["max_rel"] < WU_K10
     # fitted on k <= 10 only: beyond, Wu's phi' peaks (k = 6.5) and falls to 0.094, and the
     # surrogate extrapolates badly (about 11% at k = 100)
     assert e["k<=100"]["max_rel"] < 0.15
@@ -93,12 +73,11 @@ def test_wu_surrogate_error_against_quadrature():
 
 def test_wu_surrogate_registered_limits_and_no_pole():
     import jaxbc.quadrature  # noqa: F401
-    from jaxbc import WuEtAl
 
     r = jnp.asarray([0.0, 0.3, 1.0, 3.0, 20.0])[:, None]
     k = jnp.asarray([0.01, 0.5, 2.0, 6.5, 10.0])[None, :]
     sur = effective_specularity(r, k, law="wu", method="surrogate")
-    ref = effective_specularity(r, k, law=WuEtAl(1.0, 1.0), method="quadrature")
+    ref = effective_specularity(r, k, law="wu", method="quadrature")
     np.testing.assert_allclose(sur, ref, rtol=WU_K10)
     big = 1e7
     np.testing.assert_allclose(

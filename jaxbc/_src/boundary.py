@@ -152,6 +152,11 @@ def collisional_wall_stress(
     theta = check_range("theta", theta, 0.0)
     rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
     if phi is None:
+        if isinstance(law, str) and mu is None and e_w is None:
+            raise ValueError(
+                "give either phi (a constant specularity coefficient), or mu and e_w (or a law "
+                "instance) to compute it."
+            )
         phi_u = specularity_times_slip(
             u_slip, theta, mu=mu, e_w=e_w, d_p=d_p, dudn=dudn, law=law, method=method
         )

@@ -27,21 +27,12 @@ import math
 import jax
 import jax.numpy as jnp
 
-from jaxbc._src.collision import RigidBody, WuEtAl
-from jaxbc._src.domain import as_float, check_choice, check_range
+from jaxbc._src.domain import as_float, check_choice, check_number, check_range
+from jaxbc._src.methods.specularity import law_and_k
 
 __all__ = ["effective_specularity_mc"]
 
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
-
-
-def _law_object(law):
-    if isinstance(law, str):
-        check_choice("law", law, ("rigid", "wu"))
-        return RigidBody(1.0, 1.0) if law == "rigid" else WuEtAl(1.0, 1.0)
-    if not callable(getattr(law, "g", None)):
-        raise ValueError(f"law {law!r} has no impulse-ratio method g(psi).")
-    return law
 
 
 def _impulse_per_cn(law, k, c_n, slip):
@@ -71,9 +62,10 @@ def effective_specularity_mc(
     r : array_like
         Normalised slip ``u / sqrt(3 Theta)`` (scalar; ``vmap`` for many).
     k : array_like, optional
-        ``k = (7/2) mu (1 + e_w)`` (Eq. 15); default the law's ``k``.
+        ``k = (7/2) mu (1 + e_w)`` (Eq. 15), with ``law`` given by name; a law instance
+        carries its own ``k`` (then leave ``k`` out).
     law : {"rigid", "wu"} or collision law pytree
-        Any object with an impulse-ratio method ``g(psi)`` (Eq. 21).
+        A name, or any object with ``mu``, ``e_w`` and an impulse-ratio method ``g(psi)``.
     kinematics : {"planar", "full"}
         ``"planar"``: the step ``|(u + C_y, C_z)| ~ |u + C_y|`` of Eq. 40; ``"full"``: 3-D
         velocities, the impulse along the 2-D contact-point velocity.
@@ -84,15 +76,18 @@ def effective_specularity_mc(
     -------
     estimate, stderr : jax.Array
         The estimate of ``phi'`` and its standard error (one standard deviation).
+
+    Raises
+    ------
+    ValueError
+        For an unknown law or kinematics, ``k`` missing with a law name or given with a law
+        instance, non-numeric ``r``, concrete ``k < 0``. Under ``jit``: NaN.
     """
     check_choice("kinematics", kinematics, ("planar", "full"))
-    if k is None:
-        if isinstance(law, str):
-            raise ValueError("k is required when law is given by name.")
-        k = law.k
+    law, k = law_and_k(law, k)
+    check_number("r", r)
     k = check_range("k", k, 0.0)
     r, k = as_float(r, k)
-    law = _law_object(law)
     dtype = r.dtype
     n_pairs = (int(n_samples) + 1) // 2
     k_n, k_y, k_z = jax.random.split(key, 3)
@@ -121,6 +116,7 @@ def effective_specularity_mc(
     per_pair = _INV_SQRT_2PI * per_pair  # the flux weight 1/(sqrt(2 pi) c_n) times c_n
     est = jnp.mean(per_pair)
     err = jnp.std(per_pair) / math.sqrt(n_pairs)
-    est = jnp.where(k > 0, est, 0.0)
-    err = jnp.where(k > 0, err, 0.0)
+    nan = jnp.isnan(r) | jnp.isnan(k)
+    est = jnp.where(nan, jnp.nan, jnp.where(k > 0, est, 0.0))
+    err = jnp.where(nan, jnp.nan, jnp.where(k > 0, err, 0.0))
     return est, err

@@ -1,4 +1,4 @@
-r"""Effective specularity coefficient by quadrature, for any collision law (Eq. 35–41, docs/model.md).
+r"""Effective specularity coefficient by quadrature, any collision law (Eq. 35–41, docs/model.md).
 
 With ``t = C_x / sqrt(Theta)`` and ``v = sqrt(3) r`` (docs/model.md),
 

@@ -26,6 +26,31 @@ def _describe_law(law) -> str:
     return law if isinstance(law, str) else type(law).__name__
 
 
+def law_and_k(law, k):
+    """The resolved law and ``k``: ``k`` is given with a law name, taken from a law instance.
+
+    Raises
+    ------
+    ValueError
+        For ``k`` missing with a name, ``k`` given with an instance (it would be ignored), or an
+        unknown law.
+    """
+    law_obj = resolve_law(law)
+    if isinstance(law, str):
+        if k is None:
+            raise ValueError(
+                f"k is required when law is given by name ({law!r}); pass k = 3.5*mu*(1+e_w), "
+                "or a law instance such as RigidBody(mu, e_w), which carries its own k."
+            )
+        return law_obj, k
+    if k is not None:
+        raise ValueError(
+            f"k conflicts with law={_describe_law(law)}(...): a law instance carries its own "
+            "k = 3.5*mu*(1+e_w). Pass either the instance alone, or law='rigid'/'wu' with k."
+        )
+    return law_obj, k_parameter(law_obj.mu, law_obj.e_w)
+
+
 def effective_specularity(
     r, k=None, *, law="rigid", kinematics="planar", method="auto", nodes=None, phi0=None
 ):
@@ -87,20 +112,7 @@ def effective_specularity(
         a method that does not support the law or kinematics; an option (``nodes``, ``phi0``)
         the method does not take. Under ``jit``, entries with ``k`` outside the range give NaN.
     """
-    law_obj = resolve_law(law)
-    if isinstance(law, str):
-        if k is None:
-            raise ValueError(
-                f"k is required when law is given by name ({law!r}); pass k = 3.5*mu*(1+e_w), "
-                "or a law instance such as RigidBody(mu, e_w), which carries its own k."
-            )
-    elif k is not None:
-        raise ValueError(
-            f"k conflicts with law={_describe_law(law)}(...): a law instance carries its own "
-            "k = 3.5*mu*(1+e_w). Pass either the instance alone, or law='rigid'/'wu' with k."
-        )
-    else:
-        k = law_obj.k
+    law_obj, k = law_and_k(law, k)
     kind = law_kind(law_obj)
     m = as_method(method, kind, kinematics, nodes=nodes, phi0=phi0)
     check_number("r", r)
@@ -198,7 +210,7 @@ def _wall_k(mu, e_w, law):
             )
         mu = check_range("mu", mu, 0.0)
         e_w = check_range("e_w", e_w, 0.0, 1.0)
-        return k_parameter(*as_float(mu, e_w))
+        return k_parameter(mu, e_w)
     given = [n for n, v in (("mu", mu), ("e_w", e_w)) if v is not None]
     if given:
         raise ValueError(
@@ -214,6 +226,8 @@ def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method):
     k = _wall_k(mu, e_w, law)
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
     r = _slip_over_root(u, theta)
+    if k is not None:
+        r, k = as_float(r, k)  # python-float mu, e_w follow the dtype of the slip
     return u, effective_specularity(r, k, law=law, method=method)
 
 
