@@ -85,7 +85,8 @@ def phi_prime_series(r, k):
     ``k -> 1`` and useless beyond (the paper recommends Eq. 43 there). Written with
     ``erf(x)/x`` so that ``r = 0`` is its limit, not 0/0.
     """
-    r = jnp.abs(r)
+    r_inf = jnp.isinf(r)
+    r = jnp.where(r_inf, 0.0, jnp.abs(r))  # r = +-inf: the limit 0, set at the end
     c2 = 1.0 / (1.0 + k * k)
     a = math.sqrt(1.5)
     r2 = r * r
@@ -100,4 +101,4 @@ def phi_prime_series(r, k):
         * k
         * (erf_over_x(a * r) - c2 * jnp.exp(-1.5 * c2 * r2) * erf_over_x(a * k * jnp.sqrt(c2) * r))
     )
-    return (first + second) / (105.0 * math.sqrt(3.0) * math.pi**1.5)
+    return jnp.where(r_inf, 0.0, (first + second) / (105.0 * math.sqrt(3.0) * math.pi**1.5))

@@ -137,7 +137,11 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
     r, k = jnp.broadcast_arrays(r, k)
     if law_kind(law) != "user":
         law = jax.tree_util.tree_map(lambda a: jnp.asarray(a, r.dtype), law)
-    phi = method.evaluate(r, k, law, kinematics)
+    # r = +-inf (Theta -> 0 with slip) is the limit 0 for every method: evaluated at r = 0 and
+    # replaced, so that no method sees inf and gradients there are 0, not NaN
+    r_inf = jnp.isinf(r)
+    phi = method.evaluate(jnp.where(r_inf, 0.0, r), k, law, kinematics)
+    phi = jnp.where(r_inf, 0.0, phi)
     # out-of-range k became NaN: it must stay NaN whatever guards a method has at k = 0
     return jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
 
