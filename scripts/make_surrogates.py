@@ -20,7 +20,6 @@ import jax
 
 jax.config.update("jax_enable_x64", True)  # a script: float64 for the fit
 
-import jaxbc.quadrature  # noqa: E402, F401  (registers method="quadrature" for the Wu law)
 from jaxbc.surrogate import (  # noqa: E402
     fit_surrogate_shipped,
     surrogate_errors,

@@ -201,7 +201,6 @@ def test_import_jaxbc_does_not_import_matplotlib():
 
 
 def test_phi_law_wu_is_not_the_rigid_body(capsys):
-    import jaxbc.quadrature  # noqa: F401  (registers method="quadrature")
 
     args = ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.9", "--json"]
     assert main([*args, "--law", "wu"]) == 0

@@ -3,7 +3,6 @@
 import jax.numpy as jnp
 import numpy as np
 
-import jaxbc.quadrature  # noqa: F401  (registers method="quadrature")
 from jaxbc import effective_specularity, k_parameter
 
 

@@ -61,7 +61,6 @@ def test_no_pole_over_the_coefficient_range(law):
 
 
 def test_wu_surrogate_error_against_quadrature():
-    import jaxbc.quadrature  # noqa: F401  (registers method="quadrature")
 
     rec = load_surrogate("wu")
     e = surrogate_errors(rec["params"], law="wu", method="quadrature", n_k=50, n_s=100)
@@ -72,7 +71,6 @@ def test_wu_surrogate_error_against_quadrature():
 
 
 def test_wu_surrogate_registered_limits_and_no_pole():
-    import jaxbc.quadrature  # noqa: F401
 
     r = jnp.asarray([0.0, 0.3, 1.0, 3.0, 20.0])[:, None]
     k = jnp.asarray([0.01, 0.5, 2.0, 6.5, 10.0])[None, :]

@@ -15,13 +15,13 @@ contact-point velocity ``c~_t = c_t - R omega`` (Eq. 7).
 
 from __future__ import annotations
 
-import dataclasses
 from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
 
 from jaxbc._src.domain import check_range
+from jaxbc._src.pytree import pytree
 
 __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
 
@@ -29,14 +29,6 @@ __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter"
 def k_parameter(mu, e_w):
     """``k = (7/2) mu (1 + e_w)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``."""
     return 3.5 * mu * (1.0 + e_w)
-
-
-def _pytree(cls):
-    """Register a frozen dataclass as a pytree whose fields are all leaves."""
-    cls = dataclasses.dataclass(frozen=True)(cls)
-    names = [f.name for f in dataclasses.fields(cls)]
-    jax.tree_util.register_dataclass(cls, data_fields=names, meta_fields=[])
-    return cls
 
 
 class CollisionLaw:
@@ -115,7 +107,7 @@ class CollisionLaw:
         return self.g(jnp.abs(self.psi(c_n, c_t, spin_velocity))) >= 1.0
 
 
-@_pytree
+@pytree
 class RigidBody(CollisionLaw):
     """Rigid-body collision with Coulomb friction (Eq. 15–20).
 
@@ -152,7 +144,7 @@ class RigidBody(CollisionLaw):
 WU_POLYNOMIAL = (0.094, 0.0563, -0.0074)
 
 
-@_pytree
+@pytree
 class WuEtAl(CollisionLaw):
     """Semi-analytical elastoplastic collision law of Wu et al. (Eq. 21–26).
 

@@ -234,10 +234,6 @@ def main(argv=None) -> int:
     import jax
 
     jax.config.update("jax_enable_x64", True)  # the application's own process only
-    try:  # registers method="quadrature" (Wu et al., full kinematics) where available
-        from jaxbc import quadrature  # noqa: F401
-    except ImportError:  # pragma: no cover
-        pass
     parser = _parser()
     try:
         args = parser.parse_args(argv)

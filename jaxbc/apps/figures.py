@@ -38,7 +38,6 @@ __all__ = [
     "figA1_series_vs_exact",
     "fig_kinematics",
     "phi_prime_curves",
-    "quadrature_available",
     "write_all",
 ]
 
@@ -47,7 +46,6 @@ _SQRT_6PI = math.sqrt(6.0 * math.pi)
 FIG6_MU = (0.1, 0.2, 0.3, 0.4)
 FIG6_E_N = (0.5, 0.7, 0.9, 1.0)
 _CHUNK = 512
-_MISSING = "Wu et al. / full kinematics need jaxbc.quadrature (not available): curves omitted"
 
 
 # --------------------------------------------------------------------------------------------
@@ -67,29 +65,6 @@ def _figure(ncols: int = 1, nrows: int = 1, width: float = 5.2, height: float = 
 
 def _note(ax, text: str) -> None:
     ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=7, color="0.35", va="bottom")
-
-
-def quadrature_available() -> bool:
-    """True when ``method="quadrature"`` is registered for the Wu law and full kinematics."""
-    try:
-        from jaxbc import quadrature  # noqa: F401  (importing registers the method)
-    except ImportError:
-        return False
-    from jaxbc._src.methods.specularity import METHODS
-
-    return all(
-        "quadrature" in METHODS.get(key, {})
-        for key in (("wu", "planar"), ("wu", "full"), ("rigid", "full"))
-    )
-
-
-def _law_object(law: str):
-    # A law *instance* (parameters irrelevant: k is passed explicitly; phi' depends on r, k and,
-    # for Wu et al., nu only). Passing the instance rather than the name makes the quadrature
-    # method see which law is meant.
-    from jaxbc._src.collision import RigidBody, WuEtAl
-
-    return {"rigid": RigidBody(1.0, 1.0), "wu": WuEtAl(1.0, 1.0)}[law]
 
 
 def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", method=None):
@@ -115,8 +90,6 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
 
     if method is None:
         method = "exact" if (law, kinematics) == ("rigid", "planar") else "quadrature"
-    if method == "quadrature":
-        quadrature_available()  # registers it
     rr, kk = np.broadcast_arrays(
         np.asarray(r, np.float64)[None, :], np.asarray(k, np.float64)[:, None]
     )
@@ -127,13 +100,12 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
     pad = -n % _CHUNK
     flat_r = np.concatenate([flat_r, np.zeros(pad)])
     flat_k = np.concatenate([flat_k, np.ones(pad)])
-    law_obj = _law_object(law)
     out = [
         np.asarray(
             effective_specularity(
                 flat_r[i : i + _CHUNK],
                 flat_k[i : i + _CHUNK],
-                law=law_obj,
+                law=law,
                 kinematics=kinematics,
                 method=method,
             ),
@@ -145,14 +117,14 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
 
 
 @functools.lru_cache(maxsize=8)
-def _fig6_data(n_r: int, with_wu: bool):
+def _fig6_data(n_r: int):
     from jaxbc._src.collision import k_parameter
 
     r = np.geomspace(1e-2, 1e2, n_r)
     cases = [("a", mu, 0.9) for mu in FIG6_MU] + [("b", 0.3, e) for e in FIG6_E_N]
     k = np.array([float(k_parameter(mu, e)) for _, mu, e in cases])
     rigid = phi_prime_curves(r, k)
-    wu = phi_prime_curves(r, k, law="wu") if with_wu else None
+    wu = phi_prime_curves(r, k, law="wu")
     return r, cases, k, rigid, wu
 
 
@@ -392,32 +364,27 @@ def fig6_effective_specularity(n_r: int = 120):
     -------
     matplotlib.figure.Figure
     """
-    with_wu = quadrature_available()
-    r, cases, k, rigid, wu = _fig6_data(n_r, with_wu)
+    r, cases, k, rigid, wu = _fig6_data(n_r)
     fig, axes = _figure(2)
     for panel, ax, cases_in_panel in _fig6_panels(cases, axes):
         for i, color, _, _, lab in cases_in_panel:
             ax.loglog(r, rigid[i], "-", color=color, label=f"{lab} (k = {k[i]:.3g})")
-            if wu is not None:
-                ax.loglog(r, wu[i], "--", color=color)
+            ax.loglog(r, wu[i], "--", color=color)
             slide = 2 * k[i] / (7 * _SQRT_6PI * r)
             ax.loglog(r, np.where(slide < 0.2, slide, np.nan), ":", color=color, lw=0.9)
         ax.axhline(1 / 7, color="k", ls="-.", lw=0.9)
         ax.set(xlabel="$r = u/\\sqrt{3\\Theta}$", ylabel="$\\phi'$", ylim=(1e-3, 0.2))
         ax.set_title("Fig. 6(a): $e_w$ = 0.9" if panel == "a" else "Fig. 6(b): $\\mu$ = 0.3")
         ax.legend(loc="lower left", fontsize=7)
-        _note_lines(ax, with_wu)
+        _note_lines(ax)
     return fig
 
 
-def _note_lines(ax, with_wu: bool) -> None:
-    text = "solid: rigid body (exact); dotted: all sliding; dash-dot: no sliding 1/7"
-    if with_wu:
-        text = (
-            "solid: rigid body (exact); dashed: Wu et al. (quadrature)\n" + text.split("; ", 1)[1]
-        )
-    else:
-        text += "\n" + _MISSING
+def _note_lines(ax) -> None:
+    text = (
+        "solid: rigid body (exact); dashed: Wu et al. (quadrature)\n"
+        "dotted: all sliding; dash-dot: no sliding 1/7"
+    )
     ax.text(
         0.98, 0.62, text, transform=ax.transAxes, fontsize=6.5, ha="right", va="top", color="0.3"
     )
@@ -505,10 +472,6 @@ def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
     """
     fig, (a, b) = _figure(2)
     r = np.concatenate([[0.0], np.geomspace(1e-2, 1e2, n_r)])
-    if not quadrature_available():
-        for ax in (a, b):
-            _note(ax, _MISSING)
-        return fig
     planar = phi_prime_curves(r, ks)
     full = phi_prime_curves(r, ks, kinematics="full")
     wu_p = phi_prime_curves(r, ks, law="wu")
@@ -549,8 +512,7 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
         normalised_stress_ratio,
     )
 
-    with_wu = quadrature_available()
-    r, cases, k, rigid, wu = _fig6_data(n_r, with_wu)
+    r, cases, k, rigid, wu = _fig6_data(n_r)
     fig, axes = _figure(2)
     for panel, ax, cases_in_panel in _fig6_panels(cases, axes):
         for i, color, mu, e, lab in cases_in_panel:
@@ -562,10 +524,7 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
                 color=color,
                 label=lab,
             )
-            if wu is not None:
-                ax.loglog(
-                    r, np.asarray(normalised_stress_ratio(r, wu[i], e, beta0)), "--", color=color
-                )
+            ax.loglog(r, np.asarray(normalised_stress_ratio(r, wu[i], e, beta0)), "--", color=color)
             ax.axhline(scale * float(jenkins_sliding_ratio(mu)), color=color, ls=":", lw=0.9)
         e0 = cases_in_panel[0][3]
         jn = 3.5 * (1 + e0) / (1 + beta0) * np.asarray(jenkins_no_sliding_ratio(r, e0, beta0))
@@ -577,14 +536,8 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
             else "Fig. 9(b): $\\mu$ = 0.3, $\\beta_0$ = 0"
         )
         ax.legend(loc="lower right", fontsize=7)
-        text = (
-            "solid: rigid body; "
-            + ("dashed: Wu et al.; " if with_wu else "")
-            + ("dotted: Jenkins, all sliding (R = k)")
-        )
+        text = "solid: rigid body; dashed: Wu et al.; dotted: Jenkins, all sliding (R = k)"
         ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=6.5, va="top", color="0.3")
-        if not with_wu:
-            _note(ax, _MISSING)
     return fig
 
 

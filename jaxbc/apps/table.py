@@ -24,12 +24,12 @@ K_VALUES = (0.1, 0.5, 0.95, 3.0, 10.0)
 REFERENCE = "rigid_planar_reference.json"
 
 
-def _throughput(fn, n=100_000):
+def _throughput(fn, n=100_000, k_max=10.0):
     import jax.numpy as jnp
 
     rng = np.random.default_rng(0)
     r = jnp.asarray(rng.uniform(0.0, 5.0, n))
-    k = jnp.asarray(rng.uniform(0.01, 10.0, n))
+    k = jnp.asarray(rng.uniform(0.01, k_max, n))
     f = jax.jit(fn)
     jax.block_until_ready(f(r, k))
     times = []
@@ -43,7 +43,7 @@ def _throughput(fn, n=100_000):
 def compute():
     """Return the table as a dict: grid, values per method, max relative error, throughput."""
     import jaxbc
-    from jaxbc.specularity import METHODS
+    from jaxbc.methods import Exact, Fit, Quadrature, Series, Surrogate
 
     r, k = (a.ravel() for a in np.meshgrid(R_VALUES, K_VALUES, indexing="ij"))
     ref = json.loads((pathlib.Path(jaxbc.__file__).parent / "data" / REFERENCE).read_text())
@@ -51,18 +51,33 @@ def compute():
     kr = np.array([float(row["k"]) for row in ref["rows"]])
     phi_ref = np.array([float(row["phi"]) for row in ref["rows"]])
     fitted = (kr >= 0.05) & (kr <= 10)
-    methods = sorted(METHODS[("rigid", "planar")], key=lambda m: m != "exact")
     out = {"r": r.tolist(), "k": k.tolist(), "methods": {}}
-    for m in methods:
-        fn = lambda a, b, m=m: jaxbc.effective_specularity(a, b, method=m)  # noqa: E731
-        rel = np.abs(np.asarray(fn(rr, kr)) / phi_ref - 1.0)
-        out["methods"][m] = {
-            "values": np.asarray(fn(r, k)).tolist(),
+    for m in (Exact(), Quadrature(), Surrogate(), Fit(), Series()):
+        lo, hi = m.k_range("rigid")
+
+        def inside(kk, m=m, lo=lo, hi=hi):
+            return (kk >= lo) & ((kk < hi) if m.k_hi_open else (kk <= hi))
+
+        def fn(a, b, m=m):
+            return jaxbc.effective_specularity(a, b, method=m)
+
+        ok = inside(kr)
+        rel = np.abs(np.asarray(fn(rr[ok], kr[ok])) / phi_ref[ok] - 1.0)
+        ok_fit = fitted[ok]
+        vals = np.full(r.shape, np.nan)
+        vals[inside(k)] = np.asarray(fn(r[inside(k)], k[inside(k)]))
+        out["methods"][m.name] = {
+            "k_range": [lo, hi],
+            "values": [None if np.isnan(v) else float(v) for v in vals],
             "max_rel_error": float(np.max(rel)),
-            "max_rel_error_fitted_range": float(np.max(rel[fitted])),
-            "points_per_s": _throughput(fn),
+            "max_rel_error_fitted_range": float(np.max(rel[ok_fit])) if ok_fit.any() else None,
+            "points_per_s": _throughput(fn, k_max=min(hi, 10.0) * (0.99 if m.k_hi_open else 1)),
         }
     return out
+
+
+def _cell(v) -> str:
+    return f"{'-':>12s}" if v is None else f"{v:12.6g}"
 
 
 def render(table) -> str:
@@ -72,18 +87,23 @@ def render(table) -> str:
     head = f"{'r':>6s} {'k':>6s} " + " ".join(f"{m:>12s}" for m in methods)
     lines += [head, "-" * len(head)]
     for i, (r, k) in enumerate(zip(table["r"], table["k"], strict=True)):
-        vals = " ".join(f"{table['methods'][m]['values'][i]:12.6g}" for m in methods)
+        vals = " ".join(_cell(table["methods"][m]["values"][i]) for m in methods)
         lines.append(f"{r:6g} {k:6g} {vals}")
     lines += [
         "",
+        "(-: outside the method's stated range of k, where it raises ValueError)",
+        "",
         "max relative error against 32-digit quadrature of the integral definition",
-        f"{'method':>12s} {'all (r, k)':>12s} {'0.05<=k<=10':>12s} {'Mpoints/s':>10s}",
+        f"{'method':>12s} {'k range':>12s} {'all in range':>12s} {'0.05<=k<=10':>12s}"
+        f" {'Mpoints/s':>10s}",
     ]
     for m in methods:
         d = table["methods"][m]
+        lo, hi = d["k_range"]
+        fr = d["max_rel_error_fitted_range"]
         lines.append(
-            f"{m:>12s} {d['max_rel_error']:12.2e} {d['max_rel_error_fitted_range']:12.2e}"
-            f" {d['points_per_s'] / 1e6:10.2f}"
+            f"{m:>12s} {f'[{lo:g}, {hi:g}]':>12s} {d['max_rel_error']:12.2e}"
+            f" {'-' if fr is None else f'{fr:.2e}':>12s} {d['points_per_s'] / 1e6:10.2f}"
         )
     return "\n".join(lines)
 

@@ -10,14 +10,13 @@ Nothing here is registered at import: the methods are the classes below.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any, ClassVar
 
-import jax
 import jax.numpy as jnp
 
 from jaxbc._src.domain import check_range
+from jaxbc._src.pytree import pytree
 
 __all__ = [
     "KINEMATICS",
@@ -34,17 +33,6 @@ __all__ = [
 
 KINEMATICS = ("planar", "full")
 _INF = math.inf
-
-
-def pytree(data=(), meta=()):
-    """Frozen dataclass registered with JAX: ``data`` fields are leaves, ``meta`` static."""
-
-    def wrap(cls):
-        cls = dataclasses.dataclass(frozen=True)(cls)
-        jax.tree_util.register_dataclass(cls, data_fields=list(data), meta_fields=list(meta))
-        return cls
-
-    return wrap
 
 
 class Method:
@@ -82,7 +70,7 @@ class Method:
         return effective_specularity(r, k, law=law, kinematics=kinematics, method=self)
 
 
-@pytree()
+@pytree
 class Exact(Method):
     """The exact closed form for the rigid body with the planar step, for all ``k >= 0``.
 
@@ -98,7 +86,7 @@ class Exact(Method):
         return phi_prime_exact(r, k)
 
 
-@pytree()
+@pytree
 class Series(Method):
     """The paper's series Eq. 42 (= Eq. A5), rigid body, planar step; valid for ``k < 1``.
 
@@ -121,7 +109,7 @@ class Series(Method):
         return phi_prime_series(r, k)
 
 
-@pytree(data=("phi0",))
+@pytree
 class Fit(Method):
     """The working expression Eq. 43, as MFiX's ``PHIP_JJ`` evaluates it.
 
@@ -181,7 +169,7 @@ class Quadrature(Method):
         return quadrature_phi_prime(r, k, law, kinematics, self.nodes)
 
 
-@pytree()
+@pytree
 class Surrogate(Method):
     """The smooth fitted surrogate of :mod:`jaxbc.surrogate`, planar step.
 
