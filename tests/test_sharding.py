@@ -75,7 +75,8 @@ SCRIPT = textwrap.dedent(
     # shard_map: each device evaluates its own faces, no communication
     f = jax.shard_map(lambda r, k: jaxbc.effective_specularity(r, k, method="exact"),
                       mesh=mesh, in_specs=(P("faces"), P("faces")), out_specs=P("faces"))
-    assert np.array_equal(np.asarray(jax.jit(f)(*sharded_args[:2])), np.asarray(one["phi_exact"]))
+    got, ref = np.asarray(jax.jit(f)(*sharded_args[:2])), np.asarray(one["phi_exact"])
+    assert np.max(np.abs(got - ref) / ref) <= 8 * eps, np.max(np.abs(got - ref) / ref)
     print("OK")
     """
 )

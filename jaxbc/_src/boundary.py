@@ -20,10 +20,14 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
+from jaxbc._src.collision import CollisionLaw
 from jaxbc._src.domain import as_float, check_number, check_range, is_concrete
+from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.specularity import specularity_times_slip
 
 __all__ = [
@@ -60,7 +64,7 @@ def _alpha_fraction(alpha, alpha_max):
     return jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max
 
 
-def bagnold_g0(alpha, alpha_max):
+def bagnold_g0(alpha: ArrayLike, alpha_max: ArrayLike) -> jax.Array:
     """Bagnold's radial distribution ``1 / (1 - (alpha/alpha_max)^(1/3))`` (Eq. 27's factor).
 
     Parameters
@@ -96,21 +100,21 @@ def _contact(alpha, alpha_max, g0):
 
 
 def collisional_wall_stress(
-    u_slip,
-    theta,
-    alpha,
+    u_slip: ArrayLike,
+    theta: ArrayLike,
+    alpha: ArrayLike,
     *,
-    rho_p,
-    alpha_max,
-    phi=None,
-    mu=None,
-    e_w=None,
-    d_p=None,
-    dudn=None,
-    g0=None,
-    law="rigid",
-    method="auto",
-):
+    rho_p: ArrayLike,
+    alpha_max: ArrayLike,
+    phi: ArrayLike | None = None,
+    mu: ArrayLike | None = None,
+    e_w: ArrayLike | None = None,
+    d_p: ArrayLike | None = None,
+    dudn: ArrayLike | None = None,
+    g0: ArrayLike | None = None,
+    law: str | CollisionLaw = "rigid",
+    method: str | Method = "auto",
+) -> jax.Array:
     r"""Collisional wall stress ``S_c^b`` (Eq. 30, the second term of Eq. 27).
 
     ``S = (pi sqrt3 / 6) rho_p (alpha g0 / alpha_max) sqrt(Theta) phi u_slip``.
@@ -182,15 +186,15 @@ def collisional_wall_stress(
 
 
 def slip_residual(
-    traction,
-    u_slip,
-    theta,
-    alpha,
+    traction: ArrayLike,
+    u_slip: ArrayLike,
+    theta: ArrayLike,
+    alpha: ArrayLike,
     *,
-    frictional_normal_stress=0.0,
-    tan_delta=0.0,
+    frictional_normal_stress: ArrayLike = 0.0,
+    tan_delta: ArrayLike = 0.0,
     **stress_kwargs,
-):
+) -> jax.Array:
     r"""Residual of the partial-slip condition, Eq. 27 (Eq. 31 with the defaults).
 
     ``traction + S + N_f tan(delta) sign(u_slip)``: Eq. 27 divided by ``u_sl/|u_sl|``, so
@@ -230,7 +234,15 @@ def slip_residual(
     return jnp.asarray(traction, s.dtype) + s + friction
 
 
-def wall_dissipation(theta, alpha, *, rho_p, alpha_max, e_w, g0=None):
+def wall_dissipation(
+    theta: ArrayLike,
+    alpha: ArrayLike,
+    *,
+    rho_p: ArrayLike,
+    alpha_max: ArrayLike,
+    e_w: ArrayLike,
+    g0: ArrayLike | None = None,
+) -> jax.Array:
     r"""Rate of fluctuation-energy dissipation by wall collisions ``D`` (Eq. 29).
 
     ``D = (pi sqrt3 / 4) rho_p (alpha g0 / alpha_max) (1 - e_w^2) Theta^(3/2)``; Eq. 29's
@@ -270,8 +282,16 @@ def wall_dissipation(theta, alpha, *, rho_p, alpha_max, e_w, g0=None):
 
 
 def granular_energy_flux(
-    u_slip, theta, alpha, *, rho_p, alpha_max, e_w=None, g0=None, **stress_kwargs
-):
+    u_slip: ArrayLike,
+    theta: ArrayLike,
+    alpha: ArrayLike,
+    *,
+    rho_p: ArrayLike,
+    alpha_max: ArrayLike,
+    e_w: ArrayLike | None = None,
+    g0: ArrayLike | None = None,
+    **stress_kwargs,
+) -> jax.Array:
     r"""Net flux of fluctuation energy from the wall into the flow, ``u_slip S - D`` (Eq. 28).
 
     Parameters
@@ -318,7 +338,13 @@ def granular_energy_flux(
     return jnp.asarray(u_slip, s.dtype) * s - d
 
 
-def energy_flux_residual(conductive_flux_into_flow, u_slip, theta, alpha, **kwargs):
+def energy_flux_residual(
+    conductive_flux_into_flow: ArrayLike,
+    u_slip: ArrayLike,
+    theta: ArrayLike,
+    alpha: ArrayLike,
+    **kwargs,
+) -> jax.Array:
     r"""Residual of the granular-energy condition Eq. 28.
 
     ``q_in - (u_slip S - D)``, with ``q_in = -n . q`` the conductive flux of fluctuation energy
@@ -349,7 +375,7 @@ def energy_flux_residual(conductive_flux_into_flow, u_slip, theta, alpha, **kwar
     return jnp.asarray(conductive_flux_into_flow, net.dtype) - net
 
 
-def jenkins_sliding_ratio(mu):
+def jenkins_sliding_ratio(mu: ArrayLike) -> jax.Array:
     """All-sliding limit of the wall stress ratio, ``S/N = mu`` (Eq. 47).
 
     Parameters
@@ -370,7 +396,7 @@ def jenkins_sliding_ratio(mu):
     return jnp.asarray(check_range("mu", mu, 0.0))
 
 
-def jenkins_no_sliding_ratio(r, e_w, beta0=0.0):
+def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0) -> jax.Array:
     """No-sliding limit ``S/N = (3/7) (1 + beta_0)/(1 + e_w) r`` (Eq. 48).
 
     Parameters
@@ -398,7 +424,7 @@ def jenkins_no_sliding_ratio(r, e_w, beta0=0.0):
     return (3.0 / 7.0) * (1.0 + beta0) / (1.0 + e_w) * jnp.abs(jnp.asarray(r))
 
 
-def stress_ratio(r, phi_prime, e_w):
+def stress_ratio(r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike) -> jax.Array:
     r"""Wall stress ratio of this model, ``S/N = sqrt(6 pi) r phi' / (1 + e_w)`` (docs/model.md).
 
     The normal impulse is averaged over the same half range, ``m (1+e_w) sqrt(Theta/(2 pi))``.
@@ -428,7 +454,9 @@ def stress_ratio(r, phi_prime, e_w):
     return math.sqrt(6.0 * math.pi) * jnp.abs(jnp.asarray(r)) * phi_prime / (1.0 + e_w)
 
 
-def normalised_stress_ratio(r, phi_prime, e_w, beta0=0.0):
+def normalised_stress_ratio(
+    r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0
+) -> jax.Array:
     r"""``R = (7/2) (1 + e_w)/(1 + beta_0) S/N`` (Fig. 9); tends to ``k`` as ``r -> inf``.
 
     Parameters

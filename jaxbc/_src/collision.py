@@ -19,6 +19,7 @@ from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from jaxbc._src.domain import check_range
 from jaxbc._src.pytree import pytree
@@ -26,7 +27,7 @@ from jaxbc._src.pytree import pytree
 __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
 
 
-def k_parameter(mu, e_w):
+def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:
     """``k = (7/2) mu (1 + e_w)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``."""
     return 3.5 * mu * (1.0 + e_w)
 
@@ -196,7 +197,7 @@ class WuEtAl(CollisionLaw):
 _BY_NAME = {"rigid": RigidBody, "wu": WuEtAl}
 
 
-def resolve_law(law) -> CollisionLaw:
+def resolve_law(law: str | CollisionLaw) -> CollisionLaw:
     """The collision law meant by ``law``: a name (``"rigid"``, ``"wu"``) or a law instance.
 
     A name gives the law with ``mu = e_w = 1`` (and ``nu = 0.3``): only its shape ``g`` matters
@@ -222,6 +223,6 @@ def resolve_law(law) -> CollisionLaw:
     )
 
 
-def law_kind(law) -> str:
+def law_kind(law: CollisionLaw) -> str:
     """``"rigid"``, ``"wu"`` or ``"user"`` for a resolved law."""
     return getattr(law, "kind", "user") if isinstance(law, CollisionLaw) else "user"

@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from jaxbc._src.methods.special import erf_over_x
 
@@ -33,7 +35,9 @@ _MFIX_LINEAR_SLOPE = 0.09094568176225006  # 2/(7 pi), used by MFiX for k <= 0.2
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
 
 
-def phi0_eq44(k, coefficients=EQ44_COEFFICIENTS, *, small_k_linear=True):
+def phi0_eq44(
+    k: ArrayLike, coefficients=EQ44_COEFFICIENTS, *, small_k_linear: bool = True
+) -> jax.Array:
     """``phi'_0(k)``, the ``r -> 0`` value of ``phi'``, by the polynomial fit Eq. 44.
 
     Parameters
@@ -55,7 +59,7 @@ def phi0_eq44(k, coefficients=EQ44_COEFFICIENTS, *, small_k_linear=True):
     return poly
 
 
-def phi_prime_fit(r, k, phi0=None):
+def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> jax.Array:
     """``phi'`` by the working expression Eq. 43, as MFiX's ``PHIP_JJ`` evaluates it.
 
     ``phi' = phi0 - 7 sqrt(6 pi) phi0^2 r / (8k)`` for ``r <= 4k / (7 sqrt(6 pi) phi0)``,
@@ -78,7 +82,7 @@ def phi_prime_fit(r, k, phi0=None):
     return jnp.where(k == 0, 0.0, jnp.where(first, linear, sliding))  # NaN propagates
 
 
-def phi_prime_series(r, k):
+def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
     """``phi'`` by the paper's analytic approximation Eq. 42 (= Eq. A5), as printed.
 
     A series in ``k`` truncated at ``k^5``: good for small ``k``, off by tens of percent as

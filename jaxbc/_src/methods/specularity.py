@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
-from jaxbc._src.collision import k_parameter, law_kind, resolve_law
+from jaxbc._src.collision import CollisionLaw, k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import as_float, check_number, check_range
 from jaxbc._src.methods.base import Method, as_method
 
@@ -26,7 +27,7 @@ def _describe_law(law) -> str:
     return law if isinstance(law, str) else type(law).__name__
 
 
-def law_and_k(law, k):
+def law_and_k(law, k: ArrayLike | None):
     """The resolved law and ``k``: ``k`` is given with a law name, taken from a law instance.
 
     Raises
@@ -52,8 +53,15 @@ def law_and_k(law, k):
 
 
 def effective_specularity(
-    r, k=None, *, law="rigid", kinematics="planar", method="auto", nodes=None, phi0=None
-):
+    r: ArrayLike,
+    k: ArrayLike | None = None,
+    *,
+    law: str | CollisionLaw = "rigid",
+    kinematics: str = "planar",
+    method: str | Method = "auto",
+    nodes: int | None = None,
+    phi0: ArrayLike | None = None,
+) -> jax.Array:
     r"""Effective specularity coefficient ``phi'(r, k)`` (Eq. 39–41, docs/model.md).
 
     The tangential momentum given to a flat wall per collision, averaged over the particles that
@@ -174,7 +182,13 @@ def _contact_slip(u_slip, theta, d_p, dudn):
     return u, theta
 
 
-def normalised_slip(u_slip, theta, *, d_p=None, dudn=None):
+def normalised_slip(
+    u_slip: ArrayLike,
+    theta: ArrayLike,
+    *,
+    d_p: ArrayLike | None = None,
+    dudn: ArrayLike | None = None,
+) -> jax.Array:
     r"""Normalised slip ``r = u / sqrt(3 Theta)`` at which ``phi'`` is evaluated (Eq. 41, 46).
 
     ``u = u_sl`` without spin, ``u = u_sl - (d_p/4) du_sl/dn`` with it (Eq. 45–46). ``Theta = 0``
@@ -236,8 +250,16 @@ def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method):
 
 
 def specularity_times_slip(
-    u_slip, theta, *, mu=None, e_w=None, d_p=None, dudn=None, law="rigid", method="auto"
-):
+    u_slip: ArrayLike,
+    theta: ArrayLike,
+    *,
+    mu: ArrayLike | None = None,
+    e_w: ArrayLike | None = None,
+    d_p: ArrayLike | None = None,
+    dudn: ArrayLike | None = None,
+    law: str | CollisionLaw = "rigid",
+    method: str | Method = "auto",
+) -> jax.Array:
     r"""``phi * u_slip``, finite everywhere, ``u_slip = 0`` with spin included.
 
     With spin (Eq. 45–46) ``phi u_sl = phi'(u / sqrt(3 Theta)) u`` where
@@ -264,8 +286,16 @@ def specularity_times_slip(
 
 
 def specularity(
-    u_slip, theta, *, mu=None, e_w=None, d_p=None, dudn=None, law="rigid", method="auto"
-):
+    u_slip: ArrayLike,
+    theta: ArrayLike,
+    *,
+    mu: ArrayLike | None = None,
+    e_w: ArrayLike | None = None,
+    d_p: ArrayLike | None = None,
+    dudn: ArrayLike | None = None,
+    law: str | CollisionLaw = "rigid",
+    method: str | Method = "auto",
+) -> jax.Array:
     r"""Specularity coefficient ``phi`` of the Johnson–Jackson conditions (Eq. 41, 45–46).
 
     Without spin ``phi = phi'(r, k)`` with ``r = u_sl/sqrt(3 Theta)`` and
