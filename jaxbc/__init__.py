@@ -37,7 +37,7 @@ from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
 from .methods import Exact, Fit, Method, Quadrature, Series, Surrogate
 from .montecarlo import effective_specularity_mc
 from .quadrature import phi_prime_quadrature
-from .specularity import (
+from ._src.methods.specularity import (
     effective_specularity,
     normalised_slip,
     specularity,
