@@ -1,0 +1,97 @@
+site_name: jaxbc
+site_description: >-
+  Johnson-Jackson wall boundary conditions for granular flows in JAX, with the specularity
+  coefficient derived from particle-wall collision physics (Li & Benyahia, AIChE J. 2012).
+copyright: Copyright (c) 2026, the jaxbc developers (BSD-3-Clause)
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.suggest
+
+nav:
+  - Getting started: index.md
+  - The model: model.md
+  - Choosing a method: methods.md
+  - Wall models: wall_models.md
+  - Export to CFD codes: export.md
+  - The Couette solver: solvers.md
+  - Sharded evaluation: sharding.md
+  - The paper's claims: claims.md
+  - Notebooks:
+      - Collision laws: notebooks/collision_laws.ipynb
+      - Effective specularity: notebooks/effective_specularity.ipynb
+      - Stress ratio: notebooks/stress_ratio.ipynb
+      - Refitting Eq. 44: notebooks/refit.ipynb
+      - Speed versus error: notebooks/speed_vs_error.ipynb
+      - Couette flow: notebooks/couette.ipynb
+  - API reference:
+      - jaxbc: api/index.md
+      - jaxbc.collision: api/collision.md
+      - jaxbc.specularity: api/specularity.md
+      - jaxbc.exact: api/exact.md
+      - jaxbc.correlations: api/correlations.md
+      - jaxbc.quadrature: api/quadrature.md
+      - jaxbc.montecarlo: api/montecarlo.md
+      - jaxbc.surrogate: api/surrogate.md
+      - jaxbc.special: api/special.md
+      - jaxbc.boundary: api/boundary.md
+      - jaxbc.fit: api/fit.md
+      - jaxbc.export: api/export.md
+      - jaxbc.couette: api/couette.md
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - footnotes
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+
+# MathJax is loaded by the reader's browser; nothing is fetched when the site is built.
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocs-jupyter:
+      execute: false        # tests/test_notebooks.py executes them; the site shows the source
+      include_source: true
+      cache: false          # no .cache/ in the checkout; converting 6 notebooks takes ~1 s
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            docstring_options:
+              # pytree classes document their fields as constructor parameters
+              warn_unknown_params: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_source: false
+            show_submodules: false
+            show_if_no_docstring: true
+            members_order: source
+            filters: ["!^_"]
+            separate_signature: true
+            show_signature_annotations: true
+            merge_init_into_class: true
+            docstring_section_style: table

@@ -1,0 +1,192 @@
+"""The wheel works outside the checkout.
+
+Builds the wheel from a copy of the sources (``pip wheel --no-deps``; nothing is written into
+the checkout), installs it into a fresh virtual environment and runs ``python -m jaxbc`` from a
+temporary directory outside the checkout, with no ``PYTHONPATH``.
+
+Dependencies. By default the fresh environment (made without pip; this interpreter's pip
+installs into it with ``--python``) sees the distributions already installed for the running
+interpreter: a ``.pth`` file names this interpreter's site-packages, appended *after* the new
+environment's own. The wheel is installed with ``--no-deps`` and ``pip check`` verifies that its
+declared requirements are met: offline, about 15-25 s in all. Only installed distributions are
+shared, not the checkout: the test environment's editable ``jaxbc`` is never imported (``.pth``
+files of the shared directory are not processed, and the installed wheel comes first on
+``sys.path``; checked below). Set ``JAXBC_WHEEL_TEST_ISOLATED=1`` to install the wheel and all
+its dependencies from the package index into a bare environment instead (needs the network).
+
+Building the wheel needs setuptools from the index (build isolation), a one-off download that
+pip caches.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+ISOLATED = os.environ.get("JAXBC_WHEEL_TEST_ISOLATED", "") not in ("", "0")
+
+
+def _clean_env() -> dict:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env["PYTHONNOUSERSITE"] = "1"
+    env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
+    env["JAX_PLATFORMS"] = env.get("JAX_PLATFORMS", "cpu")
+    return env
+
+
+def _run(cmd, *, cwd, env, timeout=300, check=True):
+    p = subprocess.run(
+        [str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
+    if check and p.returncode != 0:
+        raise AssertionError(
+            f"{' '.join(map(str, cmd))} exited {p.returncode}\n"
+            f"--- stdout\n{p.stdout[-4000:]}\n--- stderr\n{p.stderr[-4000:]}"
+        )
+    return p
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    """Build the wheel from a copy of what it is built from (so no build/ in the checkout)."""
+    src = tmp_path_factory.mktemp("src")
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy2(ROOT / name, src / name)
+    shutil.copytree(
+        ROOT / "jaxbc", src / "jaxbc", ignore=shutil.ignore_patterns("__pycache__", "*.pyc")
+    )
+    out = tmp_path_factory.mktemp("dist")
+    _run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", out, src],
+        cwd=src,
+        env=_clean_env(),
+    )
+    (whl,) = out.glob("jaxbc-*.whl")
+    return whl
+
+
+@pytest.fixture(scope="module")
+def installed(wheel, tmp_path_factory):
+    """(python of a fresh venv with the wheel installed, a work dir outside the checkout, env)."""
+    base = tmp_path_factory.mktemp("venv")
+    env_dir = base / "env"
+    # no pip inside (ensurepip is slow): this interpreter's pip installs into it (--python)
+    venv.EnvBuilder(with_pip=False, clear=True).create(env_dir)
+    py = env_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+    pip = [sys.executable, "-m", "pip", "--python", py]
+    env = _clean_env()
+    if ISOLATED:
+        _run([*pip, "install", "-q", wheel], cwd=base, env=env, timeout=900)
+    else:
+        site = _run(
+            [py, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+            cwd=base,
+            env=env,
+        ).stdout.strip()
+        shared = dict.fromkeys([sysconfig.get_path("purelib"), sysconfig.get_path("platlib")])
+        (Path(site) / "zz_jaxbc_test_shared_deps.pth").write_text("\n".join(shared) + "\n")
+        # --no-deps: the test environment's own (editable) jaxbc is visible as a distribution and
+        # must not be considered; the wheel's requirements are checked by pip check instead.
+        _run([*pip, "install", "-q", "--no-deps", wheel], cwd=base, env=env)
+        p = _run([*pip, "check"], cwd=base, env=env, check=False)
+        broken = [ln for ln in p.stdout.splitlines() if ln.lower().startswith("jaxbc ")]
+        assert not broken, "the wheel's requirements are not met:\n" + "\n".join(broken)
+    work = base / "work"
+    work.mkdir()
+    return py, work, env
+
+
+def test_wheel_contents(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for f in (
+        "jaxbc/__init__.py",
+        "jaxbc/__main__.py",
+        "jaxbc/py.typed",
+        "jaxbc/_src/methods/exact.py",
+        "jaxbc/_src/fitting/fit.py",
+        "jaxbc/_src/solvers/couette.py",
+        "jaxbc/apps/cli.py",
+    ):
+        assert f in names, f
+    data = {p.name for p in (ROOT / "jaxbc" / "data").glob("*.json")}
+    assert data and all(f"jaxbc/data/{d}" in names for d in data), sorted(names)
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
+    assert not any(n.startswith(("tests/", "benchmarks/", "scripts/", "notebooks/")) for n in names)
+
+
+def test_imports_the_installed_package(installed):
+    py, work, env = installed
+    code = (
+        "import jaxbc, jaxbc.data, importlib.resources as r; print(jaxbc.__file__); "
+        "print(sorted(p.name for p in r.files('jaxbc').joinpath('data').iterdir()))"
+    )
+    p = _run([py, "-c", code], cwd=work, env=env)
+    path = Path(p.stdout.splitlines()[0]).resolve()
+    print("jaxbc imported from", path)
+    env_dir = Path(py).resolve().parents[1]
+    assert env_dir in path.parents, (path, env_dir)
+    assert ROOT not in path.parents, path
+    assert "rigid_planar_reference.json" in p.stdout
+
+
+def _phi_prime_reference(r, k):
+    """``phi'(r, k)`` by mpmath quadrature (README, *Numerical method*).
+
+    ``phi' = 1/(7 sqrt(pi)) int_0^asinh(k) E(z cosh u) sech u du``, ``E(w) = erf(w)/w``,
+    ``z = sqrt(3) r / sqrt(2 (1 + k^2))``.
+    """
+    mp = pytest.importorskip("mpmath")
+    with mp.workdps(30):
+        r, k = mp.mpf(r), mp.mpf(k)
+        z = mp.sqrt(3) * r / mp.sqrt(2 * (1 + k * k))
+
+        def f(u):
+            w = z * mp.cosh(u)
+            e = mp.erf(w) / w if w != 0 else 2 / mp.sqrt(mp.pi)
+            return e * mp.sech(u)
+
+        return float(mp.quad(f, [0, mp.asinh(k)]) / (7 * mp.sqrt(mp.pi)))
+
+
+def test_phi_prime_reference_is_exact_at_zero_slip():
+    k = 3.5 * 0.3 * 1.9  # the reference against the closed form phi'(0, k) = 2 atan(k)/(7 pi)
+    exact = 2 * math.atan(k) / (7 * math.pi)
+    assert _phi_prime_reference(0.0, k) == pytest.approx(exact, rel=1e-15)
+
+
+def test_cli_phi_json(installed):
+    py, work, env = installed
+    slip = 0.5
+    args = ["--slip", slip, "--theta", 0.1, "--mu", 0.3, "--e-w", 0.9, "--json"]
+    p = _run([py, "-m", "jaxbc", "phi", *args], cwd=work, env=env)
+    out = json.loads(p.stdout)
+    k = 3.5 * 0.3 * 1.9
+    assert out["k"] == pytest.approx(k, rel=1e-15)
+    assert out["r"] == pytest.approx(slip / math.sqrt(0.3), rel=1e-15)
+    ref = _phi_prime_reference(out["r"], k)
+    assert out["phi_prime"] == pytest.approx(ref, rel=1e-13)
+    assert out["phi"] == pytest.approx(ref, rel=1e-13)  # no spin: phi = phi'
+
+
+def test_cli_refit(installed):
+    py, work, env = installed
+    p = _run([py, "-m", "jaxbc", "refit", "--no-surrogate", "--quiet"], cwd=work, env=env)
+    assert "Eq. 44 coefficients" in p.stdout, p.stdout
+    assert not list(work.iterdir()), "refit wrote files without being asked"
+
+
+def test_cli_bench_quick_json(installed):
+    py, work, env = installed
+    p = _run([py, "-m", "jaxbc", "bench", "--quick", "--json"], cwd=work, env=env, timeout=600)
+    json.loads(p.stdout)
