@@ -34,6 +34,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+# one worker builds once: run with ``-n auto --dist loadgroup`` (plain ``-n`` works, may build twice)
+pytestmark = pytest.mark.xdist_group("wheel")
 ISOLATED = os.environ.get("JAXBC_WHEEL_TEST_ISOLATED", "") not in ("", "0")
 
 
