@@ -30,7 +30,7 @@ for _mod in (
 ):
     pytest.importorskip(_mod, reason="needs the docs extra: pip install -e '.[docs]'")
 
-# one worker builds once: run with ``-n auto --dist loadgroup`` (plain ``-n`` works, may build twice)
+# one build per run under ``-n auto --dist loadgroup`` (plain ``-n`` may build twice)
 pytestmark = pytest.mark.xdist_group("docs")
 PUBLIC_MODULES = (
     "collision",

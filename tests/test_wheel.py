@@ -34,7 +34,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-# one worker builds once: run with ``-n auto --dist loadgroup`` (plain ``-n`` works, may build twice)
+# one build per run under ``-n auto --dist loadgroup`` (plain ``-n`` may build twice)
 pytestmark = pytest.mark.xdist_group("wheel")
 ISOLATED = os.environ.get("JAXBC_WHEEL_TEST_ISOLATED", "") not in ("", "0")
 
