@@ -127,19 +127,55 @@ def test_wheel_contents(wheel):
     assert not any(n.startswith(("tests/", "benchmarks/", "scripts/", "notebooks/")) for n in names)
 
 
+# run in the installed environment: import every public module and the applications, then
+# report where jaxbc came from and which distributions the imported modules belong to
+_IMPORT_CHECK = """
+import importlib, importlib.metadata as md, importlib.resources as res, json, re, sys
+def norm(n):
+    return n.lower().replace("_", "-")
+def requires(d):
+    out = set()
+    for req in md.requires(d) or []:
+        if "extra ==" not in req:
+            out.add(norm(re.match(r"[A-Za-z0-9._-]+", req).group(0)))
+    return out
+dists = md.packages_distributions()
+direct = requires("jaxbc")
+for top, ds in dists.items():  # the declared requirements first: what they import is theirs
+    if direct & {norm(d) for d in ds} and top.isidentifier():
+        importlib.import_module(top)
+before = set(sys.modules)
+import jaxbc
+names = [n for n in jaxbc.__all__ if type(getattr(jaxbc, n)).__name__ == "module"]
+for n in [*names, "specularity", "apps.cli", "apps.table"]:
+    importlib.import_module("jaxbc." + n)
+need, todo = set(direct), list(direct)
+while todo:  # the requirement closure of jaxbc, extras left out
+    for n in requires(todo.pop()) - need:
+        need.add(n)
+        todo.append(n)
+used = set()
+for m in set(sys.modules) - before:
+    top = m.partition(".")[0]
+    if top not in sys.stdlib_module_names and top in dists:
+        used |= {norm(d) for d in dists[top]}
+data = sorted(p.name for p in res.files("jaxbc").joinpath("data").iterdir())
+extra = sorted(used - need - {"jaxbc"})
+print(json.dumps({"file": jaxbc.__file__, "data": data, "undeclared": extra}))
+"""
+
+
 def test_imports_the_installed_package(installed):
+    """jaxbc comes from the venv, ships its data, and imports nothing it does not declare."""
     py, work, env = installed
-    code = (
-        "import jaxbc, jaxbc.data, importlib.resources as r; print(jaxbc.__file__); "
-        "print(sorted(p.name for p in r.files('jaxbc').joinpath('data').iterdir()))"
-    )
-    p = _run([py, "-c", code], cwd=work, env=env)
-    path = Path(p.stdout.splitlines()[0]).resolve()
+    out = json.loads(_run([py, "-c", _IMPORT_CHECK], cwd=work, env=env).stdout)
+    path = Path(out["file"]).resolve()
     print("jaxbc imported from", path)
-    env_dir = Path(py).resolve().parents[1]
+    env_dir = Path(py).parent.parent.resolve()
     assert env_dir in path.parents, (path, env_dir)
-    assert ROOT not in path.parents, path
-    assert "rigid_planar_reference.json" in p.stdout
+    assert ROOT.resolve() not in path.parents, path
+    assert "rigid_planar_reference.json" in out["data"], out["data"]
+    assert not out["undeclared"], f"imported but not required by jaxbc: {out['undeclared']}"
 
 
 def _phi_prime_reference(r, k):
