@@ -33,6 +33,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.reference.rigid_planar import phi_prime as reference_phi_prime
+
 ROOT = Path(__file__).resolve().parents[1]
 # one build per run under ``-n auto --dist loadgroup`` (plain ``-n`` may build twice)
 pytestmark = pytest.mark.xdist_group("wheel")
@@ -178,31 +180,6 @@ def test_imports_the_installed_package(installed):
     assert not out["undeclared"], f"imported but not required by jaxbc: {out['undeclared']}"
 
 
-def _phi_prime_reference(r, k):
-    """``phi'(r, k)`` by mpmath quadrature (README, *Numerical method*).
-
-    ``phi' = 1/(7 sqrt(pi)) int_0^asinh(k) E(z cosh u) sech u du``, ``E(w) = erf(w)/w``,
-    ``z = sqrt(3) r / sqrt(2 (1 + k^2))``.
-    """
-    mp = pytest.importorskip("mpmath")
-    with mp.workdps(30):
-        r, k = mp.mpf(r), mp.mpf(k)
-        z = mp.sqrt(3) * r / mp.sqrt(2 * (1 + k * k))
-
-        def f(u):
-            w = z * mp.cosh(u)
-            e = mp.erf(w) / w if w != 0 else 2 / mp.sqrt(mp.pi)
-            return e * mp.sech(u)
-
-        return float(mp.quad(f, [0, mp.asinh(k)]) / (7 * mp.sqrt(mp.pi)))
-
-
-def test_phi_prime_reference_is_exact_at_zero_slip():
-    k = 3.5 * 0.3 * 1.9  # the reference against the closed form phi'(0, k) = 2 atan(k)/(7 pi)
-    exact = 2 * math.atan(k) / (7 * math.pi)
-    assert _phi_prime_reference(0.0, k) == pytest.approx(exact, rel=1e-15)
-
-
 def test_cli_phi_json(installed):
     py, work, env = installed
     slip = 0.5
@@ -212,7 +189,8 @@ def test_cli_phi_json(installed):
     k = 3.5 * 0.3 * 1.9
     assert out["k"] == pytest.approx(k, rel=1e-15)
     assert out["r"] == pytest.approx(slip / math.sqrt(0.3), rel=1e-15)
-    ref = _phi_prime_reference(out["r"], k)
+    # the integral definition (Eq. 39-41) in mpmath, not the closed form the CLI evaluates
+    ref = float(reference_phi_prime(out["r"], k, dps=30)[0])
     assert out["phi_prime"] == pytest.approx(ref, rel=1e-13)
     assert out["phi"] == pytest.approx(ref, rel=1e-13)  # no spin: phi = phi'
 
