@@ -4,6 +4,8 @@ site_description: >-
   coefficient derived from particle-wall collision physics (Li & Benyahia, AIChE J. 2012).
 copyright: Copyright (c) 2026, the jaxbc developers (BSD-3-Clause)
 docs_dir: docs
+exclude_docs: |
+  /_ext/
 strict: true
 
 theme:
@@ -81,6 +83,8 @@ plugins:
           paths: [.]
           options:
             docstring_style: numpy
+            extensions:
+              - docs/_ext/sphinx_roles.py:SphinxRoles   # Sphinx roles -> cross-references
             docstring_options:
               # pytree classes document their fields as constructor parameters
               warn_unknown_params: false
