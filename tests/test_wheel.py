@@ -14,12 +14,13 @@ files of the shared directory are not processed, and the installed wheel comes f
 ``sys.path``; checked below). Set ``JAXBC_WHEEL_TEST_ISOLATED=1`` to install the wheel and all
 its dependencies from the package index into a bare environment instead (needs the network).
 
-Building the wheel needs setuptools from the index (build isolation), a one-off download that
-pip caches.
+Building the wheel needs setuptools >= 77: the running environment's if it has it (offline),
+otherwise pip fetches it from the index (build isolation; a one-off download that pip caches).
 """
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import math
 import os
@@ -61,6 +62,13 @@ def _run(cmd, *, cwd, env, timeout=300, check=True):
     return p
 
 
+def _setuptools_major() -> int:
+    try:
+        return int(importlib.metadata.version("setuptools").split(".")[0])
+    except (importlib.metadata.PackageNotFoundError, ValueError):
+        return 0
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     """Build the wheel from a copy of what it is built from (so no build/ in the checkout)."""
@@ -71,8 +79,10 @@ def wheel(tmp_path_factory) -> Path:
         ROOT / "jaxbc", src / "jaxbc", ignore=shutil.ignore_patterns("__pycache__", "*.pyc")
     )
     out = tmp_path_factory.mktemp("dist")
+    # build isolation fetches setuptools from the index; not needed where it is recent enough
+    isolation = ["--no-build-isolation"] if _setuptools_major() >= 77 else []
     _run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", out, src],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", *isolation, "-w", out, src],
         cwd=src,
         env=_clean_env(),
     )
