@@ -127,3 +127,13 @@ def test_every_public_name_is_in_the_api_reference(site):
         if not ok:
             missing.append(f"jaxbc.{attr}")
     assert not missing, "public names missing from the API reference: " + ", ".join(missing)
+
+
+def test_getting_started_example_is_the_readmes():
+    """docs/index.md shows the README's example verbatim (tests/test_readme.py runs that one)."""
+
+    def first_python_block(path: Path) -> str:
+        text = path.read_text(encoding="utf-8")
+        return re.search(r"```python\n(.*?)```", text, re.S).group(1)
+
+    assert first_python_block(ROOT / "docs" / "index.md") == first_python_block(ROOT / "README.md")
