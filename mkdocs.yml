@@ -35,7 +35,7 @@ nav:
   - API reference:
       - jaxbc: api/index.md
       - jaxbc.collision: api/collision.md
-      - jaxbc.specularity: api/specularity.md
+      - jaxbc.methods: api/methods.md
       - jaxbc.exact: api/exact.md
       - jaxbc.correlations: api/correlations.md
       - jaxbc.quadrature: api/quadrature.md

@@ -74,8 +74,7 @@ def test_grad_in_law_parameters(method, law, kin):
     """A law instance carries k: d phi'/d mu = (dk/d mu) d phi'/dk = 3.5 (1 + e_w) d phi'/dk."""
     mu, e_w = 0.05, 0.9
     kk = 3.5 * mu * (1 + e_w)
-    if kk > method.k_range(law)[1] or (method.k_hi_open and kk >= method.k_range(law)[1]):
-        pytest.skip("k outside the method's range")  # pragma: no cover
+    assert kk < method.k_range(law)[1]
     dmu = jax.grad(lambda m: method(0.4, law=LAWS[law](m, e_w), kinematics=kin))(mu)
     dk = jax.grad(lambda b: method(0.4, b, law=law, kinematics=kin))(kk)
     assert float(dmu) == pytest.approx(3.5 * (1 + e_w) * float(dk), rel=1e-9)

@@ -4,7 +4,7 @@ Strict mode turns broken links, missing pages, unresolved cross-references and d
 warnings into errors. The build runs with HTTP(S) proxies pointing at a closed port, so a
 plugin that tried to fetch anything at build time would fail it (MathJax is only named in a
 ``<script>`` tag, fetched by the reader's browser). Needs the ``docs`` extra
-(``pip install -e ".[docs]"``); skipped without it.
+(``pip install -e ".[docs]"``); it fails without it.
 """
 
 from __future__ import annotations
@@ -28,13 +28,16 @@ for _mod in (
     "mkdocstrings_handlers.python",
     "mkdocs_jupyter",
 ):
-    pytest.importorskip(_mod, reason="needs the docs extra: pip install -e '.[docs]'")
+    try:
+        importlib.import_module(_mod)
+    except ImportError as e:  # a missing extra fails the run; it is never skipped
+        raise ImportError(f"{e}: install the docs extra, pip install -e '.[docs]'") from e
 
 # one build per run under ``-n auto --dist loadgroup`` (plain ``-n`` may build twice)
 pytestmark = pytest.mark.xdist_group("docs")
 PUBLIC_MODULES = (
     "collision",
-    "specularity",
+    "methods",
     "exact",
     "correlations",
     "quadrature",

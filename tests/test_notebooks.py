@@ -8,10 +8,9 @@ import sys
 import time
 from pathlib import Path
 
+import nbclient  # noqa: E402  (the notebooks extra; missing, the run fails)
+import nbformat  # noqa: E402
 import pytest
-
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
 
 NOTEBOOKS = Path(__file__).parents[1] / "notebooks"
 #: The notebooks this test runs (every one of them must work; none is skipped).
