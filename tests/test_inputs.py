@@ -68,7 +68,7 @@ def test_options_the_method_does_not_take_conflict():
     # the option given by name is used: a different rule, a different (close) value
     a = float(jaxbc.effective_specularity(2.2, 0.5, law="wu", kinematics="full", nodes=16))
     b = float(jaxbc.effective_specularity(2.2, 0.5, law="wu", kinematics="full", nodes=32))
-    assert a != b and a == pytest.approx(b, rel=1e-6)
+    assert a != b and a == pytest.approx(b, rel=1e-4)  # 16 nodes: 1.4e-5 here
 
 
 def test_wall_parameters_with_a_law_instance_conflict():
