@@ -28,7 +28,30 @@ __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter"
 
 
 def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:
-    """``k = (7/2) mu (1 + e_w)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``."""
+    """``k = (7/2) mu (1 + e_w)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``.
+
+    Parameters
+    ----------
+    mu : array_like
+        Particle–wall friction coefficient (meaningful for ``mu >= 0``; not checked here).
+    e_w : array_like
+        Normal particle–wall restitution coefficient (meaningful for ``0 <= e_w <= 1``; not
+        checked here). ``mu`` and ``e_w`` broadcast.
+
+    Returns
+    -------
+    jax.Array
+        ``k``, the plain product ``3.5 * mu * (1 + e_w)``: its type and dtype are those the
+        arithmetic gives (a ``jax.Array`` for JAX input; a NumPy or Python scalar for NumPy or
+        Python numbers).
+
+    Raises
+    ------
+    TypeError
+        For non-numeric input (from the arithmetic). Nothing else: there is no domain check,
+        so negative ``mu`` or ``e_w > 1`` give a value; :class:`RigidBody` and
+        :func:`jaxbc.specularity` check their ``mu`` and ``e_w``.
+    """
     return 3.5 * mu * (1.0 + e_w)
 
 
@@ -39,6 +62,20 @@ class CollisionLaw:
     :attr:`kind` (``"rigid"``, ``"wu"`` or ``"user"``), :attr:`psi_breaks` (ascending ``psi``
     where ``g`` is not smooth) and :attr:`psi_sat` (``g = 1`` beyond it, or ``None``). A user
     law may override the last two; both sharpen and speed up the quadrature.
+
+    A subclass declares the fields ``mu`` and ``e_w`` (a frozen dataclass registered as a JAX
+    pytree, as :class:`RigidBody` is) and implements ``g(psi)``, the impulse ratio ``f/mu``
+    for ``psi >= 0`` (finite, ``>= 0``; ``g = 1`` where the contact slides, Eq. 15, 22).
+
+    Raises
+    ------
+    ValueError
+        From ``__post_init__`` (run by a dataclass subclass's constructor, and again whenever
+        JAX rebuilds the pytree, e.g. in ``jax.tree_util.tree_map``): a concrete ``mu < 0``,
+        ``e_w`` outside ``[0, 1]``, or a non-numeric ``mu`` or ``e_w``. Traced out-of-range
+        entries (under ``jit``/``vmap``/``grad``) become NaN instead.
+    NotImplementedError
+        From :meth:`g` (and so every derived quantity) if a subclass does not override it.
     """
 
     kind: ClassVar[str] = "user"
@@ -117,9 +154,18 @@ class RigidBody(CollisionLaw):
     Parameters
     ----------
     mu : array_like
-        Particle–wall friction coefficient, ``mu >= 0``.
+        Particle–wall friction coefficient, ``mu >= 0``; stored as a ``jax.Array``.
     e_w : array_like
-        Normal particle–wall restitution coefficient, ``0 <= e_w <= 1``.
+        Normal particle–wall restitution coefficient, ``0 <= e_w <= 1``; stored as a
+        ``jax.Array``. ``mu`` and ``e_w`` broadcast in every derived quantity, e.g.
+        :attr:`k` (Eq. 15).
+
+    Raises
+    ------
+    ValueError
+        For a concrete ``mu < 0`` or ``e_w`` outside ``[0, 1]``, or non-numeric ``mu`` or
+        ``e_w`` (also when JAX rebuilds the pytree, e.g. in ``tree_map``). Traced out-of-range
+        entries become NaN instead.
     """
 
     kind: ClassVar[str] = "rigid"
@@ -158,7 +204,15 @@ class WuEtAl(CollisionLaw):
     mu, e_w : array_like
         As for :class:`RigidBody`.
     nu : array_like
-        Poisson ratio, ``0 <= nu < 1`` (default 0.3, the value Eq. 21 was fitted for).
+        Poisson ratio, ``0 <= nu < 1`` (default 0.3, the value Eq. 21 was fitted for); stored
+        as a ``jax.Array``. It moves ``psi_crit`` (Eq. 22–23) only: the polynomial of Eq. 21
+        stays the one fitted for ``nu = 0.3``.
+
+    Raises
+    ------
+    ValueError
+        As for :class:`RigidBody`, and for a concrete ``nu`` outside ``[0, 1)`` or a
+        non-numeric ``nu``. Traced out-of-range entries become NaN instead.
     """
 
     kind: ClassVar[str] = "wu"
@@ -203,6 +257,18 @@ def resolve_law(law: str | CollisionLaw) -> CollisionLaw:
     A name gives the law with ``mu = e_w = 1`` (and ``nu = 0.3``): only its shape ``g`` matters
     when ``k`` is passed separately. An instance is returned as is; any object with ``mu``,
     ``e_w`` and a method ``g(psi)`` counts as a user law.
+
+    Parameters
+    ----------
+    law : {"rigid", "wu"} or collision law
+        A law name, a :class:`CollisionLaw` instance, or any object with the attributes
+        ``mu``, ``e_w`` and a callable ``g``.
+
+    Returns
+    -------
+    CollisionLaw
+        ``RigidBody(1.0, 1.0)`` or ``WuEtAl(1.0, 1.0)`` for a name; otherwise ``law`` itself
+        (a duck-typed user law is returned unchanged, not wrapped).
 
     Raises
     ------
