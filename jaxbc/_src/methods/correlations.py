@@ -49,6 +49,21 @@ def phi0_eq44(
         refit can pass its own.
     small_k_linear : bool
         Use ``2k/(7 pi)`` for ``k <= 0.2`` as MFiX does (Eq. 44 is negative at ``k = 0``).
+
+    Returns
+    -------
+    jax.Array
+        ``phi'_0`` with the shape of ``k``, in its floating dtype (an integer ``k`` gives the
+        default float; coefficients passed as arrays take part in the type promotion).
+
+    Raises
+    ------
+    TypeError
+        For non-numeric ``k`` or coefficients (from ``jax.numpy``). There is no domain check:
+        ``k`` outside ``(0, 10)`` is extrapolated (the polynomial turns negative beyond about
+        ``k = 10``, and negative ``k`` gives a negative value); NaN propagates. The checked
+        entry point is ``jaxbc.effective_specularity(..., method="fit")``, which refuses
+        ``k > 10`` without ``phi0``.
     """
     k = jnp.asarray(k)
     poly = jnp.zeros_like(k)
@@ -70,7 +85,22 @@ def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> 
     r, k : array_like
         Normalised slip and ``k``.
     phi0 : array_like, optional
-        ``phi'_0``; default Eq. 44 with MFiX's small-``k`` branch (:func:`phi0_eq44`).
+        ``phi'_0``, meaningful for ``0 <= phi0 <= 1/7``; default Eq. 44 with MFiX's small-``k``
+        branch (:func:`phi0_eq44`). ``r``, ``k`` and ``phi0`` broadcast.
+
+    Returns
+    -------
+    jax.Array
+        ``phi'`` in the broadcast shape and the promoted floating dtype of the inputs; 0 where
+        ``k = 0`` and as ``r -> +-inf``. NaN in ``r`` or ``k`` propagates.
+
+    Raises
+    ------
+    TypeError
+        For non-numeric input (from ``jax.numpy``). There is no domain check: negative ``k``
+        or ``phi0`` give meaningless values, and a NaN ``phi0`` selects the sliding branch
+        (a finite value) rather than propagating. The checked entry point is
+        ``jaxbc.effective_specularity(..., method="fit")`` (:class:`jaxbc.methods.Fit`).
     """
     r = jnp.abs(r)
     phi0 = phi0_eq44(k) if phi0 is None else jnp.asarray(phi0)
@@ -88,6 +118,27 @@ def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
     A series in ``k`` truncated at ``k^5``: good for small ``k``, off by tens of percent as
     ``k -> 1`` and useless beyond (the paper recommends Eq. 43 there). Written with
     ``erf(x)/x`` so that ``r = 0`` is its limit, not 0/0.
+
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip ``u / sqrt(3 Theta)``; even, ``r = +-inf`` gives the limit 0.
+    k : array_like
+        ``(7/2) mu (1 + e_w)``; meaningful for ``0 <= k < 1``. ``r`` and ``k`` broadcast.
+
+    Returns
+    -------
+    jax.Array
+        ``phi'`` in the broadcast shape and the promoted floating dtype of ``r`` and ``k``.
+        NaN propagates.
+
+    Raises
+    ------
+    TypeError
+        For non-numeric input (from ``jax.numpy``). There is no domain check: ``k >= 1`` is
+        evaluated as printed (wrong by tens of percent and more), and the series is odd in
+        ``k``. The checked entry point is ``jaxbc.effective_specularity(..., method="series")``
+        (:class:`jaxbc.methods.Series`), which refuses ``k < 0`` and ``k >= 1``.
     """
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 0.0, jnp.abs(r))  # r = +-inf: the limit 0, set at the end
