@@ -13,6 +13,7 @@ import math
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 __all__ = ["erfc_pieces", "erf_over_x", "ERFC_PIECES_RANGE"]
 
@@ -49,11 +50,31 @@ _ERFCX_F32 = (
 )
 
 
-def erfc_pieces(w):
+def erfc_pieces(w: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Return (exp(-w**2), erfc(w)) for 1 <= w <= 6.5.
 
     Relative error of erfc below 1e-16 (float64) or 1e-8 (float32) in that range;
     outside it the result is not accurate (callers keep w inside).
+
+    Parameters
+    ----------
+    w : jax.Array
+        Floating-point array (a ``dtype`` is required: the coefficient set is chosen from it,
+        the float64 set for 64-bit floats, the float32 set otherwise), accurate for
+        ``1 <= w <= 6.5`` (:data:`ERFC_PIECES_RANGE`). Not checked: outside the range the
+        values are inaccurate (not NaN-flagged).
+
+    Returns
+    -------
+    gauss, erfc : jax.Array
+        ``exp(-w**2)`` and ``erfc(w)``, each with the shape and dtype of ``w``.
+
+    Raises
+    ------
+    AttributeError
+        If ``w`` has no ``dtype`` (e.g. a Python float).
+    ValueError
+        If ``w`` has an integer dtype (from ``jnp.finfo``).
     """
     coeffs = _ERFCX_F64 if jnp.finfo(w.dtype).bits >= 64 else _ERFCX_F32
     d = 1.0 / ((w + _L) * (1.0 + 2.0 * w))  # one division for both quotients
@@ -65,8 +86,28 @@ def erfc_pieces(w):
     return gauss, gauss * g * ((w + _L) * d)
 
 
-def erf_over_x(x):
-    """``erf(x)/x``, smooth through ``x = 0`` (value ``2/sqrt(pi)``), gradients finite there."""
+def erf_over_x(x: ArrayLike) -> jax.Array:
+    """``erf(x)/x``, smooth through ``x = 0`` (value ``2/sqrt(pi)``), gradients finite there.
+
+    Used by Eq. 42 (= A5) so that its ``r = 0`` value is the limit, not 0/0
+    (:func:`jaxbc.correlations.phi_prime_series`).
+
+    Parameters
+    ----------
+    x : array_like
+        Any real value; a three-term Taylor series is used for ``|x| < 1e-3``.
+
+    Returns
+    -------
+    jax.Array
+        ``erf(x)/x``, with the shape of ``x`` and its floating dtype (integer ``x`` gives the
+        default float). NaN propagates.
+
+    Raises
+    ------
+    TypeError
+        For non-numeric ``x`` (from ``jax.numpy``); nothing else.
+    """
     x = jnp.asarray(x)
     small = jnp.abs(x) < 1e-3
     xs = jnp.where(small, 1.0, x)
