@@ -43,6 +43,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 __all__ = [
     "FIT_CHAINS",
@@ -73,7 +74,7 @@ def _horner(coeffs, x):
     return out
 
 
-def surrogate_phi_prime(r, k, params):
+def surrogate_phi_prime(r: ArrayLike, k: ArrayLike, params: dict) -> jax.Array:
     r"""Evaluate the surrogate ``phi'(r, k)`` for given coefficients (module docstring).
 
     Parameters
@@ -81,16 +82,27 @@ def surrogate_phi_prime(r, k, params):
     r : array_like
         Normalised slip; even, ``+-inf`` gives 0.
     k : array_like
-        ``(7/2) mu (1 + e_w) >= 0``.
+        ``(7/2) mu (1 + e_w) >= 0`` (not checked here). ``r`` and ``k`` broadcast.
     params : dict
         ``{"A": (DA,), "C": (2M-1, DQ+1)}``: ``P(x^2) = 1 + x^2 sum_j A_j x^(2j)``; row ``i``
         of ``C`` holds the polynomial in ``x`` whose square is the ``i``-th rational coefficient
-        (``a_1..a_M``, then ``b_1..b_(M-1)``).
+        (``a_1..a_M``, then ``b_1..b_(M-1)``). Concrete coefficients are folded in as Python
+        floats; traced ones (under ``grad`` in a fit) are differentiated.
 
     Returns
     -------
     jax.Array
-        ``phi'`` in the dtype of ``r`` and ``k``.
+        ``phi'`` in the broadcast shape of ``r`` and ``k`` and their floating dtype (traced
+        array coefficients take part in the type promotion).
+
+    Raises
+    ------
+    KeyError
+        If ``params`` lacks ``"A"`` or ``"C"``.
+    TypeError
+        For non-numeric ``r``, ``k`` or coefficients (from ``jax.numpy``). There is no domain
+        check (negative ``k`` gives a negative value); the checked entry point is
+        ``jaxbc.effective_specularity(..., method="surrogate")``.
     """
     r, k = jnp.broadcast_arrays(r, k)
     A, C = params["A"], params["C"]
@@ -123,9 +135,42 @@ def surrogate_phi_prime(r, k, params):
     return phi0 * G * jax.lax.rsqrt(1.0 + t)
 
 
-def surrogate_sample_points(k_min=0.01, k_max=10.0, n_k=80, n_s=140, law="rigid"):
+def surrogate_sample_points(
+    k_min: float = 0.01,
+    k_max: float = 10.0,
+    n_k: int = 80,
+    n_s: int = 140,
+    law: str = "rigid",
+) -> tuple[np.ndarray, np.ndarray]:
     """Fitting/measuring points: ``k`` geometric, ``r = s r_c(k)`` with ``s`` in
-    ``{0} U [1e-3, 1e4]`` geometric (``r_c`` of the rigid law), as float64 numpy arrays."""
+    ``{0} U [1e-3, 1e4]`` geometric (``r_c`` of the rigid law), as float64 numpy arrays.
+
+    ``r_c(k) = k sqrt(pi/6) / atan(k)`` is the slip where the two limits of the rigid-body
+    ``phi'`` cross (module docstring).
+
+    Parameters
+    ----------
+    k_min, k_max : float
+        Interval of ``k``, both ``> 0`` (geometric spacing).
+    n_k : int
+        Number of ``k`` values, ``>= 0``.
+    n_s : int
+        Number of nonzero ``s`` values, ``>= 0`` (``s = 0`` is always included).
+    law : str
+        Unused: the points are those of the rigid law whatever ``law`` is.
+
+    Returns
+    -------
+    r, k : numpy.ndarray
+        Flat float64 arrays of ``n_k * (n_s + 1)`` points, ordered by ``k`` then ``s``.
+
+    Raises
+    ------
+    ValueError
+        From ``numpy.geomspace`` for ``k_min`` or ``k_max`` equal to 0, or for negative
+        ``n_k`` or ``n_s``. (Negative ``k_min`` is not refused: it gives NaN points, with a
+        NumPy ``RuntimeWarning``.)
+    """
     ks = np.geomspace(k_min, k_max, n_k)
     ss = np.concatenate([[0.0], np.geomspace(1e-3, 1e4, n_s)])
     K, S = np.meshgrid(ks, ss, indexing="ij")
@@ -199,6 +244,19 @@ def fit_surrogate(
     dict
         ``{"params", "loss_history", "seconds", "law", ...}``; JSON-ready via
         :func:`surrogate_record`.
+
+    Raises
+    ------
+    RuntimeError
+        If float64 is not enabled (:func:`jaxbc.fit.require_float64`).
+    ValueError
+        From :func:`jaxbc.fit.target_phi_prime` (as for :func:`jaxbc.effective_specularity`):
+        an unknown law, kinematics or method, a method that does not support them, or ``k``
+        outside the method's range. The first stage samples ``k`` up to ``max(k_max, 100)``,
+        so methods limited to ``k <= 10`` (``"fit"``, ``"series"``, the Wu surrogate) are
+        refused. ``law`` must be a name: a law instance conflicts with the ``k`` of the sample
+        points. Also for ``k_min <= 0`` (from ``numpy.geomspace`` at 0; from the positive-target
+        check of :func:`jaxbc.fit.fit` below 0).
     """
     from jaxbc._src.fitting.fit import fit, require_float64, target_phi_prime
 
@@ -285,10 +343,27 @@ def fit_surrogate_shipped(
     """Fit the surrogate as shipped for ``law``: :func:`fit_surrogate` with its defaults, or the
     chain of warm-started fits in :data:`FIT_CHAINS` (deterministic; Wu et al.: a few minutes).
 
+    Parameters
+    ----------
+    law : str
+        Law name; a chain is used where :data:`FIT_CHAINS` has one (``"wu"``), otherwise one
+        :func:`fit_surrogate` call with its defaults.
+    method : str
+        Reference method for ``phi'``, as for :func:`fit_surrogate`.
+    progress : callable, optional
+        Receives one line per chain stage and per fitting stage.
+
     Returns
     -------
     dict
         As :func:`fit_surrogate`; ``seconds`` sums the chain.
+
+    Raises
+    ------
+    RuntimeError
+        If float64 is not enabled.
+    ValueError
+        As for :func:`fit_surrogate`.
     """
     chain = FIT_CHAINS.get(law) if isinstance(law, str) else None
     if not chain:
@@ -322,6 +397,36 @@ def surrogate_errors(
 
     Returns ``{"k<=K": {"max_rel": e, "r": r, "k": k}}`` for each ``(k_lo, K)`` in
     ``k_ranges``; ``r`` covers ``{0} U [1e-3 r_c, 1e4 r_c]`` (and beyond, the asymptote holds).
+
+    Parameters
+    ----------
+    params : dict
+        Surrogate coefficients ``{"A", "C"}`` (see :func:`surrogate_phi_prime`).
+    law, kinematics, method
+        Reference ``phi'``, as for :func:`jaxbc.fit.target_phi_prime` (``law`` a name).
+    k_ranges : sequence of (float, float)
+        ``(k_lo, K)`` intervals, ``0 < k_lo <= K``, each measured separately.
+    n_k, n_s : int
+        Grid size per interval, as for :func:`surrogate_sample_points`; the ``r`` of that grid
+        is scaled by 1.0137 to stay off the fitting points.
+
+    Returns
+    -------
+    dict
+        One entry ``"k<=K"`` per interval (``K`` formatted with ``%g``): ``max_rel``, the
+        largest ``|surrogate/reference - 1|``, and the ``r`` and ``k`` where it occurs (Python
+        floats).
+
+    Raises
+    ------
+    RuntimeError
+        If float64 is not enabled.
+    ValueError
+        From :func:`jaxbc.fit.target_phi_prime` (unknown or unsupported law, kinematics or
+        method; ``k`` outside the method's range), or from ``numpy.geomspace`` for
+        ``k_lo = 0`` (a negative ``k_lo`` is not refused: it gives NaN errors).
+    KeyError
+        If ``params`` lacks ``"A"`` or ``"C"``.
     """
     from jaxbc._src.fitting.fit import require_float64, target_phi_prime
 
@@ -363,10 +468,26 @@ def _data_path(law: str) -> Path:
 def load_surrogate(law: str = "rigid") -> dict:
     """The shipped surrogate record for ``law`` (``jaxbc/data/surrogate_<law>.json``).
 
+    Parameters
+    ----------
+    law : str
+        Law name, one of :data:`SURROGATE_LAWS`.
+
+    Returns
+    -------
+    dict
+        The JSON record (``form``, ``law``, ``kinematics``, ``reference_method``, ``A``,
+        ``C``, ``k_fit_range``, ``max_rel_error``, ``fit_seconds``) plus ``params``, the
+        coefficients as ``{"A": tuple, "C": tuple of tuples}`` for
+        :func:`surrogate_phi_prime`. Cached: every call for one ``law`` returns the same dict
+        object, so do not modify it.
+
     Raises
     ------
     ValueError
         If no surrogate is shipped for ``law``.
+    TypeError
+        If ``law`` is unhashable (the result is cached per ``law``).
     """
     path = _data_path(law)
     if not path.exists():
@@ -376,6 +497,23 @@ def load_surrogate(law: str = "rigid") -> dict:
     return rec
 
 
-def surrogate_from_params(params) -> Callable:
-    """``fn(r, k)`` evaluating the surrogate with fixed ``params``."""
+def surrogate_from_params(params: dict) -> Callable:
+    """``fn(r, k)`` evaluating the surrogate with fixed ``params``.
+
+    Parameters
+    ----------
+    params : dict
+        Surrogate coefficients ``{"A", "C"}`` (see :func:`surrogate_phi_prime`); held by
+        reference, not copied or checked.
+
+    Returns
+    -------
+    callable
+        ``fn(r, k) = surrogate_phi_prime(r, k, params)``.
+
+    Raises
+    ------
+    Nothing beyond what calling ``fn`` raises, as :func:`surrogate_phi_prime` does
+    (``KeyError`` for missing ``"A"`` or ``"C"``, ``TypeError`` for non-numeric input).
+    """
     return lambda r, k: surrogate_phi_prime(r, k, params)
