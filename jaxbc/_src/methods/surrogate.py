@@ -168,8 +168,8 @@ def surrogate_sample_points(
     ------
     ValueError
         From ``numpy.geomspace`` for ``k_min`` or ``k_max`` equal to 0, or for negative
-        ``n_k`` or ``n_s``. (Negative ``k_min`` is not refused: it gives NaN points, with a
-        NumPy ``RuntimeWarning``.)
+        ``n_k`` or ``n_s``. (Negative ``k_min`` is not refused here: the first ``k`` is
+        ``k_min`` and the others NaN, with a NumPy ``RuntimeWarning``.)
     """
     ks = np.geomspace(k_min, k_max, n_k)
     ss = np.concatenate([[0.0], np.geomspace(1e-3, 1e4, n_s)])
@@ -255,8 +255,8 @@ def fit_surrogate(
         outside the method's range. The first stage samples ``k`` up to ``max(k_max, 100)``,
         so methods limited to ``k <= 10`` (``"fit"``, ``"series"``, the Wu surrogate) are
         refused. ``law`` must be a name: a law instance conflicts with the ``k`` of the sample
-        points. Also for ``k_min <= 0`` (from ``numpy.geomspace`` at 0; from the positive-target
-        check of :func:`jaxbc.fit.fit` below 0).
+        points. Also for ``k_min <= 0`` (from ``numpy.geomspace`` at 0; from the check
+        ``k >= 0`` of :func:`jaxbc.effective_specularity` below 0).
     """
     from jaxbc._src.fitting.fit import fit, require_float64, target_phi_prime
 
@@ -423,8 +423,8 @@ def surrogate_errors(
         If float64 is not enabled.
     ValueError
         From :func:`jaxbc.fit.target_phi_prime` (unknown or unsupported law, kinematics or
-        method; ``k`` outside the method's range), or from ``numpy.geomspace`` for
-        ``k_lo = 0`` (a negative ``k_lo`` is not refused: it gives NaN errors).
+        method; ``k`` outside the method's range, including ``k_lo < 0``), or from
+        ``numpy.geomspace`` for ``k_lo = 0``.
     KeyError
         If ``params`` lacks ``"A"`` or ``"C"``.
     """
