@@ -168,8 +168,8 @@ def surrogate_sample_points(
     ------
     ValueError
         From ``numpy.geomspace`` for ``k_min`` or ``k_max`` equal to 0, or for negative
-        ``n_k`` or ``n_s``. (Negative ``k_min`` is not refused here: the first ``k`` is
-        ``k_min`` and the others NaN, with a NumPy ``RuntimeWarning``.)
+        ``n_k`` or ``n_s``. (Negative ``k_min`` is not refused here: the end points are
+        ``k_min`` and ``k_max``, those between NaN, with a NumPy ``RuntimeWarning``.)
     """
     ks = np.geomspace(k_min, k_max, n_k)
     ss = np.concatenate([[0.0], np.geomspace(1e-3, 1e4, n_s)])
