@@ -14,6 +14,7 @@ import math
 from typing import Any, ClassVar
 
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from jaxbc._src.domain import check_range
 from jaxbc._src.pytree import pytree
@@ -41,6 +42,19 @@ class Method:
     Subclasses set :attr:`name`, :attr:`laws` (law kinds ``"rigid"``, ``"wu"``, ``"user"``) and
     :attr:`kinematics`, and implement :meth:`evaluate`. :meth:`k_range` gives the closed
     interval of ``k`` on which the method is stated valid for a law kind.
+
+    Calling an instance, ``method(r, k, law=..., kinematics=...)``, is
+    :func:`jaxbc.effective_specularity` with ``method=`` that instance.
+
+    Raises
+    ------
+    ValueError
+        Calling an instance raises what :func:`jaxbc.effective_specularity` raises: ``k``
+        outside :meth:`k_range` (concrete; NaN under ``jit``), a law or kinematics the method
+        does not support (the base class supports none), ``k`` missing with a law name or
+        given with a law instance, non-numeric input.
+    NotImplementedError
+        From :meth:`evaluate` in a subclass that supports a law but does not override it.
     """
 
     name: ClassVar[str] = "method"
@@ -75,6 +89,14 @@ class Exact(Method):
     """The exact closed form for the rigid body with the planar step, for all ``k >= 0``.
 
     Owen's-T form of docs/model.md, evaluated to rounding (:func:`jaxbc.exact.phi_prime_exact`).
+    Takes no parameters.
+
+    Raises
+    ------
+    ValueError
+        Construction raises nothing. Calling it raises as :func:`jaxbc.effective_specularity`
+        does, in particular for concrete ``k < 0`` (NaN under ``jit``) and for a law other
+        than the rigid body or ``kinematics="full"``.
     """
 
     name: ClassVar[str] = "exact"
@@ -91,7 +113,14 @@ class Series(Method):
     """The paper's series Eq. 42 (= Eq. A5), rigid body, planar step; valid for ``k < 1``.
 
     Its error grows with ``k`` (about 1e-3 at ``k = 0.1``, tens of percent near ``k = 1``);
-    beyond ``k = 1`` it diverges, so ``k >= 1`` is refused.
+    beyond ``k = 1`` it diverges, so ``k >= 1`` is refused. Takes no parameters.
+
+    Raises
+    ------
+    ValueError
+        Construction raises nothing. Calling it raises as :func:`jaxbc.effective_specularity`
+        does, in particular for concrete ``k`` outside ``[0, 1)`` (NaN under ``jit``) and for a
+        law other than the rigid body or ``kinematics="full"``.
     """
 
     name: ClassVar[str] = "series"
@@ -118,7 +147,17 @@ class Fit(Method):
     phi0 : array_like, optional
         ``phi'_0`` (MFiX's ``PHIP0``), ``0 <= phi0 <= 1/7``; default Eq. 44 with MFiX's
         ``2k/(7 pi)`` below ``k = 0.2``, which is valid for ``0 <= k <= 10`` only (Eq. 44 turns
-        negative beyond). With a given ``phi0`` every ``k >= 0`` is accepted.
+        negative beyond). With a given ``phi0`` every ``k >= 0`` is accepted. A pytree leaf
+        (differentiable); it broadcasts with ``r`` and ``k`` and is cast to their dtype.
+
+    Raises
+    ------
+    ValueError
+        At construction (and whenever JAX rebuilds the pytree): a concrete ``phi0`` outside
+        ``[0, 1/7]`` or a non-numeric one; traced out-of-range entries become NaN instead.
+        Calling it raises as :func:`jaxbc.effective_specularity` does, in particular for
+        concrete ``k`` outside ``[0, 10]`` without ``phi0`` or ``k < 0`` with it (NaN under
+        ``jit``), and for a law other than the rigid body or ``kinematics="full"``.
     """
 
     name: ClassVar[str] = "fit"
@@ -149,7 +188,16 @@ class Quadrature(Method):
     nodes : int, optional
         Nodes of the outer (and each inner) rule, one of
         :data:`jaxbc.quadrature.QUADRATURE_SIZES`; default per law and kinematics
-        (:data:`jaxbc.quadrature.DEFAULT_NODES`).
+        (:data:`jaxbc.quadrature.DEFAULT_NODES`). Static (part of the pytree structure).
+
+    Raises
+    ------
+    ValueError
+        At construction, for ``nodes`` that is not ``None`` or an int in
+        :data:`jaxbc.quadrature.QUADRATURE_SIZES` (a ``bool`` is refused). Calling it raises as
+        :func:`jaxbc.effective_specularity` does, in particular for concrete ``k < 0`` (NaN
+        under ``jit``) and, in eager mode, for a user law whose ``g`` is not finite or is
+        negative at the quadrature points (NaN under ``jit``).
     """
 
     name: ClassVar[str] = "quadrature"
@@ -175,7 +223,15 @@ class Surrogate(Method):
 
     Rigid body: exact at ``r = 0`` and as ``r -> inf`` and valid for all ``k >= 0`` (5.4e-4 for
     ``0.01 <= k <= 10``, 2.6e-3 up to ``k = 1000``). Wu et al.: fitted on ``k <= 10`` only (9.9e-4
-    there, 9.7e-2 at ``k = 100``), so ``k > 10`` is refused.
+    there, 9.7e-2 at ``k = 100``), so ``k > 10`` is refused. Takes no parameters: the
+    coefficients are the shipped ones (:func:`jaxbc.surrogate.load_surrogate`).
+
+    Raises
+    ------
+    ValueError
+        Construction raises nothing. Calling it raises as :func:`jaxbc.effective_specularity`
+        does, in particular for concrete ``k < 0``, or ``k > 10`` with the Wu et al. law (NaN
+        under ``jit``), and for a user law or ``kinematics="full"``.
     """
 
     name: ClassVar[str] = "surrogate"
@@ -203,23 +259,69 @@ def auto_method(law_kind: str, kinematics: str) -> Method:
 
     ``Exact()`` for the rigid body with the planar step (exact to rounding); ``Quadrature()``
     otherwise (1e-10 or better at its default nodes).
+
+    Parameters
+    ----------
+    law_kind : str
+        Kind of collision law: ``"rigid"``, ``"wu"`` or ``"user"`` (``CollisionLaw.kind``).
+    kinematics : str
+        ``"planar"`` or ``"full"``.
+
+    Returns
+    -------
+    Method
+        A new ``Exact()`` for ``("rigid", "planar")``, a new ``Quadrature()`` for any other
+        pair.
+
+    Raises
+    ------
+    Nothing: the arguments are not validated here (any other pair, even an unknown name,
+    gives ``Quadrature()``); :func:`as_method` validates them.
     """
     if law_kind == "rigid" and kinematics == "planar":
         return Exact()
     return Quadrature()
 
 
-def as_method(method, law_kind: str, kinematics: str, *, nodes=None, phi0=None) -> Method:
+def as_method(
+    method: str | Method,
+    law_kind: str,
+    kinematics: str,
+    *,
+    nodes: int | None = None,
+    phi0: ArrayLike | None = None,
+) -> Method:
     """Resolve ``method`` (a :class:`Method` or a name) for a law kind and kinematics.
 
     ``nodes`` and ``phi0`` are options of a method given by name (``"quadrature"`` and
     ``"fit"``); with any other method, or with a method object, they conflict.
 
+    Parameters
+    ----------
+    method : str or Method
+        A method object, or one of :data:`METHOD_NAMES` (``"auto"`` is :func:`auto_method`).
+    law_kind : str
+        Kind of collision law, ``"rigid"``, ``"wu"`` or ``"user"``.
+    kinematics : {"planar", "full"}
+        Kinematics of the average (Eq. 40 step or not).
+    nodes : int, optional
+        ``Quadrature(nodes=...)``: only with ``"quadrature"`` (or ``"auto"`` where it picks
+        quadrature); one of :data:`jaxbc.quadrature.QUADRATURE_SIZES`.
+    phi0 : array_like, optional
+        ``Fit(phi0=...)``: only with ``"fit"``; ``0 <= phi0 <= 1/7``.
+
+    Returns
+    -------
+    Method
+        The method object itself, or a new instance of the named method (with the options).
+
     Raises
     ------
     ValueError
-        For an unknown name, an option the method does not take, or a method that does not
-        support the law or kinematics (the message lists those that do).
+        For an unknown name or kinematics, an option the method does not take (or any option
+        with a method object), a method that does not support the law or kinematics (the
+        message lists those that do), or an option value the method refuses (``nodes`` not
+        shipped; concrete ``phi0`` outside ``[0, 1/7]`` or non-numeric).
     """
     if not isinstance(kinematics, str) or kinematics not in KINEMATICS:
         raise ValueError(f"unknown kinematics {kinematics!r}; choose one of: 'planar', 'full'.")
