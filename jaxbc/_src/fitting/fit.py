@@ -56,7 +56,15 @@ MINIMAX_SCHEDULE: tuple[tuple[float, int], ...] = (
 
 
 def require_float64() -> None:
-    """Raise ``RuntimeError`` unless JAX float64 is enabled (fits are done in float64)."""
+    """Raise ``RuntimeError`` unless JAX float64 is enabled (fits are done in float64).
+
+    Only reads ``jax_enable_x64``; never changes JAX's configuration.
+
+    Raises
+    ------
+    RuntimeError
+        If ``jax.config.read("jax_enable_x64")`` is false.
+    """
     if not jax.config.read("jax_enable_x64"):
         raise RuntimeError(
             "jaxbc.fit works in float64: call jax.config.update('jax_enable_x64', True) "
@@ -76,12 +84,23 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
     r, k : array_like
         Sample points (broadcast); cast to float64.
     law, kinematics, method, **options
-        As for :func:`jaxbc.effective_specularity` (e.g. ``law="wu", method="quadrature"``).
+        As for :func:`jaxbc.effective_specularity` (e.g. ``law="wu", method="quadrature"``;
+        ``options``: ``nodes`` or ``phi0``). ``law`` must be a name: ``k`` is always passed, and
+        a law instance carries its own.
 
     Returns
     -------
     jax.Array
-        float64 ``phi'`` at the points.
+        float64 ``phi'`` at the points, in their broadcast shape.
+
+    Raises
+    ------
+    RuntimeError
+        If float64 is not enabled (:func:`require_float64`).
+    ValueError
+        If ``r`` and ``k`` do not broadcast, or as for :func:`jaxbc.effective_specularity`
+        (concrete ``k`` outside the method's range, a law instance with ``k``, an unknown or
+        unsupported law, kinematics or method, an option the method does not take).
     """
     from jaxbc._src.methods.specularity import effective_specularity
 
@@ -94,7 +113,10 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
 class FitResult:
     """Outcome of :func:`fit`.
 
-    Attributes
+    A frozen dataclass (not a pytree), built by :func:`fit`; its fields are its constructor's
+    parameters.
+
+    Parameters
     ----------
     params : pytree
         Fitted parameters (float64 arrays, same structure as the initial ones).
@@ -107,6 +129,12 @@ class FitResult:
         ``loss="absolute"``).
     seconds : float
         Wall time of the fit, compilation included.
+
+    Raises
+    ------
+    TypeError
+        From the dataclass constructor, for a missing or unexpected field; the values are not
+        checked. Assigning to a field raises ``dataclasses.FrozenInstanceError``.
     """
 
     params: Any
@@ -222,10 +250,17 @@ def fit(
         Relative size of a random perturbation of the initial parameters (default 0: none).
     progress : callable, optional
         Called with one line of text at the end of each stage.
+    law, kinematics, method
+        Reference ``phi'`` when ``target`` is omitted, as for :func:`target_phi_prime`.
+    learning_rate : float
+        Adam's step size (ignored by L-BFGS).
 
     Returns
     -------
     FitResult
+        Fitted parameters, loss history, stage ends, the final max error (unweighted) and the
+        wall time. A stage whose result is not finite is discarded (the previous parameters
+        are kept; its losses stay in the history).
 
     Raises
     ------
@@ -233,7 +268,8 @@ def fit(
         If float64 is not enabled.
     ValueError
         For an unknown ``loss`` or ``optimizer``, or non-positive targets with
-        ``loss="relative"``.
+        ``loss="relative"``; for ``r``, ``k``, ``target`` or ``weights`` that do not
+        broadcast; as for :func:`target_phi_prime` when ``target`` is omitted.
     """
     require_float64()
     if loss not in ("relative", "absolute"):
@@ -286,7 +322,26 @@ def fit(
 
 
 def max_relative_error(approx, exact) -> float:
-    """``max |approx/exact - 1|`` (NaN-free inputs expected)."""
+    """``max |approx/exact - 1|`` (NaN-free inputs expected).
+
+    Plain NumPy in float64; does not need JAX float64.
+
+    Parameters
+    ----------
+    approx, exact : array_like
+        Approximate and reference values, broadcast together (cast to float64).
+
+    Returns
+    -------
+    float
+        The largest relative error: ``inf`` where ``exact = 0`` and ``approx != 0`` (with a
+        NumPy ``RuntimeWarning``), NaN if any input is NaN.
+
+    Raises
+    ------
+    ValueError
+        From NumPy, for inputs that are empty, do not broadcast, or are not numbers.
+    """
     approx = np.asarray(approx, np.float64)
     exact = np.asarray(exact, np.float64)
     return float(np.max(np.abs(approx / exact - 1.0)))
@@ -312,7 +367,10 @@ def _monomial_to_cheb(coeffs, lo, hi) -> np.ndarray:
 class Eq44Fit:
     """Outcome of :func:`refit_eq44`.
 
-    Attributes
+    A frozen dataclass (not a pytree), built by :func:`refit_eq44`; its fields are its
+    constructor's parameters.
+
+    Parameters
     ----------
     coefficients : tuple of float
         Refitted Eq. 44 coefficients, monomial form, constant term first (the order of
@@ -329,6 +387,12 @@ class Eq44Fit:
         :func:`eq44_error_table` rows for ``"paper"`` and ``"refit"``.
     seconds : float
         Wall time.
+
+    Raises
+    ------
+    TypeError
+        From the dataclass constructor, for a missing or unexpected field; the values are not
+        checked. Assigning to a field raises ``dataclasses.FrozenInstanceError``.
     """
 
     coefficients: tuple[float, ...]
@@ -363,12 +427,26 @@ def eq44_error_table(
 
     Parameters
     ----------
-    coefficients : sequence of 7 floats
-        Monomial coefficients, constant first.
+    coefficients : sequence of float
+        Monomial coefficients, constant first (seven for Eq. 44; any length is evaluated).
     law, kinematics, method
-        Reference ``phi'`` (default: exact rigid, planar).
+        Reference ``phi'`` (default: exact rigid, planar), as for :func:`target_phi_prime`
+        (``law`` a name). For the rigid law, planar, with ``"auto"`` or ``"exact"``, the
+        ``phi'_0`` target is the closed form ``2 atan(k) / (7 pi)``.
     k_min, k_max : float
-        Interval where Eq. 44 is used (MFiX uses ``2k/(7 pi)`` for ``k <= 0.2``).
+        Interval where Eq. 44 is used (MFiX uses ``2k/(7 pi)`` for ``k <= 0.2``),
+        ``0 < k_max``; ``k_min <= k_max`` is assumed, not checked.
+    n_k : int
+        Number of ``k`` points (geometric on ``[1e-4, k_max]``) for ``phi'_0``; the Eq. 43
+        grid uses ``max(n_k // 8, 20)`` of them on ``[max(k_min, 0.05), k_max]``.
+    n_r : int
+        Number of nonzero ``r`` points (geometric on ``[1e-3, 1e3]``, plus ``r = 0``) of the
+        Eq. 43 grid.
+    phi0_k : array_like, optional
+        ``k`` points for the ``phi'_0`` comparison instead of the default grid.
+    phi0_target : array_like, optional
+        ``phi'(0, k)`` at those points instead of the computed reference (broadcast with
+        them).
 
     Returns
     -------
@@ -377,6 +455,15 @@ def eq44_error_table(
         (on ``(0, k_max]``, polynomial alone), ``phi0_mfix_max_rel`` (with MFiX's linear branch
         below 0.2, on ``(0, k_max]``), ``eq43_max_rel`` (Eq. 43 fed by it, over
         ``r in [0, inf)``, ``k in [max(k_min, 0.05), k_max]``) and its location.
+
+    Raises
+    ------
+    RuntimeError
+        If float64 is not enabled.
+    ValueError
+        As for :func:`target_phi_prime` (e.g. ``method="series"`` on ``k >= 1``,
+        ``method="fit"`` beyond ``k = 10``, an unknown or unsupported law or method), or from
+        ``numpy.geomspace`` for ``k_max = 0``.
     """
     require_float64()
     kk = jnp.asarray(np.geomspace(1e-4, k_max, n_k) if phi0_k is None else phi0_k, jnp.float64)
@@ -450,7 +537,10 @@ def refit_eq44(
     Raises
     ------
     ValueError
-        For ``k_min < 0`` or ``k_max <= k_min``.
+        For ``k_min < 0`` or ``k_max <= k_min``; as for :func:`fit` (e.g. a ``phi'(0, k)``
+        target that is not positive with ``loss="relative"``) and
+        :func:`eq44_error_table` (a law, kinematics or method :func:`target_phi_prime`
+        refuses).
     RuntimeError
         If float64 is not enabled.
     """
