@@ -26,7 +26,9 @@ import math
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
+from jaxbc._src.collision import CollisionLaw
 from jaxbc._src.domain import as_float, check_choice, check_number, check_range
 from jaxbc._src.methods.specularity import law_and_k
 
@@ -42,10 +44,10 @@ def _impulse_per_cn(law, k, c_n, slip):
 
 def effective_specularity_mc(
     key: jax.Array,
-    r,
-    k=None,
+    r: ArrayLike,
+    k: ArrayLike | None = None,
     *,
-    law="rigid",
+    law: str | CollisionLaw = "rigid",
     kinematics: str = "planar",
     n_samples: int = 1_000_000,
 ) -> tuple[jax.Array, jax.Array]:
@@ -70,18 +72,22 @@ def effective_specularity_mc(
         ``"planar"``: the step ``|(u + C_y, C_z)| ~ |u + C_y|`` of Eq. 40; ``"full"``: 3-D
         velocities, the impulse along the 2-D contact-point velocity.
     n_samples : int
-        Number of particles (rounded up to even).
+        Number of particles, ``>= 1`` (rounded up to even; 0 gives NaN).
 
     Returns
     -------
     estimate, stderr : jax.Array
-        The estimate of ``phi'`` and its standard error (one standard deviation).
+        The estimate of ``phi'`` and its standard error (one standard deviation), scalars in
+        the floating dtype of ``r`` and ``k``; both 0 for ``k = 0``, NaN for NaN input.
 
     Raises
     ------
     ValueError
         For an unknown law or kinematics, ``k`` missing with a law name or given with a law
         instance, non-numeric ``r``, concrete ``k < 0``. Under ``jit``: NaN.
+    TypeError
+        For a non-scalar ``r`` or ``k`` whose shape does not broadcast with the samples (use
+        ``vmap``).
     """
     check_choice("kinematics", kinematics, ("planar", "full"))
     law, k = law_and_k(law, k)
