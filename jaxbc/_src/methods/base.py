@@ -154,7 +154,8 @@ class Fit(Method):
     ------
     ValueError
         At construction (and whenever JAX rebuilds the pytree): a concrete ``phi0`` outside
-        ``[0, 1/7]`` or a non-numeric one; traced out-of-range entries become NaN instead.
+        ``[0, 1/7]`` or a non-numeric one; traced out-of-range entries become NaN instead
+        (Eq. 43 then takes its sliding branch, so the resulting ``phi'`` is finite, not NaN).
         Calling it raises as :func:`jaxbc.effective_specularity` does, in particular for
         concrete ``k`` outside ``[0, 10]`` without ``phi0`` or ``k < 0`` with it (NaN under
         ``jit``), and for a law other than the rigid body or ``kinematics="full"``.

@@ -118,7 +118,12 @@ def effective_specularity(
         ``k >= 1`` for ``"series"``), naming the method to use instead; ``k`` given together
         with a law instance, or omitted with a law name; an unknown law, kinematics or method;
         a method that does not support the law or kinematics; an option (``nodes``, ``phi0``)
-        the method does not take. Under ``jit``, entries with ``k`` outside the range give NaN.
+        the method does not take, ``nodes`` not a shipped rule size, a concrete ``phi0``
+        outside ``[0, 1/7]``; in eager mode, a user law whose ``g`` is not finite or is
+        negative at the quadrature points. Under ``jit``, entries with ``k`` outside the
+        range, or where a user law's ``g`` is invalid, give NaN (a traced ``phi0`` outside
+        ``[0, 1/7]`` becomes NaN in the :class:`~jaxbc.methods.Fit`, but Eq. 43 then takes
+        its sliding branch: the result is finite).
     """
     law_obj, k = law_and_k(law, k)
     kind = law_kind(law_obj)
