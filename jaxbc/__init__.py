@@ -19,6 +19,12 @@ from . import (
     special,
     surrogate,
 )
+from ._src.methods.specularity import (
+    effective_specularity,
+    normalised_slip,
+    specularity,
+    specularity_times_slip,
+)
 from .boundary import (
     bagnold_g0,
     collisional_wall_stress,
@@ -37,12 +43,6 @@ from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
 from .methods import Exact, Fit, Method, Quadrature, Series, Surrogate
 from .montecarlo import effective_specularity_mc
 from .quadrature import phi_prime_quadrature
-from ._src.methods.specularity import (
-    effective_specularity,
-    normalised_slip,
-    specularity,
-    specularity_times_slip,
-)
 
 __version__ = "0.1.0"
 

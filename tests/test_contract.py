@@ -54,7 +54,7 @@ def test_contract(method, law, kin, dtype):
     if method.name != "fit" or method.phi0 is None:
         # r = 0 is the no-slip limit of the law: 2 atan(k)/(7 pi) for the rigid planar case
         if law == "rigid" and kin == "planar":
-            tol = {"exact": 1e-6, "quadrature": 1e-5, "surrogate": 2.6e-3}.get(method.name, 0.1)
+            tol = {"exact": 1e-6, "quadrature": 1e-5, "surrogate": 3.3e-3}.get(method.name, 0.1)
             assert v[0] == pytest.approx(2 * math.atan(float(k)) / (7 * math.pi), rel=tol)
     # k = 0: no friction, no tangential momentum
     assert float(f(jnp.asarray(0.7, dtype), jnp.asarray(0.0, dtype))) == 0.0

@@ -21,7 +21,7 @@ import jaxbc
 
 PUBLIC_MODULES = (
     "collision",
-    "specularity",
+    "methods",
     "exact",
     "correlations",
     "quadrature",

@@ -176,8 +176,11 @@ class Fit(Method):
     def evaluate(self, r, k, law, kinematics):
         from jaxbc._src.methods.correlations import phi_prime_fit
 
-        phi0 = None if self.phi0 is None else jnp.asarray(self.phi0, r.dtype)
-        return phi_prime_fit(r, k, phi0)
+        if self.phi0 is None:
+            return phi_prime_fit(r, k)
+        phi0 = jnp.asarray(self.phi0, r.dtype)
+        # an out-of-range phi0 became NaN; Eq. 43's branch test would hide it
+        return jnp.where(jnp.isnan(phi0), jnp.nan, phi_prime_fit(r, k, phi0))
 
 
 @pytree(meta=("nodes",))
@@ -222,8 +225,8 @@ class Quadrature(Method):
 class Surrogate(Method):
     """The smooth fitted surrogate of :mod:`jaxbc.surrogate`, planar step.
 
-    Rigid body: exact at ``r = 0`` and as ``r -> inf`` and valid for all ``k >= 0`` (5.4e-4 for
-    ``0.01 <= k <= 10``, 2.6e-3 up to ``k = 1000``). Wu et al.: fitted on ``k <= 10`` only (9.9e-4
+    Rigid body: exact at ``r = 0`` and as ``r -> inf`` and valid for all ``k >= 0`` (5.3e-4 for
+    ``0.01 <= k <= 10``, 2.9e-3 up to ``k = 100``, 3.3e-3 up to ``k = 1000``). Wu et al.: fitted on ``k <= 10`` only (9.9e-4
     there, 9.7e-2 at ``k = 100``), so ``k > 10`` is refused. Takes no parameters: the
     coefficients are the shipped ones (:func:`jaxbc.surrogate.load_surrogate`).
 

@@ -7,6 +7,8 @@ method (:func:`jaxbc.methods.as_method`: a method object, or a name; ``"auto"`` 
 
 from __future__ import annotations
 
+import math
+
 import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
@@ -91,7 +93,7 @@ def effective_specularity(
         * ``"quadrature"`` / :class:`~jaxbc.methods.Quadrature`: any law, both kinematics,
           all ``k >= 0``; 1e-10 or better at the default nodes.
         * ``"surrogate"`` / :class:`~jaxbc.methods.Surrogate`: smooth fitted expression,
-          planar, rigid (all ``k``; 5.4e-4 for ``0.01 <= k <= 10``) or Wu et al.
+          planar, rigid (all ``k``; 5.3e-4 for ``0.01 <= k <= 10``, 3.3e-3 to ``k = 1000``) or Wu et al.
           (``k <= 10``; 9.9e-4).
         * ``"fit"`` / :class:`~jaxbc.methods.Fit`: Eq. 43 with Eq. 44 (``k <= 10``) or a
           given ``phi0``, rigid, planar; MFiX's ``PHIP_JJ``; 7e-2.
@@ -136,8 +138,12 @@ def effective_specularity(
         lo,
         hi,
         hi_open=m.k_hi_open,
-        hint=f"That is the stated range of method {m.name!r} for law {kind!r}; "
-        f"outside it use {m.instead}.",
+        hint=(
+            f"That is the stated range of method {m.name!r} for law {kind!r}; "
+            f"outside it use {m.instead}."
+            if math.isfinite(hi)
+            else ""
+        ),
     )
     r, k = as_float(r, k)
     if kind == "user":
