@@ -225,9 +225,10 @@ class Quadrature(Method):
 class Surrogate(Method):
     """The smooth fitted surrogate of :mod:`jaxbc.surrogate`, planar step.
 
-    Rigid body: exact at ``r = 0`` and as ``r -> inf`` and valid for all ``k >= 0`` (5.3e-4 for
-    ``0.01 <= k <= 10``, 2.9e-3 up to ``k = 100``, 3.3e-3 up to ``k = 1000``). Wu et al.: fitted on ``k <= 10`` only (9.9e-4
-    there, 9.7e-2 at ``k = 100``), so ``k > 10`` is refused. Takes no parameters: the
+    Rigid body: exact at ``r = 0`` and as ``r -> inf`` and valid for all ``k >= 0`` (5.3e-4
+    for ``0.01 <= k <= 10``, 2.9e-3 up to ``k = 100``, 3.3e-3 up to ``k = 1000``). Wu et al.:
+    fitted on ``k <= 10`` only (9.9e-4 there, 9.7e-2 at ``k = 100``), so ``k > 10`` is
+    refused. Takes no parameters: the
     coefficients are the shipped ones (:func:`jaxbc.surrogate.load_surrogate`).
 
     Raises
