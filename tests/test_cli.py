@@ -1,9 +1,19 @@
-"""python -m jaxbc."""
+"""python -m jaxbc: every command end to end (subprocess), its help, its bad arguments.
+
+References are independent of the implementation: ``phi'(0, k) = 2 atan(k)/(7 pi)`` for the
+rigid body (docs/model.md), an mpmath evaluation of the integral definition for the Wu law
+(checked against tests/data/law_reference.json), and the C/Fortran snippets compiled by
+gcc/gfortran against jaxbc's own values (that is what they must reproduce).
+"""
 
 import json
+import math
+import os
+import re
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +23,78 @@ from jaxbc import effective_specularity, specularity
 from jaxbc.apps.cli import main
 from jaxbc.export import eq44_c, eq44_fortran, mfix_phip0, surrogate_c, surrogate_fortran
 from jaxbc.surrogate import load_surrogate
+
+ROOT = Path(__file__).parents[1]
+LAW_REF = json.loads((ROOT / "tests" / "data" / "law_reference.json").read_text())
+#: ``python -c BLOCKED m1,m2 ARGS...``: python -m jaxbc ARGS with the modules m1, m2 unimportable
+BLOCKED = (
+    "import runpy, sys\n"
+    "for m in filter(None, sys.argv.pop(1).split(',')):\n"
+    "    sys.modules[m] = None\n"
+    "import jaxbc\n"
+    "want = sys.argv.pop(1)\n"
+    "assert want == '-' or jaxbc.__file__.startswith(want), (jaxbc.__file__, want)\n"
+    "runpy.run_module('jaxbc', run_name='__main__', alter_sys=True)\n"
+)
+
+
+def run_cli(*args, blocked=(), pythonpath=ROOT, expect_root="-", cwd=ROOT, timeout=300):
+    """``python -m jaxbc ARGS`` in a new process, as a user runs it."""
+    env = {**os.environ, "PYTHONPATH": str(pythonpath), "JAX_PLATFORMS": "cpu"}
+    cmd = [sys.executable, "-c", BLOCKED, ",".join(blocked), str(expect_root), *map(str, args)]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=env, timeout=timeout)
+
+
+def one_error_line(res):
+    err = res.stderr.strip()
+    assert res.returncode == 2, (res.returncode, res.stdout, res.stderr)
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    return err
+
+
+def wu_phi0_planar_mpmath(k, nu=0.3, dps=18):
+    """Wu's ``phi'(0, k)``, planar: ``(2/7) int_0^inf N(t) dM/dv|_{v=0}(k t) dt`` in mpmath.
+
+    ``M(v, a) = E[a g(7|w|/a) sign(w)]``, ``w ~ N(v, 1)``, so ``dM/dv|_0 = 2 int_0^inf a
+    g(7w/a) w N(w) dw`` with ``g = -0.0074 psi^3 + 0.0563 psi^2 + 0.094 psi`` below ``psi_crit =
+    (7 kappa - 1)/kappa``, ``kappa = 2(1-nu)/(2-nu)``, and 1 beyond: truncated Gaussian moments
+    ``int_0^b w^n N(w) dw = 2^((n-1)/2) gamma((n+1)/2, b^2/2) / sqrt(2 pi)``.
+    """
+    import mpmath as mp
+
+    with mp.workdps(dps):
+        k, nu = mp.mpf(k), mp.mpf(nu)
+        kappa = 2 * (1 - nu) / (2 - nu)
+        psi_c = (7 * kappa - 1) / kappa
+        c = {1: mp.mpf("0.094"), 2: mp.mpf("0.0563"), 3: mp.mpf("-0.0074")}
+        pdf = lambda x: mp.exp(-x * x / 2) / mp.sqrt(2 * mp.pi)
+
+        def moment(n, b):
+            return (
+                2 ** (mp.mpf(n - 1) / 2)
+                * mp.gammainc(mp.mpf(n + 1) / 2, 0, b * b / 2)
+                / (mp.sqrt(2 * mp.pi))
+            )
+
+        def dm_dv(a):
+            if a == 0:
+                return mp.mpf(0)
+            b = a * psi_c / 7  # w where psi = 7 w / a reaches psi_crit
+            poly = sum(c[j] * 7**j * a ** (1 - j) * moment(j + 1, b) for j in (1, 2, 3))
+            return 2 * (poly + a * pdf(b))
+
+        return float(2 / mp.mpf(7) * mp.quad(lambda t: pdf(t) * dm_dv(k * t), [0, 1, 4, mp.inf]))
+
+
+def test_wu_mpmath_reference_matches_the_shipped_table():
+    # the table integrates in the other order (scripts/make_law_reference.py): checks the above
+    rows = [
+        x
+        for x in LAW_REF["values"]
+        if x["law"] == "wu" and x["kinematics"] == "planar" and float(x["r"]) == 0
+    ]
+    for row in rows[2:4]:  # k = 1, 2.5
+        assert wu_phi0_planar_mpmath(row["k"]) == pytest.approx(float(row["phi"]), rel=1e-13)
 
 
 def test_phi_json(capsys):
@@ -78,6 +160,8 @@ def test_refit_eq44_only_writes_files(tmp_path, capsys):
         str(tmp_path / "c.json"),
         "--write-c",
         str(tmp_path / "c.c"),
+        "--write-fortran",
+        str(tmp_path / "c.f90"),
         "--mu",
         "0.3",
         "--e-w",
@@ -85,10 +169,70 @@ def test_refit_eq44_only_writes_files(tmp_path, capsys):
     ]
     assert main(args) == 0
     out = capsys.readouterr().out
-    assert "paper" in out and "refit" in out and "PHIP0 =" in out
+    assert "paper" in out and "refit" in out and "vs exact" in out
+    phip0 = float(re.search(r"PHIP0 = (\S+)", out).group(1))
+    assert phip0 == pytest.approx(2 * math.atan(1.995) / (7 * math.pi), rel=1e-9)
     data = json.loads((tmp_path / "c.json").read_text())
     assert len(data["eq44"]["refit"]) == 7
-    assert "jaxbc_phip0" in (tmp_path / "c.c").read_text()
+    c_src, f_src = (tmp_path / "c.c").read_text(), (tmp_path / "c.f90").read_text()
+    assert "jaxbc_phip0" in c_src and "jaxbc_phip0" in f_src
+    for src in (c_src, f_src):
+        assert "law = rigid" in src and "kinematics = planar" in src
+        assert "reference = exact" in src
+
+
+def test_refit_wu_end_to_end(tmp_path):
+    files = {opt: tmp_path / name for opt, name in [("json", "w.json"), ("c", "w.c")]}
+    files["fortran"] = tmp_path / "w.f90"
+    args = ["refit", "--law", "wu", "--no-surrogate", "--mu", "0.3", "--e-w", "0.9", "--quiet"]
+    for opt, path in files.items():
+        args += [f"--write-{opt}", path]
+    res = run_cli(*args)
+    assert res.returncode == 0, res.stderr
+    # Wu's phi'(0, k) at k = 3.5 * 0.3 * 1.9, not the rigid body's 2 atan(k)/(7 pi) = 0.100599
+    phip0 = float(re.search(r"PHIP0 = (\S+)", res.stdout).group(1))
+    ref = wu_phi0_planar_mpmath(3.5 * 0.3 * 1.9)
+    assert ref == pytest.approx(0.11834, abs=1e-5)
+    assert phip0 == pytest.approx(ref, rel=1e-9)
+    assert "vs quadrature" in res.stdout and "vs exact" not in res.stdout
+    for opt in ("c", "fortran"):
+        src = files[opt].read_text()
+        assert "law = wu" in src and "kinematics = planar" in src, src
+        assert "reference = quadrature" in src and "exact" not in src, src
+    out = json.loads(files["json"].read_text())
+    assert out["mfix"].startswith("PHIP0 = ")
+    paper, refit = out["eq44_errors"]["paper"], out["eq44_errors"]["refit"]
+    # the paper's coefficients miss Wu's phi'_0 by 17%; the refit by under 1%
+    assert paper["phi0_max_rel"] > 0.15 and refit["phi0_max_rel"] < 0.01
+
+
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (["--mu", "-0.3", "--e-w", "0.9"], "--mu"),
+        (["--mu", "0.3"], "--e-w"),
+        (["--e-w", "0.9"], "--mu"),
+        (["--mu", "0.3", "--e-w", "1.5"], "--e-w"),
+        (["--mu", "nan", "--e-w", "0.5"], "--mu"),
+        (["--write-c", "/nonexistent/dir/x.c"], "/nonexistent/dir"),
+        (["--write-fortran", "/nonexistent/dir/x.f90"], "--write-fortran"),
+        (["--write-json", "."], "directory"),
+    ],
+)
+def test_refit_checks_arguments_before_any_work(argv, match, capsys):
+    t0 = time.perf_counter()
+    assert main(["refit", "--no-surrogate", "--quiet", *argv]) == 2
+    elapsed = time.perf_counter() - t0
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert len(err.splitlines()) == 1 and match in err, err
+    assert not cap.out and elapsed < 5.0  # a fit takes 10-20 s: none was started
+
+
+def test_refit_bad_output_path_end_to_end():
+    t0 = time.perf_counter()
+    err = one_error_line(run_cli("refit", "--write-c", "/nonexistent/dir/x.c"))
+    assert "/nonexistent/dir" in err and time.perf_counter() - t0 < 30
 
 
 def test_module_entry_point():
@@ -119,54 +263,92 @@ C_MAIN = r"""
 #include <stdio.h>
 %s
 int main(void) {
-    double r[] = {0.0, 0.05, 0.3, 1.0, 3.0, 30.0, 1e9};
-    double k[] = {0.01, 0.3, 0.95, 2.0, 10.0};
-    for (int i = 0; i < 7; ++i)
-        for (int j = 0; j < 5; ++j) printf("%%.17g\n", jaxbc_phip(r[i], k[j]));
-    for (int j = 0; j < 5; ++j) printf("%%.17g\n", jaxbc_phip0(k[j]));
+    int n;
+    double r, k;
+    if (scanf("%%d", &n) != 1) return 1;
+    for (int i = 0; i < n; ++i) {
+        if (scanf("%%lf %%lf", &r, &k) != 2) return 1;
+        printf("%%.17g %%.17g\n", jaxbc_phip(r, k), jaxbc_phip0(k));
+    }
     return 0;
 }
 """
 
 
+def _compiled_values(exe, R, K):
+    stdin = f"{R.size}\n" + "".join(f"{a!r} {b!r}\n" for a, b in zip(R, K, strict=True))
+    res = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True)
+    got = np.array(res.stdout.split(), dtype=float).reshape(-1, 2)
+    assert got.shape == (R.size, 2) and R.size >= 1000
+    return got[:, 0], got[:, 1]
+
+
+def _check_against_jaxbc(law, coeffs, R, K, phip, phip0):
+    from jaxbc.correlations import phi0_eq44
+
+    sur = np.asarray(effective_specularity(R, K, law=law, method="surrogate"))
+    np.testing.assert_allclose(phip, sur, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(phip0, np.asarray(phi0_eq44(K, coeffs)), rtol=1e-13, atol=0)
+
+
+#: any coefficient set exports (a refit's); Eq. 44's own is the default
+COEFFS = (1e-3, 0.1, -0.04, 0.009, -0.0012, 8e-5, -2e-6)
+
+
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
-def test_c_snippets_compile_and_reproduce(tmp_path):
-    p = load_surrogate("rigid")["params"]
-    src = C_MAIN % (surrogate_c(p, max_rel_error=5.3e-4) + eq44_c())
+@pytest.mark.parametrize("law", ["rigid", "wu"])
+def test_c_snippets_compile_and_reproduce(law, tmp_path):
+    p = load_surrogate(law)["params"]
+    src = C_MAIN % (surrogate_c(p, max_rel_error=5.3e-4) + eq44_c(COEFFS))
     (tmp_path / "s.c").write_text(src)
     subprocess.run(
         ["gcc", "-std=c99", "-Wall", "-Werror", "-O2", "s.c", "-o", "s", "-lm"],
         cwd=tmp_path,
         check=True,
     )
-    vals = np.array(
-        [
-            float(v)
-            for v in subprocess.run(
-                [str(tmp_path / "s")], capture_output=True, text=True, check=True
-            ).stdout.split()
-        ]
+    R, K = _export_grid()
+    _check_against_jaxbc(law, COEFFS, R, K, *_compiled_values(tmp_path / "s", R, K))
+
+
+F_MAIN = """program check
+  implicit none
+  integer :: i, n
+  double precision :: r, k
+  read (*, *) n
+  do i = 1, n
+    read (*, *) r, k
+    write (*, '(2es26.17e3)') jaxbc_phip(r, k), jaxbc_phip0(k)
+  end do
+contains
+%s
+end program check
+"""
+
+
+def _export_grid():
+    """>= 1000 (r, k): r = 0, tiny, 1e-3 .. 1e4 and huge; k across Eq. 44's k = 0.2 switch."""
+    r = np.concatenate([[0.0, 1e-12], np.logspace(-3, 4, 38), [1e9]])
+    k = np.concatenate([[0.0, 1e-4, 0.2, np.nextafter(0.2, 1)], np.logspace(-3, 3, 26)])
+    R, K = (a.ravel() for a in np.meshgrid(r, k, indexing="ij"))
+    return R, K
+
+
+@pytest.mark.parametrize("law", ["rigid", "wu"])
+def test_fortran_snippets_compile_and_reproduce(law, tmp_path):
+    gfortran = shutil.which("gfortran")
+    assert gfortran, (
+        "gfortran is needed to check the exported Fortran: apt-get install gfortran "
+        "(.ci/run installs it)"
     )
-    r = np.array([0.0, 0.05, 0.3, 1.0, 3.0, 30.0, 1e9])
-    k = np.array([0.01, 0.3, 0.95, 2.0, 10.0])
-    R, K = np.meshgrid(r, k, indexing="ij")
-    jax_vals = np.asarray(effective_specularity(R, K, method="surrogate")).ravel()
-    np.testing.assert_allclose(vals[:35], jax_vals, rtol=1e-13)
-    from jaxbc.correlations import phi0_eq44
-
-    np.testing.assert_allclose(vals[35:], np.asarray(phi0_eq44(k)), rtol=1e-13)
-
-
-def test_fortran_snippets_are_well_formed():
-    # gfortran is not installed here: check the structure and the line length (free form).
-    for src in (surrogate_fortran(load_surrogate("rigid")["params"]), eq44_fortran()):
-        lines = src.splitlines()
-        assert all(len(line) <= 132 for line in lines)
-        assert lines[-1].startswith("end function")
-        assert src.count("(") == src.count(")")
-        for i, line in enumerate(lines[:-1]):
-            if line.rstrip().endswith("&"):
-                assert lines[i + 1].strip()
+    funcs = surrogate_fortran(load_surrogate(law)["params"], max_rel_error=1e-3)
+    funcs += eq44_fortran(COEFFS)
+    for line in funcs.splitlines():
+        assert len(line) <= 132, line  # free form
+    (tmp_path / "s.f90").write_text(F_MAIN % funcs)
+    flags = ["-std=f2008", "-Wall", "-Werror", "-O2"]
+    subprocess.run([gfortran, *flags, "s.f90", "-o", "s"], cwd=tmp_path, check=True)
+    R, K = _export_grid()
+    _check_against_jaxbc(law, COEFFS, R, K, *_compiled_values(tmp_path / "s", R, K))
 
 
 def test_mfix_phip0():
@@ -212,9 +394,133 @@ def test_phi_law_wu_is_not_the_rigid_body(capsys):
     assert rigid == pytest.approx(0.0876802, rel=1e-5)
 
 
-def test_refit_eq44_for_wu(capsys):
-    assert main(["refit", "--law", "wu", "--no-surrogate", "--json"]) == 0
+def test_phi_zero_slip_zero_temperature_end_to_end():
+    res = run_cli("phi", "--slip", "0", "--theta", "0", "--mu", "0.3", "--e-w", "0.9", "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    k = 3.5 * 0.3 * 1.9
+    phi0 = 2 * math.atan(k) / (7 * math.pi)  # phi'(0, k), docs/model.md
+    assert out["r"] == 0 and out["k"] == pytest.approx(k, rel=1e-15)
+    assert out["phi_prime"] == pytest.approx(phi0, rel=1e-13)
+    assert out["phi"] == pytest.approx(phi0, rel=1e-13)
+
+
+def test_phi_text_and_spin(capsys):
+    # with spin phi = (u/u_sl) phi'(u/sqrt(3 Theta)), u = u_sl - d_p dudn/4 (Eq. 45-46)
+    args = ["phi", "--slip", "0.5", "--theta", "0.12", "--mu", "0.3", "--e-w", "0.9"]
+    assert main([*args, "--d-p", "1e-3", "--dudn", "400", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    paper, refit = out["eq44_errors"]["paper"], out["eq44_errors"]["refit"]
-    # the paper's coefficients miss Wu's phi'_0 by 17%; the refit by under 1%
-    assert paper["phi0_max_rel"] > 0.15 and refit["phi0_max_rel"] < 0.01
+    u = 0.5 - 1e-3 * 400 / 4
+    assert out["r"] == pytest.approx(u / math.sqrt(3 * 0.12), rel=1e-15)
+    assert out["phi"] == pytest.approx(out["phi_prime"] * u / 0.5, rel=1e-14)
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"phi' = 0\.\d+", text) and re.search(r"phi  = 0\.\d+", text)
+
+
+SUBCOMMANDS = ["phi", "refit", "bench", "figures", "table"]
+
+
+@pytest.mark.parametrize("sub", [None, *SUBCOMMANDS])
+def test_help_of_every_command(sub, capsys):
+    assert main([sub, "--help"] if sub else ["--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m jaxbc") and "--help" in out
+    if sub is None:
+        assert all(name in out for name in SUBCOMMANDS)
+
+
+def test_every_option_has_help_with_its_choices():
+    import argparse
+
+    from jaxbc.apps.cli import _parser
+    from jaxbc.apps.figures import FIGURES
+
+    parser = _parser()
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    assert sorted(subs.choices) == sorted(SUBCOMMANDS)
+    expected = {
+        "--method": ["auto", "exact", "series", "fit", "quadrature", "surrogate"],
+        "--law": ["rigid", "wu"],
+        "--only": list(FIGURES),
+    }
+    seen = set()
+    for name, sub in subs.choices.items():
+        text = sub.format_help()
+        for action in sub._actions:
+            assert action.help and action.help != argparse.SUPPRESS, (name, action.dest)
+            opt = action.option_strings[-1] if action.option_strings else action.dest
+            if opt in expected:
+                seen.add(opt)
+                assert list(action.choices) == expected[opt], (name, opt)
+                assert ", ".join(expected[opt]) in " ".join(text.split()), (name, opt, text)
+    assert seen == set(expected)
+
+
+def test_help_end_to_end():
+    res = run_cli("refit", "--help")
+    assert res.returncode == 0 and "--write-fortran" in res.stdout and not res.stderr
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["phi", "--slip", "0.5", "--theta", "-1", "--mu", "0.3", "--e-w", "0.5"],
+        ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.5", "--law", "x"],
+        [
+            "phi",
+            "--slip",
+            "0.5",
+            "--theta",
+            "0.1",
+            "--mu",
+            "0.3",
+            "--e-w",
+            "0.5",
+            "--law",
+            "wu",
+            "--method",
+            "exact",
+        ],
+        ["refit", "--law", "steel"],
+        ["bench", "--points", "0"],
+        ["bench", "--json", "out.json"],
+        ["bench", "--write-json", "/nonexistent/dir/b.json"],
+        ["figures"],
+        ["figures", "--out", "/dev/null/figs"],
+        ["table", "--bogus"],
+    ],
+)
+def test_more_bad_arguments_one_line_status_2(argv, capsys):
+    assert main(argv) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert err and len(err.splitlines()) == 1, err
+    assert not cap.out
+
+
+def test_figures_without_matplotlib_says_which_extra(tmp_path):
+    res = run_cli("figures", "--out", tmp_path / "figs", blocked=["matplotlib"])
+    err = one_error_line(res)
+    assert "pip install 'jaxbc[notebooks]'" in err and "matplotlib" in err
+    assert not (tmp_path / "figs").exists()
+
+
+def test_table_command_and_module_agree():
+    res = run_cli("table", "--json")
+    assert res.returncode == 0, res.stderr
+    table = json.loads(res.stdout)
+    exact = table["methods"]["exact"]["values"]
+    for r, k, v in zip(table["r"], table["k"], exact, strict=True):
+        if r == 0:  # phi'(0, k) = 2 atan(k)/(7 pi)
+            assert v == pytest.approx(2 * math.atan(k) / (7 * math.pi), rel=1e-14)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "JAX_PLATFORMS": "cpu"}
+    text = subprocess.run(
+        [sys.executable, "-m", "jaxbc.table"], capture_output=True, text=True, env=env, cwd=ROOT
+    )
+    assert text.returncode == 0, text.stderr
+    from jaxbc.apps.table import render
+
+    # the same values table; only the measured speeds (last column of the tail) differ
+    head = lambda txt: txt.split("max relative error")[0]  # noqa: E731
+    assert head(text.stdout) == head(render(table))

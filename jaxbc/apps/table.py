@@ -5,7 +5,7 @@ Errors are measured against the shipped 32-digit mpmath evaluation of the integr
 ``1e-4 <= k <= 1000``), over all of it and over ``0.05 <= k <= 10``, where Eq. 44 was fitted;
 speed is the throughput on ``10^5`` points after compilation, median of 3 runs. Usage::
 
-    python -m jaxbc.table [--json]
+    python -m jaxbc.table [--json]      # or: python -m jaxbc table [--json]
 """
 
 from __future__ import annotations
@@ -88,14 +88,24 @@ def render(table) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m jaxbc.table", description=__doc__.splitlines()[0])
+def add_arguments(p):
+    """The options of ``python -m jaxbc.table`` (and of ``python -m jaxbc table``)."""
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
-    args = p.parse_args(argv)
+    return p
+
+
+def execute(args) -> int:
+    """Compute and print the table for parsed ``args``; return the exit status."""
     jax.config.update("jax_enable_x64", True)  # an application, not the library
     table = compute()
     print(json.dumps(table) if args.json else render(table))
     return 0
+
+
+def main(argv=None) -> int:
+    """``python -m jaxbc.table [--json]``, the same as ``python -m jaxbc table [--json]``."""
+    p = argparse.ArgumentParser(prog="python -m jaxbc.table", description=__doc__.splitlines()[0])
+    return execute(add_arguments(p).parse_args(argv))
 
 
 if __name__ == "__main__":

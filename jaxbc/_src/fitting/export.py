@@ -1,12 +1,14 @@
 """Export working expressions for codes that cannot call JAX: JSON, C and Fortran snippets.
 
-Every snippet states its measured max relative error in a comment. Exported:
+Every snippet states in its header comment which law, kinematics and reference method it was
+fitted for and its measured max relative error against that reference. Exported:
 
 * Eq. 44 (any coefficient set, e.g. a refit from :func:`jaxbc.fit.refit_eq44`) as a function
   ``phip0(k)``, with MFiX's ``2k/(7 pi)`` branch for ``k <= 0.2``;
 * the surrogate of :mod:`jaxbc.surrogate` as ``phip(r, k)``;
-* MFiX's ``PHIP0`` keyword for given ``mu`` and ``e_w``: the exact ``phi'(0, k) =
-  2 atan(k)/(7 pi)`` (docs/model.md) instead of Eq. 44.
+* MFiX's ``PHIP0`` keyword for given ``mu`` and ``e_w``: ``phi'(0, k)`` of the law instead of
+  Eq. 44 (for the rigid body the exact ``2 atan(k)/(7 pi)``, docs/model.md; for Wu et al. by
+  quadrature).
 """
 
 from __future__ import annotations
@@ -16,8 +18,15 @@ import math
 
 import numpy as np
 
-from jaxbc._src.domain import check_range
-from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS
+from jaxbc._src.collision import k_parameter
+from jaxbc._src.domain import check_choice, check_range
+from jaxbc._src.methods import correlations as _correlations
+from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44
+
+#: ``phi'_0 = 2k/(7 pi)`` for ``k <= 0.2`` in MFiX (one source: jaxbc's Eq. 44 module)
+_LINEAR_SLOPE = _correlations._MFIX_LINEAR_SLOPE
+_LAWS = ("rigid", "wu")
+_KINEMATICS = ("planar", "full")
 
 __all__ = [
     "eq44_c",
@@ -40,6 +49,18 @@ def _fd(v: float) -> str:
     return f"{mant}d{int(exp)}"
 
 
+def _fitted_for(law, kinematics, reference, max_rel_error):
+    """Header text: what the snippet was fitted for and its error against that reference."""
+    law = check_choice("law", law, _LAWS)
+    kinematics = check_choice("kinematics", kinematics, _KINEMATICS)
+    if reference is None:
+        reference = "exact" if (law, kinematics) == ("rigid", "planar") else "quadrature"
+    text = f"Fitted for law = {law}, kinematics = {kinematics}, reference = {reference}."
+    if max_rel_error is not None:
+        text += f" Max rel. error vs {reference}: {float(max_rel_error):.3g}."
+    return text
+
+
 def to_json(record: dict) -> str:
     """JSON text of a coefficient record (numpy arrays become lists)."""
 
@@ -55,35 +76,59 @@ def to_json(record: dict) -> str:
     return json.dumps(record, indent=1, default=conv) + "\n"
 
 
-def eq44_c(coefficients=EQ44_COEFFICIENTS, *, max_rel_error=None, name="jaxbc_phip0") -> str:
-    """C function ``double name(double k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch."""
+def eq44_c(
+    coefficients=EQ44_COEFFICIENTS,
+    *,
+    max_rel_error=None,
+    name="jaxbc_phip0",
+    law="rigid",
+    kinematics="planar",
+    reference=None,
+) -> str:
+    """C function ``double name(double k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch.
+
+    ``law``, ``kinematics`` and ``reference`` (default: ``"exact"`` for the rigid body with the
+    planar step, ``"quadrature"`` otherwise) say in the header comment what the coefficients
+    were fitted for; ``max_rel_error``, if given, is their measured error against it (the same
+    for :func:`eq44_fortran`, :func:`surrogate_c`, :func:`surrogate_fortran`). ``ValueError``
+    for an unknown law or kinematics.
+    """
     cs = list(coefficients)
     horner = _f(cs[-1])
     for c in cs[-2::-1]:
         horner = f"({horner} * k + {_f(c)})"
-    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error:.3g}."
+    head = _fitted_for(law, kinematics, reference, max_rel_error)
     return (
-        f"/* phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.{err} */\n"
+        f"/* phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.\n"
+        f"   {head} */\n"
         f"double {name}(double k)\n{{\n"
-        f"    if (k <= 0.2) return 0.09094568176225006 * k;\n"
+        f"    if (k <= 0.2) return {_f(_LINEAR_SLOPE)} * k;\n"
         f"    return {horner};\n}}\n"
     )
 
 
-def eq44_fortran(coefficients=EQ44_COEFFICIENTS, *, max_rel_error=None, name="jaxbc_phip0") -> str:
+def eq44_fortran(
+    coefficients=EQ44_COEFFICIENTS,
+    *,
+    max_rel_error=None,
+    name="jaxbc_phip0",
+    law="rigid",
+    kinematics="planar",
+    reference=None,
+) -> str:
     """Fortran function ``name(k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch."""
     cs = list(coefficients)
     horner = _fd(cs[-1])
     for c in cs[-2::-1]:
         horner = f"({horner}*k + {_fd(c)})"
-    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error:.3g}."
     lines = [
-        f"! phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.{err}",
+        "! phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.",
+        "! " + _fitted_for(law, kinematics, reference, max_rel_error),
         f"pure double precision function {name}(k)",
         "  implicit none",
         "  double precision, intent(in) :: k",
         "  if (k <= 0.2d0) then",
-        f"    {name} = 9.094568176225006d-2*k",
+        f"    {name} = {_fd(_LINEAR_SLOPE)}*k",
         "  else",
         f"    {name} = &",
         f"      {horner}",
@@ -110,13 +155,21 @@ def _surrogate_parts(params):
     return A, C
 
 
-def surrogate_c(params, *, max_rel_error=None, name="jaxbc_phip") -> str:
+def surrogate_c(
+    params,
+    *,
+    max_rel_error=None,
+    name="jaxbc_phip",
+    law="rigid",
+    kinematics="planar",
+    reference=None,
+) -> str:
     """C function ``double name(double r, double k)``: the surrogate ``phi'`` (C99, <math.h>)."""
     A, C = _surrogate_parts(params)
     m = (len(C) + 1) // 2
-    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error}."
     L = [
-        f"/* Effective specularity coefficient phi'(r, k), jaxbc surrogate.{err}",
+        "/* Effective specularity coefficient phi'(r, k), jaxbc surrogate.",
+        "   " + _fitted_for(law, kinematics, reference, max_rel_error),
         "   r = u/sqrt(3 Theta), k = 3.5 mu (1 + e_w). Needs <math.h>. */",
         f"double {name}(double r, double k)",
         "{",
@@ -149,15 +202,23 @@ def surrogate_c(params, *, max_rel_error=None, name="jaxbc_phip") -> str:
     return "\n".join(L) + "\n"
 
 
-def surrogate_fortran(params, *, max_rel_error=None, name="jaxbc_phip") -> str:
+def surrogate_fortran(
+    params,
+    *,
+    max_rel_error=None,
+    name="jaxbc_phip",
+    law="rigid",
+    kinematics="planar",
+    reference=None,
+) -> str:
     """Fortran function ``name(r, k)``: the surrogate ``phi'`` (double precision)."""
     A, C = _surrogate_parts(params)
     m = (len(C) + 1) // 2
     nA, nC, nQ = len(A), len(C), len(C[0])
-    err = "" if max_rel_error is None else f" Max rel. error vs exact: {max_rel_error}."
     cflat = [v for j in range(nQ) for v in (C[i][j] for i in range(nC))]  # column major
     L = [
-        f"! Effective specularity coefficient phi'(r, k), jaxbc surrogate.{err}",
+        "! Effective specularity coefficient phi'(r, k), jaxbc surrogate.",
+        "! " + _fitted_for(law, kinematics, reference, max_rel_error),
         "! r = u/sqrt(3 Theta), k = 3.5 mu (1 + e_w).",
         f"pure double precision function {name}(r, k)",
         "  implicit none",
@@ -201,8 +262,8 @@ def surrogate_fortran(params, *, max_rel_error=None, name="jaxbc_phip") -> str:
     return "\n".join(_wrap_fortran(L)) + "\n"
 
 
-def mfix_phip0(mu: float, e_w: float) -> str:
-    """MFiX input line setting ``PHIP0`` to the exact ``phi'(0, k) = 2 atan(k)/(7 pi)``.
+def mfix_phip0(mu: float, e_w: float, *, law="rigid", coefficients=None) -> str:
+    """MFiX input line setting ``PHIP0`` to ``phi'(0, k)`` of the law (not Eq. 44's fit).
 
     Parameters
     ----------
@@ -210,29 +271,47 @@ def mfix_phip0(mu: float, e_w: float) -> str:
         Particle–wall friction coefficient, ``mu >= 0``.
     e_w : float
         Particle–wall restitution coefficient, ``0 <= e_w <= 1``.
+    law : {"rigid", "wu"}
+        ``"rigid"``: the exact ``2 atan(k)/(7 pi)`` (docs/model.md); ``"wu"``: the law of Wu et
+        al. by quadrature (planar kinematics, as MFiX's Eq. 43).
+    coefficients : sequence, optional
+        A refit of Eq. 44 (e.g. :func:`jaxbc.fit.refit_eq44`): its value at ``k`` is quoted too.
 
     Returns
     -------
     str
-        ``"PHIP0 = ..."`` with a comment giving ``k`` and Eq. 44's value and error there.
+        ``"PHIP0 = ..."`` with a comment giving ``k`` and the value and error of Eq. 44 there.
 
     Raises
     ------
     ValueError
-        For ``mu`` or ``e_w`` out of range.
+        For ``mu``, ``e_w`` or ``law`` out of range.
     """
     check_range("mu", mu, 0.0)
     check_range("e_w", e_w, 0.0, 1.0)
-    k = 3.5 * float(mu) * (1.0 + float(e_w))
-    exact = 2.0 * math.atan(k) / (7.0 * math.pi)
-    eq44 = (
-        0.09094568176225006 * k
-        if k <= 0.2
-        else float(np.polynomial.polynomial.polyval(k, EQ44_COEFFICIENTS))
+    law = check_choice("law", law, _LAWS)
+    k = float(k_parameter(float(mu), float(e_w)))
+    if law == "rigid":
+        value = 2.0 * math.atan(k) / (7.0 * math.pi)
+        how = "exact phi'(0,k) = 2 atan(k)/(7 pi)"
+    else:
+        from jaxbc._src.collision import WuEtAl
+        from jaxbc._src.methods.specularity import effective_specularity
+
+        value = float(
+            effective_specularity(np.float64(0.0), law=WuEtAl(mu, e_w), method="quadrature")
+        )
+        how = "phi'(0,k) of the Wu et al. law by quadrature"
+
+    def rel(v):
+        return abs(v / value - 1.0) if value > 0 else 0.0
+
+    eq44 = float(phi0_eq44(np.float64(k)))
+    text = (
+        f"PHIP0 = {value:.10g}  ! {how}, k = {k:.6g} (mu = {float(mu):g}, e_w = {float(e_w):g}); "
+        f"Eq. 44 gives {eq44:.6g} (rel. error {rel(eq44):.2g})"
     )
-    rel = abs(eq44 / exact - 1.0) if exact > 0 else 0.0
-    return (
-        f"PHIP0 = {exact:.10g}  ! exact phi'(0,k) = 2 atan(k)/(7 pi), k = {k:.6g} "
-        f"(mu = {float(mu):g}, e_w = {float(e_w):g}); Eq. 44 gives {eq44:.6g} "
-        f"(rel. error {rel:.2g}); max rel. error 0 (exact)"
-    )
+    if coefficients is not None:
+        refit = float(phi0_eq44(np.float64(k), tuple(coefficients)))
+        text += f", the refit {refit:.6g} (rel. error {rel(refit):.2g})"
+    return text

@@ -1,0 +1,448 @@
+"""Speed versus error of the ways to compute phi'(r, k) (Eq. 39-44, docs/model.md).
+
+One row per method and node count: the maximum relative error over a fixed (r, k) set (against
+the exact closed form for the rigid body with the planar step, against the mpmath table
+``law_reference.json`` otherwise), the throughput of values and of values with gradients
+(d/dr, d/dk) on ``--points`` random points, and the compile time. Throughputs are medians of
+``--repeats`` runs, all measured in the same process, so ratios between rows are meaningful.
+
+Peers: scipy.integrate.quad per point (on a subset), the NumPy/SciPy closed form with
+scipy.special.owens_t, quadax adaptive Gauss-Kronrod in JAX on the same integrand (on a subset;
+not with ``--quick``: its compile alone takes ~15 s), Eq. 43 (method="fit"), and plain
+Gauss-Hermite on the even extension (a baseline, not shipped). A peer that is not installed
+(scipy, quadax: ``pip install 'jaxbc[bench]'``), and the Wu/full-kinematics rows where the
+mpmath table is not present (an installed wheel), are left out with a note.
+
+Usage: ``python -m jaxbc bench [--quick] [--json] [--write-json PATH] [--png PATH]``
+(``benchmarks/speed_vs_error.py`` is the same with the same options).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.scipy.special import erfc
+
+import jaxbc
+from jaxbc.exact import phi_prime_exact
+from jaxbc.quadrature import phi_prime_quadrature
+
+__all__ = ["error_set", "jax_row", "law_reference_path", "law_set", "main", "run"]
+
+REFERENCE_NAME = "law_reference.json"
+SQ2 = math.sqrt(2.0)
+#: the quick sizes: ``--quick`` finishes in well under a minute on a 2-core CPU
+QUICK = {"points": 20_000, "law_points": 1_000, "repeats": 3, "scipy_points": 10}
+FULL = {"points": 1_000_000, "law_points": 20_000, "repeats": 5, "scipy_points": 200}
+
+
+def error_set():
+    """The fixed (r, k) set for the rigid planar rows: r in [0, 1000], k in [1e-3, 1000]."""
+    r = np.concatenate([[0.0, 1e-6, 1e-3], np.logspace(-2, 3, 30)])
+    k = np.logspace(-3, 3, 25)
+    R, K = (a.ravel() for a in np.meshgrid(r, k))
+    return R, K
+
+
+def law_reference_path():
+    """The mpmath table of the Wu law and the full kinematics, or ``None`` where not present.
+
+    ``tests/data/law_reference.json`` (``scripts/make_law_reference.py``) is part of a checkout,
+    not of the wheel; ``jaxbc/data/law_reference.json`` is looked up first for when it ships.
+    """
+    pkg = Path(jaxbc.__file__).resolve().parent
+    for path in (pkg / "data" / REFERENCE_NAME, pkg.parent / "tests" / "data" / REFERENCE_NAME):
+        if path.is_file():
+            return path
+    return None
+
+
+def law_set(law, kin):
+    """``(r, k, phi')`` of the mpmath table for ``(law, kin)``; ``FileNotFoundError`` if absent."""
+    path = law_reference_path()
+    if path is None:
+        raise FileNotFoundError(f"{REFERENCE_NAME} is not available (it comes with a checkout)")
+    d = json.loads(path.read_text())
+    rows = [x for x in d["values"] if x["law"] == law and x["kinematics"] == kin]
+    f = lambda key: np.array([float(x[key]) for x in rows])  # noqa: E731
+    return f("r"), f("k"), f("phi")
+
+
+def median_time(fn, repeats):
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn())
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def jax_row(name, f, R, K, ref, pts, repeats, grads=True, dtype=jnp.float64):
+    """Row for a JAX function f(r, k): error, throughput of values and of values+grads."""
+    fj = jax.jit(f)
+    t0 = time.perf_counter()
+    compiled = fj.lower(jnp.asarray(pts[0], dtype), jnp.asarray(pts[1], dtype)).compile()
+    compile_s = time.perf_counter() - t0
+    got = np.asarray(fj(jnp.asarray(R, dtype), jnp.asarray(K, dtype)), np.float64)
+    err = float(np.nanmax(np.abs(got / ref - 1)))
+    if not np.all(np.isfinite(got)):
+        err = float("nan")
+    r, k = jnp.asarray(pts[0], dtype), jnp.asarray(pts[1], dtype)
+    compiled(r, k)
+    t = median_time(lambda: compiled(r, k), repeats)
+    row = {"method": name, "max_rel_err": err, "values_per_s": r.size / t, "compile_s": compile_s}
+    if grads:  # elementwise d/dr and d/dk by forward mode (two jvps): the cheap way for maps
+
+        def vg(a, b):
+            val, dr = jax.jvp(lambda x: f(x, b), (a,), (jnp.ones_like(a),))
+            _, dk = jax.jvp(lambda y: f(a, y), (b,), (jnp.ones_like(b),))
+            return val, dr, dk
+
+        c2 = jax.jit(vg).lower(r, k).compile()
+        c2(r, k)
+        row["values_grads_per_s"] = r.size / median_time(lambda: c2(r, k), repeats)
+    return row
+
+
+# ---- peers on the same integrand: (2/7)(1/v) int_0^inf N(t) M(v, k t) dt, M = E[clip(w,-a,a)]
+
+
+def _M_np(v, a):
+    from scipy.special import ndtr
+
+    n = lambda x: np.exp(-0.5 * x * x) / math.sqrt(2 * math.pi)  # noqa: E731
+    return -a + (v + a) * ndtr(v + a) + n(v + a) - (v - a) * ndtr(v - a) - n(v - a)
+
+
+def scipy_quad_row(R, K, ref, n_sub):
+    from scipy.integrate import quad
+
+    idx = np.linspace(0, R.size - 1, n_sub).astype(int)
+
+    def one(r, k):
+        v = math.sqrt(3) * abs(r)
+        if v == 0:
+            f = lambda t: math.exp(-t * t / 2) / math.sqrt(2 * math.pi) * math.erf(k * t / SQ2)  # noqa: E731
+            return 2 / 7 * quad(f, 0, np.inf, epsabs=0, epsrel=1e-13, limit=200)[0]
+        f = lambda t: math.exp(-t * t / 2) / math.sqrt(2 * math.pi) * _M_np(v, k * t)  # noqa: E731
+        pts = [v / k] if k > 0 and v / k < 40 else None
+        if pts:
+            val = quad(f, 0, pts[0], epsabs=0, epsrel=1e-13, limit=200)[0]
+            val += quad(f, pts[0], np.inf, epsabs=0, epsrel=1e-13, limit=200)[0]
+        else:
+            val = quad(f, 0, np.inf, epsabs=0, epsrel=1e-13, limit=200)[0]
+        return 2 / 7 * val / v
+
+    t0 = time.perf_counter()
+    got = np.array([one(R[i], K[i]) for i in idx])
+    t = time.perf_counter() - t0
+    err = float(np.max(np.abs(got / ref[idx] - 1)))
+    return {
+        "method": f"scipy.integrate.quad (per point, {n_sub} pts)",
+        "max_rel_err": err,
+        "values_per_s": n_sub / t,
+        "compile_s": 0.0,
+    }
+
+
+def phi_numpy(r, k):
+    """docs/model.md's closed form in vectorised NumPy with ``scipy.special.owens_t`` (a peer)."""
+    from scipy.special import erf, owens_t
+
+    v = math.sqrt(3) * np.abs(r)
+    c = 1 / np.sqrt(1 + k * k)
+    n = np.exp(-0.5 * (c * v) ** 2) / math.sqrt(2 * math.pi)
+    with np.errstate(all="ignore"):
+        out = (2 / 7) * (
+            2 * owens_t(c * v, k)
+            + (k * erf(v / SQ2) / math.sqrt(2 * math.pi) - n / c * erf(k * c * v / SQ2)) / v
+        )
+    return np.where(v == 0, 2 * np.arctan(k) / (7 * math.pi), out)
+
+
+def owens_t_row(R, K, ref, pts, repeats):
+    f = phi_numpy
+    got = f(R, K)
+    err = float(np.nanmax(np.abs(got / ref - 1)))
+    t = median_time(lambda: f(*pts), repeats)
+    return {
+        "method": "NumPy/SciPy closed form (owens_t)",
+        "max_rel_err": err,
+        "values_per_s": pts[0].size / t,
+        "compile_s": 0.0,
+    }
+
+
+def quadax_row(R, K, ref, n_sub, repeats):
+    import quadax
+
+    def M(v, a):
+        P = lambda x: 0.5 * erfc(-x / SQ2)  # noqa: E731
+        N = lambda x: jnp.exp(-0.5 * x * x) / math.sqrt(2 * math.pi)  # noqa: E731
+        return -a + (v + a) * P(v + a) + N(v + a) - (v - a) * P(v - a) - N(v - a)
+
+    def f(r, k):
+        v = math.sqrt(3) * jnp.abs(r)
+        vs = jnp.where(v > 0, v, 1.0)
+
+        def integrand(t):
+            n = jnp.exp(-0.5 * t * t) / math.sqrt(2 * math.pi)
+            return n * jnp.where(v > 0, M(vs, k * t) / vs, jax.scipy.special.erf(k * t / SQ2))
+
+        val = quadax.quadgk(
+            integrand, jnp.array([0.0, jnp.inf]), epsabs=0.0, epsrel=1e-12, max_ninter=100
+        )[0]
+        return 2 / 7 * val
+
+    idx = np.linspace(0, R.size - 1, n_sub).astype(int)
+    fj = jax.jit(jax.vmap(f))
+    r, k = jnp.asarray(R[idx]), jnp.asarray(K[idx])
+    t0 = time.perf_counter()
+    c = fj.lower(r, k).compile()
+    compile_s = time.perf_counter() - t0
+    got = np.asarray(c(r, k))
+    err = float(np.nanmax(np.abs(got / ref[idx] - 1)))
+    t = median_time(lambda: c(r, k), repeats)
+    return {
+        "method": f"quadax.quadgk (JAX, {n_sub} pts)",
+        "max_rel_err": err,
+        "values_per_s": n_sub / t,
+        "compile_s": compile_s,
+    }
+
+
+def plain_gh_row(R, K, ref, pts, repeats, n=32):
+    """Gauss-Hermite on the even extension: int_0^inf N f = (1/2) int_R N(t) f(|t|) dt."""
+    x, w = np.polynomial.hermite_e.hermegauss(n)
+    x, w = jnp.asarray(x), jnp.asarray(w / math.sqrt(2 * math.pi))
+    P = lambda z: 0.5 * erfc(-z / SQ2)  # noqa: E731
+    Nf = lambda z: jnp.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)  # noqa: E731
+
+    def f(r, k):
+        v = math.sqrt(3) * jnp.abs(r)[..., None]
+        vs = jnp.where(v > 0, v, 1.0)
+        a = k[..., None] * jnp.abs(x)
+        M = -a + (vs + a) * P(vs + a) + Nf(vs + a) - (vs - a) * P(vs - a) - Nf(vs - a)
+        m = jnp.where(v > 0, M / vs, jax.scipy.special.erf(a / SQ2))
+        return 2 / 7 * 0.5 * jnp.sum(w * m, axis=-1)
+
+    row = jax_row(
+        f"plain Gauss-Hermite, even extension, n={n} (baseline)",
+        f,
+        R,
+        K,
+        ref,
+        pts,
+        repeats,
+        grads=False,
+    )
+    return row
+
+
+def _missing(name):
+    """True (and the module is not imported) when the optional peer ``name`` is unavailable."""
+    import importlib
+
+    try:
+        importlib.import_module(name)
+    except ImportError:
+        return True
+    return False
+
+
+def run(quick=False, points=None, repeats=None, progress=None):
+    """Run the benchmark; return ``{"rows": [...], "summary": {...}, "notes": [...]}``.
+
+    ``progress(text)`` receives the header, each row as it is measured, and each note.
+    """
+    say = progress or (lambda text: None)
+    sizes = QUICK if quick else FULL
+    n_pts = points or sizes["points"]
+    repeats = repeats or sizes["repeats"]
+    rng = np.random.default_rng(0)
+    pts = (rng.uniform(0, 10, n_pts), 10 ** rng.uniform(-1, 1, n_pts))
+    R, K = error_set()
+    ref = np.asarray(phi_prime_exact(jnp.asarray(R), jnp.asarray(K)))
+    rows, notes = [], []
+
+    def add(row):
+        rows.append(row)
+        say(_fmt(row))
+
+    def note(text):
+        notes.append(text)
+        say(f"note: {text}")
+
+    say(_header())
+    add(jax_row("jaxbc exact (closed form)", phi_prime_exact, R, K, ref, pts, repeats))
+    for n in (20, 24) if quick else (12, 16, 20, 24, 28, 32):
+        f = lambda r, k, n=n: phi_prime_quadrature(r, k, nodes=n)  # noqa: E731
+        add(jax_row(f"quadrature rigid planar n={n}", f, R, K, ref, pts, repeats))
+    f32 = "quadrature rigid planar n=24 float32"
+    add(jax_row(f32, phi_prime_quadrature, R, K, ref, pts, repeats, dtype=jnp.float32))
+    fit = lambda r, k: jaxbc.effective_specularity(r, k, method="fit")  # noqa: E731
+    valid = K <= 10  # Eq. 44 is a fit over 0 < k < 10
+    name = "Eq. 43 fit (method='fit'), error over k <= 10"
+    add(jax_row(name, fit, R[valid], K[valid], ref[valid], pts, repeats))
+    scipy_missing = _missing("scipy")
+    if scipy_missing:
+        note("scipy not installed (pip install 'jaxbc[bench]'): its rows are left out")
+    else:
+        add(owens_t_row(R, K, ref, pts, repeats))
+    add(plain_gh_row(R, K, ref, pts, repeats))
+    if quick:
+        note("quadax row left out with --quick (its compile alone takes ~15 s)")
+    elif _missing("quadax"):
+        note("quadax not installed (pip install 'jaxbc[bench]'): its row is left out")
+    else:
+        add(quadax_row(R, K, ref, 400, repeats))
+    if not scipy_missing:
+        add(scipy_quad_row(R, K, ref, sizes["scipy_points"]))
+    m = min(n_pts, sizes["law_points"])  # full kinematics is ~100x slower: fewer points
+    law_pts = (pts[0][:m], pts[1][:m])
+    if law_reference_path() is None:
+        note(
+            f"{REFERENCE_NAME} (the mpmath table) is not installed with the wheel: the Wu and "
+            "full-kinematics rows are left out (run from a checkout for them)"
+        )
+    else:
+        for law, kin in (("wu", "planar"), ("rigid", "full"), ("wu", "full")):
+            r, k, lref = law_set(law, kin)
+            for n in (24,) if quick else (16, 20, 24, 32):
+                f = lambda a, b, n=n, law=law, kin=kin: phi_prime_quadrature(  # noqa: E731
+                    a, b, law=law, kinematics=kin, nodes=n
+                )
+                name = f"quadrature {law} {kin} n={n}"
+                add(jax_row(name, f, r, k, lref, law_pts, repeats, grads=not quick))
+    q = next(x for x in rows if x["method"] == "quadrature rigid planar n=24")
+    qa = next((x for x in rows if x["method"].startswith("quadax")), None)
+    summary = {
+        "default_nodes": 24,
+        "rigid_planar_default_values_per_s": q["values_per_s"],
+        "ratio_vs_quadax": q["values_per_s"] / qa["values_per_s"] if qa else None,
+        "quadax_max_rel_err": qa["max_rel_err"] if qa else None,
+        "quadrature_max_rel_err": q["max_rel_err"],
+        "devices": str(jax.devices()),
+        "points": n_pts,
+        "repeats": repeats,
+        "quick": bool(quick),
+    }
+    return {"rows": rows, "summary": summary, "notes": notes}
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def add_arguments(p):
+    """The options of ``python -m jaxbc bench`` (and of ``benchmarks/speed_vs_error.py``)."""
+    p.add_argument("--quick", action="store_true", help="small sizes, no quadax row (< 1 min)")
+    p.add_argument(
+        "--points", type=_positive_int, help="points for the throughputs (default 1e6; 2e4 quick)"
+    )
+    p.add_argument("--repeats", type=_positive_int, help="timed runs per row (default 5; 3 quick)")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object (rows, summary, notes) on stdout; the table goes to stderr",
+    )
+    p.add_argument("--write-json", type=Path, metavar="FILE", help="also write the JSON to FILE")
+    p.add_argument(
+        "--png", type=Path, metavar="FILE", help="plot speed against error (needs matplotlib)"
+    )
+    return p
+
+
+def check_output_paths(args):
+    """Raise ``ValueError`` for an output path that cannot be written (before any work)."""
+    from jaxbc.apps.cli import check_writable
+
+    for opt in ("write_json", "png"):
+        path = getattr(args, opt)
+        if path is not None:
+            check_writable("--" + opt.replace("_", "-"), path)
+    if args.png is not None and _missing("matplotlib"):
+        raise ValueError(
+            "--png needs matplotlib, which is not installed: pip install 'jaxbc[notebooks]'"
+        )
+
+
+def execute(args, out=None):
+    """Run with parsed ``args``; print the table (or JSON); return the exit status."""
+    out = out or sys.stdout
+    check_output_paths(args)
+    jax.config.update("jax_enable_x64", True)  # an application, not the library
+    stream = sys.stderr if args.json else out
+    result = run(
+        quick=args.quick,
+        points=args.points,
+        repeats=args.repeats,
+        progress=lambda text: print(text, file=stream, flush=True),
+    )
+    text = json.dumps(result, indent=1) + "\n"
+    if args.write_json is not None:
+        args.write_json.write_text(text)
+    if args.png is not None:
+        _plot(result["rows"], args.png)
+    if args.json:
+        out.write(text)
+    else:
+        print(json.dumps(result["summary"], indent=1), file=out)
+    return 0
+
+
+def main(argv=None) -> int:
+    """``benchmarks/speed_vs_error.py``: the same as ``python -m jaxbc bench``."""
+    from jaxbc.apps import cli
+
+    return cli.main(["bench", *(sys.argv[1:] if argv is None else argv)])
+
+
+def _header():
+    cols = f"{'max rel err':>11s} {'values/s':>11s} {'val+grad/s':>11s} {'compile s':>9s}"
+    return f"{'method':58s} {cols}"
+
+
+def _fmt(row):
+    vg = row.get("values_grads_per_s")
+    vg = f"{vg:11.3g}" if vg else f"{'-':>11s}"
+    return (
+        f"{row['method']:58s} {row['max_rel_err']:11.2e} {row['values_per_s']:11.3g} {vg} "
+        f"{row['compile_s']:9.2f}"
+    )
+
+
+def _plot(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for row in rows:
+        e = max(row["max_rel_err"], 1e-17) if np.isfinite(row["max_rel_err"]) else 1.0
+        ax.scatter(row["values_per_s"], e)
+        ax.annotate(row["method"], (row["values_per_s"], e), fontsize=6)
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="values per second",
+        ylabel="max relative error",
+        title="phi'(r, k): speed versus error",
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
