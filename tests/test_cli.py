@@ -276,7 +276,9 @@ int main(void) {
 
 
 def _compiled_values(exe, R, K):
-    stdin = f"{R.size}\n" + "".join(f"{a!r} {b!r}\n" for a, b in zip(R, K, strict=True))
+    stdin = f"{R.size}\n" + "".join(
+        f"{float(a)!r} {float(b)!r}\n" for a, b in zip(R, K, strict=True)
+    )
     res = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True)
     got = np.array(res.stdout.split(), dtype=float).reshape(-1, 2)
     assert got.shape == (R.size, 2) and R.size >= 1000

@@ -118,9 +118,11 @@ def eq44_fortran(
 ) -> str:
     """Fortran function ``name(k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch."""
     cs = list(coefficients)
-    horner = _fd(cs[-1])
+    horner = f"({_fd(cs[-1])})"
     for c in cs[-2::-1]:
-        horner = f"({horner}*k + {_fd(c)})"
+        # Fortran has no unary operator after a binary one: "+ -c" is written "- c"
+        sign = "-" if c < 0 else "+"
+        horner = f"({horner}*k {sign} {_fd(abs(c))})"
     lines = [
         "! phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.",
         "! " + _fitted_for(law, kinematics, reference, max_rel_error),
@@ -223,8 +225,8 @@ def surrogate_fortran(
         f"pure double precision function {name}(r, k)",
         "  implicit none",
         "  double precision, intent(in) :: r, k",
-        f"  double precision, parameter :: A({nA}) = (/ " + ", ".join(map(_fd, A)) + " /)",
-        f"  double precision, parameter :: C({nC},{nQ}) = reshape((/ "
+        f"  double precision, parameter :: ca({nA}) = (/ " + ", ".join(map(_fd, A)) + " /)",
+        f"  double precision, parameter :: cq({nC},{nQ}) = reshape((/ "
         + ", ".join(map(_fd, cflat))
         + f" /), (/ {nC}, {nQ} /))",
         f"  double precision :: cc({nC}), kc, h, w, x, x2, P, a, t, z, num, den",
@@ -236,13 +238,13 @@ def surrogate_fortran(
         "  x2 = x*x",
         "  P = 0d0",
         f"  do j = {nA}, 1, -1",
-        "    P = P*x2 + A(j)",
+        "    P = P*x2 + ca(j)",
         "  end do",
         "  P = 1d0 + x2*P",
         f"  do i = 1, {nC}",
         "    cc(i) = 0d0",
         f"    do j = {nQ}, 1, -1",
-        "      cc(i) = cc(i)*x + C(i, j)",
+        "      cc(i) = cc(i)*x + cq(i, j)",
         "    end do",
         "  end do",
         "  a = 2d0*P*w",
