@@ -7,12 +7,20 @@ that those errors are what the quadrature promises (1e-10 at its default 24 node
 
 import json
 import re
+import resource
 import shutil
 import time
 
 from tests.test_cli import ROOT, run_cli
 
-QUICK_LIMIT_S = 60
+#: CPU seconds (user + sys) of the whole ``--quick`` process: a measure of its work that does not
+#: depend on how loaded the machine is (its wall time on a quiet 2-core CPU is about the same)
+QUICK_LIMIT_CPU_S = 40
+
+
+def _child_cpu_s():
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
 
 def _row_error(text, name):
@@ -22,11 +30,11 @@ def _row_error(text, name):
 
 
 def test_bench_quick_from_checkout():
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _child_cpu_s()
     res = run_cli("bench", "--quick")
-    elapsed = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _child_cpu_s() - c0
     assert res.returncode == 0, res.stderr
-    assert elapsed < QUICK_LIMIT_S, elapsed
+    assert cpu < QUICK_LIMIT_CPU_S, (cpu, wall)
     out = res.stdout
     assert out.startswith("method") and "note: quadax row left out with --quick" in out
     assert _row_error(out, "quadrature rigid planar n=24") < 1e-10

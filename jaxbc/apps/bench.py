@@ -40,7 +40,8 @@ __all__ = ["error_set", "jax_row", "law_reference_path", "law_set", "main", "run
 REFERENCE_NAME = "law_reference.json"
 SQ2 = math.sqrt(2.0)
 #: the quick sizes: ``--quick`` finishes in well under a minute on a 2-core CPU
-QUICK = {"points": 20_000, "law_points": 1_000, "repeats": 3, "scipy_points": 10}
+#: (default nodes only, gradients on the default row only, no quadax row)
+QUICK = {"points": 5_000, "law_points": 500, "repeats": 3, "scipy_points": 10}
 FULL = {"points": 1_000_000, "law_points": 20_000, "repeats": 5, "scipy_points": 200}
 
 
@@ -282,16 +283,17 @@ def run(quick=False, points=None, repeats=None, progress=None):
         say(f"note: {text}")
 
     say(_header())
-    add(jax_row("jaxbc exact (closed form)", phi_prime_exact, R, K, ref, pts, repeats))
-    for n in (20, 24) if quick else (12, 16, 20, 24, 28, 32):
+    grads = not quick
+    add(jax_row("jaxbc exact (closed form)", phi_prime_exact, R, K, ref, pts, repeats, grads))
+    for n in (24,) if quick else (12, 16, 20, 24, 28, 32):
         f = lambda r, k, n=n: phi_prime_quadrature(r, k, nodes=n)  # noqa: E731
         add(jax_row(f"quadrature rigid planar n={n}", f, R, K, ref, pts, repeats))
     f32 = "quadrature rigid planar n=24 float32"
-    add(jax_row(f32, phi_prime_quadrature, R, K, ref, pts, repeats, dtype=jnp.float32))
+    add(jax_row(f32, phi_prime_quadrature, R, K, ref, pts, repeats, grads, dtype=jnp.float32))
     fit = lambda r, k: jaxbc.effective_specularity(r, k, method="fit")  # noqa: E731
     valid = K <= 10  # Eq. 44 is a fit over 0 < k < 10
     name = "Eq. 43 fit (method='fit'), error over k <= 10"
-    add(jax_row(name, fit, R[valid], K[valid], ref[valid], pts, repeats))
+    add(jax_row(name, fit, R[valid], K[valid], ref[valid], pts, repeats, grads))
     scipy_missing = _missing("scipy")
     if scipy_missing:
         note("scipy not installed (pip install 'jaxbc[bench]'): its rows are left out")
@@ -321,7 +323,7 @@ def run(quick=False, points=None, repeats=None, progress=None):
                     a, b, law=law, kinematics=kin, nodes=n
                 )
                 name = f"quadrature {law} {kin} n={n}"
-                add(jax_row(name, f, r, k, lref, law_pts, repeats, grads=not quick))
+                add(jax_row(name, f, r, k, lref, law_pts, repeats, grads))
     q = next(x for x in rows if x["method"] == "quadrature rigid planar n=24")
     qa = next((x for x in rows if x["method"].startswith("quadax")), None)
     summary = {
@@ -350,9 +352,13 @@ def _positive_int(text):
 
 def add_arguments(p):
     """The options of ``python -m jaxbc bench`` (and of ``benchmarks/speed_vs_error.py``)."""
-    p.add_argument("--quick", action="store_true", help="small sizes, no quadax row (< 1 min)")
     p.add_argument(
-        "--points", type=_positive_int, help="points for the throughputs (default 1e6; 2e4 quick)"
+        "--quick",
+        action="store_true",
+        help="small sizes, default nodes only, no quadax row (well under a minute)",
+    )
+    p.add_argument(
+        "--points", type=_positive_int, help="points for the throughputs (default 1e6; 5e3 quick)"
     )
     p.add_argument("--repeats", type=_positive_int, help="timed runs per row (default 5; 3 quick)")
     p.add_argument(
@@ -427,12 +433,12 @@ def _fmt(row):
 
 
 def _plot(rows, path):
-    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig = Figure(figsize=(8, 5), layout="constrained")  # no pyplot, no global state
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
     for row in rows:
         e = max(row["max_rel_err"], 1e-17) if np.isfinite(row["max_rel_err"]) else 1.0
         ax.scatter(row["values_per_s"], e)
@@ -444,5 +450,4 @@ def _plot(rows, path):
         ylabel="max relative error",
         title="phi'(r, k): speed versus error",
     )
-    fig.tight_layout()
     fig.savefig(path, dpi=150)

@@ -392,5 +392,7 @@ def main(argv=None) -> int:
         print(str(e), file=sys.stderr)
         return 2
     except (ValueError, OSError) as e:
-        print(f"python -m jaxbc {getattr(args, 'command', '')}: error: {e}", file=sys.stderr)
+        where = f"python -m jaxbc {getattr(args, 'command', '')}".rstrip()
+        message = " ".join(str(e).splitlines())  # one line
+        print(f"{where}: error: {message}", file=sys.stderr)
         return 2
