@@ -199,6 +199,11 @@ def test_refit_wu_end_to_end(tmp_path):
         src = files[opt].read_text()
         assert "law = wu" in src and "kinematics = planar" in src, src
         assert "reference = quadrature" in src and "exact" not in src, src
+    # the written files compile as they are
+    for cmd in (["gcc", "-std=c99", "-Wall", "-Werror"], ["gfortran", "-std=f2008", "-Wall"]):
+        if shutil.which(cmd[0]):  # the gfortran test above fails without it
+            path = files["c" if cmd[0] == "gcc" else "fortran"]
+            subprocess.run([*cmd, "-c", path, "-o", tmp_path / "x.o"], check=True)
     out = json.loads(files["json"].read_text())
     assert out["mfix"].startswith("PHIP0 = ")
     paper, refit = out["eq44_errors"]["paper"], out["eq44_errors"]["refit"]
@@ -342,8 +347,9 @@ def test_fortran_snippets_compile_and_reproduce(law, tmp_path):
         "gfortran is needed to check the exported Fortran: apt-get install gfortran "
         "(.ci/run installs it)"
     )
-    funcs = surrogate_fortran(load_surrogate(law)["params"], max_rel_error=1e-3)
-    funcs += eq44_fortran(COEFFS)
+    head = dict(law=law, kinematics="full", reference="quadrature", max_rel_error=7.156e-3)
+    funcs = surrogate_fortran(load_surrogate(law)["params"], **head)  # long header comments
+    funcs += eq44_fortran(COEFFS, **head)
     for line in funcs.splitlines():
         assert len(line) <= 132, line  # free form
     (tmp_path / "s.f90").write_text(F_MAIN % funcs)

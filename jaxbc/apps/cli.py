@@ -106,12 +106,14 @@ def _parser() -> _Parser:
         "--law",
         default="rigid",
         choices=LAWS,
+        metavar="LAW",
         help=f"collision law (choices: {_choices(LAWS)}; default: rigid)",
     )
     a.add_argument(
         "--method",
         default="auto",
         choices=METHODS,
+        metavar="METHOD",
         help=f"method for phi' (choices: {_choices(METHODS)}; default: auto, the most "
         "accurate available for the law)",
     )
@@ -129,6 +131,7 @@ def _parser() -> _Parser:
         "--law",
         default="rigid",
         choices=LAWS,
+        metavar="LAW",
         help=f"collision law to fit (choices: {_choices(LAWS)}; default: rigid)",
     )
     a.add_argument("--no-surrogate", action="store_true", help="refit Eq. 44 only (~10 s)")
@@ -145,7 +148,7 @@ def _parser() -> _Parser:
     a = sub.add_parser(
         "table",
         help="phi' on a small (r, k) table by every method, with errors and speeds",
-        description="The same as python -m jaxbc.table.",
+        description=table.__doc__.splitlines()[0] + " (the same as python -m jaxbc.table)",
     )
     table.add_arguments(a)
 

@@ -141,12 +141,15 @@ def eq44_fortran(
 
 
 def _wrap_fortran(lines, width=100):
+    """Free-form lines of at most ``width`` characters: statements continued with ``&``,
+    comments continued as comments."""
     out = []
     for line in lines:
+        comment = line.lstrip().startswith("!")
         while len(line) > width:
             cut = line.rfind(" ", 0, width - 2)
-            out.append(line[:cut] + " &")
-            line = "      " + line[cut + 1 :]
+            out.append(line[:cut] if comment else line[:cut] + " &")
+            line = ("! " if comment else "      ") + line[cut + 1 :]
         out.append(line)
     return out
 
