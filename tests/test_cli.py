@@ -6,6 +6,7 @@ rigid body (docs/model.md), an mpmath evaluation of the integral definition for 
 gcc/gfortran against jaxbc's own values (that is what they must reproduce).
 """
 
+import functools
 import json
 import math
 import os
@@ -52,6 +53,7 @@ def one_error_line(res):
     return err
 
 
+@functools.cache
 def wu_phi0_planar_mpmath(k, nu=0.3, dps=18):
     """Wu's ``phi'(0, k)``, planar: ``(2/7) int_0^inf N(t) dM/dv|_{v=0}(k t) dt`` in mpmath.
 
@@ -365,6 +367,10 @@ def test_mfix_phip0():
     assert val == pytest.approx(2 * np.arctan(1.995) / (7 * np.pi), rel=1e-9)
     with pytest.raises(ValueError, match="e_w"):
         mfix_phip0(0.3, 2.0)
+    with pytest.raises(ValueError, match="law"):
+        mfix_phip0(0.3, 0.9, law="steel")
+    wu = float(mfix_phip0(0.3, 0.9, law="wu").split("=")[1].split("!")[0])
+    assert wu == pytest.approx(wu_phi0_planar_mpmath(1.995), rel=1e-9)
 
 
 def test_figures_written_as_png(tmp_path, capsys):

@@ -387,6 +387,17 @@ def check_output_paths(args):
         )
 
 
+def _strict(obj):
+    """``obj`` with non-finite floats as ``None``: JSON has no NaN or infinity."""
+    if isinstance(obj, dict):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def execute(args, out=None):
     """Run with parsed ``args``; print the table (or JSON); return the exit status."""
     out = out or sys.stdout
@@ -399,7 +410,7 @@ def execute(args, out=None):
         repeats=args.repeats,
         progress=lambda text: print(text, file=stream, flush=True),
     )
-    text = json.dumps(result, indent=1) + "\n"
+    text = json.dumps(_strict(result), indent=1, allow_nan=False) + "\n"
     if args.write_json is not None:
         args.write_json.write_text(text)
     if args.png is not None:
