@@ -226,14 +226,20 @@ def test_refit_wu_end_to_end(tmp_path):
         (["--write-json", "."], "directory"),
     ],
 )
-def test_refit_checks_arguments_before_any_work(argv, match, capsys):
-    t0 = time.perf_counter()
+def test_refit_checks_arguments_before_any_work(argv, match, capsys, monkeypatch):
+    import jaxbc._src.fitting.fit
+    import jaxbc.fit
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("a fit was started before the arguments were checked")
+
+    for module in (jaxbc.fit, jaxbc._src.fitting.fit):
+        monkeypatch.setattr(module, "refit_eq44", no_fit)
     assert main(["refit", "--no-surrogate", "--quiet", *argv]) == 2
-    elapsed = time.perf_counter() - t0
     cap = capsys.readouterr()
     err = cap.err.strip()
     assert len(err.splitlines()) == 1 and match in err, err
-    assert not cap.out and elapsed < 5.0  # a fit takes 10-20 s: none was started
+    assert not cap.out
 
 
 def test_refit_bad_output_path_end_to_end():
