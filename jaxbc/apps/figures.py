@@ -12,7 +12,7 @@ says so. Numbers follow the dtype JAX gives NumPy float64 input: float32 unless 
 enabled x64 (the CLI and the notebooks do).
 
 The paper does not list every parameter of Fig. 4–5; the defaults below are stated in each
-docstring (Fig. 3's ``mu = 0.35``, ``e_n = 1``, ``c_n = 0.5`` m/s for Fig. 4; Dong and Moys'
+docstring (Fig. 3's ``mu = 0.35``, ``e_w = 1``, ``c_n = 0.5`` m/s for Fig. 4; Dong and Moys'
 44.5 mm ball with 80 rad/s spin for Fig. 5, with an assumed speed and friction).
 """
 
@@ -38,16 +38,14 @@ __all__ = [
     "figA1_series_vs_exact",
     "fig_kinematics",
     "phi_prime_curves",
-    "quadrature_available",
     "write_all",
 ]
 
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
-#: Fig. 6 and Fig. 9 cases: (a) e_n = 0.9 with these mu; (b) mu = 0.3 with these e_n.
+#: Fig. 6 and Fig. 9 cases: (a) e_w = 0.9 with these mu; (b) mu = 0.3 with these e_w.
 FIG6_MU = (0.1, 0.2, 0.3, 0.4)
 FIG6_E_N = (0.5, 0.7, 0.9, 1.0)
 _CHUNK = 512
-_MISSING = "Wu et al. / full kinematics need jaxbc.quadrature (not available): curves omitted"
 
 
 # --------------------------------------------------------------------------------------------
@@ -69,36 +67,13 @@ def _note(ax, text: str) -> None:
     ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=7, color="0.35", va="bottom")
 
 
-def quadrature_available() -> bool:
-    """True when ``method="quadrature"`` is registered for the Wu law and full kinematics."""
-    try:
-        from jaxbc import quadrature  # noqa: F401  (importing registers the method)
-    except ImportError:
-        return False
-    from jaxbc._src.methods.specularity import METHODS
-
-    return all(
-        "quadrature" in METHODS.get(key, {})
-        for key in (("wu", "planar"), ("wu", "full"), ("rigid", "full"))
-    )
-
-
-def _law_object(law: str):
-    # A law *instance* (parameters irrelevant: k is passed explicitly; phi' depends on r, k and,
-    # for Wu et al., nu only). Passing the instance rather than the name makes the quadrature
-    # method see which law is meant.
-    from jaxbc._src.collision import RigidBody, WuEtAl
-
-    return {"rigid": RigidBody(1.0, 1.0), "wu": WuEtAl(1.0, 1.0)}[law]
-
-
 def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", method=None):
     """``phi'`` on the grid ``k[:, None] x r[None, :]`` in one library call (NumPy array).
 
     Parameters
     ----------
     r, k : array_like
-        1-D arrays of normalised slip and ``k = (7/2) mu (1 + e_n)``.
+        1-D arrays of normalised slip and ``k = (7/2) mu (1 + e_w)``.
     law : {"rigid", "wu"}
         Collision law (Eq. 15–19 or Eq. 21–23).
     kinematics : {"planar", "full"}
@@ -115,8 +90,6 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
 
     if method is None:
         method = "exact" if (law, kinematics) == ("rigid", "planar") else "quadrature"
-    if method == "quadrature":
-        quadrature_available()  # registers it
     rr, kk = np.broadcast_arrays(
         np.asarray(r, np.float64)[None, :], np.asarray(k, np.float64)[:, None]
     )
@@ -127,13 +100,12 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
     pad = -n % _CHUNK
     flat_r = np.concatenate([flat_r, np.zeros(pad)])
     flat_k = np.concatenate([flat_k, np.ones(pad)])
-    law_obj = _law_object(law)
     out = [
         np.asarray(
             effective_specularity(
                 flat_r[i : i + _CHUNK],
                 flat_k[i : i + _CHUNK],
-                law=law_obj,
+                law=law,
                 kinematics=kinematics,
                 method=method,
             ),
@@ -145,14 +117,14 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
 
 
 @functools.lru_cache(maxsize=8)
-def _fig6_data(n_r: int, with_wu: bool):
+def _fig6_data(n_r: int):
     from jaxbc._src.collision import k_parameter
 
     r = np.geomspace(1e-2, 1e2, n_r)
     cases = [("a", mu, 0.9) for mu in FIG6_MU] + [("b", 0.3, e) for e in FIG6_E_N]
     k = np.array([float(k_parameter(mu, e)) for _, mu, e in cases])
     rigid = phi_prime_curves(r, k)
-    wu = phi_prime_curves(r, k, law="wu") if with_wu else None
+    wu = phi_prime_curves(r, k, law="wu")
     return r, cases, k, rigid, wu
 
 
@@ -203,7 +175,7 @@ def fig3_rebound_patch_velocity(psi_max: float = 15.0):
 
     ``Psi_cr = psi - 7 sign(psi) f/mu`` is odd in ``psi`` (initial spin gives ``psi < 0``). The
     relation depends on ``psi`` only; the caption's ``c_n = 0.5`` m/s, ``mu = 0.35``,
-    ``e_n = 1`` fix the physical scales of the DEM data, not the curve.
+    ``e_w = 1`` fix the physical scales of the DEM data, not the curve.
 
     Returns
     -------
@@ -239,7 +211,7 @@ def _transition_angles(law, c_n, spin):
 
 def fig4_tangential_restitution(
     mu: float = 0.35,
-    e_n: float = 1.0,
+    e_w: float = 1.0,
     c_n: float = 0.5,
     spins: Sequence[float] = (-0.5, -0.25, 0.25, 0.5),
 ):
@@ -252,7 +224,7 @@ def fig4_tangential_restitution(
 
     Parameters
     ----------
-    mu, e_n : float
+    mu, e_w : float
         Friction and normal restitution (default: Fig. 3's values).
     c_n : float
         Normal impact speed (m/s).
@@ -269,8 +241,8 @@ def fig4_tangential_restitution(
     theta = np.linspace(0.5, 89.5, 713)
     c_t = c_n * np.tan(np.radians(theta))
     laws = (
-        (RigidBody(mu, e_n), "rigid body, Eq. 20", "--"),
-        (WuEtAl(mu, e_n), "Wu et al., Eq. 24", "-"),
+        (RigidBody(mu, e_w), "rigid body, Eq. 20", "--"),
+        (WuEtAl(mu, e_w), "Wu et al., Eq. 24", "-"),
     )
     fig, (a, b) = _figure(2)
     for law, label, ls in laws:
@@ -295,7 +267,7 @@ def fig4_tangential_restitution(
             )
             for th in _transition_angles(law, c_n, spin):
                 b.axvline(th, color=color, lw=0.6, ls=":")
-    a.set_title(f"Fig. 4(a): no initial spin ($\\mu$ = {mu}, $e_n$ = {e_n})")
+    a.set_title(f"Fig. 4(a): no initial spin ($\\mu$ = {mu}, $e_w$ = {e_w})")
     b.set_title(f"Fig. 4(b): initial spin ($c_n$ = {c_n} m/s)")
     for ax in (a, b):
         ax.set(
@@ -314,12 +286,12 @@ def fig5_tangential_restitution_spin(
     omega: float = 80.0,
     d_p: float = 0.0445,
     mu: float = 0.1,
-    e_n: float = 0.8,
+    e_w: float = 0.8,
 ):
     r"""Fig. 5: ``e_t`` against the impact angle with an initial spin of 80 rad/s, (a) forward,
     (b) backward (Eq. 20 and 24; Dong and Moys' 44.5 mm steel ball).
 
-    The paper gives the ball and the spin; the impact ``speed``, ``mu`` and ``e_n`` here are
+    The paper gives the ball and the spin; the impact ``speed``, ``mu`` and ``e_w`` here are
     assumed values of a steel–steel impact. Forward spin raises the contact-point velocity
     (``R omega = -d_p omega / 2`` in the convention of Eq. 7): the ball slides throughout and
     both laws coincide; backward spin (``+d_p omega / 2``) hinders sliding.
@@ -330,7 +302,7 @@ def fig5_tangential_restitution_spin(
         Impact speed ``|c_i|`` (m/s); ``c_n = speed cos(theta_i)``, ``c_t = speed sin(theta_i)``.
     omega, d_p : float
         Spin (rad/s) and ball diameter (m).
-    mu, e_n : float
+    mu, e_w : float
         Friction and normal restitution.
 
     Returns
@@ -346,8 +318,8 @@ def fig5_tangential_restitution_spin(
     fig, axes = _figure(2)
     for ax, spin, name in ((axes[0], -r_omega, "forward"), (axes[1], r_omega, "backward")):
         for law, label, ls, color in (
-            (WuEtAl(mu, e_n), "Wu et al., Eq. 24", "-", "k"),
-            (RigidBody(mu, e_n), "rigid body, Eq. 20", "--", "C3"),
+            (WuEtAl(mu, e_w), "Wu et al., Eq. 24", "-", "k"),
+            (RigidBody(mu, e_w), "rigid body, Eq. 20", "--", "C3"),
         ):
             e_t = np.asarray(law.tangential_restitution(c_n, c_t, spin))
             ax.plot(theta, e_t, ls, color=color, label=label)
@@ -358,7 +330,7 @@ def fig5_tangential_restitution_spin(
         ax.legend(loc="best")
     axes[0].set_ylim(-3, 1.2)
     axes[1].set_ylim(0, 4)
-    _note(axes[1], f"|c| = {speed} m/s, $\\mu$ = {mu}, $e_n$ = {e_n} (assumed), d = {d_p} m")
+    _note(axes[1], f"|c| = {speed} m/s, $\\mu$ = {mu}, $e_w$ = {e_w} (assumed), d = {d_p} m")
     return fig
 
 
@@ -367,20 +339,20 @@ def fig5_tangential_restitution_spin(
 
 
 def _fig6_panels(cases, axes):
-    """Fig. 6/9 panels: ``(panel, ax, [(case index, colour, mu, e_n, label), ...])``."""
+    """Fig. 6/9 panels: ``(panel, ax, [(case index, colour, mu, e_w, label), ...])``."""
     for panel, ax in zip("ab", axes, strict=True):
         idx = [i for i, c in enumerate(cases) if c[0] == panel]
         rows = []
         for i, color in zip(idx, _colors(len(idx)), strict=True):
             _, mu, e = cases[i]
-            lab = f"$\\mu$ = {mu}" if panel == "a" else f"$e_n$ = {e}"
+            lab = f"$\\mu$ = {mu}" if panel == "a" else f"$e_w$ = {e}"
             rows.append((i, color, mu, e, lab))
         yield panel, ax, rows
 
 
 def fig6_effective_specularity(n_r: int = 120):
-    r"""Fig. 6: ``phi'`` against ``r``: (a) ``e_n = 0.9``, ``mu = 0.1 .. 0.4``; (b) ``mu = 0.3``,
-    ``e_n = 0.5 .. 1``; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
+    r"""Fig. 6: ``phi'`` against ``r``: (a) ``e_w = 0.9``, ``mu = 0.1 .. 0.4``; (b) ``mu = 0.3``,
+    ``e_w = 0.5 .. 1``; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
     ``2k / (7 sqrt(6 pi) r)`` and no-sliding ``1/7`` limits (docs/model.md).
 
     Parameters
@@ -392,32 +364,27 @@ def fig6_effective_specularity(n_r: int = 120):
     -------
     matplotlib.figure.Figure
     """
-    with_wu = quadrature_available()
-    r, cases, k, rigid, wu = _fig6_data(n_r, with_wu)
+    r, cases, k, rigid, wu = _fig6_data(n_r)
     fig, axes = _figure(2)
     for panel, ax, cases_in_panel in _fig6_panels(cases, axes):
         for i, color, _, _, lab in cases_in_panel:
             ax.loglog(r, rigid[i], "-", color=color, label=f"{lab} (k = {k[i]:.3g})")
-            if wu is not None:
-                ax.loglog(r, wu[i], "--", color=color)
+            ax.loglog(r, wu[i], "--", color=color)
             slide = 2 * k[i] / (7 * _SQRT_6PI * r)
             ax.loglog(r, np.where(slide < 0.2, slide, np.nan), ":", color=color, lw=0.9)
         ax.axhline(1 / 7, color="k", ls="-.", lw=0.9)
         ax.set(xlabel="$r = u/\\sqrt{3\\Theta}$", ylabel="$\\phi'$", ylim=(1e-3, 0.2))
-        ax.set_title("Fig. 6(a): $e_n$ = 0.9" if panel == "a" else "Fig. 6(b): $\\mu$ = 0.3")
+        ax.set_title("Fig. 6(a): $e_w$ = 0.9" if panel == "a" else "Fig. 6(b): $\\mu$ = 0.3")
         ax.legend(loc="lower left", fontsize=7)
-        _note_lines(ax, with_wu)
+        _note_lines(ax)
     return fig
 
 
-def _note_lines(ax, with_wu: bool) -> None:
-    text = "solid: rigid body (exact); dotted: all sliding; dash-dot: no sliding 1/7"
-    if with_wu:
-        text = (
-            "solid: rigid body (exact); dashed: Wu et al. (quadrature)\n" + text.split("; ", 1)[1]
-        )
-    else:
-        text += "\n" + _MISSING
+def _note_lines(ax) -> None:
+    text = (
+        "solid: rigid body (exact); dashed: Wu et al. (quadrature)\n"
+        "dotted: all sliding; dash-dot: no sliding 1/7"
+    )
     ax.text(
         0.98, 0.62, text, transform=ax.transAxes, fontsize=6.5, ha="right", va="top", color="0.3"
     )
@@ -505,10 +472,6 @@ def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
     """
     fig, (a, b) = _figure(2)
     r = np.concatenate([[0.0], np.geomspace(1e-2, 1e2, n_r)])
-    if not quadrature_available():
-        for ax in (a, b):
-            _note(ax, _MISSING)
-        return fig
     planar = phi_prime_curves(r, ks)
     full = phi_prime_curves(r, ks, kinematics="full")
     wu_p = phi_prime_curves(r, ks, law="wu")
@@ -534,9 +497,9 @@ def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
 
 
 def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
-    r"""Fig. 9: ``R = (7/2) (1+e_n)/(1+beta_0) S/N`` against ``r`` for the cases of Fig. 6
-    ((a) ``e_n = 0.9``, (b) ``mu = 0.3``), both laws, with Jenkins' limits: all sliding
-    ``S/N = mu`` (Eq. 47, ``R = k``) and no sliding ``S/N = (3/7)(1+beta_0)/(1+e_n) r``
+    r"""Fig. 9: ``R = (7/2) (1+e_w)/(1+beta_0) S/N`` against ``r`` for the cases of Fig. 6
+    ((a) ``e_w = 0.9``, (b) ``mu = 0.3``), both laws, with Jenkins' limits: all sliding
+    ``S/N = mu`` (Eq. 47, ``R = k``) and no sliding ``S/N = (3/7)(1+beta_0)/(1+e_w) r``
     (Eq. 48, ``R = 3r/2``). Louge's particle-simulation data are not reproduced.
 
     Returns
@@ -549,8 +512,7 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
         normalised_stress_ratio,
     )
 
-    with_wu = quadrature_available()
-    r, cases, k, rigid, wu = _fig6_data(n_r, with_wu)
+    r, cases, k, rigid, wu = _fig6_data(n_r)
     fig, axes = _figure(2)
     for panel, ax, cases_in_panel in _fig6_panels(cases, axes):
         for i, color, mu, e, lab in cases_in_panel:
@@ -562,29 +524,20 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
                 color=color,
                 label=lab,
             )
-            if wu is not None:
-                ax.loglog(
-                    r, np.asarray(normalised_stress_ratio(r, wu[i], e, beta0)), "--", color=color
-                )
+            ax.loglog(r, np.asarray(normalised_stress_ratio(r, wu[i], e, beta0)), "--", color=color)
             ax.axhline(scale * float(jenkins_sliding_ratio(mu)), color=color, ls=":", lw=0.9)
         e0 = cases_in_panel[0][3]
         jn = 3.5 * (1 + e0) / (1 + beta0) * np.asarray(jenkins_no_sliding_ratio(r, e0, beta0))
         ax.loglog(r, np.where(jn < 20, jn, np.nan), "k-.", lw=0.9, label="Jenkins, no sliding")
         ax.set(xlabel="r", ylabel="R", ylim=(1e-2, 10))
         ax.set_title(
-            "Fig. 9(a): $e_n$ = 0.9, $\\beta_0$ = 0"
+            "Fig. 9(a): $e_w$ = 0.9, $\\beta_0$ = 0"
             if panel == "a"
             else "Fig. 9(b): $\\mu$ = 0.3, $\\beta_0$ = 0"
         )
         ax.legend(loc="lower right", fontsize=7)
-        text = (
-            "solid: rigid body; "
-            + ("dashed: Wu et al.; " if with_wu else "")
-            + ("dotted: Jenkins, all sliding (R = k)")
-        )
+        text = "solid: rigid body; dashed: Wu et al.; dotted: Jenkins, all sliding (R = k)"
         ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=6.5, va="top", color="0.3")
-        if not with_wu:
-            _note(ax, _MISSING)
     return fig
 
 

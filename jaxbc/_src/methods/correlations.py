@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from jaxbc._src.methods.special import erf_over_x
 
@@ -33,13 +35,15 @@ _MFIX_LINEAR_SLOPE = 0.09094568176225006  # 2/(7 pi), used by MFiX for k <= 0.2
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
 
 
-def phi0_eq44(k, coefficients=EQ44_COEFFICIENTS, *, small_k_linear=True):
+def phi0_eq44(
+    k: ArrayLike, coefficients=EQ44_COEFFICIENTS, *, small_k_linear: bool = True
+) -> jax.Array:
     """``phi'_0(k)``, the ``r -> 0`` value of ``phi'``, by the polynomial fit Eq. 44.
 
     Parameters
     ----------
     k : array_like
-        ``(7/2) mu (1 + e_n)``; the fit was made on ``0 < k < 10``.
+        ``(7/2) mu (1 + e_w)``; the fit was made on ``0 < k < 10``.
     coefficients : sequence
         Polynomial coefficients, constant term first (default: Eq. 44). Differentiable, so a
         refit can pass its own.
@@ -55,7 +59,7 @@ def phi0_eq44(k, coefficients=EQ44_COEFFICIENTS, *, small_k_linear=True):
     return poly
 
 
-def phi_prime_fit(r, k, phi0=None):
+def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> jax.Array:
     """``phi'`` by the working expression Eq. 43, as MFiX's ``PHIP_JJ`` evaluates it.
 
     ``phi' = phi0 - 7 sqrt(6 pi) phi0^2 r / (8k)`` for ``r <= 4k / (7 sqrt(6 pi) phi0)``,
@@ -75,17 +79,18 @@ def phi_prime_fit(r, k, phi0=None):
     linear = phi0 - 7.0 * _SQRT_6PI * phi0**2 / (8.0 * k_safe) * r
     sliding = 2.0 * k / (7.0 * _SQRT_6PI * r_safe)
     first = r * (7.0 * _SQRT_6PI * phi0) <= 4.0 * k  # r <= 4k/(7 sqrt(6pi) phi0), no division
-    return jnp.where(k > 0, jnp.where(first, linear, sliding), 0.0)
+    return jnp.where(k == 0, 0.0, jnp.where(first, linear, sliding))  # NaN propagates
 
 
-def phi_prime_series(r, k):
+def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
     """``phi'`` by the paper's analytic approximation Eq. 42 (= Eq. A5), as printed.
 
     A series in ``k`` truncated at ``k^5``: good for small ``k``, off by tens of percent as
     ``k -> 1`` and useless beyond (the paper recommends Eq. 43 there). Written with
     ``erf(x)/x`` so that ``r = 0`` is its limit, not 0/0.
     """
-    r = jnp.abs(r)
+    r_inf = jnp.isinf(r)
+    r = jnp.where(r_inf, 0.0, jnp.abs(r))  # r = +-inf: the limit 0, set at the end
     c2 = 1.0 / (1.0 + k * k)
     a = math.sqrt(1.5)
     r2 = r * r
@@ -100,4 +105,4 @@ def phi_prime_series(r, k):
         * k
         * (erf_over_x(a * r) - c2 * jnp.exp(-1.5 * c2 * r2) * erf_over_x(a * k * jnp.sqrt(c2) * r))
     )
-    return (first + second) / (105.0 * math.sqrt(3.0) * math.pi**1.5)
+    return jnp.where(r_inf, 0.0, (first + second) / (105.0 * math.sqrt(3.0) * math.pi**1.5))
