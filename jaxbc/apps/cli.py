@@ -17,7 +17,6 @@ from pathlib import Path
 
 __all__ = ["check_writable", "main"]
 
-METHODS = ("auto", "exact", "series", "fit", "quadrature", "surrogate")
 LAWS = ("rigid", "wu")
 NOTEBOOKS_EXTRA = "pip install 'jaxbc[notebooks]'"
 
@@ -83,6 +82,7 @@ def _check_directory(option: str, path) -> None:
 def _parser() -> _Parser:
     from jaxbc.apps import bench, table
     from jaxbc.apps.figures import FIGURES
+    from jaxbc.methods import METHOD_NAMES as METHODS
 
     p = _Parser(prog="python -m jaxbc", description="Johnson-Jackson wall conditions (jaxbc).")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
@@ -186,19 +186,15 @@ def _number(x):
 
 def _cmd_phi(args):
     import jaxbc
-    from jaxbc._src.methods.specularity import _normalised_slip  # the library's own r
 
-    if (args.d_p is None) != (args.dudn is None):
-        raise ValueError("the spin correction needs both --d-p and --dudn (or neither).")
-    # the law as an instance: by name, the quadrature method would not see which law is meant
-    law = jaxbc.WuEtAl(args.mu, args.e_w) if args.law == "wu" else args.law
-    kw = dict(mu=args.mu, e_w=args.e_w, law=law, method=args.method)
-    phi = float(jaxbc.specularity(args.slip, args.theta, d_p=args.d_p, dudn=args.dudn, **kw))
-    # phi' = phi without spin at the contact-point slip u = u_sl - (d_p/4) du_sl/dn (Eq. 46)
-    u = args.slip if args.d_p is None else args.slip - 0.25 * args.d_p * args.dudn
-    phi_p = float(jaxbc.specularity(u, args.theta, **kw))
-    r = float(_normalised_slip(u, args.theta))
-    k = float(jaxbc.k_parameter(args.mu, args.e_w))
+    # the law as an instance: it carries mu and e_w (and so k)
+    law = (jaxbc.WuEtAl if args.law == "wu" else jaxbc.RigidBody)(args.mu, args.e_w)
+    spin = dict(d_p=args.d_p, dudn=args.dudn)
+    # one code path: r (contact slip with spin, Eq. 46) and phi' as the library computes phi
+    r = jaxbc.normalised_slip(args.slip, args.theta, **spin)
+    phi_p = float(jaxbc.effective_specularity(r, law=law, method=args.method))
+    phi = float(jaxbc.specularity(args.slip, args.theta, law=law, method=args.method, **spin))
+    r, k = float(r), float(law.k)
     out = {
         "r": _number(r),
         "k": k,
