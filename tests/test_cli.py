@@ -300,8 +300,13 @@ def _compiled_values(exe, R, K):
 
 def _check_against_jaxbc(law, coeffs, R, K, phip, phip0):
     from jaxbc.correlations import phi0_eq44
+    from jaxbc.surrogate import surrogate_phi_prime
 
-    sur = np.asarray(effective_specularity(R, K, law=law, method="surrogate"))
+    # the function method="surrogate" evaluates, here also beyond its stated range of k
+    sur = np.asarray(surrogate_phi_prime(R, K, load_surrogate(law)["params"]))
+    inside = K <= 10
+    ref = np.asarray(effective_specularity(R[inside], K[inside], law=law, method="surrogate"))
+    np.testing.assert_allclose(sur[inside], ref, rtol=1e-14, atol=0)  # jit: a few ulp
     np.testing.assert_allclose(phip, sur, rtol=1e-13, atol=0)
     np.testing.assert_allclose(phip0, np.asarray(phi0_eq44(K, coeffs)), rtol=1e-13, atol=0)
 
