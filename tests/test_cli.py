@@ -362,7 +362,10 @@ def test_fortran_snippets_compile_and_reproduce(law, tmp_path):
     )
     head = dict(law=law, kinematics="full", reference="quadrature", max_rel_error=7.156e-3)
     funcs = surrogate_fortran(load_surrogate(law)["params"], **head)  # long header comments
+    # the range of k jaxbc states for method="surrogate" (Wu: k <= 10; rigid: none)
+    assert ("<= k <= 10" in " ".join(funcs.split())) == (law == "wu")
     funcs += eq44_fortran(COEFFS, **head)
+    assert "0 <= k <= 10" in " ".join(eq44_fortran(COEFFS, **head).replace("!", "").split())
     for line in funcs.splitlines():
         assert len(line) <= 132, line  # free form
     (tmp_path / "s.f90").write_text(F_MAIN % funcs)

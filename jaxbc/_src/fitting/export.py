@@ -21,6 +21,7 @@ import numpy as np
 from jaxbc._src.collision import k_parameter
 from jaxbc._src.domain import check_choice, check_range
 from jaxbc._src.methods import correlations as _correlations
+from jaxbc._src.methods.base import Fit, Surrogate
 from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44
 
 #: ``phi'_0 = 2k/(7 pi)`` for ``k <= 0.2`` in MFiX (one source: jaxbc's Eq. 44 module)
@@ -49,8 +50,9 @@ def _fd(v: float) -> str:
     return f"{mant}d{int(exp)}"
 
 
-def _fitted_for(law, kinematics, reference, max_rel_error):
-    """Header text: what the snippet was fitted for and its error against that reference."""
+def _fitted_for(law, kinematics, reference, max_rel_error, method=None):
+    """Header text: what the snippet was fitted for, its error against that reference and the
+    range of ``k`` jaxbc states for ``method`` (a :class:`jaxbc.methods.Method`) with the law."""
     law = check_choice("law", law, _LAWS)
     kinematics = check_choice("kinematics", kinematics, _KINEMATICS)
     if reference is None:
@@ -58,6 +60,10 @@ def _fitted_for(law, kinematics, reference, max_rel_error):
     text = f"Fitted for law = {law}, kinematics = {kinematics}, reference = {reference}."
     if max_rel_error is not None:
         text += f" Max rel. error vs {reference}: {float(max_rel_error):.3g}."
+    if method is not None:
+        lo, hi = method.k_range(law)
+        if math.isfinite(hi):
+            text += f" Valid for {lo:g} <= k <= {hi:g} (jaxbc's range for it)."
     return text
 
 
@@ -97,7 +103,7 @@ def eq44_c(
     horner = _f(cs[-1])
     for c in cs[-2::-1]:
         horner = f"({horner} * k + {_f(c)})"
-    head = _fitted_for(law, kinematics, reference, max_rel_error)
+    head = _fitted_for(law, kinematics, reference, max_rel_error, Fit())
     return (
         f"/* phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.\n"
         f"   {head} */\n"
@@ -125,7 +131,7 @@ def eq44_fortran(
         horner = f"({horner}*k {sign} {_fd(abs(c))})"
     lines = [
         "! phi'_0(k) by Eq. 44 (Li & Benyahia 2012), 2k/(7 pi) for k <= 0.2 as in MFiX.",
-        "! " + _fitted_for(law, kinematics, reference, max_rel_error),
+        "! " + _fitted_for(law, kinematics, reference, max_rel_error, Fit()),
         f"pure double precision function {name}(k)",
         "  implicit none",
         "  double precision, intent(in) :: k",
@@ -174,7 +180,7 @@ def surrogate_c(
     m = (len(C) + 1) // 2
     L = [
         "/* Effective specularity coefficient phi'(r, k), jaxbc surrogate.",
-        "   " + _fitted_for(law, kinematics, reference, max_rel_error),
+        "   " + _fitted_for(law, kinematics, reference, max_rel_error, Surrogate()),
         "   r = u/sqrt(3 Theta), k = 3.5 mu (1 + e_w). Needs <math.h>. */",
         f"double {name}(double r, double k)",
         "{",
@@ -223,7 +229,7 @@ def surrogate_fortran(
     cflat = [v for j in range(nQ) for v in (C[i][j] for i in range(nC))]  # column major
     L = [
         "! Effective specularity coefficient phi'(r, k), jaxbc surrogate.",
-        "! " + _fitted_for(law, kinematics, reference, max_rel_error),
+        "! " + _fitted_for(law, kinematics, reference, max_rel_error, Surrogate()),
         "! r = u/sqrt(3 Theta), k = 3.5 mu (1 + e_w).",
         f"pure double precision function {name}(r, k)",
         "  implicit none",
