@@ -5,6 +5,7 @@ Public namespace; the implementation is in ``jaxbc._src.methods.correlations``.
 
 from jaxbc._src.methods.correlations import (
     EQ44_COEFFICIENTS,
+    MFIX_LINEAR_SLOPE,
     phi0_eq44,
     phi_prime_fit,
     phi_prime_series,
@@ -12,6 +13,7 @@ from jaxbc._src.methods.correlations import (
 
 __all__ = [
     "EQ44_COEFFICIENTS",
+    "MFIX_LINEAR_SLOPE",
     "phi0_eq44",
     "phi_prime_fit",
     "phi_prime_series",

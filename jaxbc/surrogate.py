@@ -12,6 +12,7 @@ from jaxbc._src.methods.surrogate import (
     surrogate_errors,
     surrogate_from_params,
     surrogate_phi_prime,
+    surrogate_record,
     surrogate_sample_points,
 )
 
@@ -24,5 +25,6 @@ __all__ = [
     "surrogate_errors",
     "surrogate_from_params",
     "surrogate_phi_prime",
+    "surrogate_record",
     "surrogate_sample_points",
 ]

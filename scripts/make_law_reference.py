@@ -1,6 +1,6 @@
 """High-precision reference values of phi'(r, k) for the Wu et al. law and the full kinematics.
 
-Writes ``tests/data/law_reference.json``. The integral definition (docs/model.md, Eq. 39-41) is
+Writes ``jaxbc/data/law_reference.json``. The integral definition (docs/model.md, Eq. 39-41) is
 
     phi'(r, k) = (2/7) (1/v) int_0^inf dt N(t) E_w[ k t g(7|w|/(k t)) s(w) ],   v = sqrt(3) r,
 
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import mpmath as mp
 
-OUT = Path(__file__).resolve().parents[1] / "tests" / "data" / "law_reference.json"
+OUT = Path(__file__).resolve().parents[1] / "jaxbc" / "data" / "law_reference.json"
 DPS = 30
 R_GRID = ("0", "0.05", "0.3", "1", "2.5", "5", "10")
 K_GRID = ("0.1", "0.4", "1", "2.5", "5", "10")

@@ -1,7 +1,7 @@
 """``python -m jaxbc bench --quick [--json]`` end to end, from a checkout and from an install.
 
 Row errors are measured by the benchmark against the closed form (rigid, planar) and the mpmath
-table tests/data/law_reference.json; these tests check that the command runs, what it prints and
+table jaxbc/data/law_reference.json; these tests check that the command runs, what it prints and
 that those errors are what the quadrature promises (1e-10 at its default 24 nodes).
 """
 
@@ -62,7 +62,8 @@ def test_bench_quick_json_installed_without_peers(tmp_path):
     names = [row["method"] for row in out["rows"]]
     assert "quadrature rigid planar n=24" in names
     assert not any("scipy" in n.lower() or "quadax" in n for n in names)
-    assert not any(" wu " in n or " full " in n for n in names)  # no mpmath table installed
+    # the mpmath table ships in jaxbc/data: the Wu and full-kinematics rows are there
+    assert {"quadrature wu planar n=24", "quadrature wu full n=24"} <= set(names)
     notes = " ".join(out["notes"])
-    assert "scipy not installed" in notes and "law_reference.json" in notes
+    assert "scipy not installed" in notes
     assert "method" in res.stderr  # the table went to stderr

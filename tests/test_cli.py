@@ -2,7 +2,7 @@
 
 References are independent of the implementation: ``phi'(0, k) = 2 atan(k)/(7 pi)`` for the
 rigid body (docs/model.md), an mpmath evaluation of the integral definition for the Wu law
-(checked against tests/data/law_reference.json), and the C/Fortran snippets compiled by
+(checked against jaxbc/data/law_reference.json), and the C/Fortran snippets compiled by
 gcc/gfortran against jaxbc's own values (that is what they must reproduce).
 """
 
@@ -26,7 +26,7 @@ from jaxbc.export import eq44_c, eq44_fortran, mfix_phip0, surrogate_c, surrogat
 from jaxbc.surrogate import load_surrogate
 
 ROOT = Path(__file__).parents[1]
-LAW_REF = json.loads((ROOT / "tests" / "data" / "law_reference.json").read_text())
+LAW_REF = json.loads((ROOT / "jaxbc" / "data" / "law_reference.json").read_text())
 #: ``python -c BLOCKED m1,m2 ARGS...``: python -m jaxbc ARGS with the modules m1, m2 unimportable
 BLOCKED = (
     "import runpy, sys\n"

@@ -1,7 +1,7 @@
 """Quadrature for any law and both kinematics, against independent references.
 
 References: the closed form (rigid, planar; ``jaxbc.exact``), an mpmath evaluation of the integral
-definition in the other order (``scripts/make_law_reference.py`` -> tests/data/law_reference.json),
+definition in the other order (``scripts/make_law_reference.py`` -> jaxbc/data/law_reference.json),
 the mpmath rigid-planar evaluator (tests/reference/rigid_planar.py) and the known limits.
 """
 
@@ -22,7 +22,7 @@ from jaxbc.quadrature import (
 )
 from tests.reference import rigid_planar
 
-REF = json.loads((Path(__file__).parent / "data" / "law_reference.json").read_text())
+REF = json.loads((Path(__file__).parents[1] / "jaxbc" / "data" / "law_reference.json").read_text())
 COMBOS = [("wu", "planar"), ("rigid", "full"), ("wu", "full")]
 
 

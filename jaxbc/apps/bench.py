@@ -54,24 +54,16 @@ def error_set():
 
 
 def law_reference_path():
-    """The mpmath table of the Wu law and the full kinematics, or ``None`` where not present.
+    """The shipped mpmath table of the Wu law and the full kinematics.
 
-    ``tests/data/law_reference.json`` (``scripts/make_law_reference.py``) is part of a checkout,
-    not of the wheel; ``jaxbc/data/law_reference.json`` is looked up first for when it ships.
+    ``jaxbc/data/law_reference.json``, made by ``scripts/make_law_reference.py``.
     """
-    pkg = Path(jaxbc.__file__).resolve().parent
-    for path in (pkg / "data" / REFERENCE_NAME, pkg.parent / "tests" / "data" / REFERENCE_NAME):
-        if path.is_file():
-            return path
-    return None
+    return Path(jaxbc.__file__).resolve().parent / "data" / REFERENCE_NAME
 
 
 def law_set(law, kin):
-    """``(r, k, phi')`` of the mpmath table for ``(law, kin)``; ``FileNotFoundError`` if absent."""
-    path = law_reference_path()
-    if path is None:
-        raise FileNotFoundError(f"{REFERENCE_NAME} is not available (it comes with a checkout)")
-    d = json.loads(path.read_text())
+    """``(r, k, phi')`` of the shipped mpmath table for ``(law, kin)``."""
+    d = json.loads(law_reference_path().read_text())
     rows = [x for x in d["values"] if x["law"] == law and x["kinematics"] == kin]
     f = lambda key: np.array([float(x[key]) for x in rows])  # noqa: E731
     return f("r"), f("k"), f("phi")
@@ -310,20 +302,14 @@ def run(quick=False, points=None, repeats=None, progress=None):
         add(scipy_quad_row(R, K, ref, sizes["scipy_points"]))
     m = min(n_pts, sizes["law_points"])  # full kinematics is ~100x slower: fewer points
     law_pts = (pts[0][:m], pts[1][:m])
-    if law_reference_path() is None:
-        note(
-            f"{REFERENCE_NAME} (the mpmath table) is not installed with the wheel: the Wu and "
-            "full-kinematics rows are left out (run from a checkout for them)"
-        )
-    else:
-        for law, kin in (("wu", "planar"), ("rigid", "full"), ("wu", "full")):
-            r, k, lref = law_set(law, kin)
-            for n in (24,) if quick else (16, 20, 24, 32):
-                f = lambda a, b, n=n, law=law, kin=kin: phi_prime_quadrature(  # noqa: E731
-                    a, b, law=law, kinematics=kin, nodes=n
-                )
-                name = f"quadrature {law} {kin} n={n}"
-                add(jax_row(name, f, r, k, lref, law_pts, repeats, grads))
+    for law, kin in (("wu", "planar"), ("rigid", "full"), ("wu", "full")):
+        r, k, lref = law_set(law, kin)
+        for n in (24,) if quick else (16, 20, 24, 32):
+            f = lambda a, b, n=n, law=law, kin=kin: phi_prime_quadrature(  # noqa: E731
+                a, b, law=law, kinematics=kin, nodes=n
+            )
+            name = f"quadrature {law} {kin} n={n}"
+            add(jax_row(name, f, r, k, lref, law_pts, repeats, grads))
     q = next(x for x in rows if x["method"] == "quadrature rigid planar n=24")
     qa = next((x for x in rows if x["method"].startswith("quadax")), None)
     summary = {

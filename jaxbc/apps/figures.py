@@ -86,7 +86,7 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
     numpy.ndarray
         Shape ``(len(k), len(r))``.
     """
-    from jaxbc._src.methods.specularity import effective_specularity
+    from jaxbc import effective_specularity
 
     if method is None:
         method = "exact" if (law, kinematics) == ("rigid", "planar") else "quadrature"
@@ -118,7 +118,7 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
 
 @functools.lru_cache(maxsize=8)
 def _fig6_data(n_r: int):
-    from jaxbc._src.collision import k_parameter
+    from jaxbc.collision import k_parameter
 
     r = np.geomspace(1e-2, 1e2, n_r)
     cases = [("a", mu, 0.9) for mu in FIG6_MU] + [("b", 0.3, e) for e in FIG6_E_N]
@@ -151,7 +151,7 @@ def fig2_impulse_ratio(psi_max: float = 10.0):
     -------
     matplotlib.figure.Figure
     """
-    from jaxbc._src.collision import RigidBody, WuEtAl
+    from jaxbc.collision import RigidBody, WuEtAl
 
     psi = np.linspace(0.0, psi_max, 801)
     wu, rb = WuEtAl(0.35, 1.0), RigidBody(0.35, 1.0)
@@ -181,7 +181,7 @@ def fig3_rebound_patch_velocity(psi_max: float = 15.0):
     -------
     matplotlib.figure.Figure
     """
-    from jaxbc._src.collision import RigidBody, WuEtAl
+    from jaxbc.collision import RigidBody, WuEtAl
 
     psi = np.linspace(-psi_max, psi_max, 1201)
     fig, (ax,) = _figure()
@@ -236,7 +236,7 @@ def fig4_tangential_restitution(
     -------
     matplotlib.figure.Figure
     """
-    from jaxbc._src.collision import RigidBody, WuEtAl
+    from jaxbc.collision import RigidBody, WuEtAl
 
     theta = np.linspace(0.5, 89.5, 713)
     c_t = c_n * np.tan(np.radians(theta))
@@ -309,7 +309,7 @@ def fig5_tangential_restitution_spin(
     -------
     matplotlib.figure.Figure
     """
-    from jaxbc._src.collision import RigidBody, WuEtAl
+    from jaxbc.collision import RigidBody, WuEtAl
 
     theta = np.linspace(3.0, 87.0, 673)
     c_n = speed * np.cos(np.radians(theta))
@@ -398,7 +398,7 @@ def fig7_phi0_vs_k(r_values: Sequence[float] = (0.01, 0.001, 0.0001), k_max: flo
     -------
     matplotlib.figure.Figure
     """
-    from jaxbc._src.methods.correlations import phi0_eq44
+    from jaxbc.correlations import phi0_eq44
 
     k = np.linspace(1e-3, k_max, 400)
     phi = phi_prime_curves(np.asarray(r_values), k).T
@@ -506,7 +506,7 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
     -------
     matplotlib.figure.Figure
     """
-    from jaxbc._src.boundary import (
+    from jaxbc.boundary import (
         jenkins_no_sliding_ratio,
         jenkins_sliding_ratio,
         normalised_stress_ratio,

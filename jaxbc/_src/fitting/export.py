@@ -25,7 +25,7 @@ from jaxbc._src.methods.base import Fit, Surrogate
 from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44
 
 #: ``phi'_0 = 2k/(7 pi)`` for ``k <= 0.2`` in MFiX (one source: jaxbc's Eq. 44 module)
-_LINEAR_SLOPE = _correlations._MFIX_LINEAR_SLOPE
+_LINEAR_SLOPE = _correlations.MFIX_LINEAR_SLOPE
 _LAWS = ("rigid", "wu")
 _KINEMATICS = ("planar", "full")
 

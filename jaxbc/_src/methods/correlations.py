@@ -19,7 +19,7 @@ from jax.typing import ArrayLike
 
 from jaxbc._src.methods.special import erf_over_x
 
-__all__ = ["EQ44_COEFFICIENTS", "phi0_eq44", "phi_prime_fit", "phi_prime_series"]
+__all__ = ["EQ44_COEFFICIENTS", "MFIX_LINEAR_SLOPE", "phi0_eq44", "phi_prime_fit", "phi_prime_series"]
 
 #: Eq. 44 coefficients, constant term first, at the full precision MFiX carries.
 EQ44_COEFFICIENTS = (
@@ -31,7 +31,8 @@ EQ44_COEFFICIENTS = (
     0.00008369829630479206,
     -0.000002269550565981776,
 )
-_MFIX_LINEAR_SLOPE = 0.09094568176225006  # 2/(7 pi), used by MFiX for k <= 0.2
+#: MFiX's slope of phi'_0 for k <= 0.2, as MFiX carries it (2/(7 pi) to 5e-11).
+MFIX_LINEAR_SLOPE = 0.09094568176225006
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
 
 
@@ -70,7 +71,7 @@ def phi0_eq44(
     for c in reversed(tuple(coefficients)):
         poly = poly * k + c
     if small_k_linear:
-        poly = jnp.where(k <= 0.2, _MFIX_LINEAR_SLOPE * k, poly)
+        poly = jnp.where(k <= 0.2, MFIX_LINEAR_SLOPE * k, poly)
     return poly
 
 

@@ -54,6 +54,7 @@ __all__ = [
     "surrogate_errors",
     "surrogate_from_params",
     "surrogate_phi_prime",
+    "surrogate_record",
     "surrogate_sample_points",
 ]
 
