@@ -122,12 +122,13 @@ def phi_sech(r, k):
 
 def gauss_legendre(f, edges, degree=3):
     """Sum of Gauss-Legendre rules (3 * 2**(degree-1) nodes) over the panels ``edges``."""
-    if degree not in _NODES:
-        _NODES[degree] = GaussLegendre(mp.mp).calc_nodes(degree, mp.mp.prec)
+    key = (degree, mp.mp.prec)  # nodes at the working precision
+    if key not in _NODES:
+        _NODES[key] = GaussLegendre(mp.mp).calc_nodes(degree, mp.mp.prec)
     total = mp.mpf(0)
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         h, m = (b - a) / 2, (a + b) / 2
-        total += h * mp.fsum(w * f(m + h * x) for x, w in _NODES[degree])
+        total += h * mp.fsum(w * f(m + h * x) for x, w in _NODES[key])
     return total
 
 
@@ -194,6 +195,12 @@ def full_inner_polar(v, a):
         gauss_legendre(lambda p: gauss_legendre(lambda th: f(p, th), [0, mp.pi / 2, mp.pi], 4), rho)
         * 2
     )
+
+
+def sign_mean_polar(v):
+    """E[w_1/|w|], w ~ N((v, 0), I_2), by 2-D quadrature over (rho, angle)."""
+    f = lambda p, th: mp.cos(th) * mp.exp(-(p * p - 2 * p * v * mp.cos(th) + v * v) / 2) * p
+    return mp.quad(f, [0, v, mp.inf], [0, mp.pi]) / mp.pi
 
 
 def phi_full(r, k):
@@ -410,6 +417,22 @@ def check_limits():
             tol=10 / k,
         )
         print(f"       (k (1/7 - phi') / (1/7) = {mp.nstr(rel * k, 5)})")
+    for r in ["0.6", "3"]:
+        r, k = mp.mpf(r), mp.mpf("1e6")
+        x = mp.sqrt(mp.mpf(3) / 2) * r
+        C = x * mp.erf(x) / mp.sqrt(mp.pi) + mp.erf(x) / (2 * mp.sqrt(mp.pi) * x)
+        C += mp.exp(-x * x) / mp.pi
+        report(
+            f"k -> inf: 1/7 - phi' = C(r)/(7k) + O(1/k^2), r={mp.nstr(r, 2)}, k=1e6",
+            (1 - 7 * phi_sech(r, k)) * k,
+            C,
+            tol=mp.mpf("1e-5"),
+        )
+    report(
+        "slope of that line for r >> 1 vs Eq. 43 with phi'_0 = 1/7: ratio 4/pi",
+        (mp.sqrt(3 / (2 * mp.pi)) / 7) / (mp.sqrt(6 * mp.pi) / 56),
+        4 / mp.pi,
+    )
     k = mp.mpf("1e-4")
     r = mp.mpf("0.8")
     v = mp.sqrt(3) * r
@@ -429,6 +452,13 @@ def check_full():
         "inner mean: Bessel form vs 2-D polar quadrature, v=0.9, a=1.4",
         full_inner_bessel(v, a),
         full_inner_polar(v, a),
+    )
+    v = mp.mpf("1.3")
+    x = v * v / 4
+    report(
+        "E[w_1/|w|] = sqrt(pi/8) v exp(-v^2/4) [I_0 + I_1](v^2/4), v=1.3",
+        mp.sqrt(mp.pi / 8) * v * mp.exp(-x) * (mp.besseli(0, x) + mp.besseli(1, x)),
+        sign_mean_polar(v),
     )
     for k in ["0.1", "0.5", "2", "8"]:
         k = mp.mpf(k)
