@@ -320,6 +320,12 @@ def check_collision():
         f"jump to 1 = {mp.nstr(100 * (1 - gpc), 3)}%"
     )
     report("psi_crit(0.3) = 81/14 = 5.7857...", pc, mp.mpf(81) / 14)
+    wu = lambda p: -mp.mpf("0.0074") * p**3 + mp.mpf("0.0563") * p**2 + mp.mpf("0.094") * p
+    stationary = mp.findroot(lambda p: mp.diff(wu, p), 5.8)
+    print(
+        f"  info Eq. 21 at psi = 3: {mp.nstr(wu(3), 4)} (rigid body 3/7 = {mp.nstr(3 / 7, 4)}); "
+        f"the cubic increases up to psi = {mp.nstr(stationary, 5)} > psi_crit"
+    )
 
 
 def check_inner_mean():
