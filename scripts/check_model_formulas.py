@@ -198,9 +198,14 @@ def full_inner_polar(v, a):
 
 
 def sign_mean_polar(v):
-    """E[w_1/|w|], w ~ N((v, 0), I_2), by 2-D quadrature over (rho, angle)."""
-    f = lambda p, th: mp.cos(th) * mp.exp(-(p * p - 2 * p * v * mp.cos(th) + v * v) / 2) * p
-    return mp.quad(f, [0, v, mp.inf], [0, mp.pi]) / mp.pi
+    """E[w_1/|w|], w ~ N((v, 0), I_2), by 2-D Gauss-Legendre quadrature over (rho, angle)."""
+
+    def f(p, th):
+        return mp.cos(th) * mp.exp(-(p * p - 2 * p * v * mp.cos(th) + v * v) / 2) * p
+
+    rho = panels(mp.mpf(0), v + 14, [v + d for d in (-8, -4, -2, 0, 2, 4, 8)])
+    angle = [0, mp.pi / 4, mp.pi / 2, 3 * mp.pi / 4, mp.pi]
+    return gauss_legendre(lambda p: gauss_legendre(lambda th: f(p, th), angle), rho) / mp.pi
 
 
 def phi_full(r, k):
@@ -496,16 +501,27 @@ def check_full():
 
 def check_working_expressions():
     section("The paper's working expressions (Eq. 42-44)")
-    for k in ["0.05", "0.1", "0.5", "0.9", "1.5"]:
+    a5_r = ["0.02", "0.05", "0.1", "0.3", "0.6", "1", "2", "3"]
+    for k in ["0.05", "0.1", "0.5", "0.9", "0.95", "1.5"]:
         k = mp.mpf(k)
-        worst = max(
-            abs(phi_series_a5(mp.mpf(r), k) / phi_closed(mp.mpf(r), k) - 1)
-            for r in ["0.02", "0.3", "1", "3"]
-        )
+        worst = max(abs(phi_series_a5(mp.mpf(r), k) / phi_closed(mp.mpf(r), k) - 1) for r in a5_r)
         print(
-            f"  info Eq. 42/A5 vs exact, max rel. error over r in {{0.02,0.3,1,3}}, "
-            f"k={mp.nstr(k, 3)}: {mp.nstr(worst, 3)}"
+            f"  info Eq. 42/A5 vs exact, max rel. error over r in [0.02, 3], k={mp.nstr(k, 3)}: "
+            f"{mp.nstr(worst, 3)}"
         )
+    # the parts of Eq. 40 at r -> 0 (units of sqrt(Theta)): I + III is what Eq. A5 expands
+    k, v = mp.mpf("0.7"), mp.mpf("1e-12")
+    c = 1 / mp.sqrt(1 + k * k)
+    part1 = mp.quad(lambda t: N(t) * v * (P(v + k * t) - P(v - k * t)), [0, mp.inf])
+    part3 = mp.quad(lambda t: N(t) * k * t * (P(v - k * t) - P(-v - k * t)), [0, mp.inf])
+    part2 = -c * N(c * v) * mp.erf(k * c * v / mp.sqrt(2))
+    report(
+        "Eq. 40 parts I + III at r -> 0: v [atan k + k/(1+k^2)]/pi, k=0.7",
+        (part1 + part3) / v,
+        (mp.atan(k) + k / (1 + k * k)) / mp.pi,
+        tol=mp.mpf("1e-10"),
+    )
+    report("Eq. 40 part II (Eq. A1) at r -> 0: -v k/(pi (1+k^2))", part2 / v, -k * c * c / mp.pi)
     # Eq. 43 is the tangent from (0, phi0) to the all-sliding curve: value and slope match
     k = mp.mpf("2")
     phi0 = phi0_exact(k)
