@@ -439,7 +439,7 @@ def _approximation_vs_exact(method, label, title, ks, r, ylim=None):
 
 def fig8_eq43_vs_exact(ks: Sequence[float] = (0.1, 0.5, 1.0, 2.0, 5.0, 10.0), n_r: int = 200):
     """Fig. 8: Eq. 43 (with Eq. 44, as MFiX) against the exact rigid-body ``phi'`` for several
-    ``k``; (b) its relative error (the kink where the branches meet).
+    ``k``; (b) its relative error (the jump in curvature where the branches meet).
 
     Returns
     -------

@@ -112,7 +112,7 @@ class Exact(Method):
 class Series(Method):
     """The paper's series Eq. 42 (= Eq. A5), rigid body, planar step; valid for ``k < 1``.
 
-    Its error grows with ``k`` (about 1e-3 at ``k = 0.1``, tens of percent near ``k = 1``);
+    Its error grows like ``k^6`` (1e-6 at ``k = 0.1``, 1.5% at ``k = 0.5``, 42% at ``k = 0.9``);
     beyond ``k = 1`` it diverges, so ``k >= 1`` is refused. Takes no parameters.
 
     Raises

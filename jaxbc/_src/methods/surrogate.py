@@ -1,6 +1,6 @@
 r"""A smooth surrogate working expression for ``phi'(r, k)`` (``method="surrogate"``).
 
-Eq. 43 has a kink where its two branches meet and a linear start in ``r`` (the exact ``phi'``
+Eq. 43 jumps in curvature where its two branches meet and a linear start in ``r`` (the exact ``phi'``
 is even and analytic in ``r``). The surrogate keeps the two exact limits of docs/model.md and fits a
 smooth correction between them:
 
