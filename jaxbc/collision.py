@@ -4,9 +4,9 @@ Public namespace; the implementation is in ``jaxbc._src.collision``.
 """
 
 from jaxbc._src.collision import (
+    WU_POLYNOMIAL,
     CollisionLaw,
     RigidBody,
-    WU_POLYNOMIAL,
     WuEtAl,
     k_parameter,
     resolve_law,

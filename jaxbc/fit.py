@@ -4,9 +4,9 @@ Public namespace; the implementation is in ``jaxbc._src.fitting.fit``.
 """
 
 from jaxbc._src.fitting.fit import (
+    MINIMAX_SCHEDULE,
     Eq44Fit,
     FitResult,
-    MINIMAX_SCHEDULE,
     eq44_error_table,
     fit,
     max_relative_error,

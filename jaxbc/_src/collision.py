@@ -197,7 +197,8 @@ class WuEtAl(CollisionLaw):
 
     ``f/mu = -0.0074 psi^3 + 0.0563 psi^2 + 0.094 psi`` for ``|psi| < psi_crit``, 1 beyond,
     with ``psi_crit = (7 kappa - 1)/kappa`` and ``kappa = 2(1-nu)/(2-nu)`` (Eq. 22–23). The
-    polynomial was fitted for ``nu = 0.3`` (``psi_crit = 81/14 = 5.786``, where it reaches 0.99528: ``g`` jumps by 0.47%).
+    polynomial was fitted for ``nu = 0.3`` (``psi_crit = 81/14 = 5.786``, where it reaches
+    0.99528: ``g`` jumps by 0.47%).
 
     Parameters
     ----------

@@ -247,8 +247,7 @@ def _cmd_refit(args):
     result["eq44_errors"] = eq.errors
     sur = None
     if not args.no_surrogate:
-        from jaxbc.surrogate import surrogate_record
-        from jaxbc.surrogate import fit_surrogate_shipped, surrogate_errors
+        from jaxbc.surrogate import fit_surrogate_shipped, surrogate_errors, surrogate_record
 
         say(f"fitting the surrogate to phi'(r,k) of the {args.law} law, 0.01 <= k <= 10")
         res = fit_surrogate_shipped(args.law, method=method, progress=say)

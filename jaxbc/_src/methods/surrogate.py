@@ -1,8 +1,8 @@
 r"""A smooth surrogate working expression for ``phi'(r, k)`` (``method="surrogate"``).
 
-Eq. 43 jumps in curvature where its two branches meet and a linear start in ``r`` (the exact ``phi'``
-is even and analytic in ``r``). The surrogate keeps the two exact limits of docs/model.md and fits a
-smooth correction between them:
+Eq. 43 jumps in curvature where its two branches meet and starts linearly in ``r`` (the exact
+``phi'`` is even and analytic in ``r``). The surrogate keeps the two exact limits of
+docs/model.md and fits a smooth correction between them:
 
 * ``phi'(0, k) = 2 atan(k) / (7 pi)``, with ``atan(k) = 2 x P(x^2)``, ``x = k / (1 + sqrt(1 +
   k^2))`` (the half-angle argument, ``0 <= x < 1``) and ``P`` a fitted polynomial (for the rigid
