@@ -1,24 +1,29 @@
 """Steady granular plane Couette flow between Johnson–Jackson walls.
 
-Public namespace; the implementation is in ``jaxbc._src.solvers.couette``.
+Public namespace; the implementation is in ``jaxbc._src.solvers``: ``couette`` (discretisation
+and API), ``closures`` (Lun et al. 1984), ``newton`` (the solver and its result codes).
 """
 
+from jaxbc._src.solvers.closures import (
+    Material,
+    conductivity,
+    dissipation_rate,
+    radial_distribution,
+    shear_viscosity,
+    solids_pressure,
+)
 from jaxbc._src.solvers.couette import (
     CouetteConvergenceError,
     CouetteFlow,
     CouetteSolution,
-    Material,
     Wall,
-    conductivity,
-    dissipation_rate,
     energy_budget,
-    radial_distribution,
-    shear_viscosity,
-    solids_pressure,
     solve_couette,
 )
+from jaxbc._src.solvers.newton import RESULTS
 
 __all__ = [
+    "RESULTS",
     "CouetteConvergenceError",
     "CouetteFlow",
     "CouetteSolution",

@@ -4,6 +4,7 @@ Conservation laws evaluated from the returned profiles with the public closures 
 wall terms, grid convergence, central finite differences of the converged solution.
 """
 
+import dataclasses
 import math
 
 import jax
@@ -12,7 +13,9 @@ import numpy as np
 import pytest
 
 import jaxbc
+from jaxbc._src.solvers import couette as couette_impl
 from jaxbc.couette import (
+    RESULTS,
     CouetteConvergenceError,
     CouetteFlow,
     Material,
@@ -174,8 +177,12 @@ def test_bad_input_raises(kwargs, name):
     args = dict(flow=FLOW, material=MAT, bottom=TOP) | kwargs
     with pytest.raises(ValueError, match=name):
         solve_couette(args["flow"], args["material"], args["bottom"], n_cells=16)
-    with pytest.raises(ValueError, match="n_cells"):
-        solve_couette(FLOW, MAT, TOP, n_cells=15)
+
+
+@pytest.mark.parametrize("n_cells", [15, 2, 16.0])
+def test_bad_n_cells_raises(n_cells):
+    with pytest.raises(ValueError, match="n_cells must be an even integer"):
+        solve_couette(FLOW, MAT, TOP, n_cells=n_cells)
 
 
 def test_closures_dilute_limits():
@@ -195,11 +202,89 @@ def test_under_jit_flag_and_carnahan_starling_constant_phi():
     mat = Material(radial="carnahan_starling")
     wall = Wall(e_w=0.9, phi=0.3, method="constant")
     solve = jax.jit(lambda it: solve_couette(FLOW, mat, wall, n_cells=16, max_iter=it))
-    s = solve(1)  # too few iterations: flagged, and no plausible numbers
+    s = solve(1)  # too few iterations: flagged, and no plausible numbers (throw cannot raise)
     assert not bool(s.converged)
+    assert int(s.result) == RESULTS.max_steps_reached
     assert np.all(np.isnan(np.asarray(s.u))) and np.isnan(float(s.pressure))
     s = solve(60)
-    assert bool(s.converged)
+    assert bool(s.converged) and int(s.result) == RESULTS.successful
     b = jaxbc.couette.energy_budget(s, FLOW, mat, wall)
     assert abs(float(b["imbalance"])) <= 1e-8 * float(b["wall_work"])
     np.testing.assert_allclose(s.slip[0], -s.slip[1], rtol=1e-9)  # symmetric walls
+
+
+def test_result_max_steps_reached():
+    s = solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=32, max_iter=1, throw=False)
+    assert int(s.result) == RESULTS.max_steps_reached and int(s.iterations) == 1
+    assert not bool(s.converged) and float(s.residual) > 1e-12
+    assert np.all(np.isnan(np.asarray(s.u))) and np.all(np.isnan(np.asarray(s.slip)))
+    with pytest.raises(CouetteConvergenceError, match="max_steps_reached") as info:
+        solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=32, max_iter=1)
+    assert info.value.result == RESULTS.max_steps_reached
+    assert int(info.value.solution.result) == RESULTS.max_steps_reached
+
+
+def test_result_nonfinite():
+    # NaN inputs pass the range checks (they propagate); the solve stops at once and says why
+    flow = CouetteFlow(wall_speed=1.5, gap=0.02, alpha_mean=float("nan"))
+    s = solve_couette(flow, MAT, BOTTOM, TOP, n_cells=32, throw=False)
+    assert int(s.result) == RESULTS.nonfinite and int(s.iterations) == 1
+    assert not bool(s.converged) and np.all(np.isnan(np.asarray(s.theta)))
+    with pytest.raises(CouetteConvergenceError, match="nonfinite"):
+        solve_couette(flow, MAT, BOTTOM, TOP, n_cells=32)
+
+
+def test_converged_solution_reports_success(sol32):
+    assert int(sol32.result) == RESULTS.successful
+    s = solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=32, throw=False)
+    np.testing.assert_array_equal(np.asarray(s.u), np.asarray(sol32.u))
+
+
+def test_wall_phi_means_constant_specularity():
+    a = solve_couette(FLOW, MAT, Wall(e_w=0.9, phi=0.3), n_cells=16)
+    b = solve_couette(FLOW, MAT, Wall(e_w=0.9, phi=0.3, method="constant"), n_cells=16)
+    assert int(a.result) == RESULTS.successful
+    np.testing.assert_array_equal(np.asarray(a.u), np.asarray(b.u))
+
+
+@pytest.mark.parametrize("method", ["exact", "fit", "series"])
+def test_wall_phi_with_method_conflicts(method):
+    with pytest.raises(ValueError, match="conflicts with method"):
+        Wall(mu=0.3, e_w=0.9, phi=0.3, method=method)
+
+
+def test_wall_static_fields_must_be_hashable():
+    with pytest.raises(TypeError, match="hashable"):
+        Wall(method=["exact"])
+
+
+@dataclasses.dataclass(frozen=True)
+class _MethodObject:
+    """Stand-in for a method object (frozen, hashable, like ``jaxbc.methods.Fit()``)."""
+
+    name: str
+
+
+def test_method_object_passed_unchanged(monkeypatch):
+    # The solver keeps no list of methods: whatever Wall.method holds reaches the wall terms.
+    seen = []
+    real = couette_impl.collisional_wall_stress
+
+    def spy(*args, method="auto", law="rigid", **kwargs):
+        seen.append((method, law))
+        name = method.name if isinstance(method, _MethodObject) else method
+        return real(*args, method=name, law=law, **kwargs)
+
+    monkeypatch.setattr(couette_impl, "collisional_wall_stress", spy)
+    obj = _MethodObject("fit")
+    wall = Wall(mu=0.3, e_w=0.9, method=obj, law="rigid")
+    assert hash(jax.tree_util.tree_structure(wall)) is not None  # usable as a jit key
+    s = solve_couette(FLOW, MAT, wall, TOP, n_cells=32)
+    assert any(m is obj and law == "rigid" for m, law in seen)
+    ref = solve_couette(FLOW, MAT, Wall(mu=0.3, e_w=0.9, method="fit"), TOP, n_cells=32)
+    np.testing.assert_allclose(np.asarray(s.u), np.asarray(ref.u), rtol=1e-13)
+
+
+def test_unknown_method_rejected_by_wall_terms():
+    with pytest.raises(ValueError, match="unknown method"):
+        solve_couette(FLOW, MAT, Wall(mu=0.3, e_w=0.9, method="bogus"), n_cells=16)

@@ -13,27 +13,14 @@ Equations (steady, ``d/dx = 0``)::
     d/dy(kappa dTheta/dy) + tau du/dy - gamma = 0               (fluctuation energy)
     (1/H) int alpha dy = alpha_mean
 
-Closures (Lun, Savage, Jeffrey & Chepurniy, J. Fluid Mech. 140 (1984) 223–256, in the form MFiX
-uses for ``KT_TYPE = LUN_1984``; ``eta = (1 + e)/2``, ``g0`` the radial distribution)::
-
-    P       = rho_p alpha Theta (1 + 4 eta alpha g0)
-    mu_s    = ((2 + a)/3) [ mu* / (eta (2 - eta) g0) (1 + 8/5 eta alpha g0)
-                            (1 + 8/5 eta (3 eta - 2) alpha g0) + 3/5 eta mu_b ]
-              mu* = (5/96) rho_p d_p sqrt(pi Theta),   mu_b = (256/(5 pi)) mu* alpha^2 g0
-    kappa   = kappa* [ (1/g0 + 12/5 eta alpha)(1 + 12/5 eta^2 (4 eta - 3) alpha g0)
-                       + 64/(25 pi) (41 - 33 eta) (eta alpha)^2 g0 ]
-              kappa* = 75 rho_p d_p sqrt(pi Theta) / (48 eta (41 - 33 eta))
-    gamma   = 12 (1 - e^2) rho_p alpha^2 g0 Theta^(3/2) / (sqrt(pi) d_p)
-
-``a`` is MFiX's constant ``ALPHA = 1.6`` (:attr:`Material.lun_alpha`; ``1`` recovers the original
-theory). ``g0`` is Bagnold's ``1/(1 - (alpha/alpha_max)^(1/3))`` as in Eq. 27 (default) or
-Carnahan–Starling ``(1 - alpha/2)/(1 - alpha)^3``; the same ``g0`` enters the wall terms.
+Closures: Lun et al. (1984) as MFiX's ``LUN_1984`` (:mod:`jaxbc._src.solvers.closures`, shared by
+every solver); the same ``g0`` enters the wall terms.
 
 Walls (Eq. 28–31): the particle shear stress balances the collisional wall stress ``S`` (Eq. 30),
 ``tau(0) = S(u(0))`` and ``tau(H) = -S(u(H) - U_w)``; the conductive flux of fluctuation energy
-into the flow is ``u_sl S - D`` (Eq. 28, 29). ``phi`` per wall from any jaxbc method
-(:class:`Wall`). The spin correction (Eq. 45–46) uses the normal gradient of the slip velocity
-into the flow.
+into the flow is ``u_sl S - D`` (Eq. 28, 29). ``phi`` per wall: a constant, or from any jaxbc
+method (:class:`Wall`). The spin correction (Eq. 45–46) uses the normal gradient of the slip
+velocity into the flow.
 
 Discretisation: finite volume on ``N`` uniform cells (``N`` even), cell-centred unknowns plus the
 wall-face states. Interior fluxes take arithmetic means of the cell properties; wall fluxes use
@@ -43,11 +30,13 @@ the cell values telescope to ``tau (u(H) - u(0))``, so the discrete energy balan
 
     tau U_w = h sum gamma_i + D(0) + D(H)        (wall work = bulk + wall dissipation)
 
-holds to the solver tolerance. The system is solved by Newton's method with a backtracking line
-search in ``(u, log Theta, logit(alpha/alpha_max), log P)``; the Jacobian is block tridiagonal
-(pairs of cells) bordered by the pressure, assembled from 16 coloured JVPs and solved in
-``O(N)``. Derivatives of the solution with respect to every parameter come from the implicit
-function theorem (:func:`jax.lax.custom_root`), never from the iterations.
+holds to the solver tolerance. Unknowns ``(u, log Theta, logit(alpha/alpha_max))`` on ``N + 2``
+nodes plus ``log P``. The layers below are generic: the Jacobian is banded (bandwidth 2 nodes,
+the wall gradients) and bordered by the pressure, assembled from 16 coloured JVPs and solved in
+``O(N)`` (:mod:`jaxbc._src.solvers.banded`); Newton's method with a backtracking line search and a
+pseudo-time fallback on the cell momentum and energy rows, and implicit derivatives with respect
+to every parameter (:func:`jax.lax.custom_root`), never through the iterations
+(:mod:`jaxbc._src.solvers.newton`).
 
 Initial guess: uniform ``alpha = alpha_mean`` and uniform ``Theta`` (the homogeneous simple-shear
 balance ``mu_s (U_w/H)^2 = gamma``), linear ``u`` without slip. From it Newton converged (to
@@ -58,12 +47,18 @@ balance ``mu_s (U_w/H)^2 = gamma``), linear ``u`` without slip. From it Newton c
 Eq. 44's range ``k < 10``), constant ``0.05 <= phi <= 0.8``. Beyond, the core approaches random
 close packing (``alpha -> alpha_max``, ``Theta -> 0``: a plug that needs frictional stresses,
 not modelled) or ``phi -> 0`` removes the shear; non-convergence is then reported.
+
+Failures: the Newton solve ends with a :class:`~jaxbc._src.solvers.newton.RESULTS` code,
+stored in :attr:`CouetteSolution.result`. Called eagerly with ``throw=True`` (the default),
+:func:`solve_couette` raises :class:`CouetteConvergenceError` naming it. Under ``jit``/``vmap``
+nothing can be raised (the outcome is a traced value), so ``throw`` has no effect there: a
+failed solve returns ``converged = False``, its ``result`` code and NaN profiles, never a quiet
+wrong answer. ``throw=False`` gives the same eagerly.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import jax
@@ -71,104 +66,99 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.boundary import collisional_wall_stress, wall_dissipation
-from jaxbc._src.domain import check_choice, check_range, is_concrete
+from jaxbc._src.domain import check_range, is_concrete
+from jaxbc._src.solvers import banded
+from jaxbc._src.solvers._pytree import pytree_dataclass
+from jaxbc._src.solvers.closures import (
+    Material,
+    conductivity,
+    dissipation_rate,
+    radial_distribution,
+    shear_viscosity,
+    solids_pressure,
+)
+from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
 
 __all__ = [
     "CouetteConvergenceError",
     "CouetteFlow",
     "CouetteSolution",
-    "Material",
     "Wall",
-    "conductivity",
-    "dissipation_rate",
     "energy_budget",
-    "radial_distribution",
-    "shear_viscosity",
-    "solids_pressure",
     "solve_couette",
 ]
 
-RADIAL = ("bagnold", "carnahan_starling")
-WALL_METHODS = ("constant", "auto", "exact", "fit", "series", "quadrature", "surrogate")
-_SQRT_PI = math.sqrt(math.pi)
+
+def _is_constant_alias(method) -> bool:
+    return isinstance(method, str) and method == "constant"
 
 
-def _pytree(data, meta=()):
-    """Frozen dataclass registered with JAX: ``data`` fields are leaves, ``meta`` static."""
-
-    def wrap(cls):
-        cls = dataclasses.dataclass(frozen=True)(cls)
-        jax.tree_util.register_dataclass(cls, data_fields=list(data), meta_fields=list(meta))
-        return cls
-
-    return wrap
+def _is_default(method) -> bool:
+    return isinstance(method, str) and method == "auto"
 
 
-@_pytree(data=("e", "d_p", "rho_p", "alpha_max", "lun_alpha"), meta=("radial",))
-class Material:
-    """Particle properties for the bulk closures.
-
-    Parameters
-    ----------
-    e : float
-        Particle–particle restitution coefficient, ``0 < e <= 1``.
-    d_p : float
-        Particle diameter, m.
-    rho_p : float
-        Particle density, kg/m^3.
-    alpha_max : float
-        Packing limit of the Bagnold radial distribution (Eq. 27), ``0 < alpha_max < 1``.
-    lun_alpha : float
-        MFiX's factor ``(2 + a)/3`` constant ``a`` in the shear viscosity (1.6 as in MFiX).
-    radial : {"bagnold", "carnahan_starling"}
-        Radial distribution ``g0`` (static).
-    """
-
-    e: Any = 0.9
-    d_p: Any = 1e-3
-    rho_p: Any = 2500.0
-    alpha_max: Any = 0.65
-    lun_alpha: Any = 1.6
-    radial: str = "bagnold"
-
-    def __post_init__(self):
-        check_choice("radial", self.radial, RADIAL)
-
-
-@_pytree(data=("mu", "e_w", "phi"), meta=("method", "spin", "law"))
+@pytree_dataclass(data=("mu", "e_w", "phi"), meta=("method", "spin", "law"))
 class Wall:
-    """One Johnson–Jackson wall: ``phi`` from collision physics or a constant (Eq. 28–31, 41–46).
+    """One Johnson–Jackson wall: ``phi`` a constant or from collision physics (Eq. 28–31, 41–46).
 
     Parameters
     ----------
     mu : float
-        Particle–wall friction coefficient ``mu_w >= 0`` (unused with ``method="constant"``).
+        Particle–wall friction coefficient ``mu_w >= 0`` (unused with a constant ``phi``).
     e_w : float
         Particle–wall restitution ``0 <= e_w <= 1``: wall dissipation (Eq. 29) and ``k``.
     phi : float, optional
-        Constant specularity coefficient, required with ``method="constant"`` (as MFiX and
-        OpenFOAM take it by default).
-    method : str
-        ``"constant"`` or a method of :func:`jaxbc.effective_specularity` (``"auto"``,
-        ``"exact"``, ``"fit"`` (Eq. 43/44), ``"series"`` (Eq. 42), ...). Static.
+        Constant specularity coefficient ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
+        default). Given, it is used and ``mu``, ``method``, ``spin`` and ``law`` are not.
+    method : str or method object
+        How ``phi`` follows from ``mu``, ``e_w`` when ``phi`` is not given: anything
+        :func:`jaxbc.collisional_wall_stress` accepts as ``method`` (``"auto"``, ``"exact"``,
+        ``"fit"`` (Eq. 43/44), ``"series"`` (Eq. 42), ...), passed unchanged and validated
+        there. Static, so it must be hashable. ``"constant"`` is a legacy alias that requires
+        ``phi``.
     spin : bool
         Apply the spin correction Eq. 45–46 (static).
-    law : str
-        Collision law ``"rigid"`` or ``"wu"`` (static).
+    law : str or collision law
+        Collision law (``"rigid"``, ``"wu"``, ...), passed unchanged to the wall terms
+        (static, hashable).
+
+    Raises
+    ------
+    ValueError
+        If ``phi`` is given together with a ``method`` other than the default or
+        ``"constant"``.
+    TypeError
+        If ``method`` or ``law`` is not hashable.
     """
 
     mu: Any = 0.3
     e_w: Any = 0.9
     phi: Any = None
-    method: str = "auto"
+    method: Any = "auto"
     spin: bool = False
-    law: str = "rigid"
+    law: Any = "rigid"
 
     def __post_init__(self):
-        check_choice("method", self.method, WALL_METHODS)
+        # Also runs when JAX unflattens a Wall; the checks read static fields and whether phi
+        # is present, which transformations preserve, never the values of the leaves.
+        for name in ("method", "law"):
+            try:
+                hash(getattr(self, name))
+            except TypeError:
+                raise TypeError(
+                    f"Wall.{name} is a static field and must be hashable; got "
+                    f"{type(getattr(self, name)).__name__}."
+                ) from None
+        if self.phi is not None and not (
+            _is_default(self.method) or _is_constant_alias(self.method)
+        ):
+            raise ValueError(
+                f"Wall: a constant phi conflicts with method={self.method!r}; give phi (constant "
+                "specularity) or a method to compute it, not both."
+            )
 
 
-@_pytree(data=("wall_speed", "gap", "alpha_mean"))
+@pytree_dataclass(data=("wall_speed", "gap", "alpha_mean"))
 class CouetteFlow:
     """Flow parameters: top-wall speed ``U_w > 0`` (m/s), gap ``H`` (m), mean volume fraction."""
 
@@ -177,7 +167,7 @@ class CouetteFlow:
     alpha_mean: Any = 0.3
 
 
-@_pytree(
+@pytree_dataclass(
     data=(
         "y",
         "u",
@@ -192,6 +182,7 @@ class CouetteFlow:
         "converged",
         "iterations",
         "residual",
+        "result",
     )
 )
 class CouetteSolution:
@@ -202,7 +193,9 @@ class CouetteSolution:
     ``u - U_wall`` (``[u(0), u(H) - U_w]``). ``wall_shear_stress``: ``S`` on each wall
     (Eq. 30), ``[S(u(0)), -S(u(H) - U_w)]``, equal to the uniform shear stress ``tau``.
     ``pressure``: uniform solids pressure. ``converged``, ``iterations`` and ``residual``
-    (max scaled residual) report the Newton solve.
+    (max scaled residual) report the Newton solve; ``result`` is its
+    :class:`~jaxbc._src.solvers.newton.RESULTS` code (``int32``, 0 when converged). When not
+    converged every profile and wall value is NaN.
     """
 
     y: jax.Array
@@ -218,76 +211,24 @@ class CouetteSolution:
     converged: jax.Array
     iterations: jax.Array
     residual: jax.Array
+    result: jax.Array
 
 
 class CouetteConvergenceError(RuntimeError):
-    """Raised in eager mode when the Newton solve does not converge."""
+    """Raised eagerly (``throw=True``) when the Newton solve fails.
 
+    Attributes
+    ----------
+    result : RESULTS
+        Why (the first failing code of a batch).
+    solution : CouetteSolution
+        The flagged, NaN-filled solution.
+    """
 
-# ----------------------------------------------------------------------------------------------
-# Closures (Lun et al. 1984, MFiX LUN_1984)
-
-
-def radial_distribution(alpha, material: Material):
-    """Radial distribution ``g0``: Bagnold (Eq. 27's factor) or Carnahan–Starling."""
-    alpha = jnp.asarray(alpha)
-    if material.radial == "bagnold":
-        return 1.0 / (1.0 - jnp.cbrt(alpha / material.alpha_max))
-    return (1.0 - 0.5 * alpha) / (1.0 - alpha) ** 3
-
-
-def solids_pressure(alpha, theta, material: Material):
-    """Solids pressure ``P = rho_p alpha Theta (1 + 4 eta alpha g0)`` (Lun et al. 1984)."""
-    eta = 0.5 * (1.0 + material.e)
-    g0 = radial_distribution(alpha, material)
-    return material.rho_p * alpha * theta * (1.0 + 4.0 * eta * alpha * g0)
-
-
-def shear_viscosity(alpha, theta, material: Material):
-    """Shear viscosity ``mu_s`` of Lun et al. (1984) with MFiX's ``(2 + a)/3`` factor."""
-    eta = 0.5 * (1.0 + material.e)
-    g0 = radial_distribution(alpha, material)
-    mu_star = (5.0 / 96.0) * material.rho_p * material.d_p * jnp.sqrt(math.pi * theta)
-    mu_b = 256.0 / (5.0 * math.pi) * mu_star * alpha**2 * g0
-    ag = alpha * g0
-    kinetic = (
-        mu_star
-        / (eta * (2.0 - eta) * g0)
-        * (1.0 + 1.6 * eta * ag)
-        * (1.0 + 1.6 * eta * (3.0 * eta - 2.0) * ag)
-    )
-    return (2.0 + material.lun_alpha) / 3.0 * (kinetic + 0.6 * eta * mu_b)
-
-
-def conductivity(alpha, theta, material: Material):
-    """Conductivity of granular temperature ``kappa`` (Lun et al. 1984, MFiX form)."""
-    eta = 0.5 * (1.0 + material.e)
-    g0 = radial_distribution(alpha, material)
-    k_star = (
-        75.0
-        * material.rho_p
-        * material.d_p
-        * jnp.sqrt(math.pi * theta)
-        / (48.0 * eta * (41.0 - 33.0 * eta))
-    )
-    bracket = (1.0 / g0 + 2.4 * eta * alpha) * (
-        1.0 + 2.4 * eta**2 * (4.0 * eta - 3.0) * alpha * g0
-    ) + 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * (eta * alpha) ** 2 * g0
-    return k_star * bracket
-
-
-def dissipation_rate(alpha, theta, material: Material):
-    """Collisional dissipation ``gamma = 12 (1-e^2) rho_p alpha^2 g0 Theta^1.5/(sqrt(pi) d_p)``."""
-    g0 = radial_distribution(alpha, material)
-    return (
-        12.0
-        * (1.0 - material.e**2)
-        * material.rho_p
-        * alpha**2
-        * g0
-        * theta**1.5
-        / (_SQRT_PI * material.d_p)
-    )
+    def __init__(self, message: str, result: RESULTS, solution: CouetteSolution):
+        super().__init__(message)
+        self.result = result
+        self.solution = solution
 
 
 # ----------------------------------------------------------------------------------------------
@@ -302,9 +243,10 @@ def _wall_stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
     """``S`` (Eq. 30) for one wall, ``dudn`` the slip gradient into the flow (spin only)."""
     g0 = radial_distribution(alpha, mat)
     common = dict(rho_p=mat.rho_p, alpha_max=mat.alpha_max, g0=g0)
-    if wall.method == "constant":
+    if wall.phi is not None:
         return collisional_wall_stress(u_slip, theta, alpha, phi=wall.phi, **common)
     spin = dict(d_p=mat.d_p, dudn=dudn) if wall.spin else {}
+    # method and law go through unchanged: the wall terms validate them (names or objects)
     return collisional_wall_stress(
         u_slip,
         theta,
@@ -400,188 +342,40 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
 
 
 # ----------------------------------------------------------------------------------------------
-# Block-tridiagonal bordered linear algebra. Unknown rows ("triples") couple to rows at most two
-# away (the wall gradients); pairing triples gives 6x6 blocks that couple only to neighbours.
+# Newton's method on the discrete equations, with the banded linear solver.
 
-_SIGMA0 = 0.0  # start as plain Newton; pseudo-time only after a failed line search
-_SIGMA_MIN = 1e-3
-_COLOURS = 5  # triples j and j + 5 never meet in one equation
+_BANDWIDTH = 2  # the one-sided wall gradients reach two nodes into the flow
 
 
-def _band_index(rows: int):
-    """Static gather indices for the pair blocks ``[K, shift, a, b]`` (see :func:`_jacobian`).
+def _linear_solver(rows: int, dtype):
+    """``solve(lin, rhs, sigma)`` for :func:`newton_solve` on the unknowns ``(x, log P)``.
 
-    Pair ``K`` holds triples ``2K + a``; its block against pair ``K + shift`` holds
-    ``d r[2K + a] / d x[2(K + shift) + b]``, read from the colour of column triple ``j``.
+    Pseudo-transient continuation: ``(J - sigma D) dx = rhs`` with ``D = |J_ii|`` on the cell
+    momentum and energy rows, a backward-Euler step of ``dx/dt = F`` (diffusion makes these
+    diagonals negative); ``sigma = 0`` is Newton.
     """
-    m = rows // 2
-    k, s, a, b = np.meshgrid(np.arange(m), np.arange(-1, 2), [0, 1], [0, 1], indexing="ij")
-    row = 2 * k + a
-    col = 2 * (k + s) + b
-    ok = (col >= 0) & (col < rows) & (np.abs(col - row) <= 2)
-    return row, np.mod(col, _COLOURS), ok
+    transient = np.zeros((rows, 3))
+    transient[1:-1, :2] = 1.0  # cells: momentum, energy
+
+    def solve(lin, rhs, sigma):
+        def lin_bordered(dx, dp):  # the scalar pressure as a border of size 1
+            dr, dmean = lin((dx, dp[0]))
+            return dr, dmean[None]
+
+        system = banded.assemble_bordered(lin_bordered, (rows, 3), 1, _BANDWIDTH, dtype)
+        a = system.matrix
+        d = jnp.abs(jnp.diagonal(a.diag, axis1=1, axis2=2)) * transient.reshape(a.diag.shape[:2])
+        system = dataclasses.replace(system, matrix=banded.shift_diagonal(a, sigma * d))
+        dx, dp = banded.bordered_solve(system, rhs[0], rhs[1][None])
+        return dx, dp[0]
+
+    return solve
 
 
-def _jacobian(lin, vjp_mean, shape, dtype):
-    """Blocks of the Jacobian of a linear map ``lin(dx, dp) -> (dr, dmean)``.
-
-    Column triples ``j`` and ``j + 5`` never meet in one equation, so 15 coloured JVPs (plus
-    one for the pressure column) give every band entry; the dense mean-volume-fraction row
-    comes from one VJP. Returns ``(lower, diag, upper)`` of shape ``(M, 6, 6)`` (pairs of
-    triples), the pressure column ``b`` and the mean row ``c``, both ``(M, 6)``.
-    """
-    rows = shape[0]
-    m = rows // 2
-    seeds = np.zeros((_COLOURS, 3, rows, 3))
-    for colour in range(_COLOURS):
-        for comp in range(3):
-            seeds[colour, comp, np.arange(rows) % _COLOURS == colour, comp] = 1.0
-    seeds = np.concatenate([seeds.reshape(-1, rows, 3), np.zeros((1, rows, 3))])
-    p_seeds = np.zeros(seeds.shape[0])
-    p_seeds[-1] = 1.0
-    jv, _ = jax.vmap(lin)(jnp.asarray(seeds, dtype), jnp.asarray(p_seeds, dtype))
-    b = jv[-1]
-    # [row triple, colour, row comp, column comp]
-    jvt = jnp.transpose(jv[:-1].reshape(_COLOURS, 3, rows, 3), (2, 0, 3, 1))
-    row, colour, ok = _band_index(rows)
-    blocks = jnp.where(ok[..., None, None], jvt[row, colour], 0.0)  # [K, s, a, b, r, c]
-    blocks = jnp.transpose(blocks, (0, 1, 2, 4, 3, 5)).reshape(m, 3, 6, 6)
-    c = vjp_mean()
-    return blocks[:, 0], blocks[:, 1], blocks[:, 2], b.reshape(m, 6), c.reshape(m, 6)
-
-
-def _block_factor(lower, diag, upper):
-    """Block-Thomas factorisation (pivoted LU of each eliminated diagonal block)."""
-
-    def forward(c_prev, blocks):
-        lo, di, up = blocks
-        lu = jax.scipy.linalg.lu_factor(di - lo @ c_prev)
-        c_new = jax.scipy.linalg.lu_solve(lu, up)
-        return c_new, (lu, c_new)
-
-    _, (lus, cs) = jax.lax.scan(forward, jnp.zeros((6, 6), diag.dtype), (lower, diag, upper))
-    return lower, lus, cs
-
-
-def _block_substitute(factors, rhs):
-    """Solve with :func:`_block_factor` output; linear in ``rhs`` ``(M, 6)`` (transposable)."""
-    lower, lus, cs = factors
-
-    def forward(r_prev, blocks):
-        lo, lu, r = blocks
-        r_new = jax.scipy.linalg.lu_solve(lu, r - lo @ r_prev)
-        return r_new, r_new
-
-    _, rs = jax.lax.scan(forward, jnp.zeros(6, rhs.dtype), (lower, lus, rhs))
-
-    def backward(x_next, blocks):
-        c, r = blocks
-        x = r - c @ x_next
-        return x, x
-
-    _, xs = jax.lax.scan(backward, jnp.zeros(6, rhs.dtype), (cs, rs), reverse=True)
-    return xs
-
-
-def _bordered_solve(jac, r, mean):
-    """Solve ``[A b; c 0] [dx; dp] = [r; mean]`` by the Schur complement of ``A``."""
-    lower, diag, upper, b, c = jac
-    m = diag.shape[0]
-    factors = _block_factor(lower, diag, upper)
-    y = _block_substitute(factors, r.reshape(m, 6))
-    z = _block_substitute(factors, b)
-    dp = (jnp.sum(c * y) - mean) / jnp.sum(c * z)
-    return (y - z * dp).reshape(r.shape), dp
-
-
-def _assemble(fun_lin, rows, dtype):
-    """Jacobian blocks of the linear map ``fun_lin`` on ``(x, log P)``."""
-    shape = (rows, 3)
-
-    def vjp_mean():
-        _, pull = jax.vjp(fun_lin, (jnp.zeros(shape, dtype), jnp.zeros((), dtype)))
-        ((cx, _),) = pull((jnp.zeros(shape, dtype), jnp.ones((), dtype)))
-        return cx
-
-    return _jacobian(lambda dx, dp: fun_lin((dx, dp)), vjp_mean, shape, dtype)
-
-
-def _linear_solve(fun_lin, rows, dtype, rhs):
-    """Solve ``fun_lin(dx) = rhs`` for the linear map ``fun_lin`` on ``(x, log P)``."""
-    return _bordered_solve(_assemble(fun_lin, rows, dtype), rhs[0], rhs[1])
-
-
-def _pseudo_time(jac, sigma):
-    """Subtract ``sigma |J_ii|`` on the diagonal of the cell momentum and energy rows.
-
-    Pseudo-transient continuation: ``(J - sigma D) dx = -F`` is a backward-Euler step of
-    ``dx/dt = F`` (diffusion makes these diagonals negative); ``sigma -> 0`` is Newton.
-    """
-    lower, diag, upper, b, c = jac
-    m = diag.shape[0]
-    mask = np.zeros((2 * m, 3))
-    mask[1:-1, :2] = 1.0  # cells: momentum, energy
-    d = jnp.abs(jnp.diagonal(diag, axis1=1, axis2=2)) * mask.reshape(m, 6)
-    diag = diag - jnp.eye(6, dtype=diag.dtype) * (sigma * d)[:, None, :]
-    return lower, diag, upper, b, c
-
-
-def _sqnorm(r):
-    return jnp.sum(r[0] ** 2) + r[1] ** 2
-
-
-def _maxnorm(r):
-    return jnp.maximum(jnp.max(jnp.abs(r[0])), jnp.abs(r[1]))
-
-
-def _newton(fun, x0, tol, max_iter, max_step=2.0, sigma0=None):
-    """Newton's method, globalised by a backtracking line search and pseudo-time damping.
-
-    The direction solves ``(J - sigma D) dx = -F`` (:func:`_pseudo_time`); the step is capped
-    at ``max_step`` in the log variables and halved until ``|F|^2`` decreases (Armijo). If 12
-    halvings do not do, the step is rejected and ``sigma`` raised tenfold; after an accepted
-    step ``sigma`` follows the residual (switched evolution relaxation), so the iteration ends
-    as Newton, quadratically.
-    """
-    rows = x0[0].shape[0]
-    dtype = x0[0].dtype
-
-    def step(state):
-        x, it, _, sigma = state
-        fx, lin = jax.linearize(fun, x)
-        jac = _pseudo_time(_assemble(lin, rows, dtype), sigma)
-        dx, dp = _bordered_solve(jac, -fx[0], -fx[1])
-        big = jnp.maximum(jnp.max(jnp.abs(dx[:, 1:])), jnp.abs(dp))
-        lam0 = jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
-        f0 = _sqnorm(fx)
-
-        def ls_cond(s):
-            lam, _, _, m, k = s
-            return (m > (1.0 - 1e-4 * lam) * f0) & (k < 12)
-
-        def ls_body(s):  # the first pass tries lam0
-            lam = 0.5 * s[0]
-            xn = (x[0] + lam * dx, x[1] + lam * dp)
-            fn = fun(xn)
-            m = _sqnorm(fn)
-            return lam, xn, _maxnorm(fn), jnp.where(jnp.isfinite(m), m, jnp.inf), s[4] + 1
-
-        inf = jnp.asarray(jnp.inf, dtype)
-        lam, xn, resn, m, _ = jax.lax.while_loop(ls_cond, ls_body, (2.0 * lam0, x, inf, inf, 0))
-        ok = m <= (1.0 - 1e-4 * lam) * f0
-        ratio = jnp.sqrt(m / f0)
-        sigma_n = jnp.where(ok, sigma * jnp.clip(ratio, 0.01, 1.0), 10.0 * sigma + _SIGMA_MIN)
-        x = jax.tree_util.tree_map(lambda a, b: jnp.where(ok, a, b), xn, x)
-        res = jnp.where(ok, resn, _maxnorm(fx))
-        return x, it + 1, res, sigma_n
-
-    def cond(state):
-        return (state[2] > tol) & (state[1] < max_iter)
-
-    sigma0 = _SIGMA0 if sigma0 is None else sigma0
-    init = (x0, jnp.asarray(0), jnp.asarray(jnp.inf, dtype), jnp.asarray(sigma0, dtype))
-    x, it, res, _ = jax.lax.while_loop(cond, step, init)
-    return x, (it.astype(dtype), res)  # float aux: custom_root gives aux zero tangents
+def _step_size(dxp):
+    """Largest change of a log variable (``u`` is O(1) and unbounded: not capped)."""
+    dx, dp = dxp
+    return jnp.maximum(jnp.max(jnp.abs(dx[:, 1:])), jnp.abs(dp))
 
 
 def _initial_guess(n, mat: Material, alpha_mean):
@@ -607,18 +401,13 @@ def _solve_unit(flow, material, bottom, top, n, tol, max_iter):
     def fun(xp):
         return _residual(xp, mat, bottom, top, flow.alpha_mean)
 
-    def tangent_solve(lin, y):
-        return _linear_solve(lin, n + 2, x0[0].dtype, y)
-
-    def solve(f, guess):
-        return _newton(f, guess, tol, max_iter)
-
-    xp = jax.lax.custom_root(fun, x0, solve, tangent_solve, has_aux=True)
-    return xp, mat
+    linear_solver = _linear_solver(n + 2, x0[0].dtype)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    return sol, mat
 
 
-def _dimensional(xp, aux, flow, material, bottom, top, tol):
-    (x, logp), (it, res) = xp, aux
+def _dimensional(sol, flow, material, bottom, top):
+    x, logp = sol.value
     n = x.shape[0] - 2
     mat = _unit_material(material, flow)
     u, th, al = _state(x, mat)
@@ -627,7 +416,7 @@ def _dimensional(xp, aux, flow, material, bottom, top, tol):
     s_t = _wall_stress(top, u[-1] - 1.0, th[-1], al[-1], -du_t, mat)
     U, H = flow.wall_speed, flow.gap
     stress = material.rho_p * U**2
-    converged = res <= tol
+    converged = sol.result == RESULTS.successful
     bad = lambda a: jnp.where(converged, a, jnp.nan)  # never a quiet wrong answer
     h = 1.0 / n
     y = (jnp.arange(n, dtype=u.dtype) + 0.5) * h * H
@@ -643,8 +432,9 @@ def _dimensional(xp, aux, flow, material, bottom, top, tol):
         wall_shear_stress=bad(jnp.stack([s_b, -s_t]) * stress),
         pressure=bad(jnp.exp(logp) * stress),
         converged=converged,
-        iterations=it.astype(jnp.int32),
-        residual=res,
+        iterations=sol.iterations,
+        residual=sol.residual,
+        result=sol.result,
     )
 
 
@@ -666,8 +456,8 @@ def _check_inputs(flow, material, bottom, top, n_cells):
     for name, wall in (("bottom", bottom), ("top", top)):
         check_range(f"{name}.mu", wall.mu, 0.0)
         check_range(f"{name}.e_w", wall.e_w, 0.0, 1.0)
-        if (wall.method == "constant") != (wall.phi is not None):
-            raise ValueError(f"{name}.phi is required with method='constant' and only then.")
+        if _is_constant_alias(wall.method) and wall.phi is None:
+            raise ValueError(f"{name}: method='constant' needs phi (the constant specularity).")
         if wall.phi is not None:
             check_range(f"{name}.phi", wall.phi, 0.0, 1.0)
 
@@ -685,6 +475,7 @@ def solve_couette(
     n_cells: int = 64,
     tol: float | None = None,
     max_iter: int = 60,
+    throw: bool = True,
 ) -> CouetteSolution:
     r"""Solve steady plane Couette flow between Johnson–Jackson walls (Eq. 27–31).
 
@@ -692,7 +483,7 @@ def solve_couette(
     the slip condition (Eq. 31 with the collisional stress Eq. 30) and the energy condition
     (Eq. 28 with the dissipation Eq. 29), ``phi`` per wall as :class:`Wall` says (constant, or
     Eq. 41–44 from collision physics, with or without the spin correction Eq. 45–46). Bulk
-    closures of Lun et al. (1984), see the module docstring.
+    closures of Lun et al. (1984), see :mod:`jaxbc._src.solvers.closures`.
 
     Differentiable with respect to every array field of ``flow``, ``material`` and the walls
     (``mu_w``, ``e_w``, ``phi``, ``e``, ``d_p``, ``U_w``, ``alpha_mean``, ...) by implicit
@@ -713,20 +504,27 @@ def solve_couette(
         Newton tolerance on the max-norm of the scaled residual; default ``1e-12`` in float64,
         ``1e-4`` in float32 (may be traced).
     max_iter : int
-        Newton iteration limit (may be traced).
+        Newton iteration limit, accepted and rejected steps together (may be traced).
+    throw : bool
+        Raise :class:`CouetteConvergenceError` when the solve fails (eagerly only: under
+        ``jit`` or ``vmap`` a failure cannot raise and is flagged as with ``throw=False``).
 
     Returns
     -------
     CouetteSolution
-        Profiles and wall values in SI units. Under ``jit`` or ``vmap`` a solve that did not
-        converge has ``converged = False`` and NaN fields.
+        Profiles and wall values in SI units; ``result`` is the Newton solve's
+        :class:`~jaxbc._src.solvers.newton.RESULTS` code. A failed solve (returned with
+        ``throw=False``, or under ``jit``/``vmap``) has ``converged = False``, its code and
+        NaN profiles.
 
     Raises
     ------
     ValueError
-        For concrete out-of-range parameters (naming the parameter and its range).
+        For concrete out-of-range parameters (naming the parameter and its range), a wall with
+        ``method="constant"`` but no ``phi``, or a ``method``/``law`` the wall terms reject.
     CouetteConvergenceError
-        In eager mode, when Newton's method does not reach ``tol`` in ``max_iter`` iterations.
+        Eagerly with ``throw=True``, when the Newton solve fails; the message names the result
+        (``max_steps_reached``, ``line_search_failed``, ``nonfinite``).
     """
     top = bottom if top is None else top
     _check_inputs(flow, material, bottom, top, n_cells)
@@ -734,11 +532,19 @@ def solve_couette(
     if tol is None:
         tol = _default_tol(dtype)
     sol = _solve_jit(flow, material, bottom, top, int(n_cells), tol, max_iter)
-    if is_concrete(sol.converged) and not bool(np.all(np.asarray(sol.converged))):
-        raise CouetteConvergenceError(
-            f"Couette solve did not converge in {int(np.max(sol.iterations))} Newton iterations "
-            f"(max scaled residual {np.max(np.asarray(sol.residual)):.3e} > tol {tol:g})."
-        )
+    if throw and is_concrete(sol.result):
+        codes = np.asarray(sol.result)
+        failed = codes != RESULTS.successful
+        if np.any(failed):
+            code = RESULTS(int(codes[failed].flat[0]))
+            raise CouetteConvergenceError(
+                f"Couette solve did not converge: {result_message(code)}; "
+                f"{int(np.max(sol.iterations))} Newton iterations, max scaled residual "
+                f"{np.max(np.asarray(sol.residual)):.3e} (tol {float(tol):g}). Pass "
+                "throw=False to get the flagged solution instead.",
+                code,
+                sol,
+            )
     return sol
 
 
@@ -747,8 +553,8 @@ def _solve_impl(flow, material, bottom, top, n, tol, max_iter):
     cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)
     flow, material, bottom, top = map(cast, (flow, material, bottom, top))
     tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
-    (xp, aux), _ = _solve_unit(flow, material, bottom, top, n, tol, max_iter)
-    return _dimensional(xp, aux, flow, material, bottom, top, tol)
+    sol, _ = _solve_unit(flow, material, bottom, top, n, tol, max_iter)
+    return _dimensional(sol, flow, material, bottom, top)
 
 
 _solve_jit = jax.jit(_solve_impl, static_argnums=(4,))

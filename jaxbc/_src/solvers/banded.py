@@ -1,0 +1,405 @@
+r"""Block-banded linear algebra: block-tridiagonal LU, bordered Schur solves, coloured assembly.
+
+Nothing here knows about a flow. The unknowns of a one-dimensional discretisation are ``rows``
+nodes of ``nvar`` components each; an equation at node ``i`` involves nodes ``j`` with
+``|i - j| <= bandwidth``. Grouping ``g = max(bandwidth, 1)`` consecutive nodes into one block of
+size ``k = g nvar`` makes the Jacobian block tridiagonal (``M = rows / g`` blocks). A few
+global unknowns ``p`` (``q`` of them: a pressure level, an eigenvalue, a flow rate) with as
+many global equations border it::
+
+    [ A    B ] [x]   [r]        A: block tridiagonal (M blocks of k x k)
+    [ C^T  D ] [p] = [s]        B, C: (M, k, q);  D: (q, q)
+
+:func:`bordered_solve` eliminates ``x`` by the Schur complement ``D - C^T A^{-1} B`` in
+``O(M k^3 + M k^2 q)``. The factorisation depends only on the matrix and the substitution is
+linear in the right-hand side, so a solve is transposable in ``(r, s)``: what
+:func:`jax.lax.custom_root` needs of a tangent solve for reverse-mode derivatives.
+
+:func:`assemble_bordered` materialises such a matrix from a linear map (a ``jax.linearize``
+result) with ``(2 bandwidth + 1) nvar + q`` JVPs (columns ``j`` and ``j + 2 bandwidth + 1``
+never meet in one equation, so they share a seed) and ``q`` transposes of the border rows for
+the dense rows ``C^T``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxbc._src.solvers._pytree import pytree_dataclass
+
+__all__ = [
+    "BlockTridiagonal",
+    "BlockTridiagonalLU",
+    "Bordered",
+    "BorderedLU",
+    "assemble_block_tridiagonal",
+    "assemble_bordered",
+    "block_tridiagonal_factor",
+    "block_tridiagonal_solve",
+    "block_tridiagonal_substitute",
+    "bordered_factor",
+    "bordered_solve",
+    "bordered_substitute",
+    "shift_diagonal",
+]
+
+
+@pytree_dataclass(data=("lower", "diag", "upper"))
+class BlockTridiagonal:
+    """Block-tridiagonal matrix: block row ``K`` is ``lower[K], diag[K], upper[K]``.
+
+    Each field has shape ``(M, k, k)``; ``lower[0]`` and ``upper[M - 1]`` lie outside the
+    matrix and must be zero.
+    """
+
+    lower: jax.Array
+    diag: jax.Array
+    upper: jax.Array
+
+
+@pytree_dataclass(data=("lower", "lu", "permutation", "upper"))
+class BlockTridiagonalLU:
+    """Block-Thomas factors: pivoted LU of the eliminated diagonal blocks (``P A = L U``, the
+    row permutation as indices), reduced upper blocks."""
+
+    lower: jax.Array
+    lu: jax.Array
+    permutation: jax.Array
+    upper: jax.Array
+
+
+@pytree_dataclass(data=("matrix", "b", "c", "d"))
+class Bordered:
+    """Bordered matrix ``[A B; C^T D]``: ``A`` a :class:`BlockTridiagonal`, ``B, C`` of shape
+    ``(M, k, q)``, ``D`` of shape ``(q, q)``."""
+
+    matrix: BlockTridiagonal
+    b: jax.Array
+    c: jax.Array
+    d: jax.Array
+
+
+@pytree_dataclass(data=("factors", "z", "c", "schur"))
+class BorderedLU:
+    """Factors of a :class:`Bordered` matrix: ``A``'s, ``Z = A^{-1} B``, ``C`` and the Schur
+    complement ``D - C^T Z``."""
+
+    factors: BlockTridiagonalLU
+    z: jax.Array
+    c: jax.Array
+    schur: jax.Array
+
+
+def _lu_solve(lu: jax.Array, permutation: jax.Array, b: jax.Array) -> jax.Array:
+    """``A^{-1} b`` from ``P A = L U``; ``b`` of shape ``(k,)`` or ``(k, p)``.
+
+    The permutation is kept from the factorisation: ``jax.scipy.linalg.lu_solve`` rebuilds it
+    from the pivots in a loop at every call, which inside the scans costs compile time.
+    """
+    x = b[permutation]
+    x = x[:, None] if b.ndim == 1 else x
+    x = jax.lax.linalg.triangular_solve(lu, x, left_side=True, lower=True, unit_diagonal=True)
+    x = jax.lax.linalg.triangular_solve(lu, x, left_side=True, lower=False)
+    return x[:, 0] if b.ndim == 1 else x
+
+
+def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
+    """Block-Thomas factorisation (a pivoted LU of each eliminated diagonal block).
+
+    Parameters
+    ----------
+    matrix : BlockTridiagonal
+        Blocks of shape ``(M, k, k)``.
+
+    Returns
+    -------
+    BlockTridiagonalLU
+        Factors for :func:`block_tridiagonal_substitute`. No pivoting across blocks: the
+        eliminated diagonal blocks must be non-singular (true for block diagonally dominant
+        matrices and for the Jacobians of well-posed discretisations).
+    """
+    lower, diag, upper = matrix.lower, matrix.diag, matrix.upper
+    k = diag.shape[-1]
+
+    def forward(c_prev, blocks):
+        lo, di, up = blocks
+        lu, _, perm = jax.lax.linalg.lu(di - lo @ c_prev)
+        c_new = _lu_solve(lu, perm, up)
+        return c_new, (lu, perm, c_new)
+
+    _, (lus, perms, cs) = jax.lax.scan(forward, jnp.zeros((k, k), diag.dtype), (lower, diag, upper))
+    return BlockTridiagonalLU(lower=lower, lu=lus, permutation=perms, upper=cs)
+
+
+def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) -> jax.Array:
+    """Solve with :func:`block_tridiagonal_factor`'s output; linear (transposable) in ``rhs``.
+
+    Parameters
+    ----------
+    factors : BlockTridiagonalLU
+        Factors of ``A``.
+    rhs : jax.Array
+        Right-hand side(s), shape ``(M, k)`` or ``(M, k, p)`` for ``p`` of them at once.
+
+    Returns
+    -------
+    jax.Array
+        ``A^{-1} rhs``, the shape of ``rhs``.
+    """
+    carry0 = jnp.zeros(rhs.shape[1:], rhs.dtype)
+
+    def forward(r_prev, blocks):
+        lo, lu, perm, r = blocks
+        r_new = _lu_solve(lu, perm, r - lo @ r_prev)
+        return r_new, r_new
+
+    _, rs = jax.lax.scan(forward, carry0, (factors.lower, factors.lu, factors.permutation, rhs))
+
+    def backward(x_next, blocks):
+        c, r = blocks
+        x = r - c @ x_next
+        return x, x
+
+    _, xs = jax.lax.scan(backward, carry0, (factors.upper, rs), reverse=True)
+    return xs
+
+
+def block_tridiagonal_solve(matrix: BlockTridiagonal, rhs: jax.Array) -> jax.Array:
+    """Solve ``A x = rhs`` for block-tridiagonal ``A`` (``rhs`` ``(M, k)`` or ``(M, k, p)``).
+
+    Parameters
+    ----------
+    matrix : BlockTridiagonal
+        ``A``.
+    rhs : jax.Array
+        Right-hand side(s).
+
+    Returns
+    -------
+    jax.Array
+        ``x``, the shape of ``rhs``.
+    """
+    return block_tridiagonal_substitute(block_tridiagonal_factor(matrix), rhs)
+
+
+def bordered_factor(system: Bordered) -> BorderedLU:
+    """Factor ``[A B; C^T D]``: ``A`` by blocks, then the ``q x q`` Schur complement.
+
+    Parameters
+    ----------
+    system : Bordered
+        The matrix.
+
+    Returns
+    -------
+    BorderedLU
+        Factors for :func:`bordered_substitute`.
+    """
+    factors = block_tridiagonal_factor(system.matrix)
+    z = block_tridiagonal_substitute(factors, system.b)
+    schur = system.d - jnp.einsum("mkq,mkr->qr", system.c, z)
+    return BorderedLU(factors=factors, z=z, c=system.c, schur=schur)
+
+
+def bordered_substitute(factors: BorderedLU, r: jax.Array, s: jax.Array):
+    """Solve with :func:`bordered_factor`'s output; linear (transposable) in ``(r, s)``.
+
+    Parameters
+    ----------
+    factors : BorderedLU
+        Factors of the bordered matrix.
+    r : jax.Array
+        Banded part of the right-hand side, ``M k`` entries in any shape (node-major).
+    s : jax.Array
+        Border part, shape ``(q,)``.
+
+    Returns
+    -------
+    tuple of jax.Array
+        ``(x, p)``: ``x`` the shape of ``r``, ``p`` the shape of ``s``.
+    """
+    m, k, _ = factors.z.shape
+    y = block_tridiagonal_substitute(factors.factors, r.reshape(m, k))
+    rhs = s - jnp.einsum("mkq,mk->q", factors.c, y)
+    if factors.schur.shape == (1, 1):  # one border unknown (a pressure level): a division
+        p = rhs / factors.schur[0]
+    else:
+        p = jnp.linalg.solve(factors.schur, rhs)
+    x = y - factors.z @ p
+    return x.reshape(r.shape), p
+
+
+def bordered_solve(system: Bordered, r: jax.Array, s: jax.Array):
+    """Solve ``[A B; C^T D] [x; p] = [r; s]`` by the Schur complement of ``A``.
+
+    Parameters
+    ----------
+    system : Bordered
+        The matrix.
+    r : jax.Array
+        Banded part of the right-hand side, ``M k`` entries in any shape (node-major).
+    s : jax.Array
+        Border part, shape ``(q,)``.
+
+    Returns
+    -------
+    tuple of jax.Array
+        ``(x, p)``: ``x`` the shape of ``r``, ``p`` the shape of ``s``.
+    """
+    return bordered_substitute(bordered_factor(system), r, s)
+
+
+def shift_diagonal(matrix: BlockTridiagonal, shift: jax.Array) -> BlockTridiagonal:
+    """``A - diag(shift)``, ``shift`` of shape ``(M, k)`` (pseudo-time or Levenberg damping).
+
+    Parameters
+    ----------
+    matrix : BlockTridiagonal
+        ``A``.
+    shift : jax.Array
+        Diagonal to subtract, one entry per unknown, shape ``(M, k)``.
+
+    Returns
+    -------
+    BlockTridiagonal
+        The shifted matrix.
+    """
+    k = matrix.diag.shape[-1]
+    eye = jnp.eye(k, dtype=matrix.diag.dtype)
+    return BlockTridiagonal(
+        lower=matrix.lower, diag=matrix.diag - eye * shift[:, None, :], upper=matrix.upper
+    )
+
+
+def _layout(shape: tuple[int, int], bandwidth: int) -> tuple[int, int, int, int]:
+    """``(rows, nvar, g, colours)``: nodes per block and seed colours for ``bandwidth``."""
+    rows, nvar = shape
+    if bandwidth < 0:
+        raise ValueError(f"bandwidth must be >= 0; got {bandwidth!r}.")
+    g = max(bandwidth, 1)
+    if rows % g:
+        raise ValueError(f"rows ({rows}) must be a multiple of max(bandwidth, 1) = {g}.")
+    return rows, nvar, g, 2 * bandwidth + 1
+
+
+def _seeds(shape: tuple[int, int], bandwidth: int, dtype) -> jax.Array:
+    """Coloured seeds ``(colours nvar, rows, nvar)``: component ``j`` of nodes of one colour."""
+    rows, nvar, _, colours = _layout(shape, bandwidth)
+    seeds = np.zeros((colours, nvar, rows, nvar))
+    for colour in range(colours):
+        for comp in range(nvar):
+            seeds[colour, comp, np.arange(rows) % colours == colour, comp] = 1.0
+    return jnp.asarray(seeds.reshape(colours * nvar, rows, nvar), dtype)
+
+
+def _band_blocks(jv: jax.Array, shape: tuple[int, int], bandwidth: int) -> BlockTridiagonal:
+    """Block-tridiagonal blocks from the coloured JVPs ``jv`` ``(colours nvar, rows, nvar)``.
+
+    Block ``K`` holds nodes ``g K + a``; its block against ``K + shift`` holds
+    ``d r[g K + a] / d x[g (K + shift) + b]``, read from the colour of column node ``j``.
+    """
+    rows, nvar, g, colours = _layout(shape, bandwidth)
+    m = rows // g
+    kk, s, a, b = np.meshgrid(np.arange(m), np.arange(-1, 2), np.arange(g), np.arange(g),
+                              indexing="ij")  # fmt: skip
+    row = g * kk + a
+    col = g * (kk + s) + b
+    ok = (col >= 0) & (col < rows) & (np.abs(col - row) <= bandwidth)
+    # [row node, colour, row comp, column comp]
+    jvt = jnp.transpose(jv.reshape(colours, nvar, rows, nvar), (2, 0, 3, 1))
+    blocks = jnp.where(ok[..., None, None], jvt[row, np.mod(col, colours)], 0.0)
+    # [K, shift, a, b, i, j] -> [K, shift, (a, i), (b, j)]
+    blocks = jnp.transpose(blocks, (0, 1, 2, 4, 3, 5)).reshape(m, 3, g * nvar, g * nvar)
+    return BlockTridiagonal(lower=blocks[:, 0], diag=blocks[:, 1], upper=blocks[:, 2])
+
+
+def assemble_block_tridiagonal(
+    lin: Callable[[jax.Array], jax.Array], shape: tuple[int, int], bandwidth: int, dtype: Any
+) -> BlockTridiagonal:
+    """Materialise a banded linear map on ``(rows, nvar)`` arrays by coloured JVPs.
+
+    Parameters
+    ----------
+    lin : callable
+        Linear map ``dx -> dr``, both of shape ``shape``; equation ``i`` may involve only nodes
+        ``|i - j| <= bandwidth`` (entries outside the band are silently wrong, not detected).
+    shape : tuple of int
+        ``(rows, nvar)``; ``rows`` a multiple of ``max(bandwidth, 1)`` (static).
+    bandwidth : int
+        Band half-width in nodes (static).
+    dtype : dtype
+        Floating dtype of the unknowns.
+
+    Returns
+    -------
+    BlockTridiagonal
+        Blocks of size ``max(bandwidth, 1) nvar``.
+
+    Raises
+    ------
+    ValueError
+        If ``bandwidth < 0`` or ``rows`` is not a multiple of ``max(bandwidth, 1)``.
+    """
+    jv = jax.vmap(lin)(_seeds(shape, bandwidth, dtype))
+    return _band_blocks(jv, shape, bandwidth)
+
+
+def assemble_bordered(
+    lin: Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]],
+    shape: tuple[int, int],
+    n_border: int,
+    bandwidth: int,
+    dtype: Any,
+) -> Bordered:
+    """Materialise a bordered banded linear map ``(dx, dp) -> (dr, ds)`` (see the module).
+
+    Parameters
+    ----------
+    lin : callable
+        Linear map; ``dx, dr`` of shape ``shape`` (banded as in
+        :func:`assemble_block_tridiagonal`), ``dp, ds`` of shape ``(n_border,)`` (dense).
+    shape : tuple of int
+        ``(rows, nvar)`` (static).
+    n_border : int
+        Number ``q >= 1`` of global unknowns and equations (static).
+    bandwidth : int
+        Band half-width in nodes (static).
+    dtype : dtype
+        Floating dtype of the unknowns.
+
+    Returns
+    -------
+    Bordered
+        ``A`` from ``(2 bandwidth + 1) nvar`` coloured JVPs, ``B`` and ``D`` from ``q`` JVPs,
+        ``C`` from ``q`` transposes of the border rows.
+
+    Raises
+    ------
+    ValueError
+        As :func:`assemble_block_tridiagonal`, or if ``n_border < 1``.
+    """
+    if n_border < 1:
+        raise ValueError(f"n_border must be >= 1; got {n_border!r}.")
+    rows, nvar, g, _ = _layout(shape, bandwidth)
+    m, k = rows // g, g * nvar
+    band = _seeds(shape, bandwidth, dtype)
+    nb = band.shape[0]
+    eye = jnp.eye(n_border, dtype=dtype)
+    seeds_x = jnp.concatenate([band, jnp.zeros((n_border, rows, nvar), dtype)])
+    seeds_p = jnp.concatenate([jnp.zeros((nb, n_border), dtype), eye])
+    jv_r, jv_s = jax.vmap(lin)(seeds_x, seeds_p)
+    matrix = _band_blocks(jv_r[:nb], shape, bandwidth)
+    b = jnp.moveaxis(jv_r[nb:], 0, -1).reshape(m, k, n_border)
+    d = jv_s[nb:].T  # d[i, j] = d s_i / d p_j
+    # Transpose only the border rows of the (already linear) map: jax.vjp would differentiate
+    # lin again and transpose the banded rows too, only for XLA to discard them.
+    zeros = (jnp.zeros(shape, dtype), jnp.zeros(n_border, dtype))
+    border_rows = jax.linear_transpose(lambda dx, dp: lin(dx, dp)[1], *zeros)
+    c_x, _ = jax.vmap(border_rows)(eye)
+    c = jnp.moveaxis(c_x, 0, -1).reshape(m, k, n_border)
+    return Bordered(matrix=matrix, b=b, c=c, d=d)

@@ -1,0 +1,248 @@
+r"""Globalised Newton's method with implicit differentiation, for any residual pytree.
+
+:func:`newton_solve` finds ``x`` with ``F(x) = 0`` for a residual ``F`` mapping a pytree to a
+pytree of the same structure. The caller supplies the linear algebra as a callable
+(:class:`LinearSolver`), as lineax supplies it to optimistix: it receives the linearisation of
+``F`` (a linear function from :func:`jax.linearize`), a right-hand side and a damping ``sigma``
+and returns the solution of ``(J - sigma D) dx = rhs``, ``D`` a non-negative diagonal the
+caller chooses (the "transient" unknowns of a pseudo-time continuation, scaled by ``|J_ii|``).
+
+Globalisation: the Newton step ``(J - sigma D) dx = -F`` is capped at ``max_step`` (in the
+norm ``step_size``) and halved until ``|F|^2`` decreases by Armijo's rule. If ``max_halvings``
+halvings do not do, the step is rejected and ``sigma`` raised tenfold (a shorter pseudo-time
+step); after an accepted step ``sigma`` follows the residual (switched evolution relaxation,
+``sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)``), so the iteration ends as Newton,
+quadratically. ``sigma = 0`` is plain Newton, where it starts.
+
+Derivatives come from the implicit function theorem (:func:`jax.lax.custom_root`): the tangent
+of the solution solves ``J dx = -dF/dtheta dtheta`` with the same linear solver at
+``sigma = 0``, never by differentiating the iterations.
+
+The outcome is an integer :class:`RESULTS` code (as diffrax and optimistix report theirs),
+never an exception: a caller decides whether to raise (eagerly) or to flag (under ``jit``).
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import jax
+import jax.numpy as jnp
+
+from jaxbc._src.solvers._pytree import pytree_dataclass
+
+__all__ = ["RESULTS", "LinearSolver", "NewtonSolution", "newton_solve", "result_message"]
+
+
+class RESULTS(enum.IntEnum):
+    """Outcome of :func:`newton_solve` (stored as an ``int32`` array)."""
+
+    #: ``max |F| <= tol``.
+    successful = 0
+    #: ``max_steps`` iterations (accepted or rejected steps) without reaching ``tol``.
+    max_steps_reached = 1
+    #: ``max_rejections`` consecutive steps rejected: no decrease of ``|F|`` even with strong
+    #: pseudo-time damping (a local minimum of ``|F|`` or a singular Jacobian).
+    line_search_failed = 2
+    #: ``F`` is not finite at the initial guess (NaN or infinite inputs, a guess outside the
+    #: domain of ``F``).
+    nonfinite = 3
+
+
+_MESSAGES = {
+    RESULTS.successful: "converged",
+    RESULTS.max_steps_reached: "the iteration limit was reached before the tolerance",
+    RESULTS.line_search_failed: "the line search failed repeatedly (no decrease of the residual"
+    " even with strong pseudo-time damping)",
+    RESULTS.nonfinite: "the residual is not finite at the initial guess",
+}
+
+
+def result_message(code: Any) -> str:
+    """``"name (explanation)"`` for a result code (an int or a concrete scalar array).
+
+    Parameters
+    ----------
+    code : int or array_like
+        A :class:`RESULTS` value.
+
+    Returns
+    -------
+    str
+        Its name and a one-line explanation.
+
+    Raises
+    ------
+    ValueError
+        If ``code`` is not a :class:`RESULTS` value.
+    """
+    result = RESULTS(int(code))
+    return f"{result.name} ({_MESSAGES[result]})"
+
+
+class LinearSolver(Protocol):
+    """``solve(lin, rhs, sigma) -> dx`` with ``(J - sigma D) dx = rhs`` (see the module).
+
+    ``lin`` is the linear map ``dx -> J dx`` (pytrees shaped like the unknowns), ``rhs`` a
+    pytree shaped like the residual, ``sigma >= 0`` a scalar; ``sigma = 0`` must solve
+    ``J dx = rhs`` (it gives the implicit derivatives). The solve must be linear in ``rhs``
+    (transposable) for reverse-mode derivatives. A solver without pseudo-time may ignore
+    ``sigma``; a rejected step then only shortens the line search.
+    """
+
+    def __call__(self, lin: Callable[[Any], Any], rhs: Any, sigma: jax.Array) -> Any: ...
+
+
+@pytree_dataclass(data=("value", "result", "iterations", "residual"))
+class NewtonSolution:
+    """Result of :func:`newton_solve`.
+
+    ``value``: the last accepted iterate (the root when ``result`` is ``successful``), carrying
+    implicit derivatives. ``result``: a :class:`RESULTS` code (``int32``). ``iterations``:
+    steps taken, accepted or rejected (``int32``). ``residual``: ``max |F|`` at ``value``.
+    """
+
+    value: Any
+    result: jax.Array
+    iterations: jax.Array
+    residual: jax.Array
+
+
+def _sqnorm(tree) -> jax.Array:
+    return sum(jnp.sum(leaf**2) for leaf in jax.tree_util.tree_leaves(tree))
+
+
+def _maxnorm(tree) -> jax.Array:
+    leaves = jax.tree_util.tree_leaves(tree)
+    return jnp.max(jnp.stack([jnp.max(jnp.abs(leaf)) for leaf in leaves]))
+
+
+def _axpy(lam, dx, x):
+    return jax.tree_util.tree_map(lambda a, b: a + lam * b, x, dx)
+
+
+def _iterate(
+    fun, x0, linear_solver, tol, max_steps, max_step, step_size, max_halvings, max_rejections
+):
+    """The globalised Newton loop (not differentiated). Returns ``x, aux`` for custom_root."""
+    dtype = jnp.result_type(*jax.tree_util.tree_leaves(x0))
+    inf = jnp.asarray(jnp.inf, dtype)
+
+    def step(state):
+        x, it, _, sigma, rejected, nonfinite = state
+        fx, lin = jax.linearize(fun, x)
+        f0 = _sqnorm(fx)
+        dx = linear_solver(lin, jax.tree_util.tree_map(jnp.negative, fx), sigma)
+        big = step_size(dx)
+        lam0 = jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
+
+        def ls_cond(s):
+            lam, _, _, m, k = s
+            return (m > (1.0 - 1e-4 * lam) * f0) & (k < max_halvings)
+
+        def ls_body(s):  # the first pass tries lam0
+            lam = 0.5 * s[0]
+            xn = _axpy(lam, dx, x)
+            fn = fun(xn)
+            m = _sqnorm(fn)
+            return lam, xn, _maxnorm(fn), jnp.where(jnp.isfinite(m), m, jnp.inf), s[4] + 1
+
+        lam, xn, resn, m, _ = jax.lax.while_loop(ls_cond, ls_body, (2.0 * lam0, x, inf, inf, 0))
+        ok = m <= (1.0 - 1e-4 * lam) * f0  # False for a non-finite direction or f0
+        ratio = jnp.sqrt(m / f0)
+        sigma_n = jnp.where(ok, sigma * jnp.clip(ratio, 0.01, 1.0), 10.0 * sigma + _SIGMA_MIN)
+        x = jax.tree_util.tree_map(lambda a, b: jnp.where(ok, a, b), xn, x)
+        res = jnp.where(ok, resn, _maxnorm(fx))
+        rejected = jnp.where(ok, 0, rejected + 1)
+        nonfinite = nonfinite | ~jnp.isfinite(f0)
+        return x, it + 1, res, sigma_n, rejected, nonfinite
+
+    def cond(state):
+        _, it, res, _, rejected, nonfinite = state
+        return (res > tol) & (it < max_steps) & (rejected < max_rejections) & ~nonfinite
+
+    zero = jnp.asarray(0, jnp.int32)
+    init = (x0, zero, inf, jnp.asarray(0.0, dtype), zero, jnp.asarray(False))
+    x, it, res, _, rejected, nonfinite = jax.lax.while_loop(cond, step, init)
+    result = jnp.select(
+        [res <= tol, nonfinite, rejected >= max_rejections],
+        [RESULTS.successful, RESULTS.nonfinite, RESULTS.line_search_failed],
+        RESULTS.max_steps_reached,
+    )
+    # custom_root gives aux zero tangents, which integer arrays cannot take: pass floats.
+    return x, (it.astype(dtype), res, result.astype(dtype))
+
+
+_SIGMA_MIN = 1e-3  # pseudo-time after the first rejected step: sigma = 10 sigma + _SIGMA_MIN
+
+
+def _default_step_size(dx) -> jax.Array:
+    return _maxnorm(dx)
+
+
+def newton_solve(
+    fun: Callable[[Any], Any],
+    x0: Any,
+    linear_solver: LinearSolver,
+    *,
+    tol: Any,
+    max_steps: Any = 60,
+    max_step: float = 2.0,
+    step_size: Callable[[Any], jax.Array] | None = None,
+    max_halvings: int = 12,
+    max_rejections: int = 10,
+) -> NewtonSolution:
+    r"""Solve ``fun(x) = 0`` by globalised Newton; differentiable by the implicit function theorem.
+
+    Parameters
+    ----------
+    fun : callable
+        Residual ``F``: a pytree of float arrays to a pytree of the same structure. Every
+        parameter it depends on (closed over) gets implicit derivatives.
+    x0 : pytree
+        Initial guess (its derivatives are zero: the root does not depend on it).
+    linear_solver : LinearSolver
+        ``solve(lin, rhs, sigma)`` for ``(J - sigma D) dx = rhs``; see :class:`LinearSolver`.
+    tol : float or array
+        Tolerance on ``max |F|`` (may be traced).
+    max_steps : int or array
+        Iteration limit, accepted and rejected steps together (may be traced).
+    max_step : float
+        Cap on ``step_size(dx)`` of a full step (for unknowns in log variables: a factor
+        ``e^2``).
+    step_size : callable, optional
+        Size of a step ``dx`` for the cap; default ``max |dx|`` over every leaf.
+    max_halvings : int
+        Step halvings per line search before the step is rejected (static).
+    max_rejections : int
+        Consecutive rejected steps (each raising ``sigma`` tenfold) before giving up with
+        ``line_search_failed`` (may be traced).
+
+    Returns
+    -------
+    NewtonSolution
+        The last accepted iterate, a :class:`RESULTS` code, the iteration count and
+        ``max |F|``. Failures are reported in ``result``, never raised.
+    """
+    step_size = _default_step_size if step_size is None else step_size
+
+    def solve(f, guess):
+        return _iterate(
+            f, guess, linear_solver, tol, max_steps, max_step, step_size, max_halvings,
+            max_rejections,
+        )  # fmt: skip
+
+    def tangent_solve(lin, rhs):
+        return linear_solver(
+            lin, rhs, jnp.zeros((), jnp.result_type(*jax.tree_util.tree_leaves(rhs)))
+        )
+
+    x, (it, res, result) = jax.lax.custom_root(fun, x0, solve, tangent_solve, has_aux=True)
+    return NewtonSolution(
+        value=x,
+        result=result.astype(jnp.int32),
+        iterations=it.astype(jnp.int32),
+        residual=res,
+    )

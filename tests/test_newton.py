@@ -1,0 +1,140 @@
+"""Globalised Newton with implicit derivatives, on generic problems with known roots.
+
+The discretised Bratu problem against its analytic solution (second-order convergence), a
+pytree system with a closed-form root and closed-form derivatives, derivatives through
+``custom_root`` against finite differences, and every result code.
+"""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
+
+jax.config.update("jax_enable_x64", True)
+
+
+def dense_solver(lin, rhs, sigma):
+    """``(J - sigma |diag J|) dx = rhs`` by a dense solve, for one flat array of unknowns."""
+    n = rhs.shape[0]
+    jac = jax.vmap(lin)(jnp.eye(n, dtype=rhs.dtype)).T  # columns J e_j
+    jac = jac - sigma * jnp.diag(jnp.abs(jnp.diag(jac)))
+    return jnp.linalg.solve(jac, rhs)
+
+
+def bratu_residual(u, lam):
+    """``u'' + lam exp(u) = 0`` on (0, 1), ``u = 0`` at both ends; interior nodes."""
+    h = 1.0 / (u.shape[0] + 1)
+    up = jnp.concatenate([jnp.zeros(1), u, jnp.zeros(1)])
+    return (up[:-2] - 2.0 * up[1:-1] + up[2:]) / h**2 + lam * jnp.exp(u)
+
+
+def bratu_exact(x, lam):
+    """``-2 log(cosh((x - 1/2) t/2) / cosh(t/4))``, ``t = sqrt(2 lam) cosh(t/4)`` (lower branch)."""
+    t = 1.0
+    for _ in range(50):  # Newton on g(t) = t - sqrt(2 lam) cosh(t/4)
+        a = math.sqrt(2.0 * lam)
+        t -= (t - a * math.cosh(t / 4)) / (1.0 - a * math.sinh(t / 4) / 4)
+    return -2.0 * np.log(np.cosh((x - 0.5) * t / 2) / math.cosh(t / 4))
+
+
+def solve_bratu(lam, n, **kwargs):
+    kwargs.setdefault("tol", 1e-10)
+    return newton_solve(lambda u: bratu_residual(u, lam), jnp.zeros(n - 1), dense_solver, **kwargs)
+
+
+@jax.jit
+def bratu_mid(lam):
+    return solve_bratu(lam, 32).value[15]  # u(1/2)
+
+
+def test_bratu_matches_analytic_solution_second_order():
+    errors = []
+    for n in (16, 32, 64):
+        sol = solve_bratu(1.0, n)
+        assert int(sol.result) == RESULTS.successful and float(sol.residual) <= 1e-10
+        assert 2 <= int(sol.iterations) <= 8  # quadratic convergence from u = 0
+        x = np.arange(1, n) / n
+        errors.append(np.max(np.abs(np.asarray(sol.value) - bratu_exact(x, 1.0))))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert errors[-1] < 2e-5, errors
+    np.testing.assert_allclose(orders, 2.0, atol=0.05)
+
+
+def test_bratu_gradient_matches_finite_differences():
+    lam, h = 1.0, 1e-4
+    grad = float(jax.grad(bratu_mid)(lam))
+    fd = (float(bratu_mid(lam + h)) - float(bratu_mid(lam - h))) / (2 * h)
+    assert grad > 0
+    np.testing.assert_allclose(grad, fd, rtol=1e-7)
+
+
+def pytree_residual(x, a):
+    """Root ``y = a0^(1/3)``, ``z = a1 - a0^(1/3)`` (unknowns and residual as a pytree)."""
+    y, z = x["y"], x["z"]
+    return {"y": y**3 - a[0], "z": z + y - a[1]}
+
+
+def pytree_solver(lin, rhs, sigma):
+    flat = lambda t: jnp.concatenate([t["y"][None], t["z"][None]])
+    unflat = lambda v: {"y": v[0], "z": v[1]}
+    dx = dense_solver(lambda v: flat(lin(unflat(v))), flat(rhs), sigma)
+    return unflat(dx)
+
+
+def solve_pytree(a, **kwargs):
+    x0 = {"y": jnp.asarray(1.0), "z": jnp.asarray(0.0)}
+    return newton_solve(lambda x: pytree_residual(x, a), x0, pytree_solver, tol=1e-13, **kwargs)
+
+
+def test_pytree_root_and_closed_form_derivatives():
+    a = jnp.array([8.0, 5.0])
+    sol = solve_pytree(a)
+    assert int(sol.result) == RESULTS.successful
+    np.testing.assert_allclose([sol.value["y"], sol.value["z"]], [2.0, 3.0], rtol=1e-13)
+    jac = jax.jacrev(lambda a: solve_pytree(a).value)(a)
+    d = (1.0 / 3.0) * 8.0 ** (-2.0 / 3.0)  # d a0^(1/3) / d a0
+    np.testing.assert_allclose(jac["y"], [d, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(jac["z"], [-d, 1.0], rtol=1e-12)
+    jvp = jax.jvp(lambda a: solve_pytree(a).value["z"], (a,), (jnp.array([1.0, 0.0]),))[1]
+    np.testing.assert_allclose(jvp, -d, rtol=1e-12)
+
+
+def test_max_steps_reached():
+    sol = solve_bratu(1.0, 16, max_steps=1)
+    assert int(sol.result) == RESULTS.max_steps_reached and int(sol.iterations) == 1
+    assert float(sol.residual) > 1e-10 and np.all(np.isfinite(np.asarray(sol.value)))
+
+
+def test_nonfinite_initial_residual():
+    sol = newton_solve(
+        lambda u: bratu_residual(u, 1.0), jnp.full(7, jnp.nan), dense_solver, tol=1e-10
+    )
+    assert int(sol.result) == RESULTS.nonfinite and int(sol.iterations) == 1
+
+
+def test_line_search_failed_without_a_root():
+    # x^2 + 1 has no real root: Newton reaches the minimum of |F| at x = 0, where J = 0
+    fun = lambda x: x**2 + 1.0
+    sol = newton_solve(fun, jnp.ones(1), dense_solver, tol=1e-10, max_rejections=5)
+    assert int(sol.result) == RESULTS.line_search_failed
+    assert int(sol.iterations) < 60
+    np.testing.assert_allclose(sol.value, 0.0, atol=1e-12)
+
+
+def test_result_codes_under_jit_and_vmap():
+    solve = jax.jit(jax.vmap(lambda lam, k: solve_bratu(lam, 16, max_steps=k).result))
+    codes = solve(jnp.array([1.0, 1.0, 5.0]), jnp.array([60, 1, 60]))
+    # lam = 5 exceeds the fold (lam* = 3.51): no solution, the iteration stagnates
+    assert codes[0] == RESULTS.successful and codes[1] == RESULTS.max_steps_reached
+    assert codes[2] in (RESULTS.line_search_failed, RESULTS.max_steps_reached)
+
+
+def test_result_message():
+    assert result_message(RESULTS.successful).startswith("successful")
+    assert result_message(np.int32(2)).startswith("line_search_failed")
+    with pytest.raises(ValueError, match="is not a valid RESULTS"):
+        result_message(7)
