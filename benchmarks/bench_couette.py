@@ -1,7 +1,8 @@
 """Benchmark the Couette solver: one solve, its gradient, vmap over a batch vs a Python loop.
 
 Usage: ``python benchmarks/bench_couette.py [--cells 200] [--batch 64] [--json PATH]``.
-Every time is the median of several repeats after compilation (float64, CPU).
+The first call (tracing, compilation and one solve, in this fresh process) is timed once; every
+other time is the median of several repeats after compilation (float64, CPU).
 """
 
 from __future__ import annotations
@@ -60,6 +61,9 @@ def main(argv=None):
 
     solve_jit = jax.jit(solve)
     grad_jit = jax.jit(jax.grad(wall_stress))
+    t0 = time.perf_counter()
+    jax.block_until_ready(solve_couette(FLOW, MAT, *walls(p0), n_cells=n))  # what a user waits
+    first_call = time.perf_counter() - t0
     rows = {}
     rows["solve"] = timed(solve_jit, p0, repeats=args.repeats)
     rows["gradient (4 wall parameters)"] = timed(grad_jit, p0, repeats=args.repeats)
@@ -89,6 +93,7 @@ def main(argv=None):
             rows[f"Python loop, {name} range, per solve"] = t_loop / args.batch
 
     print(f"Couette solver, {n} cells, float64, {platform.processor() or platform.machine()}")
+    print(f"  first call of solve_couette (compilation + solve): {first_call:.2f} s")
     print(f"  Newton iterations: {int(s.iterations)}")
     print(f"  {'case':<40s} {'time [ms]':>10s}")
     for k, v in rows.items():
@@ -104,6 +109,7 @@ def main(argv=None):
                 {
                     "cells": n,
                     "batch": args.batch,
+                    "first_call_seconds": first_call,
                     "seconds": rows,
                     "iterations": int(s.iterations),
                     "batch_iterations": {k: v.tolist() for k, v in iters.items()},

@@ -62,14 +62,13 @@ class BlockTridiagonal:
     upper: jax.Array
 
 
-@pytree_dataclass(data=("lower", "lu", "permutation", "upper"))
+@pytree_dataclass(data=("lower", "inverse", "upper"))
 class BlockTridiagonalLU:
-    """Block-Thomas factors: pivoted LU of the eliminated diagonal blocks (``P A = L U``, the
-    row permutation as indices), reduced upper blocks."""
+    """Block-Thomas factors: ``lower`` blocks, inverses of the eliminated diagonal blocks
+    ``S_K = D_K - L_K U'_{K-1}`` and reduced upper blocks ``U'_K = S_K^{-1} U_K``."""
 
     lower: jax.Array
-    lu: jax.Array
-    permutation: jax.Array
+    inverse: jax.Array
     upper: jax.Array
 
 
@@ -95,21 +94,12 @@ class BorderedLU:
     schur: jax.Array
 
 
-def _lu_solve(lu: jax.Array, permutation: jax.Array, b: jax.Array) -> jax.Array:
-    """``A^{-1} b`` from ``P A = L U``; ``b`` of shape ``(k,)`` or ``(k, p)``.
-
-    The permutation is kept from the factorisation: ``jax.scipy.linalg.lu_solve`` rebuilds it
-    from the pivots in a loop at every call, which inside the scans costs compile time.
-    """
-    x = b[permutation]
-    x = x[:, None] if b.ndim == 1 else x
-    x = jax.lax.linalg.triangular_solve(lu, x, left_side=True, lower=True, unit_diagonal=True)
-    x = jax.lax.linalg.triangular_solve(lu, x, left_side=True, lower=False)
-    return x[:, 0] if b.ndim == 1 else x
-
-
 def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
     """Block-Thomas factorisation (a pivoted LU of each eliminated diagonal block).
+
+    The eliminated blocks are inverted once here (from their pivoted LU), so that each
+    substitution is matrix products only: small scan bodies compile fast, and one
+    factorisation serves several right-hand sides.
 
     Parameters
     ----------
@@ -125,15 +115,20 @@ def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
     """
     lower, diag, upper = matrix.lower, matrix.diag, matrix.upper
     k = diag.shape[-1]
+    eye = jnp.eye(k, dtype=diag.dtype)
 
     def forward(c_prev, blocks):
         lo, di, up = blocks
         lu, _, perm = jax.lax.linalg.lu(di - lo @ c_prev)
-        c_new = _lu_solve(lu, perm, up)
-        return c_new, (lu, perm, c_new)
+        x = jax.lax.linalg.triangular_solve(
+            lu, eye[perm], left_side=True, lower=True, unit_diagonal=True
+        )
+        inv = jax.lax.linalg.triangular_solve(lu, x, left_side=True, lower=False)
+        c_new = inv @ up
+        return c_new, (inv, c_new)
 
-    _, (lus, perms, cs) = jax.lax.scan(forward, jnp.zeros((k, k), diag.dtype), (lower, diag, upper))
-    return BlockTridiagonalLU(lower=lower, lu=lus, permutation=perms, upper=cs)
+    _, (invs, cs) = jax.lax.scan(forward, jnp.zeros((k, k), diag.dtype), (lower, diag, upper))
+    return BlockTridiagonalLU(lower=lower, inverse=invs, upper=cs)
 
 
 def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) -> jax.Array:
@@ -154,11 +149,11 @@ def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) ->
     carry0 = jnp.zeros(rhs.shape[1:], rhs.dtype)
 
     def forward(r_prev, blocks):
-        lo, lu, perm, r = blocks
-        r_new = _lu_solve(lu, perm, r - lo @ r_prev)
+        lo, inv, r = blocks
+        r_new = inv @ (r - lo @ r_prev)
         return r_new, r_new
 
-    _, rs = jax.lax.scan(forward, carry0, (factors.lower, factors.lu, factors.permutation, rhs))
+    _, rs = jax.lax.scan(forward, carry0, (factors.lower, factors.inverse, rhs))
 
     def backward(x_next, blocks):
         c, r = blocks
