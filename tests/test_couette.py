@@ -164,18 +164,18 @@ def test_non_convergence_is_reported_eager():
 
 
 @pytest.mark.parametrize(
-    "kwargs, name",
+    "kwargs, message",
     [
-        (dict(bottom=Wall(e_w=1.5)), "e_w"),
-        (dict(flow=CouetteFlow(alpha_mean=0.7)), "alpha_mean"),
-        (dict(material=Material(e=0.0)), "e"),
-        (dict(bottom=Wall(mu=-0.1)), "mu"),
-        (dict(bottom=Wall(method="constant")), "phi"),
+        (dict(bottom=Wall(e_w=1.5)), r"^bottom\.e_w must lie in \[0, 1\]; got 1\.5"),
+        (dict(flow=CouetteFlow(alpha_mean=0.7)), r"^alpha_mean must lie in \(0, 0\.65\); got 0\.7"),
+        (dict(material=Material(e=0.0)), r"^e must lie in \(0, 1\]; got 0\.0"),
+        (dict(bottom=Wall(mu=-0.1)), r"^bottom\.mu must lie in \[0, inf\); got -0\.1"),
+        (dict(bottom=Wall(method="constant")), r"^bottom: method='constant' needs phi"),
     ],
 )
-def test_bad_input_raises(kwargs, name):
+def test_bad_input_raises(kwargs, message):
     args = dict(flow=FLOW, material=MAT, bottom=TOP) | kwargs
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=message):
         solve_couette(args["flow"], args["material"], args["bottom"], n_cells=16)
 
 
