@@ -4,7 +4,6 @@ Conservation laws evaluated from the returned profiles with the public closures 
 wall terms, grid convergence, central finite differences of the converged solution.
 """
 
-import dataclasses
 import math
 
 import jax
@@ -26,6 +25,7 @@ from jaxbc.couette import (
     solids_pressure,
     solve_couette,
 )
+from jaxbc.methods import Fit
 
 jax.config.update("jax_enable_x64", True)
 
@@ -170,7 +170,6 @@ def test_non_convergence_is_reported_eager():
         (dict(flow=CouetteFlow(alpha_mean=0.7)), r"^alpha_mean must lie in \(0, 0\.65\); got 0\.7"),
         (dict(material=Material(e=0.0)), r"^e must lie in \(0, 1\]; got 0\.0"),
         (dict(bottom=Wall(mu=-0.1)), r"^bottom\.mu must lie in \[0, inf\); got -0\.1"),
-        (dict(bottom=Wall(method="constant")), r"^bottom: method='constant' needs phi"),
     ],
 )
 def test_bad_input_raises(kwargs, message):
@@ -253,16 +252,22 @@ def test_wall_phi_with_method_conflicts(method):
         Wall(mu=0.3, e_w=0.9, phi=0.3, method=method)
 
 
-def test_wall_static_fields_must_be_hashable():
-    with pytest.raises(TypeError, match="hashable"):
-        Wall(method=["exact"])
+def test_wall_constant_alias_needs_phi_and_law_is_a_name():
+    with pytest.raises(ValueError, match=r"^Wall: method='constant' needs phi"):
+        Wall(method="constant")
+    with pytest.raises(ValueError, match=r"^Wall.law must be a law name"):
+        Wall(law=jaxbc.WuEtAl(0.3, 0.9))
 
 
-@dataclasses.dataclass(frozen=True)
-class _MethodObject:
-    """Stand-in for a method object (frozen, hashable, like ``jaxbc.methods.Fit()``)."""
-
-    name: str
+def test_wall_holds_a_method_object_whose_parameters_are_leaves():
+    # a name becomes the method object; Fit(phi0=...) is differentiable through the wall
+    assert Wall(mu=0.3, e_w=0.9, method="fit").method == Fit()
+    assert Wall(mu=0.3, e_w=0.9).method == jaxbc.methods.Exact()  # auto, rigid, planar
+    assert Wall(mu=0.3, e_w=0.9, law="wu").method == jaxbc.methods.Quadrature()
+    wall = Wall(mu=0.3, e_w=0.9, method=Fit(phi0=0.08))
+    leaves = jax.tree_util.tree_leaves(wall)
+    assert len(leaves) == 3 and float(leaves[-1]) == pytest.approx(0.08)
+    assert hash(jax.tree_util.tree_structure(wall)) is not None  # usable as a jit key
 
 
 def test_method_object_passed_unchanged(monkeypatch):
@@ -272,19 +277,16 @@ def test_method_object_passed_unchanged(monkeypatch):
 
     def spy(*args, method="auto", law="rigid", **kwargs):
         seen.append((method, law))
-        name = method.name if isinstance(method, _MethodObject) else method
-        return real(*args, method=name, law=law, **kwargs)
+        return real(*args, method=method, law=law, **kwargs)
 
     monkeypatch.setattr(couette_impl, "collisional_wall_stress", spy)
-    obj = _MethodObject("fit")
-    wall = Wall(mu=0.3, e_w=0.9, method=obj, law="rigid")
-    assert hash(jax.tree_util.tree_structure(wall)) is not None  # usable as a jit key
+    wall = Wall(mu=0.3, e_w=0.9, method=Fit(), law="rigid")
     s = solve_couette(FLOW, MAT, wall, TOP, n_cells=32)
-    assert any(m is obj and law == "rigid" for m, law in seen)
+    assert any(isinstance(m, Fit) and law == "rigid" for m, law in seen)
     ref = solve_couette(FLOW, MAT, Wall(mu=0.3, e_w=0.9, method="fit"), TOP, n_cells=32)
     np.testing.assert_allclose(np.asarray(s.u), np.asarray(ref.u), rtol=1e-13)
 
 
-def test_unknown_method_rejected_by_wall_terms():
-    with pytest.raises(ValueError, match="unknown method"):
-        solve_couette(FLOW, MAT, Wall(mu=0.3, e_w=0.9, method="bogus"), n_cells=16)
+def test_unknown_method_rejected():
+    with pytest.raises(ValueError, match="unknown method 'bogus'"):
+        Wall(mu=0.3, e_w=0.9, method="bogus")

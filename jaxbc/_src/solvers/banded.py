@@ -30,7 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.solvers._pytree import pytree_dataclass
+from jaxbc._src.pytree import pytree
 
 __all__ = [
     "BlockTridiagonal",
@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 
-@pytree_dataclass(data=("lower", "diag", "upper"))
+@pytree
 class BlockTridiagonal:
     """Block-tridiagonal matrix: block row ``K`` is ``lower[K], diag[K], upper[K]``.
 
@@ -62,7 +62,7 @@ class BlockTridiagonal:
     upper: jax.Array
 
 
-@pytree_dataclass(data=("lower", "inverse", "upper"))
+@pytree
 class BlockTridiagonalLU:
     """Block-Thomas factors: ``lower`` blocks, inverses of the eliminated diagonal blocks
     ``S_K = D_K - L_K U'_{K-1}`` and reduced upper blocks ``U'_K = S_K^{-1} U_K``."""
@@ -72,7 +72,7 @@ class BlockTridiagonalLU:
     upper: jax.Array
 
 
-@pytree_dataclass(data=("matrix", "b", "c", "d"))
+@pytree
 class Bordered:
     """Bordered matrix ``[A B; C^T D]``: ``A`` a :class:`BlockTridiagonal`, ``B, C`` of shape
     ``(M, k, q)``, ``D`` of shape ``(q, q)``."""
@@ -83,7 +83,7 @@ class Bordered:
     d: jax.Array
 
 
-@pytree_dataclass(data=("factors", "z", "c", "schur"))
+@pytree
 class BorderedLU:
     """Factors of a :class:`Bordered` matrix: ``A``'s, ``Z = A^{-1} B``, ``C`` and the Schur
     complement ``D - C^T Z``."""

@@ -28,7 +28,7 @@ import jax.numpy as jnp
 
 from jaxbc._src.boundary import bagnold_g0
 from jaxbc._src.domain import check_choice
-from jaxbc._src.solvers._pytree import pytree_dataclass
+from jaxbc._src.pytree import pytree
 
 __all__ = [
     "RADIAL",
@@ -44,7 +44,7 @@ RADIAL = ("bagnold", "carnahan_starling")
 _SQRT_PI = math.sqrt(math.pi)
 
 
-@pytree_dataclass(data=("e", "d_p", "rho_p", "alpha_max", "lun_alpha"), meta=("radial",))
+@pytree(meta=("radial",))
 class Material:
     """Particle properties for the bulk closures.
 

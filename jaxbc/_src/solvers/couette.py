@@ -66,9 +66,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.boundary import collisional_wall_stress, wall_dissipation
+from jaxbc._src.collision import law_kind, resolve_law
 from jaxbc._src.domain import check_range, is_concrete
+from jaxbc._src.methods.base import as_method
+from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
-from jaxbc._src.solvers._pytree import pytree_dataclass
 from jaxbc._src.solvers.closures import (
     Material,
     conductivity,
@@ -89,15 +91,7 @@ __all__ = [
 ]
 
 
-def _is_constant_alias(method) -> bool:
-    return isinstance(method, str) and method == "constant"
-
-
-def _is_default(method) -> bool:
-    return isinstance(method, str) and method == "auto"
-
-
-@pytree_dataclass(data=("mu", "e_w", "phi"), meta=("method", "spin", "law"))
+@pytree(meta=("spin", "law"))
 class Wall:
     """One Johnson–Jackson wall: ``phi`` a constant or from collision physics (Eq. 28–31, 41–46).
 
@@ -109,26 +103,25 @@ class Wall:
         Particle–wall restitution ``0 <= e_w <= 1``: wall dissipation (Eq. 29) and ``k``.
     phi : float, optional
         Constant specularity coefficient ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
-        default). Given, it is used and ``mu``, ``method``, ``spin`` and ``law`` are not.
-    method : str or method object
-        How ``phi`` follows from ``mu``, ``e_w`` when ``phi`` is not given: anything
-        :func:`jaxbc.collisional_wall_stress` accepts as ``method`` (``"auto"``, ``"exact"``,
-        ``"fit"`` (Eq. 43/44), ``"series"`` (Eq. 42), ...), passed unchanged and validated
-        there. Static, so it must be hashable. ``"constant"`` is a legacy alias that requires
-        ``phi``.
+        default). Given, it is used and ``mu``, ``spin`` and ``law`` are not.
+    method : str or jaxbc.methods.Method
+        How ``phi`` follows from ``mu`` and ``e_w`` when ``phi`` is not given: a method object
+        (:class:`jaxbc.methods.Exact`, :class:`~jaxbc.methods.Fit`, ...) or its name, the same
+        ones :func:`jaxbc.effective_specularity` takes; ``"auto"`` picks
+        :func:`jaxbc.methods.auto_method` for ``law`` (planar step). Stored as the method
+        object, a pytree: its array parameters (``Fit.phi0``) are differentiable.
+        ``"constant"`` is a legacy alias that requires ``phi``.
     spin : bool
         Apply the spin correction Eq. 45–46 (static).
-    law : str or collision law
-        Collision law (``"rigid"``, ``"wu"``, ...), passed unchanged to the wall terms
-        (static, hashable).
+    law : {"rigid", "wu"}
+        Collision law by name (static).
 
     Raises
     ------
     ValueError
-        If ``phi`` is given together with a ``method`` other than the default or
-        ``"constant"``.
-    TypeError
-        If ``method`` or ``law`` is not hashable.
+        If ``phi`` is given together with a method (other than the default ``"auto"`` or
+        ``"constant"``), ``"constant"`` without ``phi``, an unknown method or law, or a
+        method that does not support the law.
     """
 
     mu: Any = 0.3
@@ -136,29 +129,35 @@ class Wall:
     phi: Any = None
     method: Any = "auto"
     spin: bool = False
-    law: Any = "rigid"
+    law: str = "rigid"
 
     def __post_init__(self):
-        # Also runs when JAX unflattens a Wall; the checks read static fields and whether phi
-        # is present, which transformations preserve, never the values of the leaves.
-        for name in ("method", "law"):
-            try:
-                hash(getattr(self, name))
-            except TypeError:
-                raise TypeError(
-                    f"Wall.{name} is a static field and must be hashable; got "
-                    f"{type(getattr(self, name)).__name__}."
-                ) from None
-        if self.phi is not None and not (
-            _is_default(self.method) or _is_constant_alias(self.method)
-        ):
+        # Also runs when JAX unflattens a Wall: then method is already an object (or None).
+        if not isinstance(self.law, str):
             raise ValueError(
-                f"Wall: a constant phi conflicts with method={self.method!r}; give phi (constant "
-                "specularity) or a method to compute it, not both."
+                f"Wall.law must be a law name ('rigid' or 'wu'); got {self.law!r}. The wall's "
+                "mu and e_w are its own fields."
             )
+        kind = law_kind(resolve_law(self.law))
+        method = self.method
+        if self.phi is not None:
+            if method is not None and not (isinstance(method, str) and method in _CONSTANT):
+                raise ValueError(
+                    f"Wall: a constant phi conflicts with method={method!r}; give phi (constant "
+                    "specularity) or a method to compute it, not both."
+                )
+            method = None
+        elif isinstance(method, str) and method == "constant":
+            raise ValueError("Wall: method='constant' needs phi (the constant specularity).")
+        elif method is not None:
+            method = as_method(method, kind, "planar")
+        object.__setattr__(self, "method", method)
 
 
-@pytree_dataclass(data=("wall_speed", "gap", "alpha_mean"))
+_CONSTANT = ("auto", "constant")
+
+
+@pytree
 class CouetteFlow:
     """Flow parameters: top-wall speed ``U_w > 0`` (m/s), gap ``H`` (m), mean volume fraction."""
 
@@ -167,24 +166,7 @@ class CouetteFlow:
     alpha_mean: Any = 0.3
 
 
-@pytree_dataclass(
-    data=(
-        "y",
-        "u",
-        "theta",
-        "alpha",
-        "u_wall",
-        "theta_wall",
-        "alpha_wall",
-        "slip",
-        "wall_shear_stress",
-        "pressure",
-        "converged",
-        "iterations",
-        "residual",
-        "result",
-    )
-)
+@pytree
 class CouetteSolution:
     """Converged Couette profiles (SI units).
 
@@ -456,8 +438,6 @@ def _check_inputs(flow, material, bottom, top, n_cells):
     for name, wall in (("bottom", bottom), ("top", top)):
         check_range(f"{name}.mu", wall.mu, 0.0)
         check_range(f"{name}.e_w", wall.e_w, 0.0, 1.0)
-        if _is_constant_alias(wall.method) and wall.phi is None:
-            raise ValueError(f"{name}: method='constant' needs phi (the constant specularity).")
         if wall.phi is not None:
             check_range(f"{name}.phi", wall.phi, 0.0, 1.0)
 

@@ -31,7 +31,7 @@ from typing import Any, Protocol
 import jax
 import jax.numpy as jnp
 
-from jaxbc._src.solvers._pytree import pytree_dataclass
+from jaxbc._src.pytree import pytree
 
 __all__ = ["RESULTS", "LinearSolver", "NewtonSolution", "newton_solve", "result_message"]
 
@@ -95,7 +95,7 @@ class LinearSolver(Protocol):
     def __call__(self, lin: Callable[[Any], Any], rhs: Any, sigma: jax.Array) -> Any: ...
 
 
-@pytree_dataclass(data=("value", "result", "iterations", "residual"))
+@pytree
 class NewtonSolution:
     """Result of :func:`newton_solve`.
 
