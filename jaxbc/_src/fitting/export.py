@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -67,8 +69,30 @@ def _fitted_for(law, kinematics, reference, max_rel_error, method=None):
     return text
 
 
-def to_json(record: dict) -> str:
-    """JSON text of a coefficient record (numpy arrays become lists)."""
+def to_json(record: dict[str, Any]) -> str:
+    """JSON text of a coefficient record (numpy arrays become lists).
+
+    Parameters
+    ----------
+    record : dict
+        A coefficient record, e.g. :func:`jaxbc.surrogate.surrogate_record`'s (or the one the
+        ``jaxbc`` command line writes): string keys; values JSON types, NumPy arrays (written
+        as nested lists) or NumPy scalars (written as Python numbers), nested freely.
+
+    Returns
+    -------
+    str
+        The JSON text (indent 1) with a trailing newline. Non-finite floats are written as
+        ``NaN`` / ``Infinity`` (Python's :mod:`json` default, not strict JSON).
+
+    Raises
+    ------
+    TypeError
+        For a value of any other type (a JAX array included: convert it with
+        :func:`numpy.asarray` first) or a key that is not a string, number, bool or ``None``.
+    ValueError
+        For a circular reference in ``record``.
+    """
 
     def conv(o):
         if isinstance(o, np.ndarray):
@@ -83,21 +107,57 @@ def to_json(record: dict) -> str:
 
 
 def eq44_c(
-    coefficients=EQ44_COEFFICIENTS,
+    coefficients: Sequence[float] = EQ44_COEFFICIENTS,
     *,
-    max_rel_error=None,
-    name="jaxbc_phip0",
-    law="rigid",
-    kinematics="planar",
-    reference=None,
+    max_rel_error: float | None = None,
+    name: str = "jaxbc_phip0",
+    law: str = "rigid",
+    kinematics: str = "planar",
+    reference: str | None = None,
 ) -> str:
     """C function ``double name(double k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch.
 
-    ``law``, ``kinematics`` and ``reference`` (default: ``"exact"`` for the rigid body with the
-    planar step, ``"quadrature"`` otherwise) say in the header comment what the coefficients
-    were fitted for; ``max_rel_error``, if given, is their measured error against it (the same
-    for :func:`eq44_fortran`, :func:`surrogate_c`, :func:`surrogate_fortran`). ``ValueError``
-    for an unknown law or kinematics.
+    ``phi'_0(k)`` (Li & Benyahia 2012, Eq. 44): ``2k/(7 pi)`` (MFiX's slope) for ``k <= 0.2``,
+    the polynomial otherwise. ``law``, ``kinematics`` and ``reference`` (default: ``"exact"``
+    for the rigid body with the planar step, ``"quadrature"`` otherwise) say in the header
+    comment what the coefficients were fitted for; ``max_rel_error``, if given, is their
+    measured error against it (the same for :func:`eq44_fortran`, :func:`surrogate_c`,
+    :func:`surrogate_fortran`). The header also states jaxbc's range ``0 <= k <= 10`` for
+    Eq. 44. The generated code checks nothing (Eq. 44 turns negative beyond ``k = 10``).
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        Polynomial coefficients of Eq. 44 in ``k``, constant term first (default: Eq. 44 of
+        Li & Benyahia 2012, :data:`jaxbc.correlations.EQ44_COEFFICIENTS`; or a refit from
+        :func:`jaxbc.fit.refit_eq44`), evaluated by Horner's rule for ``k > 0.2``. At least one.
+    max_rel_error : float, optional
+        Measured max relative error of the expression against ``reference``; quoted in the
+        header comment (3 significant digits) if given.
+    name : str
+        Name of the generated function, inserted verbatim (not checked: it must be a valid
+        identifier of the target language).
+    law : {"rigid", "wu"}
+        Collision law the coefficients were fitted for (header comment only).
+    kinematics : {"planar", "full"}
+        Kinematics they were fitted for (header comment only).
+    reference : str, optional
+        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
+        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+
+    Returns
+    -------
+    str
+        C source of the function (C89 and later; no header needed), with a header comment and
+        a trailing newline; coefficients written with ``repr`` (round-trip double precision).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
+        cannot be converted to ``float``.
+    IndexError
+        For an empty ``coefficients``.
     """
     cs = list(coefficients)
     horner = _f(cs[-1])
@@ -114,15 +174,54 @@ def eq44_c(
 
 
 def eq44_fortran(
-    coefficients=EQ44_COEFFICIENTS,
+    coefficients: Sequence[float] = EQ44_COEFFICIENTS,
     *,
-    max_rel_error=None,
-    name="jaxbc_phip0",
-    law="rigid",
-    kinematics="planar",
-    reference=None,
+    max_rel_error: float | None = None,
+    name: str = "jaxbc_phip0",
+    law: str = "rigid",
+    kinematics: str = "planar",
+    reference: str | None = None,
 ) -> str:
-    """Fortran function ``name(k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch."""
+    """Fortran function ``name(k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch.
+
+    The same expression as :func:`eq44_c` (Li & Benyahia 2012, Eq. 44, and ``2k/(7 pi)`` for
+    ``k <= 0.2``) as a free-form ``pure double precision function``; lines longer than 100
+    characters are continued with ``&`` (comments as comments).
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        Polynomial coefficients of Eq. 44 in ``k``, constant term first (default: Eq. 44 of
+        Li & Benyahia 2012, :data:`jaxbc.correlations.EQ44_COEFFICIENTS`; or a refit from
+        :func:`jaxbc.fit.refit_eq44`), evaluated by Horner's rule for ``k > 0.2``. At least one.
+    max_rel_error : float, optional
+        Measured max relative error of the expression against ``reference``; quoted in the
+        header comment (3 significant digits) if given.
+    name : str
+        Name of the generated function, inserted verbatim (not checked: it must be a valid
+        identifier of the target language).
+    law : {"rigid", "wu"}
+        Collision law the coefficients were fitted for (header comment only).
+    kinematics : {"planar", "full"}
+        Kinematics they were fitted for (header comment only).
+    reference : str, optional
+        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
+        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+
+    Returns
+    -------
+    str
+        Fortran 90 source of the function, with header comments and a trailing newline;
+        coefficients as ``d``-exponent double-precision literals (17 significant digits).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
+        cannot be converted to ``float``.
+    IndexError
+        For an empty ``coefficients``.
+    """
     cs = list(coefficients)
     horner = f"({_fd(cs[-1])})"
     for c in cs[-2::-1]:
@@ -167,15 +266,59 @@ def _surrogate_parts(params):
 
 
 def surrogate_c(
-    params,
+    params: dict[str, Any],
     *,
-    max_rel_error=None,
-    name="jaxbc_phip",
-    law="rigid",
-    kinematics="planar",
-    reference=None,
+    max_rel_error: float | None = None,
+    name: str = "jaxbc_phip",
+    law: str = "rigid",
+    kinematics: str = "planar",
+    reference: str | None = None,
 ) -> str:
-    """C function ``double name(double r, double k)``: the surrogate ``phi'`` (C99, <math.h>)."""
+    """C function ``double name(double r, double k)``: the surrogate ``phi'`` (C99, <math.h>).
+
+    The expression :func:`jaxbc.surrogate.surrogate_phi_prime` evaluates, with ``r =
+    u_sl/sqrt(3 Theta)`` and ``k = (7/2) mu (1 + e_w)`` (Eq. 15). The header comment says what
+    the coefficients were fitted for and, for ``law="wu"``, jaxbc's range ``0 <= k <= 10`` of the
+    shipped surrogate. The generated code checks nothing (negative ``k`` gives a negative value).
+
+    Parameters
+    ----------
+    params : dict
+        Surrogate coefficients ``{"A": (DA,), "C": (2M-1, DQ+1)}`` as
+        :func:`jaxbc.surrogate.surrogate_phi_prime` takes them (e.g. the ``"params"`` of
+        :func:`jaxbc.surrogate.load_surrogate` or :func:`jaxbc.surrogate.fit_surrogate`); any
+        sequences or arrays of numbers, concrete (converted to ``float``). Not otherwise checked:
+        ``A`` and ``C`` must be non-empty for the generated code to compile.
+    max_rel_error : float, optional
+        Measured max relative error of the expression against ``reference``; quoted in the
+        header comment (3 significant digits) if given.
+    name : str
+        Name of the generated function, inserted verbatim (not checked: it must be a valid
+        identifier of the target language).
+    law : {"rigid", "wu"}
+        Collision law the coefficients were fitted for (header comment only).
+    kinematics : {"planar", "full"}
+        Kinematics they were fitted for (header comment only).
+    reference : str, optional
+        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
+        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+
+    Returns
+    -------
+    str
+        C99 source of the function (needs ``<math.h>`` for ``sqrt``), with a header comment and
+        a trailing newline; coefficients written with ``repr`` (round-trip double precision).
+
+    Raises
+    ------
+    KeyError
+        If ``params`` lacks ``"A"`` or ``"C"``.
+    ValueError
+        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
+        cannot be converted to ``float``.
+    IndexError
+        For an empty ``C``.
+    """
     A, C = _surrogate_parts(params)
     m = (len(C) + 1) // 2
     L = [
@@ -214,15 +357,58 @@ def surrogate_c(
 
 
 def surrogate_fortran(
-    params,
+    params: dict[str, Any],
     *,
-    max_rel_error=None,
-    name="jaxbc_phip",
-    law="rigid",
-    kinematics="planar",
-    reference=None,
+    max_rel_error: float | None = None,
+    name: str = "jaxbc_phip",
+    law: str = "rigid",
+    kinematics: str = "planar",
+    reference: str | None = None,
 ) -> str:
-    """Fortran function ``name(r, k)``: the surrogate ``phi'`` (double precision)."""
+    """Fortran function ``name(r, k)``: the surrogate ``phi'`` (double precision).
+
+    The same expression as :func:`surrogate_c` as a free-form ``pure double precision
+    function``, the coefficients as ``parameter`` arrays (``cq`` column major); lines longer
+    than 100 characters are continued with ``&``.
+
+    Parameters
+    ----------
+    params : dict
+        Surrogate coefficients ``{"A": (DA,), "C": (2M-1, DQ+1)}`` as
+        :func:`jaxbc.surrogate.surrogate_phi_prime` takes them (e.g. the ``"params"`` of
+        :func:`jaxbc.surrogate.load_surrogate` or :func:`jaxbc.surrogate.fit_surrogate`); any
+        sequences or arrays of numbers, concrete (converted to ``float``). Not otherwise checked:
+        ``A`` and ``C`` must be non-empty for the generated code to compile.
+    max_rel_error : float, optional
+        Measured max relative error of the expression against ``reference``; quoted in the
+        header comment (3 significant digits) if given.
+    name : str
+        Name of the generated function, inserted verbatim (not checked: it must be a valid
+        identifier of the target language).
+    law : {"rigid", "wu"}
+        Collision law the coefficients were fitted for (header comment only).
+    kinematics : {"planar", "full"}
+        Kinematics they were fitted for (header comment only).
+    reference : str, optional
+        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
+        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+
+    Returns
+    -------
+    str
+        Fortran 90 source of the function, with header comments and a trailing newline;
+        coefficients as ``d``-exponent double-precision literals (17 significant digits).
+
+    Raises
+    ------
+    KeyError
+        If ``params`` lacks ``"A"`` or ``"C"``.
+    ValueError
+        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
+        cannot be converted to ``float``.
+    IndexError
+        For an empty ``C``.
+    """
     A, C = _surrogate_parts(params)
     m = (len(C) + 1) // 2
     nA, nC, nQ = len(A), len(C), len(C[0])
@@ -273,7 +459,9 @@ def surrogate_fortran(
     return "\n".join(_wrap_fortran(L)) + "\n"
 
 
-def mfix_phip0(mu: float, e_w: float, *, law="rigid", coefficients=None) -> str:
+def mfix_phip0(
+    mu: float, e_w: float, *, law: str = "rigid", coefficients: Sequence[float] | None = None
+) -> str:
     """MFiX input line setting ``PHIP0`` to ``phi'(0, k)`` of the law (not Eq. 44's fit).
 
     Parameters
