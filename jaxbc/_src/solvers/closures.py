@@ -25,6 +25,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from jaxbc._src.boundary import bagnold_g0
 from jaxbc._src.domain import check_choice
@@ -48,20 +49,32 @@ _SQRT_PI = math.sqrt(math.pi)
 class Material:
     """Particle properties for the bulk closures.
 
+    A frozen dataclass registered as a JAX pytree: every field but ``radial`` is a leaf
+    (traced, differentiable, vmappable; a scalar or an array that broadcasts with the
+    closures' ``alpha`` and ``theta``). Only ``radial`` is checked here; the ranges below are
+    checked (concrete values) by :func:`jaxbc.couette.solve_couette`, not by the closures.
+
     Parameters
     ----------
-    e : float
+    e : float or array_like
         Particle–particle restitution coefficient, ``0 < e <= 1``.
-    d_p : float
-        Particle diameter, m.
-    rho_p : float
-        Particle density, kg/m^3.
-    alpha_max : float
-        Packing limit of the Bagnold radial distribution (Eq. 27), ``0 < alpha_max < 1``.
-    lun_alpha : float
-        MFiX's factor ``(2 + a)/3`` constant ``a`` in the shear viscosity (1.6 as in MFiX).
+    d_p : float or array_like
+        Particle diameter, m, ``> 0`` (``d_p <= H/2`` in :func:`~jaxbc.couette.solve_couette`).
+    rho_p : float or array_like
+        Particle density, kg/m^3, ``> 0``.
+    alpha_max : float or array_like
+        Packing limit of the Bagnold radial distribution (Eq. 27), ``0 < alpha_max < 1``; also
+        the ``alpha_max`` of the wall terms (Eq. 29–30), with either ``radial``.
+    lun_alpha : float or array_like
+        MFiX's factor ``(2 + a)/3`` constant ``a >= 0`` in the shear viscosity (1.6 as in MFiX;
+        1 recovers Lun et al. 1984).
     radial : {"bagnold", "carnahan_starling"}
         Radial distribution ``g0`` (static).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``radial``.
     """
 
     e: Any = 0.9
@@ -75,26 +88,35 @@ class Material:
         check_choice("radial", self.radial, RADIAL)
 
 
-def radial_distribution(alpha, material: Material) -> jax.Array:
+def radial_distribution(alpha: ArrayLike, material: Material) -> jax.Array:
     """Radial distribution ``g0``: Bagnold (Eq. 27's factor) or Carnahan–Starling.
+
+    Bagnold ``1/(1 - (alpha/alpha_max)^(1/3))`` by :func:`jaxbc.bagnold_g0`, or
+    Carnahan–Starling ``(1 - alpha/2)/(1 - alpha)^3``, as ``material.radial`` says.
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max`` (Bagnold) or ``< 1``.
+        Solids volume fraction, ``0 <= alpha < alpha_max`` (Bagnold) or ``0 <= alpha < 1``
+        (Carnahan–Starling).
     material : Material
-        Supplies ``radial`` and, for Bagnold, ``alpha_max``.
+        Supplies ``radial`` and, for Bagnold, ``alpha_max`` (``0 < alpha_max <= 1``).
 
     Returns
     -------
     jax.Array
-        ``g0``, the shape of ``alpha``.
+        ``g0 >= 1`` (dimensionless), the broadcast shape of ``alpha`` (and, for Bagnold,
+        ``alpha_max``), in their floating dtype.
 
     Raises
     ------
     ValueError
-        Bagnold only: concrete ``alpha < 0`` or ``alpha_max`` outside ``(0, 1]``
-        (:func:`jaxbc.bagnold_g0`'s checks; traced values are not checked).
+        Bagnold only (:func:`jaxbc.bagnold_g0`'s checks): concrete non-numeric ``alpha`` or
+        ``alpha_max``, ``alpha < 0``, ``alpha >= alpha_max`` or ``alpha_max`` outside
+        ``(0, 1]``; traced out-of-range entries give NaN instead. Carnahan–Starling checks
+        nothing: ``alpha = 1`` gives ``inf``, ``alpha > 1`` a negative ``g0``.
+    TypeError
+        Carnahan–Starling: for a non-numeric ``alpha``.
     """
     if material.radial == "bagnold":
         return bagnold_g0(alpha, material.alpha_max)
@@ -102,40 +124,73 @@ def radial_distribution(alpha, material: Material) -> jax.Array:
     return (1.0 - 0.5 * alpha) / (1.0 - alpha) ** 3
 
 
-def solids_pressure(alpha, theta, material: Material) -> jax.Array:
+def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
     """Solids pressure ``P = rho_p alpha Theta (1 + 4 eta alpha g0)`` (Lun et al. 1984).
+
+    ``eta = (1 + e)/2``; kinetic plus collisional parts, MFiX's ``LUN_1984`` form.
 
     Parameters
     ----------
-    alpha, theta : array_like
-        Volume fraction and granular temperature (m^2/s^2).
+    alpha : array_like
+        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+    theta : array_like
+        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
+        gives a negative ``P``).
     material : Material
-        Particle properties.
+        Particle properties (``e``, ``d_p``, ``rho_p``; ``radial`` and ``alpha_max`` for
+        ``g0``); not checked here.
 
     Returns
     -------
     jax.Array
-        ``P`` in Pa.
+        ``P >= 0`` in Pa, in the broadcast shape of ``alpha``, ``theta`` and the material's
+        array fields and their floating dtype.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
+        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+    TypeError
+        For a non-numeric ``theta`` or ``material`` field.
     """
     eta = 0.5 * (1.0 + material.e)
     g0 = radial_distribution(alpha, material)
     return material.rho_p * alpha * theta * (1.0 + 4.0 * eta * alpha * g0)
 
 
-def shear_viscosity(alpha, theta, material: Material) -> jax.Array:
+def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
     """Shear viscosity ``mu_s`` of Lun et al. (1984) with MFiX's ``(2 + a)/3`` factor.
+
+    ``mu_s = ((2 + a)/3) [mu*/(eta (2 - eta) g0) (1 + 8/5 eta alpha g0)
+    (1 + 8/5 eta (3 eta - 2) alpha g0) + 3/5 eta mu_b]`` with ``mu* = (5/96) rho_p d_p
+    sqrt(pi Theta)`` and the bulk viscosity ``mu_b = (256/(5 pi)) mu* alpha^2 g0`` (module
+    docstring); ``a = material.lun_alpha``.
 
     Parameters
     ----------
-    alpha, theta : array_like
-        Volume fraction and granular temperature (m^2/s^2).
+    alpha : array_like
+        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+    theta : array_like
+        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
+        gives NaN).
     material : Material
-        Particle properties.
+        Particle properties (``e``, ``d_p``, ``rho_p``, ``lun_alpha``; ``radial`` and
+        ``alpha_max`` for ``g0``); not checked here.
 
     Returns
     -------
     jax.Array
-        ``mu_s`` in Pa s.
+        ``mu_s >= 0`` in Pa s (for ``0 <= e <= 1``), in the broadcast shape of ``alpha``,
+        ``theta`` and the material's array fields and their floating dtype.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
+        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+    TypeError
+        For a non-numeric ``theta`` or ``material`` field.
     """
     eta = 0.5 * (1.0 + material.e)
     g0 = radial_distribution(alpha, material)
@@ -151,20 +206,37 @@ def shear_viscosity(alpha, theta, material: Material) -> jax.Array:
     return (2.0 + material.lun_alpha) / 3.0 * (kinetic + 0.6 * eta * mu_b)
 
 
-def conductivity(alpha, theta, material: Material) -> jax.Array:
+def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
     """Conductivity of granular temperature ``kappa`` (Lun et al. 1984, MFiX form).
+
+    ``kappa = kappa* [(1/g0 + 12/5 eta alpha)(1 + 12/5 eta^2 (4 eta - 3) alpha g0)
+    + 64/(25 pi) (41 - 33 eta) (eta alpha)^2 g0]``, ``kappa* = 75 rho_p d_p sqrt(pi Theta)
+    / (48 eta (41 - 33 eta))`` (module docstring).
 
     Parameters
     ----------
-    alpha, theta : array_like
-        Volume fraction and granular temperature (m^2/s^2).
+    alpha : array_like
+        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+    theta : array_like
+        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
+        gives NaN).
     material : Material
-        Particle properties.
+        Particle properties (``e``, ``d_p``, ``rho_p``; ``radial`` and ``alpha_max`` for
+        ``g0``); not checked here.
 
     Returns
     -------
     jax.Array
-        ``kappa`` in kg/(m s).
+        ``kappa >= 0`` in kg/(m s) (for ``0 <= e <= 1``), in the broadcast shape of ``alpha``,
+        ``theta`` and the material's array fields and their floating dtype.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
+        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+    TypeError
+        For a non-numeric ``theta`` or ``material`` field.
     """
     eta = 0.5 * (1.0 + material.e)
     g0 = radial_distribution(alpha, material)
@@ -181,20 +253,36 @@ def conductivity(alpha, theta, material: Material) -> jax.Array:
     return k_star * bracket
 
 
-def dissipation_rate(alpha, theta, material: Material) -> jax.Array:
+def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
     """Collisional dissipation ``gamma = 12 (1-e^2) rho_p alpha^2 g0 Theta^1.5/(sqrt(pi) d_p)``.
+
+    The rate of fluctuation-energy loss by inelastic particle collisions (Lun et al. 1984);
+    zero for elastic particles (``e = 1``).
 
     Parameters
     ----------
-    alpha, theta : array_like
-        Volume fraction and granular temperature (m^2/s^2).
+    alpha : array_like
+        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+    theta : array_like
+        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
+        gives NaN).
     material : Material
-        Particle properties.
+        Particle properties (``e``, ``d_p``, ``rho_p``; ``radial`` and ``alpha_max`` for
+        ``g0``); not checked here.
 
     Returns
     -------
     jax.Array
-        ``gamma`` in W/m^3.
+        ``gamma >= 0`` in W/m^3, in the broadcast shape of ``alpha``, ``theta`` and the material's
+        array fields and their floating dtype.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
+        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+    TypeError
+        For a non-numeric ``theta`` or ``material`` field.
     """
     g0 = radial_distribution(alpha, material)
     return (
