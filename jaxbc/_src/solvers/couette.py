@@ -159,7 +159,28 @@ _CONSTANT = ("auto", "constant")
 
 @pytree
 class CouetteFlow:
-    """Flow parameters: top-wall speed ``U_w > 0`` (m/s), gap ``H`` (m), mean volume fraction."""
+    """Flow parameters: top-wall speed ``U_w > 0`` (m/s), gap ``H`` (m), mean volume fraction.
+
+    A frozen dataclass registered as a JAX pytree; every field is a leaf (traced,
+    differentiable, vmappable).
+
+    Parameters
+    ----------
+    wall_speed : float or array_like
+        Speed ``U_w > 0`` of the top wall (``y = H``) along ``x``, m/s; the bottom wall is at
+        rest.
+    gap : float or array_like
+        Wall spacing ``H > 0``, m, at least two particle diameters (``d_p / H <= 1/2``).
+    alpha_mean : float or array_like
+        Mean solids volume fraction over the gap, ``0 < alpha_mean < alpha_max``; it fixes the
+        (uniform) solids pressure.
+
+    Raises
+    ------
+    ValueError
+        Never on construction (nothing is checked here): :func:`solve_couette` raises it for
+        concrete fields out of range (naming the field and its range).
+    """
 
     wall_speed: Any = 1.0
     gap: Any = 0.02
@@ -178,6 +199,48 @@ class CouetteSolution:
     (max scaled residual) report the Newton solve; ``result`` is its
     :class:`~jaxbc._src.solvers.newton.RESULTS` code (``int32``, 0 when converged). When not
     converged every profile and wall value is NaN.
+
+    Built by :func:`solve_couette` (a frozen dataclass registered as a JAX pytree, every field
+    a leaf); the fields are its constructor's parameters. The shapes below are those of one
+    solve: a solve under ``vmap`` adds the batch axes in front. Floating fields have the
+    floating dtype of the inputs (``float64`` only with ``jax_enable_x64``).
+
+    Parameters
+    ----------
+    y : jax.Array
+        Cell centres ``(i + 1/2) H / N``, m, shape ``(N,)`` (finite even when not converged).
+    u : jax.Array
+        Particle velocity along ``x`` in the cells, m/s, shape ``(N,)``.
+    theta : jax.Array
+        Granular temperature in the cells, m^2/s^2, shape ``(N,)``.
+    alpha : jax.Array
+        Solids volume fraction in the cells, shape ``(N,)``, ``0 < alpha < alpha_max``.
+    u_wall : jax.Array
+        Particle velocity at the wall faces ``[u(0), u(H)]``, m/s, shape ``(2,)``.
+    theta_wall : jax.Array
+        Granular temperature at the wall faces, m^2/s^2, shape ``(2,)``.
+    alpha_wall : jax.Array
+        Solids volume fraction at the wall faces, shape ``(2,)``.
+    slip : jax.Array
+        Slip velocities ``[u(0), u(H) - U_w]``, m/s, shape ``(2,)``.
+    wall_shear_stress : jax.Array
+        ``[S(u(0)), -S(u(H) - U_w)]`` (Eq. 30), Pa, shape ``(2,)``; both equal ``tau``.
+    pressure : jax.Array
+        Uniform solids pressure ``P`` (Lun et al. 1984), Pa, shape ``()``.
+    converged : jax.Array
+        ``bool``, shape ``()``: ``result == RESULTS.successful``.
+    iterations : jax.Array
+        ``int32``, shape ``()``: Newton steps taken, accepted and rejected.
+    residual : jax.Array
+        Max-norm of the scaled residual at the last accepted iterate, shape ``()``.
+    result : jax.Array
+        ``int32``, shape ``()``: the :class:`~jaxbc._src.solvers.newton.RESULTS` code.
+
+    Raises
+    ------
+    ValueError
+        Never: the fields are not checked (the class only holds :func:`solve_couette`'s
+        outcome, which raises :class:`CouetteConvergenceError` itself).
     """
 
     y: jax.Array
@@ -546,12 +609,40 @@ def energy_budget(
     material: Material,
     bottom: Wall,
     top: Wall | None = None,
-) -> dict:
+) -> dict[str, jax.Array]:
     r"""Global fluctuation-energy budget per unit wall area (W/m^2).
 
     Returns ``wall_work = U_w S_top`` (work of the moving wall), ``bulk_dissipation`` (midpoint
     sum of ``gamma`` over the cells, as discretised), ``wall_dissipation`` ``[D(0), D(H)]``
     (Eq. 29) and ``imbalance = wall_work - bulk - sum(wall)``, zero to solver tolerance.
+
+    Parameters
+    ----------
+    solution : CouetteSolution
+        A solution of :func:`solve_couette`, possibly batched (leading axes, e.g. from
+        ``vmap``); a failed solve's NaN profiles give a NaN budget.
+    flow : CouetteFlow
+        The flow it was solved for (``wall_speed`` and ``gap`` are used).
+    material : Material
+        The material it was solved for (closures of Lun et al. 1984 and ``g0``).
+    bottom, top : Wall
+        The walls it was solved for; ``top`` defaults to ``bottom``. Only ``e_w`` enters
+        (``D``, Eq. 29).
+
+    Returns
+    -------
+    dict of str to jax.Array
+        ``"wall_work"``, ``"bulk_dissipation"`` and ``"imbalance"``, W/m^2, with the
+        solution's batch shape (``()`` for one solve); ``"wall_dissipation"``, W/m^2,
+        ``[D(0), D(H)]`` along a last axis of length 2. In the solution's floating dtype.
+
+    Raises
+    ------
+    ValueError
+        For concrete values out of the wall terms' ranges (:func:`jaxbc.wall_dissipation`,
+        :func:`jaxbc.bagnold_g0`): a wall ``e_w`` outside ``[0, 1]``, ``rho_p <= 0``,
+        ``alpha_max`` outside ``(0, 1]``, or a wall ``alpha`` outside ``[0, alpha_max)``
+        (traced: NaN). Nothing checks that the inputs are those of the solve.
     """
     top = bottom if top is None else top
     h = flow.gap / solution.y.shape[-1]

@@ -37,7 +37,22 @@ __all__ = ["RESULTS", "LinearSolver", "NewtonSolution", "newton_solve", "result_
 
 
 class RESULTS(enum.IntEnum):
-    """Outcome of :func:`newton_solve` (stored as an ``int32`` array)."""
+    """Outcome of :func:`newton_solve` (stored as an ``int32`` array).
+
+    An :class:`enum.IntEnum`: ``RESULTS(code)`` looks a stored code up, e.g.
+    ``RESULTS(int(solution.result))``; :func:`result_message` explains it.
+
+    Parameters
+    ----------
+    value : int
+        A code: 0 ``successful``, 1 ``max_steps_reached``, 2 ``line_search_failed``,
+        3 ``nonfinite``.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not one of the codes.
+    """
 
     #: ``max |F| <= tol``.
     successful = 0
