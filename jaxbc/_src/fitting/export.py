@@ -18,6 +18,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import jax
 import numpy as np
 
 from jaxbc._src.collision import k_parameter
@@ -95,6 +96,8 @@ def to_json(record: dict[str, Any]) -> str:
     """
 
     def conv(o):
+        if isinstance(o, (np.ndarray, jax.Array)):
+            return np.asarray(o).tolist()
         if isinstance(o, np.ndarray):
             return o.tolist()
         if isinstance(o, (np.floating, np.integer)):

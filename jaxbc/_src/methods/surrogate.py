@@ -446,7 +446,29 @@ def surrogate_errors(
 
 
 def surrogate_record(result: dict, errors: dict) -> dict:
-    """JSON-ready dict of a fitted surrogate (coefficients, degrees, measured errors)."""
+    """JSON-ready dict of a fitted surrogate (coefficients, degrees, measured errors).
+
+    The form of ``jaxbc/data/surrogate_<law>.json`` and of ``python -m jaxbc refit``'s output.
+
+    Parameters
+    ----------
+    result : dict
+        What :func:`fit_surrogate` or :func:`fit_surrogate_shipped` returns (``params``,
+        ``law``, ``kinematics``, ``method``, ``k_fit_range``, ``seconds``).
+    errors : dict
+        What :func:`surrogate_errors` returns for these parameters.
+
+    Returns
+    -------
+    dict
+        Plain floats and lists: ``form``, ``law``, ``kinematics``, ``reference_method``, ``A``,
+        ``C``, ``k_fit_range``, ``max_rel_error``, ``fit_seconds``.
+
+    Raises
+    ------
+    KeyError
+        If ``result`` lacks one of the keys above.
+    """
     p = result["params"]
     return {
         "form": "jaxbc.surrogate v1: phi' = phi0(k) G(zeta,x) / sqrt(1+t) (see jaxbc/surrogate.py)",
