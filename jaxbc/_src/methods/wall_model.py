@@ -40,6 +40,7 @@ terms (up to :data:`MAX_TERMS`); sizes for a traced build come from :data:`SIZES
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import jax
@@ -220,6 +221,15 @@ def _apply_jvp(pieces, primals, tangents):
 
 
 _apply.defjvp(_apply_jvp, symbolic_zeros=True)
+# One compiled program per shape and dtype (eagerly, the ~200 operations would be dispatched one
+# by one); inside a user's jit it is inlined.
+_apply_jit = jax.jit(_apply, static_argnums=(3,))
+
+
+@functools.partial(jax.jit, static_argnums=(3,))
+def _value_and_derivative(coef, scale, r, pieces):
+    phi, h, q = _series(coef, jnp.abs(r) / scale, pieces, True)
+    return phi, (q * q * h) * (jnp.sign(r) / scale)
 
 
 # --------------------------------------------------------------------------------------------
@@ -227,7 +237,7 @@ _apply.defjvp(_apply_jvp, symbolic_zeros=True)
 
 
 def _pytree(cls, data, meta):
-    cls = dataclasses.dataclass(frozen=True)(cls)
+    cls = dataclasses.dataclass(frozen=True, eq=False)(cls)  # hashable by identity (jax.jit)
     jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)
     return cls
 
@@ -278,7 +288,7 @@ class WallModel:
         if not jnp.issubdtype(r.dtype, jnp.floating):
             r = r.astype(jnp.result_type(float))
         dtype = r.dtype
-        return _apply(self.coef.astype(dtype), self.scale.astype(dtype), r, self.pieces)
+        return _apply_jit(self.coef.astype(dtype), self.scale.astype(dtype), r, self.pieces)
 
     def value_and_derivative(self, r):
         """``(phi', d phi'/dr)`` in one pass."""
@@ -286,9 +296,9 @@ class WallModel:
         if not jnp.issubdtype(r.dtype, jnp.floating):
             r = r.astype(jnp.result_type(float))
         dtype = r.dtype
-        scale = self.scale.astype(dtype)
-        phi, h, q = _series(self.coef.astype(dtype), jnp.abs(r) / scale, self.pieces, True)
-        return phi, (q * q * h) * (jnp.sign(r) / scale)
+        return _value_and_derivative(
+            self.coef.astype(dtype), self.scale.astype(dtype), r, self.pieces
+        )
 
 
 WallModel = _pytree(

@@ -1,0 +1,166 @@
+"""Wall models: build time, certified error and evaluation speed against the exact method.
+
+For each (law, kinematics, rtol): pieces/terms, certified error, compilation (first build) and
+build time after compilation (median), and on ``--n`` float64 points ``r`` in [0, 10] the
+throughput of the model's value and of value + d/dr, with the exact method (jaxbc, rigid body,
+planar) and NumPy + ``scipy.special.owens_t`` on the closed form measured in the same run as
+baselines (their errors against the exact method are printed too). Medians of ``--repeats``.
+
+``--calibrate`` instead prints the smallest terms (8 pieces) meeting each rtol of ``SIZES`` for
+k in [0, 10], the data behind ``jaxbc._src.methods.wall_model.SIZES``.
+
+Usage: python benchmarks/bench_wall_model.py [--n 1000000] [--repeats 7] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+from speed_vs_error import median_time, phi_numpy  # noqa: E402  (same folder)
+
+from jaxbc._src.methods import wall_model as wm  # noqa: E402
+from jaxbc.collision import RigidBody, WuEtAl  # noqa: E402
+from jaxbc.exact import phi_prime_exact  # noqa: E402
+from jaxbc.wall_model import wall_model  # noqa: E402
+
+CASES = (
+    ("rigid", "planar", 1e-10),
+    ("rigid", "planar", 1e-13),
+    ("wu", "planar", 1e-10),
+    ("rigid", "full", 1e-10),
+    ("wu", "full", 1e-10),
+)
+MU, E = 0.3, 0.9  # k = 1.995
+
+
+def make_law(name, mu=MU, e=E):
+    return (RigidBody if name == "rigid" else WuEtAl)(mu, e)
+
+
+def build_times(name, kin, rtol, repeats):
+    law = make_law(name)
+    t0 = time.perf_counter()
+    model = jax.block_until_ready(wall_model(law, kinematics=kin, rtol=rtol))
+    first = time.perf_counter() - t0
+    # a new law each time (other mu): what an inverse problem or a new wall costs
+    laws = [make_law(name, MU * (1 + 1e-3 * i)) for i in range(repeats)]
+    ts = []
+    for lw in laws:
+        t0 = time.perf_counter()
+        jax.block_until_ready(wall_model(lw, kinematics=kin, rtol=rtol).coef)
+        ts.append(time.perf_counter() - t0)
+    return model, first, float(np.median(ts))
+
+
+def calibrate():
+    ks = (0.0, 0.05, 0.35, 1.0, 2.0, 4.0, 7.0, 10.0)
+    print("smallest terms (8 pieces) with certified error <= rtol; rigid body, planar")
+    for rtol, pieces, _ in wm.SIZES:
+        rtol = max(rtol, 1e-13)
+        need = []
+        for k in ks:
+            law = RigidBody(k / 7.0, 1.0)
+            for n in range(6, wm.MAX_TERMS + 1, 2):
+                _, _, err = wm._build(law, "planar", pieces, n, True)
+                if float(err) <= rtol:
+                    break
+            need.append(n)
+        print(f"rtol {rtol:8.0e}: " + " ".join(f"k={k:g}:{n}" for k, n in zip(ks, need)))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=10**6)
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--json", type=str, default=None)
+    p.add_argument("--calibrate", action="store_true")
+    args = p.parse_args(argv)
+    if args.calibrate:
+        calibrate()
+        return
+
+    rng = np.random.default_rng(0)
+    r = rng.uniform(0.0, 10.0, args.n)
+    rj = jnp.asarray(r)
+    k = 3.5 * MU * (1 + E)
+    kj = jnp.full_like(rj, k)
+    kn = np.full_like(r, k)
+
+    exact = jax.jit(phi_prime_exact)
+    ref = np.asarray(jax.block_until_ready(exact(rj, kj)))
+    t_exact = median_time(lambda: exact(rj, kj), args.repeats)
+    t_np = median_time(lambda: phi_numpy(r, kn), max(3, args.repeats // 2))
+    err_np = float(np.max(np.abs(phi_numpy(r, kn) / ref - 1)))
+    print(
+        f"{args.n:,} float64 points, r in [0, 10], mu = {MU}, e = {E} (k = {k:g}); "
+        f"median of {args.repeats}"
+    )
+    print(
+        f"baselines: exact {args.n / t_exact / 1e6:.2f} Mpoints/s; numpy+owens_t "
+        f"{args.n / t_np / 1e6:.2f} Mpoints/s (max rel err vs exact {err_np:.1e})"
+    )
+    hdr = (
+        f"{'law':5s} {'kin':6s} {'rtol':>6s} {'P x N':>6s} {'certified':>9s} {'err/exact':>9s} "
+        f"{'1st build':>9s} {'build':>8s} {'Mpts/s':>7s} {'x exact':>7s} {'x owens':>7s} "
+        f"{'v+d/dr':>6s} {'jvp':>5s}"
+    )
+    print(hdr)
+    rows = []
+    for name, kin, rtol in CASES:
+        model, first, t_build = build_times(name, kin, rtol, max(3, args.repeats // 2))
+        val = jax.jit(model.__call__)
+        vd = jax.jit(model.value_and_derivative)
+        jvp = jax.jit(lambda x, m=model: jax.jvp(m, (x,), (jnp.ones_like(x),)))
+        got = np.asarray(jax.block_until_ready(val(rj)))
+        jax.block_until_ready(vd(rj))
+        jax.block_until_ready(jvp(rj))
+        t_val = median_time(lambda: val(rj), args.repeats)
+        t_vd = median_time(lambda: vd(rj), args.repeats)
+        t_jvp = median_time(lambda: jvp(rj), args.repeats)
+        err = float(np.max(np.abs(got / ref - 1))) if (name, kin) == ("rigid", "planar") else None
+        row = {
+            "law": name,
+            "kinematics": kin,
+            "rtol": rtol,
+            "pieces": model.pieces,
+            "terms": model.terms,
+            "certified": float(model.max_rel_error),
+            "err_vs_exact": err,
+            "first_build_s": first,
+            "build_s": t_build,
+            "values_per_s": args.n / t_val,
+            "x_exact": t_exact / t_val,
+            "x_owens_t": t_np / t_val,
+            "value_and_derivative_ratio": t_val / t_vd,
+            "jvp_ratio": t_val / t_jvp,
+        }
+        rows.append(row)
+        e_s = f"{err:9.1e}" if err is not None else f"{'-':>9s}"
+        print(
+            f"{name:5s} {kin:6s} {rtol:6.0e} {model.pieces + 1:>2d}x{model.terms:<3d} "
+            f"{row['certified']:9.1e} {e_s} {first:8.2f}s {t_build * 1e3:6.1f}ms "
+            f"{args.n / t_val / 1e6:7.1f} {row['x_exact']:7.1f} {row['x_owens_t']:7.1f} "
+            f"{row['value_and_derivative_ratio']:6.2f} {row['jvp_ratio']:5.2f}",
+            flush=True,
+        )
+    print("P x N: pieces (incl. the tail) x terms; build: after compilation, a new law each time;")
+    print("v+d/dr, jvp: throughput of value+derivative (one pass / jax.jvp) over the value's.")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(
+                {"n": args.n, "exact_s": t_exact, "numpy_owens_t_s": t_np, "rows": rows},
+                fh,
+                indent=1,
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,176 @@
+"""Wall models (jaxbc.wall_model) against independent references, and their JAX behaviour.
+
+References: mpmath (tests/reference/rigid_planar.py) for the rigid body with the planar step,
+tests/data/law_reference.json (mpmath, scripts/make_law_reference.py) for the Wu et al. law and
+the full kinematics. A model's error against the truth is at most its certified error (against
+the accurate method) plus the accurate method's own error, the floor of ``FLOORS``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxbc._src.methods.wall_model import FLOORS
+from jaxbc.collision import RigidBody, WuEtAl
+from jaxbc.exact import phi_prime_exact
+from jaxbc.quadrature import phi_prime_quadrature
+from jaxbc.wall_model import WallModel, wall_model
+from tests.reference.rigid_planar import phi_prime as mp_rigid_planar
+
+REF = json.loads((Path(__file__).parent / "data" / "law_reference.json").read_text())
+C1 = 2.0 / (7.0 * math.sqrt(6.0 * math.pi))  # phi' r / k as r -> inf
+
+
+def _law(name, k, e=1.0):
+    """A law with ``k = (7/2) mu (1 + e)``."""
+    mu = k / (3.5 * (1.0 + e))
+    return (RigidBody if name == "rigid" else WuEtAl)(mu, e)
+
+
+@pytest.fixture(scope="module")
+def rigid():
+    return wall_model(_law("rigid", 2.1), rtol=1e-13)
+
+
+def test_rigid_planar_against_mpmath(rigid):
+    assert isinstance(rigid, WallModel)
+    cert = float(rigid.max_rel_error)
+    assert 0.0 < cert <= 1e-13
+    r = np.array([0.0, 0.3, 2.0, 8.0, 1e3])
+    ref = np.array([float(mp_rigid_planar(x, float(rigid.law.k), dps=20)[0]) for x in r])
+    err = np.max(np.abs(np.asarray(rigid(r)) / ref - 1.0))
+    assert err <= cert + FLOORS["exact"]
+    # and the far tail is 2k/(7 sqrt(6 pi) r)
+    big = np.array([1e9, 1e15, 1e100])
+    np.testing.assert_allclose(rigid(big) * big, C1 * float(rigid.law.k), rtol=1e-14)
+
+
+@pytest.mark.parametrize("law_name,kin", [("wu", "planar"), ("rigid", "full"), ("wu", "full")])
+def test_laws_against_mpmath_table(law_name, kin):
+    rows = [x for x in REF["values"] if x["law"] == law_name and x["kinematics"] == kin]
+    for k in ("0.4", "2.5"):
+        sub = [x for x in rows if x["k"] == k]
+        r = np.array([float(x["r"]) for x in sub])
+        ref = np.array([float(x["phi"]) for x in sub])
+        model = wall_model(_law(law_name, float(k)), kinematics=kin, rtol=1e-10)
+        cert = float(model.max_rel_error)
+        assert 0.0 < cert <= 1e-10
+        err = np.max(np.abs(np.asarray(model(r)) / ref - 1.0))
+        assert err <= cert + FLOORS["known"], (k, err, cert)
+
+
+def test_full_kinematics_tail_constant():
+    """Full kinematics: phi' r -> the planar constant times E[w_1/|w|] = 1 - 1/(2 v^2) - ..."""
+    model = wall_model(_law("rigid", 2.5), kinematics="full", rtol=1e-10)
+    r = np.array([1e4, 1e6, 1e10])
+    v2 = 3.0 * r * r
+    expected = C1 * 2.5 * (1.0 - 1.0 / (2.0 * v2) - 3.0 / (8.0 * v2 * v2))
+    np.testing.assert_allclose(model(r) * r, expected, rtol=1e-11)
+
+
+def test_even_inf_nan_broadcast(rigid):
+    r = jnp.array([[0.0, 0.5, 3.0, 40.0, 1e8]])
+    np.testing.assert_array_equal(rigid(r), rigid(-r))
+    assert rigid(r).shape == (1, 5)
+    assert rigid(jnp.ones((2, 3))).shape == (2, 3)
+    out = rigid(jnp.array([jnp.inf, -jnp.inf, jnp.nan]))
+    assert out[0] == 0.0 and out[1] == 0.0 and jnp.isnan(out[2])
+    assert float(rigid(0.0)) == pytest.approx(2 * math.atan(2.1) / (7 * math.pi), rel=1e-14)
+
+
+def test_float32_follows_dtype(rigid):
+    r = np.concatenate([[0.0], np.logspace(-4, 6, 100)])
+    f64 = np.asarray(rigid(r))
+    f32 = rigid(r.astype(np.float32))
+    assert f32.dtype == jnp.float32
+    np.testing.assert_allclose(np.asarray(f32, np.float64), f64, rtol=2e-6)
+    d64 = np.asarray(jax.vmap(jax.grad(rigid))(r))
+    d32 = np.asarray(jax.vmap(jax.grad(rigid))(r.astype(np.float32)), np.float64)
+    np.testing.assert_allclose(d32, d64, rtol=2e-6, atol=2e-6 * np.max(np.abs(d64)))
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
+def test_gradients_finite(rigid, dtype):
+    big = float(jnp.finfo(dtype).max)
+    r = jnp.array([0.0, -0.0, 1e-30, 1.0, 1e6, big, -big, jnp.inf, -jnp.inf], dtype)
+    g = jax.vmap(jax.grad(rigid))(r)
+    assert bool(jnp.all(jnp.isfinite(g)))
+    assert float(g[0]) == 0.0 and float(g[-1]) == 0.0
+    v = rigid(r)
+    assert bool(jnp.all(jnp.isfinite(v)))
+
+
+def test_derivative_against_exact(rigid):
+    r = jnp.array([-3.0, 0.1, 0.7, 1.9, 5.0, 60.0])
+    k = rigid.law.k
+    d_ref = jax.vmap(jax.grad(lambda x: phi_prime_exact(x, k)))(r)
+    d = jax.vmap(jax.grad(rigid))(r)
+    np.testing.assert_allclose(d, d_ref, rtol=1e-11)
+    val, dd = rigid.value_and_derivative(r)
+    np.testing.assert_allclose(val, rigid(r), rtol=1e-15)
+    np.testing.assert_allclose(dd, d, rtol=1e-14)
+
+
+def test_jit_vmap(rigid):
+    r = jnp.linspace(-5.0, 5.0, 11)
+    np.testing.assert_allclose(jax.jit(rigid)(r), rigid(r), rtol=1e-15)
+    np.testing.assert_allclose(jax.vmap(rigid)(r), rigid(r), rtol=1e-15)
+    # the model is a pytree: it passes through jit as an argument
+    np.testing.assert_allclose(jax.jit(lambda m, x: m(x))(rigid, r), rigid(r), rtol=1e-15)
+
+
+def test_d_mu_rigid_planar_against_exact():
+    """d model(r)/d mu through the (traced) build equals the exact method's d/d mu."""
+    r = jnp.array([0.0, 0.4, 1.3, 3.0, 9.0, 200.0])
+    e = 0.8
+
+    def model(mu):
+        return wall_model(RigidBody(mu, e), rtol=1e-12)(r)
+
+    def exact(mu):
+        return phi_prime_exact(r, 3.5 * mu * (1.0 + e))
+
+    got = jax.jit(jax.jacrev(model))(0.35)  # reverse mode: what an inverse problem uses
+    ref = jax.jit(jax.jacfwd(exact))(0.35)
+    np.testing.assert_allclose(got, ref, rtol=1e-7)
+
+
+def test_d_mu_d_nu_wu_planar_against_quadrature():
+    r = jnp.array([0.0, 0.5, 2.0, 7.0])
+
+    def model(mu, nu):
+        return wall_model(WuEtAl(mu, 0.9, nu), rtol=1e-10)(r)
+
+    def quad(mu, nu):
+        law = WuEtAl(mu, 0.9, nu)
+        return phi_prime_quadrature(r, law=law, nodes=24)
+
+    got = jax.jit(jax.jacfwd(model, argnums=(0, 1)))(0.3, 0.3)
+    ref = jax.jit(jax.jacfwd(quad, argnums=(0, 1)))(0.3, 0.3)
+    np.testing.assert_allclose(got[0], ref[0], rtol=1e-7)
+    np.testing.assert_allclose(got[1], ref[1], rtol=1e-6, atol=1e-7 * float(jnp.max(ref[0])))
+
+
+def test_rtol_below_floor_raises():
+    with pytest.raises(ValueError, match=r"floor 1e-13"):
+        wall_model(RigidBody(0.3, 0.9), rtol=1e-14)
+    with pytest.raises(ValueError, match=r"floor 1e-11"):
+        wall_model(WuEtAl(0.3, 0.9), kinematics="full", rtol=1e-12)
+
+
+@pytest.mark.parametrize("rtol", [0.0, -1e-8, float("nan"), "1e-8"])
+def test_bad_rtol(rtol):
+    with pytest.raises(ValueError, match="rtol"):
+        wall_model(RigidBody(0.3, 0.9), rtol=rtol)
+
+
+def test_bad_kinematics():
+    with pytest.raises(ValueError, match="kinematics"):
+        wall_model(RigidBody(0.3, 0.9), kinematics="planer")
