@@ -73,7 +73,9 @@ def calibrate():
                 if float(err) <= rtol:
                     break
             need.append(n)
-        print(f"rtol {rtol:8.0e}: " + " ".join(f"k={k:g}:{n}" for k, n in zip(ks, need)))
+        print(
+            f"rtol {rtol:8.0e}: " + " ".join(f"k={k:g}:{n}" for k, n in zip(ks, need, strict=True))
+        )
 
 
 def main(argv=None):
@@ -122,9 +124,9 @@ def main(argv=None):
         got = np.asarray(jax.block_until_ready(val(rj)))
         jax.block_until_ready(vd(rj))
         jax.block_until_ready(jvp(rj))
-        t_val = median_time(lambda: val(rj), args.repeats)
-        t_vd = median_time(lambda: vd(rj), args.repeats)
-        t_jvp = median_time(lambda: jvp(rj), args.repeats)
+        t_val = median_time(lambda f=val: f(rj), args.repeats)
+        t_vd = median_time(lambda f=vd: f(rj), args.repeats)
+        t_jvp = median_time(lambda f=jvp: f(rj), args.repeats)
         err = float(np.max(np.abs(got / ref - 1))) if (name, kin) == ("rigid", "planar") else None
         row = {
             "law": name,
