@@ -26,9 +26,11 @@ points of the first kind (a DCT: the build is a matrix product, differentiable i
 **Evaluation** is one fused elementwise loop without a gather: the piece index is
 ``floor(u P / u_T)``; Clenshaw's recurrence runs over the ``N`` terms and picks each
 coefficient from the ``P + 1`` pieces with a ``jnp.where`` chain on precomputed masks. The
-derivative ``d phi'/dr`` (a ``custom_jvp``) differentiates the same recurrence
-(``d_k = 2 b_{k+1} + 2x d_{k+1} - d_{k+2}``) in the same loop, reusing the selected
-coefficients, so value plus derivative costs little more than the value.
+derivative (a ``custom_jvp``) is a series of its own: ``d phi'/d rho = q^2 H(u)`` with
+``H = (1 - u) G' - G``, whose ``N`` coefficients per piece are a fixed linear map of ``G``'s
+(differentiated Chebyshev coefficients), evaluated by the same loop. (One loop with two outputs
+sharing the recurrence would be cheaper, but XLA splits a two-output elementwise loop into two
+that each recompute it.)
 
 **Certification.** When the law's parameters are concrete, the model is compared with the
 accurate method on a grid 10 times denser than the nodes in every piece, plus points
@@ -151,11 +153,12 @@ def _scale(law, dtype):
 # Evaluation
 
 
-def _series(coef, rho, pieces, derivative):
-    """``phi'`` at ``rho = |r|/a``; with ``derivative``, also ``q^-2 d phi'/d rho`` and ``q``.
+def _series(coef, rho, pieces, power=1):
+    """``S(x(u)) q^power`` at ``rho = |r|/a``, ``S`` the piecewise series ``coef``.
 
     ``coef`` is ``(pieces + 1, N)`` in the dtype of ``rho``. One elementwise loop: the
-    coefficients of each term are selected among the pieces by a ``where`` chain.
+    coefficients of each term are selected among the pieces by a ``where`` chain on
+    precomputed masks (no gather), then Clenshaw's recurrence.
     """
     P = pieces
     n = coef.shape[-1]
@@ -174,19 +177,40 @@ def _series(coef, rho, pieces, derivative):
         return c
 
     x2 = x + x
-    b1 = b2 = d1 = d2 = jnp.zeros_like(x)
+    b1 = b2 = jnp.zeros_like(x)
     for j in range(n - 1, 0, -1):
-        if derivative:
-            d1, d2 = 2.0 * b1 + x2 * d1 - d2, d1
         b1, b2 = pick(j) + x2 * b1 - b2, b1
-    g = pick(0) + x * b1 - b2
-    phi = g * q
-    if not derivative:
-        return phi
-    dg = b1 + x * d1 - d2  # dG/dx
-    jac = jnp.where(tail, 2.0 / (1.0 - U_TAIL), 2.0 * P / U_TAIL)  # dx/du
-    # phi = G(u) q with du/drho = q^2, dq/drho = -q^2
-    return phi, dg * jac * q - g, q
+    s = pick(0) + x * b1 - b2
+    return s * q if power == 1 else s * (q * q)
+
+
+@functools.cache
+def _derivative_map(pieces, n):
+    """``M`` with ``H_p = G_p @ M[p]``: ``H = (1 - u) dG/du - G``, so ``d phi'/d rho = q^2 H``.
+
+    (``phi' = G(u) q`` with ``du/d rho = q^2``, ``dq/d rho = -q^2``.) ``H`` is a polynomial of
+    the same degree as ``G`` on each piece, so the derivative is a series of ``N`` terms too.
+    """
+    from numpy.polynomial import chebyshev as C
+
+    lo = [U_TAIL * p / pieces for p in range(pieces)] + [U_TAIL]
+    hi = [U_TAIL * (p + 1) / pieces for p in range(pieces)] + [1.0]
+    M = np.zeros((pieces + 1, n, n))
+    for p in range(pieces + 1):
+        h = hi[p] - lo[p]
+        one_minus_u = np.array([1.0 - lo[p] - h / 2.0, -h / 2.0])  # 1 - u in T_0, T_1 of x
+        for m in range(n):
+            g = np.zeros(n)
+            g[m] = 1.0
+            dg = C.chebder(g) * (2.0 / h) if m > 0 else np.zeros(1)
+            out = C.chebsub(C.chebmul(one_minus_u, dg), g)
+            M[p, m, : min(n, out.size)] = out[:n]
+    return M
+
+
+def _derivative_coef(coef, pieces):
+    M = jnp.asarray(_derivative_map(pieces, coef.shape[-1]), coef.dtype)
+    return jnp.einsum("pm,pmn->pn", coef, M)
 
 
 def _is_zero(t):
@@ -194,29 +218,29 @@ def _is_zero(t):
 
 
 def _apply_value(coef, scale, r, pieces):
-    return _series(coef, jnp.abs(r) / scale, pieces, False)
+    return _series(coef, jnp.abs(r) / scale, pieces)
 
 
 _apply = jax.custom_jvp(_apply_value, nondiff_argnums=(3,))
 
 
 def _apply_jvp(pieces, primals, tangents):
+    # The value and the derivative are two series of their own (XLA splits a two-output
+    # elementwise loop into two loops that would each recompute a shared recurrence).
     coef, scale, r = primals
     dcoef, dscale, dr = tangents
     rho = jnp.abs(r) / scale
-    if _is_zero(dscale) and _is_zero(dr):
-        phi = _series(coef, rho, pieces, False)
-        out = jnp.zeros_like(phi)
-    else:
-        phi, h, q = _series(coef, rho, pieces, True)
-        q2 = q * q
-        out = jnp.zeros_like(phi)
-        if not _is_zero(dr):  # d phi/dr = q^2 h sign(r) / a
-            out = out + (q2 * h) * (jnp.sign(r) / scale) * dr
-        if not _is_zero(dscale):  # d phi/da = -(rho q^2) h / a, rho q^2 = u q (finite at inf)
-            out = out - ((1.0 - q) * q * h / scale) * dscale
+    phi = _series(coef, rho, pieces)
+    out = jnp.zeros_like(phi)
+    if not (_is_zero(dscale) and _is_zero(dr)):
+        dphi = _series(_derivative_coef(coef, pieces), rho, pieces, power=2)  # d phi'/d rho
+        if not _is_zero(dr):
+            out = out + dphi * (jnp.sign(r) / scale) * dr
+        if not _is_zero(dscale):  # d rho/d scale = -rho/scale
+            fin = jnp.isfinite(rho)
+            out = out - jnp.where(fin, dphi * jnp.where(fin, rho, 0.0), 0.0) / scale * dscale
     if not _is_zero(dcoef):
-        out = out + _series(dcoef, rho, pieces, False)  # linear in the coefficients
+        out = out + _series(dcoef, rho, pieces)  # linear in the coefficients
     return phi, out
 
 
@@ -228,8 +252,10 @@ _apply_jit = jax.jit(_apply, static_argnums=(3,))
 
 @functools.partial(jax.jit, static_argnums=(3,))
 def _value_and_derivative(coef, scale, r, pieces):
-    phi, h, q = _series(coef, jnp.abs(r) / scale, pieces, True)
-    return phi, (q * q * h) * (jnp.sign(r) / scale)
+    rho = jnp.abs(r) / scale
+    phi = _series(coef, rho, pieces)
+    dphi = _series(_derivative_coef(coef, pieces), rho, pieces, power=2)
+    return phi, dphi * (jnp.sign(r) / scale)
 
 
 # --------------------------------------------------------------------------------------------
@@ -364,7 +390,7 @@ def _build_impl(law, kinematics, pieces, n, certify):
     coef = g @ jnp.asarray(_dct_matrix(n).T, dtype)
     if certify:
         ref = vals[r_nodes.size :]
-        got = _series(coef, r_check / a, pieces, False)
+        got = _series(coef, r_check / a, pieces)
         tiny = jnp.finfo(dtype).tiny
         err = jnp.max(jnp.abs(got - ref) / jnp.maximum(jnp.abs(ref), tiny))
         err = jnp.where(jnp.all(jnp.isfinite(ref)), err, jnp.nan)

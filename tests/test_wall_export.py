@@ -1,0 +1,119 @@
+"""Exported wall models (Fortran 90 and C) compiled and compared with jaxbc."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxbc._src.fitting.wall_export import wall_c, wall_fortran
+from jaxbc.collision import WuEtAl
+from jaxbc.wall_model import wall_model
+
+C_MAIN = r"""
+#include <stdio.h>
+double jaxbc_phip(double uslip, double g_theta);
+int main(void) {
+    double u, th;
+    while (scanf("%lf %lf", &u, &th) == 2) printf("%.17e\n", jaxbc_phip(u, th));
+    return 0;
+}
+"""
+
+F_MAIN = """
+program main
+  use jaxbc_wall, only: jaxbc_phip
+  implicit none
+  double precision :: u, th
+  integer :: ios
+  do
+    read (*, *, iostat=ios) u, th
+    if (ios /= 0) exit
+    write (*, '(es25.17)') jaxbc_phip(u, th)
+  end do
+end program main
+"""
+
+
+@pytest.fixture(scope="module")
+def model():
+    return wall_model(WuEtAl(0.35, 0.85), rtol=1e-10)
+
+
+def _points():
+    rng = np.random.default_rng(3)
+    u = rng.uniform(-4.0, 4.0, 1000) * 10.0 ** rng.uniform(-3, 2, 1000)
+    th = 10.0 ** rng.uniform(-4, 1, 1000)
+    u[:3], th[:3] = 0.0, 0.5
+    u[3:6], th[3:6] = (0.0, 1.3, -2.0), 0.0  # theta = 0 limits
+    return u, th
+
+
+def _expected(model, u, th):
+    pos = th > 0
+    r = np.where(pos, u / np.sqrt(3.0 * np.where(pos, th, 1.0)), np.where(u == 0, 0.0, np.inf))
+    return np.asarray(model(jnp.asarray(r)))
+
+
+def _run(exe, u, th):
+    inp = "\n".join(f"{a!r} {b!r}" for a, b in zip(u, th, strict=True)) + "\n"
+    out = subprocess.run([exe], input=inp, capture_output=True, text=True, check=True).stdout
+    return np.array([float(x) for x in out.split()])
+
+
+def _check(model, got, u, th):
+    want = _expected(model, u, th)
+    assert got.shape == want.shape
+    assert np.array_equal(got == 0, want == 0)
+    nz = want != 0
+    err = np.max(np.abs(got[nz] / want[nz] - 1.0))
+    assert err <= max(float(model.max_rel_error), 1e-14)
+    assert got[3] == pytest.approx(want[0], rel=1e-15) and got[4] == 0.0 and got[5] == 0.0
+
+
+def test_header_records_the_wall(model):
+    for src in (wall_c(model), wall_fortran(model)):
+        head = src[:1200]
+        for word in ("wu", "planar", "mu = 0.35", "e_w = 0.85", "rtol = 1e-10", "certified"):
+            assert word in head
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
+def test_c_export(model, tmp_path):
+    (tmp_path / "wall.c").write_text(wall_c(model))
+    (tmp_path / "main.c").write_text(C_MAIN)
+    exe = str(tmp_path / "wall_c")
+    subprocess.run(
+        [
+            "gcc",
+            "-O2",
+            "-std=c99",
+            "-o",
+            exe,
+            str(tmp_path / "wall.c"),
+            str(tmp_path / "main.c"),
+            "-lm",
+        ],
+        check=True,
+    )
+    u, th = _points()
+    _check(model, _run(exe, u, th), u, th)
+    nan = _run(exe, np.array([1.0, np.nan]), np.array([-1.0, 1.0]))
+    assert np.all(np.isnan(nan))
+
+
+@pytest.mark.skipif(shutil.which("gfortran") is None, reason="gfortran not installed")
+def test_fortran_export(model, tmp_path):
+    (tmp_path / "wall.f90").write_text(wall_fortran(model))
+    (tmp_path / "main.f90").write_text(F_MAIN)
+    exe = str(tmp_path / "wall_f")
+    subprocess.run(
+        ["gfortran", "-O2", "-std=f2003", "-o", exe, "wall.f90", "main.f90"],
+        check=True,
+        cwd=tmp_path,
+    )
+    u, th = _points()
+    _check(model, _run(exe, u, th), u, th)
