@@ -59,7 +59,7 @@ def _expected(model, u, th):
 
 
 def _run(exe, u, th):
-    inp = "\n".join(f"{a!r} {b!r}" for a, b in zip(u, th, strict=True)) + "\n"
+    inp = "\n".join(f"{float(a)!r} {float(b)!r}" for a, b in zip(u, th, strict=True)) + "\n"
     out = subprocess.run([exe], input=inp, capture_output=True, text=True, check=True).stdout
     return np.array([float(x) for x in out.split()])
 
