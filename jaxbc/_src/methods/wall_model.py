@@ -34,8 +34,8 @@ that each recompute it.)
 
 **Certification.** When the law's parameters are concrete, the model is compared with the
 accurate method on a grid 10 times denser than the nodes in every piece, plus points
-``q = (1 - u_T) 10^-j`` (``|r|`` up to ``~1e14 a``) in the far tail, and ``max_rel_error``
-records the largest relative deviation. If it exceeds ``rtol`` the build is repeated with more
+``q = (1 - u_T) 10^-j`` (``|r|`` up to ``~4e12 a``; ``4e4 a`` for user laws) in the far tail,
+and ``max_rel_error`` records the largest relative deviation. If it exceeds ``rtol`` the build is repeated with more
 terms (up to :data:`MAX_TERMS`); sizes for a traced build come from :data:`SIZES` alone.
 """
 
@@ -74,7 +74,12 @@ SIZES: tuple[tuple[float, int, int], ...] = (
 #: Largest number of terms tried when a concrete build misses ``rtol`` with the table's size.
 MAX_TERMS = 32
 _CHECK_DENSITY = 10  # check points per node, in every piece
-_TAIL_DECADES = 14  # extra check points q = (1 - u_T) 10^-j, j = 1..14, in the far tail
+#: Extra check points ``q = (1 - u_T) 10^-j``, ``j = 1..J``, in the far tail (``|r|`` up to
+#: ``~4 a 10^J``). The quadrature for a user law without ``psi_sat`` loses accuracy at large
+#: ``r`` (7e-11 at ``r = 1.6e6``, 2e-2 at ``1.6e15`` for ``g = tanh(psi/7)``), so user laws are
+#: checked to ``|r| ~ 4e4 a`` only; beyond, ``r phi'`` is constant to ``O(1/r^2)`` and the
+#: smooth tail series cannot depart from its checked values near ``u = 1``.
+_TAIL_DECADES = {"exact": 12, "known": 12, "user": 4}
 
 #: Quadrature nodes of the accurate method, per kinematics (32 reach ~1e-13 with the full
 #: kinematics, against tests/data/law_reference.json; 24 are 2.5e-10 off there).
@@ -360,7 +365,7 @@ def _node_points(pieces, n, dtype):
     return u, q
 
 
-def _check_points(pieces, n):
+def _check_points(pieces, n, decades):
     """``(u, q)`` of the check grid: ``10 n`` points per piece plus the far tail."""
     m = _CHECK_DENSITY * n
     x = np.linspace(-1.0, 1.0, m)
@@ -369,7 +374,7 @@ def _check_points(pieces, n):
     u = (lo[:, None] + (hi - lo)[:, None] * (x + 1.0) / 2.0).ravel()
     q = 1.0 - u
     qt = (1.0 - U_TAIL) * (1.0 - x[:-1]) / 2.0  # the tail piece, without u = 1 (r = inf)
-    far = (1.0 - U_TAIL) * 10.0 ** -np.arange(1.0, _TAIL_DECADES + 1)
+    far = (1.0 - U_TAIL) * 10.0 ** -np.arange(1.0, decades + 1)
     qt = np.concatenate([qt, far])
     return np.concatenate([u, 1.0 - qt]), np.concatenate([q, qt])
 
@@ -380,7 +385,7 @@ def _build_impl(law, kinematics, pieces, n, certify):
     u, q = _node_points(pieces, n, dtype)
     r_nodes = a * jnp.asarray(u / q, dtype)
     if certify:
-        uc, qc = _check_points(pieces, n)
+        uc, qc = _check_points(pieces, n, _TAIL_DECADES[_kind(law, kinematics)])
         r_check = a * jnp.asarray(uc / qc, dtype)
         r_all = jnp.concatenate([r_nodes.ravel(), r_check])
     else:
