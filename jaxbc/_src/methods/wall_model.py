@@ -35,8 +35,9 @@ that each recompute it.)
 **Certification.** When the law's parameters are concrete, the model is compared with the
 accurate method on a grid 10 times denser than the nodes in every piece, plus points
 ``q = (1 - u_T) 10^-j`` (``|r|`` up to ``~4e12 a``; ``4e4 a`` for user laws) in the far tail,
-and ``max_rel_error`` records the largest relative deviation. If it exceeds ``rtol`` the build is repeated with more
-terms (up to :data:`MAX_TERMS`); sizes for a traced build come from :data:`SIZES` alone.
+and ``max_rel_error`` records the largest relative deviation. If it exceeds ``rtol`` the build
+is repeated with more terms (up to :data:`MAX_TERMS`); sizes for a traced build come from
+:data:`SIZES` alone.
 """
 
 from __future__ import annotations
@@ -63,12 +64,14 @@ _RHO_T = R_TAIL / ALPHA
 U_TAIL = _RHO_T / (1.0 + _RHO_T)
 
 #: ``(rtol at least, pieces, terms)``: the smallest sizes meeting ``rtol`` for ``k`` in
-#: ``[0, 10]`` (calibrated with ``benchmarks/bench_wall_model.py --calibrate``).
+#: ``[0, 10]`` (``benchmarks/bench_wall_model.py --calibrate``, rigid body, planar: k <= 4 needs
+#: 6/8/10/12/14 terms for 1e-6/-8/-10/-12/-13, k = 7-10 two more; Wu and the full kinematics
+#: need no more at 1e-10).
 SIZES: tuple[tuple[float, int, int], ...] = (
     (1e-6, 8, 8),
     (1e-8, 8, 10),
     (1e-10, 8, 12),
-    (1e-12, 8, 14),
+    (1e-12, 8, 16),
     (0.0, 8, 16),
 )
 #: Largest number of terms tried when a concrete build misses ``rtol`` with the table's size.
