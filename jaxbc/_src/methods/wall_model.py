@@ -130,7 +130,8 @@ def _psi_ref(law):
         return None  # psi_crit < 7: saturates earlier than the rigid body
     ps = getattr(law, "psi_sat", None)
     if ps is None:
-        br = getattr(law, "psi_breaks", None) or ()
+        br = getattr(law, "psi_breaks", None)
+        br = () if br is None else tuple(br)
         ps = br[-1] if len(br) else None
     return ps
 
