@@ -26,10 +26,10 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 from speed_vs_error import median_time, phi_numpy  # noqa: E402  (same folder)
 
+from jaxbc import wall_model  # noqa: E402
 from jaxbc._src.methods import wall_model as wm  # noqa: E402
 from jaxbc.collision import RigidBody, WuEtAl  # noqa: E402
 from jaxbc.exact import phi_prime_exact  # noqa: E402
-from jaxbc.wall_model import wall_model  # noqa: E402
 
 CASES = (
     ("rigid", "planar", 1e-10),

@@ -40,7 +40,7 @@ from .boundary import (
 from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter, resolve_law
 from .correlations import EQ44_COEFFICIENTS, phi0_eq44
 from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
-from .methods import Exact, Fit, Method, Quadrature, Series, Surrogate
+from .methods import Exact, Fit, Method, Quadrature, Series, Surrogate, WallModel, wall_model
 from .montecarlo import effective_specularity_mc
 from .quadrature import phi_prime_quadrature
 
@@ -53,6 +53,8 @@ __all__ = [
     "Quadrature",
     "Series",
     "Surrogate",
+    "WallModel",
+    "wall_model",
     "methods",
     "normalised_slip",
     "resolve_law",

@@ -11,8 +11,18 @@ from jaxbc._src.fitting.export import (
     surrogate_fortran,
     to_json,
 )
+from jaxbc._src.fitting.wall_export import (
+    wall_c,
+    wall_fortran,
+    write_wall_c,
+    write_wall_fortran,
+)
 
 __all__ = [
+    "wall_c",
+    "wall_fortran",
+    "write_wall_c",
+    "write_wall_fortran",
     "eq44_c",
     "eq44_fortran",
     "mfix_phip0",

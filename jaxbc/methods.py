@@ -1,6 +1,7 @@
 """Methods for the effective specularity coefficient ``phi'(r, k)``, as objects.
 
-Public namespace; the implementation is in ``jaxbc._src.methods.base``.
+Public namespace; the implementation is in ``jaxbc._src.methods.base`` and
+``jaxbc._src.methods.wall_model`` (per-wall models).
 """
 
 from jaxbc._src.methods.base import (
@@ -14,7 +15,9 @@ from jaxbc._src.methods.base import (
     Surrogate,
     as_method,
     auto_method,
+    resolve_kinematics,
 )
+from jaxbc._src.methods.wall_model import WallModel, wall_model
 
 __all__ = [
     "KINEMATICS",
@@ -25,6 +28,9 @@ __all__ = [
     "Quadrature",
     "Series",
     "Surrogate",
+    "WallModel",
     "as_method",
     "auto_method",
+    "resolve_kinematics",
+    "wall_model",
 ]

@@ -9,9 +9,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from jaxbc import wall_model
 from jaxbc._src.fitting.wall_export import wall_c, wall_fortran
 from jaxbc.collision import WuEtAl
-from jaxbc.wall_model import wall_model
 
 C_MAIN = r"""
 #include <stdio.h>

@@ -17,11 +17,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from jaxbc import WallModel, wall_model
 from jaxbc._src.methods.wall_model import FLOORS
 from jaxbc.collision import RigidBody, WuEtAl
 from jaxbc.exact import phi_prime_exact
 from jaxbc.quadrature import phi_prime_quadrature
-from jaxbc.wall_model import WallModel, wall_model
 from tests.reference.rigid_planar import phi_prime as mp_rigid_planar
 
 REF = json.loads((Path(__file__).parent / "data" / "law_reference.json").read_text())

@@ -114,6 +114,7 @@ def collisional_wall_stress(
     g0: ArrayLike | None = None,
     law: str | CollisionLaw = "rigid",
     method: str | Method = "auto",
+    kinematics: str | None = None,
 ) -> jax.Array:
     r"""Collisional wall stress ``S_c^b`` (Eq. 30, the second term of Eq. 27).
 
@@ -136,7 +137,7 @@ def collisional_wall_stress(
         default). If omitted, computed by :func:`jaxbc.specularity_times_slip` from ``mu``,
         ``e_w`` (or a law instance) and ``d_p``, ``dudn`` for spin, with ``law`` and
         ``method``.
-    mu, e_w, d_p, dudn, law, method
+    mu, e_w, d_p, dudn, law, method, kinematics
         As for :func:`jaxbc.specularity`; they conflict with ``phi``.
     g0 : array_like, optional
         Radial distribution function ``> 0``; default Bagnold's (:func:`bagnold_g0`).
@@ -162,7 +163,15 @@ def collisional_wall_stress(
                 "instance) to compute it."
             )
         phi_u = specularity_times_slip(
-            u_slip, theta, mu=mu, e_w=e_w, d_p=d_p, dudn=dudn, law=law, method=method
+            u_slip,
+            theta,
+            mu=mu,
+            e_w=e_w,
+            d_p=d_p,
+            dudn=dudn,
+            law=law,
+            method=method,
+            kinematics=kinematics,
         )
     else:
         conflicts = [
@@ -172,6 +181,8 @@ def collisional_wall_stress(
             conflicts.append("law")
         if not (isinstance(method, str) and method == "auto"):
             conflicts.append("method")
+        if kinematics is not None:
+            conflicts.append("kinematics")
         if conflicts:
             raise ValueError(
                 f"phi is a constant specularity coefficient: {', '.join(conflicts)} would "

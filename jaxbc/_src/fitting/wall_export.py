@@ -1,10 +1,10 @@
-"""Export one wall's model (:func:`jaxbc.wall_model.wall_model`) as Fortran 90 or C source.
+"""Export one wall's model (:func:`jaxbc.wall_model`) as Fortran 90 or C source.
 
 The exported function ``jaxbc_phip(uslip, g_theta)`` takes the same arguments as MFiX's
 ``PHIP_JJ(vslip, g_theta)``: the slip speed and the granular temperature. It computes
 ``r = uslip / sqrt(3 g_theta)`` with jaxbc's limits (``g_theta = 0``: ``r = +-inf``, so
 ``phi' = 0``, unless ``uslip = 0``, which gives ``phi'(0)``; ``g_theta < 0`` or NaN: NaN) and
-evaluates the model's piecewise Chebyshev series exactly as :class:`~jaxbc.wall_model.WallModel`
+evaluates the model's piecewise Chebyshev series exactly as :class:`~jaxbc.WallModel`
 does, in double precision. The header comment records the law, kinematics, ``mu``, ``e_w``, the
 tolerance and the certified error.
 """
@@ -19,8 +19,7 @@ __all__ = ["wall_c", "wall_fortran", "write_wall_c", "write_wall_fortran"]
 
 
 def _e_w(law):
-    e = getattr(law, "e_w", None)
-    return law.e_n if e is None else e
+    return law.e_w
 
 
 def _info(model):

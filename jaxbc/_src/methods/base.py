@@ -30,6 +30,7 @@ __all__ = [
     "Surrogate",
     "as_method",
     "auto_method",
+    "resolve_kinematics",
 ]
 
 KINEMATICS = ("planar", "full")
@@ -40,7 +41,7 @@ class Method:
     """A way of computing ``phi'(r, k)``: what it supports and where it is valid.
 
     Subclasses set :attr:`name`, :attr:`laws` (law kinds ``"rigid"``, ``"wu"``, ``"user"``) and
-    :attr:`kinematics`, and implement :meth:`evaluate`. :meth:`k_range` gives the closed
+    :attr:`supported_kinematics`, and implement :meth:`evaluate`. :meth:`k_range` gives the closed
     interval of ``k`` on which the method is stated valid for a law kind.
 
     Calling an instance, ``method(r, k, law=..., kinematics=...)``, is
@@ -59,7 +60,7 @@ class Method:
 
     name: ClassVar[str] = "method"
     laws: ClassVar[tuple[str, ...]] = ()
-    kinematics: ClassVar[tuple[str, ...]] = ("planar",)
+    supported_kinematics: ClassVar[tuple[str, ...]] = ("planar",)
     #: Whether the upper end of :meth:`k_range` is excluded.
     k_hi_open: ClassVar[bool] = False
     #: What to use instead outside :meth:`k_range`.
@@ -71,11 +72,18 @@ class Method:
 
     def supports(self, law_kind: str, kinematics: str) -> bool:
         """True when this method can evaluate ``phi'`` for the law kind and kinematics."""
-        return law_kind in self.laws and kinematics in self.kinematics
+        return law_kind in self.laws and kinematics in self.supported_kinematics
 
     def evaluate(self, r, k, law, kinematics: str):
         """``phi'(r, k)`` for arrays of one floating dtype, already checked; override."""
         raise NotImplementedError
+
+    def own_kinematics(self) -> str | None:
+        """The kinematics this method is tied to (a wall model's), or ``None``."""
+        return None
+
+    def check_wall(self, law, k, by_name: bool) -> None:
+        """Raise ``ValueError`` if this method cannot serve ``law`` (a wall model's own wall)."""
 
     def __call__(self, r, k=None, *, law="rigid", kinematics: str = "planar"):
         """``jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)``."""
@@ -206,7 +214,7 @@ class Quadrature(Method):
 
     name: ClassVar[str] = "quadrature"
     laws: ClassVar[tuple[str, ...]] = ("rigid", "wu", "user")
-    kinematics: ClassVar[tuple[str, ...]] = KINEMATICS
+    supported_kinematics: ClassVar[tuple[str, ...]] = KINEMATICS
     nodes: int | None = None
 
     def __post_init__(self):
@@ -288,6 +296,36 @@ def auto_method(law_kind: str, kinematics: str) -> Method:
     return Quadrature()
 
 
+def resolve_kinematics(method, kinematics: str | None) -> str:
+    """``kinematics``, or the one the method is tied to (a wall model's), or ``"planar"``.
+
+    Parameters
+    ----------
+    method : str or Method
+        The method asked for.
+    kinematics : {"planar", "full"} or None
+        The kinematics asked for (``None``: not given).
+
+    Returns
+    -------
+    str
+        The kinematics to use.
+
+    Raises
+    ------
+    ValueError
+        If ``kinematics`` conflicts with the method's own (a wall model built for the other).
+    """
+    own = method.own_kinematics() if isinstance(method, Method) else None
+    if own is None:
+        return "planar" if kinematics is None else kinematics
+    if kinematics is not None and kinematics != own:
+        raise ValueError(
+            f"kinematics={kinematics!r} conflicts with the method, built for {own!r} kinematics."
+        )
+    return own
+
+
 def as_method(
     method: str | Method,
     law_kind: str,
@@ -367,6 +405,6 @@ def as_method(
         raise ValueError(
             f"method {m.name!r} does not support law={law_kind!r} with kinematics="
             f"{kinematics!r}; it supports laws {list(m.laws)} with kinematics "
-            f"{list(m.kinematics)}. Available here: {able}."
+            f"{list(m.supported_kinematics)}. Available here: {able}."
         )
     return m

@@ -15,7 +15,7 @@ from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import as_float, check_number, check_range
-from jaxbc._src.methods.base import Method, as_method
+from jaxbc._src.methods.base import Method, as_method, resolve_kinematics
 
 __all__ = [
     "effective_specularity",
@@ -59,7 +59,7 @@ def effective_specularity(
     k: ArrayLike | None = None,
     *,
     law: str | CollisionLaw = "rigid",
-    kinematics: str = "planar",
+    kinematics: str | None = None,
     method: str | Method = "auto",
     nodes: int | None = None,
     phi0: ArrayLike | None = None,
@@ -82,9 +82,9 @@ def effective_specularity(
         Collision law: :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a
         pytree with ``mu``, ``e_w`` and ``g(psi)``). By name, only the law's shape is used
         (``nu = 0.3`` for Wu et al.).
-    kinematics : {"planar", "full"}
+    kinematics : {"planar", "full"}, optional
         ``"planar"``: the paper's step ``|(u + C_y, C_z)| ~ |u + C_y|`` (Eq. 40);
-        ``"full"``: without it.
+        ``"full"``: without it. Default: the method's own (a wall model's), else ``"planar"``.
     method : str or jaxbc.methods.Method
         A method object or its name:
 
@@ -100,6 +100,8 @@ def effective_specularity(
         * ``"series"`` / :class:`~jaxbc.methods.Series`: Eq. 42/A5, rigid, planar, ``k < 1``.
         * ``"auto"`` (:func:`~jaxbc.methods.auto_method`): ``"exact"`` for the rigid law with
           the planar step, ``"quadrature"`` otherwise.
+        * a :class:`~jaxbc.WallModel` (:func:`jaxbc.wall_model`): one wall's ``phi'(r)``,
+          for that wall's law (and ``k``) and kinematics only.
     nodes : int, optional
         Quadrature nodes; only with ``method="quadrature"`` (or ``"auto"`` where it picks
         quadrature).
@@ -129,7 +131,9 @@ def effective_specularity(
     """
     law_obj, k = law_and_k(law, k)
     kind = law_kind(law_obj)
+    kinematics = resolve_kinematics(method, kinematics)
     m = as_method(method, kind, kinematics, nodes=nodes, phi0=phi0)
+    m.check_wall(law_obj, k, isinstance(law, str))
     check_number("r", r)
     lo, hi = m.k_range(kind)
     k = check_range(
@@ -250,14 +254,14 @@ def _wall_k(mu, e_w, law):
     return None
 
 
-def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method):
+def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics):
     """Return ``(u, phi'(u / sqrt(3 Theta), k))`` with ``u`` the contact-corrected slip."""
     k = _wall_k(mu, e_w, law)
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
     r = _slip_over_root(u, theta)
     if k is not None:
         r, k = as_float(r, k)  # python-float mu, e_w follow the dtype of the slip
-    return u, effective_specularity(r, k, law=law, method=method)
+    return u, effective_specularity(r, k, law=law, method=method, kinematics=kinematics)
 
 
 def specularity_times_slip(
@@ -270,6 +274,7 @@ def specularity_times_slip(
     dudn: ArrayLike | None = None,
     law: str | CollisionLaw = "rigid",
     method: str | Method = "auto",
+    kinematics: str | None = None,
 ) -> jax.Array:
     r"""``phi * u_slip``, finite everywhere, ``u_slip = 0`` with spin included.
 
@@ -279,7 +284,7 @@ def specularity_times_slip(
 
     Parameters
     ----------
-    u_slip, theta, mu, e_w, d_p, dudn, law, method
+    u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics
         As for :func:`specularity`.
 
     Returns
@@ -292,7 +297,7 @@ def specularity_times_slip(
     ValueError
         As for :func:`specularity`.
     """
-    u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method)
+    u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics)
     return phi_p * u
 
 
@@ -306,6 +311,7 @@ def specularity(
     dudn: ArrayLike | None = None,
     law: str | CollisionLaw = "rigid",
     method: str | Method = "auto",
+    kinematics: str | None = None,
 ) -> jax.Array:
     r"""Specularity coefficient ``phi`` of the Johnson–Jackson conditions (Eq. 41, 45–46).
 
@@ -335,6 +341,8 @@ def specularity(
         out.
     method : str or jaxbc.methods.Method
         Method for ``phi'`` (see :func:`effective_specularity`).
+    kinematics : {"planar", "full"}, optional
+        As for :func:`effective_specularity`.
 
     Returns
     -------
@@ -349,7 +357,7 @@ def specularity(
         a law instance, only one of ``d_p``/``dudn``, or anything
         :func:`effective_specularity` refuses. Under ``jit`` such entries give NaN.
     """
-    u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method)
+    u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics)
     if d_p is None:
         return phi_p
     return phi_p * u / jnp.asarray(u_slip, u.dtype)

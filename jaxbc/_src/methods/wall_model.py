@@ -45,15 +45,17 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.collision import RigidBody, WuEtAl
+from jaxbc._src.collision import RigidBody, WuEtAl, k_parameter, law_kind
 from jaxbc._src.domain import check_choice, is_concrete
+from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.exact import phi_prime_exact
-from jaxbc._src.methods.quadrature import phi_prime_quadrature
+from jaxbc._src.methods.quadrature import quadrature_phi_prime
 
 __all__ = ["FLOORS", "MAX_TERMS", "SIZES", "WallModel", "wall_model"]
 
@@ -103,23 +105,12 @@ def _kind(law, kinematics):
 
 
 def _law_name(law):
-    if isinstance(law, RigidBody):
-        return "rigid"
-    if isinstance(law, WuEtAl):
-        return "wu"
-    return type(law).__name__
-
-
-def _e_w(law):
-    e = getattr(law, "e_w", None)
-    return law.e_n if e is None else e
+    kind = law_kind(law)
+    return type(law).__name__ if kind == "user" else kind
 
 
 def _k(law):
-    k = getattr(law, "k", None)
-    if k is None:
-        k = 3.5 * law.mu * (1.0 + _e_w(law))
-    return k
+    return k_parameter(law.mu, law.e_w)
 
 
 def _psi_ref(law):
@@ -141,12 +132,8 @@ def _accurate(law, kinematics, r):
     k = _k(law)
     if _kind(law, kinematics) == "exact":
         return phi_prime_exact(r, jnp.asarray(k, r.dtype))
-    return phi_prime_quadrature(
-        r,
-        jnp.asarray(k, r.dtype),
-        law=law,
-        kinematics=kinematics,
-        nodes=METHOD_NODES[kinematics],
+    return quadrature_phi_prime(
+        r, jnp.asarray(k, r.dtype), law, kinematics, METHOD_NODES[kinematics]
     )
 
 
@@ -277,7 +264,7 @@ def _pytree(cls, data, meta):
     return cls
 
 
-class WallModel:
+class WallModel(Method):
     """``phi'(r)`` of one wall (fixed law and kinematics), a piecewise Chebyshev series.
 
     Build with :func:`wall_model`. Calling ``model(r)`` evaluates ``phi'`` elementwise
@@ -286,7 +273,13 @@ class WallModel:
     differentiates the series in the same pass, and in the coefficients, hence in the law's
     parameters through the build).
 
-    Attributes
+    A wall model is also a method (:class:`jaxbc.methods.Method`) for its own wall:
+    ``effective_specularity(r, law=model.law, method=model)``, ``specularity(u, theta,
+    law=model.law, method=model)`` and ``couette.Wall(mu, e_w, law=..., method=model)`` use it;
+    a different law, ``k`` or kinematics raises ``ValueError`` (NaN under ``jit`` for a
+    different ``k``).
+
+    Parameters
     ----------
     coef : jax.Array
         ``(pieces + 1, terms)`` Chebyshev coefficients of ``G(u) = phi'/q`` (last row: the tail).
@@ -306,7 +299,16 @@ class WallModel:
         The tolerance asked for.
     method : str
         The accurate method it was built from (``"exact"`` or ``"quadrature(nodes=n)"``).
+
+    Raises
+    ------
+    ValueError
+        Used as a method for another wall (law kind, parameters or kinematics).
     """
+
+    name: ClassVar[str] = "wall_model"
+    laws: ClassVar[tuple[str, ...]] = ("rigid", "wu", "user")
+    instead: ClassVar[str] = "a wall model built for this wall"
 
     coef: jax.Array
     scale: jax.Array
@@ -324,6 +326,46 @@ class WallModel:
             r = r.astype(jnp.result_type(float))
         dtype = r.dtype
         return _apply_jit(self.coef.astype(dtype), self.scale.astype(dtype), r, self.pieces)
+
+    def supports(self, law_kind_: str, kinematics: str) -> bool:
+        """Only its own law kind and kinematics."""
+        return law_kind_ == law_kind(self.law) and kinematics == self.kinematics
+
+    def own_kinematics(self) -> str:
+        """The kinematics the model was built with."""
+        return self.kinematics
+
+    def check_wall(self, law, k, by_name: bool) -> None:
+        """Raise ``ValueError`` if a concrete ``law`` (or ``k``) is not the wall's own.
+
+        A law given by name carries only its shape (``nu``): then ``k`` is compared.
+        """
+        if type(law) is not type(self.law):
+            raise ValueError(
+                f"this wall model was built for {self.law!r}; it cannot evaluate {law!r}."
+            )
+        if by_name:
+            law = dataclasses.replace(law, mu=self.law.mu, e_w=self.law.e_w)
+            if is_concrete(k) and not np.all(np.asarray(k) == np.asarray(_k(self.law))):
+                raise ValueError(
+                    f"k conflicts with this wall model, built for k = {float(_k(self.law)):.6g} "
+                    f"({self.law!r}); build one for that wall with jaxbc.wall_model(...)."
+                )
+        mine = jax.tree_util.tree_leaves(self.law)
+        theirs = jax.tree_util.tree_leaves(law)
+        pairs = list(zip(mine, theirs, strict=True))
+        if all(is_concrete(a) and is_concrete(b) for a, b in pairs) and not all(
+            np.array_equal(np.asarray(a), np.asarray(b)) for a, b in pairs
+        ):
+            raise ValueError(
+                f"this wall model was built for {self.law!r}, not {law!r}: build one for that "
+                "wall with jaxbc.wall_model(law, kinematics=...)."
+            )
+
+    def evaluate(self, r, k, law, kinematics):
+        """``self(r)``; NaN where ``k`` is not this wall's (a traced law cannot be compared)."""
+        k_self = jnp.asarray(_k(self.law), r.dtype)
+        return jnp.where(k == k_self, self(r), jnp.nan)
 
     def value_and_derivative(self, r):
         """``(phi', d phi'/dr)`` in one pass."""
@@ -431,7 +473,7 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
     ----------
     law : collision law pytree
         :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a pytree with ``mu``,
-        ``e_n`` (or ``e_w``) and ``g(psi)``; ``psi_breaks`` and ``psi_sat`` are used if present).
+        ``e_w`` and ``g(psi)``; ``psi_breaks`` and ``psi_sat`` are used if present).
         Its parameters may be traced: the build is a JAX computation, differentiable in them.
     kinematics : {"planar", "full"}
         As for :func:`~jaxbc.effective_specularity`.
@@ -462,7 +504,7 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
         raise ValueError(f"rtol must be > 0; got {rtol!r}.")
     leaves = jax.tree_util.tree_leaves(law)
     if not callable(getattr(law, "g", None)) or getattr(law, "mu", None) is None:
-        raise ValueError(f"law {law!r} is not a collision law (needs mu, e_n and g(psi)).")
+        raise ValueError(f"law {law!r} is not a collision law (needs mu, e_w and g(psi)).")
     dtype = jnp.result_type(*leaves, float)
     floor = _floor(law, kinematics, dtype)
     kind = _kind(law, kinematics)

@@ -66,9 +66,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.boundary import collisional_wall_stress, wall_dissipation
-from jaxbc._src.collision import law_kind, resolve_law
+from jaxbc._src.collision import k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import check_range, is_concrete
-from jaxbc._src.methods.base import as_method
+from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
@@ -91,7 +91,7 @@ __all__ = [
 ]
 
 
-@pytree(meta=("spin", "law"))
+@pytree(meta=("spin", "law", "kinematics"))
 class Wall:
     """One Johnson–Jackson wall: ``phi`` a constant or from collision physics (Eq. 28–31, 41–46).
 
@@ -115,13 +115,17 @@ class Wall:
         Apply the spin correction Eq. 45–46 (static).
     law : {"rigid", "wu"}
         Collision law by name (static).
+    kinematics : {"planar", "full"}, optional
+        As for :func:`jaxbc.effective_specularity` (static): default the method's own (a wall
+        model's, :func:`jaxbc.wall_model`), else ``"planar"``.
 
     Raises
     ------
     ValueError
         If ``phi`` is given together with a method (other than the default ``"auto"`` or
-        ``"constant"``), ``"constant"`` without ``phi``, an unknown method or law, or a
-        method that does not support the law.
+        ``"constant"``), ``"constant"`` without ``phi``, an unknown method or law, a
+        method that does not support the law or kinematics, or a wall model built for another
+        wall (``k = 3.5 mu (1 + e_w)`` or ``nu`` differs).
     """
 
     mu: Any = 0.3
@@ -130,6 +134,7 @@ class Wall:
     method: Any = "auto"
     spin: bool = False
     law: str = "rigid"
+    kinematics: str | None = None
 
     def __post_init__(self):
         # Also runs when JAX unflattens a Wall: then method is already an object (or None).
@@ -138,7 +143,8 @@ class Wall:
                 f"Wall.law must be a law name ('rigid' or 'wu'); got {self.law!r}. The wall's "
                 "mu and e_w are its own fields."
             )
-        kind = law_kind(resolve_law(self.law))
+        law = resolve_law(self.law)
+        kind = law_kind(law)
         method = self.method
         if self.phi is not None:
             if method is not None and not (isinstance(method, str) and method in _CONSTANT):
@@ -150,7 +156,10 @@ class Wall:
         elif isinstance(method, str) and method == "constant":
             raise ValueError("Wall: method='constant' needs phi (the constant specularity).")
         elif method is not None:
-            method = as_method(method, kind, "planar")
+            kinematics = resolve_kinematics(method, self.kinematics)
+            method = as_method(method, kind, kinematics)
+            method.check_wall(law, k_parameter(self.mu, self.e_w), True)
+            object.__setattr__(self, "kinematics", kinematics)
         object.__setattr__(self, "method", method)
 
 
@@ -300,6 +309,7 @@ def _wall_stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
         e_w=wall.e_w,
         law=wall.law,
         method=wall.method,
+        kinematics=wall.kinematics,
         **spin,
         **common,
     )
