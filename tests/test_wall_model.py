@@ -1,7 +1,7 @@
 """Wall models (jaxbc.wall_model) against independent references, and their JAX behaviour.
 
 References: mpmath (tests/reference/rigid_planar.py) for the rigid body with the planar step,
-tests/data/law_reference.json (mpmath, scripts/make_law_reference.py) for the Wu et al. law and
+jaxbc/data/law_reference.json (mpmath, scripts/make_law_reference.py) for the Wu et al. law and
 the full kinematics. A model's error against the truth is at most its certified error (against
 the accurate method) plus the accurate method's own error, the floor of ``FLOORS``.
 """
@@ -24,7 +24,7 @@ from jaxbc.exact import phi_prime_exact
 from jaxbc.quadrature import phi_prime_quadrature
 from tests.reference.rigid_planar import phi_prime as mp_rigid_planar
 
-REF = json.loads((Path(__file__).parent / "data" / "law_reference.json").read_text())
+REF = json.loads((Path(__file__).parents[1] / "jaxbc" / "data" / "law_reference.json").read_text())
 C1 = 2.0 / (7.0 * math.sqrt(6.0 * math.pi))  # phi' r / k as r -> inf
 
 

@@ -1,4 +1,4 @@
-"""``python -m jaxbc``: phi, refit, table, bench, figures.
+"""``python -m jaxbc``: phi, refit, table, bench, scene, export, figures.
 
 An application, not the library: it enables JAX float64 for its own process. Every argument is
 checked before any work starts; bad arguments (and an output path that cannot be written) print
@@ -80,7 +80,7 @@ def _check_directory(option: str, path) -> None:
 
 
 def _parser() -> _Parser:
-    from jaxbc.apps import bench, table
+    from jaxbc.apps import bench, scene, table
     from jaxbc.apps.figures import FIGURES
     from jaxbc.methods import METHOD_NAMES as METHODS
 
@@ -158,6 +158,21 @@ def _parser() -> _Parser:
         description=bench.__doc__.splitlines()[0],
     )
     bench.add_arguments(a)
+
+    a = sub.add_parser(
+        "scene",
+        help="the cheapest phi' model meeting a tolerance for one wall, every candidate listed",
+        description=scene.__doc__.splitlines()[0],
+    )
+    scene.add_arguments(a)
+
+    a = sub.add_parser(
+        "export",
+        help="write one wall's model as Fortran (MFiX PHIP_JJ arguments) and C",
+        description="Build the wall model of one wall (jaxbc.wall_model) and write it as a "
+        "Fortran 90 module jaxbc_wall (jaxbc_phip(uslip, g_theta)) and a C function.",
+    )
+    scene.add_export_arguments(a)
 
     names = list(FIGURES)
     a = sub.add_parser(
@@ -360,11 +375,25 @@ def _cmd_figures(args):
     return 0
 
 
+def _cmd_scene(args):
+    from jaxbc.apps import scene
+
+    return scene.execute(args)
+
+
+def _cmd_export(args):
+    from jaxbc.apps import scene
+
+    return scene.execute_export(args)
+
+
 COMMANDS = {
     "phi": _cmd_phi,
     "refit": _cmd_refit,
     "table": _cmd_table,
     "bench": _cmd_bench,
+    "scene": _cmd_scene,
+    "export": _cmd_export,
     "figures": _cmd_figures,
 }
 
