@@ -87,7 +87,7 @@ _CHECK_DENSITY = 10  # check points per node, in every piece
 _TAIL_DECADES = {"exact": 12, "known": 12, "user": 4}
 
 #: Quadrature nodes of the accurate method, per kinematics (32 reach ~1e-13 with the full
-#: kinematics, against tests/data/law_reference.json; 24 are 2.5e-10 off there).
+#: kinematics, against jaxbc/data/law_reference.json; 24 are 2.5e-10 off there).
 METHOD_NODES = {"planar": 24, "full": 32}
 
 #: Smallest ``rtol`` the accurate method can certify (its own error, with a margin), float64.
