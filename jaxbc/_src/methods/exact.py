@@ -100,7 +100,11 @@ def _integral(ra, k, derivative=True):
     # so nothing overflows however small z is.
     zp = jnp.where(z > 0, z, one)
     sqX = jnp.sqrt(jnp.maximum((X - zp) * (X + zp), 0.0))  # z sinh(ub), ub = acosh(X/z)
-    y_top = jnp.log(x * (1.0 + k * c))  # y at u = U
+    # y at u = U. For k < 1 from z itself, U + log z: region 2 then has z < 1 < x only for
+    # x < 1/c, so |log z| < 0.35 and the end is exact to ~eps U (log(x (1 + k c)) has an
+    # absolute error ~eps, from rounding its argument and from z != x c in the last bit,
+    # i.e. a relative error ~eps/U = eps/k of I: 5e-6 in float32 at r = 0.82, k = 0.044).
+    y_top = jnp.where(k < 1.0, U + jnp.log(zp), jnp.log(x * (1.0 + k * c)))
     ya = jnp.where(z < 1.0, jnp.log1p(sq1), jnp.log(zp))
     yb = jnp.where(x <= X, y_top, jnp.where(z < X, jnp.log(X + sqX), jnp.log(zp)))
     has2 = (~all_small) & (z > 0) & (yb > ya)

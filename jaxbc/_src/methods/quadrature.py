@@ -44,6 +44,7 @@ from __future__ import annotations
 import json
 import math
 from importlib import resources
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -125,11 +126,30 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _settings(dtype):
-    """(L, T_max, v0, v_max) for ``dtype``: window half-width in units of the w spread, end of
-    the Gaussian, the small-v switch and a clamp that keeps r = inf finite."""
+    """Numerical settings for ``dtype`` (:class:`_Settings`)."""
     if jnp.finfo(dtype).bits >= 64:
-        return 7.5, 9.0, 1e-3, 1e150
-    return 5.0, 6.0, 3e-2, 1e18
+        return _Settings(7.5, 9.0, 1e-3, 1e150, 1e-3, 2, 0.0, 0)
+    return _Settings(5.0, 6.0, 3e-2, 1e18, 0.5, 5, 0.5, 5)
+
+
+class _Settings(NamedTuple):
+    """Per-dtype settings of the integrator.
+
+    L: window half-width in units of the ``w`` spread; T_max: end of the Gaussian; v0: the
+    small-``v`` switch of the Wu et al. inner mean; v_max: a clamp that keeps ``r = inf``
+    finite. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series in ``v``
+    (``v_series`` terms) below ``v_rigid``, the series in ``a`` (``a_series`` terms, none:
+    off) below ``a_rigid``, the closed form above both.
+    """
+
+    L: float
+    T_max: float
+    v0: float
+    v_max: float
+    v_rigid: float
+    v_series: int
+    a_rigid: float
+    a_series: int
 
 
 def _N(x):
@@ -211,15 +231,41 @@ def _resolve_law(law, dtype) -> _Law:
 # Inner means M(v, a)/v, planar, closed form
 
 
-def _rigid_planar_mean(v, a, small, v0):
+def _rigid_a_coefficients(v):
+    """Per-point factors of the small-``a`` series of the rigid planar ``M(v, a)/v``.
+
+    ``M(v, a) = int_0^a [Phi(s + v) - Phi(s - v)] ds``; its Taylor series in ``a`` is
+    ``a erf(v/sqrt2) - 2 N(v) sum_j He_{2j-1}(v) a^(2j+1) / (2j+1)!``, so
+    ``M/v = a (E - 2 N(v) sum_j Q_j(v) a^(2j) / (2j+1)!)`` with ``E = erf(v/sqrt2)/v`` and
+    ``Q_j = He_{2j-1}(v)/v``, a polynomial (no division by ``v``, exact at ``v = 0``).
+    ``v`` is constant over the outer integral: ``(E, 2 N(v))`` are computed once per point.
+    """
+    return _slide_factor(v, "planar"), 2.0 * _N(v)
+
+
+def _rigid_planar_mean(v, a, s: _Settings, a_coef):
     """``M(v, a) / v`` for the rigid body, ``M = E[clip(w, -a, a)]``, ``w ~ N(v, 1)``.
 
-    ``M = min(a, v) - psi(-|a - v|) + psi(-a - v)`` with ``psi(x) = x P(x) + N(x)`` (no
-    cancellation). Where ``small`` (``v < v0``) the Taylor series
-    ``M/v = erf(a/sqrt2) - 2 N(a) [He_1(a) v^2/3! + He_3(a) v^4/5!]`` is used instead; both
-    branches share the two erfc and exp calls.
+    Three branches, chosen per node, each free of cancellation where it is used:
+
+    * ``a < a_rigid`` (float32 only): the series in ``a`` (:func:`_rigid_a_coefficients`,
+      any ``v``);
+    * ``v < v_rigid``: the series in ``v``,
+      ``M/v = erf(a/sqrt2) - 2 N(a) sum_j He_{2j-1}(a) v^(2j) / (2j+1)!``;
+    * otherwise ``M = min(a, v) - psi(-|a - v|) + psi(-a - v)``, ``psi(x) = x P(x) + N(x)``.
+      Its terms are ``O(N(0))`` while ``M ~ min(a, 1) min(v, 1)``: it loses
+      ``log10(1 / (min(a, 1) min(v, 1)))`` digits, so in float32 it is used only for
+      ``a, v >= 0.5`` (it cost 6e-3 at ``v = 0.03``, ``k = 1e-4``). In float64 the switch
+      is ``v = 1e-3`` and there is no ``a`` series: the loss stays below ~4e-10 on the
+      dense grid (``benchmarks/float32_accuracy.py``), and the series would cost ~10% speed.
+
+    The v-series and the closed form share the two erfc and exp calls.
     """
-    vd = jnp.where(small, v0, v)
+    small = v < s.v_rigid
+    if s.a_series:
+        small_a = a < s.a_rigid
+        small = small & ~small_a
+    vd = jnp.where(small, s.v_rigid, v)
     y1 = jnp.where(small, a, jnp.abs(a - vd))
     y2 = a + vd
     e1 = erfc(y1 / _SQRT2)
@@ -228,9 +274,34 @@ def _rigid_planar_mean(v, a, small, v0):
     n2 = _N(y2)
     big = jnp.minimum(a, vd) - (n1 - 0.5 * y1 * e1) + (n2 - 0.5 * y2 * e2)
     direct = big / vd
+    # series in v: He_{2j-1}(a) by He_{n+1} = a He_n - n He_{n-1}
     v2 = v * v
-    series = (1.0 - e1) - 2.0 * n1 * (a * v2 / 6.0 + (a * a - 3.0) * a * v2 * v2 / 120.0)
-    return jnp.where(small, series, direct)
+    he_prev, he = jnp.ones_like(a), a  # He_0, He_1
+    vp = v2
+    acc = jnp.zeros_like(a)
+    for j in range(1, s.v_series + 1):
+        acc = acc + he * vp / math.factorial(2 * j + 1)
+        if j < s.v_series:
+            vp = vp * v2
+            he_next = a * he - (2 * j - 1) * he_prev  # He_{2j}
+            he_prev, he = he_next, a * he_next - 2 * j * he  # He_{2j}, He_{2j+1}
+    out = jnp.where(small, (1.0 - e1) - 2.0 * n1 * acc, direct)
+    if not s.a_series:
+        return out
+    # series in a: Q_1 = E_0 = 1, Q_{j+1} = E_{2j} - 2j Q_j, E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}
+    # (E_n = He_n(v) for even n)
+    E, two_n = a_coef
+    a2 = a * a
+    q, e = jnp.ones_like(v), v2 - 1.0  # Q_1, E_2
+    ap = a2
+    acc_a = jnp.zeros_like(a)
+    for j in range(1, s.a_series + 1):
+        acc_a = acc_a + q * ap / math.factorial(2 * j + 1)
+        if j < s.a_series:
+            ap = ap * a2
+            q = e - 2 * j * q
+            e = v2 * q - (2 * j + 1) * e
+    return jnp.where(small_a, a * (E - two_n * acc_a), out)
 
 
 def _trunc_moments(lo, hi, v):
@@ -392,7 +463,8 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
 
 def _phi_prime(r, k, law: _Law, kinematics, n):
     dtype = r.dtype
-    L, T_max, v0, v_max = _settings(dtype)
+    st = _settings(dtype)
+    L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
     r2 = r * r
@@ -404,7 +476,8 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     small = v < v0
 
     if law.kind == "rigid" and kinematics == "planar":
-        mean = lambda vv, a: (_rigid_planar_mean(vv, a, small, v0), False)  # noqa: E731
+        a_coef = _rigid_a_coefficients(v) if st.a_series else None
+        mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
     elif law.kind == "wu" and kinematics == "planar":
         mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
     else:
@@ -417,7 +490,8 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     t_hi_raw = scale * (v + L + extra) / ks
     t_hi = jnp.minimum(t_hi_raw, T_max)
     if law.psi_sat is not None:  # every collision slides below t_lo: closed form
-        slide = ks * _slide_factor(v, kinematics) * (_INV_SQRT_2PI - _N(t_lo))
+        # N(0) - N(t_lo) = N(0) (1 - exp(-t_lo^2/2)), without cancellation at small t_lo
+        slide = ks * _slide_factor(v, kinematics) * (_INV_SQRT_2PI * -jnp.expm1(-0.5 * t_lo * t_lo))
     else:
         slide = jnp.zeros_like(v)
     use_gh = ks < 1.0
