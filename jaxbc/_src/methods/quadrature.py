@@ -261,11 +261,13 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
 
     The v-series and the closed form share the two erfc and exp calls.
     """
-    small = v < s.v_rigid
+    small_v = v < s.v_rigid
+    small = small_v
     if s.a_series:
         small_a = a < s.a_rigid
-        small = small & ~small_a
-    vd = jnp.where(small, s.v_rigid, v)
+        small = small_v & ~small_a
+    # every branch sees arguments for which it is finite, gradients included (double where)
+    vd = jnp.where(small_v, s.v_rigid, v)
     y1 = jnp.where(small, a, jnp.abs(a - vd))
     y2 = a + vd
     e1 = erfc(y1 / _SQRT2)
@@ -274,24 +276,30 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
     n2 = _N(y2)
     big = jnp.minimum(a, vd) - (n1 - 0.5 * y1 * e1) + (n2 - 0.5 * y2 * e2)
     direct = big / vd
-    # series in v: He_{2j-1}(a) by He_{n+1} = a He_n - n He_{n-1}
-    v2 = v * v
-    he_prev, he = jnp.ones_like(a), a  # He_0, He_1
+    # series in v: He_{2j-1}(a) by He_{n+1} = a He_n - n He_{n-1} (a <= 40: beyond, N(a)
+    # underflows and the powers would overflow)
+    vs = jnp.where(small, v, 0.0)
+    ac = jnp.minimum(a, 40.0)
+    v2 = vs * vs
+    he_prev, he = jnp.ones_like(a), ac  # He_0, He_1
     vp = v2
     acc = jnp.zeros_like(a)
     for j in range(1, s.v_series + 1):
         acc = acc + he * vp / math.factorial(2 * j + 1)
         if j < s.v_series:
             vp = vp * v2
-            he_next = a * he - (2 * j - 1) * he_prev  # He_{2j}
-            he_prev, he = he_next, a * he_next - 2 * j * he  # He_{2j}, He_{2j+1}
+            he_next = ac * he - (2 * j - 1) * he_prev  # He_{2j}
+            he_prev, he = he_next, ac * he_next - 2 * j * he  # He_{2j}, He_{2j+1}
     out = jnp.where(small, (1.0 - e1) - 2.0 * n1 * acc, direct)
     if not s.a_series:
         return out
     # series in a: Q_1 = E_0 = 1, Q_{j+1} = E_{2j} - 2j Q_j, E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}
     # (E_n = He_n(v) for even n)
     E, two_n = a_coef
-    a2 = a * a
+    as_ = jnp.where(small_a, a, 0.0)
+    vc = jnp.minimum(v, 40.0)  # beyond, N(v) underflows and the powers would overflow
+    a2 = as_ * as_
+    v2 = vc * vc
     q, e = jnp.ones_like(v), v2 - 1.0  # Q_1, E_2
     ap = a2
     acc_a = jnp.zeros_like(a)
@@ -301,7 +309,7 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
             ap = ap * a2
             q = e - 2 * j * q
             e = v2 * q - (2 * j + 1) * e
-    return jnp.where(small_a, a * (E - two_n * acc_a), out)
+    return jnp.where(small_a, as_ * (E - two_n * acc_a), out)
 
 
 def _trunc_moments(lo, hi, v):
@@ -324,7 +332,10 @@ def _wu_planar_M(v, a, psi_c, poly):
     zero = jnp.zeros_like(b)
     lo = jnp.stack([zero, -b], axis=-1)  # [0, b] and [-b, 0]
     hi = jnp.stack([b, zero], axis=-1)
-    t1, t2, t3 = _trunc_moments(lo, hi, v[..., None])
+    # beyond v = b + 50 the moments vanish (N underflows); the clamp keeps v^3 finite (float32
+    # overflowed for r > 1e15: NaN)
+    vm = jnp.minimum(v, b + 50.0)
+    t1, t2, t3 = _trunc_moments(lo, hi, vm[..., None])
     inv_a = 1.0 / a
     slide = a * (_Q(b - v) - _Q(b + v))
     poly = (
@@ -369,7 +380,8 @@ def _wu_planar_mean(v, a, small, v0, law: _Law):
     a = jnp.maximum(a, jnp.finfo(a.dtype).tiny ** 0.25)
     direct = _wu_planar_M(vd, a, law.psi_sat, law.poly) / vd
     lim = _wu_planar_limit(a, law.psi_sat, law.poly)
-    return jnp.where(small, lim + (direct - lim) * (v / v0) ** 2, direct)
+    vs = jnp.where(small, v, 0.0)  # (v/v0)^2 overflows float32 at large v (NaN gradients)
+    return jnp.where(small, lim + (direct - lim) * (vs / v0) ** 2, direct)
 
 
 # --------------------------------------------------------------------------------------------
@@ -388,21 +400,24 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     v, a = jnp.broadcast_arrays(v, a)
     a = jnp.maximum(a, jnp.finfo(dtype).tiny ** 0.5)  # a = 0 only on zero-width panels
     extra = 1.5 if kinematics == "full" else 0.0
-    lo = jnp.maximum(v - L, 0.0)
-    hi = v + L + extra
+    # the pieces in offsets d = |w| - v from the centre: the Gaussian factor exp(-d^2/2) is
+    # then exact to rounding at large v (|w| - v would cancel, and so would its derivative)
+    lo = jnp.maximum(-v, -L)
+    hi = jnp.full_like(v, L + extra)
     # pieces: the window split at the centre v (halves the length each rule must resolve) and
     # at the law's kinks |w| = a psi_b / 7
-    cuts = [jnp.maximum(v, _CUT)] + [a * b / 7.0 for b in law.breaks]
+    cuts = [jnp.maximum(0.0, _CUT - v)] + [a * b / 7.0 - v for b in law.breaks]
     cuts = jnp.sort(jnp.stack(cuts, axis=-1), axis=-1)
     cuts = jnp.clip(cuts, lo[..., None], hi[..., None])
     p = jnp.concatenate([lo[..., None], cuts], axis=-1)  # piece starts (..., P)
     q = jnp.concatenate([cuts, hi[..., None]], axis=-1)  # piece ends
     h = 0.5 * (q - p)
     shape = p.shape[:-1] + (p.shape[-1] * m,)
-    xs = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # |w| nodes (..., P m)
+    ds = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # offset nodes (..., P m)
     wt = (h[..., None] * w).reshape(shape)
     an = a[..., None]
     vn = v[..., None]
+    xs = jnp.maximum(vn + ds, 0.0)  # |w| nodes
     g = jnp.asarray(law.g(7.0 * xs / an), dtype)
     bad = jnp.any(~jnp.isfinite(g) | (g < 0), axis=-1)
     g = jnp.where(jnp.isfinite(g), g, 0.0)
@@ -410,13 +425,13 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
         # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
         vpos = vn > 0
         vs = jnp.where(vpos, vn, 1.0)
-        dens = _N(xs - vn) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
+        dens = _N(ds) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
     else:
         z = xs * vn
         zpos = z > 0
         zs = jnp.where(zpos, z, 1.0)
         i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5)  # I1e(z)/z
-        dens = xs * xs * jnp.exp(-0.5 * (xs - vn) ** 2) * i1_over
+        dens = xs * xs * jnp.exp(-0.5 * ds * ds) * i1_over
     total = jnp.sum(wt * an * g * dens, axis=-1)
     return total, bad
 
@@ -431,7 +446,32 @@ def _slide_factor(v, kinematics):
         vs = jnp.where(v > 0, v, 1.0)
         return jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
     x = 0.25 * v * v
-    return math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
+    bessel = math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
+    # large v: the asymptotic series (to 2e-18 at v = 200, 2e-10 at v = 20). The Bessel form is
+    # right in value but its derivative, through i0e' = i1e - i0e, cancels ~log10(v^2) digits
+    # (an error 0.017 of d ln phi'/d ln r at r = 1000 in float32).
+    big = v >= _v_asymptotic(v.dtype)
+    vb = jnp.where(big, v, 1e3)
+    u = 1.0 / (vb * vb)
+    asym = (1.0 - u * (0.5 + u * (0.375 + u * 0.9375))) / vb
+    return jnp.where(big, asym, bessel)
+
+
+def _v_asymptotic(dtype):
+    """``v`` above which the large-``v`` expansions of the full-kinematics means are used."""
+    return 200.0 if jnp.finfo(dtype).bits >= 64 else 20.0
+
+
+def _mean_abs_full(v):
+    """``E|w|``, ``w ~ N((v, 0), I_2)`` (the Rice mean); asymptotic series at large ``v``
+    (to 3e-23 at v = 200, 3e-13 at v = 20), whose derivative does not cancel."""
+    x = 0.25 * v * v
+    bessel = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * i0e(x) + 2.0 * x * i1e(x))
+    big = v >= _v_asymptotic(v.dtype)
+    vb = jnp.where(big, v, 1e3)
+    u = 1.0 / (vb * vb)
+    asym = vb + (0.5 + u * (0.125 + u * (0.1875 + u * 75.0 / 128.0))) / vb
+    return jnp.where(big, asym, bessel)
 
 
 def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
@@ -447,9 +487,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
         m2 = (v * v + 1.0) * erf_over + 2.0 * _N(v)
         m3 = v * v + 3.0
     else:
-        x = 0.25 * v * v
-        mean_abs = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * i0e(x) + 2.0 * x * i1e(x))
-        m2 = mean_abs + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
+        m2 = _mean_abs_full(v) + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
         m3 = v * v + 4.0
     Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
     inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts)  # int_T^inf N/t
@@ -467,9 +505,9 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
-    r2 = r * r
-    pos = r2 > 0
-    v = jnp.where(pos, _SQRT3 * jnp.sqrt(jnp.where(pos, r2, 1.0)), 0.0)  # grad 0 at r = 0
+    pos = r != 0
+    # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
+    v = jnp.where(pos, _SQRT3 * jnp.abs(jnp.where(pos, r, 1.0)), 0.0)
     v = jnp.minimum(v, v_max)
     kz = k > 0
     ks = jnp.where(kz, k, 1.0)
