@@ -14,8 +14,9 @@ differences are reported, each with the (r, k) where it occurs:
   ~ ``r`` as ``r -> 0``); the JSON also has them against the reference.
 
 Grids: ``r in {0} U geomspace(1e-4, 1e3, NR)``, ``k in geomspace(k_min, k_max, NK)`` with the
-method's own range (``fit``: ``k <= 10``; ``series``: ``k < 1``). The full kinematics costs
-~200x the planar one per point, so it uses a coarser grid (``NR_FULL x NK_FULL``).
+method's own range (``fit``: ``k <= 10``; ``series``: ``k < 1``). Per point, the Wu et al.
+planar quadrature costs ~15x and the full kinematics ~200x the rigid planar one, so they use
+coarser grids (``NR_WU x NK_WU``, ``NR_FULL x NK_FULL``).
 
 Relative differences are ``|a - b| / |b|``; where ``b == 0`` (``d/dr`` at ``r = 0``) the
 difference ``|a - b|`` itself is used. A non-finite float32 value or derivative is reported
@@ -41,24 +42,29 @@ import numpy as np  # noqa: E402
 
 import jaxbc  # noqa: E402
 
-NR, NK = 400, 300
-NR_FULL, NK_FULL = 80, 60
+NR, NK = 400, 300  # dense grid
+NR_WU, NK_WU = 200, 150  # Wu et al. planar (~15x the rigid body's cost per point)
+NR_FULL, NK_FULL = 40, 30  # full kinematics (~200x)
 R_RANGE = (1e-4, 1e3)
 K_MIN = 1e-4
 CHUNK = 8192
 
-#: (method, law, kinematics, k_min, k_max, dense?)
+#: (method, law, kinematics, k_min, k_max, grid: "dense", "wu" or "full")
 CASES = (
-    ("exact", "rigid", "planar", K_MIN, 1e3, True),
-    ("quadrature", "rigid", "planar", K_MIN, 1e3, True),
-    ("quadrature", "wu", "planar", K_MIN, 1e3, True),
-    ("quadrature", "rigid", "full", K_MIN, 1e3, False),
-    ("quadrature", "wu", "full", K_MIN, 1e3, False),
-    ("surrogate", "rigid", "planar", K_MIN, 1e3, True),
-    ("surrogate", "wu", "planar", K_MIN, 1e3, True),
-    ("fit", "rigid", "planar", K_MIN, 10.0, True),
-    ("series", "rigid", "planar", K_MIN, 0.99, True),
+    ("exact", "rigid", "planar", K_MIN, 1e3, "dense"),
+    ("quadrature", "rigid", "planar", K_MIN, 1e3, "dense"),
+    ("quadrature", "wu", "planar", K_MIN, 1e3, "wu"),
+    ("quadrature", "rigid", "full", K_MIN, 1e3, "full"),
+    ("quadrature", "wu", "full", K_MIN, 1e3, "full"),
+    ("surrogate", "rigid", "planar", K_MIN, 1e3, "dense"),
+    ("surrogate", "wu", "planar", K_MIN, 1e3, "wu"),
+    ("fit", "rigid", "planar", K_MIN, 10.0, "dense"),
+    ("series", "rigid", "planar", K_MIN, 0.99, "dense"),
 )
+
+
+SIZES = {"dense": (NR, NK), "wu": (NR_WU, NK_WU), "full": (NR_FULL, NK_FULL)}
+QUICK_SIZES = {"dense": (60, 40), "wu": (30, 20), "full": (12, 8)}
 
 
 def grid(k_min, k_max, nr, nk):
@@ -129,13 +135,16 @@ def worst_scaled(a, b, x, phi, r, k):
     return {"max": float(e[i]), "r": float(r[i]), "k": float(k[i])}
 
 
-def measure(cases=CASES, nr=NR, nk=NK, nr_full=NR_FULL, nk_full=NK_FULL, verbose=False):
-    """One record per case: grid, timings and the worst relative differences (module doc)."""
+def measure(cases=CASES, sizes=None, verbose=False):
+    """One record per case: grid, timings and the worst relative differences (module doc).
+
+    ``sizes`` maps the grid names of ``CASES`` to ``(nr, nk)``; default :data:`SIZES`."""
+    sizes = SIZES if sizes is None else sizes
     records = []
     ref_cache = {}
-    for method, law, kin, k_min, k_max, dense in cases:
+    for method, law, kin, k_min, k_max, size in cases:
         t0 = time.perf_counter()
-        shape = (nr, nk) if dense else (nr_full, nk_full)
+        shape = sizes[size]
         r, k = grid(k_min, k_max, *shape)
         p32, r32, k32 = evaluate(method, law, kin, r, k, np.float32)
         p64, r64, k64 = evaluate(method, law, kin, r, k, np.float64)
@@ -213,11 +222,11 @@ def main(argv=None):
     p.add_argument("--method", action="append", help="only these methods (repeatable)")
     a = p.parse_args(argv)
     cases = [c for c in CASES if a.method is None or c[0] in a.method]
-    sizes = dict(nr=60, nk=40, nr_full=16, nk_full=12) if a.quick else {}
+    sizes = QUICK_SIZES if a.quick else SIZES
     t0 = time.perf_counter()
     print(HEADER)
     print("|" + "---|" * HEADER.count(" | ") + "---|")
-    records = measure(cases, verbose=True, **sizes)
+    records = measure(cases, sizes, verbose=True)
     print(f"\ntotal {time.perf_counter() - t0:.0f} s")
     if a.json:
         with open(a.json, "w") as fh:
