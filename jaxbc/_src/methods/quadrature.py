@@ -27,9 +27,17 @@ known ``psi_sat`` get the window ``[0, 7 (v + L) / (psi_ref k)]`` and a half-ran
 rule on the rest.
 
 **Inner mean.** Rigid body and Wu et al. (piecewise polynomial ``g``), planar: truncated Gaussian
-moments, in closed form. Other laws, and the full kinematics: Gauss–Legendre over the window
-``|w| in [v - L, v + L]`` split at the law's kinks ``|w| = a psi_b / 7``, on the odd part
-``int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx`` (planar) or the Bessel form above (full).
+moments, in closed form. The rigid body's closed form cancels where ``a`` or ``v`` is small (its
+terms are ``O(1)``, ``M ~ min(a, 1) min(v, 1)``); Taylor series in ``v`` and, in float32, in ``a``
+replace it there (``_rigid_planar_mean``). Other laws, and the full kinematics: Gauss–Legendre over
+the window ``|w| in [v - L, v + L]`` split at the law's kinks ``|w| = a psi_b / 7``, on the odd
+part ``int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx`` (planar) or the Bessel form above (full).
+
+**float32** follows float64 to ~1e-6 relative in value on the dense grid of
+``benchmarks/float32_accuracy.py``. The partials do too except, in the full kinematics, at
+large ``r`` and ``k``: there ``M(v, a)`` is differentiated along ``a ~ v`` (the window moves
+with ``v``), where its two partials cancel to ``~1/v``: an error ``~ eps v`` (1e-3 of
+``d ln phi'/d ln r`` at ``r = k = 1000``).
 
 **r = 0** is the limit ``d M / d v`` at ``v = 0``, joined smoothly (``v^2``) to the value at a
 small ``v_0`` where the closed forms would cancel; every branch is guarded (double ``where``) so
