@@ -34,10 +34,13 @@ the window ``|w| in [v - L, v + L]`` split at the law's kinks ``|w| = a psi_b / 
 part ``int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx`` (planar) or the Bessel form above (full).
 
 **float32** follows float64 to ~1e-6 relative in value on the dense grid of
-``benchmarks/float32_accuracy.py``. The partials do too except, in the full kinematics, at
-large ``r`` and ``k``: there ``M(v, a)`` is differentiated along ``a ~ v`` (the window moves
-with ``v``), where its two partials cancel to ``~1/v``: an error ``~ eps v`` (1e-3 of
-``d ln phi'/d ln r`` at ``r = k = 1000``).
+``benchmarks/float32_accuracy.py``. The partials follow to ~1e-6 of ``phi/r`` and ``phi/k``
+except (1) in the full kinematics at large ``r`` and ``k``: there ``M(v, a)`` is
+differentiated along ``a ~ v`` (the window moves with ``v``), where its two partials cancel to
+``~1/v``: an error ``~ eps v`` (1e-3 of ``d ln phi'/d ln r`` at ``r = k = 1000``); (2) for
+``v`` just above the float32 window half-width ``L = 5`` (``r ~ 2.9``) at small ``k``, where the
+window's start ``t_lo = (v - L)/k`` moves at the rate ``1/k`` (up to 6e-4 of
+``d ln phi'/d ln r`` at ``r = 2.89, k = 1.1e-3``; float64, with ``L = 7.5``: 2e-12).
 
 **r = 0** is the limit ``d M / d v`` at ``v = 0``, joined smoothly (``v^2``) to the value at a
 small ``v_0`` where the closed forms would cancel; every branch is guarded (double ``where``) so
