@@ -39,8 +39,9 @@ except (1) in the full kinematics at large ``r`` and ``k``: there ``M(v, a)`` is
 differentiated along ``a ~ v`` (the window moves with ``v``), where its two partials cancel to
 ``~1/v``: an error ``~ eps v`` (1e-3 of ``d ln phi'/d ln r`` at ``r = k = 1000``); (2) for
 ``v`` just above the float32 window half-width ``L = 5`` (``r ~ 2.9``) at small ``k``, where the
-window's start ``t_lo = (v - L)/k`` moves at the rate ``1/k`` (up to 6e-4 of
-``d ln phi'/d ln r`` at ``r = 2.89, k = 1.1e-3``; float64, with ``L = 7.5``: 2e-12).
+window's start ``t_lo = (v - L)/k`` begins to move, at the rate ``1/k`` (up to 9e-4 of
+``d ln phi'/d ln r`` at ``r = 2.89, k = 5.8e-4``; float64, with ``L = 7.5``: 2e-12). The
+error follows that split if it is moved (to ``v = 7.5``: 2e-3 at ``r = 4.33``); not resolved.
 
 **r = 0** is the limit ``d M / d v`` at ``v = 0``, joined smoothly (``v^2``) to the value at a
 small ``v_0`` where the closed forms would cancel; every branch is guarded (double ``where``) so
