@@ -27,9 +27,21 @@ known ``psi_sat`` get the window ``[0, 7 (v + L) / (psi_ref k)]`` and a half-ran
 rule on the rest.
 
 **Inner mean.** Rigid body and Wu et al. (piecewise polynomial ``g``), planar: truncated Gaussian
-moments, in closed form. Other laws, and the full kinematics: Gauss–Legendre over the window
-``|w| in [v - L, v + L]`` split at the law's kinks ``|w| = a psi_b / 7``, on the odd part
-``int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx`` (planar) or the Bessel form above (full).
+moments, in closed form. The rigid body's closed form cancels where ``a`` or ``v`` is small (its
+terms are ``O(1)``, ``M ~ min(a, 1) min(v, 1)``); Taylor series in ``v`` and, in float32, in ``a``
+replace it there (``_rigid_planar_mean``). Other laws, and the full kinematics: Gauss–Legendre over
+the window ``|w| in [v - L, v + L]`` split at the law's kinks ``|w| = a psi_b / 7``, on the odd
+part ``int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx`` (planar) or the Bessel form above (full).
+
+**float32** follows float64 to ~1e-6 relative in value on the dense grid of
+``benchmarks/float32_accuracy.py``. The partials follow to ~1e-6 of ``phi/r`` and ``phi/k``
+except (1) in the full kinematics at large ``r`` and ``k``: there ``M(v, a)`` is
+differentiated along ``a ~ v`` (the window moves with ``v``), where its two partials cancel to
+``~1/v``: an error ``~ eps v`` (1e-3 of ``d ln phi'/d ln r`` at ``r = k = 1000``); (2) for
+``v`` just above the float32 window half-width ``L = 5`` (``r ~ 2.9``) at small ``k``, where the
+window's start ``t_lo = (v - L)/k`` begins to move, at the rate ``1/k`` (up to 9e-4 of
+``d ln phi'/d ln r`` at ``r = 2.89, k = 5.8e-4``; float64, with ``L = 7.5``: 2e-12). The
+error follows that split if it is moved (to ``v = 7.5``: 2e-3 at ``r = 4.33``); not resolved.
 
 **r = 0** is the limit ``d M / d v`` at ``v = 0``, joined smoothly (``v^2``) to the value at a
 small ``v_0`` where the closed forms would cancel; every branch is guarded (double ``where``) so
@@ -44,6 +56,7 @@ from __future__ import annotations
 import json
 import math
 from importlib import resources
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -131,11 +144,30 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _settings(dtype):
-    """(L, T_max, v0, v_max) for ``dtype``: window half-width in units of the w spread, end of
-    the Gaussian, the small-v switch and a clamp that keeps r = inf finite."""
+    """Numerical settings for ``dtype`` (:class:`_Settings`)."""
     if jnp.finfo(dtype).bits >= 64:
-        return 7.5, 9.0, 1e-3, 1e150
-    return 5.0, 6.0, 3e-2, 1e18
+        return _Settings(7.5, 9.0, 1e-3, 1e150, 1e-3, 2, 0.0, 0)
+    return _Settings(5.0, 6.0, 3e-2, 1e18, 0.5, 5, 0.5, 5)
+
+
+class _Settings(NamedTuple):
+    """Per-dtype settings of the integrator.
+
+    L: window half-width in units of the ``w`` spread; T_max: end of the Gaussian; v0: the
+    small-``v`` switch of the Wu et al. inner mean; v_max: a clamp that keeps ``r = inf``
+    finite. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series in ``v``
+    (``v_series`` terms) below ``v_rigid``, the series in ``a`` (``a_series`` terms, none:
+    off) below ``a_rigid``, the closed form above both.
+    """
+
+    L: float
+    T_max: float
+    v0: float
+    v_max: float
+    v_rigid: float
+    v_series: int
+    a_rigid: float
+    a_series: int
 
 
 def _N(x):
@@ -205,15 +237,43 @@ def _law_info(law, dtype) -> _Law:
 # Inner means M(v, a)/v, planar, closed form
 
 
-def _rigid_planar_mean(v, a, small, v0):
+def _rigid_a_coefficients(v):
+    """Per-point factors of the small-``a`` series of the rigid planar ``M(v, a)/v``.
+
+    ``M(v, a) = int_0^a [Phi(s + v) - Phi(s - v)] ds``; its Taylor series in ``a`` is
+    ``a erf(v/sqrt2) - 2 N(v) sum_j He_{2j-1}(v) a^(2j+1) / (2j+1)!``, so
+    ``M/v = a (E - 2 N(v) sum_j Q_j(v) a^(2j) / (2j+1)!)`` with ``E = erf(v/sqrt2)/v`` and
+    ``Q_j = He_{2j-1}(v)/v``, a polynomial (no division by ``v``, exact at ``v = 0``).
+    ``v`` is constant over the outer integral: ``(E, 2 N(v))`` are computed once per point.
+    """
+    return _slide_factor(v, "planar"), 2.0 * _N(v)
+
+
+def _rigid_planar_mean(v, a, s: _Settings, a_coef):
     """``M(v, a) / v`` for the rigid body, ``M = E[clip(w, -a, a)]``, ``w ~ N(v, 1)``.
 
-    ``M = min(a, v) - psi(-|a - v|) + psi(-a - v)`` with ``psi(x) = x P(x) + N(x)`` (no
-    cancellation). Where ``small`` (``v < v0``) the Taylor series
-    ``M/v = erf(a/sqrt2) - 2 N(a) [He_1(a) v^2/3! + He_3(a) v^4/5!]`` is used instead; both
-    branches share the two erfc and exp calls.
+    Three branches, chosen per node, each free of cancellation where it is used:
+
+    * ``a < a_rigid`` (float32 only): the series in ``a`` (:func:`_rigid_a_coefficients`,
+      any ``v``);
+    * ``v < v_rigid``: the series in ``v``,
+      ``M/v = erf(a/sqrt2) - 2 N(a) sum_j He_{2j-1}(a) v^(2j) / (2j+1)!``;
+    * otherwise ``M = min(a, v) - psi(-|a - v|) + psi(-a - v)``, ``psi(x) = x P(x) + N(x)``.
+      Its terms are ``O(N(0))`` while ``M ~ min(a, 1) min(v, 1)``: it loses
+      ``log10(1 / (min(a, 1) min(v, 1)))`` digits, so in float32 it is used only for
+      ``a, v >= 0.5`` (it cost 6e-3 at ``v = 0.03``, ``k = 1e-4``). In float64 the switch
+      is ``v = 1e-3`` and there is no ``a`` series: the loss stays below ~4e-10 on the
+      dense grid (``benchmarks/float32_accuracy.py``), and the series would cost ~10% speed.
+
+    The v-series and the closed form share the two erfc and exp calls.
     """
-    vd = jnp.where(small, v0, v)
+    small_v = v < s.v_rigid
+    small = small_v
+    if s.a_series:
+        small_a = a < s.a_rigid
+        small = small_v & ~small_a
+    # every branch sees arguments for which it is finite, gradients included (double where)
+    vd = jnp.where(small_v, s.v_rigid, v)
     y1 = jnp.where(small, a, jnp.abs(a - vd))
     y2 = a + vd
     e1 = erfc(y1 / _SQRT2)
@@ -222,9 +282,40 @@ def _rigid_planar_mean(v, a, small, v0):
     n2 = _N(y2)
     big = jnp.minimum(a, vd) - (n1 - 0.5 * y1 * e1) + (n2 - 0.5 * y2 * e2)
     direct = big / vd
-    v2 = v * v
-    series = (1.0 - e1) - 2.0 * n1 * (a * v2 / 6.0 + (a * a - 3.0) * a * v2 * v2 / 120.0)
-    return jnp.where(small, series, direct)
+    # series in v: He_{2j-1}(a) by He_{n+1} = a He_n - n He_{n-1} (a <= 40: beyond, N(a)
+    # underflows and the powers would overflow)
+    vs = jnp.where(small, v, 0.0)
+    ac = jnp.minimum(a, 40.0)
+    v2 = vs * vs
+    he_prev, he = jnp.ones_like(a), ac  # He_0, He_1
+    vp = v2
+    acc = jnp.zeros_like(a)
+    for j in range(1, s.v_series + 1):
+        acc = acc + he * vp / math.factorial(2 * j + 1)
+        if j < s.v_series:
+            vp = vp * v2
+            he_next = ac * he - (2 * j - 1) * he_prev  # He_{2j}
+            he_prev, he = he_next, ac * he_next - 2 * j * he  # He_{2j}, He_{2j+1}
+    out = jnp.where(small, (1.0 - e1) - 2.0 * n1 * acc, direct)
+    if not s.a_series:
+        return out
+    # series in a: Q_1 = E_0 = 1, Q_{j+1} = E_{2j} - 2j Q_j, E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}
+    # (E_n = He_n(v) for even n)
+    E, two_n = a_coef
+    as_ = jnp.where(small_a, a, 0.0)
+    vc = jnp.minimum(v, 40.0)  # beyond, N(v) underflows and the powers would overflow
+    a2 = as_ * as_
+    v2 = vc * vc
+    q, e = jnp.ones_like(v), v2 - 1.0  # Q_1, E_2
+    ap = a2
+    acc_a = jnp.zeros_like(a)
+    for j in range(1, s.a_series + 1):
+        acc_a = acc_a + q * ap / math.factorial(2 * j + 1)
+        if j < s.a_series:
+            ap = ap * a2
+            q = e - 2 * j * q
+            e = v2 * q - (2 * j + 1) * e
+    return jnp.where(small_a, as_ * (E - two_n * acc_a), out)
 
 
 def _trunc_moments(lo, hi, v):
@@ -247,7 +338,10 @@ def _wu_planar_M(v, a, psi_c, poly):
     zero = jnp.zeros_like(b)
     lo = jnp.stack([zero, -b], axis=-1)  # [0, b] and [-b, 0]
     hi = jnp.stack([b, zero], axis=-1)
-    t1, t2, t3 = _trunc_moments(lo, hi, v[..., None])
+    # beyond v = b + 50 the moments vanish (N underflows); the clamp keeps v^3 finite (float32
+    # overflowed for r > 1e15: NaN)
+    vm = jnp.minimum(v, b + 50.0)
+    t1, t2, t3 = _trunc_moments(lo, hi, vm[..., None])
     inv_a = 1.0 / a
     slide = a * (_Q(b - v) - _Q(b + v))
     poly = (
@@ -292,7 +386,8 @@ def _wu_planar_mean(v, a, small, v0, law: _Law):
     a = jnp.maximum(a, jnp.finfo(a.dtype).tiny ** 0.25)
     direct = _wu_planar_M(vd, a, law.psi_sat, law.poly) / vd
     lim = _wu_planar_limit(a, law.psi_sat, law.poly)
-    return jnp.where(small, lim + (direct - lim) * (v / v0) ** 2, direct)
+    vs = jnp.where(small, v, 0.0)  # (v/v0)^2 overflows float32 at large v (NaN gradients)
+    return jnp.where(small, lim + (direct - lim) * (vs / v0) ** 2, direct)
 
 
 # --------------------------------------------------------------------------------------------
@@ -311,21 +406,24 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     v, a = jnp.broadcast_arrays(v, a)
     a = jnp.maximum(a, jnp.finfo(dtype).tiny ** 0.5)  # a = 0 only on zero-width panels
     extra = 1.5 if kinematics == "full" else 0.0
-    lo = jnp.maximum(v - L, 0.0)
-    hi = v + L + extra
+    # the pieces in offsets d = |w| - v from the centre: the Gaussian factor exp(-d^2/2) is
+    # then exact to rounding at large v (|w| - v would cancel, and so would its derivative)
+    lo = jnp.maximum(-v, -L)
+    hi = jnp.full_like(v, L + extra)
     # pieces: the window split at the centre v (halves the length each rule must resolve) and
     # at the law's kinks |w| = a psi_b / 7
-    cuts = [jnp.maximum(v, _CUT)] + [a * b / 7.0 for b in law.breaks]
+    cuts = [jnp.maximum(0.0, _CUT - v)] + [a * b / 7.0 - v for b in law.breaks]
     cuts = jnp.sort(jnp.stack(cuts, axis=-1), axis=-1)
     cuts = jnp.clip(cuts, lo[..., None], hi[..., None])
     p = jnp.concatenate([lo[..., None], cuts], axis=-1)  # piece starts (..., P)
     q = jnp.concatenate([cuts, hi[..., None]], axis=-1)  # piece ends
     h = 0.5 * (q - p)
     shape = p.shape[:-1] + (p.shape[-1] * m,)
-    xs = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # |w| nodes (..., P m)
+    ds = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # offset nodes (..., P m)
     wt = (h[..., None] * w).reshape(shape)
     an = a[..., None]
     vn = v[..., None]
+    xs = jnp.maximum(vn + ds, 0.0)  # |w| nodes
     g = jnp.asarray(law.g(7.0 * xs / an), dtype)
     bad = jnp.any(~jnp.isfinite(g) | (g < 0), axis=-1)
     g = jnp.where(jnp.isfinite(g), g, 0.0)
@@ -333,13 +431,13 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
         # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
         vpos = vn > 0
         vs = jnp.where(vpos, vn, 1.0)
-        dens = _N(xs - vn) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
+        dens = _N(ds) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
     else:
         z = xs * vn
         zpos = z > 0
         zs = jnp.where(zpos, z, 1.0)
         i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5)  # I1e(z)/z
-        dens = xs * xs * jnp.exp(-0.5 * (xs - vn) ** 2) * i1_over
+        dens = xs * xs * jnp.exp(-0.5 * ds * ds) * i1_over
     total = jnp.sum(wt * an * g * dens, axis=-1)
     return total, bad
 
@@ -354,7 +452,32 @@ def _slide_factor(v, kinematics):
         vs = jnp.where(v > 0, v, 1.0)
         return jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
     x = 0.25 * v * v
-    return math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
+    bessel = math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
+    # large v: the asymptotic series (to 2e-18 at v = 200, 2e-10 at v = 20). The Bessel form is
+    # right in value but its derivative, through i0e' = i1e - i0e, cancels ~log10(v^2) digits
+    # (an error 0.017 of d ln phi'/d ln r at r = 1000 in float32).
+    big = v >= _v_asymptotic(v.dtype)
+    vb = jnp.where(big, v, 1e3)
+    u = 1.0 / (vb * vb)
+    asym = (1.0 - u * (0.5 + u * (0.375 + u * 0.9375))) / vb
+    return jnp.where(big, asym, bessel)
+
+
+def _v_asymptotic(dtype):
+    """``v`` above which the large-``v`` expansions of the full-kinematics means are used."""
+    return 200.0 if jnp.finfo(dtype).bits >= 64 else 20.0
+
+
+def _mean_abs_full(v):
+    """``E|w|``, ``w ~ N((v, 0), I_2)`` (the Rice mean); asymptotic series at large ``v``
+    (to 3e-23 at v = 200, 3e-13 at v = 20), whose derivative does not cancel."""
+    x = 0.25 * v * v
+    bessel = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * i0e(x) + 2.0 * x * i1e(x))
+    big = v >= _v_asymptotic(v.dtype)
+    vb = jnp.where(big, v, 1e3)
+    u = 1.0 / (vb * vb)
+    asym = vb + (0.5 + u * (0.125 + u * (0.1875 + u * 75.0 / 128.0))) / vb
+    return jnp.where(big, asym, bessel)
 
 
 def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
@@ -370,9 +493,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
         m2 = (v * v + 1.0) * erf_over + 2.0 * _N(v)
         m3 = v * v + 3.0
     else:
-        x = 0.25 * v * v
-        mean_abs = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * i0e(x) + 2.0 * x * i1e(x))
-        m2 = mean_abs + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
+        m2 = _mean_abs_full(v) + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
         m3 = v * v + 4.0
     Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
     inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts)  # int_T^inf N/t
@@ -386,19 +507,21 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
 
 def _phi_prime(r, k, law: _Law, kinematics, n):
     dtype = r.dtype
-    L, T_max, v0, v_max = _settings(dtype)
+    st = _settings(dtype)
+    L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
-    r2 = r * r
-    pos = r2 > 0
-    v = jnp.where(pos, _SQRT3 * jnp.sqrt(jnp.where(pos, r2, 1.0)), 0.0)  # grad 0 at r = 0
+    pos = r != 0
+    # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
+    v = jnp.where(pos, _SQRT3 * jnp.abs(jnp.where(pos, r, 1.0)), 0.0)
     v = jnp.minimum(v, v_max)
     kz = k > 0
     ks = jnp.where(kz, k, 1.0)
     small = v < v0
 
     if law.kind == "rigid" and kinematics == "planar":
-        mean = lambda vv, a: (_rigid_planar_mean(vv, a, small, v0), False)  # noqa: E731
+        a_coef = _rigid_a_coefficients(v) if st.a_series else None
+        mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
     elif law.kind == "wu" and kinematics == "planar":
         mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
     else:
@@ -411,7 +534,8 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     t_hi_raw = scale * (v + L + extra) / ks
     t_hi = jnp.minimum(t_hi_raw, T_max)
     if law.psi_sat is not None:  # every collision slides below t_lo: closed form
-        slide = ks * _slide_factor(v, kinematics) * (_INV_SQRT_2PI - _N(t_lo))
+        # N(0) - N(t_lo) = N(0) (1 - exp(-t_lo^2/2)), without cancellation at small t_lo
+        slide = ks * _slide_factor(v, kinematics) * (_INV_SQRT_2PI * -jnp.expm1(-0.5 * t_lo * t_lo))
     else:
         slide = jnp.zeros_like(v)
     use_gh = ks < 1.0
