@@ -62,8 +62,8 @@ def test_scene_wu_full_lists_what_does_not_apply_and_chooses_the_wall_model():
         (["--mu", "-0.3", "--e-w", "0.9"], "mu"),
         (["--mu", "0.3", "--e-w", "1.5"], "e_w"),
         (["--mu", "0.3", "--e-w", "0.9", "--rtol", "0"], "--rtol"),
-        (["--mu", "0.3", "--e-w", "0.9", "--law", "soft"], "LAW"),
-        (["--mu", "0.3", "--e-w", "0.9", "--kinematics", "3d"], "KIN"),
+        (["--mu", "0.3", "--e-w", "0.9", "--law", "soft"], "--law: invalid choice"),
+        (["--mu", "0.3", "--e-w", "0.9", "--kinematics", "3d"], "--kinematics: invalid choice"),
     ],
 )
 def test_scene_bad_arguments(args, name):
