@@ -240,6 +240,60 @@ def plain_gh_row(R, K, ref, pts, repeats, n=32):
     return row
 
 
+#: The wall of the wall-model rows: mu = 0.3, e_w = 0.9 (k = 1.995).
+WALL = (0.3, 0.9)
+
+
+def wall_model_rows(pts, repeats, grads, quick):
+    """Rows for wall models (:func:`jaxbc.wall_model`) of one wall, every law and kinematics.
+
+    The error is over ``r`` in ``{0} U [1e-4, 1e6]`` against the accurate method at that wall
+    (exact for rigid/planar, 32-node quadrature otherwise); the throughput on the random ``r``
+    of ``pts``. Each row's name gives the pieces x terms and the certified error.
+    """
+    from jaxbc import RigidBody, WuEtAl
+    from jaxbc.methods import Exact, Quadrature
+
+    r_check = np.concatenate([[0.0], np.geomspace(1e-4, 1e6, 400)])
+    cases = (
+        [("rigid", "planar", 1e-10)]
+        if quick
+        else [
+            (law, kin, tol)
+            for law in ("rigid", "wu")
+            for kin in ("planar", "full")
+            for tol in (
+                (1e-6, 1e-10, 1e-13) if (law, kin) == ("rigid", "planar") else (1e-6, 1e-10)
+            )
+        ]
+    )
+    out = []
+    for law_name, kin, tol in cases:
+        law = {"rigid": RigidBody, "wu": WuEtAl}[law_name](*WALL)
+        accurate = Exact() if (law_name, kin) == ("rigid", "planar") else Quadrature(nodes=32)
+        ref = np.asarray(
+            jaxbc.effective_specularity(
+                jnp.asarray(r_check), law=law, kinematics=kin, method=accurate
+            )
+        )
+        t0 = time.perf_counter()
+        model = jaxbc.wall_model(law, kinematics=kin, rtol=tol)
+        first = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        jax.block_until_ready(jaxbc.wall_model(law, kinematics=kin, rtol=tol).coef)
+        build = time.perf_counter() - t0
+        name = (
+            f"wall model {law_name} {kin} rtol={tol:g} ({model.pieces + 1}x{model.terms}, "
+            f"certified {float(model.max_rel_error):.1e})"
+        )
+        k = np.full_like(r_check, float(law.k))
+        row = jax_row(name, lambda a, b, m=model: m(a), r_check, k, ref, pts, repeats, grads)
+        row["build_s"] = build
+        row["first_build_s"] = first
+        out.append(row)
+    return out
+
+
 def _missing(name):
     """True (and the module is not imported) when the optional peer ``name`` is unavailable."""
     import importlib
@@ -310,6 +364,8 @@ def run(quick=False, points=None, repeats=None, progress=None):
             )
             name = f"quadrature {law} {kin} n={n}"
             add(jax_row(name, f, r, k, lref, law_pts, repeats, grads))
+    for row in wall_model_rows(pts, repeats, grads, quick):
+        add(row)
     q = next(x for x in rows if x["method"] == "quadrature rigid planar n=24")
     qa = next((x for x in rows if x["method"].startswith("quadax")), None)
     summary = {
