@@ -1,0 +1,753 @@
+r"""Steady, fully developed gas–solid flow up a vertical pipe with Johnson–Jackson walls.
+
+The second scene on the shared core (after :mod:`jaxbc._src.solvers.couette`): the problem of
+Sinclair & Jackson, AIChE J. 35 (1989) 1473–1486, a two-fluid kinetic-theory model of gas and
+particles flowing upward in a pipe of radius ``R``, fully developed (``d/dz = 0`` except the
+uniform axial pressure gradient ``dp/dz``). Unknowns across the radius: gas axial velocity
+``v_g(r)``, solids axial velocity ``v_s(r)``, solids volume fraction ``alpha(r)`` and granular
+temperature ``Theta(r)``; ``z`` points up, gravity ``g`` down, ``eps = 1 - alpha``.
+
+Equations (per unit volume)::
+
+    gas:     0 = -eps dp/dz + (1/r) d/dr(r eps mu_g dv_g/dr) - beta (v_g - v_s) - eps rho_g g
+    solids:  0 = -alpha dp/dz + (1/r) d/dr(r mu_s dv_s/dr) + beta (v_g - v_s) - alpha rho_p g
+    radial:  dP/dr = 0,  P = P(alpha, Theta)  (solids pressure uniform; the gas pressure does
+             not vary across the radius in fully developed flow)
+    energy:  0 = (1/r) d/dr(r kappa dTheta/dr) + mu_s (dv_s/dr)^2 - gamma - 3 beta Theta
+
+``mu_g`` is the laminar gas viscosity (as Sinclair & Jackson), ``eps mu_g`` the gas-phase
+viscosity as MFiX writes it. ``P``, ``mu_s``, ``kappa``, ``gamma``: Lun et al. (1984) as MFiX's
+``LUN_1984`` (:mod:`jaxbc._src.solvers.closures`, shared with the Couette solver). ``3 beta
+Theta``: damping of the particle velocity fluctuations by the gas (viscous dissipation; MFiX's
+``-3 F_gs Theta``; switch off with ``Gas.damping=False``). No gas turbulence, no
+fluctuation production by gas–particle slip.
+
+Drag ``beta`` (kg/m^3/s), as MFiX writes it (``drag_gs``)::
+
+    "wen_yu" (Wen & Yu, Chem. Eng. Prog. Symp. Ser. 62 (1966) 100):
+        beta = (3/4) C_d rho_g eps alpha |v_g - v_s| eps^(-2.65) / d_p
+        C_d  = 24/Re (1 + 0.15 Re^0.687) for Re < 1000, else 0.44;  Re = eps rho_g d_p |dv|/mu_g
+    "gidaspow" (Gidaspow, Multiphase Flow and Fluidization, 1994; Ergun 1952 for eps <= 0.8):
+        beta = 150 alpha^2 mu_g/(eps d_p^2) + 1.75 alpha rho_g |dv|/d_p    (eps <= 0.8)
+        beta = Wen–Yu                                                      (eps >  0.8)
+    "gidaspow_blend" (MFiX GIDASPOW_BLEND, Lathouwers & Bellan 2000): the two branches blended
+        by w = 1/2 + arctan(262.5 (alpha - 0.2))/pi (smooth, better for Newton).
+
+``|dv|`` is regularised as ``sqrt(dv^2 + (1e-12 U)^2)`` (``U`` the velocity unit) so the drag
+is smooth at zero slip.
+
+Boundary conditions: symmetry at the axis (zero gradients, zero flux through the axis face of
+zero area). At the wall ``r = R``: no slip for the gas; for the solids the Johnson–Jackson
+slip and energy conditions with the core wall terms (:mod:`jaxbc._src.boundary`)::
+
+    -mu_s dv_s/dr = S(v_s(R))                           (Eq. 31 with S from Eq. 30)
+    kappa dTheta/dr = v_s(R) S - D                      (Eq. 28 with D from Eq. 29)
+
+``phi`` constant or from any jaxbc method (:class:`~jaxbc._src.solvers.couette.Wall`, shared
+with the Couette solver); the spin correction uses ``-dv_s/dr`` (gradient into the flow).
+
+Two modes (:class:`RiserFlow`): (a) the pressure gradient and the solids mass flux given, or
+(b) the gas and solids mass fluxes given and the pressure gradient an unknown. Mass fluxes are
+cross-section means, ``W_s = (2/R^2) int rho_p alpha v_s r dr``, ``W_g = (2/R^2) int rho_g eps
+v_g r dr`` (kg/m^2/s). The solids-pressure level (and in mode (b) the pressure gradient) are
+global unknowns bordering the banded Jacobian, fixed by the flux constraints.
+
+Discretisation: finite volumes on ``N`` uniform annular cells (``N`` even), cell ``i`` on
+``[i h, (i+1) h]``, ``h = R/N``, of exact area ``r_i h`` per radian (``r_i`` the centre).
+Face fluxes are ``r_f`` times arithmetic means of cell properties times the centred gradient;
+at the wall, the wall-face properties and the second-order one-sided gradient ``(8 f_w - 9
+f_{N-1} + f_{N-2})/(3h)``; the axis face carries none (``r_f = 0``). The shear production in a
+cell is ``sum over its faces of r_f tau_f (v_f - v_i)`` (``v_f`` the face velocity), so the
+discrete balances telescope exactly (per radian, :func:`riser_budgets`)::
+
+    R^2/2 (-dp/dz) = sum_i r_i h (eps_i rho_g + alpha_i rho_p) g + R (tau_g,w + S)
+    sum_i prod_i + R (v_s(R) S - D) = sum_i r_i h (gamma_i + 3 beta_i Theta_i)
+
+Both hold to the solver tolerance (tested to 1e-10). Unknowns ``(v_g, v_s, log Theta,
+logit(alpha/alpha_max))`` on ``N + 2`` nodes (axis face, ``N`` cells, wall face; the axis row
+is the second-order zero-gradient extrapolation ``f_a = (9 f_0 - f_1)/8``) plus the border.
+Scales: lengths ``R``, densities ``rho_p``, velocities ``U = sqrt(g R)``. The Jacobian is banded
+(bandwidth 2) and bordered (one or two global unknowns): 20 + q coloured JVPs and an ``O(N)``
+solve (:mod:`jaxbc._src.solvers.banded`), Newton with line search and pseudo-time
+(:mod:`jaxbc._src.solvers.newton`), implicit derivatives with respect to every parameter.
+
+Failures: as :func:`~jaxbc._src.solvers.couette.solve_couette`: a
+:class:`~jaxbc._src.solvers.newton.RESULTS` code in :attr:`RiserSolution.result`, NaN
+profiles when not converged, :class:`RiserConvergenceError` eagerly with ``throw=True``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxbc._src.domain import check_choice, check_range, is_concrete
+from jaxbc._src.solvers import banded
+from jaxbc._src.solvers._pytree import pytree_dataclass
+from jaxbc._src.solvers.closures import (
+    Material,
+    conductivity,
+    dissipation_rate,
+    shear_viscosity,
+    solids_pressure,
+)
+from jaxbc._src.solvers.couette import Wall, _wall_dissipation, _wall_stress
+from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
+
+__all__ = [
+    "DRAG",
+    "Gas",
+    "RiserConvergenceError",
+    "RiserFlow",
+    "RiserSolution",
+    "drag_coefficient",
+    "riser_budgets",
+    "solve_riser",
+]
+
+DRAG = ("wen_yu", "gidaspow", "gidaspow_blend")
+
+
+@pytree_dataclass(data=("rho", "mu"), meta=("drag", "damping"))
+class Gas:
+    """Gas properties and the gas–solid interaction.
+
+    Parameters
+    ----------
+    rho : float
+        Gas density, kg/m^3 (> 0).
+    mu : float
+        Laminar gas viscosity, Pa s (> 0).
+    drag : {"wen_yu", "gidaspow", "gidaspow_blend"}
+        Drag law as MFiX writes it (see the module; static).
+    damping : bool
+        Include the viscous damping ``3 beta Theta`` of the fluctuations (static).
+    """
+
+    rho: Any = 1.2
+    mu: Any = 1.8e-5
+    drag: str = "wen_yu"
+    damping: bool = True
+
+    def __post_init__(self):
+        check_choice("drag", self.drag, DRAG)
+
+
+@pytree_dataclass(data=("radius", "solids_flux", "pressure_gradient", "gas_flux", "gravity"))
+class RiserFlow:
+    """Pipe and operating point; give exactly one of ``pressure_gradient`` and ``gas_flux``.
+
+    Parameters
+    ----------
+    radius : float
+        Pipe radius ``R``, m.
+    solids_flux : float
+        Cross-section mean solids mass flux ``W_s > 0``, kg/m^2/s (upward).
+    pressure_gradient : float, optional
+        ``dp/dz < 0`` in Pa/m (mode (a)); the gas flux is then an output.
+    gas_flux : float, optional
+        Cross-section mean gas mass flux ``W_g > 0``, kg/m^2/s (mode (b)); the pressure
+        gradient is then an unknown.
+    gravity : float
+        ``g > 0``, m/s^2.
+    """
+
+    radius: Any = 0.015
+    solids_flux: Any = 20.0
+    pressure_gradient: Any = None
+    gas_flux: Any = None
+    gravity: Any = 9.81
+
+    @property
+    def mode(self) -> str:
+        """``"pressure"`` (mode (a)) or ``"fluxes"`` (mode (b))."""
+        return "fluxes" if self.pressure_gradient is None else "pressure"
+
+
+@pytree_dataclass(
+    data=(
+        "r",
+        "gas_velocity",
+        "solids_velocity",
+        "theta",
+        "alpha",
+        "solids_flux_profile",
+        "axis",
+        "slip",
+        "theta_wall",
+        "alpha_wall",
+        "gas_wall_shear_stress",
+        "solids_wall_shear_stress",
+        "pressure_gradient",
+        "solids_pressure",
+        "gas_flux",
+        "solids_flux",
+        "converged",
+        "iterations",
+        "residual",
+        "result",
+    )
+)
+class RiserSolution:
+    """Converged riser profiles (SI units).
+
+    ``r, gas_velocity, solids_velocity, theta, alpha``: cell centres and cell values, shape
+    ``(N,)``; ``solids_flux_profile = rho_p alpha v_s`` (kg/m^2/s). ``axis``: the values
+    ``[v_g, v_s, Theta, alpha]`` extrapolated to ``r = 0``. Wall values: ``slip`` (``v_s(R)``,
+    the gas does not slip), ``theta_wall``, ``alpha_wall``; ``gas_wall_shear_stress`` ``=
+    -eps mu_g dv_g/dr`` and ``solids_wall_shear_stress`` ``= S`` (Eq. 30) are the stresses the
+    phases exert on the wall, upward positive. ``pressure_gradient``: ``dp/dz`` (given or
+    solved); ``solids_pressure``: the uniform ``P``; ``gas_flux``, ``solids_flux``: the cross-
+    section means. ``converged``, ``iterations``, ``residual``, ``result`` as for Couette; when
+    not converged every profile and value is NaN.
+    """
+
+    r: jax.Array
+    gas_velocity: jax.Array
+    solids_velocity: jax.Array
+    theta: jax.Array
+    alpha: jax.Array
+    solids_flux_profile: jax.Array
+    axis: jax.Array
+    slip: jax.Array
+    theta_wall: jax.Array
+    alpha_wall: jax.Array
+    gas_wall_shear_stress: jax.Array
+    solids_wall_shear_stress: jax.Array
+    pressure_gradient: jax.Array
+    solids_pressure: jax.Array
+    gas_flux: jax.Array
+    solids_flux: jax.Array
+    converged: jax.Array
+    iterations: jax.Array
+    residual: jax.Array
+    result: jax.Array
+
+
+class RiserConvergenceError(RuntimeError):
+    """Raised eagerly (``throw=True``) when the Newton solve fails (``result``, ``solution``)."""
+
+    def __init__(self, message: str, result: RESULTS, solution: RiserSolution):
+        super().__init__(message)
+        self.result = result
+        self.solution = solution
+
+
+# ----------------------------------------------------------------------------------------------
+# Drag
+
+
+def drag_coefficient(alpha, slip, gas: Gas, material: Material, *, slip_floor=0.0) -> jax.Array:
+    r"""Gas–solid momentum exchange coefficient ``beta`` (kg/m^3/s), as MFiX writes it.
+
+    Parameters
+    ----------
+    alpha : array_like
+        Solids volume fraction.
+    slip : array_like
+        Gas–solid relative velocity ``v_g - v_s`` (m/s); only ``|slip|`` enters.
+    gas : Gas
+        Gas density, viscosity and ``drag`` law (``"wen_yu"``, ``"gidaspow"``,
+        ``"gidaspow_blend"``; formulas in the module docstring).
+    material : Material
+        Particle diameter.
+    slip_floor : float
+        ``|slip|`` is taken as ``sqrt(slip^2 + slip_floor^2)`` (smooth at zero slip).
+
+    Returns
+    -------
+    jax.Array
+        ``beta``.
+    """
+    eps = 1.0 - alpha
+    d_p = material.d_p
+    vrel = jnp.sqrt(slip * slip + slip_floor**2)
+
+    def wen_yu():
+        re = eps * gas.rho * d_p * vrel / gas.mu
+        # C_d |dv| = 24 mu/(eps rho d) (1 + 0.15 Re^0.687) below Re = 1000 (no 1/|dv| at 0)
+        cd_v = jnp.where(
+            re < 1000.0,
+            24.0 * gas.mu / (eps * gas.rho * d_p) * (1.0 + 0.15 * re**0.687),
+            0.44 * vrel,
+        )
+        return 0.75 * cd_v * gas.rho * eps * alpha * eps**-2.65 / d_p
+
+    def ergun():
+        return 150.0 * alpha**2 * gas.mu / (eps * d_p**2) + 1.75 * alpha * gas.rho * vrel / d_p
+
+    if gas.drag == "wen_yu":
+        return wen_yu()
+    if gas.drag == "gidaspow":
+        return jnp.where(eps <= 0.8, ergun(), wen_yu())
+    w = 0.5 + jnp.arctan(262.5 * (alpha - 0.2)) / math.pi
+    return w * ergun() + (1.0 - w) * wen_yu()
+
+
+# ----------------------------------------------------------------------------------------------
+# Discretisation, in units of R, rho_p and U = sqrt(g R) (so g = 1).
+
+
+_SLIP_FLOOR = 1e-12  # |v_g - v_s| floor in units of U (smooth drag at zero slip)
+
+
+def _units(flow: RiserFlow, gas: Gas, material: Material):
+    """Unit material and gas, and the scales ``(U, stress = rho_p g R)``."""
+    R, g = flow.radius, flow.gravity
+    U = jnp.sqrt(g * R)
+    mat = dataclasses.replace(material, rho_p=1.0, d_p=material.d_p / R)
+    ug = Gas(rho=gas.rho / material.rho_p, mu=gas.mu / (material.rho_p * U * R), drag=gas.drag,
+             damping=gas.damping)  # fmt: skip
+    return mat, ug, U, material.rho_p * g * R
+
+
+def _state(x, mat: Material):
+    """``(v_g, v_s, Theta, alpha)`` from ``(v_g, v_s, log Theta, logit(alpha/alpha_max))``."""
+    return x[:, 0], x[:, 1], jnp.exp(x[:, 2]), mat.alpha_max * jax.nn.sigmoid(x[:, 3])
+
+
+def _geometry(n, dtype):
+    h = 1.0 / n
+    rc = (jnp.arange(n, dtype=dtype) + 0.5) * h  # cell centres
+    rf = jnp.arange(n + 1, dtype=dtype) * h  # faces, axis (0) to wall (1)
+    return h, rc, rf, rc * h  # cell areas per radian
+
+
+def _fields(x, mat: Material, ug: Gas):
+    """Face fluxes (per unit face length, times ``r_f``) and cell quantities."""
+    n = x.shape[0] - 2
+    h, rc, rf, vol = _geometry(n, x.dtype)
+    vg, vs, th, al = _state(x, mat)
+    cells = slice(1, n + 1)
+    mu_s = shear_viscosity(al, th, mat)
+    ka = conductivity(al, th, mat)
+    mu_g = (1.0 - al) * ug.mu
+
+    def wall_grad(f):  # d/dr at r = R, wall face at 0, cells at h/2, 3h/2 inward
+        return (8.0 * f[-1] - 9.0 * f[-2] + f[-3]) / (3.0 * h)
+
+    def face_flux(coef, f):  # coef df/dr on the N + 1 faces; the axis face carries r_f = 0
+        c, fc = coef[cells], f[cells]
+        inner = 0.5 * (c[1:] + c[:-1]) * (fc[1:] - fc[:-1]) / h
+        zero = jnp.zeros((1,), x.dtype)
+        return jnp.concatenate([zero, inner, (coef[-1] * wall_grad(f))[None]])
+
+    tau_g = face_flux(mu_g, vg)
+    tau_s = face_flux(mu_s, vs)
+    q = -face_flux(ka, th)  # conductive flux, +r
+    vs_face = jnp.concatenate([vs[1:2], 0.5 * (vs[2 : n + 1] + vs[1:n]), vs[-1:]])
+    return dict(
+        h=h, rc=rc, rf=rf, vol=vol, vg=vg, vs=vs, th=th, al=al, tau_g=tau_g, tau_s=tau_s, q=q,
+        vs_face=vs_face, dvs_wall=wall_grad(vs), cells=cells,
+    )  # fmt: skip
+
+
+def _wall_terms(f, mat, wall):
+    s = _wall_stress(wall, f["vs"][-1], f["th"][-1], f["al"][-1], -f["dvs_wall"], mat)
+    d = _wall_dissipation(wall, f["th"][-1], f["al"][-1], mat)
+    return s, d
+
+
+def _cell_sources(f, mat, ug, dpdz):
+    """Per-volume sources in the cells: gas and solids momentum, collisional + drag sinks."""
+    c = f["cells"]
+    vg, vs, th, al = f["vg"][c], f["vs"][c], f["th"][c], f["al"][c]
+    eps = 1.0 - al
+    beta = drag_coefficient(al, vg - vs, ug, mat, slip_floor=_SLIP_FLOOR)
+    drag = beta * (vg - vs)
+    src_g = -eps * dpdz - drag - eps * ug.rho
+    src_s = -al * dpdz + drag - al
+    sink = dissipation_rate(al, th, mat)
+    damp = 3.0 * beta * th if ug.damping else jnp.zeros_like(th)
+    return src_g, src_s, sink, damp, beta
+
+
+def _production(f):
+    """Shear production per cell, ``sum over faces of r_f tau_f (v_f - v_i)`` (telescoping)."""
+    c, rf, tau, vf = f["cells"], f["rf"], f["tau_s"], f["vs_face"]
+    vs = f["vs"][c]
+    return rf[1:] * tau[1:] * (vf[1:] - vs) + rf[:-1] * tau[:-1] * (vs - vf[:-1])
+
+
+def _fluxes_mean(f, ug):
+    """Cross-section mean solids and gas mass fluxes (units rho_p U), midpoint rule."""
+    c, vol = f["cells"], f["vol"]
+    al, vs, vg = f["al"][c], f["vs"][c], f["vg"][c]
+    return 2.0 * jnp.sum(vol * al * vs), 2.0 * jnp.sum(vol * ug.rho * (1.0 - al) * vg)
+
+
+def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
+    """Scaled residuals shaped like the unknowns ``(x, p)``, ``p = [log P(, dp/dz)]``."""
+    x, p = xp
+    logp = p[0]
+    dpdz = p[1] if n_border == 2 else dpdz_given
+    f = _fields(x, mat, ug)
+    c, rf, vol = f["cells"], f["rf"], f["vol"]
+    src_g, src_s, sink, damp, _ = _cell_sources(f, mat, ug, dpdz)
+    prod = _production(f)
+    rq = rf * f["q"]
+    mom_g = (rf[1:] * f["tau_g"][1:] - rf[:-1] * f["tau_g"][:-1]) / vol + src_g
+    mom_s = (rf[1:] * f["tau_s"][1:] - rf[:-1] * f["tau_s"][:-1]) / vol + src_s
+    energy = -(rq[1:] - rq[:-1]) + prod - vol * (sink + damp)
+    # Energy rows relative to their local magnitude (production and sinks are positive): a
+    # banded, exactly differentiated row weight; with a fixed scale the collapsed state Theta
+    # -> 0, where every term vanishes, would attract the line search.
+    e_cell = jnp.abs(prod) + vol * (sink + damp)
+    log_p = jnp.log(solids_pressure(f["al"], f["th"], mat)) - logp
+
+    s, d = _wall_terms(f, mat, wall)
+    wall_row = jnp.stack(
+        [
+            f["vg"][-1],
+            f["tau_s"][-1] + s,
+            (-f["q"][-1] - (f["vs"][-1] * s - d)) / (jnp.abs(f["vs"][-1] * s) + d),
+            log_p[-1],
+        ]
+    )
+    xa = x[0]
+    axis_row = xa - (9.0 * x[1] - x[2]) / 8.0
+    cell = jnp.stack([mom_g, mom_s, energy / e_cell, log_p[c]], axis=1)
+    r = jnp.concatenate([axis_row[None], cell, wall_row[None]])
+    ws, wg = _fluxes_mean(f, ug)
+    border = [ws / targets[0] - 1.0]
+    if n_border == 2:
+        border.append(wg / targets[1] - 1.0)
+    return r, jnp.stack(border)
+
+
+_BANDWIDTH = 2
+_NVAR = 4
+
+
+def _linear_solver(rows: int, n_border: int, dtype):
+    """``(J - sigma D) dx = rhs``, ``D = |J_ii|`` on the cell momentum and energy rows."""
+    transient = np.zeros((rows, _NVAR))
+    transient[1:-1, :3] = 1.0
+
+    def solve(lin, rhs, sigma):
+        system = banded.assemble_bordered(
+            lambda dx, dp: lin((dx, dp)), (rows, _NVAR), n_border, _BANDWIDTH, dtype
+        )
+        a = system.matrix
+        d = jnp.abs(jnp.diagonal(a.diag, axis1=1, axis2=2)) * transient.reshape(a.diag.shape[:2])
+        system = dataclasses.replace(system, matrix=banded.shift_diagonal(a, sigma * d))
+        return banded.bordered_solve(system, rhs[0], rhs[1])
+
+    return solve
+
+
+def _step_size(xp):
+    """Largest change of a log variable (velocities are unbounded and not capped)."""
+    dx, dp = xp
+    return jnp.maximum(jnp.max(jnp.abs(dx[:, 2:])), jnp.abs(dp[0]))
+
+
+def _bisect(fun, lo, hi, steps=60):
+    """Root of an increasing scalar ``fun`` on ``[lo, hi]`` (the end if there is none)."""
+
+    def body(_, ab):
+        a, b = ab
+        m = 0.5 * (a + b)
+        up = fun(m) > 0
+        return jnp.where(up, a, m), jnp.where(up, m, b)
+
+    a, b = jax.lax.fori_loop(0, steps, body, (lo, hi))
+    return 0.5 * (a + b)
+
+
+def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
+    """Uniform ``alpha`` and ``Theta`` of the homogeneous flow (drag carries the solids' weight),
+    a parabolic ``v_s`` and a gas velocity with a wall layer of the drag length ``sqrt(mu_g /
+    beta)``; all in units."""
+    dtype = jnp.result_type(ws, float)
+    amax = mat.alpha_max
+    buoy = lambda a: a * (1.0 - a) * (1.0 - ug.rho)  # drag = solids' weight less the buoyancy
+
+    def drag(a, dv):
+        return drag_coefficient(a, dv, ug, mat, slip_floor=_SLIP_FLOOR) * dv
+
+    if mode == "fluxes":
+        ug_sup = wg / ug.rho
+
+        def excess(la):  # drag at the homogeneous slip minus the weight it must carry
+            a = jnp.exp(la)
+            return drag(a, ug_sup / (1.0 - a) - ws / a) - buoy(a)
+
+        a0 = jnp.exp(_bisect(excess, jnp.log(jnp.asarray(1e-7, dtype)), jnp.log(0.5 * amax)))
+        a0 = jnp.clip(a0, 1e-7, 0.5 * amax)
+        vs0 = ws / a0
+        dv0 = ug_sup / (1.0 - a0) - vs0
+        dpdz0 = -((1.0 - a0) * ug.rho + a0)
+    else:
+        a0 = jnp.clip((-dpdz - ug.rho) / (1.0 - ug.rho), 1e-7, 0.5 * amax)
+        vs0 = ws / a0
+        big = jnp.asarray(1e3, dtype)
+        dv0 = _bisect(lambda dv: drag(a0, dv) - buoy(a0), jnp.zeros((), dtype), big)
+        dpdz0 = dpdz
+    beta0 = drag_coefficient(a0, dv0, ug, mat, slip_floor=_SLIP_FLOOR)
+    # Theta from shear production ~ mu_s (v_s/R)^2 against the damping 3 beta Theta
+    mu1 = shear_viscosity(a0, jnp.ones((), dtype), mat)
+    gam1 = dissipation_rate(a0, jnp.ones((), dtype), mat)
+    sq = mu1 * (0.5 * vs0) ** 2 / (3.0 * beta0 + gam1 * 1.0)
+    theta0 = jnp.clip(sq**2, 1e-8, 1.0) + 1e-3 * vs0**2
+    h = 1.0 / n
+    r = jnp.concatenate([jnp.zeros(1), (jnp.arange(n) + 0.5) * h, jnp.ones(1)]).astype(dtype)
+    vs = vs0 * (1.0 + 0.3 * (1.0 - 2.0 * r**2))
+    delta = jnp.clip(jnp.sqrt(ug.mu / beta0), 2.0 * h, 0.2)
+    vg = (vs + dv0) * jnp.tanh((1.0 - r) / delta)
+    z0 = jnp.log(a0 / (amax - a0))
+    x = jnp.stack(
+        [vg, vs, jnp.full_like(r, jnp.log(theta0)), jnp.full_like(r, z0)], axis=1
+    )
+    logp = jnp.log(solids_pressure(a0, theta0, mat))
+    p = jnp.stack([logp, dpdz0]) if mode == "fluxes" else logp[None]
+    return x, p
+
+
+def _solve_unit(flow, gas, material, wall, n, tol, max_iter):
+    mat, ug, U, stress = _units(flow, gas, material)
+    mode = flow.mode
+    ws = flow.solids_flux / (material.rho_p * U)
+    if mode == "fluxes":
+        wg = flow.gas_flux / (material.rho_p * U)
+        targets = jnp.stack([ws, wg])
+        dpdz = None
+        n_border = 2
+    else:
+        wg = None
+        targets = ws[None]
+        dpdz = flow.pressure_gradient / (material.rho_p * flow.gravity)
+        n_border = 1
+    x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, mode)
+
+    def fun(xp):
+        return _residual(xp, mat, ug, wall, targets, dpdz, n_border)
+
+    linear_solver = _linear_solver(n + 2, n_border, x0[0].dtype)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    return sol
+
+
+def _dimensional(sol, flow, gas, material, wall):
+    x, p = sol.value
+    n = x.shape[0] - 2
+    mat, ug, U, stress = _units(flow, gas, material)
+    f = _fields(x, mat, ug)
+    s, _ = _wall_terms(f, mat, wall)
+    c = f["cells"]
+    if flow.mode == "fluxes":
+        dpdz = p[1] * material.rho_p * flow.gravity
+    else:
+        dpdz = jnp.asarray(flow.pressure_gradient, x.dtype)
+    ws, wg = _fluxes_mean(f, ug)
+    converged = sol.result == RESULTS.successful
+    bad = lambda a: jnp.where(converged, a, jnp.nan)
+    vg, vs, th, al = f["vg"], f["vs"], f["th"], f["al"]
+    return RiserSolution(
+        r=f["rc"] * flow.radius,
+        gas_velocity=bad(vg[c] * U),
+        solids_velocity=bad(vs[c] * U),
+        theta=bad(th[c] * U**2),
+        alpha=bad(al[c]),
+        solids_flux_profile=bad(material.rho_p * al[c] * vs[c] * U),
+        axis=bad(jnp.stack([vg[0] * U, vs[0] * U, th[0] * U**2, al[0]])),
+        slip=bad(vs[-1] * U),
+        theta_wall=bad(th[-1] * U**2),
+        alpha_wall=bad(al[-1]),
+        gas_wall_shear_stress=bad(-f["tau_g"][-1] * stress),
+        solids_wall_shear_stress=bad(s * stress),
+        pressure_gradient=bad(dpdz),
+        solids_pressure=bad(jnp.exp(p[0]) * stress),
+        gas_flux=bad(wg * material.rho_p * U),
+        solids_flux=bad(ws * material.rho_p * U),
+        converged=converged,
+        iterations=sol.iterations,
+        residual=sol.residual,
+        result=sol.result,
+    )
+
+
+def _check_inputs(flow, gas, material, wall, n_cells):
+    if not isinstance(n_cells, int | np.integer) or n_cells < 4 or n_cells % 2:
+        raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
+    if (flow.pressure_gradient is None) == (flow.gas_flux is None):
+        raise ValueError(
+            "RiserFlow: give exactly one of pressure_gradient (mode a: dp/dz and the solids "
+            "flux) and gas_flux (mode b: both mass fluxes, dp/dz solved for)."
+        )
+    check_range("radius", flow.radius, 0.0, lo_open=True)
+    check_range("solids_flux", flow.solids_flux, 0.0, lo_open=True)
+    check_range("gravity", flow.gravity, 0.0, lo_open=True)
+    if flow.gas_flux is not None:
+        check_range("gas_flux", flow.gas_flux, 0.0, lo_open=True)
+    if flow.pressure_gradient is not None:
+        check_range("pressure_gradient", flow.pressure_gradient, -np.inf, 0.0, hi_open=True)
+    check_range("gas.rho", gas.rho, 0.0, lo_open=True)
+    check_range("gas.mu", gas.mu, 0.0, lo_open=True)
+    check_range("e", material.e, 0.0, 1.0, lo_open=True)
+    check_range("d_p", material.d_p, 0.0, lo_open=True)
+    check_range("rho_p", material.rho_p, 0.0, lo_open=True)
+    check_range("alpha_max", material.alpha_max, 0.0, 1.0, lo_open=True, hi_open=True)
+    check_range("lun_alpha", material.lun_alpha, 0.0)
+    if is_concrete(gas.rho) and is_concrete(material.rho_p):
+        check_range("gas.rho / rho_p", np.asarray(gas.rho) / np.asarray(material.rho_p), 0.0,
+                    1.0, hi_open=True)  # fmt: skip
+    if is_concrete(flow.radius) and is_concrete(material.d_p):
+        check_range("d_p / radius", np.asarray(material.d_p) / np.asarray(flow.radius), 0.0, 0.1)
+    check_range("wall.mu", wall.mu, 0.0)
+    check_range("wall.e_w", wall.e_w, 0.0, 1.0)
+    if isinstance(wall.method, str) and wall.method == "constant" and wall.phi is None:
+        raise ValueError("wall: method='constant' needs phi (the constant specularity).")
+    if wall.phi is not None:
+        check_range("wall.phi", wall.phi, 0.0, 1.0)
+
+
+def solve_riser(
+    flow: RiserFlow,
+    gas: Gas,
+    material: Material,
+    wall: Wall,
+    *,
+    n_cells: int = 100,
+    tol: float | None = None,
+    max_iter: int = 100,
+    throw: bool = True,
+) -> RiserSolution:
+    r"""Solve steady fully developed gas–solid upflow in a vertical pipe (Sinclair & Jackson 1989).
+
+    Model, boundary conditions and discretisation: see :mod:`jaxbc._src.solvers.riser`.
+    Differentiable with respect to every array field of ``flow``, ``gas``, ``material`` and
+    ``wall`` by implicit differentiation of the converged discrete equations; jit-/vmap-able.
+
+    Parameters
+    ----------
+    flow : RiserFlow
+        Radius, solids flux and exactly one of ``pressure_gradient`` (mode (a)) or
+        ``gas_flux`` (mode (b)).
+    gas : Gas
+        Gas density, laminar viscosity, drag law, fluctuation damping.
+    material : Material
+        Particle restitution, diameter (``d_p <= R/10``), density, packing limit, ``g0``.
+    wall : Wall
+        The Johnson–Jackson wall (constant ``phi`` or ``phi`` from ``mu``, ``e_w``, ``method``,
+        ``law``, ``spin``), as for :func:`~jaxbc._src.solvers.couette.solve_couette`.
+    n_cells : int
+        Number of uniform radial cells, even, ``>= 4`` (static).
+    tol : float, optional
+        Newton tolerance on the max-norm of the scaled residual; default ``1e-12`` (float64),
+        ``1e-4`` (float32).
+    max_iter : int
+        Newton iteration limit (accepted and rejected steps).
+    throw : bool
+        Raise :class:`RiserConvergenceError` eagerly when the solve fails.
+
+    Returns
+    -------
+    RiserSolution
+        Profiles, wall values, ``dp/dz``, mass fluxes and the Newton outcome (NaN profiles when
+        not converged).
+
+    Raises
+    ------
+    ValueError
+        For concrete out-of-range parameters (naming the parameter and its range), a flow
+        with both or neither of ``pressure_gradient`` and ``gas_flux``, a bad ``n_cells``.
+    RiserConvergenceError
+        Eagerly with ``throw=True`` when the Newton solve fails.
+    """
+    _check_inputs(flow, gas, material, wall, n_cells)
+    dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
+    if tol is None:
+        tol = 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
+    sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter)
+    if throw and is_concrete(sol.result):
+        codes = np.asarray(sol.result)
+        failed = codes != RESULTS.successful
+        if np.any(failed):
+            code = RESULTS(int(codes[failed].flat[0]))
+            raise RiserConvergenceError(
+                f"riser solve did not converge: {result_message(code)}; "
+                f"{int(np.max(sol.iterations))} Newton iterations, max scaled residual "
+                f"{np.max(np.asarray(sol.residual)):.3e} (tol {float(tol):g}). Pass "
+                "throw=False to get the flagged solution instead.",
+                code,
+                sol,
+            )
+    return sol
+
+
+def _solve_impl(flow, gas, material, wall, n, tol, max_iter):
+    dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
+    cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)
+    flow, gas, material, wall = map(cast, (flow, gas, material, wall))
+    tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
+    sol = _solve_unit(flow, gas, material, wall, n, tol, max_iter)
+    return _dimensional(sol, flow, gas, material, wall)
+
+
+_solve_jit = jax.jit(_solve_impl, static_argnums=(4,))
+
+
+def riser_budgets(
+    solution: RiserSolution, flow: RiserFlow, gas: Gas, material: Material, wall: Wall
+) -> dict:
+    r"""Integral balances of the discrete solution, per radian and unit length (SI).
+
+    Evaluated from the returned profiles with the same face fluxes as the solver:
+
+    * axial momentum: ``pressure_force = R^2/2 (-dp/dz)``, ``weight = sum r_i h (eps rho_g +
+      alpha rho_p) g``, ``wall_shear = R (tau_g,w + S)``; ``momentum_imbalance = pressure_force
+      - weight - wall_shear``;
+    * granular energy: ``shear_production`` (discrete, telescoping), ``wall_flux = R (v_s(R) S
+      - D)`` (net, into the flow), ``wall_slip_work = R v_s(R) S``, ``wall_dissipation = R D``,
+      ``collisional_dissipation = sum r_i h gamma_i``, ``drag_dissipation = sum r_i h 3 beta
+      Theta`` and ``energy_imbalance = production + wall_flux - collisional - drag``.
+
+    Both imbalances vanish to the solver tolerance (relative to the largest term).
+    """
+    R, g, rho_p = flow.radius, flow.gravity, material.rho_p
+    n = solution.r.shape[-1]
+    h = R / n
+    rc = solution.r
+    rf = jnp.arange(n + 1) * h
+    vol = rc * h
+    eps = 1.0 - solution.alpha
+    mu_s = shear_viscosity(solution.alpha, solution.theta, material)
+    mu_s_w = shear_viscosity(solution.alpha_wall, solution.theta_wall, material)
+    vs, vw = solution.solids_velocity, solution.slip
+    grad_w = (8.0 * vw - 9.0 * vs[-1] + vs[-2]) / (3.0 * h)
+    tau = jnp.concatenate(
+        [jnp.zeros(1), 0.5 * (mu_s[1:] + mu_s[:-1]) * jnp.diff(vs) / h, (mu_s_w * grad_w)[None]]
+    )
+    vf = jnp.concatenate([vs[:1], 0.5 * (vs[1:] + vs[:-1]), vw[None]])
+    prod = jnp.sum(rf[1:] * tau[1:] * (vf[1:] - vs) + rf[:-1] * tau[:-1] * (vs - vf[:-1]))
+    s = solution.solids_wall_shear_stress
+    d = _wall_dissipation(wall, solution.theta_wall, solution.alpha_wall, material)
+    beta = drag_coefficient(
+        solution.alpha, solution.gas_velocity - vs, gas, material,
+        slip_floor=1e-12 * jnp.sqrt(g * R),
+    )  # fmt: skip
+    gamma = jnp.sum(vol * dissipation_rate(solution.alpha, solution.theta, material))
+    damp = jnp.sum(vol * 3.0 * beta * solution.theta) if gas.damping else 0.0 * gamma
+    pressure_force = 0.5 * R**2 * -solution.pressure_gradient
+    weight = jnp.sum(vol * (eps * gas.rho + solution.alpha * rho_p)) * g
+    wall_shear = R * (solution.gas_wall_shear_stress + s)
+    wall_flux = R * (vw * s - d)
+    return dict(
+        pressure_force=pressure_force,
+        weight=weight,
+        wall_shear=wall_shear,
+        momentum_imbalance=pressure_force - weight - wall_shear,
+        shear_production=prod,
+        wall_flux=wall_flux,
+        wall_slip_work=R * vw * s,
+        wall_dissipation=R * d,
+        collisional_dissipation=gamma,
+        drag_dissipation=damp,
+        energy_imbalance=prod + wall_flux - gamma - damp,
+    )
