@@ -80,6 +80,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from typing import Any
 
 import jax
@@ -491,10 +492,9 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
         dpdz0 = dpdz
     beta0 = drag_coefficient(a0, dv0, ug, mat, slip_floor=_SLIP_FLOOR)
     # Theta from shear production ~ mu_s (v_s/R)^2 against the damping 3 beta Theta
-    mu1 = shear_viscosity(a0, jnp.ones((), dtype), mat)
-    gam1 = dissipation_rate(a0, jnp.ones((), dtype), mat)
-    sq = mu1 * (0.5 * vs0) ** 2 / (3.0 * beta0 + gam1 * 1.0)
-    theta0 = jnp.clip(sq**2, 1e-8, 1.0) + 1e-3 * vs0**2
+    # Theta: of the order of the squared velocity scales (from above: a guess far below the
+    # root leads Newton to the collapsed state Theta -> 0 when dp/dz is given)
+    theta0 = vs0**2 + dv0**2
     h = 1.0 / n
     r = jnp.concatenate([jnp.zeros(1), (jnp.arange(n) + 0.5) * h, jnp.ones(1)]).astype(dtype)
     vs = vs0 * (1.0 + 0.3 * (1.0 - 2.0 * r**2))
@@ -509,7 +509,21 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     return x, p
 
 
-def _solve_unit(flow, gas, material, wall, n, tol, max_iter):
+def _from_solution(init: RiserSolution, flow, material, U, stress, mode):
+    """Unknowns from a previous solution (continuation), in units."""
+    ax = init.axis
+    vg = jnp.concatenate([ax[:1], init.gas_velocity, jnp.zeros(1, ax.dtype)]) / U
+    vs = jnp.concatenate([ax[1:2], init.solids_velocity, init.slip[None]]) / U
+    th = jnp.concatenate([ax[2:3], init.theta, init.theta_wall[None]]) / U**2
+    al = jnp.concatenate([ax[3:4], init.alpha, init.alpha_wall[None]])
+    z = jnp.log(al / (material.alpha_max - al))
+    x = jnp.stack([vg, vs, jnp.log(th), z], axis=1)
+    logp = jnp.log(init.solids_pressure / stress)
+    dpdz = init.pressure_gradient / (material.rho_p * flow.gravity)
+    return x, (jnp.stack([logp, dpdz]) if mode == "fluxes" else logp[None])
+
+
+def _solve_unit(flow, gas, material, wall, n, tol, max_iter, initial=None):
     mat, ug, U, stress = _units(flow, gas, material)
     mode = flow.mode
     ws = flow.solids_flux / (material.rho_p * U)
@@ -523,7 +537,10 @@ def _solve_unit(flow, gas, material, wall, n, tol, max_iter):
         targets = ws[None]
         dpdz = flow.pressure_gradient / (material.rho_p * flow.gravity)
         n_border = 1
-    x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, mode)
+    if initial is None:
+        x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, mode)
+    else:
+        x0 = _from_solution(initial, flow, material, U, stress, mode)
 
     def fun(xp):
         return _residual(xp, mat, ug, wall, targets, dpdz, n_border)
@@ -535,7 +552,6 @@ def _solve_unit(flow, gas, material, wall, n, tol, max_iter):
 
 def _dimensional(sol, flow, gas, material, wall):
     x, p = sol.value
-    n = x.shape[0] - 2
     mat, ug, U, stress = _units(flow, gas, material)
     f = _fields(x, mat, ug)
     s, _ = _wall_terms(f, mat, wall)
@@ -617,6 +633,7 @@ def solve_riser(
     tol: float | None = None,
     max_iter: int = 100,
     throw: bool = True,
+    initial: RiserSolution | None = None,
 ) -> RiserSolution:
     r"""Solve steady fully developed gas–solid upflow in a vertical pipe (Sinclair & Jackson 1989).
 
@@ -664,7 +681,12 @@ def solve_riser(
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
     if tol is None:
         tol = 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
-    sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter)
+    if initial is not None and initial.r.shape[-1] != n_cells:
+        raise ValueError(
+            f"initial has {initial.r.shape[-1]} cells; n_cells is {n_cells} (they must match)."
+        )
+    _announce_compile(flow, gas, material, wall, int(n_cells), initial)
+    sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter, initial)
     if throw and is_concrete(sol.result):
         codes = np.asarray(sol.result)
         failed = codes != RESULTS.successful
@@ -681,16 +703,33 @@ def solve_riser(
     return sol
 
 
-def _solve_impl(flow, gas, material, wall, n, tol, max_iter):
+def _solve_impl(flow, gas, material, wall, n, tol, max_iter, initial=None):
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
     cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)
     flow, gas, material, wall = map(cast, (flow, gas, material, wall))
     tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
-    sol = _solve_unit(flow, gas, material, wall, n, tol, max_iter)
+    if initial is not None:
+        initial = cast(initial)
+    sol = _solve_unit(flow, gas, material, wall, n, tol, max_iter, initial)
     return _dimensional(sol, flow, gas, material, wall)
 
 
 _solve_jit = jax.jit(_solve_impl, static_argnums=(4,))
+_COMPILED: set = set()
+
+
+def _announce_compile(*args) -> None:
+    """One line on stderr before a solve that must compile (several seconds on a CPU)."""
+    if not all(is_concrete(a) for a in jax.tree_util.tree_leaves(args)):
+        return  # inside an outer transformation: its compilation is the caller's
+    key = (jax.tree_util.tree_structure(args[:4] + args[5:]), args[4])
+    if key not in _COMPILED:
+        _COMPILED.add(key)
+        print(
+            f"jaxbc.riser: compiling the solver for n_cells={args[4]} (first call with this "
+            "configuration; several seconds on a CPU, later calls milliseconds)",
+            file=sys.stderr,
+        )
 
 
 def riser_budgets(
