@@ -392,13 +392,18 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
     src_g, src_s, sink, damp, _ = _cell_sources(f, mat, ug, dpdz)
     prod = _production(f)
     rq = rf * f["q"]
-    mom_g = (rf[1:] * f["tau_g"][1:] - rf[:-1] * f["tau_g"][:-1]) / vol + src_g
-    mom_s = (rf[1:] * f["tau_s"][1:] - rf[:-1] * f["tau_s"][:-1]) / vol + src_s
+    rtg, rts = rf * f["tau_g"], rf * f["tau_s"]
+    # Cell rows relative to the magnitude of their terms (a banded, exactly differentiated row
+    # weight): roundoff then stays at machine precision on every grid, and with a fixed scale
+    # the collapsed state Theta -> 0, where the energy terms vanish, would attract the search.
+    eps = 1.0 - f["al"][c]
+    drag = jnp.abs(src_s + f["al"][c] * (dpdz + 1.0))
+    m_g = (jnp.abs(rtg[1:]) + jnp.abs(rtg[:-1])) / vol + eps * (jnp.abs(dpdz) + ug.rho) + drag
+    m_s = (jnp.abs(rts[1:]) + jnp.abs(rts[:-1])) / vol + f["al"][c] * (jnp.abs(dpdz) + 1.0)
+    mom_g = ((rtg[1:] - rtg[:-1]) / vol + src_g) / m_g
+    mom_s = ((rts[1:] - rts[:-1]) / vol + src_s) / (m_s + drag)
     energy = -(rq[1:] - rq[:-1]) + prod - vol * (sink + damp)
-    # Energy rows relative to their local magnitude (production and sinks are positive): a
-    # banded, exactly differentiated row weight; with a fixed scale the collapsed state Theta
-    # -> 0, where every term vanishes, would attract the line search.
-    e_cell = jnp.abs(prod) + vol * (sink + damp)
+    e_cell = jnp.abs(rq[1:]) + jnp.abs(rq[:-1]) + jnp.abs(prod) + vol * (sink + damp)
     log_p = jnp.log(solids_pressure(f["al"], f["th"], mat)) - logp
 
     s, d = _wall_terms(f, mat, wall)
@@ -406,7 +411,8 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
         [
             f["vg"][-1],
             f["tau_s"][-1] + s,
-            (-f["q"][-1] - (f["vs"][-1] * s - d)) / (jnp.abs(f["vs"][-1] * s) + d),
+            (-f["q"][-1] - (f["vs"][-1] * s - d))
+            / (jnp.abs(f["q"][-1]) + jnp.abs(f["vs"][-1] * s) + d),
             log_p[-1],
         ]
     )
@@ -501,9 +507,7 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     delta = jnp.clip(jnp.sqrt(ug.mu / beta0), 2.0 * h, 0.2)
     vg = (vs + dv0) * jnp.tanh((1.0 - r) / delta)
     z0 = jnp.log(a0 / (amax - a0))
-    x = jnp.stack(
-        [vg, vs, jnp.full_like(r, jnp.log(theta0)), jnp.full_like(r, z0)], axis=1
-    )
+    x = jnp.stack([vg, vs, jnp.full_like(r, jnp.log(theta0)), jnp.full_like(r, z0)], axis=1)
     logp = jnp.log(solids_pressure(a0, theta0, mat))
     p = jnp.stack([logp, dpdz0]) if mode == "fluxes" else logp[None]
     return x, p
@@ -656,8 +660,9 @@ def solve_riser(
     n_cells : int
         Number of uniform radial cells, even, ``>= 4`` (static).
     tol : float, optional
-        Newton tolerance on the max-norm of the scaled residual; default ``1e-12`` (float64),
-        ``1e-4`` (float32).
+        Newton tolerance on the max-norm of the residual rows, each relative to the magnitude
+        of its terms; default ``max(1e-12, 1e-16 N^2)`` in float64 (the roundoff floor of the
+        nearly flat profiles at the axis grows as ``N^2 eps``), ``1e-4`` in float32.
     max_iter : int
         Newton iteration limit (accepted and rejected steps).
     throw : bool
@@ -680,7 +685,9 @@ def solve_riser(
     _check_inputs(flow, gas, material, wall, n_cells)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
     if tol is None:
-        tol = 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
+        # the flat profiles near the axis hold velocity differences ~ (r h / R^2) v: their
+        # roundoff, relative to the row's terms, grows as N^2 eps
+        tol = max(1e-12, 1e-16 * n_cells**2) if jnp.finfo(dtype).bits >= 64 else 1e-4
     if initial is not None and initial.r.shape[-1] != n_cells:
         raise ValueError(
             f"initial has {initial.r.shape[-1]} cells; n_cells is {n_cells} (they must match)."
