@@ -22,6 +22,7 @@ NAMES = [
     "refit",
     "speed_vs_error",
     "couette",
+    "riser",
 ]
 TIME_LIMIT_S = 90  # per notebook; each takes well under a minute on a quiet 2-core CPU
 
