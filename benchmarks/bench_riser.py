@@ -36,6 +36,7 @@ def main(argv=None):
     ap.add_argument("--cells", type=int, default=100)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--json", metavar="PATH")
+    ap.add_argument("--eager-grad", action="store_true", help="grad without an outer jit")
     args = ap.parse_args(argv)
     n = args.cells
 
@@ -48,7 +49,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     s = jax.block_until_ready(solve(0.1))
     first = time.perf_counter() - t0
-    grad = jax.jit(jax.grad(dpdz))
+    grad = jax.grad(dpdz) if args.eager_grad else jax.jit(jax.grad(dpdz))
     t0 = time.perf_counter()
     jax.block_until_ready(grad(0.1))
     first_grad = time.perf_counter() - t0

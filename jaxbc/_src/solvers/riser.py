@@ -721,7 +721,28 @@ def _solve_impl(flow, gas, material, wall, n, tol, max_iter, initial=None):
     return _dimensional(sol, flow, gas, material, wall)
 
 
-_solve_jit = jax.jit(_solve_impl, static_argnums=(4,))
+def _compiler_options() -> dict:
+    """XLA:CPU options that halve this solver's compilation (8.5 s -> 4.4 s measured, same run
+    time): its fusion emitters off. Only on the jaxlib series where the option was checked to
+    exist (an unknown option is an error)."""
+    from importlib.metadata import version
+
+    try:
+        series = tuple(int(p) for p in version("jaxlib").split(".")[:2])
+    except Exception:  # pragma: no cover - jaxlib without metadata
+        return {}
+    return {"xla_cpu_use_fusion_emitters": False} if series == (0, 10) else {}
+
+
+_solve_top = jax.jit(_solve_impl, static_argnums=(4,), compiler_options=_compiler_options())
+_solve_nested = jax.jit(_solve_impl, static_argnums=(4,))  # compiler options: top level only
+
+
+def _solve_jit(*args):
+    top = all(is_concrete(a) for a in jax.tree_util.tree_leaves(args))
+    return (_solve_top if top else _solve_nested)(*args)
+
+
 _COMPILED: set = set()
 
 
