@@ -23,6 +23,7 @@ nav:
   - Wall models: wall_models.md
   - Export to CFD codes: export.md
   - The Couette solver: solvers.md
+  - The riser solver: riser.md
   - Sharded evaluation: sharding.md
   - The paper's claims: claims.md
   - Notebooks:
@@ -32,6 +33,7 @@ nav:
       - Refitting Eq. 44: notebooks/refit.ipynb
       - Speed versus error: notebooks/speed_vs_error.ipynb
       - Couette flow: notebooks/couette.ipynb
+      - Riser flow: notebooks/riser.ipynb
   - API reference:
       - jaxbc: api/index.md
       - jaxbc.collision: api/collision.md
@@ -46,6 +48,7 @@ nav:
       - jaxbc.fit: api/fit.md
       - jaxbc.export: api/export.md
       - jaxbc.couette: api/couette.md
+      - jaxbc.riser: api/riser.md
 
 validation:
   omitted_files: warn

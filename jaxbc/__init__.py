@@ -16,6 +16,7 @@ from . import (
     methods,
     montecarlo,
     quadrature,
+    riser,
     special,
     surrogate,
 )
@@ -67,6 +68,7 @@ __all__ = [
     "montecarlo",
     "phi_prime_quadrature",
     "quadrature",
+    "riser",
     "solve_couette",
     "CollisionLaw",
     "EQ44_COEFFICIENTS",

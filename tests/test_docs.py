@@ -48,6 +48,7 @@ PUBLIC_MODULES = (
     "fit",
     "export",
     "couette",
+    "riser",
 )
 
 

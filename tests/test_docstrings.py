@@ -32,6 +32,7 @@ PUBLIC_MODULES = (
     "fit",
     "export",
     "couette",
+    "riser",
 )
 
 

@@ -88,8 +88,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.domain import check_choice, check_range, is_concrete
+from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
-from jaxbc._src.solvers._pytree import pytree_dataclass
 from jaxbc._src.solvers.closures import (
     Material,
     conductivity,
@@ -114,7 +114,7 @@ __all__ = [
 DRAG = ("wen_yu", "gidaspow", "gidaspow_blend")
 
 
-@pytree_dataclass(data=("rho", "mu"), meta=("drag", "damping"))
+@pytree(meta=("drag", "damping"))
 class Gas:
     """Gas properties and the gas–solid interaction.
 
@@ -139,7 +139,7 @@ class Gas:
         check_choice("drag", self.drag, DRAG)
 
 
-@pytree_dataclass(data=("radius", "solids_flux", "pressure_gradient", "gas_flux", "gravity"))
+@pytree
 class RiserFlow:
     """Pipe and operating point; give exactly one of ``pressure_gradient`` and ``gas_flux``.
 
@@ -170,30 +170,7 @@ class RiserFlow:
         return "fluxes" if self.pressure_gradient is None else "pressure"
 
 
-@pytree_dataclass(
-    data=(
-        "r",
-        "gas_velocity",
-        "solids_velocity",
-        "theta",
-        "alpha",
-        "solids_flux_profile",
-        "axis",
-        "slip",
-        "theta_wall",
-        "alpha_wall",
-        "gas_wall_shear_stress",
-        "solids_wall_shear_stress",
-        "pressure_gradient",
-        "solids_pressure",
-        "gas_flux",
-        "solids_flux",
-        "converged",
-        "iterations",
-        "residual",
-        "result",
-    )
-)
+@pytree
 class RiserSolution:
     """Converged riser profiles (SI units).
 
