@@ -20,7 +20,7 @@ from . import (
     special,
     surrogate,
 )
-from ._src.methods.specularity import (
+from ._src.methods.coefficient import (
     effective_specularity,
     normalised_slip,
     specularity,

@@ -28,7 +28,7 @@ from jax.typing import ArrayLike
 from jaxbc._src.collision import CollisionLaw
 from jaxbc._src.domain import as_float, check_number, check_range, is_concrete
 from jaxbc._src.methods.base import Method
-from jaxbc._src.methods.specularity import specularity_times_slip
+from jaxbc._src.methods.coefficient import specularity_times_slip
 
 __all__ = [
     "bagnold_g0",

@@ -498,7 +498,7 @@ def mfix_phip0(
         how = "exact phi'(0,k) = 2 atan(k)/(7 pi)"
     else:
         from jaxbc._src.collision import WuEtAl
-        from jaxbc._src.methods.specularity import effective_specularity
+        from jaxbc._src.methods.coefficient import effective_specularity
 
         value = float(
             effective_specularity(np.float64(0.0), law=WuEtAl(mu, e_w), method="quadrature")

@@ -102,7 +102,7 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
         (concrete ``k`` outside the method's range, a law instance with ``k``, an unknown or
         unsupported law, kinematics or method, an option the method does not take).
     """
-    from jaxbc._src.methods.specularity import effective_specularity
+    from jaxbc._src.methods.coefficient import effective_specularity
 
     require_float64()
     r, k = jnp.broadcast_arrays(_f64(r), _f64(k))

@@ -87,7 +87,7 @@ class Method:
 
     def __call__(self, r, k=None, *, law="rigid", kinematics: str = "planar"):
         """``jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)``."""
-        from jaxbc._src.methods.specularity import effective_specularity
+        from jaxbc._src.methods.coefficient import effective_specularity
 
         return effective_specularity(r, k, law=law, kinematics=kinematics, method=self)
 

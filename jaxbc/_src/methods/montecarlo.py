@@ -30,7 +30,7 @@ from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw
 from jaxbc._src.domain import as_float, check_choice, check_number, check_range
-from jaxbc._src.methods.specularity import law_and_k
+from jaxbc._src.methods.coefficient import law_and_k
 
 __all__ = ["effective_specularity_mc"]
 

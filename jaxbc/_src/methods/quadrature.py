@@ -636,7 +636,7 @@ def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=N
         under ``jit`` such entries are NaN.
     """
     from jaxbc._src.methods.base import Quadrature
-    from jaxbc._src.methods.specularity import effective_specularity
+    from jaxbc._src.methods.coefficient import effective_specularity
 
     return effective_specularity(
         r, k, law=law, kinematics=kinematics, method=Quadrature(nodes=nodes)
