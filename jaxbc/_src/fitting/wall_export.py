@@ -53,7 +53,39 @@ def _fd(v: float) -> str:
 
 def wall_fortran(model) -> str:
     """Fortran 90 module ``jaxbc_wall`` with ``double precision function jaxbc_phip(uslip,
-    g_theta)`` (uses the intrinsic module ``ieee_arithmetic`` for NaN)."""
+    g_theta)`` (uses the intrinsic module ``ieee_arithmetic`` for NaN).
+
+    ``jaxbc_phip`` takes the slip speed ``uslip`` (m/s, either sign) and the granular
+    temperature ``g_theta`` (m^2/s^2) as MFiX's ``PHIP_JJ`` does, and returns ``phi'(r)`` at
+    ``r = uslip / sqrt(3 g_theta)`` (see the module docstring for ``g_theta = 0``, ``< 0`` and
+    NaN).
+
+    Parameters
+    ----------
+    model : WallModel
+        One wall's model from :func:`jaxbc.wall_model`, built for a single law (coefficients of
+        shape ``(pieces + 1, terms)``) and with concrete fields (not inside ``jit``/``vmap``).
+        Its coefficients and ``scale`` are written as double-precision literals; a model built
+        in float32 keeps its float32 values (and its certified error, in the header).
+
+    Returns
+    -------
+    str
+        The Fortran 90 source (free form, ``\\n`` line ends, ending in a newline); a header
+        comment records the law, kinematics, ``mu``, ``e_w``, ``k``, ``rtol`` and the certified
+        error.
+
+    Raises
+    ------
+    ValueError
+        If ``model`` holds more than one wall (coefficients not of shape
+        ``(pieces + 1, terms)``).
+    TypeError
+        If the model's fields are traced (called under ``jit`` or ``vmap``): the
+        source needs concrete numbers (``jax.errors.TracerArrayConversionError``).
+    AttributeError
+        If ``model`` is not a :class:`~jaxbc.WallModel` (no ``law``, ``coef``, ...).
+    """
     coef, a, lines = _info(model)
     P, n = model.pieces, model.terms
     ut = _wm.U_TAIL
@@ -126,7 +158,37 @@ def wall_fortran(model) -> str:
 
 
 def wall_c(model) -> str:
-    """C99 source defining ``double jaxbc_phip(double uslip, double g_theta)``."""
+    """C99 source defining ``double jaxbc_phip(double uslip, double g_theta)``.
+
+    Arguments and results of ``jaxbc_phip`` as for :func:`wall_fortran`; it needs only
+    ``<math.h>`` (``isnan``, ``NAN``, ``sqrt``, ``fabs``; link with ``-lm`` where required).
+
+    Parameters
+    ----------
+    model : WallModel
+        One wall's model from :func:`jaxbc.wall_model`, built for a single law (coefficients of
+        shape ``(pieces + 1, terms)``) and with concrete fields (not inside ``jit``/``vmap``).
+        Its coefficients and ``scale`` are written as double-precision literals; a model built
+        in float32 keeps its float32 values (and its certified error, in the header).
+
+    Returns
+    -------
+    str
+        The C99 source (``\\n`` line ends, ending in a newline): a header comment as for
+        :func:`wall_fortran`, the coefficient table ``jaxbc_wall_coef`` (``static const``) and
+        the external function ``jaxbc_phip``.
+
+    Raises
+    ------
+    ValueError
+        If ``model`` holds more than one wall (coefficients not of shape
+        ``(pieces + 1, terms)``).
+    TypeError
+        If the model's fields are traced (called under ``jit`` or ``vmap``): the
+        source needs concrete numbers (``jax.errors.TracerArrayConversionError``).
+    AttributeError
+        If ``model`` is not a :class:`~jaxbc.WallModel` (no ``law``, ``coef``, ...).
+    """
     coef, a, lines = _info(model)
     P, n = model.pieces, model.terms
     ut = _wm.U_TAIL
@@ -178,7 +240,29 @@ def wall_c(model) -> str:
 
 
 def write_wall_fortran(model, path) -> str:
-    """Write :func:`wall_fortran` to ``path``; returns the source."""
+    """Write :func:`wall_fortran` to ``path``; returns the source.
+
+    Parameters
+    ----------
+    model : WallModel
+        As for :func:`wall_fortran`.
+    path : str or os.PathLike
+        File to write; created, or overwritten if it exists (text mode, the platform's default
+        encoding; the source is ASCII).
+
+    Returns
+    -------
+    str
+        The Fortran source written (that of :func:`wall_fortran`).
+
+    Raises
+    ------
+    ValueError, TypeError, AttributeError
+        As for :func:`wall_fortran`; then nothing is written.
+    OSError
+        If ``path`` cannot be opened for writing (missing directory, a directory, no
+        permission); a file opened but failing mid-write may be left truncated.
+    """
     src = wall_fortran(model)
     with open(path, "w") as fh:
         fh.write(src)
@@ -186,7 +270,29 @@ def write_wall_fortran(model, path) -> str:
 
 
 def write_wall_c(model, path) -> str:
-    """Write :func:`wall_c` to ``path``; returns the source."""
+    """Write :func:`wall_c` to ``path``; returns the source.
+
+    Parameters
+    ----------
+    model : WallModel
+        As for :func:`wall_c`.
+    path : str or os.PathLike
+        File to write; created, or overwritten if it exists (text mode, the platform's default
+        encoding; the source is ASCII).
+
+    Returns
+    -------
+    str
+        The C source written (that of :func:`wall_c`).
+
+    Raises
+    ------
+    ValueError, TypeError, AttributeError
+        As for :func:`wall_c`; then nothing is written.
+    OSError
+        If ``path`` cannot be opened for writing (missing directory, a directory, no
+        permission); a file opened but failing mid-write may be left truncated.
+    """
     src = wall_c(model)
     with open(path, "w") as fh:
         fh.write(src)

@@ -111,9 +111,9 @@ class Exact(Method):
     laws: ClassVar[tuple[str, ...]] = ("rigid",)
 
     def evaluate(self, r, k, law, kinematics):
-        from jaxbc._src.methods.exact import phi_prime_exact
+        from jaxbc._src.methods.exact import phi_prime_exact_unchecked
 
-        return phi_prime_exact(r, k)
+        return phi_prime_exact_unchecked(r, k)
 
 
 @pytree

@@ -40,6 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxbc._src.domain import as_float, check_number, check_range
 from jaxbc._src.methods.special import erf_over_x, erfc_pieces
 
 __all__ = ["phi_prime_exact", "phi_prime_exact_and_partials"]
@@ -208,6 +209,18 @@ _phi_compiled = jax.jit(_phi)
 _partials_compiled = jax.jit(lambda r, k: _chunked(_value_and_partials, r, k))
 
 
+def phi_prime_exact_unchecked(r, k):
+    """:func:`phi_prime_exact` for float arrays already checked (``effective_specularity``)."""
+    return _phi_compiled(*jnp.broadcast_arrays(r, k))
+
+
+def _checked(r, k):
+    """``r``, ``k`` as floating arrays of one broadcast shape; ``k < 0`` refused (NaN traced)."""
+    check_number("r", r)
+    k = check_range("k", k, 0.0)
+    return jnp.broadcast_arrays(*as_float(r, k))
+
+
 def phi_prime_exact(r, k):
     r"""Exact effective specularity coefficient ``phi'(r, k)``, rigid body, planar step.
 
@@ -224,9 +237,15 @@ def phi_prime_exact(r, k):
     Returns
     -------
     jax.Array
-        ``phi'`` in ``[0, 1/7]``, in the floating dtype of the inputs.
+        ``phi'`` in ``[0, 1/7]``, in the floating dtype of the inputs, of their broadcast shape.
+
+    Raises
+    ------
+    ValueError
+        If ``r`` or ``k`` is not numeric, concrete ``k < 0`` (under ``jit``: NaN), or the
+        shapes do not broadcast. ``k = inf`` gives NaN; NaN propagates.
     """
-    r, k = jnp.broadcast_arrays(r, k)
+    r, k = _checked(r, k)
     return _phi_compiled(r, k)
 
 
@@ -235,6 +254,25 @@ def phi_prime_exact_and_partials(r, k):
 
     Cheaper than two reverse-mode passes when a solver needs both partial derivatives at many
     wall faces. Arguments as for :func:`phi_prime_exact`.
+
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip ``u / sqrt(3 Theta)``, any real value (``+-inf`` gives ``phi' = 0``).
+    k : array_like
+        ``(7/2) mu (1 + e_w)``, ``k >= 0`` (not checked here; see ``effective_specularity``).
+
+    Returns
+    -------
+    tuple of jax.Array
+        ``(phi', d phi'/dr, d phi'/dk)``, each of the broadcast shape of ``r`` and ``k`` and in
+        their floating dtype. ``phi'`` is even in ``r``, so ``d phi'/dr`` is odd (0 at
+        ``r = 0``); ``d phi'/dk >= 0``.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`phi_prime_exact`.
     """
-    r, k = jnp.broadcast_arrays(r, k)
+    r, k = _checked(r, k)
     return _partials_compiled(r, k)

@@ -124,6 +124,18 @@ def halfrange_gauss_hermite(n: int) -> tuple[np.ndarray, np.ndarray]:
     Exact for polynomials of degree ``< 2n``; float64 nodes and weights from
     ``jaxbc/data/halfrange_gh.json``.
 
+    Parameters
+    ----------
+    n : int
+        Number of nodes, one of :data:`QUADRATURE_SIZES` (a Python or NumPy integer; not a
+        ``bool``, a float or an array).
+
+    Returns
+    -------
+    nodes, weights : numpy.ndarray
+        Two new ``float64`` arrays of shape ``(n,)``: the nodes in ``(0, inf)``, increasing,
+        and the positive weights (summing to ``sqrt(pi/2)``).
+
     Raises
     ------
     ValueError
@@ -134,7 +146,27 @@ def halfrange_gauss_hermite(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Legendre rule on ``[-1, 1]`` from the same table (``n`` in ``QUADRATURE_SIZES``)."""
+    """Gauss–Legendre rule on ``[-1, 1]`` from the same table (``n`` in ``QUADRATURE_SIZES``).
+
+    ``sum w_i f(x_i) = int_{-1}^1 f(x) dx``, exact for polynomials of degree ``< 2n``.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes, one of :data:`QUADRATURE_SIZES` (a Python or NumPy integer; not a
+        ``bool``, a float or an array).
+
+    Returns
+    -------
+    nodes, weights : numpy.ndarray
+        Two new ``float64`` arrays of shape ``(n,)``: the nodes in ``(-1, 1)``, increasing and
+        symmetric about 0, and the positive weights (summing to 2).
+
+    Raises
+    ------
+    ValueError
+        If ``n`` is not one of :data:`QUADRATURE_SIZES`.
+    """
     rule = _DATA["legendre"][str(check_nodes(n))]
     return np.array(rule["nodes"]), np.array(rule["weights"])
 

@@ -128,6 +128,12 @@ class Gas:
         Drag law as MFiX writes it (see the module; static).
     damping : bool
         Include the viscous damping ``3 beta Theta`` of the fluctuations (static).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``drag``. ``rho`` and ``mu`` are not checked here: :func:`solve_riser`
+        raises it for concrete values out of range (and ``rho >= rho_p``).
     """
 
     rho: Any = 1.2
@@ -156,6 +162,13 @@ class RiserFlow:
         gradient is then an unknown.
     gravity : float
         ``g > 0``, m/s^2.
+
+    Raises
+    ------
+    ValueError
+        Never on construction (nothing is checked here): :func:`solve_riser` raises it for
+        concrete fields out of range (naming the field and its range) and for both or neither
+        of ``pressure_gradient`` and ``gas_flux``.
     """
 
     radius: Any = 0.015
@@ -183,6 +196,61 @@ class RiserSolution:
     solved); ``solids_pressure``: the uniform ``P``; ``gas_flux``, ``solids_flux``: the cross-
     section means. ``converged``, ``iterations``, ``residual``, ``result`` as for Couette; when
     not converged every profile and value is NaN.
+
+    Built by :func:`solve_riser` (a frozen dataclass registered as a JAX pytree, every field a
+    leaf); the fields are its constructor's parameters. The shapes below are those of one
+    solve: a solve under ``vmap`` adds the batch axes in front. Floating fields have the
+    floating dtype of the inputs (``float64`` only with ``jax_enable_x64``).
+
+    Parameters
+    ----------
+    r : jax.Array
+        Cell centres ``(i + 1/2) R / N``, m, shape ``(N,)`` (finite even when not converged).
+    gas_velocity : jax.Array
+        Gas axial velocity ``v_g`` in the cells, m/s, shape ``(N,)``.
+    solids_velocity : jax.Array
+        Solids axial velocity ``v_s`` in the cells, m/s, shape ``(N,)``.
+    theta : jax.Array
+        Granular temperature in the cells, m^2/s^2, shape ``(N,)``.
+    alpha : jax.Array
+        Solids volume fraction in the cells, shape ``(N,)``, ``0 < alpha < alpha_max``.
+    solids_flux_profile : jax.Array
+        ``rho_p alpha v_s`` in the cells, kg/m^2/s, shape ``(N,)``.
+    axis : jax.Array
+        ``[v_g, v_s, Theta, alpha]`` extrapolated to ``r = 0`` (m/s, m/s, m^2/s^2, -),
+        shape ``(4,)``.
+    slip : jax.Array
+        Solids slip velocity ``v_s(R)`` at the wall, m/s, shape ``()``.
+    theta_wall : jax.Array
+        Granular temperature at the wall face, m^2/s^2, shape ``()``.
+    alpha_wall : jax.Array
+        Solids volume fraction at the wall face, shape ``()``.
+    gas_wall_shear_stress : jax.Array
+        ``-eps mu_g dv_g/dr`` at the wall, Pa, shape ``()`` (upward positive).
+    solids_wall_shear_stress : jax.Array
+        ``S`` (Eq. 30) at the wall, Pa, shape ``()`` (upward positive).
+    pressure_gradient : jax.Array
+        ``dp/dz`` (given in mode (a), solved for in mode (b)), Pa/m, shape ``()``.
+    solids_pressure : jax.Array
+        Uniform solids pressure ``P`` (Lun et al. 1984), Pa, shape ``()``.
+    gas_flux : jax.Array
+        Cross-section mean gas mass flux ``W_g``, kg/m^2/s, shape ``()``.
+    solids_flux : jax.Array
+        Cross-section mean solids mass flux ``W_s``, kg/m^2/s, shape ``()``.
+    converged : jax.Array
+        ``bool``, shape ``()``: ``result == RESULTS.successful``.
+    iterations : jax.Array
+        ``int32``, shape ``()``: Newton steps taken, accepted and rejected.
+    residual : jax.Array
+        Max-norm of the scaled residual at the last accepted iterate, shape ``()``.
+    result : jax.Array
+        ``int32``, shape ``()``: the :class:`~jaxbc._src.solvers.newton.RESULTS` code.
+
+    Raises
+    ------
+    ValueError
+        Never: the fields are not checked (the class only holds :func:`solve_riser`'s
+        outcome, which raises :class:`RiserConvergenceError` itself).
     """
 
     r: jax.Array
@@ -226,7 +294,7 @@ def drag_coefficient(alpha, slip, gas: Gas, material: Material, *, slip_floor=0.
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction.
+        Solids volume fraction, ``0 <= alpha < 1`` (not checked).
     slip : array_like
         Gas–solid relative velocity ``v_g - v_s`` (m/s); only ``|slip|`` enters.
     gas : Gas
@@ -240,7 +308,17 @@ def drag_coefficient(alpha, slip, gas: Gas, material: Material, *, slip_floor=0.
     Returns
     -------
     jax.Array
-        ``beta``.
+        ``beta >= 0``, kg/m^3/s, of the broadcast shape of ``alpha``, ``slip`` and the
+        array fields of ``gas`` and ``material`` used, in their floating dtype.
+
+    Raises
+    ------
+    ValueError
+        Never: nothing is checked (the function is the solver's inner kernel). Zero slip is
+        fine (finite ``beta``, no ``1/|slip|``); out-of-domain values give non-physical
+        numbers instead: ``alpha = 1`` gives NaN (``"gidaspow"``: ``inf``), ``alpha > 1`` NaN
+        (``"gidaspow"``: a negative ``beta``), ``d_p = 0`` or ``rho = 0`` ``inf``/NaN. An
+        unknown ``drag`` cannot occur (:class:`Gas` rejects it).
     """
     eps = 1.0 - alpha
     d_p = material.d_p
@@ -753,6 +831,37 @@ def riser_budgets(
       Theta`` and ``energy_imbalance = production + wall_flux - collisional - drag``.
 
     Both imbalances vanish to the solver tolerance (relative to the largest term).
+
+    Parameters
+    ----------
+    solution : RiserSolution
+        One converged solve (not a batch: under ``vmap`` call this inside the ``vmap``), from
+        :func:`solve_riser` with the same ``flow``, ``gas``, ``material`` and ``wall``; a
+        non-converged (NaN) solution gives NaN budgets.
+    flow : RiserFlow
+        Radius and gravity (``pressure_gradient``/``gas_flux`` are read from ``solution``).
+    gas : Gas
+        Gas density, viscosity, drag law and ``damping`` (``drag_dissipation`` is 0 without).
+    material : Material
+        As for the solve (closures of Lun et al. 1984 and ``rho_p``).
+    wall : Wall
+        As for the solve; only ``e_w`` enters (the wall dissipation ``D``; ``S`` is read from
+        ``solution``).
+
+    Returns
+    -------
+    dict of str to jax.Array
+        Scalars (shape ``()``), per radian and per metre of pipe: ``pressure_force``,
+        ``weight``, ``wall_shear``, ``momentum_imbalance`` in N/m; ``shear_production``,
+        ``wall_flux``, ``wall_slip_work``, ``wall_dissipation``, ``collisional_dissipation``,
+        ``drag_dissipation``, ``energy_imbalance`` in W/m.
+
+    Raises
+    ------
+    ValueError
+        From the closures and wall terms for concrete out-of-range inputs (e.g. ``e_w``
+        outside ``[0, 1]``, ``rho_p <= 0``, Bagnold ``alpha_max`` outside ``(0, 1]``), naming
+        the parameter; traced: NaN. Nothing else is checked: use the arguments of the solve.
     """
     R, g, rho_p = flow.radius, flow.gravity, material.rho_p
     n = solution.r.shape[-1]
