@@ -340,6 +340,8 @@ def run(quick=False, points=None, repeats=None, progress=None):
     valid = K <= 10  # Eq. 44 is a fit over 0 < k < 10
     name = "Eq. 43 fit (method='fit'), error over k <= 10"
     add(jax_row(name, fit, R[valid], K[valid], ref[valid], pts, repeats, grads))
+    sur = lambda r, k: jaxbc.effective_specularity(r, k, method="surrogate")  # noqa: E731
+    add(jax_row("surrogate (method='surrogate')", sur, R, K, ref, pts, repeats, grads))
     scipy_missing = _missing("scipy")
     if scipy_missing:
         note("scipy not installed (pip install 'jaxbc[bench]'): its rows are left out")
