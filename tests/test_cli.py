@@ -445,7 +445,7 @@ def test_phi_text_and_spin(capsys):
     assert re.search(r"phi' = 0\.\d+", text) and re.search(r"phi  = 0\.\d+", text)
 
 
-SUBCOMMANDS = ["phi", "refit", "bench", "figures", "table"]
+SUBCOMMANDS = ["phi", "refit", "bench", "figures", "table", "scene", "export"]
 
 
 @pytest.mark.parametrize("sub", [None, *SUBCOMMANDS])

@@ -94,9 +94,11 @@ def test_exact_float32():
 
 @pytest.mark.parametrize("law,bound", [("rigid", 1e-6), ("wu", 5e-5)])
 def test_surrogate_float32(law, bound):
-    """The Wu et al. surrogate's 3.5e-5 (r = 122, k = 898) is the rounding of its rational
-    function in float32, measured, not improved here."""
+    """The Wu et al. surrogate is refused beyond its stated k <= 10; there its float32 error is
+    the rounding of its rational function, measured, not improved here."""
     R, K = _grid(60, 45, R_BAD, K_BAD)
+    if law == "wu":  # the Wu surrogate's stated range
+        R, K = R[K <= 10], K[K <= 10]
 
     def f(a, b):
         return jaxbc.effective_specularity(a, b, law=law, method="surrogate")

@@ -159,7 +159,7 @@ for top, ds in dists.items():  # the declared requirements first: what they impo
 before = set(sys.modules)
 import jaxbc
 names = [n for n in jaxbc.__all__ if type(getattr(jaxbc, n)).__name__ == "module"]
-for n in [*names, "specularity", "apps.cli", "apps.table"]:
+for n in [*names, "methods", "apps.cli", "apps.table", "apps.scene"]:
     importlib.import_module("jaxbc." + n)
 need, todo = set(direct), list(direct)
 while todo:  # the requirement closure of jaxbc, extras left out

@@ -99,7 +99,7 @@ def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", me
     n = flat_r.size
     pad = -n % _CHUNK
     flat_r = np.concatenate([flat_r, np.zeros(pad)])
-    flat_k = np.concatenate([flat_k, np.ones(pad)])
+    flat_k = np.concatenate([flat_k, np.full(pad, flat_k[0])])  # a k inside every method's range
     out = [
         np.asarray(
             effective_specularity(
