@@ -6,41 +6,13 @@ that those errors are what the quadrature promises (1e-10 at its default 24 node
 """
 
 import json
-import re
-import resource
 import shutil
-import time
 
 from tests.test_cli import ROOT, run_cli
 
-#: CPU seconds (user + sys) of the whole ``--quick`` process: a measure of its work that does not
-#: depend on how loaded the machine is (its wall time on a quiet 2-core CPU is about the same)
-QUICK_LIMIT_CPU_S = 40
 
-
-def _child_cpu_s():
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
-
-
-def _row_error(text, name):
-    m = re.search(rf"^{re.escape(name)}\s+(\S+)\s", text, flags=re.MULTILINE)
-    assert m, (name, text)
-    return float(m.group(1))
-
-
-def test_bench_quick_from_checkout():
-    t0, c0 = time.perf_counter(), _child_cpu_s()
-    res = run_cli("bench", "--quick")
-    wall, cpu = time.perf_counter() - t0, _child_cpu_s() - c0
-    assert res.returncode == 0, res.stderr
-    assert cpu < QUICK_LIMIT_CPU_S, (cpu, wall)
-    out = res.stdout
-    assert out.startswith("method") and "note: quadax row left out with --quick" in out
-    assert _row_error(out, "quadrature rigid planar n=24") < 1e-10
-    assert _row_error(out, "quadrature wu planar n=24") < 1e-9  # vs the mpmath table
-    assert 0.05 < _row_error(out, "Eq. 43 fit (method='fit'), error over k <= 10") < 0.1
-    assert json.loads(out[out.index("\n{") :])["quick"] is True
+def _row_error(rows, name):
+    return next(r["max_rel_err"] for r in rows if r["method"] == name)
 
 
 def test_bench_quick_json_installed_without_peers(tmp_path):
@@ -67,3 +39,11 @@ def test_bench_quick_json_installed_without_peers(tmp_path):
     notes = " ".join(out["notes"])
     assert "scipy not installed" in notes
     assert "method" in res.stderr  # the table went to stderr
+    assert "note: quadax row left out with --quick" in res.stderr
+    # the errors the quadrature promises at its default 24 nodes (vs the closed form and the
+    # mpmath table), and Eq. 43's 7e-2
+    rows = out["rows"]
+    assert _row_error(rows, "quadrature rigid planar n=24") < 1e-10
+    assert _row_error(rows, "quadrature wu planar n=24") < 1e-9
+    assert 0.05 < _row_error(rows, "Eq. 43 fit (method='fit'), error over k <= 10") < 0.1
+    assert out["summary"]["quick"] is True

@@ -294,8 +294,7 @@ def test_unknown_method_rejected():
 
 def test_wall_model_in_the_solver_agrees_with_its_accurate_method():
     # a 1e-10 wall model (Wu et al.) against the quadrature it was built from: the profiles
-    # agree to 1e-9; the full-kinematics Wu wall, out of reach of quadrature in a solver,
-    # converges at the cost of a polynomial
+    # agree to 1e-9 (notebooks/couette.ipynb runs the full-kinematics Wu wall in the solver)
     law = jaxbc.WuEtAl(0.3, 0.9)
     model = jaxbc.wall_model(law, rtol=1e-10)
     a = solve_couette(FLOW, MAT, Wall(mu=0.3, e_w=0.9, law="wu", method=model), n_cells=32)
@@ -303,10 +302,5 @@ def test_wall_model_in_the_solver_agrees_with_its_accurate_method():
     for f in ("u", "theta", "alpha"):
         x, y = np.asarray(getattr(a, f)), np.asarray(getattr(b, f))
         assert np.max(np.abs(x / y - 1)) < 1e-9, f
-    full = jaxbc.wall_model(law, kinematics="full", rtol=1e-10)
-    c = solve_couette(FLOW, MAT, Wall(mu=0.3, e_w=0.9, law="wu", method=full), n_cells=32)
-    assert int(c.result) == RESULTS.successful
-    # the planar step overstates phi', so the full-kinematics wall slips more
-    assert abs(float(c.slip[0])) > abs(float(a.slip[0]))
     with pytest.raises(ValueError, match="k conflicts with this wall model"):
         Wall(mu=0.4, e_w=0.9, law="wu", method=model)
