@@ -19,6 +19,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.public_api import PUBLIC_MODULES
+
 ROOT = Path(__file__).resolve().parents[1]
 
 for _mod in (
@@ -35,21 +37,6 @@ for _mod in (
 
 # one build per run under ``-n auto --dist loadgroup`` (plain ``-n`` may build twice)
 pytestmark = pytest.mark.xdist_group("docs")
-PUBLIC_MODULES = (
-    "collision",
-    "methods",
-    "exact",
-    "correlations",
-    "quadrature",
-    "montecarlo",
-    "surrogate",
-    "special",
-    "boundary",
-    "fit",
-    "export",
-    "couette",
-    "riser",
-)
 
 
 @pytest.fixture(scope="module")

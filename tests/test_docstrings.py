@@ -18,22 +18,7 @@ import inspect
 import re
 
 import jaxbc
-
-PUBLIC_MODULES = (
-    "collision",
-    "methods",
-    "exact",
-    "correlations",
-    "quadrature",
-    "montecarlo",
-    "surrogate",
-    "special",
-    "boundary",
-    "fit",
-    "export",
-    "couette",
-    "riser",
-)
+from tests.public_api import PUBLIC_MODULES
 
 
 def _sections(doc: str | None) -> set[str]:

@@ -51,7 +51,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.collision import RigidBody, WuEtAl, k_parameter, law_kind
+from jaxbc._src.collision import k_parameter, law_kind
 from jaxbc._src.domain import check_choice, is_concrete
 from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.exact import phi_prime_exact
@@ -97,11 +97,10 @@ _FLOOR_FLOAT32 = 2e-6
 
 def _kind(law, kinematics):
     """``"exact"``, ``"known"`` (rigid/Wu by quadrature) or ``"user"``."""
-    if isinstance(law, RigidBody):
-        return "exact" if kinematics == "planar" else "known"
-    if isinstance(law, WuEtAl):
-        return "known"
-    return "user"
+    kind = law_kind(law)
+    if kind == "rigid" and kinematics == "planar":
+        return "exact"
+    return "user" if kind == "user" else "known"
 
 
 def _law_name(law):
@@ -114,11 +113,8 @@ def _k(law):
 
 
 def _psi_ref(law):
-    """``psi`` beyond which ``g = 1`` (as the quadrature uses it): 7 for the rigid body."""
-    if isinstance(law, RigidBody):
-        return None
-    if isinstance(law, WuEtAl):
-        return None  # psi_crit < 7: saturates earlier than the rigid body
+    """``psi`` beyond which ``g = 1`` (as the quadrature uses it): the law's ``psi_sat``, else
+    its last kink (7 for the rigid body, ``psi_crit < 7`` for Wu et al.)."""
     ps = getattr(law, "psi_sat", None)
     if ps is None:
         br = getattr(law, "psi_breaks", None)
