@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import jaxbc
-from jaxbc._src.solvers import couette as couette_impl
+from jaxbc._src.solvers import walls as walls_impl
 from jaxbc.couette import (
     RESULTS,
     CouetteConvergenceError,
@@ -273,13 +273,13 @@ def test_wall_holds_a_method_object_whose_parameters_are_leaves():
 def test_method_object_passed_unchanged(monkeypatch):
     # The solver keeps no list of methods: whatever Wall.method holds reaches the wall terms.
     seen = []
-    real = couette_impl.collisional_wall_stress
+    real = walls_impl.collisional_wall_stress
 
     def spy(*args, method="auto", law="rigid", **kwargs):
         seen.append((method, law))
         return real(*args, method=method, law=law, **kwargs)
 
-    monkeypatch.setattr(couette_impl, "collisional_wall_stress", spy)
+    monkeypatch.setattr(walls_impl, "collisional_wall_stress", spy)
     wall = Wall(mu=0.3, e_w=0.9, method=Fit(), law="rigid")
     s = solve_couette(FLOW, MAT, wall, TOP, n_cells=32)
     assert any(isinstance(m, Fit) and law == "rigid" for m, law in seen)

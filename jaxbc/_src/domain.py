@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-__all__ = ["as_float", "check_choice", "check_number", "check_range", "is_concrete"]
+__all__ = ["as_float", "check_choice", "check_number", "check_range", "is_concrete", "is_value"]
 
 
 def is_concrete(x) -> bool:
@@ -41,6 +41,11 @@ def _is_placeholder(x) -> bool:
     if x is None or isinstance(x, (str, bytes, jax.Array, np.ndarray, np.generic)):
         return x is None
     return not isinstance(x, (int, float, complex, list, tuple))
+
+
+def is_value(x) -> bool:
+    """True for a number or array (traced or not); False for placeholders JAX unflattens with."""
+    return x is not None and not _is_placeholder(x)
 
 
 def check_number(name: str, x):

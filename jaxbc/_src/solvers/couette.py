@@ -65,21 +65,19 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.boundary import collisional_wall_stress, wall_dissipation
-from jaxbc._src.collision import k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import check_range, is_concrete
-from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
     Material,
     conductivity,
     dissipation_rate,
-    radial_distribution,
     shear_viscosity,
     solids_pressure,
 )
+from jaxbc._src.solvers.compile import announce, solver_jit
 from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
+from jaxbc._src.solvers.walls import Wall, wall_dissipations, wall_terms
 
 __all__ = [
     "CouetteConvergenceError",
@@ -89,81 +87,6 @@ __all__ = [
     "energy_budget",
     "solve_couette",
 ]
-
-
-@pytree(meta=("spin", "law", "kinematics"))
-class Wall:
-    """One Johnson–Jackson wall: ``phi`` a constant or from collision physics (Eq. 28–31, 41–46).
-
-    Parameters
-    ----------
-    mu : float
-        Particle–wall friction coefficient ``mu_w >= 0`` (unused with a constant ``phi``).
-    e_w : float
-        Particle–wall restitution ``0 <= e_w <= 1``: wall dissipation (Eq. 29) and ``k``.
-    phi : float, optional
-        Constant specularity coefficient ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
-        default). Given, it is used and ``mu``, ``spin`` and ``law`` are not.
-    method : str or jaxbc.methods.Method
-        How ``phi`` follows from ``mu`` and ``e_w`` when ``phi`` is not given: a method object
-        (:class:`jaxbc.methods.Exact`, :class:`~jaxbc.methods.Fit`, ...) or its name, the same
-        ones :func:`jaxbc.effective_specularity` takes; ``"auto"`` picks
-        :func:`jaxbc.methods.auto_method` for ``law`` (planar step). Stored as the method
-        object, a pytree: its array parameters (``Fit.phi0``) are differentiable.
-        ``"constant"`` is a legacy alias that requires ``phi``.
-    spin : bool
-        Apply the spin correction Eq. 45–46 (static).
-    law : {"rigid", "wu"}
-        Collision law by name (static).
-    kinematics : {"planar", "full"}, optional
-        As for :func:`jaxbc.effective_specularity` (static): default the method's own (a wall
-        model's, :func:`jaxbc.wall_model`), else ``"planar"``.
-
-    Raises
-    ------
-    ValueError
-        If ``phi`` is given together with a method (other than the default ``"auto"`` or
-        ``"constant"``), ``"constant"`` without ``phi``, an unknown method or law, a
-        method that does not support the law or kinematics, or a wall model built for another
-        wall (``k = 3.5 mu (1 + e_w)`` or ``nu`` differs).
-    """
-
-    mu: Any = 0.3
-    e_w: Any = 0.9
-    phi: Any = None
-    method: Any = "auto"
-    spin: bool = False
-    law: str = "rigid"
-    kinematics: str | None = None
-
-    def __post_init__(self):
-        # Also runs when JAX unflattens a Wall: then method is already an object (or None).
-        if not isinstance(self.law, str):
-            raise ValueError(
-                f"Wall.law must be a law name ('rigid' or 'wu'); got {self.law!r}. The wall's "
-                "mu and e_w are its own fields."
-            )
-        law = resolve_law(self.law)
-        kind = law_kind(law)
-        method = self.method
-        if self.phi is not None:
-            if method is not None and not (isinstance(method, str) and method in _CONSTANT):
-                raise ValueError(
-                    f"Wall: a constant phi conflicts with method={method!r}; give phi (constant "
-                    "specularity) or a method to compute it, not both."
-                )
-            method = None
-        elif isinstance(method, str) and method == "constant":
-            raise ValueError("Wall: method='constant' needs phi (the constant specularity).")
-        elif method is not None:
-            kinematics = resolve_kinematics(method, self.kinematics)
-            method = as_method(method, kind, kinematics)
-            method.check_wall(law, k_parameter(self.mu, self.e_w), True)
-            object.__setattr__(self, "kinematics", kinematics)
-        object.__setattr__(self, "method", method)
-
-
-_CONSTANT = ("auto", "constant")
 
 
 @pytree
@@ -293,35 +216,6 @@ def _unit_material(material: Material, flow: CouetteFlow) -> Material:
     return dataclasses.replace(material, rho_p=1.0, d_p=material.d_p / flow.gap)
 
 
-def _wall_stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
-    """``S`` (Eq. 30) for one wall, ``dudn`` the slip gradient into the flow (spin only)."""
-    g0 = radial_distribution(alpha, mat)
-    common = dict(rho_p=mat.rho_p, alpha_max=mat.alpha_max, g0=g0)
-    if wall.phi is not None:
-        return collisional_wall_stress(u_slip, theta, alpha, phi=wall.phi, **common)
-    spin = dict(d_p=mat.d_p, dudn=dudn) if wall.spin else {}
-    # method and law go through unchanged: the wall terms validate them (names or objects)
-    return collisional_wall_stress(
-        u_slip,
-        theta,
-        alpha,
-        mu=wall.mu,
-        e_w=wall.e_w,
-        law=wall.law,
-        method=wall.method,
-        kinematics=wall.kinematics,
-        **spin,
-        **common,
-    )
-
-
-def _wall_dissipation(wall: Wall, theta, alpha, mat: Material):
-    g0 = radial_distribution(alpha, mat)
-    return wall_dissipation(
-        theta, alpha, rho_p=mat.rho_p, alpha_max=mat.alpha_max, e_w=wall.e_w, g0=g0
-    )
-
-
 def _state(x, mat: Material):
     """Physical ``(u, Theta, alpha)`` rows from unknowns ``(u, log Theta, logit(alpha/amax))``."""
     return x[:, 0], jnp.exp(x[:, 1]), mat.alpha_max * jax.nn.sigmoid(x[:, 2])
@@ -355,6 +249,14 @@ def _fluxes(x, mat: Material, wall_speed=1.0):
     return tau, q, u_face, (du_b, du_t)
 
 
+def _walls(x, mat: Material, bottom: Wall, top: Wall, du_b, du_t):
+    """``(S, D)`` at ``[bottom, top]``: S along the slip (the wall exerts -S); the top slip
+    gradient into the flow is ``-du/dy``."""
+    u, th, al = _state(x[np.array([0, -1])], mat)
+    slip = u - jnp.array([0.0, 1.0], u.dtype)
+    return wall_terms((bottom, top), slip, th, al, jnp.stack([du_b, -du_t]), mat)
+
+
 def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None):
     """Scaled residuals, same structure as the unknowns ``(x, log P)``.
 
@@ -374,11 +276,7 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
     energy = -(q[1:] - q[:-1]) + heating - h * dissipation_rate(al_c, th_c, mat)
     log_p = jnp.log(solids_pressure(al, th, mat)) - logp
 
-    # Walls: S along the slip; the wall exerts -S. The top slip gradient into the flow is -du/dy.
-    s_b = _wall_stress(bottom, u[0], th[0], al[0], du_b, mat)
-    s_t = _wall_stress(top, u[-1] - 1.0, th[-1], al[-1], -du_t, mat)
-    d_b = _wall_dissipation(bottom, th[0], al[0], mat)
-    d_t = _wall_dissipation(top, th[-1], al[-1], mat)
+    (s_b, s_t), (d_b, d_t) = _walls(x, mat, bottom, top, du_b, du_t)
     slip_b = tau[0] - s_b
     slip_t = tau[-1] + s_t
     flux_b = q[0] - (u[0] * s_b - d_b)  # flux into the flow at y = 0 is +q
@@ -467,8 +365,7 @@ def _dimensional(sol, flow, material, bottom, top):
     mat = _unit_material(material, flow)
     u, th, al = _state(x, mat)
     tau, _, _, (du_b, du_t) = _fluxes(x, mat)
-    s_b = _wall_stress(bottom, u[0], th[0], al[0], du_b, mat)
-    s_t = _wall_stress(top, u[-1] - 1.0, th[-1], al[-1], -du_t, mat)
+    (s_b, s_t), _ = _walls(x, mat, bottom, top, du_b, du_t)
     U, H = flow.wall_speed, flow.gap
     stress = material.rho_p * U**2
     converged = sol.result == RESULTS.successful
@@ -584,7 +481,10 @@ def solve_couette(
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     if tol is None:
         tol = _default_tol(dtype)
-    sol = _solve_jit(flow, material, bottom, top, int(n_cells), tol, max_iter)
+    announce("couette", int(n_cells), (flow, material, bottom, top))
+    # top=None inside: one wall object for both walls lets the wall terms run once for both
+    sol = _solve_jit(flow, material, bottom, None if top is bottom else top, int(n_cells), tol,
+                     max_iter)  # fmt: skip
     if throw and is_concrete(sol.result):
         codes = np.asarray(sol.result)
         failed = codes != RESULTS.successful
@@ -602,6 +502,7 @@ def solve_couette(
 
 
 def _solve_impl(flow, material, bottom, top, n, tol, max_iter):
+    top = bottom if top is None else top
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)
     flow, material, bottom, top = map(cast, (flow, material, bottom, top))
@@ -610,7 +511,7 @@ def _solve_impl(flow, material, bottom, top, n, tol, max_iter):
     return _dimensional(sol, flow, material, bottom, top)
 
 
-_solve_jit = jax.jit(_solve_impl, static_argnums=(4,))
+_solve_jit = solver_jit(_solve_impl, static_argnums=(4,))
 
 
 def energy_budget(
@@ -657,13 +558,7 @@ def energy_budget(
     top = bottom if top is None else top
     h = flow.gap / solution.y.shape[-1]
     bulk = h * jnp.sum(dissipation_rate(solution.alpha, solution.theta, material), axis=-1)
-    walls = jnp.stack(
-        [
-            _wall_dissipation(w, solution.theta_wall[..., i], solution.alpha_wall[..., i], material)
-            for i, w in enumerate((bottom, top))
-        ],
-        axis=-1,
-    )
+    walls = wall_dissipations((bottom, top), solution.theta_wall, solution.alpha_wall, material)
     work = flow.wall_speed * solution.wall_shear_stress[..., 1]
     return dict(
         wall_work=work,

@@ -14,9 +14,10 @@ step); after an accepted step ``sigma`` follows the residual (switched evolution
 ``sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)``), so the iteration ends as Newton,
 quadratically. ``sigma = 0`` is plain Newton, where it starts.
 
-Derivatives come from the implicit function theorem (:func:`jax.lax.custom_root`): the tangent
-of the solution solves ``J dx = -dF/dtheta dtheta`` with the same linear solver at
-``sigma = 0``, never by differentiating the iterations.
+Derivatives come from the implicit function theorem (a :func:`jax.custom_jvp` rule, as
+:func:`jax.lax.custom_root` gives, but traced only when differentiating): the tangent of the
+solution solves ``J dx = -dF/dtheta dtheta`` with the same linear solver at ``sigma = 0``,
+never by differentiating the iterations; reverse mode transposes that linear solve.
 
 The outcome is an integer :class:`RESULTS` code (as diffrax and optimistix report theirs),
 never an exception: a caller decides whether to raise (eagerly) or to flag (under ``jit``).
@@ -141,13 +142,16 @@ def _axpy(lam, dx, x):
 def _iterate(
     fun, x0, linear_solver, tol, max_steps, max_step, step_size, max_halvings, max_rejections
 ):
-    """The globalised Newton loop (not differentiated). Returns ``x, aux`` for custom_root."""
+    """The globalised Newton loop (not differentiated). Returns ``x, aux``."""
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(x0))
     inf = jnp.asarray(jnp.inf, dtype)
 
     def step(state):
         x, it, _, sigma, rejected, nonfinite = state
-        fx, lin = jax.linearize(fun, x)
+        fx = fun(x)
+        # JVPs, not jax.linearize: XLA then fuses each derivative coefficient into the tangent
+        # kernels that use it instead of materialising them all (far fewer kernels to compile).
+        lin = lambda t: jax.jvp(fun, (x,), (t,))[1]  # noqa: E731
         f0 = _sqnorm(fx)
         dx = linear_solver(lin, jax.tree_util.tree_map(jnp.negative, fx), sigma)
         big = step_size(dx)
@@ -186,7 +190,7 @@ def _iterate(
         [RESULTS.successful, RESULTS.nonfinite, RESULTS.line_search_failed],
         RESULTS.max_steps_reached,
     )
-    # custom_root gives aux zero tangents, which integer arrays cannot take: pass floats.
+    # aux gets zero tangents, which integer arrays cannot take: pass floats.
     return x, (it.astype(dtype), res, result.astype(dtype))
 
 
@@ -242,19 +246,32 @@ def newton_solve(
         ``max |F|``. Failures are reported in ``result``, never raised.
     """
     step_size = _default_step_size if step_size is None else step_size
+    # The parameters of F become explicit arguments (its derivatives are taken in them), and F
+    # is traced once: each later use (linearisation, line search) binds the cached jaxpr.
+    converted, consts = jax.closure_convert(fun, x0)
+    residual = jax.jit(converted)
 
-    def solve(f, guess):
+    @jax.custom_jvp
+    def root(consts, guess, tol, max_steps, max_rejections):
+        f = lambda x: residual(x, *consts)  # noqa: E731
         return _iterate(
             f, guess, linear_solver, tol, max_steps, max_step, step_size, max_halvings,
             max_rejections,
         )  # fmt: skip
 
-    def tangent_solve(lin, rhs):
-        return linear_solver(
-            lin, rhs, jnp.zeros((), jnp.result_type(*jax.tree_util.tree_leaves(rhs)))
-        )
+    @root.defjvp
+    def root_jvp(primals, tangents):
+        # Implicit function theorem: J dx = -(dF/dtheta) dtheta at the root; traced only when
+        # differentiating, so a forward solve carries no tangent machinery.
+        consts = primals[0]
+        x, aux = root(*primals)
+        _, rhs = jax.jvp(lambda c: residual(x, *c), (consts,), (tangents[0],))
+        lin = lambda t: jax.jvp(lambda y: residual(y, *consts), (x,), (t,))[1]  # noqa: E731
+        zero = jnp.zeros((), jnp.result_type(*jax.tree_util.tree_leaves(rhs)))
+        dx = linear_solver(lin, jax.tree_util.tree_map(jnp.negative, rhs), zero)
+        return (x, aux), (dx, jax.tree_util.tree_map(jnp.zeros_like, aux))
 
-    x, (it, res, result) = jax.lax.custom_root(fun, x0, solve, tangent_solve, has_aux=True)
+    x, (it, res, result) = root(tuple(consts), x0, tol, max_steps, max_rejections)
     return NewtonSolution(
         value=x,
         result=result.astype(jnp.int32),

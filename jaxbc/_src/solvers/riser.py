@@ -80,7 +80,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from typing import Any
 
 import jax
@@ -97,8 +96,9 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.couette import Wall, _wall_dissipation, _wall_stress
+from jaxbc._src.solvers.compile import announce, solver_jit
 from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
+from jaxbc._src.solvers.walls import Wall, wall_dissipations, wall_terms
 
 __all__ = [
     "DRAG",
@@ -404,9 +404,9 @@ def _fields(x, mat: Material, ug: Gas):
 
 
 def _wall_terms(f, mat, wall):
-    s = _wall_stress(wall, f["vs"][-1], f["th"][-1], f["al"][-1], -f["dvs_wall"], mat)
-    d = _wall_dissipation(wall, f["th"][-1], f["al"][-1], mat)
-    return s, d
+    at = lambda a: a[-1:]  # noqa: E731
+    s, d = wall_terms((wall,), at(f["vs"]), at(f["th"]), at(f["al"]), -f["dvs_wall"][None], mat)
+    return s[0], d[0]
 
 
 def _cell_sources(f, mat, ug, dpdz):
@@ -747,7 +747,7 @@ def solve_riser(
         raise ValueError(
             f"initial has {initial.r.shape[-1]} cells; n_cells is {n_cells} (they must match)."
         )
-    _announce_compile(flow, gas, material, wall, int(n_cells), initial)
+    announce("riser", int(n_cells), (flow, gas, material, wall, initial))
     sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter, initial)
     if throw and is_concrete(sol.result):
         codes = np.asarray(sol.result)
@@ -776,43 +776,7 @@ def _solve_impl(flow, gas, material, wall, n, tol, max_iter, initial=None):
     return _dimensional(sol, flow, gas, material, wall)
 
 
-def _compiler_options() -> dict:
-    """XLA:CPU options that halve this solver's compilation (8.5 s -> 4.4 s measured, same run
-    time): its fusion emitters off. Only on the jaxlib series where the option was checked to
-    exist (an unknown option is an error)."""
-    from importlib.metadata import version
-
-    try:
-        series = tuple(int(p) for p in version("jaxlib").split(".")[:2])
-    except Exception:  # pragma: no cover - jaxlib without metadata
-        return {}
-    return {"xla_cpu_use_fusion_emitters": False} if series == (0, 10) else {}
-
-
-_solve_top = jax.jit(_solve_impl, static_argnums=(4,), compiler_options=_compiler_options())
-_solve_nested = jax.jit(_solve_impl, static_argnums=(4,))  # compiler options: top level only
-
-
-def _solve_jit(*args):
-    top = all(is_concrete(a) for a in jax.tree_util.tree_leaves(args))
-    return (_solve_top if top else _solve_nested)(*args)
-
-
-_COMPILED: set = set()
-
-
-def _announce_compile(*args) -> None:
-    """One line on stderr before a solve that must compile (several seconds on a CPU)."""
-    if not all(is_concrete(a) for a in jax.tree_util.tree_leaves(args)):
-        return  # inside an outer transformation: its compilation is the caller's
-    key = (jax.tree_util.tree_structure(args[:4] + args[5:]), args[4])
-    if key not in _COMPILED:
-        _COMPILED.add(key)
-        print(
-            f"jaxbc.riser: compiling the solver for n_cells={args[4]} (first call with this "
-            "configuration; several seconds on a CPU, later calls milliseconds)",
-            file=sys.stderr,
-        )
+_solve_jit = solver_jit(_solve_impl, static_argnums=(4,))
 
 
 def riser_budgets(
@@ -880,7 +844,8 @@ def riser_budgets(
     vf = jnp.concatenate([vs[:1], 0.5 * (vs[1:] + vs[:-1]), vw[None]])
     prod = jnp.sum(rf[1:] * tau[1:] * (vf[1:] - vs) + rf[:-1] * tau[:-1] * (vs - vf[:-1]))
     s = solution.solids_wall_shear_stress
-    d = _wall_dissipation(wall, solution.theta_wall, solution.alpha_wall, material)
+    d = wall_dissipations((wall,), solution.theta_wall[..., None], solution.alpha_wall[..., None],
+                          material)[..., 0]  # fmt: skip
     beta = drag_coefficient(
         solution.alpha, solution.gas_velocity - vs, gas, material,
         slip_floor=1e-12 * jnp.sqrt(g * R),
