@@ -273,16 +273,16 @@ def test_wall_holds_a_method_object_whose_parameters_are_leaves():
 def test_method_object_passed_unchanged(monkeypatch):
     # The solver keeps no list of methods: whatever Wall.method holds reaches the wall terms.
     seen = []
-    real = walls_impl.collisional_wall_stress
+    real = walls_impl.phi_prime_in_range
 
-    def spy(*args, method="auto", law="rigid", **kwargs):
-        seen.append((method, law))
-        return real(*args, method=method, law=law, **kwargs)
+    def spy(method, r, k, law, kinematics):
+        seen.append((method, type(law).__name__))
+        return real(method, r, k, law, kinematics)
 
-    monkeypatch.setattr(walls_impl, "collisional_wall_stress", spy)
+    monkeypatch.setattr(walls_impl, "phi_prime_in_range", spy)
     wall = Wall(mu=0.3, e_w=0.9, method=Fit(), law="rigid")
     s = solve_couette(FLOW, MAT, wall, TOP, n_cells=32)
-    assert any(isinstance(m, Fit) and law == "rigid" for m, law in seen)
+    assert any(isinstance(m, Fit) and law == "RigidBody" for m, law in seen)
     ref = solve_couette(FLOW, MAT, Wall(mu=0.3, e_w=0.9, method="fit"), TOP, n_cells=32)
     np.testing.assert_allclose(np.asarray(s.u), np.asarray(ref.u), rtol=1e-13)
 

@@ -46,6 +46,17 @@ __all__ = [
 _SQRT3 = math.sqrt(3.0)
 
 
+def stress_kernel(phi_u, theta, contact, rho_p):
+    """Eq. 30 unchecked: ``(pi sqrt3/6) rho_p contact sqrt(Theta) phi u``, ``contact =
+    alpha g0 / alpha_max`` (for solvers that validated their parameters once)."""
+    return (math.pi * _SQRT3 / 6.0) * rho_p * contact * jnp.sqrt(theta) * phi_u
+
+
+def dissipation_kernel(theta, contact, rho_p, e_w):
+    """Eq. 29 unchecked: ``(pi sqrt3/4) rho_p contact (1 - e_w^2) Theta^1.5``."""
+    return (math.pi * _SQRT3 / 4.0) * rho_p * contact * (1.0 - e_w * e_w) * theta**1.5
+
+
 def _alpha_fraction(alpha, alpha_max):
     """Checked ``alpha`` and ``alpha_max``: ``0 < alpha_max <= 1``, ``0 <= alpha < alpha_max``."""
     alpha_max = check_range("alpha_max", alpha_max, 0.0, 1.0, lo_open=True)
@@ -193,7 +204,7 @@ def collisional_wall_stress(
         phi_u = jnp.asarray(phi) * jnp.asarray(u_slip)
     contact = _contact(alpha, alpha_max, g0)
     theta, rho_p, phi_u = as_float(theta, rho_p, phi_u)
-    return (math.pi * _SQRT3 / 6.0) * rho_p * contact * jnp.sqrt(theta) * phi_u
+    return stress_kernel(phi_u, theta, contact, rho_p)
 
 
 def slip_residual(
@@ -289,7 +300,7 @@ def wall_dissipation(
     rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
     contact = _contact(alpha, alpha_max, g0)
     theta, rho_p, e_w = as_float(theta, rho_p, e_w)
-    return (math.pi * _SQRT3 / 4.0) * rho_p * contact * (1.0 - e_w * e_w) * theta**1.5
+    return dissipation_kernel(theta, contact, rho_p, e_w)
 
 
 def granular_energy_flux(

@@ -169,12 +169,20 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
     return jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
 
 
+def phi_prime_in_range(method: Method, r, k, law, kinematics):
+    """``phi'`` without the argument checks (a solver's wall, validated once): NaN where ``k``
+    is outside the method's range, as :func:`effective_specularity` gives under ``jit``."""
+    lo, hi = method.k_range(law_kind(law))
+    above = (k >= hi) if method.k_hi_open else (k > hi)
+    return _evaluate_impl(method, r, jnp.where((k < lo) | above, jnp.nan, k), law, kinematics)
+
+
 # Compiled once per method, law type, shape and dtype: eagerly, the few hundred operations of a
 # method would each be dispatched. Inside a user's jit it is inlined.
 _evaluate = jax.jit(_evaluate_impl, static_argnums=(4,))
 
 
-def _slip_over_root(u, theta):
+def slip_over_root(u, theta):
     """``u / sqrt(3 Theta)``, with ``Theta = 0`` giving ``+-inf`` (0 when ``u = 0``)."""
     pos = theta > 0
     root = jnp.sqrt(3.0 * jnp.where(pos, theta, 1.0))
@@ -230,7 +238,7 @@ def normalised_slip(
         ``dudn``. Under ``jit`` such entries give NaN.
     """
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
-    return _slip_over_root(u, theta)
+    return slip_over_root(u, theta)
 
 
 def _wall_k(mu, e_w, law):
@@ -258,7 +266,7 @@ def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinemati
     """Return ``(u, phi'(u / sqrt(3 Theta), k))`` with ``u`` the contact-corrected slip."""
     k = _wall_k(mu, e_w, law)
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
-    r = _slip_over_root(u, theta)
+    r = slip_over_root(u, theta)
     if k is not None:
         r, k = as_float(r, k)  # python-float mu, e_w follow the dtype of the slip
     return u, effective_specularity(r, k, law=law, method=method, kinematics=kinematics)

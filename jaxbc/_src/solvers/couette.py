@@ -77,7 +77,7 @@ from jaxbc._src.solvers.closures import (
 )
 from jaxbc._src.solvers.compile import announce, solver_jit
 from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
-from jaxbc._src.solvers.walls import Wall, wall_dissipations, wall_terms
+from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
 
 __all__ = [
     "CouetteConvergenceError",
@@ -406,10 +406,7 @@ def _check_inputs(flow, material, bottom, top, n_cells):
         hi = float(np.max(material.alpha_max))
         check_range("alpha_mean", flow.alpha_mean, 0.0, hi, lo_open=True, hi_open=True)
     for name, wall in (("bottom", bottom), ("top", top)):
-        check_range(f"{name}.mu", wall.mu, 0.0)
-        check_range(f"{name}.e_w", wall.e_w, 0.0, 1.0)
-        if wall.phi is not None:
-            check_range(f"{name}.phi", wall.phi, 0.0, 1.0)
+        check_wall(name, wall)
 
 
 def _default_tol(dtype) -> float:

@@ -98,7 +98,7 @@ from jaxbc._src.solvers.closures import (
 )
 from jaxbc._src.solvers.compile import announce, solver_jit
 from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
-from jaxbc._src.solvers.walls import Wall, wall_dissipations, wall_terms
+from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
 
 __all__ = [
     "DRAG",
@@ -674,12 +674,7 @@ def _check_inputs(flow, gas, material, wall, n_cells):
                     1.0, hi_open=True)  # fmt: skip
     if is_concrete(flow.radius) and is_concrete(material.d_p):
         check_range("d_p / radius", np.asarray(material.d_p) / np.asarray(flow.radius), 0.0, 0.1)
-    check_range("wall.mu", wall.mu, 0.0)
-    check_range("wall.e_w", wall.e_w, 0.0, 1.0)
-    if isinstance(wall.method, str) and wall.method == "constant" and wall.phi is None:
-        raise ValueError("wall: method='constant' needs phi (the constant specularity).")
-    if wall.phi is not None:
-        check_range("wall.phi", wall.phi, 0.0, 1.0)
+    check_wall("wall", wall)
 
 
 def solve_riser(

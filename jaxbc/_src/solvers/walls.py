@@ -17,14 +17,15 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from jaxbc._src.boundary import collisional_wall_stress, wall_dissipation
+from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
-from jaxbc._src.domain import is_value
+from jaxbc._src.domain import check_range, is_value
 from jaxbc._src.methods.base import as_method, resolve_kinematics
+from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.closures import Material, radial_distribution
 
-__all__ = ["Wall", "stack_walls", "wall_dissipations", "wall_terms"]
+__all__ = ["Wall", "check_wall", "stack_walls", "wall_dissipations", "wall_terms"]
 
 
 @pytree(meta=("spin", "law", "kinematics"))
@@ -103,6 +104,27 @@ class Wall:
 _CONSTANT = ("auto", "constant")
 
 
+def check_wall(name: str, wall: Wall) -> None:
+    """Raise ``ValueError`` for a concrete ``mu``, ``e_w``, ``phi`` or ``k`` out of range.
+
+    ``k = 3.5 mu (1 + e_w)`` is checked against the wall's method (``Fit`` to 10, ...); under
+    ``jit`` such a wall gives NaN wall terms (and a failed solve), never a finite stress.
+    """
+    check_range(f"{name}.mu", wall.mu, 0.0)
+    check_range(f"{name}.e_w", wall.e_w, 0.0, 1.0)
+    if wall.phi is not None:
+        check_range(f"{name}.phi", wall.phi, 0.0, 1.0)
+        return
+    kind = law_kind(resolve_law(wall.law))
+    lo, hi = wall.method.k_range(kind)
+    check_range(
+        f"{name}: k = 3.5 mu (1 + e_w)", k_parameter(wall.mu, wall.e_w), lo, hi,
+        hi_open=wall.method.k_hi_open,
+        hint=f"That is the range of method {wall.method.name!r} for law {kind!r}; outside it "
+        f"use {wall.method.instead}.",
+    )  # fmt: skip
+
+
 def stack_walls(walls: Sequence[Wall]) -> Wall | None:
     """One :class:`Wall` with ``mu``, ``e_w``, ``phi`` stacked along a first axis, or ``None``.
 
@@ -127,23 +149,25 @@ def stack_walls(walls: Sequence[Wall]) -> Wall | None:
     return dataclasses.replace(first, mu=stack("mu"), e_w=stack("e_w"), phi=stack("phi"))
 
 
+def _contact(alpha, mat: Material):
+    return alpha * radial_distribution(alpha, mat) / mat.alpha_max
+
+
 def _stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
-    g0 = radial_distribution(alpha, mat)
-    common = dict(rho_p=mat.rho_p, alpha_max=mat.alpha_max, g0=g0)
+    """``S`` (Eq. 30) without the public functions' checks: the solver validated its inputs
+    once, and ``alpha``, ``Theta`` come from unknowns that keep them in range."""
     if wall.phi is not None:
-        return collisional_wall_stress(u_slip, theta, alpha, phi=wall.phi, **common)
-    spin = dict(d_p=mat.d_p, dudn=dudn) if wall.spin else {}
-    return collisional_wall_stress(
-        u_slip, theta, alpha, mu=wall.mu, e_w=wall.e_w, law=wall.law, method=wall.method,
-        kinematics=wall.kinematics, **spin, **common,
-    )  # fmt: skip
+        phi_u = wall.phi * u_slip
+    else:
+        u = u_slip - 0.25 * mat.d_p * dudn if wall.spin else u_slip  # Eq. 45-46
+        r = slip_over_root(u, theta)
+        k = k_parameter(wall.mu, wall.e_w)
+        phi_u = phi_prime_in_range(wall.method, r, k, resolve_law(wall.law), wall.kinematics) * u
+    return stress_kernel(phi_u, theta, _contact(alpha, mat), mat.rho_p)
 
 
 def _dissipation(wall: Wall, theta, alpha, mat: Material):
-    g0 = radial_distribution(alpha, mat)
-    return wall_dissipation(
-        theta, alpha, rho_p=mat.rho_p, alpha_max=mat.alpha_max, e_w=wall.e_w, g0=g0
-    )
+    return dissipation_kernel(theta, _contact(alpha, mat), mat.rho_p, wall.e_w)
 
 
 def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material):
