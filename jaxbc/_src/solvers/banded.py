@@ -23,6 +23,7 @@ the dense rows ``C^T``.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -33,6 +34,7 @@ import numpy as np
 from jaxbc._src.pytree import pytree
 
 __all__ = [
+    "BorderedNewtonSolver",
     "BlockTridiagonal",
     "BlockTridiagonalLU",
     "Bordered",
@@ -398,3 +400,48 @@ def assemble_bordered(
     c_x, _ = jax.vmap(border_rows)(eye)
     c = jnp.moveaxis(c_x, 0, -1).reshape(m, k, n_border)
     return Bordered(matrix=matrix, b=b, c=c, d=d)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BorderedNewtonSolver:
+    """The linear solver of a Newton step on unknowns ``(x, p)``: ``x`` banded, ``p`` a border.
+
+    ``x`` has shape ``shape = (rows, nvar)``; ``p`` has ``n_border`` entries, or is a scalar
+    with ``scalar_border`` (one global unknown). Solves ``(J - sigma D) dx = rhs`` for ``J``
+    given as a linear map, ``D = |J_ii|`` where ``transient`` (a ``(rows, nvar)`` 0/1 mask) is
+    1: a backward-Euler step of ``dx/dt = F`` on those rows (pseudo-transient continuation;
+    ``sigma = 0`` is Newton). ``factor`` and ``substitute`` split the work, so one
+    factorisation serves several right-hand sides or another program; calling the object
+    does both (the ``LinearSolver`` protocol of :mod:`jaxbc._src.solvers.newton`).
+    """
+
+    shape: tuple[int, int]
+    n_border: int
+    bandwidth: int
+    transient: np.ndarray
+    dtype: Any
+    scalar_border: bool = False
+
+    def factor(self, lin: Callable, sigma) -> BorderedLU:
+        """Assemble ``J - sigma D`` from ``lin`` (coloured JVPs) and factor it."""
+
+        def lin_bordered(dx, dp):
+            dr, ds = lin((dx, dp[0] if self.scalar_border else dp))
+            return dr, (ds[None] if self.scalar_border else ds)
+
+        system = assemble_bordered(lin_bordered, self.shape, self.n_border, self.bandwidth,
+                                   self.dtype)  # fmt: skip
+        a = system.matrix
+        d = jnp.abs(jnp.diagonal(a.diag, axis1=1, axis2=2))
+        d = d * jnp.asarray(self.transient, a.diag.dtype).reshape(d.shape)
+        system = dataclasses.replace(system, matrix=shift_diagonal(a, sigma * d))
+        return bordered_factor(system)
+
+    def substitute(self, factors: BorderedLU, rhs):
+        """Solve with ``factor``'s output; linear (transposable) in ``rhs = (r, s)``."""
+        r, s = rhs
+        dx, dp = bordered_substitute(factors, r, s[None] if self.scalar_border else s)
+        return dx, (dp[0] if self.scalar_border else dp)
+
+    def __call__(self, lin: Callable, rhs, sigma):
+        return self.substitute(self.factor(lin, sigma), rhs)

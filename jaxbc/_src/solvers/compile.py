@@ -1,10 +1,10 @@
 r"""How the solvers are compiled: XLA options for a fast first call, and a note on stderr.
 
 A solve is one XLA program (a Newton loop around a banded Jacobian of the discrete equations);
-on a CPU its compilation, not its run, is what a user waits for. :func:`solver_jit` compiles a
-solver's top-level calls with XLA:CPU options that cut it by 2-3x (measured on the Couette
-solve, 200 cells: 5.9 s -> 2.4 s on 2 cores) for about twice the run time of a converged solve
-(9 -> 18 ms): the fusion emitters off and LLVM's optimisation level 0. Calls inside a user's
+on a CPU its compilation, not its run, is what a user waits for. :func:`implicit_solver`
+compiles a solver's top-level calls with XLA:CPU options that cut it by 2-3x (the Couette
+solve, 200 cells: 5.9 s -> 2.4 s on 2 cores) for about twice the run time of a converged
+solve (9 -> 18 ms): the fusion emitters off and LLVM's optimisation level 0. Calls inside a user's
 own ``jit``, ``vmap`` or ``grad`` are compiled by that transformation with XLA's defaults (the
 way to get the fastest runs for many solves). On other backends, or a jaxlib that lacks the
 options, nothing changes.
@@ -24,7 +24,7 @@ import jax.numpy as jnp
 
 from jaxbc._src.domain import is_concrete
 
-__all__ = ["FAST_COMPILE_OPTIONS", "announce", "solver_jit"]
+__all__ = ["FAST_COMPILE_OPTIONS", "announce", "implicit_solver"]
 
 #: XLA:CPU options for the solvers' top-level calls (see the module).
 FAST_COMPILE_OPTIONS = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
@@ -44,17 +44,60 @@ def _top_level(args) -> bool:
     return all(is_concrete(a) for a in jax.tree_util.tree_leaves(args))
 
 
-def solver_jit(fun: Callable, static_argnums: tuple[int, ...]) -> Callable:
-    """``jax.jit(fun)``, with :data:`FAST_COMPILE_OPTIONS` for top-level calls on a CPU."""
-    fast = jax.jit(fun, static_argnums=static_argnums, compiler_options=FAST_COMPILE_OPTIONS)
-    plain = jax.jit(fun, static_argnums=static_argnums)
+def _use_fast(args) -> bool:
+    return _top_level(args) and jax.default_backend() == "cpu" and _options_supported()
 
-    @functools.wraps(fun)
-    def call(*args):
-        use_fast = _top_level(args) and jax.default_backend() == "cpu" and _options_supported()
-        return (fast if use_fast else plain)(*args)
 
-    return call
+def implicit_solver(forward: Callable, finish: Callable, static_argnum: int) -> Callable:
+    """A solver compiled as three programs: the solve, its linearisation, the tangents.
+
+    ``forward(*args) -> (solution, state)`` runs the Newton solve; ``finish(state, *args) ->
+    solution`` recomputes the solution from the converged ``state`` with the implicit
+    derivatives attached (:func:`~jaxbc._src.solvers.newton.implicit_root`); ``args[
+    static_argnum]`` is static (the grid size). The returned ``solve(*args)`` is
+    ``forward(*args)[0]``, with a :func:`jax.custom_jvp` rule that reuses ``forward`` (a
+    first gradient after a solve compiles no second solve), linearises ``finish`` at the
+    solution in a second program (the Jacobian's assembly and factors, the derivatives of the
+    closures: everything but the tangents) and applies that linear map in a third, small one.
+    Top-level calls, also those of an eager ``jax.grad`` (whose primal values are concrete),
+    compile the first two with :data:`FAST_COMPILE_OPTIONS` on a CPU.
+    """
+
+    def insert(static, others):
+        return (*others[:static_argnum], static, *others[static_argnum:])
+
+    def linearise(state, *args):
+        static = args[static_argnum]
+        others = args[:static_argnum] + args[static_argnum + 1 :]
+        return jax.linearize(lambda *a: finish(state, *insert(static, a)), *others)[1]
+
+    jits = [
+        (jax.jit(f, static_argnums=n, compiler_options=FAST_COMPILE_OPTIONS),
+         jax.jit(f, static_argnums=n))
+        for f, n in ((forward, static_argnum), (linearise, static_argnum + 1))
+    ]  # fmt: skip
+
+    def run(which, *args):
+        fast, plain = jits[which]
+        return (fast if _use_fast(args) else plain)(*args)
+
+    @functools.partial(jax.custom_jvp, nondiff_argnums=(static_argnum,))
+    def solve(*args):
+        return run(0, *args)[0]
+
+    @solve.defjvp
+    def solve_jvp(static, primals, tangents):
+        args = insert(static, primals)
+        solution, state = run(0, *args)
+        return solution, _apply(run(1, state, *args), tangents)
+
+    return solve
+
+
+@jax.jit
+def _apply(linear, tangents):
+    """A linearisation (a :class:`jax.tree_util.Partial`) applied to tangents: one program."""
+    return linear(*tangents)
 
 
 _ANNOUNCED: set = set()

@@ -75,8 +75,13 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.compile import announce, solver_jit
-from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
+from jaxbc._src.solvers.compile import announce, implicit_solver
+from jaxbc._src.solvers.newton import (
+    RESULTS,
+    implicit_root,
+    newton_solve,
+    result_message,
+)
 from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
 
 __all__ = [
@@ -300,29 +305,13 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
 _BANDWIDTH = 2  # the one-sided wall gradients reach two nodes into the flow
 
 
-def _linear_solver(rows: int, dtype):
-    """``solve(lin, rhs, sigma)`` for :func:`newton_solve` on the unknowns ``(x, log P)``.
-
-    Pseudo-transient continuation: ``(J - sigma D) dx = rhs`` with ``D = |J_ii|`` on the cell
-    momentum and energy rows, a backward-Euler step of ``dx/dt = F`` (diffusion makes these
-    diagonals negative); ``sigma = 0`` is Newton.
-    """
+def _linear_solver(rows: int, dtype) -> banded.BorderedNewtonSolver:
+    """The Newton step's solver on the unknowns ``(x, log P)``: banded ``x``, the scalar
+    pressure as a border; pseudo-time on the cell momentum and energy rows (diffusion makes
+    their diagonals negative)."""
     transient = np.zeros((rows, 3))
     transient[1:-1, :2] = 1.0  # cells: momentum, energy
-
-    def solve(lin, rhs, sigma):
-        def lin_bordered(dx, dp):  # the scalar pressure as a border of size 1
-            dr, dmean = lin((dx, dp[0]))
-            return dr, dmean[None]
-
-        system = banded.assemble_bordered(lin_bordered, (rows, 3), 1, _BANDWIDTH, dtype)
-        a = system.matrix
-        d = jnp.abs(jnp.diagonal(a.diag, axis1=1, axis2=2)) * transient.reshape(a.diag.shape[:2])
-        system = dataclasses.replace(system, matrix=banded.shift_diagonal(a, sigma * d))
-        dx, dp = banded.bordered_solve(system, rhs[0], rhs[1][None])
-        return dx, dp[0]
-
-    return solve
+    return banded.BorderedNewtonSolver((rows, 3), 1, _BANDWIDTH, transient, dtype, True)
 
 
 def _step_size(dxp):
@@ -347,16 +336,14 @@ def _initial_guess(n, mat: Material, alpha_mean):
     return (x, logp), mu1 * jnp.sqrt(theta0)
 
 
-def _solve_unit(flow, material, bottom, top, n, tol, max_iter):
+def _equations(flow, material, bottom, top, n):
+    """The residual and its linear solver, in units (see the module)."""
     mat = _unit_material(material, flow)
-    x0, _ = _initial_guess(n, mat, flow.alpha_mean)
 
     def fun(xp):
         return _residual(xp, mat, bottom, top, flow.alpha_mean)
 
-    linear_solver = _linear_solver(n + 2, x0[0].dtype)
-    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
-    return sol, mat
+    return fun, _linear_solver(n + 2, jnp.result_type(flow.alpha_mean)), mat
 
 
 def _dimensional(sol, flow, material, bottom, top):
@@ -498,17 +485,31 @@ def solve_couette(
     return sol
 
 
-def _solve_impl(flow, material, bottom, top, n, tol, max_iter):
+def _cast(flow, material, bottom, top, tol, max_iter):
+    """Every leaf in the floating dtype of the inputs; ``top=None`` is the bottom wall."""
     top = bottom if top is None else top
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
-    cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)
+    cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)  # noqa: E731
     flow, material, bottom, top = map(cast, (flow, material, bottom, top))
-    tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
-    sol, _ = _solve_unit(flow, material, bottom, top, n, tol, max_iter)
-    return _dimensional(sol, flow, material, bottom, top)
+    return flow, material, bottom, top, jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
 
 
-_solve_jit = solver_jit(_solve_impl, static_argnums=(4,))
+def _forward(flow, material, bottom, top, n, tol, max_iter):
+    flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
+    fun, linear_solver, mat = _equations(flow, material, bottom, top, n)
+    x0, _ = _initial_guess(n, mat, flow.alpha_mean)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    return _dimensional(sol, flow, material, bottom, top), sol
+
+
+def _finish(sol, flow, material, bottom, top, n, tol, max_iter):
+    flow, material, bottom, top, *_ = _cast(flow, material, bottom, top, tol, max_iter)
+    fun, linear_solver, _ = _equations(flow, material, bottom, top, n)
+    x = implicit_root(fun, sol.value, linear_solver)
+    return _dimensional(dataclasses.replace(sol, value=x), flow, material, bottom, top)
+
+
+_solve_jit = implicit_solver(_forward, _finish, static_argnum=4)
 
 
 def energy_budget(

@@ -14,10 +14,11 @@ step); after an accepted step ``sigma`` follows the residual (switched evolution
 ``sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)``), so the iteration ends as Newton,
 quadratically. ``sigma = 0`` is plain Newton, where it starts.
 
-Derivatives come from the implicit function theorem (a :func:`jax.custom_jvp` rule, as
-:func:`jax.lax.custom_root` gives, but traced only when differentiating): the tangent of the
-solution solves ``J dx = -dF/dtheta dtheta`` with the same linear solver at ``sigma = 0``,
-never by differentiating the iterations; reverse mode transposes that linear solve.
+Derivatives come from the implicit function theorem (:func:`implicit_root`, a
+:func:`jax.custom_jvp` rule as :func:`jax.lax.custom_root` gives, but traced only when
+differentiating): the tangent of the solution solves ``J dx = -dF/dtheta dtheta`` with the
+same linear solver at ``sigma = 0``, never by differentiating the iterations; reverse mode
+transposes that linear solve.
 
 The outcome is an integer :class:`RESULTS` code (as diffrax and optimistix report theirs),
 never an exception: a caller decides whether to raise (eagerly) or to flag (under ``jit``).
@@ -34,7 +35,15 @@ import jax.numpy as jnp
 
 from jaxbc._src.pytree import pytree
 
-__all__ = ["RESULTS", "LinearSolver", "NewtonSolution", "newton_solve", "result_message"]
+__all__ = [
+    "RESULTS",
+    "LinearSolver",
+    "NewtonSolution",
+    "implicit_root",
+    "jacobian_at",
+    "newton_solve",
+    "result_message",
+]
 
 
 class RESULTS(enum.IntEnum):
@@ -150,8 +159,8 @@ def _iterate(
         x, it, _, sigma, rejected, nonfinite = state
         fx = fun(x)
         # JVPs, not jax.linearize: XLA then fuses each derivative coefficient into the tangent
-        # kernels that use it instead of materialising them all (far fewer kernels to compile).
-        lin = lambda t: jax.jvp(fun, (x,), (t,))[1]  # noqa: E731
+        # kernels that use it instead of materialising them all.
+        lin = jacobian_at(fun, x)
         f0 = _sqnorm(fx)
         dx = linear_solver(lin, jax.tree_util.tree_map(jnp.negative, fx), sigma)
         big = step_size(dx)
@@ -201,6 +210,63 @@ def _default_step_size(dx) -> jax.Array:
     return _maxnorm(dx)
 
 
+def implicit_root(
+    fun: Callable[[Any], Any], x: Any, linear_solver: LinearSolver, factors: Any = None
+) -> Any:
+    r"""``x``, a root of ``fun``, with the derivatives of the implicit function theorem.
+
+    The value is ``x`` unchanged (no derivative flows into ``x`` itself); the tangent with
+    respect to the parameters ``theta`` that ``fun`` closes over solves
+    ``J dx = -(dF/dtheta) dtheta`` at ``x`` with ``linear_solver`` at ``sigma = 0``. A
+    :func:`jax.custom_jvp` rule, traced only when differentiating; reverse mode transposes
+    the linear solve. :func:`newton_solve` ends with it; a solver that found the root in one
+    program can attach the derivatives in another.
+
+    Parameters
+    ----------
+    fun : callable
+        Residual ``F``, as for :func:`newton_solve`.
+    x : pytree
+        A root of ``F`` (the derivatives are those of the root through ``x``).
+    linear_solver : LinearSolver
+        As for :func:`newton_solve`.
+    factors : pytree, optional
+        ``linear_solver.factor(lin, 0)`` of the Jacobian at ``x``, computed beforehand (e.g.
+        in another program); then the rule only calls ``linear_solver.substitute``.
+
+    Returns
+    -------
+    pytree
+        ``x``, carrying implicit derivatives.
+    """
+    converted, consts = jax.closure_convert(fun, x)
+    return _implicit_root(jax.jit(converted), consts, x, linear_solver, factors)
+
+
+def jacobian_at(fun: Callable[[Any], Any], x: Any) -> Callable[[Any], Any]:
+    """``t -> J t`` at ``x`` by JVPs (under ``vmap`` the primal is computed once)."""
+    return lambda t: jax.jvp(fun, (x,), (t,))[1]
+
+
+def _implicit_root(residual, consts, x, linear_solver, factors=None):
+    @jax.custom_jvp
+    def root(consts, x, factors):
+        return x
+
+    @root.defjvp
+    def root_jvp(primals, tangents):
+        consts, x, factors = primals
+        _, rhs = jax.jvp(lambda c: residual(x, *c), (consts,), (tangents[0],))
+        rhs = jax.tree_util.tree_map(jnp.negative, rhs)
+        if factors is not None:
+            return x, linear_solver.substitute(factors, rhs)
+        zero = jnp.zeros((), jnp.result_type(*jax.tree_util.tree_leaves(rhs)))
+        return x, linear_solver(jacobian_at(lambda y: residual(y, *consts), x), rhs, zero)
+
+    stop = jax.lax.stop_gradient
+    return root(tuple(consts), stop(x), None if factors is None else stop(factors))
+
+
 def newton_solve(
     fun: Callable[[Any], Any],
     x0: Any,
@@ -246,32 +312,16 @@ def newton_solve(
         ``max |F|``. Failures are reported in ``result``, never raised.
     """
     step_size = _default_step_size if step_size is None else step_size
-    # The parameters of F become explicit arguments (its derivatives are taken in them), and F
-    # is traced once: each later use (linearisation, line search) binds the cached jaxpr.
+    # The loop is not differentiated: it sees the parameters without their tangents, and
+    # implicit_root attaches the derivatives to its result.
     converted, consts = jax.closure_convert(fun, x0)
-    residual = jax.jit(converted)
-
-    @jax.custom_jvp
-    def root(consts, guess, tol, max_steps, max_rejections):
-        f = lambda x: residual(x, *consts)  # noqa: E731
-        return _iterate(
-            f, guess, linear_solver, tol, max_steps, max_step, step_size, max_halvings,
-            max_rejections,
-        )  # fmt: skip
-
-    @root.defjvp
-    def root_jvp(primals, tangents):
-        # Implicit function theorem: J dx = -(dF/dtheta) dtheta at the root; traced only when
-        # differentiating, so a forward solve carries no tangent machinery.
-        consts = primals[0]
-        x, aux = root(*primals)
-        _, rhs = jax.jvp(lambda c: residual(x, *c), (consts,), (tangents[0],))
-        lin = lambda t: jax.jvp(lambda y: residual(y, *consts), (x,), (t,))[1]  # noqa: E731
-        zero = jnp.zeros((), jnp.result_type(*jax.tree_util.tree_leaves(rhs)))
-        dx = linear_solver(lin, jax.tree_util.tree_map(jnp.negative, rhs), zero)
-        return (x, aux), (dx, jax.tree_util.tree_map(jnp.zeros_like, aux))
-
-    x, (it, res, result) = root(tuple(consts), x0, tol, max_steps, max_rejections)
+    residual = jax.jit(converted)  # traced once; each use binds the cached jaxpr
+    frozen = [jax.lax.stop_gradient(c) for c in consts]
+    x, (it, res, result) = _iterate(
+        lambda x: residual(x, *frozen), jax.lax.stop_gradient(x0), linear_solver, tol,
+        max_steps, max_step, step_size, max_halvings, max_rejections,
+    )  # fmt: skip
+    x = _implicit_root(residual, consts, x, linear_solver)
     return NewtonSolution(
         value=x,
         result=result.astype(jnp.int32),

@@ -96,8 +96,13 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.compile import announce, solver_jit
-from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
+from jaxbc._src.solvers.compile import announce, implicit_solver
+from jaxbc._src.solvers.newton import (
+    RESULTS,
+    implicit_root,
+    newton_solve,
+    result_message,
+)
 from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
 
 __all__ = [
@@ -486,21 +491,11 @@ _BANDWIDTH = 2
 _NVAR = 4
 
 
-def _linear_solver(rows: int, n_border: int, dtype):
+def _linear_solver(rows: int, n_border: int, dtype) -> banded.BorderedNewtonSolver:
     """``(J - sigma D) dx = rhs``, ``D = |J_ii|`` on the cell momentum and energy rows."""
     transient = np.zeros((rows, _NVAR))
     transient[1:-1, :3] = 1.0
-
-    def solve(lin, rhs, sigma):
-        system = banded.assemble_bordered(
-            lambda dx, dp: lin((dx, dp)), (rows, _NVAR), n_border, _BANDWIDTH, dtype
-        )
-        a = system.matrix
-        d = jnp.abs(jnp.diagonal(a.diag, axis1=1, axis2=2)) * transient.reshape(a.diag.shape[:2])
-        system = dataclasses.replace(system, matrix=banded.shift_diagonal(a, sigma * d))
-        return banded.bordered_solve(system, rhs[0], rhs[1])
-
-    return solve
+    return banded.BorderedNewtonSolver((rows, _NVAR), n_border, _BANDWIDTH, transient, dtype)
 
 
 def _step_size(xp):
@@ -582,31 +577,23 @@ def _from_solution(init: RiserSolution, flow, material, U, stress, mode):
     return x, (jnp.stack([logp, dpdz]) if mode == "fluxes" else logp[None])
 
 
-def _solve_unit(flow, gas, material, wall, n, tol, max_iter, initial=None):
+def _equations(flow, gas, material, wall, n):
+    """The residual, its linear solver and what the initial guess needs, in units."""
     mat, ug, U, stress = _units(flow, gas, material)
-    mode = flow.mode
     ws = flow.solids_flux / (material.rho_p * U)
-    if mode == "fluxes":
+    if flow.mode == "fluxes":
         wg = flow.gas_flux / (material.rho_p * U)
-        targets = jnp.stack([ws, wg])
-        dpdz = None
-        n_border = 2
+        targets, dpdz, n_border = jnp.stack([ws, wg]), None, 2
     else:
         wg = None
-        targets = ws[None]
+        targets, n_border = ws[None], 1
         dpdz = flow.pressure_gradient / (material.rho_p * flow.gravity)
-        n_border = 1
-    if initial is None:
-        x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, mode)
-    else:
-        x0 = _from_solution(initial, flow, material, U, stress, mode)
 
     def fun(xp):
         return _residual(xp, mat, ug, wall, targets, dpdz, n_border)
 
-    linear_solver = _linear_solver(n + 2, n_border, x0[0].dtype)
-    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
-    return sol
+    linear_solver = _linear_solver(n + 2, n_border, jnp.result_type(ws))
+    return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz)
 
 
 def _dimensional(sol, flow, gas, material, wall):
@@ -760,18 +747,37 @@ def solve_riser(
     return sol
 
 
-def _solve_impl(flow, gas, material, wall, n, tol, max_iter, initial=None):
+def _cast(flow, gas, material, wall, tol, max_iter, initial):
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
-    cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)
+    cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)  # noqa: E731
     flow, gas, material, wall = map(cast, (flow, gas, material, wall))
     tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
-    if initial is not None:
-        initial = cast(initial)
-    sol = _solve_unit(flow, gas, material, wall, n, tol, max_iter, initial)
-    return _dimensional(sol, flow, gas, material, wall)
+    return flow, gas, material, wall, tol, max_iter, None if initial is None else cast(initial)
 
 
-_solve_jit = solver_jit(_solve_impl, static_argnums=(4,))
+def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
+    flow, gas, material, wall, tol, max_iter, initial = _cast(
+        flow, gas, material, wall, tol, max_iter, initial
+    )
+    fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz) = _equations(
+        flow, gas, material, wall, n
+    )
+    if initial is None:
+        x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, flow.mode)
+    else:
+        x0 = _from_solution(initial, flow, material, U, stress, flow.mode)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    return _dimensional(sol, flow, gas, material, wall), sol
+
+
+def _finish(sol, flow, gas, material, wall, n, tol, max_iter, initial=None):
+    flow, gas, material, wall, *_ = _cast(flow, gas, material, wall, tol, max_iter, None)
+    fun, linear_solver, _ = _equations(flow, gas, material, wall, n)
+    x = implicit_root(fun, sol.value, linear_solver)
+    return _dimensional(dataclasses.replace(sol, value=x), flow, gas, material, wall)
+
+
+_solve_jit = implicit_solver(_forward, _finish, static_argnum=4)
 
 
 def riser_budgets(
