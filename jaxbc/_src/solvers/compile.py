@@ -9,8 +9,7 @@ own ``jit``, ``vmap`` or ``grad`` are compiled by that transformation with XLA's
 way to get the fastest runs for many solves). On other backends, or a jaxlib that lacks the
 options, nothing changes.
 
-:func:`announce` prints one line on stderr before the first top-level call of a configuration,
-which must compile for seconds.
+Each compilation of a top-level call prints one line on stderr first: it takes seconds.
 """
 
 from __future__ import annotations
@@ -24,7 +23,7 @@ import jax.numpy as jnp
 
 from jaxbc._src.domain import is_concrete
 
-__all__ = ["FAST_COMPILE_OPTIONS", "announce", "implicit_solver"]
+__all__ = ["FAST_COMPILE_OPTIONS", "implicit_solver"]
 
 #: XLA:CPU options for the solvers' top-level calls (see the module).
 FAST_COMPILE_OPTIONS = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
@@ -48,7 +47,40 @@ def _use_fast(args) -> bool:
     return _top_level(args) and jax.default_backend() == "cpu" and _options_supported()
 
 
-def implicit_solver(forward: Callable, finish: Callable, static_argnum: int) -> Callable:
+class _Program:
+    """One of a solver's programs: compiled ahead of time, per configuration, for top-level
+    calls on a CPU (with :data:`FAST_COMPILE_OPTIONS`, announced on stderr), else a plain
+    ``jax.jit``. The ahead-of-time cache lets a call from a ``custom_jvp`` rule under an eager
+    ``jax.grad`` reuse the program a plain call compiled (``jax.jit``'s own cache keys on the
+    transformation context too, and would compile it again)."""
+
+    def __init__(self, fun: Callable, static_argnum: int, label: str):
+        self.static_argnum, self.label = static_argnum, label
+        self.fast = jax.jit(
+            fun, static_argnums=static_argnum, compiler_options=FAST_COMPILE_OPTIONS
+        )
+        self.plain = jax.jit(fun, static_argnums=static_argnum)
+        self.compiled: dict = {}
+
+    def __call__(self, *args):
+        if not _use_fast(args):
+            return self.plain(*args)
+        n = self.static_argnum
+        static, dynamic = args[n], args[:n] + args[n + 1 :]
+        leaves, tree = jax.tree_util.tree_flatten(dynamic)
+        key = (static, tree, tuple(jax.typeof(leaf) for leaf in leaves))
+        program = self.compiled.get(key)
+        if program is None:
+            print(
+                f"jaxbc.{self.label} for n_cells={static} (first call with this configuration: "
+                "a few seconds on a CPU; later calls take milliseconds)",
+                file=sys.stderr,
+            )
+            program = self.compiled[key] = self.fast.lower(*args).compile()
+        return program(*dynamic)
+
+
+def implicit_solver(forward: Callable, finish: Callable, static_argnum: int, name: str) -> Callable:
     """A solver compiled as three programs: the solve, its linearisation, the tangents.
 
     ``forward(*args) -> (solution, state)`` runs the Newton solve; ``finish(state, *args) ->
@@ -60,7 +92,8 @@ def implicit_solver(forward: Callable, finish: Callable, static_argnum: int) -> 
     solution in a second program (the Jacobian's assembly and factors, the derivatives of the
     closures: everything but the tangents) and applies that linear map in a third, small one.
     Top-level calls, also those of an eager ``jax.grad`` (whose primal values are concrete),
-    compile the first two with :data:`FAST_COMPILE_OPTIONS` on a CPU.
+    compile the first two with :data:`FAST_COMPILE_OPTIONS` on a CPU. ``name`` labels the
+    note on stderr.
     """
 
     def insert(static, others):
@@ -71,25 +104,20 @@ def implicit_solver(forward: Callable, finish: Callable, static_argnum: int) -> 
         others = args[:static_argnum] + args[static_argnum + 1 :]
         return jax.linearize(lambda *a: finish(state, *insert(static, a)), *others)[1]
 
-    jits = [
-        (jax.jit(f, static_argnums=n, compiler_options=FAST_COMPILE_OPTIONS),
-         jax.jit(f, static_argnums=n))
-        for f, n in ((forward, static_argnum), (linearise, static_argnum + 1))
-    ]  # fmt: skip
-
-    def run(which, *args):
-        fast, plain = jits[which]
-        return (fast if _use_fast(args) else plain)(*args)
+    solve_program = _Program(forward, static_argnum, f"{name}: compiling the solver")
+    linear_program = _Program(
+        linearise, static_argnum + 1, f"{name}: compiling the solver's derivatives"
+    )
 
     @functools.partial(jax.custom_jvp, nondiff_argnums=(static_argnum,))
     def solve(*args):
-        return run(0, *args)[0]
+        return solve_program(*args)[0]
 
     @solve.defjvp
     def solve_jvp(static, primals, tangents):
         args = insert(static, primals)
-        solution, state = run(0, *args)
-        return solution, _apply(run(1, state, *args), tangents)
+        solution, state = solve_program(*args)
+        return solution, _apply(linear_program(state, *args), tangents)
 
     return solve
 
@@ -98,20 +126,3 @@ def implicit_solver(forward: Callable, finish: Callable, static_argnum: int) -> 
 def _apply(linear, tangents):
     """A linearisation (a :class:`jax.tree_util.Partial`) applied to tangents: one program."""
     return linear(*tangents)
-
-
-_ANNOUNCED: set = set()
-
-
-def announce(solver: str, n_cells: int, args) -> None:
-    """One line on stderr before a top-level solve that must compile (seconds on a CPU)."""
-    if not _top_level(args):
-        return  # inside an outer transformation: its compilation is the caller's
-    key = (solver, n_cells, jax.tree_util.tree_structure(args))
-    if key not in _ANNOUNCED:
-        _ANNOUNCED.add(key)
-        print(
-            f"jaxbc.{solver}: compiling the solver for n_cells={n_cells} (first call with this "
-            "configuration: a few seconds on a CPU; later calls take milliseconds)",
-            file=sys.stderr,
-        )

@@ -75,7 +75,7 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.compile import announce, implicit_solver
+from jaxbc._src.solvers.compile import implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
     implicit_root,
@@ -465,7 +465,6 @@ def solve_couette(
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     if tol is None:
         tol = _default_tol(dtype)
-    announce("couette", int(n_cells), (flow, material, bottom, top))
     # top=None inside: one wall object for both walls lets the wall terms run once for both
     sol = _solve_jit(flow, material, bottom, None if top is bottom else top, int(n_cells), tol,
                      max_iter)  # fmt: skip
@@ -509,7 +508,7 @@ def _finish(sol, flow, material, bottom, top, n, tol, max_iter):
     return _dimensional(dataclasses.replace(sol, value=x), flow, material, bottom, top)
 
 
-_solve_jit = implicit_solver(_forward, _finish, static_argnum=4)
+_solve_jit = implicit_solver(_forward, _finish, static_argnum=4, name="couette")
 
 
 def energy_budget(

@@ -96,7 +96,7 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.compile import announce, implicit_solver
+from jaxbc._src.solvers.compile import implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
     implicit_root,
@@ -729,7 +729,6 @@ def solve_riser(
         raise ValueError(
             f"initial has {initial.r.shape[-1]} cells; n_cells is {n_cells} (they must match)."
         )
-    announce("riser", int(n_cells), (flow, gas, material, wall, initial))
     sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter, initial)
     if throw and is_concrete(sol.result):
         codes = np.asarray(sol.result)
@@ -777,7 +776,7 @@ def _finish(sol, flow, gas, material, wall, n, tol, max_iter, initial=None):
     return _dimensional(dataclasses.replace(sol, value=x), flow, gas, material, wall)
 
 
-_solve_jit = implicit_solver(_forward, _finish, static_argnum=4)
+_solve_jit = implicit_solver(_forward, _finish, static_argnum=4, name="riser")
 
 
 def riser_budgets(
