@@ -23,10 +23,13 @@ import jax.numpy as jnp
 
 from jaxbc._src.domain import is_concrete
 
-__all__ = ["FAST_COMPILE_OPTIONS", "implicit_solver"]
+__all__ = ["FAST_COMPILE_OPTIONS", "FUSION_OFF_OPTIONS", "implicit_solver"]
 
 #: XLA:CPU options for the solvers' top-level calls (see the module).
 FAST_COMPILE_OPTIONS = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
+#: Fusion emitters off only: for a solver whose many Newton steps would run too slowly at
+#: LLVM's level 0 (the riser: 20 steps, 41-52 ms a solve at level 0, 27-32 ms without it).
+FUSION_OFF_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
 
 
 @functools.cache
@@ -54,11 +57,9 @@ class _Program:
     ``jax.grad`` reuse the program a plain call compiled (``jax.jit``'s own cache keys on the
     transformation context too, and would compile it again)."""
 
-    def __init__(self, fun: Callable, static_argnum: int, label: str):
+    def __init__(self, fun: Callable, static_argnum: int, label: str, options: dict):
         self.static_argnum, self.label = static_argnum, label
-        self.fast = jax.jit(
-            fun, static_argnums=static_argnum, compiler_options=FAST_COMPILE_OPTIONS
-        )
+        self.fast = jax.jit(fun, static_argnums=static_argnum, compiler_options=options)
         self.plain = jax.jit(fun, static_argnums=static_argnum)
         self.compiled: dict = {}
 
@@ -80,7 +81,13 @@ class _Program:
         return program(*dynamic)
 
 
-def implicit_solver(forward: Callable, finish: Callable, static_argnum: int, name: str) -> Callable:
+def implicit_solver(
+    forward: Callable,
+    finish: Callable,
+    static_argnum: int,
+    name: str,
+    options: dict = FAST_COMPILE_OPTIONS,
+) -> Callable:
     """A solver compiled as three programs: the solve, its linearisation, the tangents.
 
     ``forward(*args) -> (solution, state)`` runs the Newton solve; ``finish(state, *args) ->
@@ -92,8 +99,8 @@ def implicit_solver(forward: Callable, finish: Callable, static_argnum: int, nam
     solution in a second program (the Jacobian's assembly and factors, the derivatives of the
     closures: everything but the tangents) and applies that linear map in a third, small one.
     Top-level calls, also those of an eager ``jax.grad`` (whose primal values are concrete),
-    compile the first two with :data:`FAST_COMPILE_OPTIONS` on a CPU. ``name`` labels the
-    note on stderr.
+    compile the first two with ``options`` (a subset of :data:`FAST_COMPILE_OPTIONS`) on a
+    CPU. ``name`` labels the note on stderr.
     """
 
     def insert(static, others):
@@ -104,9 +111,9 @@ def implicit_solver(forward: Callable, finish: Callable, static_argnum: int, nam
         others = args[:static_argnum] + args[static_argnum + 1 :]
         return jax.linearize(lambda *a: finish(state, *insert(static, a)), *others)[1]
 
-    solve_program = _Program(forward, static_argnum, f"{name}: compiling the solver")
+    solve_program = _Program(forward, static_argnum, f"{name}: compiling the solver", options)
     linear_program = _Program(
-        linearise, static_argnum + 1, f"{name}: compiling the solver's derivatives"
+        linearise, static_argnum + 1, f"{name}: compiling the solver's derivatives", options
     )
 
     @functools.partial(jax.custom_jvp, nondiff_argnums=(static_argnum,))

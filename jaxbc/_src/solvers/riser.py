@@ -96,7 +96,7 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.compile import implicit_solver
+from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS, implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
     implicit_root,
@@ -776,7 +776,9 @@ def _finish(sol, flow, gas, material, wall, n, tol, max_iter, initial=None):
     return _dimensional(dataclasses.replace(sol, value=x), flow, gas, material, wall)
 
 
-_solve_jit = implicit_solver(_forward, _finish, static_argnum=4, name="riser")
+_solve_jit = implicit_solver(
+    _forward, _finish, static_argnum=4, name="riser", options=FUSION_OFF_OPTIONS
+)
 
 
 def riser_budgets(
