@@ -12,8 +12,9 @@ many global equations border it::
 
 :func:`bordered_solve` eliminates ``x`` by the Schur complement ``D - C^T A^{-1} B`` in
 ``O(M k^3 + M k^2 q)``. The factorisation depends only on the matrix and the substitution is
-linear in the right-hand side, so a solve is transposable in ``(r, s)``: what
-:func:`jax.lax.custom_root` needs of a tangent solve for reverse-mode derivatives.
+linear in the right-hand side, so a solve is transposable in ``(r, s)``: what an implicit
+tangent solve needs for reverse-mode derivatives. :class:`BorderedNewtonSolver` packages the
+assembly, a pseudo-time shift and the solve as the linear solver of a Newton step.
 
 :func:`assemble_bordered` materialises such a matrix from a linear map (a ``jax.linearize``
 result) with ``(2 bandwidth + 1) nvar + q`` JVPs (columns ``j`` and ``j + 2 bandwidth + 1``

@@ -35,8 +35,9 @@ nodes plus ``log P``. The layers below are generic: the Jacobian is banded (band
 the wall gradients) and bordered by the pressure, assembled from 16 coloured JVPs and solved in
 ``O(N)`` (:mod:`jaxbc._src.solvers.banded`); Newton's method with a backtracking line search and a
 pseudo-time fallback on the cell momentum and energy rows, and implicit derivatives with respect
-to every parameter (:func:`jax.lax.custom_root`), never through the iterations
-(:mod:`jaxbc._src.solvers.newton`).
+to every parameter, never through the iterations (:mod:`jaxbc._src.solvers.newton`); the wall
+terms of both walls in one call (:mod:`jaxbc._src.solvers.walls`); the solve, its
+linearisation and its tangents as separate programs (:mod:`jaxbc._src.solvers.compile`).
 
 Initial guess: uniform ``alpha = alpha_mean`` and uniform ``Theta`` (the homogeneous simple-shear
 balance ``mu_s (U_w/H)^2 = gamma``), linear ``u`` without slip. From it Newton converged (to

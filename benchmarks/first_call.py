@@ -1,0 +1,98 @@
+"""What a new user waits for: the first solve (and gradient) in a fresh process.
+
+Usage: ``python benchmarks/first_call.py [--repeats 3] [--json PATH]``.
+
+Each case runs in a fresh Python process (imports excluded, tracing + compilation + run
+included), ``--repeats`` times; the median is reported. The baseline is the same first solve
+inside the caller's own ``jax.jit``, which compiles with XLA's default options: the ratio
+says what the solvers' own compilation settings (``jaxbc._src.solvers.compile``) buy, measured
+in the same run. "later solve" is the median of 7 solves after compilation. Float64, CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import subprocess
+import sys
+
+SETUP = """
+import time, statistics, jax
+jax.config.update("jax_enable_x64", True)
+from jaxbc import couette, riser
+C = dict(flow=couette.CouetteFlow(), material=couette.Material(), n_cells=200)
+RF = riser.RiserFlow(radius=0.015, solids_flux=20.0, gas_flux=6.0)
+R = dict(flow=RF, gas=riser.Gas(rho=1.2, mu=1.8e-5),
+         material=riser.Material(e=0.9, d_p=1.5e-4, rho_p=1500.0), n_cells=100)
+def couette_solve(mu=0.3):
+    return couette.solve_couette(bottom=couette.Wall(mu=mu, e_w=0.9), **C)
+def riser_solve(mu=0.3):
+    return riser.solve_riser(wall=riser.Wall(mu=mu, e_w=0.9), **R)
+"""
+
+CASES = {
+    "couette: first solve": "jax.block_until_ready(couette_solve())",
+    "couette: first solve + gradient": (
+        "jax.block_until_ready(couette_solve());"
+        "jax.block_until_ready(jax.grad(lambda m: couette_solve(m).slip[0])(0.3))"
+    ),
+    "couette: first solve in the caller's jit (baseline)": (
+        "jax.block_until_ready(jax.jit(couette_solve)(0.3))"
+    ),
+    "riser: first solve": "jax.block_until_ready(riser_solve())",
+    "riser: first solve + gradient": (
+        "jax.block_until_ready(riser_solve());"
+        "jax.block_until_ready(jax.grad(lambda m: riser_solve(m).pressure_gradient)(0.3))"
+    ),
+    "riser: first solve in the caller's jit (baseline)": (
+        "jax.block_until_ready(jax.jit(riser_solve)(0.3))"
+    ),
+}
+
+LATER = """
+def later(f):
+    jax.block_until_ready(f())
+    ts = []
+    for _ in range(7):
+        t = time.perf_counter(); jax.block_until_ready(f()); ts.append(time.perf_counter() - t)
+    return statistics.median(ts)
+print(later(couette_solve), later(riser_solve))
+"""
+
+
+def run(code: str) -> float:
+    script = SETUP + f"t0 = time.perf_counter()\n{code}\nprint(time.perf_counter() - t0)\n"
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+    ).stdout
+    return float(out.split()[-1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--json", metavar="PATH")
+    args = ap.parse_args(argv)
+    rows = {name: statistics.median(run(code) for _ in range(args.repeats))
+            for name, code in CASES.items()}  # fmt: skip
+    later = subprocess.run(
+        [sys.executable, "-c", SETUP + LATER], capture_output=True, text=True, check=True
+    ).stdout.split()
+    rows["couette: later solve"], rows["riser: later solve"] = map(float, later)
+    print(f"First calls, fresh processes, median of {args.repeats}; {platform.machine()}, "
+          f"{__import__('os').cpu_count()} cores")  # fmt: skip
+    for name, t in rows.items():
+        unit = f"{1e3 * t:8.1f} ms" if "later" in name else f"{t:8.2f} s "
+        print(f"  {name:<52s} {unit}")
+    for solver in ("couette", "riser"):
+        base = rows[f"{solver}: first solve in the caller's jit (baseline)"]
+        print(f"  {solver}: baseline / first solve = {base / rows[f'{solver}: first solve']:.2f}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"repeats": args.repeats, "seconds": rows}, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
