@@ -174,7 +174,10 @@ def phi_prime_in_range(method: Method, r, k, law, kinematics):
     is outside the method's range, as :func:`effective_specularity` gives under ``jit``."""
     lo, hi = method.k_range(law_kind(law))
     above = (k >= hi) if method.k_hi_open else (k > hi)
-    return _evaluate_impl(method, r, jnp.where((k < lo) | above, jnp.nan, k), law, kinematics)
+    k = jnp.where((k < lo) | above, jnp.nan, k)
+    if law_kind(law) == "user":
+        return _evaluate_impl(method, r, k, law, kinematics)
+    return _evaluate(method, r, k, law, kinematics)  # traced once per solve, not per use
 
 
 # Compiled once per method, law type, shape and dtype: eagerly, the few hundred operations of a

@@ -83,6 +83,7 @@ class _Program:
 
 def implicit_solver(
     forward: Callable,
+    factor: Callable,
     finish: Callable,
     static_argnum: int,
     name: str,
@@ -90,10 +91,12 @@ def implicit_solver(
 ) -> Callable:
     """A solver compiled as three programs: the solve, its linearisation, the tangents.
 
-    ``forward(*args) -> (solution, state)`` runs the Newton solve; ``finish(state, *args) ->
-    solution`` recomputes the solution from the converged ``state`` with the implicit
-    derivatives attached (:func:`~jaxbc._src.solvers.newton.implicit_root`); ``args[
-    static_argnum]`` is static (the grid size). The returned ``solve(*args)`` is
+    ``forward(*args) -> (solution, state)`` runs the Newton solve; ``factor(state, *args)``
+    factors the Jacobian at the converged ``state``; ``finish(state, factors, *args) ->
+    solution`` recomputes the solution from ``state`` with the implicit derivatives attached
+    (:func:`~jaxbc._src.solvers.newton.implicit_root` with those factors: the factorisation
+    is not traced through the linearisation); ``args[static_argnum]`` is static (the grid
+    size). The returned ``solve(*args)`` is
     ``forward(*args)[0]``, with a :func:`jax.custom_jvp` rule that reuses ``forward`` (a
     first gradient after a solve compiles no second solve), linearises ``finish`` at the
     solution in a second program (the Jacobian's assembly and factors, the derivatives of the
@@ -109,7 +112,8 @@ def implicit_solver(
     def linearise(state, *args):
         static = args[static_argnum]
         others = args[:static_argnum] + args[static_argnum + 1 :]
-        return jax.linearize(lambda *a: finish(state, *insert(static, a)), *others)[1]
+        factors = factor(state, *args)
+        return jax.linearize(lambda *a: finish(state, factors, *insert(static, a)), *others)[1]
 
     solve_program = _Program(forward, static_argnum, f"{name}: compiling the solver", options)
     linear_program = _Program(

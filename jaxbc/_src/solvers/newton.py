@@ -160,7 +160,7 @@ def _iterate(
         fx = fun(x)
         # JVPs, not jax.linearize: XLA then fuses each derivative coefficient into the tangent
         # kernels that use it instead of materialising them all.
-        lin = jacobian_at(fun, x)
+        lin = lambda t: jax.jvp(fun, (x,), (t,))[1]  # noqa: E731
         f0 = _sqnorm(fx)
         dx = linear_solver(lin, jax.tree_util.tree_map(jnp.negative, fx), sigma)
         big = step_size(dx)
@@ -244,8 +244,11 @@ def implicit_root(
 
 
 def jacobian_at(fun: Callable[[Any], Any], x: Any) -> Callable[[Any], Any]:
-    """``t -> J t`` at ``x`` by JVPs (under ``vmap`` the primal is computed once)."""
-    return lambda t: jax.jvp(fun, (x,), (t,))[1]
+    """``t -> J t`` at ``x`` by JVPs (under ``vmap`` the primal is computed once); ``fun`` is
+    traced once, however often the map is applied or transformed."""
+    converted, consts = jax.closure_convert(fun, x)
+    residual = jax.jit(converted)
+    return lambda t: jax.jvp(lambda y: residual(y, *consts), (x,), (t,))[1]
 
 
 def _implicit_root(residual, consts, x, linear_solver, factors=None):
