@@ -50,6 +50,11 @@ def _use_fast(args) -> bool:
     return _top_level(args) and jax.default_backend() == "cpu" and _options_supported()
 
 
+def _aval(leaf):
+    """Shape, dtype and weak type: what a compiled program is specialised on."""
+    return jax.api_util.shaped_abstractify(leaf)
+
+
 class _Program:
     """One of a solver's programs: compiled ahead of time, per configuration, for top-level
     calls on a CPU (with :data:`FAST_COMPILE_OPTIONS`, announced on stderr), else a plain
@@ -69,7 +74,7 @@ class _Program:
         n = self.static_argnum
         static, dynamic = args[n], args[:n] + args[n + 1 :]
         leaves, tree = jax.tree_util.tree_flatten(dynamic)
-        key = (static, tree, tuple(jax.typeof(leaf) for leaf in leaves))
+        key = (static, tree, tuple(map(_aval, leaves)))
         program = self.compiled.get(key)
         if program is None:
             print(
