@@ -1,12 +1,12 @@
 """Steady fully developed gas–solid flow up a vertical pipe with Johnson–Jackson walls.
 
 Public namespace; the implementation is in ``jaxbc._src.solvers.riser`` (discretisation and
-API), on the shared core: ``closures`` (Lun et al. 1984), ``banded`` and ``newton``. The wall
-model :class:`Wall` is the Couette solver's.
+API), on the shared core: ``closures`` (Lun et al. 1984), ``walls`` (:class:`Wall`, the same
+as the Couette solver's), ``banded``, ``newton`` and ``compile``.
 """
 
 from jaxbc._src.solvers.closures import Material
-from jaxbc._src.solvers.couette import Wall
+from jaxbc._src.solvers.walls import Wall
 from jaxbc._src.solvers.newton import RESULTS
 from jaxbc._src.solvers.riser import (
     DRAG,

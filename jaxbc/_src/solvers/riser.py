@@ -43,7 +43,7 @@ slip and energy conditions with the core wall terms (:mod:`jaxbc._src.boundary`)
     -mu_s dv_s/dr = S(v_s(R))                           (Eq. 31 with S from Eq. 30)
     kappa dTheta/dr = v_s(R) S - D                      (Eq. 28 with D from Eq. 29)
 
-``phi`` constant or from any jaxbc method (:class:`~jaxbc._src.solvers.couette.Wall`, shared
+``phi`` constant or from any jaxbc method (:class:`~jaxbc._src.solvers.walls.Wall`, shared
 with the Couette solver); the spin correction uses ``-dv_s/dr`` (gradient into the flow).
 
 Two modes (:class:`RiserFlow`): (a) the pressure gradient and the solids mass flux given, or
