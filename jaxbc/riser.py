@@ -6,7 +6,6 @@ as the Couette solver's), ``banded``, ``newton`` and ``compile``.
 """
 
 from jaxbc._src.solvers.closures import Material
-from jaxbc._src.solvers.walls import Wall
 from jaxbc._src.solvers.newton import RESULTS
 from jaxbc._src.solvers.riser import (
     DRAG,
@@ -18,6 +17,7 @@ from jaxbc._src.solvers.riser import (
     riser_budgets,
     solve_riser,
 )
+from jaxbc._src.solvers.walls import Wall
 
 __all__ = [
     "DRAG",

@@ -536,7 +536,12 @@ def test_figures_without_matplotlib_says_which_extra(tmp_path):
 def test_table_command_and_module_agree():
     res = run_cli("table", "--json")
     assert res.returncode == 0, res.stderr
-    table = json.loads(res.stdout)
+
+    def not_json(name):  # Infinity/NaN are not JSON: strict parsers (jq) reject them
+        raise ValueError(f"table --json contains {name}")
+
+    table = json.loads(res.stdout, parse_constant=not_json)
+    assert table["methods"]["exact"]["k_range"] == [0.0, None]
     exact = table["methods"]["exact"]["values"]
     for r, k, v in zip(table["r"], table["k"], exact, strict=True):
         if r == 0:  # phi'(0, k) = 2 atan(k)/(7 pi)

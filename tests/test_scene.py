@@ -112,7 +112,9 @@ def test_export_writes_fortran_and_c_that_compile_and_agree_with_mpmath(tmp_path
     got = np.array([float(v) for v in out.split()])
     ref = np.array([p for _, p in rows])
     assert len(ref) == 7 and np.max(np.abs(got / ref - 1)) < 1e-10
-    subprocess.run([gfortran, "-c", str(f90), "-o", str(tmp_path / "w.o")], check=True)
+    # cwd: gfortran writes the module file (jaxbc_wall.mod) into the working directory
+    subprocess.run([gfortran, "-c", str(f90), "-o", str(tmp_path / "w.o")], check=True,
+                   cwd=tmp_path)  # fmt: skip
 
 
 def test_export_needs_an_output_and_checks_paths_first():

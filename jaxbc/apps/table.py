@@ -67,7 +67,7 @@ def compute():
         vals = np.full(r.shape, np.nan)
         vals[inside(k)] = np.asarray(fn(r[inside(k)], k[inside(k)]))
         out["methods"][m.name] = {
-            "k_range": [lo, hi],
+            "k_range": [lo, hi if np.isfinite(hi) else None],  # null: unbounded (strict JSON)
             "values": [None if np.isnan(v) else float(v) for v in vals],
             "max_rel_error": float(np.max(rel)),
             "max_rel_error_fitted_range": float(np.max(rel[ok_fit])) if ok_fit.any() else None,
@@ -100,6 +100,7 @@ def render(table) -> str:
     for m in methods:
         d = table["methods"][m]
         lo, hi = d["k_range"]
+        hi = np.inf if hi is None else hi
         fr = d["max_rel_error_fitted_range"]
         lines.append(
             f"{m:>12s} {f'[{lo:g}, {hi:g}]':>12s} {d['max_rel_error']:12.2e}"
