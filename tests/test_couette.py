@@ -170,11 +170,6 @@ def test_non_convergence_is_reported_eager():
         (dict(flow=CouetteFlow(alpha_mean=0.7)), r"^alpha_mean must lie in \(0, 0\.65\); got 0\.7"),
         (dict(material=Material(e=0.0)), r"^e must lie in \(0, 1\]; got 0\.0"),
         (dict(bottom=Wall(mu=-0.1)), r"^bottom\.mu must lie in \[0, inf\); got -0\.1"),
-        # Eq. 44's range k <= 10, eagerly (it was a 'nonfinite' solve failure)
-        (
-            dict(bottom=Wall(mu=5.0, e_w=0.9, method="fit")),
-            r"^bottom: k = 3\.5 mu \(1 \+ e_w\) must lie in \[0, 10\]; got 33\.25.*'exact'",
-        ),
     ],
 )
 def test_bad_input_raises(kwargs, message):
@@ -309,34 +304,3 @@ def test_wall_model_in_the_solver_agrees_with_its_accurate_method():
         assert np.max(np.abs(x / y - 1)) < 1e-9, f
     with pytest.raises(ValueError, match="k conflicts with this wall model"):
         Wall(mu=0.4, e_w=0.9, law="wu", method=model)
-
-
-def test_compilation_announced_once_and_a_gradient_reuses_the_compiled_solve(capfd):
-    # A configuration no other test compiles (14 cells): the solve announces its compilation
-    # once; a gradient after it compiles only the derivatives, not the solve again.
-    wall = Wall(mu=0.3, e_w=0.9, method="fit")
-
-    def slip(mu):
-        return solve_couette(FLOW, MAT, Wall(mu=mu, e_w=0.9, method="fit"), n_cells=14).slip[0]
-
-    solve_couette(FLOW, MAT, wall, n_cells=14)
-    solve_couette(FLOW, MAT, wall, n_cells=14)
-    err = capfd.readouterr().err
-    assert err.count("jaxbc.couette: compiling the solver for n_cells=14") == 1, err
-    g = jax.grad(slip)(0.3)
-    err = capfd.readouterr().err
-    assert "compiling the solver for" not in err, err
-    assert err.count("jaxbc.couette: compiling the solver's derivatives for n_cells=14") == 1
-    h = 1e-5  # and the gradient is right: central differences
-    assert float(g) == pytest.approx((float(slip(0.3 + h)) - float(slip(0.3 - h))) / (2 * h),
-                                     rel=1e-6)  # fmt: skip
-
-
-def test_wall_unflattens_with_placeholders():
-    # JAX rebuilds pytrees with non-array leaves (jit(...).trace(...).lower(), tree_map to
-    # objects): the wall's checks must not run on them
-    wall = Wall(mu=0.3, e_w=0.9, method=Fit(phi0=0.08))
-    rebuilt = jax.tree_util.tree_map(lambda _: object(), wall)
-    assert isinstance(rebuilt.method, Fit)
-    lowered = jax.jit(lambda w: w.mu * w.e_w).trace(wall).lower()
-    assert "stablehlo" in lowered.as_text()

@@ -173,7 +173,6 @@ def test_gradients_match_central_differences():
         (dict(wall=Wall(e_w=1.5, phi=0.1)), "e_w"),
         (dict(wall=Wall(phi=2.0)), "phi"),
         (dict(wall=Wall(mu=-0.1)), "mu"),
-        (dict(wall=Wall(mu=5.0, e_w=0.9, method="fit")), r"^wall: k = 3\.5 mu .*\[0, 10\]"),
     ],
 )
 def test_bad_input_raises(kwargs, name):

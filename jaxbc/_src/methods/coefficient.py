@@ -135,7 +135,20 @@ def effective_specularity(
     m = as_method(method, kind, kinematics, nodes=nodes, phi0=phi0)
     m.check_wall(law_obj, k, isinstance(law, str))
     check_number("r", r)
-    k = check_k(m, kind, k)
+    lo, hi = m.k_range(kind)
+    k = check_range(
+        "k",
+        k,
+        lo,
+        hi,
+        hi_open=m.k_hi_open,
+        hint=(
+            f"That is the stated range of method {m.name!r} for law {kind!r}; "
+            f"outside it use {m.instead}."
+            if math.isfinite(hi)
+            else ""
+        ),
+    )
     r, k = as_float(r, k)
     if kind == "user":
         # not compiled here: a user law's checks (g finite, >= 0) raise in eager mode
@@ -156,23 +169,12 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
     return jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
 
 
-def check_k(method: Method, kind: str, k, name: str = "k"):
-    """``k`` checked against ``method``'s range for a law of ``kind`` (:func:`check_range`:
-    ``ValueError`` naming the method to use instead when concrete, NaN when traced)."""
-    lo, hi = method.k_range(kind)
-    hint = (
-        f"That is the stated range of method {method.name!r} for law {kind!r}; "
-        f"outside it use {method.instead}."
-    )
-    return check_range(
-        name, k, lo, hi, hi_open=method.k_hi_open, hint=hint if math.isfinite(hi) else ""
-    )
-
-
 def phi_prime_in_range(method: Method, r, k, law, kinematics):
     """``phi'`` without the argument checks (a solver's wall, validated once): NaN where ``k``
     is outside the method's range, as :func:`effective_specularity` gives under ``jit``."""
-    k = check_k(method, law_kind(law), k)
+    lo, hi = method.k_range(law_kind(law))
+    above = (k >= hi) if method.k_hi_open else (k > hi)
+    k = jnp.where((k < lo) | above, jnp.nan, k)
     if law_kind(law) == "user":
         return _evaluate_impl(method, r, k, law, kinematics)
     return _evaluate(method, r, k, law, kinematics)  # traced once per solve, not per use

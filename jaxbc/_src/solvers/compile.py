@@ -14,7 +14,6 @@ Each compilation of a top-level call prints one line on stderr first: it takes s
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import sys
 from collections.abc import Callable
@@ -23,7 +22,6 @@ import jax
 import jax.numpy as jnp
 
 from jaxbc._src.domain import is_concrete
-from jaxbc._src.solvers.newton import implicit_root, jacobian_at
 
 __all__ = ["FAST_COMPILE_OPTIONS", "FUSION_OFF_OPTIONS", "implicit_solver"]
 
@@ -90,20 +88,20 @@ class _Program:
 
 def implicit_solver(
     forward: Callable,
-    problem: Callable,
+    factor: Callable,
+    finish: Callable,
     static_argnum: int,
     name: str,
     options: dict = FAST_COMPILE_OPTIONS,
 ) -> Callable:
     """A solver compiled as three programs: the solve, its linearisation, the tangents.
 
-    ``forward(*args) -> (solution, state)`` runs the Newton solve (``state`` its
-    :class:`~jaxbc._src.solvers.newton.NewtonSolution`); ``problem(*args) -> (fun,
-    linear_solver, post)`` gives the residual, its linear solver and ``post(state) ->
-    solution``. From these the derivatives: the Jacobian at the root factored once (outside
-    the linearisation, which then holds no assembly), and ``post`` of the root with the
-    implicit derivatives attached (:func:`~jaxbc._src.solvers.newton.implicit_root`).
-    ``args[static_argnum]`` is static (the grid size). The returned ``solve(*args)`` is
+    ``forward(*args) -> (solution, state)`` runs the Newton solve; ``factor(state, *args)``
+    factors the Jacobian at the converged ``state``; ``finish(state, factors, *args) ->
+    solution`` recomputes the solution from ``state`` with the implicit derivatives attached
+    (:func:`~jaxbc._src.solvers.newton.implicit_root` with those factors: the factorisation
+    is not traced through the linearisation); ``args[static_argnum]`` is static (the grid
+    size). The returned ``solve(*args)`` is
     ``forward(*args)[0]``, with a :func:`jax.custom_jvp` rule that reuses ``forward`` (a
     first gradient after a solve compiles no second solve), linearises ``finish`` at the
     solution in a second program (the Jacobian's assembly and factors, the derivatives of the
@@ -116,16 +114,10 @@ def implicit_solver(
     def insert(static, others):
         return (*others[:static_argnum], static, *others[static_argnum:])
 
-    def finish(state, factors, *args):
-        fun, linear_solver, post = problem(*args)
-        root = implicit_root(fun, state.value, linear_solver, factors)
-        return post(dataclasses.replace(state, value=root))
-
     def linearise(state, *args):
         static = args[static_argnum]
         others = args[:static_argnum] + args[static_argnum + 1 :]
-        fun, linear_solver, _ = problem(*args)
-        factors = linear_solver.factor(jacobian_at(fun, state.value), 0.0)
+        factors = factor(state, *args)
         return jax.linearize(lambda *a: finish(state, factors, *insert(static, a)), *others)[1]
 
     solve_program = _Program(forward, static_argnum, f"{name}: compiling the solver", options)

@@ -79,6 +79,8 @@ from jaxbc._src.solvers.closures import (
 from jaxbc._src.solvers.compile import implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
+    implicit_root,
+    jacobian_at,
     newton_solve,
     result_message,
 )
@@ -501,14 +503,20 @@ def _forward(flow, material, bottom, top, n, tol, max_iter):
     return _dimensional(sol, flow, material, bottom, top), sol
 
 
-def _problem(flow, material, bottom, top, n, tol, max_iter):
-    """The residual, its linear solver and the map from a Newton solution to the output."""
+def _factor(sol, flow, material, bottom, top, n, tol, max_iter):
     flow, material, bottom, top, *_ = _cast(flow, material, bottom, top, tol, max_iter)
     fun, linear_solver, _ = _equations(flow, material, bottom, top, n)
-    return fun, linear_solver, lambda sol: _dimensional(sol, flow, material, bottom, top)
+    return linear_solver.factor(jacobian_at(fun, sol.value), 0.0)
 
 
-_solve_jit = implicit_solver(_forward, _problem, static_argnum=4, name="couette")
+def _finish(sol, factors, flow, material, bottom, top, n, tol, max_iter):
+    flow, material, bottom, top, *_ = _cast(flow, material, bottom, top, tol, max_iter)
+    fun, linear_solver, _ = _equations(flow, material, bottom, top, n)
+    x = implicit_root(fun, sol.value, linear_solver, factors)
+    return _dimensional(dataclasses.replace(sol, value=x), flow, material, bottom, top)
+
+
+_solve_jit = implicit_solver(_forward, _factor, _finish, static_argnum=4, name="couette")
 
 
 def energy_budget(

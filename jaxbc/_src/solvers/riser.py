@@ -99,6 +99,8 @@ from jaxbc._src.solvers.closures import (
 from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS, implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
+    implicit_root,
+    jacobian_at,
     newton_solve,
     result_message,
 )
@@ -768,15 +770,21 @@ def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
     return _dimensional(sol, flow, gas, material, wall), sol
 
 
-def _problem(flow, gas, material, wall, n, tol, max_iter, initial=None):
-    """The residual, its linear solver and the map from a Newton solution to the output."""
+def _factor(sol, flow, gas, material, wall, n, tol, max_iter, initial=None):
     flow, gas, material, wall, *_ = _cast(flow, gas, material, wall, tol, max_iter, None)
     fun, linear_solver, _ = _equations(flow, gas, material, wall, n)
-    return fun, linear_solver, lambda sol: _dimensional(sol, flow, gas, material, wall)
+    return linear_solver.factor(jacobian_at(fun, sol.value), 0.0)
+
+
+def _finish(sol, factors, flow, gas, material, wall, n, tol, max_iter, initial=None):
+    flow, gas, material, wall, *_ = _cast(flow, gas, material, wall, tol, max_iter, None)
+    fun, linear_solver, _ = _equations(flow, gas, material, wall, n)
+    x = implicit_root(fun, sol.value, linear_solver, factors)
+    return _dimensional(dataclasses.replace(sol, value=x), flow, gas, material, wall)
 
 
 _solve_jit = implicit_solver(
-    _forward, _problem, static_argnum=4, name="riser", options=FUSION_OFF_OPTIONS
+    _forward, _factor, _finish, static_argnum=4, name="riser", options=FUSION_OFF_OPTIONS
 )
 
 

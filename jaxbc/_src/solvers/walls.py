@@ -21,7 +21,7 @@ from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import check_range, is_value
 from jaxbc._src.methods.base import as_method, resolve_kinematics
-from jaxbc._src.methods.coefficient import check_k, phi_prime_in_range, slip_over_root
+from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.closures import Material, radial_distribution
 
@@ -116,7 +116,13 @@ def check_wall(name: str, wall: Wall) -> None:
         check_range(f"{name}.phi", wall.phi, 0.0, 1.0)
         return
     kind = law_kind(resolve_law(wall.law))
-    check_k(wall.method, kind, k_parameter(wall.mu, wall.e_w), f"{name}: k = 3.5 mu (1 + e_w)")
+    lo, hi = wall.method.k_range(kind)
+    check_range(
+        f"{name}: k = 3.5 mu (1 + e_w)", k_parameter(wall.mu, wall.e_w), lo, hi,
+        hi_open=wall.method.k_hi_open,
+        hint=f"That is the range of method {wall.method.name!r} for law {kind!r}; outside it "
+        f"use {wall.method.instead}.",
+    )  # fmt: skip
 
 
 def stack_walls(walls: Sequence[Wall]) -> Wall | None:
