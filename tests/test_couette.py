@@ -227,7 +227,7 @@ def test_result_nonfinite():
     # NaN inputs pass the range checks (they propagate); the solve stops at once and says why
     flow = CouetteFlow(wall_speed=1.5, gap=0.02, alpha_mean=float("nan"))
     s = solve_couette(flow, MAT, BOTTOM, TOP, n_cells=32, throw=False)
-    assert int(s.result) == RESULTS.nonfinite and int(s.iterations) == 1
+    assert int(s.result) == RESULTS.nonfinite and int(s.iterations) == 0  # no step taken
     assert not bool(s.converged) and np.all(np.isnan(np.asarray(s.theta)))
     with pytest.raises(CouetteConvergenceError, match="nonfinite"):
         solve_couette(flow, MAT, BOTTOM, TOP, n_cells=32)
@@ -304,3 +304,17 @@ def test_wall_model_in_the_solver_agrees_with_its_accurate_method():
         assert np.max(np.abs(x / y - 1)) < 1e-9, f
     with pytest.raises(ValueError, match="k conflicts with this wall model"):
         Wall(mu=0.4, e_w=0.9, law="wu", method=model)
+
+
+def test_floats_and_arrays_share_one_compiled_solve(capfd):
+    # the solve is compiled once per configuration and says so on stderr; a wall's mu given
+    # as a Python float or as an array (and a new value) is the same configuration
+    flow = CouetteFlow(wall_speed=1.3, gap=0.02, alpha_mean=0.3)
+    first = solve_couette(flow, MAT, Wall(mu=0.3, e_w=0.9), n_cells=18)
+    note = capfd.readouterr().err
+    assert note.count("jaxbc.couette: compiling the solver for n_cells=18") == 1, note
+    again = solve_couette(flow, MAT, Wall(mu=jnp.asarray(0.3), e_w=jnp.asarray(0.9)), n_cells=18)
+    other = solve_couette(flow, MAT, Wall(mu=np.float64(0.35), e_w=0.9), n_cells=18)
+    assert "compiling" not in capfd.readouterr().err
+    np.testing.assert_array_equal(first.theta, again.theta)
+    assert bool(other.converged) and float(other.slip[0]) != float(first.slip[0])

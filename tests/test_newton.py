@@ -11,18 +11,36 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from jax.flatten_util import ravel_pytree
 
 from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
 
 jax.config.update("jax_enable_x64", True)
 
 
-def dense_solver(lin, rhs, sigma):
-    """``(J - sigma |diag J|) dx = rhs`` by a dense solve, for one flat array of unknowns."""
-    n = rhs.shape[0]
-    jac = jax.vmap(lin)(jnp.eye(n, dtype=rhs.dtype)).T  # columns J e_j
-    jac = jac - sigma * jnp.diag(jnp.abs(jnp.diag(jac)))
-    return jnp.linalg.solve(jac, rhs)
+class DenseSolver:
+    """``(J - sigma |diag J|) dx = rhs`` by a dense LU, for unknowns shaped like ``x0``.
+
+    It holds no arrays of ``x0`` (that may be traced): only its structure.
+    """
+
+    def __init__(self, x0):
+        flat, self.unravel = ravel_pytree(x0)
+        self.eye = np.eye(flat.shape[0])
+
+    def assemble(self, jvp):
+        def column(e):  # F and J e_j
+            f, t = jvp(self.unravel(e))
+            return f, ravel_pytree(t)[0]
+
+        f, cols = jax.vmap(column, out_axes=(None, 0))(jnp.asarray(self.eye, jnp.float64))
+        return f, cols.T
+
+    def factor(self, jac, sigma):
+        return jax.scipy.linalg.lu_factor(jac - sigma * jnp.diag(jnp.abs(jnp.diag(jac))))
+
+    def substitute(self, factors, rhs):
+        return self.unravel(jax.scipy.linalg.lu_solve(factors, ravel_pytree(rhs)[0]))
 
 
 def bratu_residual(u, lam):
@@ -43,7 +61,8 @@ def bratu_exact(x, lam):
 
 def solve_bratu(lam, n, **kwargs):
     kwargs.setdefault("tol", 1e-10)
-    return newton_solve(lambda u: bratu_residual(u, lam), jnp.zeros(n - 1), dense_solver, **kwargs)
+    u0 = jnp.zeros(n - 1)
+    return newton_solve(lambda u: bratu_residual(u, lam), u0, DenseSolver(u0), **kwargs)
 
 
 @jax.jit
@@ -78,16 +97,9 @@ def pytree_residual(x, a):
     return {"y": y**3 - a[0], "z": z + y - a[1]}
 
 
-def pytree_solver(lin, rhs, sigma):
-    flat = lambda t: jnp.concatenate([t["y"][None], t["z"][None]])
-    unflat = lambda v: {"y": v[0], "z": v[1]}
-    dx = dense_solver(lambda v: flat(lin(unflat(v))), flat(rhs), sigma)
-    return unflat(dx)
-
-
 def solve_pytree(a, **kwargs):
     x0 = {"y": jnp.asarray(1.0), "z": jnp.asarray(0.0)}
-    return newton_solve(lambda x: pytree_residual(x, a), x0, pytree_solver, tol=1e-13, **kwargs)
+    return newton_solve(lambda x: pytree_residual(x, a), x0, DenseSolver(x0), tol=1e-13, **kwargs)
 
 
 def test_pytree_root_and_closed_form_derivatives():
@@ -110,16 +122,15 @@ def test_max_steps_reached():
 
 
 def test_nonfinite_initial_residual():
-    sol = newton_solve(
-        lambda u: bratu_residual(u, 1.0), jnp.full(7, jnp.nan), dense_solver, tol=1e-10
-    )
-    assert int(sol.result) == RESULTS.nonfinite and int(sol.iterations) == 1
+    u0 = jnp.full(7, jnp.nan)
+    sol = newton_solve(lambda u: bratu_residual(u, 1.0), u0, DenseSolver(u0), tol=1e-10)
+    assert int(sol.result) == RESULTS.nonfinite and int(sol.iterations) == 0  # no step taken
 
 
 def test_line_search_failed_without_a_root():
     # x^2 + 1 has no real root: Newton reaches the minimum of |F| at x = 0, where J = 0
     fun = lambda x: x**2 + 1.0
-    sol = newton_solve(fun, jnp.ones(1), dense_solver, tol=1e-10, max_rejections=5)
+    sol = newton_solve(fun, jnp.ones(1), DenseSolver(jnp.ones(1)), tol=1e-10, max_rejections=5)
     assert int(sol.result) == RESULTS.line_search_failed
     assert int(sol.iterations) < 60
     np.testing.assert_allclose(sol.value, 0.0, atol=1e-12)
@@ -138,3 +149,22 @@ def test_result_message():
     assert result_message(np.int32(2)).startswith("line_search_failed")
     with pytest.raises(ValueError, match="is not a valid RESULTS"):
         result_message(7)
+
+
+def test_jacobian_at_the_root_is_the_analytic_one():
+    # Bratu: J = (tridiag(1, -2, 1) / h^2 + lam diag(exp(u)))
+    n, lam = 16, 1.0
+    sol = solve_bratu(lam, n)
+    h = 1.0 / n
+    u = np.asarray(sol.value)
+    jac = (np.diag(np.full(n - 2, 1.0), -1) + np.diag(np.full(n - 2, 1.0), 1)
+           - 2.0 * np.eye(n - 1)) / h**2 + lam * np.diag(np.exp(u))  # fmt: skip
+    np.testing.assert_allclose(sol.jacobian, jac, rtol=1e-14, atol=1e-12)
+
+
+def test_a_root_as_initial_guess_takes_no_step():
+    a = jnp.array([8.0, 5.0])
+    x0 = {"y": jnp.asarray(2.0), "z": jnp.asarray(3.0)}  # the root
+    sol = newton_solve(lambda x: pytree_residual(x, a), x0, DenseSolver(x0), tol=1e-13)
+    assert int(sol.result) == RESULTS.successful and int(sol.iterations) == 0
+    np.testing.assert_array_equal([sol.value["y"], sol.value["z"]], [2.0, 3.0])

@@ -85,6 +85,8 @@ def check_range(name: str, x, lo=0.0, hi=np.inf, *, lo_open=False, hi_open=False
                 f"{name} must lie in {_describe(lo, hi, lo_open, hi_open)}; got {first!r}."
                 + (f" {hint}" if hint else "")
             )
+        if a.dtype.kind == "f":  # in range: no NaN to insert (and no op to compile)
+            return jnp.asarray(x)
     x = jnp.asarray(x)
     return jnp.where(bad_lo(x) | bad_hi(x), jnp.nan, x)
 

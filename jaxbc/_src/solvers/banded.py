@@ -353,7 +353,9 @@ def assemble_bordered(
     n_border: int,
     bandwidth: int,
     dtype: Any,
-) -> Bordered:
+    *,
+    with_value: bool = False,
+) -> Bordered | tuple[Any, Bordered]:
     """Materialise a bordered banded linear map ``(dx, dp) -> (dr, ds)`` (see the module).
 
     Parameters
@@ -361,6 +363,8 @@ def assemble_bordered(
     lin : callable
         Linear map; ``dx, dr`` of shape ``shape`` (banded as in
         :func:`assemble_block_tridiagonal`), ``dp, ds`` of shape ``(n_border,)`` (dense).
+        With ``with_value``, a JVP instead: ``(dx, dp) -> (F, (dr, ds))``, ``F`` the value at
+        the linearisation point (computed once, not once per seed).
     shape : tuple of int
         ``(rows, nvar)`` (static).
     n_border : int
@@ -369,10 +373,12 @@ def assemble_bordered(
         Band half-width in nodes (static).
     dtype : dtype
         Floating dtype of the unknowns.
+    with_value : bool
+        ``lin`` is a JVP; return ``(F, system)``.
 
     Returns
     -------
-    Bordered
+    Bordered or (pytree, Bordered)
         ``A`` from ``(2 bandwidth + 1) nvar`` coloured JVPs, ``B`` and ``D`` from ``q`` JVPs,
         ``C`` from ``q`` transposes of the border rows.
 
@@ -390,17 +396,23 @@ def assemble_bordered(
     eye = jnp.eye(n_border, dtype=dtype)
     seeds_x = jnp.concatenate([band, jnp.zeros((n_border, rows, nvar), dtype)])
     seeds_p = jnp.concatenate([jnp.zeros((nb, n_border), dtype), eye])
-    jv_r, jv_s = jax.vmap(lin)(seeds_x, seeds_p)
+    if with_value:
+        value, (jv_r, jv_s) = jax.vmap(lin, out_axes=(None, 0))(seeds_x, seeds_p)
+        tangent = lambda dx, dp: lin(dx, dp)[1]  # noqa: E731
+    else:
+        jv_r, jv_s = jax.vmap(lin)(seeds_x, seeds_p)
+        tangent = lin
     matrix = _band_blocks(jv_r[:nb], shape, bandwidth)
     b = jnp.moveaxis(jv_r[nb:], 0, -1).reshape(m, k, n_border)
     d = jv_s[nb:].T  # d[i, j] = d s_i / d p_j
     # Transpose only the border rows of the (already linear) map: jax.vjp would differentiate
     # lin again and transpose the banded rows too, only for XLA to discard them.
     zeros = (jnp.zeros(shape, dtype), jnp.zeros(n_border, dtype))
-    border_rows = jax.linear_transpose(lambda dx, dp: lin(dx, dp)[1], *zeros)
+    border_rows = jax.linear_transpose(lambda dx, dp: tangent(dx, dp)[1], *zeros)
     c_x, _ = jax.vmap(border_rows)(eye)
     c = jnp.moveaxis(c_x, 0, -1).reshape(m, k, n_border)
-    return Bordered(matrix=matrix, b=b, c=c, d=d)
+    system = Bordered(matrix=matrix, b=b, c=c, d=d)
+    return (value, system) if with_value else system
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -408,12 +420,13 @@ class BorderedNewtonSolver:
     """The linear solver of a Newton step on unknowns ``(x, p)``: ``x`` banded, ``p`` a border.
 
     ``x`` has shape ``shape = (rows, nvar)``; ``p`` has ``n_border`` entries, or is a scalar
-    with ``scalar_border`` (one global unknown). Solves ``(J - sigma D) dx = rhs`` for ``J``
-    given as a linear map, ``D = |J_ii|`` where ``transient`` (a ``(rows, nvar)`` 0/1 mask) is
-    1: a backward-Euler step of ``dx/dt = F`` on those rows (pseudo-transient continuation;
-    ``sigma = 0`` is Newton). ``factor`` and ``substitute`` split the work, so one
-    factorisation serves several right-hand sides or another program; calling the object
-    does both (the ``LinearSolver`` protocol of :mod:`jaxbc._src.solvers.newton`).
+    with ``scalar_border`` (one global unknown). The :class:`~jaxbc._src.solvers.newton.
+    LinearSolver` of :func:`~jaxbc._src.solvers.newton.newton_solve`: ``assemble`` builds
+    ``J`` from coloured JVPs (and returns ``F``, computed once with them), ``factor`` factors
+    ``J - sigma D``, ``D = |J_ii|`` where ``transient`` (a ``(rows, nvar)`` 0/1 mask) is 1 (a
+    backward-Euler step of ``dx/dt = F`` on those rows: pseudo-transient continuation;
+    ``sigma = 0`` is Newton), and ``substitute`` solves with the factors, so one
+    factorisation serves several right-hand sides or another program.
     """
 
     shape: tuple[int, int]
@@ -423,26 +436,25 @@ class BorderedNewtonSolver:
     dtype: Any
     scalar_border: bool = False
 
-    def factor(self, lin: Callable, sigma) -> BorderedLU:
-        """Assemble ``J - sigma D`` from ``lin`` (coloured JVPs) and factor it."""
+    def assemble(self, jvp: Callable) -> tuple[Any, Bordered]:
+        """``(F, J)`` from ``jvp(t) = (F, J t)`` at one point, ``t = (dx, p)``."""
 
-        def lin_bordered(dx, dp):
-            dr, ds = lin((dx, dp[0] if self.scalar_border else dp))
-            return dr, (ds[None] if self.scalar_border else ds)
+        def jvp_bordered(dx, dp):
+            f, (dr, ds) = jvp((dx, dp[0] if self.scalar_border else dp))
+            return f, (dr, ds[None] if self.scalar_border else ds)
 
-        system = assemble_bordered(lin_bordered, self.shape, self.n_border, self.bandwidth,
-                                   self.dtype)  # fmt: skip
+        return assemble_bordered(jvp_bordered, self.shape, self.n_border, self.bandwidth,
+                                 self.dtype, with_value=True)  # fmt: skip
+
+    def factor(self, system: Bordered, sigma) -> BorderedLU:
+        """Factor ``J - sigma D``."""
         a = system.matrix
         d = jnp.abs(jnp.diagonal(a.diag, axis1=1, axis2=2))
         d = d * jnp.asarray(self.transient, a.diag.dtype).reshape(d.shape)
-        system = dataclasses.replace(system, matrix=shift_diagonal(a, sigma * d))
-        return bordered_factor(system)
+        return bordered_factor(dataclasses.replace(system, matrix=shift_diagonal(a, sigma * d)))
 
     def substitute(self, factors: BorderedLU, rhs):
         """Solve with ``factor``'s output; linear (transposable) in ``rhs = (r, s)``."""
         r, s = rhs
         dx, dp = bordered_substitute(factors, r, s[None] if self.scalar_border else s)
         return dx, (dp[0] if self.scalar_border else dp)
-
-    def __call__(self, lin: Callable, rhs, sigma):
-        return self.substitute(self.factor(lin, sigma), rhs)

@@ -104,8 +104,9 @@ def implicit_solver(
     size). The returned ``solve(*args)`` is
     ``forward(*args)[0]``, with a :func:`jax.custom_jvp` rule that reuses ``forward`` (a
     first gradient after a solve compiles no second solve), linearises ``finish`` at the
-    solution in a second program (the Jacobian's assembly and factors, the derivatives of the
-    closures: everything but the tangents) and applies that linear map in a third, small one.
+    solution in a second program (the factors of the Jacobian the solve returned in
+    ``state``, the derivatives of the closures: everything but the tangents) and applies that
+    linear map in a third, small one.
     Top-level calls, also those of an eager ``jax.grad`` (whose primal values are concrete),
     compile the first two with ``options`` (a subset of :data:`FAST_COMPILE_OPTIONS`) on a
     CPU. ``name`` labels the note on stderr.

@@ -80,7 +80,6 @@ from jaxbc._src.solvers.compile import implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
     implicit_root,
-    jacobian_at,
     newton_solve,
     result_message,
 )
@@ -467,9 +466,11 @@ def solve_couette(
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     if tol is None:
         tol = _default_tol(dtype)
+    same = top is bottom
+    # every leaf an array of one dtype: Python floats and arrays then share a compiled solve
+    flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
     # top=None inside: one wall object for both walls lets the wall terms run once for both
-    sol = _solve_jit(flow, material, bottom, None if top is bottom else top, int(n_cells), tol,
-                     max_iter)  # fmt: skip
+    sol = _solve_jit(flow, material, bottom, None if same else top, int(n_cells), tol, max_iter)
     if throw and is_concrete(sol.result):
         codes = np.asarray(sol.result)
         failed = codes != RESULTS.successful
@@ -505,8 +506,8 @@ def _forward(flow, material, bottom, top, n, tol, max_iter):
 
 def _factor(sol, flow, material, bottom, top, n, tol, max_iter):
     flow, material, bottom, top, *_ = _cast(flow, material, bottom, top, tol, max_iter)
-    fun, linear_solver, _ = _equations(flow, material, bottom, top, n)
-    return linear_solver.factor(jacobian_at(fun, sol.value), 0.0)
+    _, linear_solver, _ = _equations(flow, material, bottom, top, n)
+    return linear_solver.factor(sol.jacobian, jnp.zeros((), sol.residual.dtype))
 
 
 def _finish(sol, factors, flow, material, bottom, top, n, tol, max_iter):

@@ -1,16 +1,20 @@
 r"""Globalised Newton's method with implicit differentiation, for any residual pytree.
 
 :func:`newton_solve` finds ``x`` with ``F(x) = 0`` for a residual ``F`` mapping a pytree to a
-pytree of the same structure. The caller supplies the linear algebra as a callable
-(:class:`LinearSolver`), as lineax supplies it to optimistix: it receives the linearisation of
-``F`` (a linear function from :func:`jax.linearize`), a right-hand side and a damping ``sigma``
-and returns the solution of ``(J - sigma D) dx = rhs``, ``D`` a non-negative diagonal the
-caller chooses (the "transient" unknowns of a pseudo-time continuation, scaled by ``|J_ii|``).
+pytree of the same structure. The caller supplies the linear algebra (:class:`LinearSolver`),
+as lineax supplies it to optimistix, in three parts: ``assemble`` materialises ``J`` from the
+JVP of ``F`` at a point (and returns ``F`` there, computed once with it), ``factor`` factors
+``J - sigma D`` for a damping ``sigma``, ``D`` a non-negative diagonal the caller chooses (the
+"transient" unknowns of a pseudo-time continuation, scaled by ``|J_ii|``), and ``substitute``
+solves with the factors.
 
 Globalisation: the Newton step ``(J - sigma D) dx = -F`` is capped at ``max_step`` (in the
-norm ``step_size``) and halved until ``|F|^2`` decreases by Armijo's rule. If ``max_halvings``
-halvings do not do, the step is rejected and ``sigma`` raised tenfold (a shorter pseudo-time
-step); after an accepted step ``sigma`` follows the residual (switched evolution relaxation,
+norm ``step_size``) and halved until ``|F|^2`` decreases by Armijo's rule. Every trial point
+is evaluated with its JVPs (an accepted one starts the next step), so the residual appears in
+the compiled loop once, not again in a separate line search: that compiles faster. If
+``max_halvings`` halvings do not do, the step is rejected and ``sigma`` raised tenfold (a
+shorter pseudo-time step); after an accepted step ``sigma`` follows the residual (switched
+evolution relaxation,
 ``sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)``), so the iteration ends as Newton,
 quadratically. ``sigma = 0`` is plain Newton, where it starts.
 
@@ -39,8 +43,9 @@ __all__ = [
     "RESULTS",
     "LinearSolver",
     "NewtonSolution",
+    "factor_at",
     "implicit_root",
-    "jacobian_at",
+    "jvp_at",
     "newton_solve",
     "result_message",
 ]
@@ -108,16 +113,21 @@ def result_message(code: Any) -> str:
 
 
 class LinearSolver(Protocol):
-    """``solve(lin, rhs, sigma) -> dx`` with ``(J - sigma D) dx = rhs`` (see the module).
+    """How :func:`newton_solve` solves ``(J - sigma D) dx = rhs`` (see the module).
 
-    ``lin`` is the linear map ``dx -> J dx`` (pytrees shaped like the unknowns), ``rhs`` a
-    pytree shaped like the residual, ``sigma >= 0`` a scalar; ``sigma = 0`` must solve
-    ``J dx = rhs`` (it gives the implicit derivatives). The solve must be linear in ``rhs``
-    (transposable) for reverse-mode derivatives. A solver without pseudo-time may ignore
-    ``sigma``; a rejected step then only shortens the line search.
+    ``assemble(jvp) -> (F, system)``: ``jvp(t) = (F(x), J t)`` at one ``x`` (pytrees shaped
+    like the unknowns and the residual); ``system`` is ``J`` in whatever form ``factor`` takes.
+    ``factor(system, sigma) -> factors`` for a scalar ``sigma >= 0``; ``sigma = 0`` must be
+    ``J`` itself (it gives the implicit derivatives). ``substitute(factors, rhs) -> dx`` must
+    be linear in ``rhs`` (transposable) for reverse-mode derivatives. A solver without
+    pseudo-time may ignore ``sigma``; a rejected step then only shortens the line search.
     """
 
-    def __call__(self, lin: Callable[[Any], Any], rhs: Any, sigma: jax.Array) -> Any: ...
+    def assemble(self, jvp: Callable[[Any], tuple[Any, Any]]) -> tuple[Any, Any]: ...
+
+    def factor(self, system: Any, sigma: jax.Array) -> Any: ...
+
+    def substitute(self, factors: Any, rhs: Any) -> Any: ...
 
 
 @pytree
@@ -127,12 +137,15 @@ class NewtonSolution:
     ``value``: the last accepted iterate (the root when ``result`` is ``successful``), carrying
     implicit derivatives. ``result``: a :class:`RESULTS` code (``int32``). ``iterations``:
     steps taken, accepted or rejected (``int32``). ``residual``: ``max |F|`` at ``value``.
+    ``jacobian``: the linear solver's ``system`` (``J``) at ``value``, as the last pass
+    assembled it; factored, it gives the implicit derivatives without a new assembly.
     """
 
     value: Any
     result: jax.Array
     iterations: jax.Array
     residual: jax.Array
+    jacobian: Any = None
 
 
 def _sqnorm(tree) -> jax.Array:
@@ -151,56 +164,74 @@ def _axpy(lam, dx, x):
 def _iterate(
     fun, x0, linear_solver, tol, max_steps, max_step, step_size, max_halvings, max_rejections
 ):
-    """The globalised Newton loop (not differentiated). Returns ``x, aux``."""
+    """The globalised Newton loop (not differentiated). Returns ``x, aux``.
+
+    One ``while_loop``; each pass evaluates ``F`` and ``J`` at a trial point ``y = x + lam dx``
+    (one site of the residual in the program). Accepted, ``y`` becomes ``x`` and the next
+    step is solved there; refused, ``lam`` is halved; after ``max_halvings`` refusals the step
+    is rejected: ``sigma`` rises and ``x`` is evaluated again (``lam = 0``, a "fresh" pass, as
+    the first pass evaluates ``x0``).
+    """
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(x0))
     inf = jnp.asarray(jnp.inf, dtype)
+    zero = jnp.asarray(0, jnp.int32)
+    where = lambda c, a, b: jax.tree_util.tree_map(lambda u, v: jnp.where(c, u, v), a, b)  # noqa: E731
 
-    def step(state):
-        x, it, _, sigma, rejected, nonfinite = state
-        fx = fun(x)
-        # JVPs, not jax.linearize: XLA then fuses each derivative coefficient into the tangent
-        # kernels that use it instead of materialising them all.
-        lin = lambda t: jax.jvp(fun, (x,), (t,))[1]  # noqa: E731
-        f0 = _sqnorm(fx)
-        dx = linear_solver(lin, jax.tree_util.tree_map(jnp.negative, fx), sigma)
-        big = step_size(dx)
-        lam0 = jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
+    def evaluate(y):
+        return linear_solver.assemble(lambda t: jax.jvp(fun, (y,), (t,)))
 
-        def ls_cond(s):
-            lam, _, _, m, k = s
-            return (m > (1.0 - 1e-4 * lam) * f0) & (k < max_halvings)
+    def body(state):
+        x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, fresh, nonfinite = state
+        y = _axpy(lam, dx, x)
+        fy, system = evaluate(y)
+        m = _sqnorm(fy)
+        m = jnp.where(jnp.isfinite(m), m, jnp.inf)
+        accept = fresh | (m <= (1.0 - 1e-4 * lam) * f0)  # Armijo; a fresh pass is taken
+        step = ~fresh & accept  # a step ends accepted ...
+        give_up = ~accept & (halvings + 1 >= max_halvings)  # ... or rejected
+        sigma = jnp.where(step, sigma * jnp.clip(jnp.sqrt(m / f0), 0.01, 1.0), sigma)
+        sigma = jnp.where(give_up, 10.0 * sigma + _SIGMA_MIN, sigma)
+        x = where(accept, y, x)
+        jac = where(accept, system, jac)
+        f0 = jnp.where(accept, m, f0)
+        res = jnp.where(accept, _maxnorm(fy), res)
+        nonfinite = nonfinite | (fresh & ~jnp.isfinite(m))
+        it = it + (step | give_up).astype(jnp.int32)
+        rejected = jnp.where(step, 0, rejected + give_up.astype(jnp.int32))
 
-        def ls_body(s):  # the first pass tries lam0
-            lam = 0.5 * s[0]
-            xn = _axpy(lam, dx, x)
-            fn = fun(xn)
-            m = _sqnorm(fn)
-            return lam, xn, _maxnorm(fn), jnp.where(jnp.isfinite(m), m, jnp.inf), s[4] + 1
+        def new_step(_):
+            factors = linear_solver.factor(system, sigma)
+            d = linear_solver.substitute(factors, jax.tree_util.tree_map(jnp.negative, fy))
+            big = step_size(d)
+            return d, jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
 
-        lam, xn, resn, m, _ = jax.lax.while_loop(ls_cond, ls_body, (2.0 * lam0, x, inf, inf, 0))
-        ok = m <= (1.0 - 1e-4 * lam) * f0  # False for a non-finite direction or f0
-        ratio = jnp.sqrt(m / f0)
-        sigma_n = jnp.where(ok, sigma * jnp.clip(ratio, 0.01, 1.0), 10.0 * sigma + _SIGMA_MIN)
-        x = jax.tree_util.tree_map(lambda a, b: jnp.where(ok, a, b), xn, x)
-        res = jnp.where(ok, resn, _maxnorm(fx))
-        rejected = jnp.where(ok, 0, rejected + 1)
-        nonfinite = nonfinite | ~jnp.isfinite(f0)
-        return x, it + 1, res, sigma_n, rejected, nonfinite
+        # no new step once converged; a rejected step evaluates x again (lam = 0)
+        dx, lam = jax.lax.cond(accept & (res > tol), new_step, lambda _: (dx, 0.5 * lam), None)
+        dx = where(give_up, jax.tree_util.tree_map(jnp.zeros_like, dx), dx)
+        lam = jnp.where(give_up, 0.0, lam)
+        halvings = jnp.where(accept | give_up, 0, halvings + 1)
+        return x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, give_up, nonfinite
 
     def cond(state):
-        _, it, res, _, rejected, nonfinite = state
+        *_, it, _, rejected, res, _, nonfinite = state
         return (res > tol) & (it < max_steps) & (rejected < max_rejections) & ~nonfinite
 
-    zero = jnp.asarray(0, jnp.int32)
-    init = (x0, zero, inf, jnp.asarray(0.0, dtype), zero, jnp.asarray(False))
-    x, it, res, _, rejected, nonfinite = jax.lax.while_loop(cond, step, init)
+    dx0 = jax.tree_util.tree_map(jnp.zeros_like, x0)
+    scalar = lambda v: jnp.asarray(v, dtype)  # noqa: E731
+    # the system's structure depends on the unknowns only: that of the identity map's is
+    # found without tracing F
+    shapes = jax.eval_shape(lambda y: linear_solver.assemble(lambda t: (y, t))[1], x0)
+    jac0 = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+    init = (x0, jac0, inf, dx0, scalar(0.0), scalar(0.0), zero, zero, zero, inf,
+            jnp.asarray(True), jnp.asarray(False))  # fmt: skip
+    x, jac, *_, it, _, rejected, res, _, nonfinite = jax.lax.while_loop(cond, body, init)
     result = jnp.select(
         [res <= tol, nonfinite, rejected >= max_rejections],
         [RESULTS.successful, RESULTS.nonfinite, RESULTS.line_search_failed],
         RESULTS.max_steps_reached,
     )
     # aux gets zero tangents, which integer arrays cannot take: pass floats.
-    return x, (it.astype(dtype), res, result.astype(dtype))
+    return x, (it.astype(dtype), res, result.astype(dtype), jac)
 
 
 _SIGMA_MIN = 1e-3  # pseudo-time after the first rejected step: sigma = 10 sigma + _SIGMA_MIN
@@ -231,8 +262,8 @@ def implicit_root(
     linear_solver : LinearSolver
         As for :func:`newton_solve`.
     factors : pytree, optional
-        ``linear_solver.factor(lin, 0)`` of the Jacobian at ``x``, computed beforehand (e.g.
-        in another program); then the rule only calls ``linear_solver.substitute``.
+        :func:`factor_at` ``(fun, x, linear_solver)``, computed beforehand (e.g. in another
+        program); then the rule only calls ``linear_solver.substitute``.
 
     Returns
     -------
@@ -243,12 +274,19 @@ def implicit_root(
     return _implicit_root(jax.jit(converted), consts, x, linear_solver, factors)
 
 
-def jacobian_at(fun: Callable[[Any], Any], x: Any) -> Callable[[Any], Any]:
-    """``t -> J t`` at ``x`` by JVPs (under ``vmap`` the primal is computed once); ``fun`` is
-    traced once, however often the map is applied or transformed."""
+def jvp_at(fun: Callable[[Any], Any], x: Any) -> Callable[[Any], tuple[Any, Any]]:
+    """``t -> (F(x), J t)`` at ``x`` (under ``vmap`` over ``t``, ``F(x)`` is computed once);
+    ``fun`` is traced once, however often the map is applied or transformed."""
     converted, consts = jax.closure_convert(fun, x)
     residual = jax.jit(converted)
-    return lambda t: jax.jvp(lambda y: residual(y, *consts), (x,), (t,))[1]
+    return lambda t: jax.jvp(lambda y: residual(y, *consts), (x,), (t,))
+
+
+def factor_at(fun: Callable[[Any], Any], x: Any, linear_solver: LinearSolver) -> Any:
+    """``linear_solver``'s factors of the Jacobian of ``fun`` at ``x`` (``sigma = 0``)."""
+    _, system = linear_solver.assemble(jvp_at(fun, x))
+    dtype = jnp.result_type(*jax.tree_util.tree_leaves(x))
+    return linear_solver.factor(system, jnp.zeros((), dtype))
 
 
 def _implicit_root(residual, consts, x, linear_solver, factors=None):
@@ -261,10 +299,9 @@ def _implicit_root(residual, consts, x, linear_solver, factors=None):
         consts, x, factors = primals
         _, rhs = jax.jvp(lambda c: residual(x, *c), (consts,), (tangents[0],))
         rhs = jax.tree_util.tree_map(jnp.negative, rhs)
-        if factors is not None:
-            return x, linear_solver.substitute(factors, rhs)
-        zero = jnp.zeros((), jnp.result_type(*jax.tree_util.tree_leaves(rhs)))
-        return x, linear_solver(jacobian_at(lambda y: residual(y, *consts), x), rhs, zero)
+        if factors is None:
+            factors = factor_at(lambda y: residual(y, *consts), x, linear_solver)
+        return x, linear_solver.substitute(factors, rhs)
 
     stop = jax.lax.stop_gradient
     return root(tuple(consts), stop(x), None if factors is None else stop(factors))
@@ -292,7 +329,9 @@ def newton_solve(
     x0 : pytree
         Initial guess (its derivatives are zero: the root does not depend on it).
     linear_solver : LinearSolver
-        ``solve(lin, rhs, sigma)`` for ``(J - sigma D) dx = rhs``; see :class:`LinearSolver`.
+        ``assemble``, ``factor`` and ``substitute`` for ``(J - sigma D) dx = rhs``; see
+        :class:`LinearSolver`. It must hold no traced arrays (it is closed over by a
+        ``custom_jvp`` rule).
     tol : float or array
         Tolerance on ``max |F|`` (may be traced).
     max_steps : int or array
@@ -311,8 +350,8 @@ def newton_solve(
     Returns
     -------
     NewtonSolution
-        The last accepted iterate, a :class:`RESULTS` code, the iteration count and
-        ``max |F|``. Failures are reported in ``result``, never raised.
+        The last accepted iterate, a :class:`RESULTS` code, the iteration count, ``max |F|``
+        and the Jacobian there. Failures are reported in ``result``, never raised.
     """
     step_size = _default_step_size if step_size is None else step_size
     # The loop is not differentiated: it sees the parameters without their tangents, and
@@ -320,14 +359,17 @@ def newton_solve(
     converted, consts = jax.closure_convert(fun, x0)
     residual = jax.jit(converted)  # traced once; each use binds the cached jaxpr
     frozen = [jax.lax.stop_gradient(c) for c in consts]
-    x, (it, res, result) = _iterate(
+    x, (it, res, result, jac) = _iterate(
         lambda x: residual(x, *frozen), jax.lax.stop_gradient(x0), linear_solver, tol,
         max_steps, max_step, step_size, max_halvings, max_rejections,
     )  # fmt: skip
-    x = _implicit_root(residual, consts, x, linear_solver)
+    # the loop's last Jacobian serves the derivatives (unused, XLA drops the factorisation)
+    factors = linear_solver.factor(jac, jnp.zeros((), res.dtype))
+    x = _implicit_root(residual, consts, x, linear_solver, factors)
     return NewtonSolution(
         value=x,
         result=result.astype(jnp.int32),
         iterations=it.astype(jnp.int32),
         residual=res,
+        jacobian=jac,
     )

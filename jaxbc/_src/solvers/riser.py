@@ -100,7 +100,6 @@ from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS, implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
     implicit_root,
-    jacobian_at,
     newton_solve,
     result_message,
 )
@@ -730,6 +729,10 @@ def solve_riser(
         raise ValueError(
             f"initial has {initial.r.shape[-1]} cells; n_cells is {n_cells} (they must match)."
         )
+    # every leaf an array of one dtype: Python floats and arrays then share a compiled solve
+    flow, gas, material, wall, tol, max_iter, initial = _cast(
+        flow, gas, material, wall, tol, max_iter, initial
+    )
     sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter, initial)
     if throw and is_concrete(sol.result):
         codes = np.asarray(sol.result)
@@ -772,8 +775,8 @@ def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
 
 def _factor(sol, flow, gas, material, wall, n, tol, max_iter, initial=None):
     flow, gas, material, wall, *_ = _cast(flow, gas, material, wall, tol, max_iter, None)
-    fun, linear_solver, _ = _equations(flow, gas, material, wall, n)
-    return linear_solver.factor(jacobian_at(fun, sol.value), 0.0)
+    _, linear_solver, _ = _equations(flow, gas, material, wall, n)
+    return linear_solver.factor(sol.jacobian, jnp.zeros((), sol.residual.dtype))
 
 
 def _finish(sol, factors, flow, gas, material, wall, n, tol, max_iter, initial=None):
