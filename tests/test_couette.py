@@ -318,3 +318,26 @@ def test_floats_and_arrays_share_one_compiled_solve(capfd):
     assert "compiling" not in capfd.readouterr().err
     np.testing.assert_array_equal(first.theta, again.theta)
     assert bool(other.converged) and float(other.slip[0]) != float(first.slip[0])
+
+
+def test_eager_derivatives_match_central_differences():
+    # top-level jax.grad and jax.jvp (the compiled programs, each linearised only in the
+    # arguments that move: here the material and the wall, then the flow) against
+    # fourth-order central differences
+    def slip(p, speed=1.3):
+        flow = CouetteFlow(wall_speed=speed, gap=0.02, alpha_mean=0.3)
+        mat = Material(e=p[1], d_p=1e-3, rho_p=2500.0)
+        return solve_couette(flow, mat, Wall(mu=p[0], e_w=0.9), n_cells=18).slip[0]
+
+    def fd(f, x, h):
+        return (8 * (f(x + h) - f(x - h)) - (f(x + 2 * h) - f(x - 2 * h))) / (12 * h)
+
+    p0 = np.array([0.3, 0.9])
+    grad = np.asarray(jax.grad(slip)(jnp.asarray(p0)))
+    for j in range(2):
+        e = np.eye(2)[j]
+        ref = fd(lambda x, e=e: float(slip(jnp.asarray(p0 + x * e))), 0.0, 1e-3 * p0[j])
+        np.testing.assert_allclose(grad[j], ref, rtol=1e-6)
+    _, tangent = jax.jvp(lambda v: slip(jnp.asarray(p0), v), (1.3,), (1.0,))
+    ref = fd(lambda v: float(slip(jnp.asarray(p0), v)), 1.3, 1e-3)
+    np.testing.assert_allclose(tangent, ref, rtol=1e-6)

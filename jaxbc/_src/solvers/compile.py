@@ -20,6 +20,8 @@ from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
+import numpy as np
+from jax.custom_derivatives import SymbolicZero
 
 from jaxbc._src.domain import is_concrete
 
@@ -77,8 +79,9 @@ class _Program:
         key = (static, tree, tuple(map(_aval, leaves)))
         program = self.compiled.get(key)
         if program is None:
+            n_cells = static[0] if isinstance(static, tuple) else static
             print(
-                f"jaxbc.{self.label} for n_cells={static} (first call with this configuration: "
+                f"jaxbc.{self.label} for n_cells={n_cells} (first call with this configuration: "
                 "a few seconds on a CPU; later calls take milliseconds)",
                 file=sys.stderr,
             )
@@ -105,8 +108,9 @@ def implicit_solver(
     ``forward(*args)[0]``, with a :func:`jax.custom_jvp` rule that reuses ``forward`` (a
     first gradient after a solve compiles no second solve), linearises ``finish`` at the
     solution in a second program (the factors of the Jacobian the solve returned in
-    ``state``, the derivatives of the closures: everything but the tangents) and applies that
-    linear map in a third, small one.
+    ``state``, the derivatives of the closures: everything but the tangents), in the
+    arguments whose tangents are not symbolic zeros only (one program per such set), and
+    applies that linear map in a third, small one.
     Top-level calls, also those of an eager ``jax.grad`` (whose primal values are concrete),
     compile the first two with ``options`` (a subset of :data:`FAST_COMPILE_OPTIONS`) on a
     CPU. ``name`` labels the note on stderr.
@@ -116,10 +120,19 @@ def implicit_solver(
         return (*others[:static_argnum], static, *others[static_argnum:])
 
     def linearise(state, *args):
-        static = args[static_argnum]
+        # the static argument is (n, moving): moving flags the arguments with a nonzero
+        # tangent, the only ones linearised (the others are constants of the linear map)
+        static, moving = args[static_argnum]
         others = args[:static_argnum] + args[static_argnum + 1 :]
-        factors = factor(state, *args)
-        return jax.linearize(lambda *a: finish(state, factors, *insert(static, a)), *others)[1]
+        factors = factor(state, *insert(static, others))
+
+        def finish_of(*varied):
+            it = iter(varied)
+            a = [next(it) if m else arg for arg, m in zip(others, moving, strict=True)]
+            return finish(state, factors, *insert(static, a))
+
+        varied = [arg for arg, m in zip(others, moving, strict=True) if m]
+        return jax.linearize(finish_of, *varied)[1]
 
     solve_program = _Program(forward, static_argnum, f"{name}: compiling the solver", options)
     linear_program = _Program(
@@ -130,13 +143,27 @@ def implicit_solver(
     def solve(*args):
         return solve_program(*args)[0]
 
-    @solve.defjvp
     def solve_jvp(static, primals, tangents):
         args = insert(static, primals)
         solution, state = solve_program(*args)
-        return solution, _apply(linear_program(state, *args), tangents)
+        leaves = [jax.tree_util.tree_leaves(t, is_leaf=_is_zero) for t in tangents]
+        moving = tuple(not all(map(_is_zero, ts)) for ts in leaves)
+        varied = [jax.tree_util.tree_map(_instantiate, t, is_leaf=_is_zero)
+                  for t, m in zip(tangents, moving, strict=True) if m]  # fmt: skip
+        linear = linear_program(state, *insert((static, moving), primals))
+        return solution, _apply(linear, varied)
+
+    solve.defjvp(solve_jvp, symbolic_zeros=True)
 
     return solve
+
+
+def _is_zero(t) -> bool:
+    return isinstance(t, SymbolicZero)
+
+
+def _instantiate(t):
+    return np.zeros(t.aval.shape, t.aval.dtype) if _is_zero(t) else t
 
 
 @jax.jit

@@ -81,7 +81,7 @@ from jaxbc._src.solvers.newton import (
     RESULTS,
     implicit_root,
     newton_solve,
-    result_message,
+    raise_on_failure,
 )
 from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
 
@@ -471,19 +471,8 @@ def solve_couette(
     flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
     # top=None inside: one wall object for both walls lets the wall terms run once for both
     sol = _solve_jit(flow, material, bottom, None if same else top, int(n_cells), tol, max_iter)
-    if throw and is_concrete(sol.result):
-        codes = np.asarray(sol.result)
-        failed = codes != RESULTS.successful
-        if np.any(failed):
-            code = RESULTS(int(codes[failed].flat[0]))
-            raise CouetteConvergenceError(
-                f"Couette solve did not converge: {result_message(code)}; "
-                f"{int(np.max(sol.iterations))} Newton iterations, max scaled residual "
-                f"{np.max(np.asarray(sol.residual)):.3e} (tol {float(tol):g}). Pass "
-                "throw=False to get the flagged solution instead.",
-                code,
-                sol,
-            )
+    if throw:
+        raise_on_failure(sol, tol, CouetteConvergenceError, "Couette solve")
     return sol
 
 

@@ -36,7 +36,9 @@ from typing import Any, Protocol
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
+from jaxbc._src.domain import is_concrete
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -47,6 +49,7 @@ __all__ = [
     "implicit_root",
     "jvp_at",
     "newton_solve",
+    "raise_on_failure",
     "result_message",
 ]
 
@@ -110,6 +113,29 @@ def result_message(code: Any) -> str:
     """
     result = RESULTS(int(code))
     return f"{result.name} ({_MESSAGES[result]})"
+
+
+def raise_on_failure(solution: Any, tol: Any, error: type[Exception], what: str) -> None:
+    """Raise ``error(message, code, solution)`` if a concrete ``solution.result`` (any entry
+    of a batch) is not ``successful``; traced results pass (they are flagged, not raised).
+
+    ``solution`` has ``result``, ``iterations`` and ``residual`` (a solver's solution);
+    ``what`` names the solve in the message ("riser solve").
+    """
+    if not is_concrete(solution.result):
+        return
+    codes = np.asarray(solution.result)
+    failed = codes != RESULTS.successful
+    if np.any(failed):
+        code = RESULTS(int(codes[failed].flat[0]))
+        raise error(
+            f"{what} did not converge: {result_message(code)}; "
+            f"{int(np.max(solution.iterations))} Newton iterations, max scaled residual "
+            f"{np.max(np.asarray(solution.residual)):.3e} (tol {float(tol):g}). Pass "
+            "throw=False to get the flagged solution instead.",
+            code,
+            solution,
+        )
 
 
 class LinearSolver(Protocol):

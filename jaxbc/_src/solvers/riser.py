@@ -101,7 +101,7 @@ from jaxbc._src.solvers.newton import (
     RESULTS,
     implicit_root,
     newton_solve,
-    result_message,
+    raise_on_failure,
 )
 from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
 
@@ -734,19 +734,8 @@ def solve_riser(
         flow, gas, material, wall, tol, max_iter, initial
     )
     sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter, initial)
-    if throw and is_concrete(sol.result):
-        codes = np.asarray(sol.result)
-        failed = codes != RESULTS.successful
-        if np.any(failed):
-            code = RESULTS(int(codes[failed].flat[0]))
-            raise RiserConvergenceError(
-                f"riser solve did not converge: {result_message(code)}; "
-                f"{int(np.max(sol.iterations))} Newton iterations, max scaled residual "
-                f"{np.max(np.asarray(sol.residual)):.3e} (tol {float(tol):g}). Pass "
-                "throw=False to get the flagged solution instead.",
-                code,
-                sol,
-            )
+    if throw:
+        raise_on_failure(sol, tol, RiserConvergenceError, "riser solve")
     return sol
 
 
