@@ -5,45 +5,83 @@ The specularity coefficient is derived from particle–wall collision physics
 jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
 """
 
-from . import (
-    boundary,
-    collision,
-    correlations,
-    couette,
-    exact,
-    export,
-    fit,
-    methods,
-    montecarlo,
-    quadrature,
-    riser,
-    special,
-    surrogate,
-)
-from ._src.methods.coefficient import (
-    effective_specularity,
-    normalised_slip,
-    specularity,
-    specularity_times_slip,
-)
-from .boundary import (
-    bagnold_g0,
-    collisional_wall_stress,
-    energy_flux_residual,
-    granular_energy_flux,
-    jenkins_no_sliding_ratio,
-    jenkins_sliding_ratio,
-    normalised_stress_ratio,
-    slip_residual,
-    stress_ratio,
-    wall_dissipation,
-)
-from .collision import CollisionLaw, RigidBody, WuEtAl, k_parameter, resolve_law
-from .correlations import EQ44_COEFFICIENTS, phi0_eq44
-from .couette import CouetteFlow, CouetteSolution, Material, Wall, solve_couette
-from .methods import Exact, Fit, Method, Quadrature, Series, Surrogate, WallModel, wall_model
-from .montecarlo import effective_specularity_mc
-from .quadrature import phi_prime_quadrature
+# Submodules and names load on first use (PEP 562), so that `python -m jaxbc` checks its
+# arguments without importing JAX. The imports under TYPE_CHECKING are the same names, for
+# type checkers and the documentation generator.
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from . import (
+        boundary,
+        collision,
+        correlations,
+        couette,
+        exact,
+        export,
+        fit,
+        methods,
+        montecarlo,
+        quadrature,
+        riser,
+        special,
+        surrogate,
+    )
+    from ._src.methods.coefficient import (
+        effective_specularity,
+        normalised_slip,
+        specularity,
+        specularity_times_slip,
+    )
+    from .boundary import (
+        bagnold_g0,
+        collisional_wall_stress,
+        energy_flux_residual,
+        granular_energy_flux,
+        jenkins_no_sliding_ratio,
+        jenkins_sliding_ratio,
+        normalised_stress_ratio,
+        slip_residual,
+        stress_ratio,
+        wall_dissipation,
+    )
+    from .collision import (
+        CollisionLaw,
+        RigidBody,
+        WuEtAl,
+        k_parameter,
+        resolve_law,
+    )
+    from .correlations import (
+        EQ44_COEFFICIENTS,
+        phi0_eq44,
+    )
+    from .couette import (
+        CouetteFlow,
+        CouetteSolution,
+        Material,
+        Wall,
+        solve_couette,
+    )
+    from .methods import (
+        Exact,
+        Fit,
+        Method,
+        Quadrature,
+        Series,
+        Surrogate,
+        WallModel,
+        wall_model,
+    )
+    from .montecarlo import (
+        effective_specularity_mc,
+    )
+    from .quadrature import (
+        phi_prime_quadrature,
+    )
 
 __version__ = "0.1.0"
 
@@ -98,3 +136,75 @@ __all__ = [
     "surrogate",
     "wall_dissipation",
 ]
+
+_SUBMODULES = frozenset(
+    {
+        "boundary",
+        "collision",
+        "correlations",
+        "couette",
+        "exact",
+        "export",
+        "fit",
+        "methods",
+        "montecarlo",
+        "quadrature",
+        "riser",
+        "special",
+        "surrogate",
+    }
+)
+
+_ATTRIBUTES = {
+    "effective_specularity": "jaxbc._src.methods.coefficient",
+    "normalised_slip": "jaxbc._src.methods.coefficient",
+    "specularity": "jaxbc._src.methods.coefficient",
+    "specularity_times_slip": "jaxbc._src.methods.coefficient",
+    "bagnold_g0": "jaxbc.boundary",
+    "collisional_wall_stress": "jaxbc.boundary",
+    "energy_flux_residual": "jaxbc.boundary",
+    "granular_energy_flux": "jaxbc.boundary",
+    "jenkins_no_sliding_ratio": "jaxbc.boundary",
+    "jenkins_sliding_ratio": "jaxbc.boundary",
+    "normalised_stress_ratio": "jaxbc.boundary",
+    "slip_residual": "jaxbc.boundary",
+    "stress_ratio": "jaxbc.boundary",
+    "wall_dissipation": "jaxbc.boundary",
+    "CollisionLaw": "jaxbc.collision",
+    "RigidBody": "jaxbc.collision",
+    "WuEtAl": "jaxbc.collision",
+    "k_parameter": "jaxbc.collision",
+    "resolve_law": "jaxbc.collision",
+    "EQ44_COEFFICIENTS": "jaxbc.correlations",
+    "phi0_eq44": "jaxbc.correlations",
+    "CouetteFlow": "jaxbc.couette",
+    "CouetteSolution": "jaxbc.couette",
+    "Material": "jaxbc.couette",
+    "Wall": "jaxbc.couette",
+    "solve_couette": "jaxbc.couette",
+    "Exact": "jaxbc.methods",
+    "Fit": "jaxbc.methods",
+    "Method": "jaxbc.methods",
+    "Quadrature": "jaxbc.methods",
+    "Series": "jaxbc.methods",
+    "Surrogate": "jaxbc.methods",
+    "WallModel": "jaxbc.methods",
+    "wall_model": "jaxbc.methods",
+    "effective_specularity_mc": "jaxbc.montecarlo",
+    "phi_prime_quadrature": "jaxbc.quadrature",
+}
+
+
+def __getattr__(name: str):
+    if name in _SUBMODULES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    elif name in _ATTRIBUTES:
+        value = getattr(importlib.import_module(_ATTRIBUTES[name]), name)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
