@@ -1,4 +1,4 @@
-"""``python -m jaxbc``: see :mod:`jaxbc.apps.cli`."""
+"""`python -m jaxbc`: see `jaxbc.apps.cli`."""
 
 import sys
 

@@ -2,24 +2,23 @@
 
 One row per method and node count: the maximum relative error over a fixed (r, k) set (against
 the exact closed form for the rigid body with the planar step, against the mpmath table
-``law_reference.json`` otherwise), the throughput of values and of values with gradients
-(d/dr, d/dk) on ``--points`` random points, and the compile time. Throughputs are medians of
-``--repeats`` runs, all measured in the same process, so ratios between rows are meaningful.
+`law_reference.json` otherwise), the throughput of values and of values with gradients
+(d/dr, d/dk) on `--points` random points, and the compile time. Throughputs are medians of
+`--repeats` runs, all measured in the same process, so ratios between rows are meaningful.
 
 Peers: scipy.integrate.quad per point (on a subset), the NumPy/SciPy closed form with
 scipy.special.owens_t, quadax adaptive Gauss-Kronrod in JAX on the same integrand (on a subset;
-not with ``--quick``: its compile alone takes ~15 s), Eq. 43 (method="fit"), and plain
+not with `--quick`: its compile alone takes ~15 s), Eq. 43 (method="fit"), and plain
 Gauss-Hermite on the even extension (a baseline, not shipped). A peer that is not installed
-(scipy, quadax: ``pip install 'jaxbc[bench]'``), and the Wu/full-kinematics rows where the
+(scipy, quadax: `pip install 'jaxbc[bench]'`), and the Wu/full-kinematics rows where the
 mpmath table is not present (an installed wheel), are left out with a note.
 
-Usage: ``python -m jaxbc bench [--quick] [--json] [--write-json PATH] [--png PATH]``
-(``benchmarks/speed_vs_error.py`` is the same with the same options).
+Usage: `python -m jaxbc bench [--quick] [--json] [--write-json PATH] [--png PATH]`
+(`benchmarks/speed_vs_error.py` is the same with the same options).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -39,7 +38,7 @@ __all__ = ["error_set", "jax_row", "law_reference_path", "law_set", "main", "run
 
 REFERENCE_NAME = "law_reference.json"
 SQ2 = math.sqrt(2.0)
-#: the quick sizes: ``--quick`` finishes in well under a minute on a 2-core CPU
+#: the quick sizes: `--quick` finishes in well under a minute on a 2-core CPU
 #: (default nodes only, gradients on the default row only, no quadax row)
 QUICK = {"points": 5_000, "law_points": 500, "repeats": 3, "scipy_points": 10}
 FULL = {"points": 1_000_000, "law_points": 20_000, "repeats": 5, "scipy_points": 200}
@@ -56,13 +55,13 @@ def error_set():
 def law_reference_path():
     """The shipped mpmath table of the Wu law and the full kinematics.
 
-    ``jaxbc/data/law_reference.json``, made by ``scripts/make_law_reference.py``.
+    `jaxbc/data/law_reference.json`, made by `scripts/make_law_reference.py`.
     """
     return Path(jaxbc.__file__).resolve().parent / "data" / REFERENCE_NAME
 
 
 def law_set(law, kin):
-    """``(r, k, phi')`` of the shipped mpmath table for ``(law, kin)``."""
+    """`(r, k, phi')` of the shipped mpmath table for `(law, kin)`."""
     d = json.loads(law_reference_path().read_text())
     rows = [x for x in d["values"] if x["law"] == law and x["kinematics"] == kin]
     f = lambda key: np.array([float(x[key]) for x in rows])  # noqa: E731
@@ -147,7 +146,7 @@ def scipy_quad_row(R, K, ref, n_sub):
 
 
 def phi_numpy(r, k):
-    """docs/model.md's closed form in vectorised NumPy with ``scipy.special.owens_t`` (a peer)."""
+    """docs/model.md's closed form in vectorised NumPy with `scipy.special.owens_t` (a peer)."""
     from scipy.special import erf, owens_t
 
     v = math.sqrt(3) * np.abs(r)
@@ -247,9 +246,9 @@ WALL = (0.3, 0.9)
 def wall_model_rows(pts, repeats, grads, quick):
     """Rows for wall models (:func:`jaxbc.wall_model`) of one wall, every law and kinematics.
 
-    The error is over ``r`` in ``{0} U [1e-4, 1e6]`` against the accurate method at that wall
-    (exact for rigid/planar, 32-node quadrature otherwise); the throughput on the random ``r``
-    of ``pts``. Each row's name gives the pieces x terms and the certified error.
+    The error is over `r` in `{0} U [1e-4, 1e6]` against the accurate method at that wall
+    (exact for rigid/planar, 32-node quadrature otherwise); the throughput on the random `r`
+    of `pts`. Each row's name gives the pieces x terms and the certified error.
     """
     from jaxbc import RigidBody, WuEtAl
     from jaxbc.methods import Exact, Quadrature
@@ -295,7 +294,7 @@ def wall_model_rows(pts, repeats, grads, quick):
 
 
 def _missing(name):
-    """True (and the module is not imported) when the optional peer ``name`` is unavailable."""
+    """True (and the module is not imported) when the optional peer `name` is unavailable."""
     import importlib
 
     try:
@@ -306,9 +305,9 @@ def _missing(name):
 
 
 def run(quick=False, points=None, repeats=None, progress=None):
-    """Run the benchmark; return ``{"rows": [...], "summary": {...}, "notes": [...]}``.
+    """Run the benchmark; return `{"rows": [...], "summary": {...}, "notes": [...]}`.
 
-    ``progress(text)`` receives the header, each row as it is measured, and each note.
+    `progress(text)` receives the header, each row as it is measured, and each note.
     """
     say = progress or (lambda text: None)
     sizes = QUICK if quick else FULL
@@ -384,55 +383,23 @@ def run(quick=False, points=None, repeats=None, progress=None):
     return {"rows": rows, "summary": summary, "notes": notes}
 
 
-def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def add_arguments(p):
-    """The options of ``python -m jaxbc bench`` (and of ``benchmarks/speed_vs_error.py``)."""
-    p.add_argument(
-        "--quick",
-        action="store_true",
-        help="small sizes, default nodes only, no quadax row (well under a minute)",
-    )
-    p.add_argument(
-        "--points", type=_positive_int, help="points for the throughputs (default 1e6; 5e3 quick)"
-    )
-    p.add_argument("--repeats", type=_positive_int, help="timed runs per row (default 5; 3 quick)")
-    p.add_argument(
-        "--json",
-        action="store_true",
-        help="print one JSON object (rows, summary, notes) on stdout; the table goes to stderr",
-    )
-    p.add_argument("--write-json", type=Path, metavar="FILE", help="also write the JSON to FILE")
-    p.add_argument(
-        "--png", type=Path, metavar="FILE", help="plot speed against error (needs matplotlib)"
-    )
-    return p
+    """The options of `python -m jaxbc bench` (and of `benchmarks/speed_vs_error.py`)."""
+    from jaxbc.apps.cli import _bench_arguments
+
+    return _bench_arguments(p)
 
 
 def check_output_paths(args):
-    """Raise ``ValueError`` for an output path that cannot be written (before any work)."""
-    from jaxbc.apps.cli import check_writable
+    """Raise `jaxbc.apps.cli.UsageError` for output paths that cannot be written, or the same
+    path twice, or `--png` without matplotlib (before any work)."""
+    from jaxbc.apps import cli
 
-    for opt in ("write_json", "png"):
-        path = getattr(args, opt)
-        if path is not None:
-            check_writable("--" + opt.replace("_", "-"), path)
-    if args.png is not None and _missing("matplotlib"):
-        raise ValueError(
-            "--png needs matplotlib, which is not installed: pip install 'jaxbc[notebooks]'"
-        )
+    cli._check_bench(args)
 
 
 def _strict(obj):
-    """``obj`` with non-finite floats as ``None``: JSON has no NaN or infinity."""
+    """`obj` with non-finite floats as `None`: JSON has no NaN or infinity."""
     if isinstance(obj, dict):
         return {k: _strict(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -443,9 +410,8 @@ def _strict(obj):
 
 
 def execute(args, out=None):
-    """Run with parsed ``args``; print the table (or JSON); return the exit status."""
+    """Run with parsed, checked `args`; print the table (or JSON); return the exit status."""
     out = out or sys.stdout
-    check_output_paths(args)
     jax.config.update("jax_enable_x64", True)  # an application, not the library
     stream = sys.stderr if args.json else out
     result = run(
@@ -462,12 +428,15 @@ def execute(args, out=None):
     if args.json:
         out.write(text)
     else:
-        print(json.dumps(result["summary"], indent=1), file=out)
+        print("\nsummary", file=out)
+        for key, value in result["summary"].items():
+            shown = f"{value:.3g}" if isinstance(value, float) else value
+            print(f"  {key.replace('_', ' ')}: {'-' if value is None else shown}", file=out)
     return 0
 
 
 def main(argv=None) -> int:
-    """``benchmarks/speed_vs_error.py``: the same as ``python -m jaxbc bench``."""
+    """`benchmarks/speed_vs_error.py`: the same as `python -m jaxbc bench`."""
     from jaxbc.apps import cli
 
     return cli.main(["bench", *(sys.argv[1:] if argv is None else argv)])

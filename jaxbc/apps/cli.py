@@ -1,8 +1,12 @@
-"""``python -m jaxbc``: phi, refit, table, bench, scene, export, figures.
+"""`python -m jaxbc`: phi, refit, table, bench, scene, export, figures.
 
-An application, not the library: it enables JAX float64 for its own process. Every argument is
-checked before any work starts; bad arguments (and an output path that cannot be written) print
-one line on stderr and exit with status 2.
+An application, not the library: it enables JAX float64 for its own process. Each command runs
+in two phases. First its arguments are parsed and checked, before JAX is imported (this module
+imports only the standard library): a bad argument, an output path that cannot be created,
+two outputs on the same path, or a value whose derived quantities overflow print one line on
+stderr, prefixed by the subcommand, and exit with status 2. Then the work runs; an exception
+from the library there is a bug and shows as one (a traceback, status 1), never as a usage
+error.
 """
 
 from __future__ import annotations
@@ -11,23 +15,61 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
+import tempfile
 import time
+from importlib.util import find_spec
 from pathlib import Path
 
-__all__ = ["check_writable", "main"]
+__all__ = ["UsageError", "check_output_directory", "check_outputs", "check_writable", "main"]
 
+PROG = "python -m jaxbc"
 LAWS = ("rigid", "wu")
+KINEMATICS = ("planar", "full")
+#: `jaxbc.methods.METHOD_NAMES`, written out so that parsing needs no JAX (a test keeps them equal)
+METHODS = ("auto", "exact", "series", "fit", "quadrature", "surrogate")
+#: `jaxbc.apps.figures.FIGURES`' names, written out for the same reason (kept equal by a test)
+FIGURE_NAMES = (
+    "fig2",
+    "fig3",
+    "fig4",
+    "fig5",
+    "fig6",
+    "fig7",
+    "fig8",
+    "figA1",
+    "kinematics",
+    "fig9",
+)
 NOTEBOOKS_EXTRA = "pip install 'jaxbc[notebooks]'"
 
 
+class UsageError(Exception):
+    """A bad command-line argument: printed as one line, exit status 2.
+
+    Raised only by the argument checks, never for an exception of the library.
+    """
+
+    def __init__(self, message: str, prog: str | None = None):
+        super().__init__(message)
+        self.prog = prog
+
+
+#: argparse takes `-5e1` or `-inf` for an option (its own pattern knows only `-5` and `-.5`):
+#: every spelling of a negative float is a value, which the range checks then judge
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE
+)
+
+
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one clear line, status 2
-        raise _UsageError(f"{self.prog}: error: {message}")
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
-
-class _UsageError(Exception):
-    pass
+    def error(self, message):  # one line, status 2, named after the (sub)command
+        raise UsageError(message, prog=self.prog)
 
 
 def _progress(quiet):
@@ -40,15 +82,40 @@ def _progress(quiet):
     return say
 
 
-def _finite(text):
-    """argparse type: a finite float."""
+def _interval(lo, hi, lo_open, hi_open) -> str:
+    right = ")" if (hi_open or hi == math.inf) else "]"
+    return f"{'(' if lo_open else '['}{lo:g}, {'inf' if hi == math.inf else f'{hi:g}'}{right}"
+
+
+def _real(lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False):
+    """argparse type: a finite float in an interval (the message states the interval)."""
+    where = _interval(lo, hi, lo_open, hi_open)
+
+    def convert(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number in {where}; got {text!r}")
+        if value < lo or value > hi or (lo_open and value == lo) or (hi_open and value == hi):
+            raise argparse.ArgumentTypeError(f"must lie in {where}; got {text}")
+        return value
+
+    return convert
+
+
+def _count(text):
+    """argparse type: a whole number >= 1, also written as a float (`1e6`, the help's style)."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-    return value
+    if not (math.isfinite(value) and value == int(value)):
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1; got {text!r}")
+    if value < 1 or value > 1e9:
+        raise argparse.ArgumentTypeError(f"must lie in [1, 1e9]; got {text}")
+    return int(value)
 
 
 def _choices(seq):
@@ -56,52 +123,144 @@ def _choices(seq):
 
 
 def check_writable(option: str, path) -> None:
-    """Raise ``ValueError`` unless ``path`` can be created or overwritten as a file."""
+    """Raise `UsageError` unless `path` can be opened for writing as a file.
+
+    The check creates the file (and removes it again when it did not exist): permission bits
+    say nothing to root, and a path such as `/proc/x` only fails when it is opened.
+    """
     path = Path(path)
     if path.is_dir():
-        raise ValueError(f"{option} {path}: is a directory, not a file.")
-    parent = path.parent
-    if not parent.is_dir():
-        raise ValueError(f"{option} {path}: the directory {parent} does not exist.")
-    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise ValueError(f"{option} {path}: not writable.")
+        raise UsageError(f"{option} {path}: is a directory, not a file.")
+    if not path.parent.is_dir():
+        raise UsageError(f"{option} {path}: the directory {path.parent} does not exist.")
+    existed = path.exists()
+    try:
+        with open(path, "a"):  # appends nothing: an existing file keeps its contents
+            pass
+    except OSError as e:
+        raise UsageError(f"{option} {path}: cannot be written ({e.strerror}).") from None
+    if not existed:
+        path.unlink(missing_ok=True)
 
 
-def _check_directory(option: str, path) -> None:
-    """Raise ``ValueError`` unless ``path`` is, or can be created as, a writable directory."""
+def check_outputs(outputs) -> None:
+    """Check `(option, path)` pairs (`None` paths skipped): each writable, no path twice."""
+    seen = {}
+    for option, path in outputs:
+        if path is None:
+            continue
+        key = os.path.realpath(path)
+        if key in seen:
+            raise UsageError(
+                f"{seen[key]} and {option} name the same file {path}: the second would "
+                "overwrite the first; give two paths."
+            )
+        seen[key] = option
+    for option, path in outputs:
+        if path is not None:
+            check_writable(option, path)
+
+
+def check_output_directory(option: str, path) -> None:
+    """Raise `UsageError` unless `path` is, or can be created as, a directory to write in.
+
+    The directory is created, and a file created and removed in it.
+    """
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise ValueError(f"{option} {path}: exists and is not a directory.")
-    existing = next(p for p in (path, *path.absolute().parents) if p.exists())
-    if not existing.is_dir():
-        raise ValueError(f"{option} {path}: {existing} is not a directory.")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise ValueError(f"{option} {path}: {existing} is not writable.")
+        raise UsageError(f"{option} {path}: exists and is not a directory.")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as e:
+        raise UsageError(f"{option} {path}: cannot be written ({e.strerror}).") from None
+
+
+def _k_of(args) -> float:
+    """`k = (7/2) mu (1 + e_w)` (Eq. 39), refused when it overflows."""
+    k = 3.5 * args.mu * (1.0 + args.e_w)
+    if not math.isfinite(k):
+        raise UsageError(
+            f"--mu {args.mu:g} makes k = 3.5 mu (1 + e_w) overflow (the largest float is "
+            f"{sys.float_info.max:.3g})."
+        )
+    return k
+
+
+def _wall_arguments(parser, rtol_help, rtol_default=1e-10):
+    """The wall of `scene`, `export` (and `phi`): law, kinematics, mu, e_w, rtol."""
+    parser.add_argument(
+        "--law",
+        default="rigid",
+        choices=LAWS,
+        metavar="LAW",
+        help=f"collision law (choices: {_choices(LAWS)}; default: rigid)",
+    )
+    parser.add_argument(
+        "--kinematics",
+        default="planar",
+        choices=KINEMATICS,
+        metavar="KIN",
+        help="with or without the planar step of Eq. 40 (choices: planar, full; default: planar)",
+    )
+    parser.add_argument("--mu", type=_real(0), required=True, help="particle-wall friction, >= 0")
+    parser.add_argument(
+        "--e-w", type=_real(0, 1), required=True, help="particle-wall restitution, in [0, 1]"
+    )
+    parser.add_argument(
+        "--rtol",
+        type=_real(0, 1, lo_open=True, hi_open=True),
+        default=rtol_default,
+        help=rtol_help,
+    )
+
+
+def _bench_arguments(p):
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="small sizes, default nodes only, no quadax row (well under a minute)",
+    )
+    p.add_argument(
+        "--points", type=_count, help="points for the throughputs (default 1e6; 5e3 with --quick)"
+    )
+    p.add_argument("--repeats", type=_count, help="timed runs per row (default 5; 3 with --quick)")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object (rows, summary, notes) on stdout; the table goes to stderr",
+    )
+    p.add_argument("--write-json", type=Path, metavar="FILE", help="also write the JSON to FILE")
+    p.add_argument(
+        "--png", type=Path, metavar="FILE", help="plot speed against error (needs matplotlib)"
+    )
+    return p
 
 
 def _parser() -> _Parser:
-    from jaxbc.apps import bench, scene, table
-    from jaxbc.apps.figures import FIGURES
-    from jaxbc.methods import METHOD_NAMES as METHODS
-
-    p = _Parser(prog="python -m jaxbc", description="Johnson-Jackson wall conditions (jaxbc).")
+    p = _Parser(prog=PROG, description="Johnson-Jackson wall conditions (jaxbc).")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
 
     a = sub.add_parser(
         "phi",
-        help="phi' and phi for given slip, theta, mu, e_w",
-        description="The effective specularity phi'(r, k) and phi (Eq. 41, 45-46) at one state.",
+        help="phi', phi and phi u_sl for given slip, theta, mu, e_w",
+        description="The effective specularity phi'(r, k), phi and the product phi u_sl that "
+        "enters the wall stress (Eq. 27, 41, 45-46) at one state; with --rtol also the wall "
+        "model that export would write for this wall.",
     )
-    a.add_argument("--slip", type=_finite, required=True, help="slip velocity u_sl (m/s)")
+    a.add_argument("--slip", type=_real(), required=True, help="slip velocity u_sl (m/s)")
     a.add_argument(
-        "--theta", type=_finite, required=True, help="granular temperature Theta >= 0 (m^2/s^2)"
+        "--theta", type=_real(0), required=True, help="granular temperature Theta >= 0 (m^2/s^2)"
     )
-    a.add_argument("--mu", type=_finite, required=True, help="particle-wall friction, >= 0")
+    a.add_argument("--mu", type=_real(0), required=True, help="particle-wall friction, >= 0")
     a.add_argument(
-        "--e-w", type=_finite, required=True, help="particle-wall restitution, in [0, 1]"
+        "--e-w", type=_real(0, 1), required=True, help="particle-wall restitution, in [0, 1]"
     )
-    a.add_argument("--d-p", type=_finite, help="particle diameter (m); with --dudn: spin")
-    a.add_argument("--dudn", type=_finite, help="du_sl/dn at the wall (1/s); with --d-p: spin")
+    a.add_argument(
+        "--d-p", type=_real(0, lo_open=True), help="particle diameter > 0 (m); with --dudn: spin"
+    )
+    a.add_argument("--dudn", type=_real(), help="du_sl/dn at the wall (1/s); with --d-p: spin")
     a.add_argument(
         "--law",
         default="rigid",
@@ -110,16 +269,27 @@ def _parser() -> _Parser:
         help=f"collision law (choices: {_choices(LAWS)}; default: rigid)",
     )
     a.add_argument(
+        "--kinematics",
+        default="planar",
+        choices=KINEMATICS,
+        metavar="KIN",
+        help="with or without the planar step of Eq. 40 (choices: planar, full; default: planar)",
+    )
+    a.add_argument(
         "--method",
         default="auto",
         choices=METHODS,
         metavar="METHOD",
         help=f"method for phi' (choices: {_choices(METHODS)}; default: auto, the most "
-        "accurate available for the law)",
+        "accurate available for the law and kinematics)",
     )
     a.add_argument(
-        "--json", action="store_true", help="print one JSON object (r is null for r = +-inf)"
+        "--rtol",
+        type=_real(0, 1, lo_open=True, hi_open=True),
+        help="also evaluate this wall's wall model built for this relative tolerance (what "
+        "export writes), with its certified error",
     )
+    a.add_argument("--json", action="store_true", help="print one JSON object (null for r = +-inf)")
 
     a = sub.add_parser(
         "refit",
@@ -139,32 +309,38 @@ def _parser() -> _Parser:
     a.add_argument("--write-c", type=Path, metavar="FILE", help="write C99 functions")
     a.add_argument("--write-fortran", type=Path, metavar="FILE", help="write Fortran functions")
     a.add_argument(
-        "--mu", type=_finite, help="friction >= 0; with --e-w: print MFiX's PHIP0 line for the law"
+        "--mu", type=_real(0), help="friction >= 0; with --e-w: print MFiX's PHIP0 line for the law"
     )
-    a.add_argument("--e-w", type=_finite, help="restitution in [0, 1]; goes with --mu")
+    a.add_argument("--e-w", type=_real(0, 1), help="restitution in [0, 1]; goes with --mu")
     a.add_argument("--json", action="store_true", help="print the results as JSON")
     a.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
     a = sub.add_parser(
         "table",
         help="phi' on a small (r, k) table by every method, with errors and speeds",
-        description=table.__doc__.splitlines()[0] + " (the same as python -m jaxbc.table)",
+        description="Print phi' on a small (r, k) table by every available method, with its "
+        "error against a 32-digit evaluation of the integral definition and its speed (the "
+        "same as python -m jaxbc.table).",
     )
-    table.add_arguments(a)
+    table_arguments(a)
 
     a = sub.add_parser(
         "bench",
         help="speed against error of the ways to compute phi'",
-        description=bench.__doc__.splitlines()[0],
+        description="Speed versus error of the ways to compute phi'(r, k) (Eq. 39-44): one row "
+        "per method and node count, with peers (scipy, quadax) where installed.",
     )
-    bench.add_arguments(a)
+    _bench_arguments(a)
 
     a = sub.add_parser(
         "scene",
         help="the cheapest phi' model meeting a tolerance for one wall, every candidate listed",
-        description=scene.__doc__.splitlines()[0],
+        description="Choose the cheapest way to compute phi'(r) that meets a tolerance for one "
+        "wall: every candidate (Eq. 43, the surrogate, a wall model, exact, quadrature) with "
+        "its max relative error over r in [0, inf) and its speed.",
     )
-    scene.add_arguments(a)
+    _wall_arguments(a, "relative tolerance on phi' over r in [0, inf), in (0, 1) (default: 1e-10)")
+    a.add_argument("--json", action="store_true", help="print one JSON object")
 
     a = sub.add_parser(
         "export",
@@ -172,9 +348,15 @@ def _parser() -> _Parser:
         description="Build the wall model of one wall (jaxbc.wall_model) and write it as a "
         "Fortran 90 module jaxbc_wall (jaxbc_phip(uslip, g_theta)) and a C function.",
     )
-    scene.add_export_arguments(a)
+    _wall_arguments(a, "relative tolerance of the wall model, in (0, 1) (default: 1e-10)")
+    # each output: (option, what it writes); a new target adds its option here and in
+    # _export_outputs
+    a.add_argument(
+        "--fortran", type=Path, metavar="FILE", help="write the Fortran 90 module jaxbc_wall"
+    )
+    a.add_argument("--c", type=Path, metavar="FILE", help="write the C function")
+    a.add_argument("--json", action="store_true", help="print what was written as one JSON object")
 
-    names = list(FIGURES)
     a = sub.add_parser(
         "figures",
         help="write the paper's figures as PNG (needs matplotlib)",
@@ -184,67 +366,155 @@ def _parser() -> _Parser:
     a.add_argument(
         "--only",
         nargs="+",
-        choices=names,
+        choices=FIGURE_NAMES,
         metavar="NAME",
-        help=f"figure names (choices: {_choices(names)}; default: all)",
+        help=f"figure names (choices: {_choices(FIGURE_NAMES)}; default: all)",
     )
     a.add_argument("--json", action="store_true", help="print the files written as JSON")
     a.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
 
 
+def table_arguments(p):
+    """The options of `python -m jaxbc table` (and of `python -m jaxbc.table`)."""
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    return p
+
+
 def _number(x):
-    """A float for JSON: ``None`` where it is not finite (JSON has no inf or NaN)."""
+    """A float for JSON: `None` where it is not finite (JSON has no inf or NaN)."""
     x = float(x)
     return x if math.isfinite(x) else None
 
 
-def _cmd_phi(args):
+def _needs_matplotlib(option):
+    if find_spec("matplotlib") is None:
+        raise UsageError(f"{option} needs matplotlib, which is not installed: {NOTEBOOKS_EXTRA}")
+
+
+# ---- phi
+
+
+def _check_phi(args):
+    args.k = _k_of(args)
+    if (args.d_p is None) != (args.dudn is None):
+        missing = "--dudn" if args.dudn is None else "--d-p"
+        raise UsageError(f"the spin correction needs --d-p and --dudn together: give {missing}.")
+    args.u = args.slip
+    if args.d_p is not None:
+        args.u = args.slip - 0.25 * args.d_p * args.dudn  # Eq. 46
+        if not math.isfinite(args.u):
+            raise UsageError(
+                f"--d-p {args.d_p:g} and --dudn {args.dudn:g} make the contact slip "
+                "u = u_sl - (d_p/4) du_sl/dn overflow."
+            )
+    if not math.isfinite(3.0 * args.theta):
+        raise UsageError(f"--theta {args.theta:g} makes 3 Theta overflow.")
+    # the method against the law, kinematics and k: the library's own rules (it imports JAX)
+    from jaxbc.methods import as_method
+
+    try:
+        m = as_method(args.method, args.law, args.kinematics)
+    except ValueError as e:
+        raise UsageError(f"--method {args.method}: {e}") from None
+    lo, hi = m.k_range(args.law)
+    if args.k < lo or args.k > hi or (m.k_hi_open and args.k == hi):
+        raise UsageError(
+            f"--method {args.method} takes k = 3.5 mu (1 + e_w) in "
+            f"{_interval(lo, hi, False, m.k_hi_open)} for law {args.law!r}; this wall has "
+            f"k = {args.k:g}. Use {m.instead}."
+        )
+
+
+def _run_phi(args):
     import jaxbc
 
-    # the law as an instance: it carries mu and e_w (and so k)
     law = (jaxbc.WuEtAl if args.law == "wu" else jaxbc.RigidBody)(args.mu, args.e_w)
+    opts = dict(law=law, kinematics=args.kinematics)
     spin = dict(d_p=args.d_p, dudn=args.dudn)
-    # one code path: r (contact slip with spin, Eq. 46) and phi' as the library computes phi
+    # one code path: r (contact slip with spin, Eq. 46), phi' and phi u_sl as the library does
     r = jaxbc.normalised_slip(args.slip, args.theta, **spin)
-    phi_p = float(jaxbc.effective_specularity(r, law=law, method=args.method))
-    phi = float(jaxbc.specularity(args.slip, args.theta, law=law, method=args.method, **spin))
-    r, k = float(r), float(law.k)
+    phi_p = float(jaxbc.effective_specularity(r, method=args.method, **opts))
+    phi_u = float(
+        jaxbc.specularity_times_slip(args.slip, args.theta, method=args.method, **opts, **spin)
+    )
+    spin_on = args.d_p is not None
+    # phi = phi u_sl / u_sl; with spin it diverges at u_sl = 0, where only phi u_sl is defined
+    phi = phi_u / args.slip if (spin_on and args.slip != 0) else (None if spin_on else phi_p)
+    reverses = spin_on and args.u * args.slip < 0
     out = {
         "r": _number(r),
-        "k": k,
+        "k": args.k,
         "phi_prime": phi_p,
-        "phi": _number(phi),
+        "phi": phi,
+        "phi_u_slip": phi_u,
+        "u_contact": args.u,
+        "spin_reverses": bool(reverses),
         "law": args.law,
+        "kinematics": args.kinematics,
         "method": args.method,
     }
+    if args.rtol is not None:
+        model = jaxbc.wall_model(law, kinematics=args.kinematics, rtol=args.rtol)
+        out["wall_model"] = {
+            "rtol": args.rtol,
+            "pieces": model.pieces + 1,
+            "terms": model.terms,
+            "certified_max_rel_error": float(model.max_rel_error),
+            "phi_prime": float(jaxbc.effective_specularity(r, law=law, method=model)),
+        }
+    for key in ("phi_prime", "phi_u_slip"):  # the library promises finite values here
+        if not math.isfinite(out[key]):
+            raise RuntimeError(f"jaxbc returned {key} = {out[key]} for {vars(args)}")
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(out, allow_nan=False))
+        return 0
+    r_text = f"{float(r):.6g}"
+    print(
+        f"r = {r_text}  k = {args.k:.6g}  law = {args.law}  kinematics = {args.kinematics}  "
+        f"method = {args.method}"
+    )
+    print(f"phi' = {phi_p:.10g}")
+    where = f"; u = u_sl - (d_p/4) du_sl/dn = {args.u:.6g} m/s" if spin_on else ""
+    print(f"phi u_sl = {phi_u:.10g} m/s  (the product in the wall stress, Eq. 27{where})")
+    if phi is None:
+        print("phi  = undefined: with spin phi diverges at u_sl = 0 (phi u_sl is finite)")
     else:
-        print(f"r = {r:.6g}  k = {k:.6g}  law = {args.law}  method = {args.method}")
-        print(f"phi' = {phi_p:.10g}")
         print(f"phi  = {phi:.10g}")
+    if reverses:
+        print(
+            "spin reverses the momentum transfer: the contact slip u and u_sl have opposite "
+            "signs, so the wall pushes the particles along the slip (phi < 0)"
+        )
+    if args.rtol is not None:
+        w = out["wall_model"]
+        print(
+            f"wall model (rtol {args.rtol:g}, {w['pieces']} pieces x {w['terms']} terms, "
+            f"certified max rel. error {w['certified_max_rel_error']:.3g}): "
+            f"phi' = {w['phi_prime']:.10g}"
+        )
     return 0
 
 
+# ---- refit
+
+
 def _check_refit(args):
-    """Every refit argument, before the fit starts."""
     if (args.mu is None) != (args.e_w is None):
         missing = "--e-w" if args.e_w is None else "--mu"
-        raise ValueError(f"--mu and --e-w go together (MFiX PHIP0 line): give {missing} too.")
+        raise UsageError(f"--mu and --e-w go together (MFiX PHIP0 line): give {missing} too.")
     if args.mu is not None:
-        if args.mu < 0:
-            raise ValueError(f"--mu must be >= 0, got {args.mu:g}.")
-        if not 0 <= args.e_w <= 1:
-            raise ValueError(f"--e-w must be in [0, 1], got {args.e_w:g}.")
-    for opt in ("write_json", "write_c", "write_fortran"):
-        path = getattr(args, opt)
-        if path is not None:
-            check_writable("--" + opt.replace("_", "-"), path)
+        _k_of(args)
+    check_outputs(
+        [
+            ("--write-json", args.write_json),
+            ("--write-c", args.write_c),
+            ("--write-fortran", args.write_fortran),
+        ]
+    )
 
 
-def _cmd_refit(args):
-    _check_refit(args)
+def _run_refit(args):
     from jaxbc import export
     from jaxbc.fit import refit_eq44
 
@@ -343,26 +613,66 @@ def _print_table(eq, sur, mfix, reference):
         print("\nMFiX input:\n  " + mfix)
 
 
-def _cmd_table(args):
+# ---- table, bench, scene, export, figures
+
+
+def _check_nothing(args):
+    pass
+
+
+def _run_table(args):
     from jaxbc.apps import table
 
     return table.execute(args)
 
 
-def _cmd_bench(args):
+def _check_bench(args):
+    check_outputs([("--write-json", args.write_json), ("--png", args.png)])
+    if args.png is not None:
+        _needs_matplotlib("--png")
+
+
+def _run_bench(args):
     from jaxbc.apps import bench
 
     return bench.execute(args)
 
 
-def _cmd_figures(args):
-    _check_directory("--out", args.out)
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise ValueError(
-            f"figures need matplotlib, which is not installed: {NOTEBOOKS_EXTRA}"
-        ) from None
+def _check_scene(args):
+    args.k = _k_of(args)
+
+
+def _run_scene(args):
+    from jaxbc.apps import scene
+
+    return scene.execute(args)
+
+
+def _export_outputs(args):
+    """`(option, path)` of every file `export` writes (`None`: not asked for)."""
+    return [("--fortran", args.fortran), ("--c", args.c)]
+
+
+def _check_export(args):
+    args.k = _k_of(args)
+    outputs = _export_outputs(args)
+    if all(path is None for _, path in outputs):
+        raise UsageError("give " + " and/or ".join(f"{o} FILE" for o, _ in outputs) + ".")
+    check_outputs(outputs)
+
+
+def _run_export(args):
+    from jaxbc.apps import scene
+
+    return scene.execute_export(args)
+
+
+def _check_figures(args):
+    _needs_matplotlib("figures")  # before the directory is created
+    check_output_directory("--out", args.out)
+
+
+def _run_figures(args):
     from jaxbc.apps import figures
 
     say = _progress(args.quiet or args.json)
@@ -375,51 +685,56 @@ def _cmd_figures(args):
     return 0
 
 
-def _cmd_scene(args):
-    from jaxbc.apps import scene
-
-    return scene.execute(args)
-
-
-def _cmd_export(args):
-    from jaxbc.apps import scene
-
-    return scene.execute_export(args)
-
-
+#: command -> (argument checks, work): the checks raise only `UsageError`
 COMMANDS = {
-    "phi": _cmd_phi,
-    "refit": _cmd_refit,
-    "table": _cmd_table,
-    "bench": _cmd_bench,
-    "scene": _cmd_scene,
-    "export": _cmd_export,
-    "figures": _cmd_figures,
+    "phi": (_check_phi, _run_phi),
+    "refit": (_check_refit, _run_refit),
+    "table": (_check_nothing, _run_table),
+    "bench": (_check_bench, _run_bench),
+    "scene": (_check_scene, _run_scene),
+    "export": (_check_export, _run_export),
+    "figures": (_check_figures, _run_figures),
 }
 
 
-def main(argv=None) -> int:
-    """Entry point of ``python -m jaxbc``; returns the exit status."""
+def _enable_x64():
     import jax
 
     jax.config.update("jax_enable_x64", True)  # the application's own process only
+
+
+def main(argv=None) -> int:
+    """Entry point of `python -m jaxbc`; returns the exit status.
+
+    Arguments are parsed and checked before JAX is imported; a bad one prints one line on
+    stderr and gives status 2. Exceptions of the work itself propagate (a bug is a traceback).
+    """
     parser = _parser()
-    args = None
+    prog = PROG
     try:
         try:
-            args = parser.parse_args(argv)
+            args, extra = parser.parse_known_args(argv)
         except SystemExit as e:  # --help
             return int(e.code or 0)
         if args.command is None:
-            raise _UsageError(
-                "python -m jaxbc: error: give a command: " + ", ".join(COMMANDS) + " (or --help)"
+            raise UsageError(
+                "give a command: " + ", ".join(COMMANDS) + " (or --help)"
+                if not extra
+                else f"unrecognized arguments: {' '.join(extra)}",
+                prog=PROG,
             )
-        return COMMANDS[args.command](args)
-    except _UsageError as e:
-        print(str(e), file=sys.stderr)
-        return 2
-    except (ValueError, OSError) as e:
-        where = f"python -m jaxbc {getattr(args, 'command', '')}".rstrip()
-        message = " ".join(str(e).splitlines())  # one line
-        print(f"{where}: error: {message}", file=sys.stderr)
+        prog = f"{PROG} {args.command}"
+        if extra:  # reported by the subcommand that does not know them
+            raise UsageError(f"unrecognized arguments: {' '.join(extra)}", prog=prog)
+        check, work = COMMANDS[args.command]
+        if args.command == "phi":
+            _enable_x64()  # its checks ask the library about the method (before any array)
+        check(args)
+        _enable_x64()
+        # the work raises UsageError only where the CLI itself refuses what the arguments ask
+        # for (export: a wall model the library declines to build for this rtol)
+        return work(args)
+    except UsageError as e:
+        message = " ".join(str(e).split())  # one line
+        print(f"{e.prog or prog}: error: {message}", file=sys.stderr)
         return 2

@@ -1,11 +1,10 @@
-"""Print ``phi'`` on a small ``(r, k)`` table by every available method, with its error and speed.
+"""Print `phi'` on a small `(r, k)` table by every available method, with its error and speed.
 
 Errors are measured against the shipped 32-digit mpmath evaluation of the integral definition
-(``jaxbc/data/rigid_planar_reference.json``: 182 points, ``0 <= r <= 1000``,
-``1e-4 <= k <= 1000``), over all of it and over ``0.05 <= k <= 10``, where Eq. 44 was fitted;
-speed is the throughput on ``10^5`` points after compilation, median of 3 runs. Usage::
-
-    python -m jaxbc.table [--json]      # or: python -m jaxbc table [--json]
+(`jaxbc/data/rigid_planar_reference.json`: 182 points, `0 <= r <= 1000`,
+`1e-4 <= k <= 1000`), over all of it and over `0.05 <= k <= 10`, where Eq. 44 was fitted;
+speed is the throughput on `10^5` points after compilation, median of 3 runs. Usage:
+`python -m jaxbc.table [--json]` (or `python -m jaxbc table [--json]`).
 """
 
 from __future__ import annotations
@@ -16,7 +15,6 @@ import pathlib
 import sys
 import time
 
-import jax
 import numpy as np
 
 R_VALUES = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0)
@@ -25,6 +23,7 @@ REFERENCE = "rigid_planar_reference.json"
 
 
 def _throughput(fn, n=100_000, k_max=10.0):
+    import jax
     import jax.numpy as jnp
 
     rng = np.random.default_rng(0)
@@ -110,13 +109,16 @@ def render(table) -> str:
 
 
 def add_arguments(p):
-    """The options of ``python -m jaxbc.table`` (and of ``python -m jaxbc table``)."""
-    p.add_argument("--json", action="store_true", help="print JSON instead of text")
-    return p
+    """The options of `python -m jaxbc.table` (and of `python -m jaxbc table`)."""
+    from jaxbc.apps.cli import table_arguments
+
+    return table_arguments(p)
 
 
 def execute(args) -> int:
-    """Compute and print the table for parsed ``args``; return the exit status."""
+    """Compute and print the table for parsed `args`; return the exit status."""
+    import jax
+
     jax.config.update("jax_enable_x64", True)  # an application, not the library
     table = compute()
     print(json.dumps(table) if args.json else render(table))
@@ -124,8 +126,10 @@ def execute(args) -> int:
 
 
 def main(argv=None) -> int:
-    """``python -m jaxbc.table [--json]``, the same as ``python -m jaxbc table [--json]``."""
-    p = argparse.ArgumentParser(prog="python -m jaxbc.table", description=__doc__.splitlines()[0])
+    """`python -m jaxbc.table [--json]`, the same as `python -m jaxbc table [--json]`."""
+    p = argparse.ArgumentParser(
+        prog="python -m jaxbc.table", description=__doc__.splitlines()[0].replace("`", "")
+    )
     return execute(add_arguments(p).parse_args(argv))
 
 
