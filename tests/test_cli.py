@@ -14,7 +14,6 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -135,24 +134,6 @@ def test_phi_with_spin_and_method(capsys):
     assert out["phi"] == pytest.approx(float(ref))
 
 
-@pytest.mark.parametrize(
-    "argv",
-    [
-        ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "1.5"],
-        ["phi", "--slip", "0.5"],
-        ["phi", "--slip", "x", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.5"],
-        ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.5", "--d-p", "1"],
-        ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.5", "--method", "no"],
-        ["nonsense"],
-        [],
-    ],
-)
-def test_bad_arguments_one_line_status_2(argv, capsys):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert err and len(err.splitlines()) == 1
-
-
 def test_refit_eq44_only_writes_files(tmp_path, capsys):
     args = [
         "refit",
@@ -203,7 +184,7 @@ def test_refit_wu_end_to_end(tmp_path):
         assert "reference = quadrature" in src and "exact" not in src, src
     # the written files compile as they are
     for cmd in (["gcc", "-std=c99", "-Wall", "-Werror"], ["gfortran", "-std=f2008", "-Wall"]):
-        if shutil.which(cmd[0]):  # the gfortran test above fails without it
+        if shutil.which(cmd[0]):  # test_fortran_snippets_compile_and_reproduce fails without it
             path = files["c" if cmd[0] == "gcc" else "fortran"]
             subprocess.run([*cmd, "-c", path, "-o", tmp_path / "x.o"], check=True)
     out = json.loads(files["json"].read_text())
@@ -213,39 +194,9 @@ def test_refit_wu_end_to_end(tmp_path):
     assert paper["phi0_max_rel"] > 0.15 and refit["phi0_max_rel"] < 0.01
 
 
-@pytest.mark.parametrize(
-    "argv,match",
-    [
-        (["--mu", "-0.3", "--e-w", "0.9"], "--mu"),
-        (["--mu", "0.3"], "--e-w"),
-        (["--e-w", "0.9"], "--mu"),
-        (["--mu", "0.3", "--e-w", "1.5"], "--e-w"),
-        (["--mu", "nan", "--e-w", "0.5"], "--mu"),
-        (["--write-c", "/nonexistent/dir/x.c"], "/nonexistent/dir"),
-        (["--write-fortran", "/nonexistent/dir/x.f90"], "--write-fortran"),
-        (["--write-json", "."], "directory"),
-    ],
-)
-def test_refit_checks_arguments_before_any_work(argv, match, capsys, monkeypatch):
-    import jaxbc._src.fitting.fit
-    import jaxbc.fit
-
-    def no_fit(*args, **kwargs):
-        raise AssertionError("a fit was started before the arguments were checked")
-
-    for module in (jaxbc.fit, jaxbc._src.fitting.fit):
-        monkeypatch.setattr(module, "refit_eq44", no_fit)
-    assert main(["refit", "--no-surrogate", "--quiet", *argv]) == 2
-    cap = capsys.readouterr()
-    err = cap.err.strip()
-    assert len(err.splitlines()) == 1 and match in err, err
-    assert not cap.out
-
-
 def test_refit_bad_output_path_end_to_end():
-    t0 = time.perf_counter()
     err = one_error_line(run_cli("refit", "--write-c", "/nonexistent/dir/x.c"))
-    assert "/nonexistent/dir" in err and time.perf_counter() - t0 < 30
+    assert err.startswith("python -m jaxbc refit: error:") and "/nonexistent/dir" in err
 
 
 def test_module_entry_point():
@@ -315,9 +266,9 @@ def _check_against_jaxbc(law, coeffs, R, K, phip, phip0):
 COEFFS = (1e-3, 0.1, -0.04, 0.009, -0.0012, 8e-5, -2e-6)
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 @pytest.mark.parametrize("law", ["rigid", "wu"])
 def test_c_snippets_compile_and_reproduce(law, tmp_path):
+    assert shutil.which("gcc"), "gcc is needed to check the exported C (.ci/run installs it)"
     p = load_surrogate(law)["params"]
     src = C_MAIN % (surrogate_c(p, max_rel_error=5.3e-4) + eq44_c(COEFFS))
     (tmp_path / "s.c").write_text(src)
@@ -411,7 +362,6 @@ def test_import_jaxbc_does_not_import_matplotlib():
 
 
 def test_phi_law_wu_is_not_the_rigid_body(capsys):
-
     args = ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.9", "--json"]
     assert main([*args, "--law", "wu"]) == 0
     wu = json.loads(capsys.readouterr().out)["phi_prime"]
@@ -489,43 +439,6 @@ def test_help_end_to_end():
     assert res.returncode == 0 and "--write-fortran" in res.stdout and not res.stderr
 
 
-@pytest.mark.parametrize(
-    "argv",
-    [
-        ["phi", "--slip", "0.5", "--theta", "-1", "--mu", "0.3", "--e-w", "0.5"],
-        ["phi", "--slip", "0.5", "--theta", "0.1", "--mu", "0.3", "--e-w", "0.5", "--law", "x"],
-        [
-            "phi",
-            "--slip",
-            "0.5",
-            "--theta",
-            "0.1",
-            "--mu",
-            "0.3",
-            "--e-w",
-            "0.5",
-            "--law",
-            "wu",
-            "--method",
-            "exact",
-        ],
-        ["refit", "--law", "steel"],
-        ["bench", "--points", "0"],
-        ["bench", "--json", "out.json"],
-        ["bench", "--write-json", "/nonexistent/dir/b.json"],
-        ["figures"],
-        ["figures", "--out", "/dev/null/figs"],
-        ["table", "--bogus"],
-    ],
-)
-def test_more_bad_arguments_one_line_status_2(argv, capsys):
-    assert main(argv) == 2
-    cap = capsys.readouterr()
-    err = cap.err.strip()
-    assert err and len(err.splitlines()) == 1, err
-    assert not cap.out
-
-
 def test_figures_without_matplotlib_says_which_extra(tmp_path):
     res = run_cli("figures", "--out", tmp_path / "figs", blocked=["matplotlib"])
     err = one_error_line(res)
@@ -565,3 +478,351 @@ def test_table_command_and_module_agree():
     import jaxbc.table
 
     assert jaxbc.table.main is jaxbc.apps.table.main
+
+
+# ---- the command-line suite (issue 15): bad values exit 2 with one line before any work
+
+PHI = ["phi", "--slip", "0.5", "--theta", "0.01", "--mu", "0.3", "--e-w", "0.9"]
+WALL = ["--mu", "0.3", "--e-w", "0.9"]
+SPIN = ["--d-p", "1e-3", "--dudn", "50"]
+
+
+def _phi(**over):
+    """phi's argv with options replaced (`None` drops one)."""
+    opts = {"slip": "0.5", "theta": "0.01", "mu": "0.3", "e_w": "0.9", **over}
+    argv = ["phi"]
+    for key, value in opts.items():
+        if value is not None:
+            argv += [f"--{key.replace('_', '-')}", str(value)]
+    return argv
+
+
+BAD = [
+    # phi: negative, zero, NaN, inf, huge, non-numeric, unknown names, conflicts
+    (_phi(theta="-1"), "--theta"),
+    (_phi(theta="-1e-3"), "--theta: must lie in [0, inf)"),
+    (_phi(mu="-0.3"), "--mu"),
+    (_phi(mu="-5e1"), "--mu: must lie in [0, inf)"),
+    (_phi(e_w="1.5"), "--e-w"),
+    (_phi(slip="nan"), "--slip"),
+    (_phi(slip="-inf"), "--slip"),
+    (_phi(theta="inf"), "--theta"),
+    (_phi(mu="1e309"), "--mu"),  # overflows to inf as it is read
+    (_phi(mu="1e308"), "overflow"),  # k = 3.5 mu (1 + e_w) overflows
+    (_phi(slip="x"), "not a number"),
+    (_phi(theta="0.1,2"), "not a number"),
+    ([*_phi(), "--d-p", "0"], "--d-p"),
+    ([*_phi(), "--d-p", "-1e-3", "--dudn", "5"], "--d-p"),
+    ([*_phi(), "--d-p", "1e-3"], "--dudn"),
+    ([*_phi(), "--dudn", "-5e1"], "--d-p"),
+    ([*_phi(), "--d-p", "1e300", "--dudn", "1e300"], "overflow"),
+    (_phi(theta="1e308"), "overflow"),
+    ([*_phi(), "--rtol", "0"], "--rtol"),
+    ([*_phi(), "--rtol", "2"], "--rtol"),
+    ([*_phi(), "--law", "x"], "--law: invalid choice"),
+    ([*_phi(), "--kinematics", "3d"], "--kinematics: invalid choice"),
+    ([*_phi(), "--method", "no"], "--method: invalid choice"),
+    ([*_phi(), "--law", "wu", "--method", "exact"], "--method exact"),
+    ([*_phi(), "--kinematics", "full", "--method", "fit"], "--method fit"),
+    (_phi(mu="3", method="fit"), "k = 3.5 mu (1 + e_w) in [0, 10]"),
+    (_phi(method="series"), "--method series"),  # k = 1.995 >= 1
+    ([*_phi(), "--bogus"], "unrecognized arguments: --bogus"),
+    (["phi", "--slip", "0.5"], "required"),
+    # refit
+    (["refit", "--law", "steel"], "--law: invalid choice"),
+    (["refit", "--mu", "-0.3", "--e-w", "0.9"], "--mu"),
+    (["refit", "--mu", "0.3"], "--e-w"),
+    (["refit", "--e-w", "0.9"], "--mu"),
+    (["refit", "--mu", "0.3", "--e-w", "1.5"], "--e-w"),
+    (["refit", "--mu", "nan", "--e-w", "0.5"], "--mu"),
+    (["refit", "--mu", "1e308", "--e-w", "0.5"], "overflow"),
+    (["refit", "--write-c", "/nonexistent/dir/x.c"], "/nonexistent/dir"),
+    (["refit", "--write-fortran", "/nonexistent/dir/x.f90"], "--write-fortran"),
+    (["refit", "--write-json", "."], "directory"),
+    (["refit", "--write-json", "/proc/nope.json"], "cannot be written"),  # root passes access()
+    (["refit", "--write-c", "/proc/x.c"], "cannot be written"),
+    (["refit", "--write-c", "{tmp}/a", "--write-fortran", "{tmp}/a"], "same file"),
+    # table
+    (["table", "--bogus"], "python -m jaxbc table: error: unrecognized arguments"),
+    # bench
+    (["bench", "--points", "0"], "--points"),
+    (["bench", "--points", "-5"], "--points"),
+    (["bench", "--points", "1.5"], "whole number"),
+    (["bench", "--points", "inf"], "--points"),
+    (["bench", "--points", "1e300"], "--points"),
+    (["bench", "--repeats", "x"], "--repeats"),
+    (["bench", "--json", "out.json"], "unrecognized arguments"),
+    (["bench", "--write-json", "/nonexistent/dir/b.json"], "/nonexistent/dir"),
+    (["bench", "--png", "/proc/x.png"], "cannot be written"),
+    (["bench", "--write-json", "{tmp}/b", "--png", "{tmp}/b"], "same file"),
+    # scene
+    (["scene", "--mu", "-0.3", "--e-w", "0.9"], "--mu"),
+    (["scene", "--mu", "0.3", "--e-w", "1.5"], "--e-w"),
+    (["scene", *WALL, "--rtol", "0"], "--rtol"),
+    (["scene", *WALL, "--rtol", "2"], "--rtol: must lie in (0, 1)"),
+    (["scene", *WALL, "--rtol", "-1e-3"], "--rtol: must lie in (0, 1)"),
+    (["scene", *WALL, "--rtol", "nan"], "--rtol"),
+    (["scene", "--mu", "1e308", "--e-w", "0.9"], "overflow"),
+    (["scene", *WALL, "--law", "soft"], "--law: invalid choice"),
+    (["scene", *WALL, "--kinematics", "3d"], "--kinematics: invalid choice"),
+    (["scene", "--e-w", "0.9"], "--mu"),
+    # export
+    (["export", *WALL], "--fortran FILE and/or --c FILE"),
+    (["export", *WALL, "--c", "/nonexistent/dir/w.c"], "does not exist"),
+    (["export", *WALL, "--c", "/proc/x.c"], "cannot be written"),
+    (["export", *WALL, "--fortran", "{tmp}/x", "--c", "{tmp}/x"], "same file"),
+    (["export", *WALL, "--fortran", "{tmp}/x", "--c", "{tmp}/./x"], "same file"),
+    (["export", *WALL, "--c", "{tmp}/x", "--rtol", "-1e-3"], "--rtol"),
+    (["export", "--mu", "inf", "--e-w", "0.9", "--c", "{tmp}/x"], "--mu"),
+    # figures
+    (["figures"], "--out"),
+    (["figures", "--out", "/dev/null/figs"], "--out"),
+    (["figures", "--out", "/proc/figs"], "cannot be written"),
+    (["figures", "--out", "{tmp}", "--only", "fig99"], "fig99"),
+    # the program itself
+    (["nonsense"], "invalid choice"),
+    ([], "give a command"),
+    (["--bogus"], "unrecognized arguments"),
+]
+
+
+@pytest.mark.parametrize("argv,match", BAD, ids=[" ".join(a) or "(none)" for a, _ in BAD])
+def test_bad_arguments_exit_2_with_one_line_before_any_work(argv, match, tmp_path, capsys,
+                                                           monkeypatch):  # fmt: skip
+    from jaxbc.apps import cli
+
+    def no_work(args):
+        raise AssertionError("the work started before the arguments were checked")
+
+    for name, (check, _) in cli.COMMANDS.items():
+        monkeypatch.setitem(cli.COMMANDS, name, (check, no_work))
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    before = sorted(tmp_path.iterdir())
+    assert main(argv) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert len(err.splitlines()) == 1 and match in err, err
+    # named after the subcommand that refuses it, not the program
+    sub = argv[0] if argv and argv[0] in cli.COMMANDS else None
+    assert err.startswith(f"python -m jaxbc {sub}: error:" if sub else "python -m jaxbc: error:")
+    assert "expected one argument" not in err
+    assert not cap.out
+    assert sorted(tmp_path.iterdir()) == before  # the checks leave no file behind
+
+
+def test_bad_arguments_end_to_end_one_line():
+    # as a user runs it: the same line from a new process, no traceback
+    err = one_error_line(run_cli(*_phi(slip="-5e1", theta="-1e-3")))
+    assert err == "python -m jaxbc phi: error: argument --theta: must lie in [0, inf); got -1e-3"
+
+
+def test_negative_numbers_are_values_then_judged_by_range(capsys):
+    # issue 15 defect 14: `--dudn -5e1` was "expected one argument"; Eq. 46 with dudn < 0
+    assert main([*_phi(), "--d-p", "1e-3", "--dudn", "-5e1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    u = 0.5 + 1e-3 * 50 / 4
+    assert out["u_contact"] == pytest.approx(u, rel=1e-15)
+    assert out["r"] == pytest.approx(u / math.sqrt(0.03), rel=1e-15)
+    assert main(["scene", *WALL, "--rtol", "-1e-3"]) == 2
+    assert "must lie in (0, 1); got -1e-3" in capsys.readouterr().err
+
+
+def _strict_json(text):
+    def not_json(name):  # Infinity/NaN are not JSON: strict parsers (jq) reject them
+        raise ValueError(f"not JSON: {name}")
+
+    return json.loads(text, parse_constant=not_json)
+
+
+def test_phi_json_k_is_never_infinity(capsys):
+    # issue 15 defect 14: `--mu 1e308` printed "k": Infinity; now refused, and a huge finite k
+    # prints strict JSON with phi' within its bounds [0, 1/7] (docs/model.md)
+    assert main(_phi(mu="1e308") + ["--json"]) == 2
+    assert "overflow" in capsys.readouterr().err
+    assert main(_phi(mu="1e300") + ["--json"]) == 0
+    out = _strict_json(capsys.readouterr().out)
+    assert out["k"] == pytest.approx(3.5 * 1e300 * 1.9, rel=1e-15)
+    assert 0 <= out["phi_prime"] <= 1 / 7
+
+
+def _mp_phi(r, k):
+    from tests.reference.rigid_planar import phi_prime as mp_rigid
+
+    return float(mp_rigid(abs(r), k, dps=20)[0])
+
+
+def test_phi_spin_reversal_prints_phi_u_slip(capsys):
+    # issue 15 defect 15: phi = -0.1508 with status 0 and no word. u = u_sl - d_p/4 dudn
+    # = 0.005 - 0.0125 < 0: the contact slips backwards and phi u_sl = phi'(u/sqrt(3 Theta)) u
+    # (Eq. 45-46) points against u_sl: the spin reverses the momentum transfer.
+    args = _phi(slip="0.005", theta="0.01") + SPIN
+    assert main([*args, "--json"]) == 0
+    out = _strict_json(capsys.readouterr().out)
+    u, k = 0.005 - 1e-3 * 50 / 4, 3.5 * 0.3 * 1.9
+    ref = _mp_phi(u / math.sqrt(0.03), k)
+    assert out["phi_u_slip"] == pytest.approx(ref * u, rel=1e-13)
+    assert out["phi"] == pytest.approx(ref * u / 0.005, rel=1e-13) and out["phi"] < 0
+    assert out["spin_reverses"] is True
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "spin reverses the momentum transfer" in text and "phi u_sl = -0.000754" in text
+
+
+def test_phi_zero_slip_with_spin_prints_the_finite_product(capsys):
+    # issue 15 defect 15: `--slip 0` printed phi = -inf; phi is undefined there, phi u_sl not
+    args = _phi(slip="0", theta="0.01") + SPIN
+    assert main([*args, "--json"]) == 0
+    out = _strict_json(capsys.readouterr().out)
+    u = -1e-3 * 50 / 4
+    assert out["phi"] is None
+    assert out["phi_u_slip"] == pytest.approx(_mp_phi(u / math.sqrt(0.03), 1.995) * u, rel=1e-13)
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "phi  = undefined" in text and "inf" not in text and "nan" not in text
+
+
+VALID_EXTREMES = [
+    _phi(slip="0", theta="0"),  # r = 0/0: the limit r = 0
+    _phi(theta="0"),  # r = inf: phi' = 0
+    _phi(slip="-1e300", theta="1e-300"),  # r overflows to -inf: the same limit
+    _phi(slip="1e-300", theta="1e300"),
+    _phi(mu="0"),  # frictionless: phi' = 0
+    _phi(mu="1e300"),
+    _phi(mu="5e-324", e_w="0"),  # the smallest subnormal friction
+    _phi(e_w="1"),
+    [*_phi(), "--d-p", "5e-324", "--dudn", "1e300"],
+    [*_phi(), "--d-p", "1e-3", "--dudn", "-1e300"],
+    [*_phi(law="wu", kinematics="full"), "--d-p", "1e-3", "--dudn", "2000"],
+    _phi(law="wu", method="surrogate", mu="0"),
+]
+
+
+@pytest.mark.parametrize("argv", VALID_EXTREMES, ids=" ".join)
+def test_valid_extreme_values_print_numbers_within_bounds(argv, capsys):
+    assert main([*argv, "--json"]) == 0
+    out = _strict_json(capsys.readouterr().out)
+    assert 0 <= out["phi_prime"] <= 1 / 7  # docs/model.md: phi' in [0, 1/7]
+    # phi u_sl = phi' u: as large as u / 7 and of its sign
+    u = out["u_contact"]
+    assert abs(out["phi_u_slip"]) <= abs(u) / 7 and out["phi_u_slip"] * u >= 0
+    assert out["phi"] is None or math.isfinite(out["phi"])
+
+
+def test_phi_kinematics_checks_the_readme_export_value(capsys):
+    # issue 17: `phi` had no --kinematics, so `export --law wu --kinematics full` could not be
+    # checked: phi --kinematics full and its wall model (--rtol) agree with the shipped mpmath
+    # table (scripts/make_law_reference.py) at k = 2.5, and differ from the planar value
+    row = next(
+        x
+        for x in LAW_REF["values"]
+        if (x["law"], x["kinematics"], x["k"]) == ("wu", "full", "2.5") and float(x["r"]) > 0
+    )
+    r, ref = float(row["r"]), float(row["phi"])
+    mu = repr(2.5 / 7)  # e_w = 1: k = 3.5 mu 2 = 2.5
+    args = _phi(slip=repr(r * math.sqrt(3 * 0.01)), mu=mu, e_w="1", law="wu")
+    assert main([*args, "--kinematics", "full", "--rtol", "1e-10", "--json"]) == 0
+    out = _strict_json(capsys.readouterr().out)
+    assert out["kinematics"] == "full"
+    assert out["phi_prime"] == pytest.approx(ref, rel=1e-9)
+    model = out["wall_model"]
+    assert model["phi_prime"] == pytest.approx(ref, rel=1e-10)
+    assert 0 < model["certified_max_rel_error"] <= 1e-10
+    assert main([*args, "--json"]) == 0
+    planar = _strict_json(capsys.readouterr().out)["phi_prime"]
+    assert abs(planar / ref - 1) > 1e-3
+
+
+def test_library_exception_is_not_a_usage_error(monkeypatch):
+    # issue 16: a library exception (a bug) shows as what it is, not "usage error, status 2"
+    import jaxbc
+
+    def broken(*args, **kwargs):
+        raise ValueError("a bug in the library")
+
+    monkeypatch.setattr(jaxbc, "effective_specularity", broken)
+    with pytest.raises(ValueError, match="a bug in the library"):
+        main(_phi())
+
+
+def test_parsing_and_checks_import_no_jax():
+    # issue 17: every call imported JAX before parsing (4 s for a usage error). cli.py is run
+    # on its own with jax and jaxbc unimportable: --help and bad arguments still work
+    code = (
+        "import importlib.util, sys\n"
+        "sys.modules['jax'] = sys.modules['jaxbc'] = None\n"
+        f"path = {str(ROOT / 'jaxbc' / 'apps' / 'cli.py')!r}\n"
+        "spec = importlib.util.spec_from_file_location('cli', path)\n"
+        "cli = importlib.util.module_from_spec(spec)\n"
+        "spec.loader.exec_module(cli)\n"
+        "codes = [cli.main([*a.split()]) for a in sys.argv[1:]]\n"
+        "loaded = [m for m, v in sys.modules.items() if v and m.startswith(('jax', 'numpy'))]\n"
+        "print('RESULT', codes, sorted(loaded))\n"
+    )
+    calls = [f"{c} --help" for c in SUBCOMMANDS] + [
+        "phi --slip 0.5 --theta -1 --mu 0.3 --e-w 0.9",
+        "refit --write-c /proc/x.c",
+        "bench --points 0",
+        "scene --mu 0.3 --e-w 0.9 --rtol 2",
+        "export --mu 0.3 --e-w 0.9 --c /proc/x.c",
+        "figures --out /proc/x",
+    ]
+    res = subprocess.run(
+        [sys.executable, "-c", code, *calls], capture_output=True, text=True, check=True
+    )
+    expected = [0] * len(SUBCOMMANDS) + [2] * (len(calls) - len(SUBCOMMANDS))
+    assert res.stdout.splitlines()[-1] == f"RESULT {expected} []", (res.stdout, res.stderr)
+
+
+def test_cli_names_match_the_library():
+    # the parser writes them out so that it needs no JAX; they must stay the library's
+    from jaxbc.apps import cli
+    from jaxbc.apps.figures import FIGURES
+    from jaxbc.methods import METHOD_NAMES
+
+    assert cli.METHODS == METHOD_NAMES
+    assert cli.FIGURE_NAMES == tuple(FIGURES)
+
+
+@pytest.mark.parametrize("sub", SUBCOMMANDS)
+def test_help_is_plain_text(sub, capsys):
+    # issue 17: `table --help` showed reST (``phi'``), `scene --help` "export a wall's model"
+    assert main([sub, "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "``" not in out and ":mod:" not in out and ":func:" not in out
+    if sub == "scene":
+        assert "export" not in out
+
+
+def test_bench_points_as_the_help_writes_them():
+    # issue 17: `--points 1e6` was refused although the help writes the default as 1e6
+    from jaxbc.apps.cli import _parser
+
+    args = _parser().parse_args(["bench", "--points", "1e6", "--repeats", "3"])
+    assert (args.points, args.repeats) == (1_000_000, 3)
+    sub = next(a for a in _parser()._actions if a.dest == "command").choices["bench"]
+    assert "default 1e6" in " ".join(sub.format_help().split())
+
+
+def test_bench_text_output_has_no_json_block(monkeypatch, capsys):
+    # issue 17: `bench --quick` printed a raw JSON block without --json
+    from jaxbc.apps import bench
+
+    summary = {"default_nodes": 24, "quadrature_max_rel_err": 3e-16, "ratio_vs_quadax": None}
+    monkeypatch.setattr(bench, "run", lambda **kw: {"rows": [], "summary": summary, "notes": []})
+    assert main(["bench", "--quick"]) == 0
+    out = capsys.readouterr().out
+    assert "{" not in out and "default nodes: 24" in out and "ratio vs quadax: -" in out
+    assert main(["bench", "--quick", "--json"]) == 0
+    assert _strict_json(capsys.readouterr().out)["summary"]["default_nodes"] == 24
+
+
+def test_output_checks_leave_existing_files_unchanged(tmp_path, capsys):
+    # the writability check opens the file: an existing one keeps its contents
+    from jaxbc.apps.cli import UsageError, check_outputs
+
+    old = tmp_path / "old.c"
+    old.write_text("keep")
+    check_outputs([("--c", old), ("--fortran", tmp_path / "new.f90")])
+    assert old.read_text() == "keep" and not (tmp_path / "new.f90").exists()
+    with pytest.raises(UsageError, match="same file"):
+        check_outputs([("--c", old), ("--fortran", tmp_path / ".." / tmp_path.name / "old.c")])

@@ -11,8 +11,8 @@ import shutil
 import subprocess
 
 import numpy as np
-import pytest
 
+from jaxbc.apps.cli import main
 from tests.reference.rigid_planar import phi_prime as mp_rigid
 from tests.test_cli import ROOT, one_error_line, run_cli
 
@@ -56,18 +56,10 @@ def test_scene_wu_full_lists_what_does_not_apply_and_chooses_the_wall_model():
     assert cands["wall model"]["meets"] and out["chosen"].startswith("wall model")
 
 
-@pytest.mark.parametrize(
-    "args,name",
-    [
-        (["--mu", "-0.3", "--e-w", "0.9"], "mu"),
-        (["--mu", "0.3", "--e-w", "1.5"], "e_w"),
-        (["--mu", "0.3", "--e-w", "0.9", "--rtol", "0"], "--rtol"),
-        (["--mu", "0.3", "--e-w", "0.9", "--law", "soft"], "--law: invalid choice"),
-        (["--mu", "0.3", "--e-w", "0.9", "--kinematics", "3d"], "--kinematics: invalid choice"),
-    ],
-)
-def test_scene_bad_arguments(args, name):
-    assert name in one_error_line(run_cli("scene", *args))
+def test_scene_bad_argument_end_to_end():
+    # every bad value is in tests/test_cli.py's suite (in process); this one as a user runs it
+    err = one_error_line(run_cli("scene", "--mu", "0.3", "--e-w", "1.5"))
+    assert err == "python -m jaxbc scene: error: argument --e-w: must lie in [0, 1]; got 1.5"
 
 
 def test_scene_and_export_help():
@@ -125,3 +117,59 @@ def test_export_needs_an_output_and_checks_paths_first():
         run_cli("export", "--mu", "0.3", "--e-w", "0.9", "--c", "/nonexistent/dir/w.c")
     )
     assert "does not exist" in err
+
+
+def _scene_in_process(capsys, *args):
+    assert main(["scene", *args, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_scene_frictionless_wall_mu_0(capsys):
+    # issue 15 defect 16: every row showed "max rel. error 1.00e+00", nothing chosen. With
+    # mu = 0 (k = 0) no tangential impulse reaches the wall: phi' = 0 for every r (Eq. 39),
+    # so an error is the absolute value a method returns, and the exact methods give 0.
+    out = _scene_in_process(capsys, "--mu", "0", "--e-w", "0.9")
+    assert out["k"] == 0 and out["error"].startswith("absolute")
+    measured = [c for c in out["candidates"] if c["reason"] is None]
+    assert {c["method"].split(" (")[0] for c in measured} >= {"exact", "quadrature", "wall model"}
+    for c in measured:
+        assert c["max_rel_error"] == 0 and c["meets"], c
+    assert out["chosen"] is not None
+    assert main(["scene", "--mu", "0", "--e-w", "0.9"]) == 0
+    text = capsys.readouterr().out
+    assert "frictionless" in text and "1.00e+00" not in text and "none meets" not in text
+
+
+def test_scene_huge_friction_mu_1e300(capsys):
+    # issue 15 defect 16: `--mu 1e300` said "reaches only nan". k = 6.65e300 is a valid wall
+    # (all non-sliding but at huge r); a candidate the library cannot build there is listed
+    # with a plain reason, every measured error is finite, and an accurate method is chosen.
+    out = _scene_in_process(capsys, "--mu", "1e300", "--e-w", "0.9")
+    for c in out["candidates"]:
+        assert "nan" not in (c["reason"] or ""), c
+        assert c["reason"] or math.isfinite(c["max_rel_error"]), c
+    assert out["chosen"] is not None
+
+
+def test_scene_and_export_report_the_same_certified_error(tmp_path, capsys):
+    # issue 17: scene said 5.51e-14 and export 5.62e-14 for the same wall. Same wall model;
+    # scene measured it on its own 501-point grid, export reports the build's certified error
+    # on the model's denser check grid (10 points per term and piece). The scene now reports
+    # the larger of the two: the one export reports unless its grid finds worse.
+    out = _scene_in_process(capsys, "--mu", "0.3", "--e-w", "0.9", "--rtol", "1e-10")
+    model = next(c for c in out["candidates"] if c["method"].startswith("wall model"))
+    assert main(["export", "--mu", "0.3", "--e-w", "0.9", "--c", str(tmp_path / "w.c"),
+                 "--json"]) == 0  # fmt: skip
+    certified = json.loads(capsys.readouterr().out)["certified_max_rel_error"]
+    assert model["certified_max_rel_error"] == certified
+    assert model["max_rel_error"] >= certified and f"{certified:.3g}" in model["note"]
+    assert model["max_rel_error"] <= 1e-10
+
+
+def test_export_rtol_below_the_floor_is_one_line(tmp_path):
+    # a wall model the library declines for this rtol: the arguments ask for it (status 2)
+    err = one_error_line(
+        run_cli("export", "--mu", "0.3", "--e-w", "0.9", "--rtol", "1e-17", "--c", tmp_path / "w.c")
+    )
+    assert err.startswith("python -m jaxbc export: error: --rtol 1e-17") and "floor" in err
+    assert not (tmp_path / "w.c").exists()

@@ -88,9 +88,10 @@ def scene(
     dict
         `{"chosen": name or None, "reference": name, "law", "kinematics", "mu", "e_w", "k",
         "rtol", "error", "candidates": [{"method", "max_rel_error", "values_per_s", "meets",
-        "reason", "note"}, ...]}`; a candidate that does not apply has `max_rel_error` and
-        `values_per_s` `None` and a `reason`. The wall model's error is the larger of the one
-        measured here and the one certified on its own check grid (what `export` reports).
+        "reason", "note", "certified_max_rel_error"}, ...]}`; a candidate that does not apply
+        has `max_rel_error` and `values_per_s` `None` and a `reason`. The wall model's error
+        is the larger of the one measured here and the one certified on its own check grid
+        (what `export` reports).
 
     Raises
     ------
@@ -141,6 +142,7 @@ def scene(
             "meets": bool(err <= rtol),
             "reason": None,
             "note": note,
+            "certified_max_rel_error": certified,
         }
 
     def skip(name, reason):
@@ -151,6 +153,7 @@ def scene(
             "meets": False,
             "reason": reason,
             "note": None,
+            "certified_max_rel_error": None,
         }
 
     candidates = []
