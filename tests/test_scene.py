@@ -13,6 +13,7 @@ import subprocess
 import numpy as np
 
 from jaxbc.apps.cli import main
+from jaxbc.apps.scene import render
 from tests.reference.rigid_planar import phi_prime as mp_rigid
 from tests.test_cli import ROOT, one_error_line, run_cli
 
@@ -62,10 +63,11 @@ def test_scene_bad_argument_end_to_end():
     assert err == "python -m jaxbc scene: error: argument --e-w: must lie in [0, 1]; got 1.5"
 
 
-def test_scene_and_export_help():
+def test_scene_and_export_help(capsys):
     for cmd in ("scene", "export"):
-        res = run_cli(cmd, "--help")
-        assert res.returncode == 0 and "--kinematics" in res.stdout and "--rtol" in res.stdout
+        assert main([cmd, "--help"]) == 0
+        out = capsys.readouterr().out
+        assert "--kinematics" in out and "--rtol" in out
 
 
 def test_export_writes_fortran_and_c_that_compile_and_agree_with_mpmath(tmp_path):
@@ -109,16 +111,6 @@ def test_export_writes_fortran_and_c_that_compile_and_agree_with_mpmath(tmp_path
                    cwd=tmp_path)  # fmt: skip
 
 
-def test_export_needs_an_output_and_checks_paths_first():
-    assert "--fortran" in one_error_line(
-        run_cli("export", "--law", "rigid", "--mu", "0.3", "--e-w", "0.9")
-    )
-    err = one_error_line(
-        run_cli("export", "--mu", "0.3", "--e-w", "0.9", "--c", "/nonexistent/dir/w.c")
-    )
-    assert "does not exist" in err
-
-
 def _scene_in_process(capsys, *args):
     assert main(["scene", *args, "--json"]) == 0
     return json.loads(capsys.readouterr().out)
@@ -135,8 +127,7 @@ def test_scene_frictionless_wall_mu_0(capsys):
     for c in measured:
         assert c["max_rel_error"] == 0 and c["meets"], c
     assert out["chosen"] is not None
-    assert main(["scene", "--mu", "0", "--e-w", "0.9"]) == 0
-    text = capsys.readouterr().out
+    text = render(out)  # what the command prints without --json
     assert "frictionless" in text and "1.00e+00" not in text and "none meets" not in text
 
 

@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-__all__ = ["execute", "execute_export", "scene"]
+__all__ = ["execute", "execute_export", "render", "scene"]
 
 LAWS = ("rigid", "wu")
 KINEMATICS = ("planar", "full")
@@ -213,32 +213,35 @@ def scene(
     }
 
 
-def execute(args) -> int:
-    """Run `python -m jaxbc scene` with parsed, checked `args`; returns the exit status."""
-    out = scene(args.law, kinematics=args.kinematics, mu=args.mu, e_w=args.e_w, rtol=args.rtol)
-    if args.json:
-        print(json.dumps(out, allow_nan=False))
-        return 0
-    print(
+def render(out: dict) -> str:
+    """The text `python -m jaxbc scene` prints for :func:`scene`'s result `out`."""
+    lines = [
         f"wall: law {out['law']}, {out['kinematics']} kinematics, mu = {out['mu']:g}, "
         f"e_w = {out['e_w']:g} (k = {out['k']:.6g}); rtol = {out['rtol']:g}; errors against "
         f"{out['reference']} over r in [0, inf)"
-    )
+    ]
     if out["k"] == 0:
-        print("a frictionless wall: phi' = 0 for every r; the errors are absolute")
+        lines.append("a frictionless wall: phi' = 0 for every r; the errors are absolute")
     label = "max abs. error" if out["k"] == 0 else "max rel. error"
-    print(f"{'':2}{'method':<40} {label:>14} {'values/s':>10}  meets")
+    lines.append(f"{'':2}{'method':<40} {label:>14} {'values/s':>10}  meets")
     for c in out["candidates"]:
         mark = "*" if c["method"] == out["chosen"] else " "
         if c["reason"]:
-            print(f"{mark} {c['method']:<40} {'-':>14} {'-':>10}  no ({c['reason']})")
+            lines.append(f"{mark} {c['method']:<40} {'-':>14} {'-':>10}  no ({c['reason']})")
         else:
             note = f" ({c['note']})" if c["note"] else ""
-            print(
+            lines.append(
                 f"{mark} {c['method']:<40} {c['max_rel_error']:14.2e} "
                 f"{c['values_per_s']:10.3g}  {'yes' if c['meets'] else 'no'}{note}"
             )
-    print(f"chosen (*): {out['chosen'] or 'none meets rtol'}")
+    lines.append(f"chosen (*): {out['chosen'] or 'none meets rtol'}")
+    return "\n".join(lines)
+
+
+def execute(args) -> int:
+    """Run `python -m jaxbc scene` with parsed, checked `args`; returns the exit status."""
+    out = scene(args.law, kinematics=args.kinematics, mu=args.mu, e_w=args.e_w, rtol=args.rtol)
+    print(json.dumps(out, allow_nan=False) if args.json else render(out))
     return 0
 
 
