@@ -826,3 +826,12 @@ def test_output_checks_leave_existing_files_unchanged(tmp_path, capsys):
     assert old.read_text() == "keep" and not (tmp_path / "new.f90").exists()
     with pytest.raises(UsageError, match="same file"):
         check_outputs([("--c", old), ("--fortran", tmp_path / ".." / tmp_path.name / "old.c")])
+
+
+def test_phi_rtol_below_the_floor_is_one_line(capsys):
+    # the wall model the library declines for this rtol: a usage error, as for export
+    assert main([*_phi(), "--rtol", "1e-17"]) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert len(err.splitlines()) == 1 and not cap.out
+    assert err.startswith("python -m jaxbc phi: error: --rtol 1e-17") and "floor" in err

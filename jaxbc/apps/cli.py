@@ -22,7 +22,14 @@ import time
 from importlib.util import find_spec
 from pathlib import Path
 
-__all__ = ["UsageError", "check_output_directory", "check_outputs", "check_writable", "main"]
+__all__ = [
+    "UsageError",
+    "build_wall_model",
+    "check_output_directory",
+    "check_outputs",
+    "check_writable",
+    "main",
+]
 
 PROG = "python -m jaxbc"
 LAWS = ("rigid", "wu")
@@ -455,7 +462,7 @@ def _run_phi(args):
         "method": args.method,
     }
     if args.rtol is not None:
-        model = jaxbc.wall_model(law, kinematics=args.kinematics, rtol=args.rtol)
+        model = build_wall_model(law, args.kinematics, args.rtol, f"{PROG} phi")
         out["wall_model"] = {
             "rtol": args.rtol,
             "pieces": model.pieces + 1,
@@ -494,6 +501,21 @@ def _run_phi(args):
             f"phi' = {w['phi_prime']:.10g}"
         )
     return 0
+
+
+def build_wall_model(law, kinematics: str, rtol: float, prog: str):
+    """`jaxbc.wall_model(law, kinematics=kinematics, rtol=rtol)`, its refusal a usage error.
+
+    The library declines a wall model with `ValueError` when `rtol` is below what the accurate
+    method can certify or the build cannot reach it for this wall: the arguments ask for it,
+    so it is reported as one line (status 2) naming `--rtol`.
+    """
+    import jaxbc
+
+    try:
+        return jaxbc.wall_model(law, kinematics=kinematics, rtol=rtol)
+    except ValueError as e:
+        raise UsageError(f"--rtol {rtol:g}: {e}", prog=prog) from None
 
 
 # ---- refit

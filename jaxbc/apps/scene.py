@@ -252,13 +252,10 @@ def execute_export(args) -> int:
     accurate method's floor, or not reached) is a usage error: the arguments ask for it.
     """
     import jaxbc
-    from jaxbc.apps.cli import UsageError
+    from jaxbc.apps.cli import PROG, build_wall_model
 
     wall = _law(args.law, args.mu, args.e_w)
-    try:
-        model = jaxbc.wall_model(wall, kinematics=args.kinematics, rtol=args.rtol)
-    except ValueError as e:
-        raise UsageError(f"--rtol {args.rtol:g}: {e}", prog="python -m jaxbc export") from None
+    model = build_wall_model(wall, args.kinematics, args.rtol, f"{PROG} export")
     written = []
     if args.fortran is not None:
         jaxbc.export.write_wall_fortran(model, args.fortran)
