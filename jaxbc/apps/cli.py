@@ -134,6 +134,19 @@ def check_writable(option: str, path) -> None:
 
     The check creates the file (and removes it again when it did not exist): permission bits
     say nothing to root, and a path such as `/proc/x` only fails when it is opened.
+
+    Parameters
+    ----------
+    option : str
+        The option that names the path (for the message), e.g. `"--c"`.
+    path : path-like
+        The file to be written.
+
+    Raises
+    ------
+    UsageError
+        If `path` is a directory, its directory does not exist, or it cannot be opened for
+        writing.
     """
     path = Path(path)
     if path.is_dir():
@@ -151,7 +164,19 @@ def check_writable(option: str, path) -> None:
 
 
 def check_outputs(outputs) -> None:
-    """Check `(option, path)` pairs (`None` paths skipped): each writable, no path twice."""
+    """Check `(option, path)` pairs (`None` paths skipped): each writable, no path twice.
+
+    Parameters
+    ----------
+    outputs : iterable of (str, path-like or None)
+        Every output of one command, as `(option, path)`.
+
+    Raises
+    ------
+    UsageError
+        If two options name the same file (after resolving links and `..`), or one cannot be
+        written (:func:`check_writable`).
+    """
     seen = {}
     for option, path in outputs:
         if path is None:
@@ -172,6 +197,18 @@ def check_output_directory(option: str, path) -> None:
     """Raise `UsageError` unless `path` is, or can be created as, a directory to write in.
 
     The directory is created, and a file created and removed in it.
+
+    Parameters
+    ----------
+    option : str
+        The option that names the directory (for the message).
+    path : path-like
+        The directory.
+
+    Raises
+    ------
+    UsageError
+        If `path` exists and is not a directory, or cannot be created or written in.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
@@ -509,6 +546,26 @@ def build_wall_model(law, kinematics: str, rtol: float, prog: str):
     The library declines a wall model with `ValueError` when `rtol` is below what the accurate
     method can certify or the build cannot reach it for this wall: the arguments ask for it,
     so it is reported as one line (status 2) naming `--rtol`.
+
+    Parameters
+    ----------
+    law : collision law
+        The wall's law (`jaxbc.RigidBody` or `jaxbc.WuEtAl`).
+    kinematics : {"planar", "full"}
+        As for `jaxbc.wall_model`.
+    rtol : float
+        Relative tolerance, in `(0, 1)`.
+    prog : str
+        The command, for the message (`"python -m jaxbc export"`).
+
+    Returns
+    -------
+    jaxbc.WallModel
+
+    Raises
+    ------
+    UsageError
+        Where `jaxbc.wall_model` declines (`ValueError`); any other exception propagates.
     """
     import jaxbc
 
@@ -730,6 +787,21 @@ def main(argv=None) -> int:
 
     Arguments are parsed and checked before JAX is imported; a bad one prints one line on
     stderr and gives status 2. Exceptions of the work itself propagate (a bug is a traceback).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: `sys.argv[1:]`).
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 2 for a usage error (`--help` gives 0).
+
+    Raises
+    ------
+    Exception
+        Whatever the library raises during the work: a bug, shown as a traceback.
     """
     parser = _parser()
     prog = PROG
