@@ -164,3 +164,17 @@ def test_export_rtol_below_the_floor_is_one_line(tmp_path):
     )
     assert err.startswith("python -m jaxbc export: error: --rtol 1e-17") and "floor" in err
     assert not (tmp_path / "w.c").exists()
+
+
+def test_export_huge_friction_writes_or_refuses_in_one_line(tmp_path, capsys):
+    # issue 15 defect 16's wall through export: a certified model (finite error <= rtol) or
+    # the library's refusal as one line naming the wall, never a NaN model or a traceback
+    out = tmp_path / "w.c"
+    status = main(["export", "--mu", "1e300", "--e-w", "0.9", "--c", str(out), "--json"])
+    cap = capsys.readouterr()
+    if status == 0:
+        assert 0 <= json.loads(cap.out)["certified_max_rel_error"] <= 1e-10
+    else:
+        err = cap.err.strip()
+        assert status == 2 and len(err.splitlines()) == 1 and "k = 6.65e+300" in err, err
+        assert not out.exists()

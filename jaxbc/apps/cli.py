@@ -572,7 +572,10 @@ def build_wall_model(law, kinematics: str, rtol: float, prog: str):
     try:
         return jaxbc.wall_model(law, kinematics=kinematics, rtol=rtol)
     except ValueError as e:
-        raise UsageError(f"--rtol {rtol:g}: {e}", prog=prog) from None
+        wall = f"k = {float(law.k):.4g} (--mu, --e-w)"
+        raise UsageError(
+            f"--rtol {rtol:g}: no wall model for this wall, {wall}: {e}", prog=prog
+        ) from None
 
 
 # ---- refit
