@@ -68,15 +68,21 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
 
-# MathJax is loaded by the reader's browser; nothing is fetched when the site is built.
+# MathJax is served by the site itself (docs/_ext/mathjax_local.py copies it from the pinned
+# django-static-mathjax package): formulas render offline, nothing is fetched from a CDN.
+hooks:
+  - docs/_ext/mathjax_local.py
+
 extra_javascript:
   - javascripts/mathjax.js
-  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/mathjax/tex-mml-chtml.js
 
 plugins:
   - search
   - mkdocs-jupyter:
-      execute: false        # tests/test_notebooks.py executes them; the site shows the source
+      # the notebooks are committed executed (scripts/execute_notebooks.py) and shown with their
+      # outputs and figures; tests/test_notebooks.py checks the outputs match a fresh run
+      execute: false
       include_source: true
       cache: false          # no .cache/ in the checkout; converting 6 notebooks takes ~1 s
   - mkdocstrings:
@@ -96,6 +102,9 @@ plugins:
             show_source: false
             show_submodules: false
             show_if_no_docstring: true
+            # a constant's value is code of the implementation (`('auto', *_ALIASES)`,
+            # `_pytree(...)`): its docstring says what it holds
+            show_attribute_values: false
             members_order: source
             filters: ["!^_"]
             separate_signature: true

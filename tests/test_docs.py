@@ -1,20 +1,25 @@
-"""The documentation site builds with ``mkdocs build --strict``, offline, and documents the API.
+"""The documentation site builds with `mkdocs build --strict`, offline, and reads as it should.
 
 Strict mode turns broken links, missing pages, unresolved cross-references and docstring
 warnings into errors. The build runs with HTTP(S) proxies pointing at a closed port, so a
-plugin that tried to fetch anything at build time would fail it (MathJax is only named in a
-``<script>`` tag, fetched by the reader's browser). Needs the ``docs`` extra
-(``pip install -e ".[docs]"``); it fails without it.
+plugin that tried to fetch anything at build time would fail it. MathJax is served by the site
+itself (docs/_ext/mathjax_local.py); a headless Chromium opens the built pages with no network
+and checks that every formula was typeset (no raw TeX in the rendered text). The built HTML is
+scanned for leftover reST/Markdown markup and private names. Needs the `docs` extra
+(`pip install -e ".[docs]"`) and Debian's `chromium`; it fails without them.
 """
 
 from __future__ import annotations
 
+import html
 import importlib
 import inspect
 import os
 import re
+import shutil
 import subprocess
 import sys
+from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
@@ -78,15 +83,180 @@ def test_notebooks_rendered(site):
 
 
 def test_math_is_rendered_for_mathjax(site):
-    html = (site / "index.html").read_text(encoding="utf-8")
-    assert 'class="arithmatex"' in html
-    assert "mathjax" in html.lower()
+    page = (site / "index.html").read_text(encoding="utf-8")
+    assert 'class="arithmatex"' in page
+    scripts = re.findall(r'<script[^>]*src="([^"]*)"', page)
+    assert "javascripts/mathjax/tex-mml-chtml.js" in scripts, scripts
+    assert not [s for s in scripts if re.match(r"(https?:)?//", s)], "a script from elsewhere"
+    # served by the site itself, with the fonts and extensions MathJax loads on demand
+    mj = site / "javascripts" / "mathjax"
+    assert (mj / "tex-mml-chtml.js").stat().st_size > 500_000
+    assert list((mj / "output" / "chtml" / "fonts" / "woff-v2").glob("*.woff"))
+    assert (mj / "input" / "tex" / "extensions").is_dir()
+
+
+def test_every_notebook_page_has_a_figure(site):
+    """The notebooks are committed executed: each page shows its outputs, a figure at least."""
+    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        page = (site / "notebooks" / nb.stem / "index.html").read_text(encoding="utf-8")
+        assert len(re.findall(r"<img\b[^>]*src=\"data:image/png;base64,", page)) >= 1, (
+            f"{nb.name}: no figure; run scripts/execute_notebooks.py and commit the notebooks"
+        )
+        assert "jp-OutputArea-output" in page, nb.name
+
+
+class _Text(HTMLParser):
+    """The text nodes of a page, each with the tags and classes of the elements around it."""
+
+    VOID = {"area", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "wbr"}
+
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=True)
+        self.stack: list[tuple[str, list[str]]] = []
+        self.nodes: list[tuple[str, set[str], set[str]]] = []
+
+    def handle_starttag(self, tag, attrs):
+        if tag not in self.VOID:
+            self.stack.append((tag, (dict(attrs).get("class") or "").split()))
+
+    def handle_endtag(self, tag):
+        for i in range(len(self.stack) - 1, -1, -1):
+            if self.stack[i][0] == tag:
+                del self.stack[i:]
+                break
+
+    def handle_data(self, data):
+        tags = {t for t, _ in self.stack}
+        classes = {c for _, cs in self.stack for c in cs}
+        self.nodes.append((data, tags, classes))
+
+
+#: Leftover markup a reader must never see, anywhere outside code listings.
+_MARKUP = {
+    "reST double backticks": re.compile(r"``"),
+    "an unresolved cross-reference": re.compile(r"\]\[[\w.]*\]"),
+    "a Sphinx role": re.compile(r":(?:py:)?(?:func|class|mod|meth|attr|data|exc|obj|const|ref):`"),
+    "raw TeX": re.compile(r"\\[(\[]|\$\$|\$[^$\s][^$]*\$|\\(?:varphi|phi|mathrm|frac|sqrt)\b"),
+}
+#: A private name (`_ALIASES`, `_pytree`): not `__init__`, not inside identifiers (`jax_enable`).
+_PRIVATE = re.compile(r"(?:^|(?<=[\s(\[{,=*:]))_[A-Za-z][A-Za-z0-9]\w*(?<!__)\b")
+#: Elements whose text MathJax typesets (mkdocs.yml, javascripts/mathjax.js), and code.
+_MATH = {"arithmatex", "jp-RenderedMarkdown", "md-ellipsis", "md-nav__link"}
+_CODE_CLASSES = {"jp-InputArea", "jp-OutputArea", "highlight", "jp-CodeCell"}
+
+
+def _leftovers(site: Path) -> list[str]:
+    found = []
+    for page in sorted(site.rglob("*.html")):
+        if page.relative_to(site).parts[0] in ("javascripts", "assets"):
+            continue
+        parser = _Text()
+        parser.feed(page.read_text(encoding="utf-8"))
+        api = page.relative_to(site).parts[0] == "api"
+        for text, tags, classes in parser.nodes:
+            if tags & {"script", "style", "title"} or not text.strip():
+                continue
+            where = f"{page.relative_to(site)}: {html.escape(text.strip())[:120]!r}"
+            listing = "pre" in tags or classes & _CODE_CLASSES
+            if not listing:
+                for what, pattern in _MARKUP.items():
+                    if what == "raw TeX" and classes & _MATH:
+                        continue
+                    if pattern.search(text):
+                        found.append(f"{what} in {where}")
+            # private names: in the API reference's prose, signatures and values, not examples
+            if api and not ({"doc-example", "language-pycon"} & classes) and _PRIVATE.search(text):
+                if not ("pre" in tags and "doc-signature" not in classes):
+                    found.append(f"a private name in {where}")
+    return found
+
+
+def test_no_leftover_markup_or_private_names(site):
+    """No reST/Markdown markup, raw TeX outside maths, or `_private` name in the built pages."""
+    found = _leftovers(site)
+    assert not found, f"{len(found)} leftovers:\n" + "\n".join(found[:60])
+
+
+def _chromium() -> str:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if path := shutil.which(name):
+            return path
+    raise FileNotFoundError("the browser test needs Chromium: apt-get install -y chromium")
+
+
+#: Pages the browser opens: prose with inline and display maths, a notebook, an API page.
+BROWSED = [
+    "index.html",
+    "model/index.html",
+    "notebooks/effective_specularity/index.html",
+    "api/boundary/index.html",
+]
+
+
+def _rendered_text(site: Path, page: str, tmp: Path) -> str:
+    """The text a reader sees once the page's scripts ran, from headless Chromium, offline."""
+    # the page's own DOM after MathJax (a script appended to a copy of the page, next to it,
+    # writes `document.body.innerText` into the DOM that --dump-dom prints); no network at all
+    src = site / page
+    probe = src.with_name("_browser_probe.html")
+    probe.write_text(
+        src.read_text(encoding="utf-8").replace(
+            "</body>",
+            "<script>addEventListener('load', () => setTimeout(async () => {"
+            "  await MathJax.startup.promise; await MathJax.typesetPromise();"
+            "  const t = document.body.innerText;"
+            "  const n = document.querySelectorAll('mjx-container').length;"
+            # a TeX error, or an undefined macro (MathJax writes its name in red)
+            "  const e = document.querySelectorAll('mjx-merror, mjx-mtext[style*=red]').length;"
+            "  document.documentElement.innerHTML = '<pre id=out></pre>';"
+            "  document.getElementById('out').textContent ="
+            "    'MJX ' + n + ' ERR ' + e + '\\n' + t;"
+            "}, 500));</script></body>",
+        ),
+        encoding="utf-8",
+    )
+    cmd = [
+        _chromium(), "--headless", "--no-sandbox", "--disable-gpu",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        "--no-first-run", f"--user-data-dir={tmp / 'profile'}",
+        # no network: every host resolves nowhere, and no proxy is tried
+        "--host-resolver-rules=MAP * ~NOTFOUND", "--no-proxy-server",
+        "--allow-file-access-from-files", "--virtual-time-budget=20000", "--dump-dom",
+        probe.as_uri(),
+    ]  # fmt: skip
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    finally:
+        probe.unlink()
+    assert p.returncode == 0, p.stderr[-3000:]
+    out = re.search(r'<pre id="out">(.*?)</pre>', p.stdout, re.S)
+    assert out, f"{page}: the page's scripts did not finish:\n{p.stderr[-2000:]}"
+    return html.unescape(out.group(1))
+
+
+@pytest.mark.parametrize("page", BROWSED)
+def test_formulas_render_offline_in_a_browser(site, page, tmp_path):
+    """MathJax, served by the site, typesets every formula with no network: no raw TeX left."""
+    text = _rendered_text(site, page, tmp_path)
+    head, _, body = text.partition("\n")
+    containers, errors = map(int, re.fullmatch(r"MJX (\d+) ERR (\d+)", head).groups())
+    assert containers > 0, f"{page}: MathJax typeset nothing"
+    assert errors == 0, f"{page}: {errors} formulas failed to typeset"
+    raw = re.findall(r".{0,40}(?:\\\(|\\\[|\$[^$\s]|\\(?:varphi|phi|frac|mathrm)\b).{0,40}", body)
+    assert not raw, f"{page}: raw TeX in the rendered text: {raw[:10]}"
+
+
+def test_api_index_lists_jaxbc_once(site):
+    page = (site / "api" / "index.html").read_text(encoding="utf-8")
+    toc = page[page.index('aria-label="Table of contents"') :]
+    entries = re.findall(r'<a href="#jaxbc"', toc)
+    assert len(entries) == 1, entries
 
 
 def _api_ids(site: Path) -> set[str]:
     ids: set[str] = set()
-    for html in (site / "api").rglob("*.html"):
-        ids |= set(re.findall(r'id="([^"]+)"', html.read_text(encoding="utf-8")))
+    for page in (site / "api").rglob("*.html"):
+        ids |= set(re.findall(r'id="([^"]+)"', page.read_text(encoding="utf-8")))
     return ids
 
 

@@ -1,10 +1,14 @@
 """Griffe extension: Sphinx cross-reference roles in docstrings become mkdocs links.
 
-jaxbc's docstrings use Sphinx roles (``:func:`fit```, ``:class:`~jaxbc.WuEtAl```), which
+jaxbc's docstrings use Sphinx roles (`` :func:`fit` ``, `` :class:`~jaxbc.WuEtAl` ``), which
 mkdocstrings would print verbatim. This turns each into a cross-reference to the object's page
-in the API reference, ``[`fit`][jaxbc.fit.fit]``, when the target is public (documented there),
+in the API reference, `` [`fit`][jaxbc.fit.fit] ``, when the target is public (documented there),
 and into inline code otherwise (private helpers, other libraries). A public target that does not
-exist is a broken reference and fails ``mkdocs build --strict``.
+exist is a broken reference and fails `mkdocs build --strict`.
+
+A `Raises` section written as prose ("Nothing: the arguments are not validated here ...")
+rather than as NumPy items (an exception type, then its description) would be read as one
+exception named by the whole sentence; it is shown as a note titled "Errors" instead.
 """
 
 from __future__ import annotations
@@ -13,6 +17,10 @@ import re
 
 import griffe
 
+#: A NumPy `Raises` heading whose first line is prose, not an exception's name.
+_PROSE_RAISES = re.compile(
+    r"^(\s*)Raises\n\1-{3,}\n(?=\1(?![A-Z]\w*(?:Error|Exception|Warning)\b)\S)", re.M
+)
 _ROLE = re.compile(r":(?:py:)?(?:func|class|mod|data|attr|meth|obj|exc|const):`(~?)([^`<>]+)`")
 
 
@@ -58,7 +66,10 @@ class SphinxRoles(griffe.Extension):
 
         def walk(obj: griffe.Object) -> None:
             if obj.docstring is not None:
-                obj.docstring.value = _ROLE.sub(lambda m: link(obj, m), obj.docstring.value)
+                value = _ROLE.sub(lambda m: link(obj, m), obj.docstring.value)
+                # griffe shows an unknown NumPy heading as an admonition with that title
+                value = _PROSE_RAISES.sub(r"\1Errors\n\1------\n", value)
+                obj.docstring.value = value
             for member in obj.members.values():
                 if not member.is_alias:
                     walk(member)

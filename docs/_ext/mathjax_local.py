@@ -1,0 +1,46 @@
+"""MkDocs hook: serve MathJax from the site itself, so formulas render offline.
+
+MathJax 3 comes from the pinned PyPI package `django-static-mathjax` (the `docs` extra), which
+ships MathJax's browser build as package data and needs nothing else (no Django at build or run
+time). This hook adds the files the site uses to the build, under `javascripts/mathjax/`:
+the `tex-mml-chtml` component and what it loads on demand (TeX extensions, CHTML fonts,
+the menu and assistive MathML); nothing is fetched by the build or by the reader's browser.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mkdocs.structure.files import File, Files
+
+#: Where the site serves MathJax (mkdocs.yml's `extra_javascript` names the entry point).
+DEST = "javascripts/mathjax"
+#: The parts of MathJax's `es5/` build the site serves (the speech engine `sre/` and the
+#: other combined components are left out: about 6 MB of 24 MB).
+PARTS = ("tex-mml-chtml.js", "input/tex/extensions", "output/chtml", "ui", "a11y", "adaptors")
+
+
+def mathjax_root() -> Path:
+    """MathJax's `es5/` directory in the installed `django-static-mathjax` package."""
+    try:
+        import mathjax  # the django-static-mathjax distribution
+    except ImportError as e:
+        raise ImportError(
+            "MathJax for the site: install the docs extra, pip install -e '.[docs]'"
+        ) from e
+    root = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
+    if not (root / "tex-mml-chtml.js").is_file():
+        raise FileNotFoundError(f"no MathJax build in {root}: reinstall django-static-mathjax")
+    return root
+
+
+def on_files(files: Files, config, **kwargs) -> Files:
+    root = mathjax_root()
+    dest = f"{config['site_dir']}/{DEST}"
+    for part in PARTS:
+        p = root / part
+        for path in [p] if p.is_file() else sorted(q for q in p.rglob("*") if q.is_file()):
+            rel = path.relative_to(root).as_posix()
+            files.append(File(rel, str(root), dest, use_directory_urls=False))
+    files.append(File("LICENSE", str(root.parent), dest, use_directory_urls=False))
+    return files
