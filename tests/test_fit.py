@@ -66,10 +66,17 @@ def test_refit_eq44_beats_the_paper():
     assert np.all(np.diff(res.loss_history[: res.stage_ends[0]]) <= 1e-15)
     # the monomial coefficients, evaluated independently (mpmath, 30 digits) on a grid offset
     # from the fitting points, give the error the table reports
-    mp.mp.dps = 30
-    ks = [mp.mpf(0.2) + (mp.mpf(10) - mp.mpf(0.2)) * j / 997 for j in range(998)]
-    err = max(
-        abs(mp.polyval(list(reversed(res.coefficients)), x) / (2 * mp.atan(x) / (7 * mp.pi)) - 1)
-        for x in ks
-    )
+    # (the sum written out: mpmath 1.4 deprecates polyval's descending order, once per call, and
+    # 1.3 has no asc=; workdps: the precision is not left changed for later tests)
+    with mp.workdps(30):
+        coefficients = [mp.mpf(float(c)) for c in res.coefficients]
+        ks = [mp.mpf(0.2) + (mp.mpf(10) - mp.mpf(0.2)) * j / 997 for j in range(998)]
+        err = max(
+            abs(
+                mp.fsum(c * x**j for j, c in enumerate(coefficients))
+                / (2 * mp.atan(x) / (7 * mp.pi))
+                - 1
+            )
+            for x in ks
+        )
     assert float(err) == pytest.approx(refit["phi0_max_rel"], rel=0.05)
