@@ -247,9 +247,19 @@ def test_formulas_render_offline_in_a_browser(site, page, tmp_path):
 
 
 def test_api_index_lists_jaxbc_once(site):
+    """The page's table of contents names the `jaxbc` namespace once (it was listed twice)."""
     page = (site / "api" / "index.html").read_text(encoding="utf-8")
-    toc = page[page.index('aria-label="Table of contents"') :]
-    entries = re.findall(r'<a href="#jaxbc"', toc)
+    start = page.index('<nav class="md-nav md-nav--secondary"')
+    depth, end = 0, start
+    for tag in re.finditer(r"<(/?)nav\b", page[start:]):
+        depth += -1 if tag.group(1) else 1
+        if depth == 0:
+            end = start + tag.end()
+            break
+    entries = re.findall(
+        r'<a href="(#[^"]*)" class="md-nav__link">\s*<span class="md-ellipsis">\s*jaxbc\s*<',
+        page[start:end],
+    )
     assert len(entries) == 1, entries
 
 
