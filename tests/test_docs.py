@@ -154,7 +154,7 @@ def _leftovers(site: Path) -> list[str]:
         parser.feed(page.read_text(encoding="utf-8"))
         api = page.relative_to(site).parts[0] == "api"
         for text, tags, classes in parser.nodes:
-            if tags & {"script", "style", "title"} or not text.strip():
+            if tags & {"script", "style"} or not text.strip():  # <title> too: the tab
                 continue
             where = f"{page.relative_to(site)}: {html.escape(text.strip())[:120]!r}"
             listing = "pre" in tags or classes & _CODE_CLASSES

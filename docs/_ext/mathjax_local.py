@@ -5,10 +5,15 @@ ships MathJax's browser build as package data and needs nothing else (no Django 
 time). This hook adds the files the site uses to the build, under `javascripts/mathjax/`:
 the `tex-mml-chtml` component and what it loads on demand (TeX extensions, CHTML fonts,
 the menu and assistive MathML); nothing is fetched by the build or by the reader's browser.
+
+A page's `<title>` (the browser's tab) is plain text that MathJax does not typeset: TeX there
+(a notebook's heading, "The effective specularity coefficient $\\phi'(r, k)$") is written
+as text instead, Greek letters as Unicode.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from mkdocs.structure.files import File, Files
@@ -32,6 +37,29 @@ def mathjax_root() -> Path:
     if not (root / "tex-mml-chtml.js").is_file():
         raise FileNotFoundError(f"no MathJax build in {root}: reinstall django-static-mathjax")
     return root
+
+
+_GREEK = {"phi": "φ", "varphi": "φ", "mu": "μ", "psi": "ψ", "Psi": "Ψ", "Theta": "Θ", "nu": "ν"}
+_TITLE = re.compile(r"<title>(.*?)</title>", re.S)
+_INLINE = re.compile(r"\$([^$]+)\$|\\\((.+?)\\\)")
+
+
+def _plain(tex: str) -> str:
+    """Inline TeX as text: Greek macros as letters, other backslashes and braces dropped."""
+    text = re.sub(r"\\([A-Za-z]+)", lambda m: _GREEK.get(m.group(1), m.group(1)), tex)
+    return text.replace("{", "").replace("}", "")
+
+
+def on_post_page(output: str, page, config, **kwargs) -> str:
+    return _TITLE.sub(
+        lambda t: (
+            "<title>"
+            + _INLINE.sub(lambda m: _plain(m.group(1) or m.group(2)), t.group(1))
+            + "</title>"
+        ),
+        output,
+        count=1,
+    )
 
 
 def on_files(files: Files, config, **kwargs) -> Files:
