@@ -5,7 +5,8 @@ backticks and Sphinx roles show verbatim. This rewrites, in docstrings and `#` c
 (never in code or other strings, found with Python's own tokenizer):
 
 * ``` ``x`` ``` -> `` `x` `` (a literal containing a backtick keeps double backticks, with
-  spaces, as Markdown allows);
+  spaces, as Markdown allows); where a literal is wrapped onto a line that Markdown would read
+  as a list item (`- weight`), the line break moves back by a word;
 * with `--roles` only, `` :func:`x` ``, `` :class:`~a.b.C` `` and the other Python-domain
   roles -> `` `x` ``, `` `C` `` (the tilde: the last name only). Without it roles stay: the
   site turns each into a link to the object's page (docs/_ext/sphinx_roles.py), which plain
@@ -32,7 +33,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-_DOUBLE = re.compile(r"``(?=\S)(.+?)(?<=\S)``", re.S)
+_DOUBLE = re.compile(r"([ \t]*)``(?=\S)(.+?)(?<=\S)``", re.S)
+#: A line that Markdown reads as the start of a block (a list item, a quote, a heading): a code
+#: span wrapped onto it is cut in two.
+_BLOCK_START = re.compile(r"\n([ \t]*)(?:[-+*>#]|\d+[.)])[ \t]")
 _ROLE = re.compile(r":(?:py:)?(?:func|class|mod|data|attr|meth|obj|exc|const):`(~?)([^`<>]+)`")
 
 
@@ -44,8 +48,19 @@ def fix_text(text: str, roles: bool = False) -> str:
         return f"`{target.rsplit('.', 1)[-1] if m.group(1) else target}`"
 
     def literal(m: re.Match) -> str:
-        body = m.group(1)
-        return f"`` {body} ``" if "`" in body else f"`{body}`"
+        space, body = m.group(1), m.group(2)
+        while block := _BLOCK_START.search(body):
+            # move the line break back to the literal's previous space, so that the wrapped
+            # line starts with a word (`pressure_force - weight`), not a list marker
+            p, indent = block.start(), block.group(1)
+            line_start = body.rfind("\n", 0, p) + 1
+            q = body.rfind(" ", line_start, p)
+            if q > line_start:
+                body = f"{body[:q]}\n{indent}{body[q + 1 : p]} {body[p:].lstrip()}"
+            else:  # one word before the break: the whole literal starts on the next line
+                space = "\n" + indent
+                body = f"{body[:p]} {body[p:].lstrip()}"
+        return space + (f"`` {body} ``" if "`" in body else f"`{body}`")
 
     return _DOUBLE.sub(literal, _ROLE.sub(role, text) if roles else text)
 

@@ -134,6 +134,8 @@ class _Text(HTMLParser):
 #: Leftover markup a reader must never see, anywhere outside code listings.
 _MARKUP = {
     "reST double backticks": re.compile(r"``"),
+    # a code span cut in two (wrapped onto a line read as a list item) leaves its backticks
+    "an unmatched backtick": re.compile(r"`"),
     "an unresolved cross-reference": re.compile(r"\]\[[\w.]*\]"),
     "a Sphinx role": re.compile(r":(?:py:)?(?:func|class|mod|meth|attr|data|exc|obj|const|ref):`"),
     "raw TeX": re.compile(r"\\[(\[]|\$\$|\$[^$\s][^$]*\$|\\(?:varphi|phi|mathrm|frac|sqrt)\b"),
