@@ -248,6 +248,18 @@ def test_formulas_render_offline_in_a_browser(site, page, tmp_path):
     assert not raw, f"{page}: raw TeX in the rendered text: {raw[:10]}"
 
 
+def test_every_table_of_contents_entry_has_its_heading(site):
+    """Each page's table-of-contents links point at a heading of that page."""
+    broken = []
+    for page in sorted(site.rglob("index.html")):
+        text = page.read_text(encoding="utf-8")
+        ids = set(re.findall(r'\bid="([^"]+)"', text))
+        for target in re.findall(r'<a href="#([^"]+)" class="md-nav__link">', text):
+            if target not in ids:
+                broken.append(f"{page.relative_to(site)}#{target}")
+    assert not broken, broken
+
+
 def test_api_index_lists_jaxbc_once(site):
     """The page's table of contents names the `jaxbc` namespace once (it was listed twice)."""
     page = (site / "api" / "index.html").read_text(encoding="utf-8")

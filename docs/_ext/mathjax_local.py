@@ -9,6 +9,12 @@ the menu and assistive MathML); nothing is fetched by the build or by the reader
 A page's `<title>` (the browser's tab) is plain text that MathJax does not typeset: TeX there
 (a notebook's heading, "The effective specularity coefficient $\\phi'(r, k)$") is written
 as text instead, Greek letters as Unicode.
+
+A notebook page's table of contents comes from mkdocs-jupyter, whose anchors and titles are
+made from the Markdown headings with their inline code left out, while the headings' ids come
+from nbconvert with it: a heading such as "Sensitivity of the wall stress to `mu_w`" got a link
+to no anchor and a title with a gap. Such entries are pointed at the page's own headings, in
+order, with the headings' own text.
 """
 
 from __future__ import annotations
@@ -51,6 +57,8 @@ def _plain(tex: str) -> str:
 
 
 def on_post_page(output: str, page, config, **kwargs) -> str:
+    if page.file.src_uri.endswith(".ipynb"):
+        output = _notebook_toc(output)
     return _TITLE.sub(
         lambda t: (
             "<title>"
@@ -59,6 +67,41 @@ def on_post_page(output: str, page, config, **kwargs) -> str:
         ),
         output,
         count=1,
+    )
+
+
+_HEADING = re.compile(r'<h([1-6]) id="([^"]+)">(.*?)</h\1>', re.S)
+_TOC_LINK = re.compile(
+    r'(<a href="#)([^"]+)(" class="md-nav__link">\s*<span class="md-ellipsis">\s*)'
+    r"(.*?)(\s*</span>)",
+    re.S,
+)
+
+
+def _notebook_toc(output: str) -> str:
+    """The table of contents of a notebook page linked to its headings, with their text."""
+    body = output[output.find('<article class="md-content__inner') :]
+    found = [
+        (level, hid, re.sub(r'<a class="anchor-link".*?</a>', "", text, flags=re.S).strip())
+        for level, hid, text in _HEADING.findall(body)
+    ]
+    targets = list(dict.fromkeys(m.group(2) for m in _TOC_LINK.finditer(output)))
+    if all(t in {hid for _, hid, _ in found} for t in targets):
+        return output  # nothing to repair
+    # the theme leaves the page's title (its <h1>) out of the table of contents
+    for headings in ([h[1:] for h in found], [h[1:] for h in found if h[0] != "1"]):
+        if len(headings) == len(targets):
+            break
+    else:
+        return output  # not the one-to-one listing this expects
+    new = dict(zip(targets, headings, strict=True))
+    return _TOC_LINK.sub(
+        lambda m: (
+            m.group(1) + new[m.group(2)][0] + m.group(3) + new[m.group(2)][1] + m.group(5)
+            if m.group(2) in new
+            else m.group(0)
+        ),
+        output,
     )
 
 
