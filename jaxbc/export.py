@@ -1,6 +1,7 @@
-"""Export working expressions for codes that cannot call JAX: JSON, C and Fortran snippets.
+"""Export working expressions for codes that cannot call JAX: JSON, C, Fortran, OpenFOAM.
 
-Public namespace; the implementation is in ``jaxbc._src.fitting.export``.
+Public namespace; the implementation is in `jaxbc._src.fitting.export`, `wall_export` and
+`openfoam`.
 """
 
 from jaxbc._src.fitting.export import (
@@ -11,6 +12,7 @@ from jaxbc._src.fitting.export import (
     surrogate_fortran,
     to_json,
 )
+from jaxbc._src.fitting.openfoam import openfoam_sources, write_openfoam
 from jaxbc._src.fitting.wall_export import (
     wall_c,
     wall_fortran,
@@ -23,6 +25,8 @@ __all__ = [
     "wall_fortran",
     "write_wall_c",
     "write_wall_fortran",
+    "openfoam_sources",
+    "write_openfoam",
     "eq44_c",
     "eq44_fortran",
     "mfix_phip0",

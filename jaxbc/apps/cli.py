@@ -173,6 +173,10 @@ def _parser() -> _Parser:
         "Fortran 90 module jaxbc_wall (jaxbc_phip(uslip, g_theta)) and a C function.",
     )
     scene.add_export_arguments(a)
+    # issue 18: the OpenFOAM library (jaxbc._src.fitting.openfoam)
+    a.add_argument(
+        "--openfoam", type=Path, metavar="DIR", help="write the OpenFOAM v1912 library source"
+    )
 
     names = list(FIGURES)
     a = sub.add_parser(
@@ -384,6 +388,10 @@ def _cmd_scene(args):
 def _cmd_export(args):
     from jaxbc.apps import scene
 
+    if args.openfoam is not None:  # issue 18: the OpenFOAM library, and --c/--fortran if given
+        from jaxbc._src.fitting.openfoam import execute_openfoam_export
+
+        return execute_openfoam_export(args)
     return scene.execute_export(args)
 
 

@@ -1,0 +1,181 @@
+"""The OpenFOAM v1912 L-bend case of tests/test_openfoam.py and scripts/make_openfoam_figure.py.
+
+Not a test module: helpers to install OpenFOAM (through .ci/openfoam-setup), build the library
+that `jaxbc.export.write_openfoam` writes, prepare the `reactingTwoPhaseEulerFoam/RAS/LBend`
+tutorial for a fixed number of time steps, run it and read its output with foamlib.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SETUP = ROOT / ".ci" / "openfoam-setup"
+SOLVER = "reactingTwoPhaseEulerFoam"
+TUTORIAL = Path(
+    "/usr/share/doc/openfoam-examples/examples/multiphase/reactingTwoPhaseEulerFoam/RAS/LBend"
+)
+# the tutorial's constant Johnson–Jackson coefficients (0/U.solids, 0/Theta.solids)
+TUTORIAL_PHI = 0.1
+TUTORIAL_E_W = 0.2
+PHASE = "solids"
+
+
+def env() -> dict[str, str]:
+    """The environment of the OpenFOAM tools: Debian's `etc/bashrc` is broken, this suffices.
+
+    `MALLOC_PERTURB_=255` makes fresh heap memory zero, so OpenFOAM's own
+    `JohnsonJacksonParticleSlip` (which leaves `refValue` uninitialised in v1912) runs the same
+    way every time.
+    """
+    e = dict(os.environ)
+    e["WM_PROJECT_DIR"] = "/usr/share/openfoam"
+    e["MALLOC_PERTURB_"] = "255"
+    return e
+
+
+def ensure_openfoam() -> None:
+    """Install OpenFOAM v1912 and the headers with .ci/openfoam-setup when they are missing."""
+    if shutil.which(SOLVER) is None or not TUTORIAL.is_dir():
+        subprocess.run(["bash", str(SETUP)], check=True)
+    if shutil.which(SOLVER) is None or not TUTORIAL.is_dir():
+        raise RuntimeError(f"{SETUP} did not install {SOLVER} and the tutorials")
+
+
+def build(libdir: Path) -> Path:
+    """Run the generated `build.sh` for the L-bend's solver; returns the library."""
+    subprocess.run(["bash", str(libdir / "build.sh"), SOLVER], check=True, env=env())
+    lib = libdir / "lib" / f"libjaxbcWall-{SOLVER}.so"
+    if not lib.is_file():
+        raise RuntimeError(f"build.sh wrote no {lib}")
+    return lib
+
+
+def _sub(path: Path, pattern: str, repl: str) -> None:
+    text = path.read_text()
+    new, n = re.subn(pattern, repl, text, flags=re.M)
+    if n != 1:
+        raise RuntimeError(f"{path}: {pattern!r} matched {n} times")
+    path.write_text(new)
+
+
+def prepare(
+    case: Path,
+    steps: int,
+    *,
+    lib: Path | None = None,
+    model: str | None = None,
+    write_phi: bool = False,
+    delta_t: float = 1e-4,
+) -> Path:
+    """Copy the L-bend tutorial to `case`, `steps` fixed steps of `delta_t`, and mesh it.
+
+    `lib` given: load it and use `jaxbcParticleSlip`/`jaxbcParticleTheta` on the walls with
+    `specularityModel model` (`"constant"` or `"jaxbc"`) and `writeSpecularity` as `write_phi`.
+    The output is written once, at the end, uncompressed with 17 digits.
+    """
+    if case.exists():
+        shutil.rmtree(case)
+    shutil.copytree(TUTORIAL, case)
+    cd = case / "system" / "controlDict"
+    end = steps * delta_t
+    for key, value in (
+        ("deltaT", f"{delta_t!r}"),
+        ("endTime", f"{end!r}"),
+        ("writeControl", "timeStep"),
+        ("writeInterval", str(steps)),
+        ("writePrecision", "17"),
+        ("writeCompression", "off"),
+        ("timePrecision", "12"),
+        ("adjustTimeStep", "no"),
+    ):
+        _sub(cd, rf"^{key}\s+[^;]*;", f"{key} {value};")
+    if lib is not None:
+        with cd.open("a") as fh:
+            fh.write(f'\nlibs ("{lib}");\n')
+        extra = f"specularityModel {model}; writeSpecularity {'yes' if write_phi else 'no'};"
+        for name, old, new in (
+            ("U", "JohnsonJacksonParticleSlip", "jaxbcParticleSlip"),
+            ("Theta", "JohnsonJacksonParticleTheta", "jaxbcParticleTheta"),
+        ):
+            _sub(case / "0" / f"{name}.{PHASE}", rf"type\s+{old};", f"type {new}; {extra}")
+    log = subprocess.run(
+        ["blockMesh", "-case", str(case)], capture_output=True, text=True, env=env()
+    )
+    if log.returncode != 0:
+        raise RuntimeError(f"blockMesh failed:\n{log.stdout[-3000:]}{log.stderr[-3000:]}")
+    return case
+
+
+def run(case: Path) -> str:
+    """Run the solver on `case`; returns its log (stdout)."""
+    proc = subprocess.run([SOLVER, "-case", str(case)], capture_output=True, text=True, env=env())
+    (case / "log.run").write_text(proc.stdout + proc.stderr)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{SOLVER} failed:\n{proc.stdout[-4000:]}{proc.stderr[-4000:]}")
+    return proc.stdout
+
+
+def last_time(case: Path) -> Path:
+    """The last time directory written."""
+    times = [p for p in case.iterdir() if p.is_dir() and re.fullmatch(r"[0-9.e+-]+", p.name)]
+    return max(times, key=lambda p: float(p.name))
+
+
+def fields(time_dir: Path) -> dict[str, dict[str, np.ndarray]]:
+    """Every field file of a time directory: `{name: {"internalField" or patch: values}}`."""
+    from foamlib import FoamFieldFile
+
+    out = {}
+    for path in sorted(time_dir.iterdir()):
+        if not path.is_file():
+            continue
+        f = FoamFieldFile(path)
+        arrays = {"internalField": np.asarray(f.internal_field, dtype=float)}
+        for patch, entry in f.boundary_field.items():
+            if "value" in entry:
+                arrays[patch] = np.asarray(entry["value"], dtype=float)
+        out[path.name] = arrays
+    return out
+
+
+def wall_specularity(time_dir: Path, field: str) -> dict[str, dict[str, np.ndarray]]:
+    """The `specularity`, `specularitySlip`, `specularityTheta` entries of each wall patch."""
+    from foamlib import FoamFieldFile
+
+    f = FoamFieldFile(time_dir / field)
+    out = {}
+    for patch, entry in f.boundary_field.items():
+        if "specularity" in entry:
+            n = len(np.atleast_1d(np.asarray(entry["value"], dtype=float)))
+            out[patch] = {
+                key: np.broadcast_to(np.asarray(entry[key], dtype=float), (n,))
+                for key in ("specularity", "specularitySlip", "specularityTheta")
+            }
+    return out
+
+
+def solids_volume(log: str) -> np.ndarray:
+    """The solids volume fraction of the domain at the end of each time step (from the log)."""
+    steps = log.split("\nTime = ")[1:]
+    pat = re.compile(r"alpha\.solids volume fraction = ([0-9.eE+-]+)")
+    return np.array([float(pat.findall(s)[-1]) for s in steps])
+
+
+def continuity_level(log: str) -> float:
+    """The scatter of the per-step solids inventory increments, relative to their median.
+
+    The inlet's solids flux is fixed and no solids reach the outlet in the first steps, so each
+    step adds the same solids volume: the scatter of the increments is the solver's global
+    continuity error (v1912's reactingTwoPhaseEulerFoam prints none itself).
+    """
+    v = solids_volume(log)
+    d = np.diff(v)
+    med = np.median(d)
+    return float(np.max(np.abs(d - med)) / abs(med))

@@ -1,0 +1,107 @@
+"""The OpenFOAM library of `python -m jaxbc export --openfoam`, built and run in OpenFOAM v1912.
+
+The L-bend tutorial (`reactingTwoPhaseEulerFoam/RAS/LBend`, 3840 cells) runs 50 fixed steps
+three ways: OpenFOAM's own Johnson–Jackson conditions with the tutorial's constant phi = 0.1;
+the generated `jaxbcParticleSlip`/`jaxbcParticleTheta` with `specularityModel constant` (the
+same fields to 1e-12: the port is faithful); and the same conditions with the rigid-body wall
+model, whose phi on every wall face must be `jaxbc.specularity` (the exact closed form) at the
+slip and granular temperature of that face. Installs OpenFOAM through .ci/openfoam-setup when it
+is missing (root, apt-get).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import jaxbc
+from tests import openfoam_case as oc
+
+pytestmark = pytest.mark.xdist_group("openfoam")
+
+STEPS = 50
+MU = 0.3
+LAW = jaxbc.RigidBody(MU, oc.TUTORIAL_E_W)  # e_w: the tutorial's restitutionCoefficient
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    oc.ensure_openfoam()
+    work = tmp_path_factory.mktemp("openfoam")
+    libdir = work / "jaxbc_walls"
+    # the command line a user runs
+    subprocess.run(
+        [sys.executable, "-m", "jaxbc", "export", "--openfoam", str(libdir), "--law", "rigid",
+         "--kinematics", "planar", "--mu", str(MU), "--e-w", str(oc.TUTORIAL_E_W),
+         "--rtol", "1e-12"],
+        check=True,
+        cwd=oc.ROOT,
+    )  # fmt: skip
+    lib = oc.build(libdir)
+    out = {}
+    for name, kw in (
+        ("stock", {}),
+        ("constant", {"lib": lib, "model": "constant"}),
+        ("model", {"lib": lib, "model": "jaxbc", "write_phi": True}),
+    ):
+        case = oc.prepare(work / name, STEPS, **kw)
+        out[name] = (case, oc.run(case))
+    return out
+
+
+def test_constant_specularity_reproduces_openfoam_conditions(runs):
+    stock = oc.fields(oc.last_time(runs["stock"][0]))
+    ours = oc.fields(oc.last_time(runs["constant"][0]))
+    assert float(oc.last_time(runs["stock"][0]).name) == pytest.approx(STEPS * 1e-4)
+    assert set(stock) == set(ours) and "U.solids" in stock and "Theta.solids" in stock
+    for name, arrays in stock.items():
+        assert set(arrays) == set(ours[name]), name
+        for part, ref in arrays.items():
+            scale = max(float(np.max(np.abs(ref))), 1e-300)
+            err = float(np.max(np.abs(ours[name][part] - ref))) / scale
+            assert err <= 1e-12, (name, part, err)
+
+
+def test_wall_model_specularity_per_face_equals_jaxbc(runs):
+    end = oc.last_time(runs["model"][0])
+    n_faces = 0
+    for field in (f"U.{oc.PHASE}", f"Theta.{oc.PHASE}"):
+        walls = oc.wall_specularity(end, field)
+        assert set(walls) == {"wall1", "wall2", "wall_merge"}, walls.keys()
+        for patch, w in walls.items():
+            phi = w["specularity"]
+            ref = np.asarray(
+                jaxbc.specularity(
+                    w["specularitySlip"], w["specularityTheta"], law=LAW, method="exact"
+                )
+            )
+            np.testing.assert_allclose(phi, ref, rtol=1e-10, atol=0, err_msg=f"{field} {patch}")
+            n_faces += phi.size
+        # the wall model is not the tutorial's constant: phi varies along the wall
+        allphi = np.concatenate([w["specularity"] for w in walls.values()])
+        assert np.ptp(allphi) > 1e-3 and np.all(allphi > 0)
+    assert n_faces > 100
+
+
+def test_wall_model_inputs_are_the_face_values(runs):
+    """The slip and Theta that phi was evaluated at are those of the wall faces at the end."""
+    end = oc.last_time(runs["model"][0])
+    f = oc.fields(end)
+    for patch, w in oc.wall_specularity(end, f"U.{oc.PHASE}").items():
+        u_face = f[f"U.{oc.PHASE}"][patch]
+        theta_face = f[f"Theta.{oc.PHASE}"][patch]
+        # partialSlip's face values are tangential: |U| is the slip; one step's change apart
+        np.testing.assert_allclose(
+            w["specularitySlip"], np.linalg.norm(u_face, axis=-1), rtol=0.05, atol=1e-6
+        )
+        np.testing.assert_allclose(w["specularityTheta"], theta_face, rtol=0.05, atol=1e-8)
+
+
+def test_wall_model_keeps_continuity_at_constant_phi_level(runs):
+    stock = oc.continuity_level(runs["stock"][1])
+    model = oc.continuity_level(runs["model"][1])
+    assert np.isfinite(stock) and np.isfinite(model)
+    assert model <= max(10 * stock, 1e-10), (model, stock)
