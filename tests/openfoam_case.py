@@ -128,6 +128,13 @@ def last_time(case: Path) -> Path:
     return max(times, key=lambda p: float(p.name))
 
 
+def _values(v) -> np.ndarray:
+    # foamlib reads an empty nonuniform list (an empty patch of a surface field) as a tuple
+    if isinstance(v, tuple) and len(v) == 2 and v[0] == "nonuniform" and len(v[1]) == 0:
+        return np.empty(0)
+    return np.asarray(v, dtype=float)
+
+
 def fields(time_dir: Path) -> dict[str, dict[str, np.ndarray]]:
     """Every field file of a time directory: `{name: {"internalField" or patch: values}}`."""
     from foamlib import FoamFieldFile
@@ -137,25 +144,37 @@ def fields(time_dir: Path) -> dict[str, dict[str, np.ndarray]]:
         if not path.is_file():
             continue
         f = FoamFieldFile(path)
-        arrays = {"internalField": np.asarray(f.internal_field, dtype=float)}
+        arrays = {"internalField": _values(f.internal_field)}
         for patch, entry in f.boundary_field.items():
             if "value" in entry:
-                arrays[patch] = np.asarray(entry["value"], dtype=float)
+                arrays[patch] = _values(entry["value"])
         out[path.name] = arrays
     return out
 
 
+def patch_sizes(case: Path) -> dict[str, int]:
+    """The number of faces of each patch (constant/polyMesh/boundary)."""
+    from foamlib import FoamFile
+
+    return {
+        name: int(d["nFaces"]) for name, d in FoamFile(case / "constant/polyMesh/boundary")[None]
+    }
+
+
 def wall_specularity(time_dir: Path, field: str) -> dict[str, dict[str, np.ndarray]]:
-    """The `specularity`, `specularitySlip`, `specularityTheta` entries of each wall patch."""
+    """The `specularity`, `specularitySlip`, `specularityTheta` entries of each wall patch.
+
+    A `uniform` entry (OpenFOAM writes one when all faces are equal) is spread over the faces.
+    """
     from foamlib import FoamFieldFile
 
+    sizes = patch_sizes(time_dir.parent)
     f = FoamFieldFile(time_dir / field)
     out = {}
     for patch, entry in f.boundary_field.items():
         if "specularity" in entry:
-            n = len(np.atleast_1d(np.asarray(entry["value"], dtype=float)))
             out[patch] = {
-                key: np.broadcast_to(np.asarray(entry[key], dtype=float), (n,))
+                key: np.broadcast_to(_values(entry[key]), (sizes[patch],))
                 for key in ("specularity", "specularitySlip", "specularityTheta")
             }
     return out

@@ -60,9 +60,12 @@ def test_constant_specularity_reproduces_openfoam_conditions(runs):
     for name, arrays in stock.items():
         assert set(arrays) == set(ours[name]), name
         for part, ref in arrays.items():
+            assert ours[name][part].shape == ref.shape, (name, part)
+            if ref.size == 0:  # an empty patch of a surface field
+                continue
             scale = max(float(np.max(np.abs(ref))), 1e-300)
             err = float(np.max(np.abs(ours[name][part] - ref))) / scale
-            assert err <= 1e-12, (name, part, err)
+            assert err <= 1e-12, (name, part, err)  # measured: 0 (the same arithmetic)
 
 
 def test_wall_model_specularity_per_face_equals_jaxbc(runs):
@@ -80,28 +83,34 @@ def test_wall_model_specularity_per_face_equals_jaxbc(runs):
             )
             np.testing.assert_allclose(phi, ref, rtol=1e-10, atol=0, err_msg=f"{field} {patch}")
             n_faces += phi.size
-        # the wall model is not the tutorial's constant: phi varies along the wall
+        # the wall model is not the tutorial's constant: phi varies along the wall (0 where no
+        # solids have arrived: Theta = 0 there)
         allphi = np.concatenate([w["specularity"] for w in walls.values()])
-        assert np.ptp(allphi) > 1e-3 and np.all(allphi > 0)
-    assert n_faces > 100
+        assert np.ptp(allphi) > 1e-3 and np.all(allphi >= 0)
+    assert n_faces == 2 * (76 + 44 + 360)
 
 
 def test_wall_model_inputs_are_the_face_values(runs):
-    """The slip and Theta that phi was evaluated at are those of the wall faces at the end."""
+    """The slip and Theta that phi was evaluated at are the wall faces' values.
+
+    phi is evaluated when the equations are assembled, before the step's last solve, so the
+    written inputs are one solve behind the written fields: measured 3e-4 of the patch's largest
+    slip and 2.3e-2 of its largest Theta (where solids arrive in the 50 steps).
+    """
     end = oc.last_time(runs["model"][0])
     f = oc.fields(end)
-    for patch, w in oc.wall_specularity(end, f"U.{oc.PHASE}").items():
-        u_face = f[f"U.{oc.PHASE}"][patch]
-        theta_face = f[f"Theta.{oc.PHASE}"][patch]
-        # partialSlip's face values are tangential: |U| is the slip; one step's change apart
-        np.testing.assert_allclose(
-            w["specularitySlip"], np.linalg.norm(u_face, axis=-1), rtol=0.05, atol=1e-6
-        )
-        np.testing.assert_allclose(w["specularityTheta"], theta_face, rtol=0.05, atol=1e-8)
+    for field in (f"U.{oc.PHASE}", f"Theta.{oc.PHASE}"):
+        for patch, w in oc.wall_specularity(end, field).items():
+            # partialSlip's face values are tangential: |U| is the slip
+            slip = np.linalg.norm(np.atleast_2d(f[f"U.{oc.PHASE}"][patch]), axis=-1)
+            theta = np.broadcast_to(f[f"Theta.{oc.PHASE}"][patch], slip.shape)
+            assert np.max(np.abs(w["specularitySlip"] - slip)) <= 1e-3 * np.max(slip)
+            assert np.max(np.abs(w["specularityTheta"] - theta)) <= 5e-2 * np.max(theta)
 
 
 def test_wall_model_keeps_continuity_at_constant_phi_level(runs):
     stock = oc.continuity_level(runs["stock"][1])
     model = oc.continuity_level(runs["model"][1])
     assert np.isfinite(stock) and np.isfinite(model)
-    assert model <= max(10 * stock, 1e-10), (model, stock)
+    # measured: 1.86e-8 for both (the log's solids inventory, see openfoam_case)
+    assert model <= 2 * stock, (model, stock)

@@ -6,7 +6,7 @@ The library has two patch fields, `jaxbcParticleSlip` (particle velocity) and
 that the constant `specularityCoefficient` is replaced, face by face and at every update, by the
 wall model's `phi = phi'(r)`, `r = u_sl / sqrt(3 Theta)` (Li & Benyahia 2012, Eq. 41 without the
 spin correction: the same phi as `jaxbc.specularity(u_sl, Theta, law=...)`). The C function that
-evaluates the wall model is the one :func:`jaxbc.export.wall_c` writes.
+evaluates the wall model is the one `jaxbc.export.wall_c` writes.
 
 `write_openfoam` writes the sources, `Make/files` and `Make/options` (for `wmake`), `build.sh`
 (a direct `g++` build against the Debian/Ubuntu packages, one library per solver) and a README.
@@ -900,7 +900,8 @@ jaxbc_wall.c
 LIB = $(FOAM_USER_LIBBIN)/libjaxbcWall-$(JAXBC_SOLVER)
 """
 
-_MAKE_OPTIONS = """/* One library per solver: JAXBC_SOLVER=twoPhaseEulerFoam or reactingTwoPhaseEulerFoam */
+_MAKE_OPTIONS = """/* One library per solver:
+   JAXBC_SOLVER=twoPhaseEulerFoam or reactingTwoPhaseEulerFoam */
 ifeq ($(JAXBC_SOLVER),twoPhaseEulerFoam)
 SOLVER_INC = \\
     -I$(FOAM_SOLVERS)/multiphase/twoPhaseEulerFoam/twoPhaseSystem/lnInclude \\
@@ -963,7 +964,8 @@ fi
 for s in "${solvers[@]}"; do
     case $s in
         twoPhaseEulerFoam | reactingTwoPhaseEulerFoam) ;;
-        *) echo "build.sh: unknown solver $s (twoPhaseEulerFoam, reactingTwoPhaseEulerFoam)" >&2; exit 2 ;;
+        *) echo "build.sh: unknown solver $s (twoPhaseEulerFoam, reactingTwoPhaseEulerFoam)" >&2
+           exit 2 ;;
     esac
 done
 
@@ -975,7 +977,10 @@ if [ -z "$tree" ]; then
     tree=$(ls -d "$cache"/openfoam-OpenFOAM-v1912* 2>/dev/null | head -n 1 || true)
 fi
 if [ -z "$tree" ] || [ ! -f "$tree/src/OpenFOAM/db/IOobject/IOobject.H" ]; then
-    [ -n "${FOAM_SRC_TREE:-}" ] && { say "FOAM_SRC_TREE=$FOAM_SRC_TREE has no src/OpenFOAM"; exit 1; }
+    if [ -n "${FOAM_SRC_TREE:-}" ]; then
+        say "FOAM_SRC_TREE=$FOAM_SRC_TREE has no src/OpenFOAM"
+        exit 1
+    fi
     mkdir -p "$cache"
     cd "$cache"
     if ! ls openfoam_*.orig.tar.* >/dev/null 2>&1; then
@@ -996,14 +1001,15 @@ if [ -z "$tree" ] || [ ! -f "$tree/src/OpenFOAM/db/IOobject/IOobject.H" ]; then
                 apt-get update -qq
                 apt-get source --download-only openfoam >/dev/null
             else
-                say "apt-get source openfoam failed: add a deb-src entry for '$suite' (as root), or set"
-                say "FOAM_SRC_TREE to an OpenFOAM v1912 source tree"
+                say "apt-get source openfoam failed: add a deb-src entry for '$suite'"
+                say "(as root), or set FOAM_SRC_TREE to an OpenFOAM v1912 source tree"
                 exit 1
             fi
         fi
     fi
     say "unpacking the headers"
-    tar xf openfoam_*.orig.tar.* --wildcards '*/src' '*/applications/solvers/multiphase/twoPhaseEulerFoam'
+    tar xf openfoam_*.orig.tar.* --wildcards '*/src' \
+        '*/applications/solvers/multiphase/twoPhaseEulerFoam'
     tree=$(ls -d "$cache"/openfoam-OpenFOAM-v1912* | head -n 1)
     cd "$here"
 fi
@@ -1015,7 +1021,8 @@ lninclude() {
     [ -d "$d/lnInclude" ] && return 0
     mkdir -p "$d/lnInclude.tmp"
     find "$d" -path "$d/lnInclude*" -prune -o -type f \( -name '*.[CHh]' -o -name '*.[ch]xx' \
-        -o -name '*.[ch]pp' -o -name '*.type' \) -exec ln -s -t "$d/lnInclude.tmp" {} + 2>/dev/null || true
+        -o -name '*.[ch]pp' -o -name '*.type' \) -exec ln -s -t "$d/lnInclude.tmp" {} + \
+        2>/dev/null || true
     mv "$d/lnInclude.tmp" "$d/lnInclude"
 }
 
@@ -1040,8 +1047,10 @@ for solver in "${solvers[@]}"; do
                      -lphaseCompressibleTurbulenceModels)
     else
         solver_dirs=("$R/reactingTwoPhaseEulerFoam/twoPhaseSystem" "$R/phaseSystems"
-                     "$R/interfacialModels" "$R/interfacialCompositionModels" "$R/derivedFvPatchFields")
-        solver_libs=(-lreactingPhaseSystem -lreactingTwoPhaseSystem -ltwoPhaseReactingTurbulenceModels)
+                     "$R/interfacialModels" "$R/interfacialCompositionModels"
+                     "$R/derivedFvPatchFields")
+        solver_libs=(-lreactingPhaseSystem -lreactingTwoPhaseSystem
+                     -ltwoPhaseReactingTurbulenceModels)
     fi
     inc=(-I"$here")
     for d in "${solver_dirs[@]}" "${common_dirs[@]}"; do
@@ -1055,8 +1064,10 @@ for solver in "${solvers[@]}"; do
     say "$solver: compiling"
     # the wall model: C, its symbol kept inside this library
     "$CC" -std=c99 -O2 -fPIC -fvisibility=hidden -c "$here/jaxbc_wall.c" -o "$obj/jaxbc_wall.o"
-    "$CXX" "${flags[@]}" "${inc[@]}" -c "$here/jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C" -o "$obj/slip.o"
-    "$CXX" "${flags[@]}" "${inc[@]}" -c "$here/jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C" -o "$obj/theta.o"
+    "$CXX" "${flags[@]}" "${inc[@]}" -o "$obj/slip.o" \
+        -c "$here/jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C"
+    "$CXX" "${flags[@]}" "${inc[@]}" -o "$obj/theta.o" \
+        -c "$here/jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C"
     "$CXX" -shared -pthread -o "$here/lib/libjaxbcWall-$solver.so" "$obj/slip.o" "$obj/theta.o" \
         "$obj/jaxbc_wall.o" -L"$libdir" -Wl,-rpath,"$libdir" "${solver_libs[@]}" \
         -lfiniteVolume -lmeshTools -lOpenFOAM -lm
@@ -1100,10 +1111,10 @@ Generated by `python -m jaxbc export --openfoam`. The wall model:
 
 Optional entries of both conditions:
 
-| entry | default | meaning |
-|---|---|---|
-| `specularityModel` | `jaxbc` | `jaxbc`: phi from the wall model per face; `constant`: the constant `specularityCoefficient` (then identical to OpenFOAM's conditions) |
-| `writeSpecularity` | `no` | `yes`: write `specularity` (phi), `specularitySlip` and `specularityTheta` (its inputs) per face with the field |
+- `specularityModel` (default `jaxbc`): `jaxbc`, phi from the wall model per face;
+  `constant`, the constant `specularityCoefficient` (then the same as OpenFOAM's conditions).
+- `writeSpecularity` (default `no`): `yes` writes `specularity` (phi), `specularitySlip` and
+  `specularityTheta` (its inputs) per face with the field.
 """
 
 
@@ -1128,13 +1139,13 @@ def openfoam_sources(model) -> dict[str, str]:
     Parameters
     ----------
     model : WallModel
-        One wall's model from :func:`jaxbc.wall_model` (a single law, concrete fields), as for
-        :func:`jaxbc.export.wall_c`.
+        One wall's model from `jaxbc.wall_model` (a single law, concrete fields), as for
+        `jaxbc.export.wall_c`.
 
     Returns
     -------
     dict of str to str
-        `jaxbc_wall.c` (from :func:`jaxbc.export.wall_c`), `jaxbcSpecularity.H`, the patch
+        `jaxbc_wall.c` (from `jaxbc.export.wall_c`), `jaxbcSpecularity.H`, the patch
         fields `jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.{H,C}` and
         `jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.{H,C}`, `Make/files`,
         `Make/options`, `build.sh` and `README.md`.
@@ -1142,7 +1153,7 @@ def openfoam_sources(model) -> dict[str, str]:
     Raises
     ------
     ValueError, TypeError, AttributeError
-        As for :func:`jaxbc.export.wall_c`.
+        As for `jaxbc.export.wall_c`.
     """
     c_src = wall_c(model)
     info = _model_info(model)
@@ -1183,7 +1194,7 @@ def write_openfoam(model, directory: str | os.PathLike) -> list[Path]:
     Parameters
     ----------
     model : WallModel
-        As for :func:`openfoam_sources`.
+        As for `openfoam_sources`.
     directory : str or os.PathLike
         Created if missing (with parents); files of the same names are overwritten.
 
@@ -1195,7 +1206,7 @@ def write_openfoam(model, directory: str | os.PathLike) -> list[Path]:
     Raises
     ------
     ValueError, TypeError, AttributeError
-        As for :func:`openfoam_sources`; then nothing is written.
+        As for `openfoam_sources`; then nothing is written.
     OSError
         If `directory` cannot be created or written.
     """
@@ -1219,7 +1230,6 @@ def execute_openfoam_export(args) -> int:
 
     import jaxbc
     from jaxbc.apps import scene
-
     from jaxbc.apps.cli import check_writable
 
     scene._check_wall_args(args)
