@@ -2,13 +2,13 @@
 
 Exports the rigid-body wall model (mu = 0.3, e_w = 0.2: the tutorial's restitution coefficient,
 planar kinematics, rtol 1e-12) with `python -m jaxbc export --openfoam`, builds the library,
-runs `reactingTwoPhaseEulerFoam/RAS/LBend` for a fixed number of steps of 1e-4 s with
+runs `reactingTwoPhaseEulerFoam/RAS/LBend` to a given time (the tutorial's adjustable step) with
 `jaxbcParticleSlip`/`jaxbcParticleTheta` on the walls, and plots the `specularity` that the slip
 condition wrote on each wall face against the constant 0.1 that the tutorial assumes.
 Needs OpenFOAM v1912 (.ci/openfoam-setup), matplotlib and foamlib.
 
-Run: `python scripts/make_openfoam_figure.py [--steps 2000] [--work DIR]` (2000 steps: about
-3 minutes of CPU); writes docs/img/openfoam_lbend_phi.png and prints what it measured.
+Run: `python scripts/make_openfoam_figure.py [--end-time 0.4] [--work DIR]` (a few minutes of
+CPU); writes docs/img/openfoam_lbend_phi.png and prints what it measured.
 """
 
 from __future__ import annotations
@@ -32,7 +32,9 @@ OUT = ROOT / "docs" / "img" / "openfoam_lbend_phi.png"
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=2000, help="time steps of 1e-4 s")
+    ap.add_argument(
+        "--end-time", type=float, default=0.4, help="simulated time (s), the tutorial's time step"
+    )
     ap.add_argument("--work", type=Path, help="working directory (default: a temporary one)")
     args = ap.parse_args()
     import matplotlib
@@ -52,7 +54,9 @@ def main() -> int:
         cwd=ROOT,
     )  # fmt: skip
     lib = oc.build(libdir)
-    case = oc.prepare(work / "lbend", args.steps, lib=lib, model="jaxbc", write_phi=True)
+    case = oc.prepare(
+        work / "lbend", 0, lib=lib, model="jaxbc", write_phi=True, end_time=args.end_time
+    )
     oc.run(case)
     end = oc.last_time(case)
     subprocess.run(
@@ -73,17 +77,18 @@ def main() -> int:
         for sel, side in _sides(xyz, vertical):
             s = xyz[sel, 1] if vertical else xyz[sel, 0]
             order = np.argsort(s)
-            ax.plot(s[order], phi[sel][order], ".-", ms=3, lw=0.8, label=f"{patch} {side}")
+            ax.semilogy(s[order], phi[sel][order], ".-", ms=3, lw=0.8, label=f"{patch} {side}")
         print(f"{patch}: {phi.size} faces, phi in [{phi.min():.4g}, {phi.max():.4g}]")
     for ax, xlabel in ((ax1, "y (m), vertical leg"), (ax2, "x (m), horizontal leg")):
         ax.axhline(oc.TUTORIAL_PHI, color="k", ls="--", lw=1, label="tutorial: phi = 0.1")
         ax.set_xlabel(xlabel)
+        ax.set_ylim(1e-4, 0.3)  # below: faces without solids (Theta ~ 0 gives phi ~ 0)
         ax.legend(fontsize=7)
     ax1.set_ylabel("phi (U.solids walls)")
     t = float(end.name)
     fig.suptitle(
         f"L-bend, t = {t:g} s: phi per wall face from the rigid-body wall model "
-        f"(mu = {MU}, e_w = {oc.TUTORIAL_E_W}); 0 where no solids (Theta = 0)",
+        f"(mu = {MU}, e_w = {oc.TUTORIAL_E_W}); below 1e-4: no solids (Theta ~ 0)",
         fontsize=9,
     )
     fig.tight_layout()

@@ -73,8 +73,12 @@ def prepare(
     model: str | None = None,
     write_phi: bool = False,
     delta_t: float = 1e-4,
+    end_time: float | None = None,
 ) -> Path:
     """Copy the L-bend tutorial to `case`, `steps` fixed steps of `delta_t`, and mesh it.
+
+    `end_time` given: run to it with the tutorial's own adjustable time step instead (`steps`
+    and `delta_t` unused).
 
     `lib` given: load it and use `jaxbcParticleSlip`/`jaxbcParticleTheta` on the walls with
     `specularityModel model` (`"constant"` or `"jaxbc"`) and `writeSpecularity` as `write_phi`.
@@ -84,17 +88,18 @@ def prepare(
         shutil.rmtree(case)
     shutil.copytree(TUTORIAL, case)
     cd = case / "system" / "controlDict"
-    end = steps * delta_t
-    for key, value in (
-        ("deltaT", f"{delta_t!r}"),
-        ("endTime", f"{end!r}"),
-        ("writeControl", "timeStep"),
-        ("writeInterval", str(steps)),
-        ("writePrecision", "17"),
-        ("writeCompression", "off"),
-        ("timePrecision", "12"),
-        ("adjustTimeStep", "no"),
-    ):
+    if end_time is None:
+        control = [
+            ("deltaT", f"{delta_t!r}"),
+            ("endTime", f"{steps * delta_t!r}"),
+            ("writeControl", "timeStep"),
+            ("writeInterval", str(steps)),
+            ("adjustTimeStep", "no"),
+        ]
+    else:
+        control = [("endTime", f"{end_time!r}"), ("writeInterval", f"{end_time!r}")]
+    control += [("writePrecision", "17"), ("writeCompression", "off"), ("timePrecision", "12")]
+    for key, value in control:
         _sub(cd, rf"^{key}\s+[^;]*;", f"{key} {value};")
     if lib is not None:
         with cd.open("a") as fh:

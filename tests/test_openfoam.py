@@ -114,3 +114,16 @@ def test_wall_model_keeps_continuity_at_constant_phi_level(runs):
     assert np.isfinite(stock) and np.isfinite(model)
     # measured: 1.86e-8 for both (the log's solids inventory, see openfoam_case)
     assert model <= 2 * stock, (model, stock)
+
+
+def test_export_openfoam_refuses_a_bad_wall_before_writing(tmp_path):
+    out = tmp_path / "walls"
+    p = subprocess.run(
+        [sys.executable, "-m", "jaxbc", "export", "--openfoam", str(out), "--law", "rigid",
+         "--mu", "-1", "--e-w", "0.2"],
+        capture_output=True,
+        text=True,
+        cwd=oc.ROOT,
+    )  # fmt: skip
+    assert p.returncode != 0 and "mu" in p.stderr
+    assert not out.exists()
