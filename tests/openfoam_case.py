@@ -1,8 +1,9 @@
-"""The OpenFOAM v1912 L-bend case of tests/test_openfoam.py and scripts/make_openfoam_figure.py.
+"""The OpenFOAM v1912 cases of tests/test_openfoam.py and scripts/make_openfoam_figure.py.
 
 Not a test module: helpers to install OpenFOAM (through .ci/openfoam-setup), build the library
 that `jaxbc.export.write_openfoam` writes, prepare the `reactingTwoPhaseEulerFoam/RAS/LBend`
-tutorial for a fixed number of time steps, run it and read its output with foamlib.
+tutorial (and `twoPhaseEulerFoam/RAS/fluidisedBed` with Johnson–Jackson walls) for a fixed
+number of time steps, run them and read their output with foamlib.
 """
 
 from __future__ import annotations
@@ -18,9 +19,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 SETUP = ROOT / ".ci" / "openfoam-setup"
 SOLVER = "reactingTwoPhaseEulerFoam"
-TUTORIAL = Path(
-    "/usr/share/doc/openfoam-examples/examples/multiphase/reactingTwoPhaseEulerFoam/RAS/LBend"
-)
+EXAMPLES = Path("/usr/share/doc/openfoam-examples/examples/multiphase")
+TUTORIAL = EXAMPLES / "reactingTwoPhaseEulerFoam/RAS/LBend"
+BED = EXAMPLES / "twoPhaseEulerFoam/RAS/fluidisedBed"
+BED_SOLVER = "twoPhaseEulerFoam"
 # the tutorial's constant Johnson–Jackson coefficients (0/U.solids, 0/Theta.solids)
 TUTORIAL_PHI = 0.1
 TUTORIAL_E_W = 0.2
@@ -48,10 +50,10 @@ def ensure_openfoam() -> None:
         raise RuntimeError(f"{SETUP} did not install {SOLVER} and the tutorials")
 
 
-def build(libdir: Path) -> Path:
-    """Run the generated `build.sh` for the L-bend's solver; returns the library."""
-    subprocess.run(["bash", str(libdir / "build.sh"), SOLVER], check=True, env=env())
-    lib = libdir / "lib" / f"libjaxbcWall-{SOLVER}.so"
+def build(libdir: Path, solver: str = SOLVER) -> Path:
+    """Run the generated `build.sh` for `solver`; returns the library."""
+    subprocess.run(["bash", str(libdir / "build.sh"), solver], check=True, env=env())
+    lib = libdir / "lib" / f"libjaxbcWall-{solver}.so"
     if not lib.is_file():
         raise RuntimeError(f"build.sh wrote no {lib}")
     return lib
@@ -110,21 +112,66 @@ def prepare(
             ("Theta", "JohnsonJacksonParticleTheta", "jaxbcParticleTheta"),
         ):
             _sub(case / "0" / f"{name}.{PHASE}", rf"type\s+{old};", f"type {new}; {extra}")
-    log = subprocess.run(
-        ["blockMesh", "-case", str(case)], capture_output=True, text=True, env=env()
-    )
-    if log.returncode != 0:
-        raise RuntimeError(f"blockMesh failed:\n{log.stdout[-3000:]}{log.stderr[-3000:]}")
+    _tool(case, "blockMesh")
     return case
 
 
-def run(case: Path) -> str:
-    """Run the solver on `case`; returns its log (stdout)."""
-    proc = subprocess.run([SOLVER, "-case", str(case)], capture_output=True, text=True, env=env())
-    (case / "log.run").write_text(proc.stdout + proc.stderr)
+def _tool(case: Path, *cmd: str) -> str:
+    proc = subprocess.run([*cmd, "-case", str(case)], capture_output=True, text=True, env=env())
+    (case / f"log.{cmd[0]}").write_text(proc.stdout + proc.stderr)
     if proc.returncode != 0:
-        raise RuntimeError(f"{SOLVER} failed:\n{proc.stdout[-4000:]}{proc.stderr[-4000:]}")
+        raise RuntimeError(f"{cmd[0]} failed:\n{proc.stdout[-4000:]}{proc.stderr[-4000:]}")
     return proc.stdout
+
+
+def run(case: Path, solver: str = SOLVER) -> str:
+    """Run `solver` on `case`; returns its log (stdout)."""
+    return _tool(case, solver)
+
+
+def prepare_bed(
+    case: Path, steps: int, *, lib: Path | None = None, model: str | None = None
+) -> Path:
+    """`twoPhaseEulerFoam/RAS/fluidisedBed` with Johnson–Jackson walls, `steps` steps of 2e-4 s.
+
+    The tutorial's walls are no-slip with zero-gradient `Theta`; here they are OpenFOAM's
+    Johnson–Jackson pair (`specularityCoefficient 0.01`, `restitutionCoefficient 0.2`) or, with
+    `lib`, the jaxbc pair with `specularityModel model` and `writeSpecularity yes`.
+    """
+    if case.exists():
+        shutil.rmtree(case)
+    shutil.copytree(BED, case)
+    for name in ("alpha.air", "alpha.particles"):
+        (case / "0" / f"{name}.gz").unlink(missing_ok=True)
+        shutil.copy(case / "0" / f"{name}.orig", case / "0" / name)
+    cd = case / "system" / "controlDict"
+    for key, value in (
+        ("deltaT", "0.0002"),
+        ("endTime", f"{steps * 2e-4!r}"),
+        ("writeControl", "timeStep"),
+        ("writeInterval", str(steps)),
+        ("writePrecision", "17"),
+        ("timePrecision", "12"),
+        ("adjustTimeStep", "no"),
+    ):
+        _sub(cd, rf"^{key}\s+[^;]*;", f"{key} {value};")
+    slip, theta, extra = "JohnsonJacksonParticleSlip", "JohnsonJacksonParticleTheta", ""
+    if lib is not None:
+        with cd.open("a") as fh:
+            fh.write(f'\nlibs ("{lib}");\n')
+        slip, theta = "jaxbcParticleSlip", "jaxbcParticleTheta"
+        extra = f" specularityModel {model}; writeSpecularity yes;"
+    for name, entries in (
+        ("U", f"type {slip}; specularityCoefficient 0.01; value uniform (0 0 0);"),
+        ("Theta", f"type {theta}; restitutionCoefficient 0.2; specularityCoefficient 0.01; "
+         "value uniform 1e-4;"),
+    ):  # fmt: skip
+        _sub(
+            case / "0" / f"{name}.particles", r"walls\s*\{[^}]*\}", f"walls {{ {entries}{extra} }}"
+        )
+    _tool(case, "blockMesh")
+    _tool(case, "setFields")
+    return case
 
 
 def last_time(case: Path) -> Path:

@@ -1,12 +1,14 @@
 """The OpenFOAM library of `python -m jaxbc export --openfoam`, built and run in OpenFOAM v1912.
 
-The L-bend tutorial (`reactingTwoPhaseEulerFoam/RAS/LBend`, 3840 cells) runs 50 fixed steps
-three ways: OpenFOAM's own Johnson–Jackson conditions with the tutorial's constant phi = 0.1;
-the generated `jaxbcParticleSlip`/`jaxbcParticleTheta` with `specularityModel constant` (the
-same fields to 1e-12: the port is faithful); and the same conditions with the rigid-body wall
-model, whose phi on every wall face must be `jaxbc.specularity` (the exact closed form) at the
-slip and granular temperature of that face. Installs OpenFOAM through .ci/openfoam-setup when it
-is missing (root, apt-get).
+For `reactingTwoPhaseEulerFoam`, the L-bend tutorial (`RAS/LBend`, 3840 cells) runs 50 fixed
+steps three ways: OpenFOAM's own Johnson–Jackson conditions with the tutorial's constant
+phi = 0.1; the generated `jaxbcParticleSlip`/`jaxbcParticleTheta` with
+`specularityModel constant` (the same fields to 1e-12: the port is faithful); and the same
+conditions with the rigid-body wall model, whose phi on every wall face must be
+`jaxbc.specularity` (the exact closed form) at the slip and granular temperature of that face.
+For `twoPhaseEulerFoam` (its own library), the fluidised bed with Johnson–Jackson walls, 20
+steps, the same three ways with Wu et al.'s law and the full kinematics. Installs OpenFOAM
+through .ci/openfoam-setup when it is missing (root, apt-get).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 import pytest
 
 import jaxbc
+from jaxbc.methods import Quadrature
 from tests import openfoam_case as oc
 
 pytestmark = pytest.mark.xdist_group("openfoam")
@@ -127,3 +130,58 @@ def test_export_openfoam_refuses_a_bad_wall_before_writing(tmp_path):
     )  # fmt: skip
     assert p.returncode != 0 and "mu" in p.stderr
     assert not out.exists()
+
+
+BED_STEPS = 20
+BED_LAW = jaxbc.WuEtAl(MU, 0.2)
+
+
+@pytest.fixture(scope="module")
+def bed_runs(tmp_path_factory):
+    oc.ensure_openfoam()
+    work = tmp_path_factory.mktemp("openfoam_bed")
+    libdir = work / "jaxbc_walls"
+    subprocess.run(
+        [sys.executable, "-m", "jaxbc", "export", "--openfoam", str(libdir), "--law", "wu",
+         "--kinematics", "full", "--mu", str(MU), "--e-w", "0.2", "--rtol", "1e-10"],
+        check=True,
+        cwd=oc.ROOT,
+    )  # fmt: skip
+    lib = oc.build(libdir, oc.BED_SOLVER)
+    out = {}
+    for name, kw in (("stock", {}), ("constant", {"lib": lib, "model": "constant"}),
+                     ("model", {"lib": lib, "model": "jaxbc"})):  # fmt: skip
+        case = oc.prepare_bed(work / name, BED_STEPS, **kw)
+        oc.run(case, oc.BED_SOLVER)
+        out[name] = case
+    return out
+
+
+def test_two_phase_euler_foam_constant_specularity_reproduces_openfoam_conditions(bed_runs):
+    stock = oc.fields(oc.last_time(bed_runs["stock"]))
+    ours = oc.fields(oc.last_time(bed_runs["constant"]))
+    assert float(oc.last_time(bed_runs["stock"]).name) == pytest.approx(BED_STEPS * 2e-4)
+    assert set(stock) == set(ours) and "U.particles" in stock
+    for name, arrays in stock.items():
+        for part, ref in arrays.items():
+            assert ours[name][part].shape == ref.shape, (name, part)
+            if ref.size:
+                err = float(np.max(np.abs(ours[name][part] - ref)))
+                assert err <= 1e-12 * max(float(np.max(np.abs(ref))), 1e-300), (name, part, err)
+
+
+def test_two_phase_euler_foam_wall_model_specularity_equals_jaxbc(bed_runs):
+    end = oc.last_time(bed_runs["model"])
+    # the wall model is certified against 32-node quadrature; 64 nodes is independent of it
+    reference = Quadrature(nodes=64)
+    for field in ("U.particles", "Theta.particles"):
+        w = oc.wall_specularity(end, field)["walls"]
+        ref = np.asarray(
+            jaxbc.specularity(
+                w["specularitySlip"], w["specularityTheta"], law=BED_LAW, kinematics="full",
+                method=reference,
+            )
+        )  # fmt: skip
+        # measured: 1.6e-13 (target 1e-10)
+        np.testing.assert_allclose(w["specularity"], ref, rtol=1e-10, atol=0, err_msg=field)
+        assert w["specularity"].size == 400 and np.ptp(w["specularity"]) > 1e-2
