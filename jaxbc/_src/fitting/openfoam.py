@@ -1190,7 +1190,7 @@ def write_openfoam(model, directory: str | os.PathLike) -> list[Path]:
 
     The patch fields `jaxbcParticleSlip` and `jaxbcParticleTheta` are OpenFOAM v1912's
     `JohnsonJacksonParticleSlip` and `JohnsonJacksonParticleTheta` (Johnson & Jackson 1987;
-    Li & Benyahia 2012, Eq. 27–30) with `specularityCoefficient` replaced per face by the wall
+    Li & Benyahia 2012, Eq. 27–31) with `specularityCoefficient` replaced per face by the wall
     model's `phi = phi'(r)`, `r = u_sl / sqrt(3 Theta)` (Eq. 41; as
     `jaxbc.specularity(u_sl, Theta, law=model.law, kinematics=model.kinematics)`), from the
     face's tangential slip and granular temperature. `build.sh` in `directory` compiles them.
