@@ -8,7 +8,8 @@ condition wrote on each wall face against the constant 0.1 that the tutorial ass
 Needs OpenFOAM v1912 (.ci/openfoam-setup), matplotlib and foamlib.
 
 Run: `python scripts/make_openfoam_figure.py [--end-time 0.4] [--work DIR]` (about 5 minutes of
-CPU, 20 minutes on a busy 2-core machine); writes docs/img/openfoam_lbend_phi.png and prints what it measured.
+CPU, 20 minutes on a busy 2-core machine); writes docs/img/openfoam_lbend_phi.png and prints
+what it measured.
 """
 
 from __future__ import annotations
