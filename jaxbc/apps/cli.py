@@ -388,9 +388,10 @@ def _parser() -> _Parser:
 
     a = sub.add_parser(
         "export",
-        help="write one wall's model as Fortran (MFiX PHIP_JJ arguments) and C",
+        help="write one wall's model as Fortran (MFiX PHIP_JJ arguments), C or an OpenFOAM library",
         description="Build the wall model of one wall (jaxbc.wall_model) and write it as a "
-        "Fortran 90 module jaxbc_wall (jaxbc_phip(uslip, g_theta)) and a C function.",
+        "Fortran module jaxbc_wall (jaxbc_phip(uslip, g_theta)), a C function, and/or the "
+        "source of an OpenFOAM v1912 library of wall conditions (docs/export.md).",
     )
     _wall_arguments(a, "relative tolerance of the wall model, in (0, 1) (default: 1e-10)")
     # each output: (option, what it writes); a new target adds its option here and in
@@ -399,6 +400,12 @@ def _parser() -> _Parser:
         "--fortran", type=Path, metavar="FILE", help="write the Fortran 90 module jaxbc_wall"
     )
     a.add_argument("--c", type=Path, metavar="FILE", help="write the C function")
+    a.add_argument(
+        "--openfoam",
+        type=Path,
+        metavar="DIR",
+        help="write an OpenFOAM v1912 library (jaxbcParticleSlip, jaxbcParticleTheta)",
+    )
     a.add_argument("--json", action="store_true", help="print what was written as one JSON object")
 
     a = sub.add_parser(
@@ -738,9 +745,13 @@ def _export_outputs(args):
 def _check_export(args):
     args.k = _k_of(args)
     outputs = _export_outputs(args)
-    if all(path is None for _, path in outputs):
-        raise UsageError("give " + " and/or ".join(f"{o} FILE" for o, _ in outputs) + ".")
+    if args.openfoam is None and all(path is None for _, path in outputs):
+        raise UsageError(
+            "give " + ", ".join(f"{o} FILE" for o, _ in outputs) + " and/or --openfoam DIR."
+        )
     check_outputs(outputs)
+    if args.openfoam is not None:
+        check_output_directory("--openfoam", args.openfoam)
 
 
 def _run_export(args):

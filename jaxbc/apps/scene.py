@@ -257,6 +257,8 @@ def execute_export(args) -> int:
     wall = _law(args.law, args.mu, args.e_w)
     model = build_wall_model(wall, args.kinematics, args.rtol, f"{PROG} export")
     written = []
+    if args.openfoam is not None:
+        written += [str(p) for p in jaxbc.export.write_openfoam(model, args.openfoam)]
     if args.fortran is not None:
         jaxbc.export.write_wall_fortran(model, args.fortran)
         written.append(str(args.fortran))
