@@ -985,22 +985,19 @@ if [ -z "$tree" ] || [ ! -f "$tree/src/OpenFOAM/db/IOobject/IOobject.H" ]; then
     if ! ls openfoam_*.orig.tar.* >/dev/null 2>&1; then
         say "fetching the OpenFOAM source package (headers) into $cache"
         if ! apt-get source --download-only openfoam >/dev/null 2>&1; then
-            . /etc/os-release
-            suite=${VERSION_CODENAME:?}
             if [ "$(id -u)" = 0 ]; then
-                # a deb-src entry for the suite the binary packages come from
-                if [ "$ID" = ubuntu ]; then
-                    uri=http://archive.ubuntu.com/ubuntu; comps="main universe"; key=ubuntu
-                else
-                    uri=http://deb.debian.org/debian; comps=main; key=debian
-                fi
-                printf 'Types: deb-src\nURIs: %s\nSuites: %s\nComponents: %s\nSigned-By: %s\n' \
-                    "$uri" "$suite" "$comps" "/usr/share/keyrings/$key-archive-keyring.gpg" \
-                    > /etc/apt/sources.list.d/jaxbc-openfoam-src.sources
+                # deb-src twins of this machine's own deb entries (same mirrors, suites, keys)
+                for f in /etc/apt/sources.list.d/*.sources; do
+                    [ -e "$f" ] && grep -q '^Types:.*deb' "$f" || continue
+                    sed 's/^Types:.*/Types: deb-src/' "$f"
+                    echo
+                done > /etc/apt/sources.list.d/jaxbc-openfoam-src.sources
+                grep -hs '^deb ' /etc/apt/sources.list /etc/apt/sources.list.d/*.list \
+                    | sed 's/^deb /deb-src /' > /etc/apt/sources.list.d/jaxbc-openfoam-src.list || true
                 apt-get update -qq
                 apt-get source --download-only openfoam >/dev/null
             else
-                say "apt-get source openfoam failed: add a deb-src entry for '$suite'"
+                say "apt-get source openfoam failed: add a deb-src entry for your suite"
                 say "(as root), or set FOAM_SRC_TREE to an OpenFOAM v1912 source tree"
                 exit 1
             fi
