@@ -10,6 +10,10 @@ evaluates the wall model is the one `jaxbc.export.wall_c` writes.
 
 `write_openfoam` writes the sources, `Make/files` and `Make/options` (for `wmake`), `build.sh`
 (a direct `g++` build against the Debian/Ubuntu packages, one library per solver) and a README.
+
+Licence: the C++ templates below derive from OpenFOAM's Johnson–Jackson conditions and are,
+with the files written from them, under GPL-3.0-or-later (LICENSE, LICENSE-GPL-3.0); the rest of
+jaxbc is BSD-3-Clause.
 """
 
 from __future__ import annotations
