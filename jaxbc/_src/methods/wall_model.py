@@ -1,50 +1,52 @@
-r"""Wall models: ``phi'(r)`` of one wall as a short piecewise Chebyshev series.
+r"""Wall models: `phi'(r)` of one wall as a short piecewise Chebyshev series.
 
 A wall has fixed friction and restitution, so its effective specularity coefficient is a
-function of the normalised slip ``r`` alone. :func:`wall_model` builds it once from the
-accurate method (the exact closed form for the rigid body with the planar step, quadrature
-otherwise) and :class:`WallModel` evaluates it at the cost of a short polynomial.
+function of the normalised slip `r` alone. [`wall_model`][jaxbc.wall_model] builds it once from
+the accurate method (the exact closed form of Eq. 39–41 for the rigid body with the planar step,
+quadrature otherwise) and [`WallModel`][jaxbc.WallModel] evaluates it at the cost of a short
+polynomial.
 
-**Representation.** ``phi'`` is even, known at ``r = 0``, smooth, and decays like ``c_1 / r``
-(``c_1 = 2k/(7 sqrt(6 pi))`` for every law with ``g -> 1``; the full kinematics multiplies it by
-``E[w_1/|w|] = 1 - 1/(2v^2) - ...``). With a scale ``a = alpha sqrt(1 + k_s^2)`` (``k_s`` is ``k``
-stretched by ``psi_sat/7`` for laws that saturate late) and
+**Two scales.** `phi'` is even, smooth (entire in `r`) and decays like `c_1 / r`
+(`c_1 = 2k/(7 sqrt(6 pi))` for every law with `g -> 1`). It varies where `x = sqrt(3/2) |r|` is
+of order 1 and again where `z = x / sqrt(1 + k^2)` is of order 1; between the two it is a slowly
+varying function of `1/r` (for large `k` the plateau `1/7`, the all-non-sliding wall). With
+`k_s` (`k` stretched by `psi_sat/7` for laws that saturate late), the tail start
+`R_T = 5.5 sqrt(1 + k_s^2)` (beyond it the terms `exp(-3 r^2 / (2 (1 + k_s^2)))` are below
+rounding) and `a = 1.5 sqrt(1 + k_s^2)`:
 
-.. math::
+- `|r| < R_T`: the variable `s = asinh(|r|)` on `[0, s_T]`, `s_T = asinh(R_T)`, is cut into `P`
+  equal pieces. `s` is `|r|` near 0 and `log(2|r|)` far away, so equal pieces in `s` resolve both
+  scales for every `k` from 0 to [`K_MAX`][jaxbc._src.methods.wall_model.K_MAX] with the same
+  `P`: the pieces adapt to the wall (their ends are data, `s_T`), their number does not.
+  Each piece holds `N` Chebyshev coefficients of `phi'` in `s`.
+- `|r| >= R_T`, the tail: with `q = 1/(1 + |r|/a)`, `phi'/q` is a smooth function of `q` on
+  `[0, q_T]` (finite at `q = 0`, `r = inf`), one more piece of `N` coefficients.
 
-    \rho = |r|/a, \qquad q = 1/(1 + \rho), \qquad u = 1 - q = \rho/(1+\rho) \in [0, 1],
-
-the function ``G(u) = phi'(r)/q`` is smooth on the closed interval ``[0, 1]`` and finite at
-``u = 1`` (``r = inf``), where ``G(1) = c_1 / a``. ``[0, u_T]`` is cut into ``P`` equal pieces
-and ``[u_T, 1]`` is one more (the tail). ``u_T`` corresponds to ``|r| = 5.5 sqrt(1 + k_s^2)``,
-beyond which the exponentially small terms of ``phi'`` (``exp(-3 r^2 / (2(1 + k_s^2)))``) are
-below rounding, so the tail is ``c_1 / r`` times a function of ``1/r^2`` only, which a short
-series in ``u`` represents exactly to rounding all the way to ``r = inf`` (``u = 1``).
-Each piece holds ``N`` Chebyshev coefficients of ``G``, interpolated at the ``N`` Chebyshev
-points of the first kind (a DCT: the build is a matrix product, differentiable in the law).
+Coefficients are interpolated at the `N` Chebyshev points of the first kind (a DCT: the build
+is a matrix product, differentiable in the law's parameters). The sizes `(P, N)` depend on
+`rtol` alone ([`SIZES`][jaxbc._src.methods.wall_model.SIZES]), so every wall built for one
+`rtol` has the same array shapes: one compiled build and one compiled evaluator serve them all.
 
 **Evaluation** is one fused elementwise loop without a gather: the piece index is
-``floor(u P / u_T)``; Clenshaw's recurrence runs over the ``N`` terms and picks each
-coefficient from the ``P + 1`` pieces with a ``jnp.where`` chain on precomputed masks. The
-derivative (a ``custom_jvp``) is a series of its own: ``d phi'/d rho = q^2 H(u)`` with
-``H = (1 - u) G' - G``, whose ``N`` coefficients per piece are a fixed linear map of ``G``'s
-(differentiated Chebyshev coefficients), evaluated by the same loop. (One loop with two outputs
-sharing the recurrence would be cheaper, but XLA splits a two-output elementwise loop into two
-that each recompute it.)
+`floor(s P / s_T)` (or the tail); Clenshaw's recurrence runs over the `N` terms and picks each
+coefficient from the `P + 1` pieces with a `jnp.where` chain on precomputed masks. The
+derivative (a `custom_jvp`) is a series of its own with `N` coefficients per piece (a fixed
+linear map of the value's: `dS/dx` in the pieces, `(1 - x) dS/dx - S` in the tail), evaluated by
+the same loop.
 
 **Certification.** When the law's parameters are concrete, the model is compared with the
-accurate method on a grid 10 times denser than the nodes in every piece, plus points
-``q = (1 - u_T) 10^-j`` (``|r|`` up to ``~4e12 a``; ``4e4 a`` for user laws) in the far tail,
-and ``max_rel_error`` records the largest relative deviation. If it exceeds ``rtol`` the build
-is repeated with more terms (up to :data:`MAX_TERMS`); sizes for a traced build come from
-:data:`SIZES` alone.
+accurate method on `10 N` points per piece equally spaced in the Chebyshev angle
+`theta = arccos x` (the interpolation error is, to leading order, a multiple of
+`cos(N theta)`, so a spacing of `pi/(10 N)` samples each of its extrema within 1.3 %), plus
+`q = q_T 10^-j` in the far tail (`|r|` up to `~4e12 a`; `4e4 a` for user laws).
+`max_rel_error` is the largest relative deviation found, the one certified figure of a wall
+model (the exporters print it). A concrete build that misses `rtol` raises `ValueError`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 from typing import ClassVar
 
 import jax
@@ -57,46 +59,46 @@ from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
 
-__all__ = ["FLOORS", "MAX_TERMS", "SIZES", "WallModel", "wall_model"]
+__all__ = ["FLOORS", "K_MAX", "SIZES", "WallModel", "wall_model"]
 
-#: Map scale ``alpha`` (``a = alpha sqrt(1 + k_s^2)``) and tail start ``|r| / sqrt(1 + k_s^2)``.
+#: Tail scale `a = ALPHA sqrt(1 + k_s^2)` and tail start `R_T = R_TAIL sqrt(1 + k_s^2)`.
 ALPHA = 1.5
 R_TAIL = 5.5
 _RHO_T = R_TAIL / ALPHA
-U_TAIL = _RHO_T / (1.0 + _RHO_T)
+#: `q = 1/(1 + |r|/a)` at the tail start (the same for every wall).
+Q_TAIL = 1.0 / (1.0 + _RHO_T)
 
-#: ``(rtol at least, pieces, terms)``: the smallest sizes meeting ``rtol`` for ``k`` in
-#: ``[0, 10]`` (``benchmarks/bench_wall_model.py --calibrate``, rigid body, planar: k <= 4 needs
-#: 6/8/10/12/14 terms for 1e-6/-8/-10/-12/-13, k = 7-10 two more; Wu and the full kinematics
-#: need no more at 1e-10).
+#: Largest `k = (7/2) mu (1 + e_w)` a wall model is built for (larger: `ValueError`, NaN
+#: coefficients when traced). The sizes of `SIZES` are calibrated on `[0, K_MAX]`.
+K_MAX = 1e4
+
+#: `(rtol at least, pieces, terms)`: sizes meeting `rtol` for every `k` in `[0, K_MAX]`, every
+#: law and kinematics (`benchmarks/bench_wall_model.py --calibrate`).
 SIZES: tuple[tuple[float, int, int], ...] = (
-    (1e-6, 8, 8),
-    (1e-8, 8, 10),
-    (1e-10, 8, 12),
-    (1e-12, 8, 16),
-    (0.0, 8, 16),
+    (1e-6, 8, 12),
+    (1e-8, 10, 14),
+    (1e-10, 12, 16),
+    (0.0, 12, 24),
 )
-#: Largest number of terms tried when a concrete build misses ``rtol`` with the table's size.
-MAX_TERMS = 32
 _CHECK_DENSITY = 10  # check points per node, in every piece
-#: Extra check points ``q = (1 - u_T) 10^-j``, ``j = 1..J``, in the far tail (``|r|`` up to
-#: ``~4 a 10^J``). The quadrature for a user law without ``psi_sat`` loses accuracy at large
-#: ``r`` (7e-11 at ``r = 1.6e6``, 2e-2 at ``1.6e15`` for ``g = tanh(psi/7)``), so user laws are
-#: checked to ``|r| ~ 4e4 a`` only; beyond, ``r phi'`` is constant to ``O(1/r^2)`` and the
-#: smooth tail series cannot depart from its checked values near ``u = 1``.
+#: Extra check points `q = q_T 10^-j`, `j = 1..J`, in the far tail (`|r|` up to `~4 a 10^J`).
+#: The quadrature for a user law without `psi_sat` loses accuracy at large `r` (7e-11 at
+#: `r = 1.6e6`, 2e-2 at `1.6e15` for `g = tanh(psi/7)`), so user laws are checked to
+#: `|r| ~ 4e4 a` only; beyond, `r phi'` is constant to `O(1/r^2)` and the smooth tail series
+#: cannot depart from its checked values near `q = 0`.
 _TAIL_DECADES = {"exact": 12, "known": 12, "user": 4}
 
 #: Quadrature nodes of the accurate method, per kinematics (32 reach ~1e-13 with the full
 #: kinematics, against jaxbc/data/law_reference.json; 24 are 2.5e-10 off there).
 METHOD_NODES = {"planar": 24, "full": 32}
 
-#: Smallest ``rtol`` the accurate method can certify (its own error, with a margin), float64.
+#: Smallest `rtol` the accurate method can certify (its own error, with a margin), float64.
 FLOORS = {"exact": 1e-13, "known": 1e-11, "user": 1e-10}
 _FLOOR_FLOAT32 = 2e-6
 
 
 def _kind(law, kinematics):
-    """``"exact"``, ``"known"`` (rigid/Wu by quadrature) or ``"user"``."""
+    """`"exact"`, `"known"` (rigid/Wu by quadrature) or `"user"`."""
     kind = law_kind(law)
     if kind == "rigid" and kinematics == "planar":
         return "exact"
@@ -113,8 +115,8 @@ def _k(law):
 
 
 def _psi_ref(law):
-    """``psi`` beyond which ``g = 1`` (as the quadrature uses it): the law's ``psi_sat``, else
-    its last kink (7 for the rigid body, ``psi_crit < 7`` for Wu et al.)."""
+    """`psi` beyond which `g = 1` (as the quadrature uses it): the law's `psi_sat`, else its
+    last kink (7 for the rigid body, `psi_crit < 7` for Wu et al.)."""
     ps = getattr(law, "psi_sat", None)
     if ps is None:
         br = getattr(law, "psi_breaks", None)
@@ -133,34 +135,39 @@ def _accurate(law, kinematics, r):
     )
 
 
-def _scale(law, dtype):
+def _geometry(law, dtype):
+    """`(a, s_T)` of this wall: the tail scale and `asinh(R_T)`, held fixed in derivatives
+    (the nodes do not move with the law; its derivative is that of the values at the nodes)."""
     k = jnp.asarray(_k(law), dtype)
     ps = _psi_ref(law)
     if ps is not None:
         k = k * jnp.maximum(jnp.asarray(ps, dtype) / 7.0, 1.0)
-    return ALPHA * jnp.sqrt(1.0 + k * k)
+    h = jnp.sqrt(1.0 + k * k)
+    h = jax.lax.stop_gradient(h)
+    return ALPHA * h, jnp.arcsinh(R_TAIL * h)
 
 
 # --------------------------------------------------------------------------------------------
 # Evaluation
 
 
-def _series(coef, rho, pieces, power=1):
-    """``S(x(u)) q^power`` at ``rho = |r|/a``, ``S`` the piecewise series ``coef``.
-
-    ``coef`` is ``(pieces + 1, N)`` in the dtype of ``rho``. One elementwise loop: the
-    coefficients of each term are selected among the pieces by a ``where`` chain on
-    precomputed masks (no gather), then Clenshaw's recurrence.
-    """
+def _locate(ra, a, s_top, pieces):
+    """`(x, inner, masks, s, q)` at `ra = |r|`: the local Chebyshev variable of each point's
+    piece, whether it is an inner piece (`|r| < R_T`) and the masks that select its piece."""
     P = pieces
+    s = jnp.arcsinh(ra)
+    t = s * (P / s_top)
+    inner = t < P  # False for r = inf and for NaN (NaN propagates through x anyway)
+    ip = jnp.clip(jnp.floor(jnp.where(inner, t, 0.0)), 0.0, P - 1)
+    q = 1.0 / (1.0 + ra / a)  # 0 at r = inf
+    x = jnp.where(inner, 2.0 * (t - ip) - 1.0, 1.0 - q * (2.0 / Q_TAIL))
+    masks = [t >= p for p in range(1, P)] + [~inner]
+    return x, inner, masks, s, q
+
+
+def _clenshaw(coef, x, masks):
+    """`sum_j c_j T_j(x)` with each `c_j` picked among the pieces by `masks` (no gather)."""
     n = coef.shape[-1]
-    q = 1.0 / (1.0 + rho)
-    u = 1.0 - q  # exactly 1 at rho = inf
-    t = u * (P / U_TAIL)
-    tail = t >= P
-    ip = jnp.clip(jnp.floor(t), 0.0, P - 1)
-    x = jnp.where(tail, 1.0 - q * (2.0 / (1.0 - U_TAIL)), 2.0 * (t - ip) - 1.0)
-    masks = [t >= p for p in range(1, P)] + [tail]
 
     def pick(j):
         c = coef[0, j]
@@ -172,82 +179,100 @@ def _series(coef, rho, pieces, power=1):
     b1 = b2 = jnp.zeros_like(x)
     for j in range(n - 1, 0, -1):
         b1, b2 = pick(j) + x2 * b1 - b2, b1
-    s = pick(0) + x * b1 - b2
-    return s * q if power == 1 else s * (q * q)
+    return pick(0) + x * b1 - b2
+
+
+def _series(coef, ra, a, s_top, pieces):
+    """`phi'` at `ra = |r|` from the piecewise series `coef` (`(pieces + 1, N)`)."""
+    x, inner, masks, _, q = _locate(ra, a, s_top, pieces)
+    S = _clenshaw(coef, x, masks)
+    return jnp.where(inner, S, S * q)
 
 
 @functools.cache
-def _derivative_map(pieces, n):
-    """``M`` with ``H_p = G_p @ M[p]``: ``H = (1 - u) dG/du - G``, so ``d phi'/d rho = q^2 H``.
-
-    (``phi' = G(u) q`` with ``du/d rho = q^2``, ``dq/d rho = -q^2``.) ``H`` is a polynomial of
-    the same degree as ``G`` on each piece, so the derivative is a series of ``N`` terms too.
-    """
+def _derivative_maps(n):
+    """`(D, H)`, `N x N`: `c @ D` are the coefficients of `dS/dx`, `c @ H` those of
+    `(1 - x) dS/dx - S` (the tail: `d(S q)/d rho = q^2 ((1 - x) S' - S)` with
+    `x = 1 - 2 q / q_T`, `dq/d rho = -q^2`). Both are polynomials of degree `< N`."""
     from numpy.polynomial import chebyshev as C
 
-    lo = [U_TAIL * p / pieces for p in range(pieces)] + [U_TAIL]
-    hi = [U_TAIL * (p + 1) / pieces for p in range(pieces)] + [1.0]
-    M = np.zeros((pieces + 1, n, n))
-    for p in range(pieces + 1):
-        h = hi[p] - lo[p]
-        one_minus_u = np.array([1.0 - lo[p] - h / 2.0, -h / 2.0])  # 1 - u in T_0, T_1 of x
-        for m in range(n):
-            g = np.zeros(n)
-            g[m] = 1.0
-            dg = C.chebder(g) * (2.0 / h) if m > 0 else np.zeros(1)
-            out = C.chebsub(C.chebmul(one_minus_u, dg), g)
-            M[p, m, : min(n, out.size)] = out[:n]
-    return M
+    D = np.zeros((n, n))
+    H = np.zeros((n, n))
+    for m in range(n):
+        g = np.zeros(n)
+        g[m] = 1.0
+        dg = C.chebder(g) if m > 0 else np.zeros(1)
+        D[m, : dg.size] = dg
+        h = C.chebsub(C.chebmul([1.0, -1.0], dg), g)
+        H[m, : min(n, h.size)] = h[:n]
+    return D, H
 
 
-def _derivative_coef(coef, pieces):
-    M = jnp.asarray(_derivative_map(pieces, coef.shape[-1]), coef.dtype)
-    return jnp.einsum("pm,pmn->pn", coef, M)
+def _derivative_coef(coef, s_top, pieces):
+    """Coefficients of `d phi'/ds` (inner pieces) and of `d phi'/d rho / q^2` (the tail)."""
+    D, H = (jnp.asarray(m, coef.dtype) for m in _derivative_maps(coef.shape[-1]))
+    inner = (coef[:pieces] @ D) * (2.0 * pieces / s_top)
+    return jnp.concatenate([inner, coef[pieces:] @ H], axis=0)
+
+
+def _slopes(coef, ra, a, s_top, pieces):
+    """`(d phi'/d|r|, d phi'/da, d phi'/ds_T)` at `ra`, from the derivative series."""
+    x, inner, masks, s, q = _locate(ra, a, s_top, pieces)
+    Sd = _clenshaw(_derivative_coef(coef, s_top, pieces), x, masks)
+    fin = jnp.isfinite(ra)
+    ra_f = jnp.where(fin, ra, 0.0)
+    # inner: d phi'/ds = Sd, ds/d|r| = 1/sqrt(1 + r^2), d phi'/ds_T = -Sd s/s_T (t = s P/s_T)
+    # tail: d phi'/d rho = q^2 Sd, rho = |r|/a
+    d_ra = jnp.where(inner, Sd / jnp.hypot(1.0, ra_f), Sd * (q * q) / a)
+    d_a = jnp.where(inner | ~fin, 0.0, -Sd * (q * q) * (ra_f / a) / a)
+    d_s = jnp.where(inner, -Sd * jnp.where(inner, s, 0.0) / s_top, 0.0)
+    return d_ra, d_a, d_s
 
 
 def _is_zero(t):
     return type(t) is jax.custom_derivatives.SymbolicZero
 
 
-def _apply_value(coef, scale, r, pieces):
-    return _series(coef, jnp.abs(r) / scale, pieces)
+def _apply_value(coef, a, s_top, r, pieces):
+    return _series(coef, jnp.abs(r), a, s_top, pieces)
 
 
-_apply = jax.custom_jvp(_apply_value, nondiff_argnums=(3,))
+_apply = jax.custom_jvp(_apply_value, nondiff_argnums=(4,))
 
 
 def _apply_jvp(pieces, primals, tangents):
     # The value and the derivative are two series of their own (XLA splits a two-output
     # elementwise loop into two loops that would each recompute a shared recurrence).
-    coef, scale, r = primals
-    dcoef, dscale, dr = tangents
-    rho = jnp.abs(r) / scale
-    phi = _series(coef, rho, pieces)
+    coef, a, s_top, r = primals
+    dcoef, da, ds_top, dr = tangents
+    ra = jnp.abs(r)
+    phi = _series(coef, ra, a, s_top, pieces)
     out = jnp.zeros_like(phi)
-    if not (_is_zero(dscale) and _is_zero(dr)):
-        dphi = _series(_derivative_coef(coef, pieces), rho, pieces, power=2)  # d phi'/d rho
+    if not (_is_zero(da) and _is_zero(ds_top) and _is_zero(dr)):
+        d_ra, d_a, d_s = _slopes(coef, ra, a, s_top, pieces)
         if not _is_zero(dr):
-            out = out + dphi * (jnp.sign(r) / scale) * dr
-        if not _is_zero(dscale):  # d rho/d scale = -rho/scale
-            fin = jnp.isfinite(rho)
-            out = out - jnp.where(fin, dphi * jnp.where(fin, rho, 0.0), 0.0) / scale * dscale
+            out = out + d_ra * jnp.sign(r) * dr
+        if not _is_zero(da):
+            out = out + d_a * da
+        if not _is_zero(ds_top):
+            out = out + d_s * ds_top
     if not _is_zero(dcoef):
-        out = out + _series(dcoef, rho, pieces)  # linear in the coefficients
+        out = out + _series(dcoef, ra, a, s_top, pieces)  # linear in the coefficients
     return phi, out
 
 
 _apply.defjvp(_apply_jvp, symbolic_zeros=True)
-# One compiled program per shape and dtype (eagerly, the ~200 operations would be dispatched one
+# One compiled program per shape and dtype (eagerly, the ~300 operations would be dispatched one
 # by one); inside a user's jit it is inlined.
-_apply_jit = jax.jit(_apply, static_argnums=(3,))
+_apply_jit = jax.jit(_apply, static_argnums=(4,))
 
 
-@functools.partial(jax.jit, static_argnums=(3,))
-def _value_and_derivative(coef, scale, r, pieces):
-    rho = jnp.abs(r) / scale
-    phi = _series(coef, rho, pieces)
-    dphi = _series(_derivative_coef(coef, pieces), rho, pieces, power=2)
-    return phi, dphi * (jnp.sign(r) / scale)
+@functools.partial(jax.jit, static_argnums=(4,))
+def _value_and_derivative(coef, a, s_top, r, pieces):
+    ra = jnp.abs(r)
+    phi = _series(coef, ra, a, s_top, pieces)
+    d_ra = _slopes(coef, ra, a, s_top, pieces)[0]
+    return phi, d_ra * jnp.sign(r)
 
 
 # --------------------------------------------------------------------------------------------
@@ -260,41 +285,53 @@ def _pytree(cls, data, meta):
     return cls
 
 
+def _float_r(r):
+    r = jnp.asarray(r)
+    if not jnp.issubdtype(r.dtype, jnp.floating):
+        r = r.astype(jnp.result_type(float))
+    return r
+
+
 class WallModel(Method):
-    """``phi'(r)`` of one wall (fixed law and kinematics), a piecewise Chebyshev series.
+    """`phi'(r)` of one wall (fixed law and kinematics), a piecewise Chebyshev series.
 
-    Build with :func:`wall_model`. Calling ``model(r)`` evaluates ``phi'`` elementwise
-    (broadcasting, even in ``r``, ``r = +-inf`` gives 0, NaN propagates) in the floating dtype of
-    ``r``; it is jit-able, vmap-able and differentiable (in ``r`` by a ``custom_jvp`` that
-    differentiates the series in the same pass, and in the coefficients, hence in the law's
-    parameters through the build).
+    Build with [`wall_model`][jaxbc.wall_model]. Calling `model(r)` evaluates `phi'`
+    elementwise (broadcasting, even in `r`, `r = +-inf` gives 0, NaN propagates) in the floating
+    dtype of `r`; it is jit-able, vmap-able and differentiable: in `r` by a `custom_jvp` (the
+    derivative series, finite for every `r` including 0, the largest float and `+-inf`), and
+    in the coefficients, hence in the law's parameters (`mu`, `e_w`, `nu`, ...) through a
+    traced build (`jax.grad(lambda mu: wall_model(RigidBody(mu, e))(r))`).
 
-    A wall model is also a method (:class:`jaxbc.methods.Method`) for its own wall:
-    ``effective_specularity(r, law=model.law, method=model)``, ``specularity(u, theta,
-    law=model.law, method=model)`` and ``couette.Wall(mu, e_w, law=..., method=model)`` use it;
-    a different law, ``k`` or kinematics raises ``ValueError`` (NaN under ``jit`` for a
-    different ``k``).
+    A wall model is also a method ([`Method`][jaxbc.methods.Method]) for its own wall:
+    `effective_specularity(r, law=model.law, method=model)`, `specularity(u, theta,
+    law=model.law, method=model)` and `couette.Wall(mu, e_w, law=..., method=model)` use it;
+    a different law, `k` or kinematics raises `ValueError` (NaN under `jit` for a different
+    `k`).
 
     Parameters
     ----------
     coef : jax.Array
-        ``(pieces + 1, terms)`` Chebyshev coefficients of ``G(u) = phi'/q`` (last row: the tail).
+        `(pieces + 1, terms)` Chebyshev coefficients: of `phi'` in `s = asinh |r|` on each of
+        the `pieces` equal pieces of `[0, s_top]`, and (last row) of `phi'/q` in the tail.
     scale : jax.Array
-        ``a``: ``rho = |r| / a``.
+        `a`: `q = 1/(1 + |r|/a)` in the tail.
+    s_top : jax.Array
+        `asinh(R_T)`, where the tail begins.
     max_rel_error : jax.Array
-        Largest relative deviation from the accurate method found when built, over a check grid
-        10 times denser than the nodes and the far tail (NaN when built under a transformation,
-        where it cannot be certified).
+        Largest relative deviation from the accurate method found when built (see the module
+        notes on certification): the certified error of this wall model. NaN when built under
+        a transformation, where it cannot be certified.
     law : pytree
         The collision law the model was built for (its leaves are leaves of the model).
     pieces, terms : int
-        Static sizes.
+        Static sizes (from `rtol` alone).
     kinematics : str
-        ``"planar"`` or ``"full"``.
+        `"planar"` or `"full"`.
     rtol : float
         The tolerance asked for.
     method : str
-        The accurate method it was built from (``"exact"`` or ``"quadrature(nodes=n)"``).
+        The accurate method it was built from and certified against (`"exact"` or
+        `"quadrature(nodes=n)"`).
 
     Raises
     ------
@@ -308,6 +345,7 @@ class WallModel(Method):
 
     coef: jax.Array
     scale: jax.Array
+    s_top: jax.Array
     max_rel_error: jax.Array
     law: object
     pieces: int
@@ -317,11 +355,11 @@ class WallModel(Method):
     method: str
 
     def __call__(self, r):
-        r = jnp.asarray(r)
-        if not jnp.issubdtype(r.dtype, jnp.floating):
-            r = r.astype(jnp.result_type(float))
-        dtype = r.dtype
-        return _apply_jit(self.coef.astype(dtype), self.scale.astype(dtype), r, self.pieces)
+        r = _float_r(r)
+        dt = r.dtype
+        return _apply_jit(
+            self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces
+        )
 
     def supports(self, law_kind_: str, kinematics: str) -> bool:
         """Only its own law kind and kinematics."""
@@ -332,9 +370,9 @@ class WallModel(Method):
         return self.kinematics
 
     def check_wall(self, law, k, by_name: bool) -> None:
-        """Raise ``ValueError`` if a concrete ``law`` (or ``k``) is not the wall's own.
+        """Raise `ValueError` if a concrete `law` (or `k`) is not the wall's own.
 
-        A law given by name carries only its shape (``nu``): then ``k`` is compared.
+        A law given by name carries only its shape (`nu`): then `k` is compared.
         """
         if type(law) is not type(self.law):
             raise ValueError(
@@ -359,24 +397,22 @@ class WallModel(Method):
             )
 
     def evaluate(self, r, k, law, kinematics):
-        """``self(r)``; NaN where ``k`` is not this wall's (a traced law cannot be compared)."""
+        """`self(r)`; NaN where `k` is not this wall's (a traced law cannot be compared)."""
         k_self = jnp.asarray(_k(self.law), r.dtype)
         return jnp.where(k == k_self, self(r), jnp.nan)
 
     def value_and_derivative(self, r):
-        """``(phi', d phi'/dr)`` in one pass."""
-        r = jnp.asarray(r)
-        if not jnp.issubdtype(r.dtype, jnp.floating):
-            r = r.astype(jnp.result_type(float))
-        dtype = r.dtype
+        """`(phi', d phi'/dr)` in one pass."""
+        r = _float_r(r)
+        dt = r.dtype
         return _value_and_derivative(
-            self.coef.astype(dtype), self.scale.astype(dtype), r, self.pieces
+            self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces
         )
 
 
 WallModel = _pytree(
     WallModel,
-    data=["coef", "scale", "max_rel_error", "law"],
+    data=["coef", "scale", "s_top", "max_rel_error", "law"],
     meta=["pieces", "terms", "kinematics", "rtol", "method"],
 )
 
@@ -385,8 +421,9 @@ def _cheb_nodes(n):
     return np.cos(np.pi * (np.arange(n) + 0.5) / n)  # x_j, descending
 
 
+@functools.cache
 def _dct_matrix(n):
-    """``c = T g``: Chebyshev coefficients from values at the first-kind points."""
+    """`c = T g`: Chebyshev coefficients from values at the first-kind points."""
     j = np.arange(n) + 0.5
     m = np.arange(n)[:, None]
     T = (2.0 / n) * np.cos(np.pi * m * j[None, :] / n)
@@ -394,56 +431,60 @@ def _dct_matrix(n):
     return T
 
 
-def _node_points(pieces, n, dtype):
-    """``(u, q)`` at the nodes, ``(pieces + 1, n)``, q computed without cancellation."""
-    x = _cheb_nodes(n)
-    lo = U_TAIL * np.arange(pieces) / pieces
-    hi = U_TAIL * np.arange(1, pieces + 1) / pieces
-    u = lo[:, None] + (hi - lo)[:, None] * (x + 1.0) / 2.0
-    q = 1.0 - u
-    qt = (1.0 - U_TAIL) * (1.0 - x) / 2.0
-    u = np.vstack([u, 1.0 - qt])
-    q = np.vstack([q, qt])
-    return u, q
+def _points(x, pieces, a, s_top, dtype):
+    """`r >= 0` at the local variables `x` (`(n,)`) of every piece, `(pieces + 1, n)`, and
+    `q` of the tail row (computed without cancellation: `q = q_T (1 - x)/2`)."""
+    xs = jnp.asarray(x, dtype)
+    p = jnp.arange(pieces, dtype=dtype)[:, None]
+    s = (p + 0.5 * (xs + 1.0)) * (s_top / pieces)
+    qt = Q_TAIL * 0.5 * (1.0 - xs)
+    r_tail = a * ((1.0 - qt) / qt)  # qt > 0 at the points used
+    return jnp.concatenate([jnp.sinh(s), r_tail[None, :]], axis=0), qt
 
 
-def _check_points(pieces, n, decades):
-    """``(u, q)`` of the check grid: ``10 n`` points per piece plus the far tail."""
+def _check_x(n):
     m = _CHECK_DENSITY * n
-    x = np.linspace(-1.0, 1.0, m)
-    lo = U_TAIL * np.arange(pieces) / pieces
-    hi = U_TAIL * np.arange(1, pieces + 1) / pieces
-    u = (lo[:, None] + (hi - lo)[:, None] * (x + 1.0) / 2.0).ravel()
-    q = 1.0 - u
-    qt = (1.0 - U_TAIL) * (1.0 - x[:-1]) / 2.0  # the tail piece, without u = 1 (r = inf)
-    far = (1.0 - U_TAIL) * 10.0 ** -np.arange(1.0, decades + 1)
-    qt = np.concatenate([qt, far])
-    return np.concatenate([u, 1.0 - qt]), np.concatenate([q, qt])
+    return np.cos(np.pi * np.arange(m) / (m - 1))  # equal steps in theta = arccos x, x = 1..-1
 
 
 def _build_impl(law, kinematics, pieces, n, certify):
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(law), float)
-    a = _scale(law, dtype)
-    u, q = _node_points(pieces, n, dtype)
-    r_nodes = a * jnp.asarray(u / q, dtype)
+    a, s_top = _geometry(law, dtype)
+    r_nodes, q_nodes = _points(_cheb_nodes(n), pieces, a, s_top, dtype)
     if certify:
-        uc, qc = _check_points(pieces, n, _TAIL_DECADES[_kind(law, kinematics)])
-        r_check = a * jnp.asarray(uc / qc, dtype)
+        xc = _check_x(n)[1:]  # the tail row: without x = 1 (q = 0, r = inf)
+        r_check, _ = _points(xc, pieces, a, s_top, dtype)
+        far = Q_TAIL * 10.0 ** -np.arange(1.0, _TAIL_DECADES[_kind(law, kinematics)] + 1)
+        r_far = a * jnp.asarray((1.0 - far) / far, dtype)
+        r_check = jnp.concatenate([r_check.ravel(), r_far, jnp.zeros((1,), dtype)])
         r_all = jnp.concatenate([r_nodes.ravel(), r_check])
     else:
         r_all = r_nodes.ravel()
     vals = _accurate(law, kinematics, r_all)
-    g = vals[: r_nodes.size].reshape(r_nodes.shape) / jnp.asarray(q, dtype)
+    g = vals[: r_nodes.size].reshape(r_nodes.shape)
+    g = g.at[pieces].divide(q_nodes)
     coef = g @ jnp.asarray(_dct_matrix(n).T, dtype)
+    k = jnp.asarray(_k(law), dtype)
+    coef = jnp.where((k >= 0) & (k <= K_MAX), coef, jnp.nan)  # outside: NaN, never plausible
     if certify:
-        ref = vals[r_nodes.size :]
-        got = _series(coef, r_check / a, pieces)
-        tiny = jnp.finfo(dtype).tiny
-        err = jnp.max(jnp.abs(got - ref) / jnp.maximum(jnp.abs(ref), tiny))
-        err = jnp.where(jnp.all(jnp.isfinite(ref)), err, jnp.nan)
-    else:
-        err = jnp.asarray(jnp.nan, dtype)
-    return coef, a, err
+        return coef, a, s_top, r_check, vals[r_nodes.size :]
+    return coef, a, s_top, None, None
+
+
+def _certify(coef, a, s_top, r_check, ref, pieces):
+    """Largest relative deviation of the model, evaluated as a user evaluates it (the compiled
+    evaluator), from the accurate method's values `ref` at `r_check`. `phi' = 0` exactly for
+    `k = 0` (a frictionless wall): the model is then exactly 0 too, and the error 0."""
+    got = _apply_jit(coef, a, s_top, r_check, pieces)
+    if all(is_concrete(v) for v in (got, ref)):  # NumPy: no eager JAX operations to compile
+        got, ref = np.asarray(got), np.asarray(ref)
+        if not np.all(np.isfinite(ref)):
+            return np.asarray(np.nan, ref.dtype)
+        tiny = np.finfo(ref.dtype).tiny
+        return np.max(np.abs(got - ref) / np.maximum(np.abs(ref), tiny))
+    tiny = jnp.finfo(ref.dtype).tiny
+    err = jnp.max(jnp.abs(got - ref) / jnp.maximum(jnp.abs(ref), tiny))
+    return jnp.where(jnp.all(jnp.isfinite(ref)), err, jnp.nan)
 
 
 _build = jax.jit(_build_impl, static_argnums=(1, 2, 3, 4))
@@ -462,24 +503,42 @@ def _sizes(rtol):
     return SIZES[-1][1:]  # pragma: no cover - the last entry has lim 0
 
 
+def _check_k(law):
+    """`ValueError` for a concrete `k` outside `[0, K_MAX]` (or not finite)."""
+    k = _k(law)
+    if is_concrete(k):
+        kv = np.asarray(k)
+        if not (np.all(np.isfinite(kv)) and np.all(kv >= 0) and np.all(kv <= K_MAX)):
+            raise ValueError(
+                f"k = (7/2) mu (1 + e_w) = {float(np.ravel(kv)[0])!r} of law {law!r} is outside "
+                f"[0, {K_MAX:g}], the walls a wall model is built for; use "
+                "effective_specularity with the exact method or quadrature for such a wall."
+            )
+
+
 def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallModel:
-    """Build the wall model ``phi'(r)`` of one wall: ``law`` and ``kinematics`` fixed.
+    """Build the wall model `phi'(r)` of one wall: `law` and `kinematics` fixed.
 
     Parameters
     ----------
     law : collision law pytree
-        :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a pytree with ``mu``,
-        ``e_w`` and ``g(psi)``; ``psi_breaks`` and ``psi_sat`` are used if present).
-        Its parameters may be traced: the build is a JAX computation, differentiable in them.
+        [`RigidBody`][jaxbc.RigidBody], [`WuEtAl`][jaxbc.WuEtAl] or a user law (a pytree with
+        `mu`, `e_w` and `g(psi)`; `psi_breaks` and `psi_sat` are used if present), with
+        `k = (7/2) mu (1 + e_w)` in `[0, 1e4]` (`k = 0`, a frictionless wall, gives the exact
+        zero). Its parameters may be traced: the build is a JAX computation, differentiable in
+        them.
     kinematics : {"planar", "full"}
-        As for :func:`~jaxbc.effective_specularity`.
+        As for [`effective_specularity`][jaxbc.effective_specularity].
     rtol : float
-        Relative tolerance (static). Sizes come from :data:`SIZES`; a concrete build that misses
-        ``rtol`` on its check grid is repeated with more terms (up to :data:`MAX_TERMS`).
+        Relative tolerance (static), down to the floor of the accurate method
+        ([`FLOORS`][jaxbc._src.methods.wall_model.FLOORS]; 2e-6 for a float32 law). The sizes
+        come from `rtol` alone ([`SIZES`][jaxbc._src.methods.wall_model.SIZES]): every wall
+        built for one `rtol` (and law type, kinematics, dtype) shares one compiled build and
+        one compiled evaluator.
     certify : bool, optional
-        Compare with the accurate method on the check grid (``max_rel_error``). Default: when
+        Compare with the accurate method on the check grid (`max_rel_error`). Default: when
         the law's parameters are concrete. Under a transformation the check costs ten times
-        the build and cannot act on its result; ``max_rel_error`` is then NaN.
+        the build and cannot act on its result; `max_rel_error` is then NaN.
 
     Returns
     -------
@@ -488,9 +547,10 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
     Raises
     ------
     ValueError
-        For ``rtol <= 0`` or not a number, an unknown ``kinematics``, ``rtol`` below what the
-        accurate method can certify (the message states that floor), or a concrete build that
-        cannot reach ``rtol``.
+        For `rtol <= 0` or not a number, an unknown `kinematics`, `rtol` below what the
+        accurate method can certify (the message states that floor), a concrete `k` outside
+        `[0, 1e4]` (NaN coefficients when traced), or a concrete certified build whose error
+        exceeds `rtol`.
     """
     check_choice("kinematics", kinematics, ("planar", "full"))
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float, np.floating, np.integer)):
@@ -498,9 +558,9 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
     rtol = float(rtol)
     if not rtol > 0.0:
         raise ValueError(f"rtol must be > 0; got {rtol!r}.")
-    leaves = jax.tree_util.tree_leaves(law)
     if not callable(getattr(law, "g", None)) or getattr(law, "mu", None) is None:
         raise ValueError(f"law {law!r} is not a collision law (needs mu, e_w and g(psi)).")
+    leaves = jax.tree_util.tree_leaves(law)
     dtype = jnp.result_type(*leaves, float)
     floor = _floor(law, kinematics, dtype)
     kind = _kind(law, kinematics)
@@ -510,27 +570,29 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
             f"rtol={rtol:g} is below the floor {floor:g} that the accurate method ({method}) "
             f"can certify for law {_law_name(law)!r} with {kinematics!r} kinematics."
         )
+    _check_k(law)
     concrete = all(is_concrete(x) for x in leaves)
     if certify is None:
         certify = concrete
     pieces, n = _sizes(rtol)
-    while True:
-        coef, a, err = _build(law, kinematics, pieces, n, bool(certify))
-        if not (certify and concrete):
-            break
+    coef, a, s_top, r_check, ref = _build(law, kinematics, pieces, n, bool(certify))
+    if certify:
+        err = _certify(coef, a, s_top, r_check, ref, pieces)
+    else:
+        err = jnp.asarray(jnp.nan, coef.dtype)
+    if certify and concrete:
         e = float(err)
-        if e <= rtol:
-            break
-        if n >= MAX_TERMS or not math.isfinite(e):
+        if not e <= rtol:
             raise ValueError(
-                f"the wall model for law {_law_name(law)!r} ({kinematics!r} kinematics) reaches "
-                f"only {e:.3g} relative error with {pieces} pieces of {n} terms; rtol={rtol:g}."
+                f"the wall model for law {_law_name(law)!r} ({kinematics!r} kinematics, "
+                f"k = {float(_k(law)):.6g}) reaches only {e:.3g} relative error with {pieces} "
+                f"pieces of {n} terms against {method}; rtol={rtol:g}."
             )
-        n = min(n + 4, MAX_TERMS)
     return WallModel(
         coef=coef,
         scale=a,
-        max_rel_error=err,
+        s_top=s_top,
+        max_rel_error=jnp.asarray(err),
         law=law,
         pieces=pieces,
         terms=n,
