@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 
 import jax.numpy as jnp
@@ -11,7 +10,7 @@ import pytest
 
 from jaxbc import wall_model
 from jaxbc._src.fitting.wall_export import wall_c, wall_fortran
-from jaxbc.collision import WuEtAl
+from jaxbc.collision import RigidBody, WuEtAl
 
 C_MAIN = r"""
 #include <stdio.h>
@@ -69,7 +68,7 @@ def _check(model, got, u, th):
     assert got.shape == want.shape
     assert np.array_equal(got == 0, want == 0)
     nz = want != 0
-    err = np.max(np.abs(got[nz] / want[nz] - 1.0))
+    err = np.max(np.abs(got[nz] / want[nz] - 1.0), initial=0.0)
     assert err <= max(float(model.max_rel_error), 1e-14)
     assert got[3] == pytest.approx(want[0], rel=1e-15) and got[4] == 0.0 and got[5] == 0.0
 
@@ -81,39 +80,54 @@ def test_header_records_the_wall(model):
             assert word in head
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
+WARN = ["-Wall", "-Wextra", "-Werror"]
+
+
+def _compile(cmd, cwd):
+    """Compile with every warning an error; the compiler's output is the failure message."""
+    res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    assert res.returncode == 0 and not res.stderr.strip(), res.stderr
+
+
+def _models():
+    """Walls across the range: another law, kinematics, size and tolerance each."""
+    return [
+        wall_model(RigidBody(0.3, 0.9), rtol=1e-13),
+        wall_model(RigidBody(600.0, 0.9), kinematics="full", rtol=1e-6),
+        wall_model(RigidBody(0.0, 0.9), rtol=1e-10),  # k = 0: phi' = 0 exactly
+    ]
+
+
 def test_c_export(model, tmp_path):
-    (tmp_path / "wall.c").write_text(wall_c(model))
     (tmp_path / "main.c").write_text(C_MAIN)
-    exe = str(tmp_path / "wall_c")
-    subprocess.run(
-        [
-            "gcc",
-            "-O2",
-            "-std=c99",
-            "-o",
-            exe,
-            str(tmp_path / "wall.c"),
-            str(tmp_path / "main.c"),
-            "-lm",
-        ],
-        check=True,
-    )
-    u, th = _points()
-    _check(model, _run(exe, u, th), u, th)
-    nan = _run(exe, np.array([1.0, np.nan]), np.array([-1.0, 1.0]))
-    assert np.all(np.isnan(nan))
+    for i, m in enumerate([model, *_models()]):
+        (tmp_path / "wall.c").write_text(wall_c(m))
+        exe = str(tmp_path / f"wall_c{i}")
+        _compile(["gcc", "-O2", "-std=c99", *WARN, "-o", exe, "wall.c", "main.c", "-lm"], tmp_path)
+        u, th = _points()
+        _check(m, _run(exe, u, th), u, th)
+        nan = _run(exe, np.array([1.0, np.nan]), np.array([-1.0, 1.0]))
+        assert np.all(np.isnan(nan))
 
 
-@pytest.mark.skipif(shutil.which("gfortran") is None, reason="gfortran not installed")
 def test_fortran_export(model, tmp_path):
-    (tmp_path / "wall.f90").write_text(wall_fortran(model))
     (tmp_path / "main.f90").write_text(F_MAIN)
-    exe = str(tmp_path / "wall_f")
-    subprocess.run(
-        ["gfortran", "-O2", "-std=f2003", "-o", exe, "wall.f90", "main.f90"],
-        check=True,
-        cwd=tmp_path,
-    )
-    u, th = _points()
-    _check(model, _run(exe, u, th), u, th)
+    for i, m in enumerate([model, *_models()]):
+        (tmp_path / "wall.f90").write_text(wall_fortran(m))
+        exe = str(tmp_path / f"wall_f{i}")
+        _compile(
+            ["gfortran", "-O2", "-std=f2008", *WARN, "-o", exe, "wall.f90", "main.f90"], tmp_path
+        )
+        u, th = _points()
+        _check(m, _run(exe, u, th), u, th)
+        nan = _run(exe, np.array([1.0, np.nan]), np.array([-1.0, 1.0]))
+        assert np.all(np.isnan(nan))
+
+
+def test_fortran_export_no_uninitialized_warning(model, tmp_path):
+    """Issue 17: gfortran -Wall warned "'c[0]' may be used uninitialized" (a local copy of the
+    piece's coefficients chosen by a select case without a default). Checked at -O0 and -O3 too,
+    where the flow analysis behind that warning differs."""
+    (tmp_path / "wall.f90").write_text(wall_fortran(model))
+    for opt in ("-O0", "-O3"):
+        _compile(["gfortran", opt, "-std=f2008", *WARN, "-c", "wall.f90"], tmp_path)

@@ -1,12 +1,14 @@
-"""Export one wall's model (:func:`jaxbc.wall_model`) as Fortran 90 or C source.
+"""Export one wall's model ([`jaxbc.wall_model`][jaxbc.wall_model]) as Fortran or C source.
 
-The exported function ``jaxbc_phip(uslip, g_theta)`` takes the same arguments as MFiX's
-``PHIP_JJ(vslip, g_theta)``: the slip speed and the granular temperature. It computes
-``r = uslip / sqrt(3 g_theta)`` with jaxbc's limits (``g_theta = 0``: ``r = +-inf``, so
-``phi' = 0``, unless ``uslip = 0``, which gives ``phi'(0)``; ``g_theta < 0`` or NaN: NaN) and
-evaluates the model's piecewise Chebyshev series exactly as :class:`~jaxbc.WallModel`
-does, in double precision. The header comment records the law, kinematics, ``mu``, ``e_w``, the
-tolerance and the certified error.
+The exported function `jaxbc_phip(uslip, g_theta)` takes the same arguments as MFiX's
+`PHIP_JJ(vslip, g_theta)`: the slip speed and the granular temperature. It computes
+`r = uslip / sqrt(3 g_theta)` with jaxbc's limits (`g_theta = 0`: `r = +-inf`, so `phi' = 0`,
+unless `uslip = 0`, which gives `phi'(0)`; `g_theta < 0` or NaN: NaN) and evaluates the model's
+piecewise Chebyshev series as [`WallModel`][jaxbc.WallModel] does, in double precision. The
+header comment records the law, kinematics, `mu`, `e_w`, the tolerance and the certified error
+(the model's `max_rel_error`, the one figure jaxbc reports for a wall model). Both sources
+compile without a warning under `-Wall -Wextra -Werror` (gcc `-std=c99`, gfortran
+`-std=f2008`; the Fortran uses the Fortran 2008 intrinsic `asinh`).
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ def _info(model):
         "phip = phi'(r), r = uslip / sqrt(3 g_theta); g_theta = 0 gives 0 (phi'(0) if uslip = 0),",
         "g_theta < 0 or NaN input gives NaN.",
     ]
-    return coef, float(np.asarray(model.scale)), lines
+    geometry = (float(np.asarray(model.scale)), float(np.asarray(model.s_top)))
+    return coef, geometry, lines
 
 
 def _fd(v: float) -> str:
@@ -52,43 +55,45 @@ def _fd(v: float) -> str:
 
 
 def wall_fortran(model) -> str:
-    """Fortran 90 module ``jaxbc_wall`` with ``double precision function jaxbc_phip(uslip,
-    g_theta)`` (uses the intrinsic module ``ieee_arithmetic`` for NaN).
+    """Fortran module `jaxbc_wall` with `double precision function jaxbc_phip(uslip, g_theta)`
+    (Fortran 2008: the intrinsic module `ieee_arithmetic` for NaN, the intrinsic `asinh`).
 
-    ``jaxbc_phip`` takes the slip speed ``uslip`` (m/s, either sign) and the granular
-    temperature ``g_theta`` (m^2/s^2) as MFiX's ``PHIP_JJ`` does, and returns ``phi'(r)`` at
-    ``r = uslip / sqrt(3 g_theta)`` (see the module docstring for ``g_theta = 0``, ``< 0`` and
+    `jaxbc_phip` takes the slip speed `uslip` (m/s, either sign) and the granular
+    temperature `g_theta` (m^2/s^2) as MFiX's `PHIP_JJ` does, and returns `phi'(r)` at
+    `r = uslip / sqrt(3 g_theta)` (see the module docstring for `g_theta = 0`, `< 0` and
     NaN).
 
     Parameters
     ----------
     model : WallModel
         One wall's model from :func:`jaxbc.wall_model`, built for a single law (coefficients of
-        shape ``(pieces + 1, terms)``) and with concrete fields (not inside ``jit``/``vmap``).
-        Its coefficients and ``scale`` are written as double-precision literals; a model built
+        shape `(pieces + 1, terms)`) and with concrete fields (not inside `jit`/`vmap`).
+        Its coefficients and `scale` are written as double-precision literals; a model built
         in float32 keeps its float32 values (and its certified error, in the header).
 
     Returns
     -------
     str
-        The Fortran 90 source (free form, ``\\n`` line ends, ending in a newline); a header
-        comment records the law, kinematics, ``mu``, ``e_w``, ``k``, ``rtol`` and the certified
+        The Fortran 2008 source (free form, `\\n` line ends, ending in a newline); a header
+        comment records the law, kinematics, `mu`, `e_w`, `k`, `rtol` and the certified
         error.
 
     Raises
     ------
     ValueError
-        If ``model`` holds more than one wall (coefficients not of shape
-        ``(pieces + 1, terms)``).
+        If `model` holds more than one wall (coefficients not of shape
+        `(pieces + 1, terms)`).
     TypeError
-        If the model's fields are traced (called under ``jit`` or ``vmap``): the
-        source needs concrete numbers (``jax.errors.TracerArrayConversionError``).
+        If the model's fields are traced (called under `jit` or `vmap`): the
+        source needs concrete numbers (`jax.errors.TracerArrayConversionError`).
     AttributeError
-        If ``model`` is not a :class:`~jaxbc.WallModel` (no ``law``, ``coef``, ...).
+        If `model` is not a :class:`~jaxbc.WallModel` (no `law`, `coef`, ...).
     """
-    coef, a, lines = _info(model)
+    coef, (a, s_top), lines = _info(model)
     P, n = model.pieces, model.terms
-    ut = _wm.U_TAIL
+    vals = [_fd(c) for c in coef.ravel()]  # row by row: column-major (nterm, 0:npiece)
+    chunks = [", ".join(vals[i : i + 3]) for i in range(0, len(vals), 3)]
+    body = ", &\n      ".join(chunks)
     out = ["! " + s for s in lines]
     out += [
         "module jaxbc_wall",
@@ -97,59 +102,49 @@ def wall_fortran(model) -> str:
         "  public :: jaxbc_phip",
         f"  integer, parameter :: npiece = {P}, nterm = {n}",
         f"  double precision, parameter :: scale = {_fd(a)}",
-        f"  double precision, parameter :: utail = {_fd(ut)}",
-    ]
-    for p in range(P + 1):
-        vals = [_fd(c) for c in coef[p]]
-        chunks = [", ".join(vals[i : i + 3]) for i in range(0, n, 3)]
-        body = ", &\n      ".join(chunks)
-        out.append(f"  double precision, parameter :: c{p}(nterm) = (/ &\n      {body} /)")
-    out += [
+        f"  double precision, parameter :: s_top = {_fd(s_top)}",
+        f"  double precision, parameter :: q_tail = {_fd(_wm.Q_TAIL)}",
+        "  double precision, parameter :: coef(nterm, 0:npiece) = reshape((/ &",
+        f"      {body} /), &",
+        "      (/ nterm, npiece + 1 /))",
         "contains",
         "  double precision function jaxbc_phip(uslip, g_theta)",
         "    use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan, ieee_is_nan",
         "    double precision, intent(in) :: uslip, g_theta",
-        "    double precision :: rho, q, u, t, x, b1, b2, b0",
-        "    double precision :: c(nterm)",
+        "    double precision :: ra, t, q, x, b0, b1, b2",
         "    integer :: ip, j",
         "    if (ieee_is_nan(uslip) .or. ieee_is_nan(g_theta) .or. g_theta < 0d0) then",
         "      jaxbc_phip = ieee_value(1d0, ieee_quiet_nan)",
         "      return",
         "    end if",
-        "    if (g_theta == 0d0 .and. uslip /= 0d0) then",
-        "      jaxbc_phip = 0d0",
-        "      return",
-        "    end if",
-        "    if (uslip == 0d0) then",
-        "      rho = 0d0",
+        "    ! g_theta = 0 (tested without comparing reals for equality): r = +-inf, or r = 0",
+        "    if (.not. (g_theta > 0d0)) then",
+        "      if (abs(uslip) > 0d0) then",
+        "        jaxbc_phip = 0d0",
+        "        return",
+        "      end if",
+        "      ra = 0d0",
         "    else",
-        "      rho = abs(uslip) / (sqrt(3d0 * g_theta) * scale)",
+        "      ra = abs(uslip) / sqrt(3d0 * g_theta)",
         "    end if",
-        "    q = 1d0 / (1d0 + rho)",
-        "    u = 1d0 - q",
-        "    t = u * (dble(npiece) / utail)",
-        "    if (t >= dble(npiece)) then",
-        "      ip = npiece",
-        "      x = 1d0 - q * (2d0 / (1d0 - utail))",
-        "    else",
+        "    t = asinh(ra) * (dble(npiece) / s_top)",
+        "    q = 1d0",
+        "    if (t < dble(npiece)) then",
         "      ip = min(int(t), npiece - 1)",
         "      x = 2d0 * (t - dble(ip)) - 1d0",
+        "    else",
+        "      ip = npiece",
+        "      q = 1d0 / (1d0 + ra / scale)",
+        "      x = 1d0 - q * (2d0 / q_tail)",
         "    end if",
-        "    select case (ip)",
-    ]
-    for p in range(P + 1):
-        out.append(f"    case ({p})")
-        out.append(f"      c = c{p}")
-    out += [
-        "    end select",
         "    b1 = 0d0",
         "    b2 = 0d0",
         "    do j = nterm, 2, -1",
-        "      b0 = c(j) + 2d0 * x * b1 - b2",
+        "      b0 = coef(j, ip) + 2d0 * x * b1 - b2",
         "      b2 = b1",
         "      b1 = b0",
         "    end do",
-        "    jaxbc_phip = (c(1) + x * b1 - b2) * q",
+        "    jaxbc_phip = (coef(1, ip) + x * b1 - b2) * q",
         "  end function jaxbc_phip",
         "end module jaxbc_wall",
         "",
@@ -158,40 +153,39 @@ def wall_fortran(model) -> str:
 
 
 def wall_c(model) -> str:
-    """C99 source defining ``double jaxbc_phip(double uslip, double g_theta)``.
+    """C99 source defining `double jaxbc_phip(double uslip, double g_theta)`.
 
-    Arguments and results of ``jaxbc_phip`` as for :func:`wall_fortran`; it needs only
-    ``<math.h>`` (``isnan``, ``NAN``, ``sqrt``, ``fabs``; link with ``-lm`` where required).
+    Arguments and results of `jaxbc_phip` as for :func:`wall_fortran`; it needs only
+    `<math.h>` (`isnan`, `NAN`, `sqrt`, `fabs`; link with `-lm` where required).
 
     Parameters
     ----------
     model : WallModel
         One wall's model from :func:`jaxbc.wall_model`, built for a single law (coefficients of
-        shape ``(pieces + 1, terms)``) and with concrete fields (not inside ``jit``/``vmap``).
-        Its coefficients and ``scale`` are written as double-precision literals; a model built
+        shape `(pieces + 1, terms)`) and with concrete fields (not inside `jit`/`vmap`).
+        Its coefficients and `scale` are written as double-precision literals; a model built
         in float32 keeps its float32 values (and its certified error, in the header).
 
     Returns
     -------
     str
-        The C99 source (``\\n`` line ends, ending in a newline): a header comment as for
-        :func:`wall_fortran`, the coefficient table ``jaxbc_wall_coef`` (``static const``) and
-        the external function ``jaxbc_phip``.
+        The C99 source (`\\n` line ends, ending in a newline): a header comment as for
+        :func:`wall_fortran`, the coefficient table `jaxbc_wall_coef` (`static const`) and
+        the external function `jaxbc_phip`.
 
     Raises
     ------
     ValueError
-        If ``model`` holds more than one wall (coefficients not of shape
-        ``(pieces + 1, terms)``).
+        If `model` holds more than one wall (coefficients not of shape
+        `(pieces + 1, terms)`).
     TypeError
-        If the model's fields are traced (called under ``jit`` or ``vmap``): the
-        source needs concrete numbers (``jax.errors.TracerArrayConversionError``).
+        If the model's fields are traced (called under `jit` or `vmap`): the
+        source needs concrete numbers (`jax.errors.TracerArrayConversionError`).
     AttributeError
-        If ``model`` is not a :class:`~jaxbc.WallModel` (no ``law``, ``coef``, ...).
+        If `model` is not a :class:`~jaxbc.WallModel` (no `law`, `coef`, ...).
     """
-    coef, a, lines = _info(model)
+    coef, (a, s_top), lines = _info(model)
     P, n = model.pieces, model.terms
-    ut = _wm.U_TAIL
     rows = []
     for p in range(P + 1):
         vals = [repr(float(c)) for c in coef[p]]
@@ -208,23 +202,26 @@ def wall_c(model) -> str:
         "double jaxbc_phip(double uslip, double g_theta)",
         "{",
         f"    const int npiece = {P}, nterm = {n};",
-        f"    const double scale = {a!r}, utail = {ut!r};",
-        "    double rho, q, u, t, x, b0, b1 = 0.0, b2 = 0.0;",
+        f"    const double scale = {a!r}, s_top = {s_top!r}, q_tail = {_wm.Q_TAIL!r};",
+        "    double ra, t, q = 1.0, x, b0, b1 = 0.0, b2 = 0.0;",
         "    const double *c;",
         "    int ip, j;",
         "    if (isnan(uslip) || isnan(g_theta) || g_theta < 0.0) return NAN;",
-        "    if (g_theta == 0.0 && uslip != 0.0) return 0.0;",
-        "    rho = (uslip == 0.0) ? 0.0 : fabs(uslip) / (sqrt(3.0 * g_theta) * scale);",
-        "    q = 1.0 / (1.0 + rho);",
-        "    u = 1.0 - q;",
-        "    t = u * ((double)npiece / utail);",
-        "    if (t >= (double)npiece) {",
-        "        ip = npiece;",
-        "        x = 1.0 - q * (2.0 / (1.0 - utail));",
+        "    if (!(g_theta > 0.0)) {  /* g_theta = 0: r = +-inf, or r = 0 */",
+        "        if (fabs(uslip) > 0.0) return 0.0;",
+        "        ra = 0.0;",
         "    } else {",
+        "        ra = fabs(uslip) / sqrt(3.0 * g_theta);",
+        "    }",
+        "    t = asinh(ra) * ((double)npiece / s_top);",
+        "    if (t < (double)npiece) {",
         "        ip = (int)t;",
         "        if (ip > npiece - 1) ip = npiece - 1;",
         "        x = 2.0 * (t - (double)ip) - 1.0;",
+        "    } else {",
+        "        ip = npiece;",
+        "        q = 1.0 / (1.0 + ra / scale);",
+        "        x = 1.0 - q * (2.0 / q_tail);",
         "    }",
         "    c = jaxbc_wall_coef[ip];",
         "    for (j = nterm - 1; j >= 1; --j) {",
@@ -240,7 +237,7 @@ def wall_c(model) -> str:
 
 
 def write_wall_fortran(model, path) -> str:
-    """Write :func:`wall_fortran` to ``path``; returns the source.
+    """Write :func:`wall_fortran` to `path`; returns the source.
 
     Parameters
     ----------
@@ -260,7 +257,7 @@ def write_wall_fortran(model, path) -> str:
     ValueError, TypeError, AttributeError
         As for :func:`wall_fortran`; then nothing is written.
     OSError
-        If ``path`` cannot be opened for writing (missing directory, a directory, no
+        If `path` cannot be opened for writing (missing directory, a directory, no
         permission); a file opened but failing mid-write may be left truncated.
     """
     src = wall_fortran(model)
@@ -270,7 +267,7 @@ def write_wall_fortran(model, path) -> str:
 
 
 def write_wall_c(model, path) -> str:
-    """Write :func:`wall_c` to ``path``; returns the source.
+    """Write :func:`wall_c` to `path`; returns the source.
 
     Parameters
     ----------
@@ -290,7 +287,7 @@ def write_wall_c(model, path) -> str:
     ValueError, TypeError, AttributeError
         As for :func:`wall_c`; then nothing is written.
     OSError
-        If ``path`` cannot be opened for writing (missing directory, a directory, no
+        If `path` cannot be opened for writing (missing directory, a directory, no
         permission); a file opened but failing mid-write may be left truncated.
     """
     src = wall_c(model)
