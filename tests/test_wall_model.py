@@ -175,3 +175,142 @@ def test_bad_rtol(rtol):
 def test_bad_kinematics():
     with pytest.raises(ValueError, match="kinematics"):
         wall_model(RigidBody(0.3, 0.9), kinematics="planer")
+
+
+# --------------------------------------------------------------------------------------------
+# Issue 15, defect 12: wall models buildable for every wall, without recompiling
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-10, 1e-13])
+def test_defect_12_every_k_builds_rigid_planar(rtol):
+    """k from 0 to 1e4 builds at every rtol down to the floor (k = 100 and 1000 failed at
+    1e-10); each model within its certified error plus the exact method's floor of the
+    integral definition (mpmath) at points on both scales, r ~ 1 and r ~ k."""
+    for k in (0.0, 1e-8, 0.01, 2.0, 30.0, 100.0, 1e3, 1e4):
+        m = wall_model(_law("rigid", k), rtol=rtol)
+        cert = float(m.max_rel_error)
+        assert 0.0 <= cert <= rtol, (k, cert)
+        if k in (100.0, 1e4) and rtol == 1e-13:
+            r = np.array([0.7, 0.35 * k, 3.0 * k])
+            ref = np.array([float(mp_rigid_planar(x, k, dps=20)[0]) for x in r])
+            err = np.max(np.abs(np.asarray(m(r)) / ref - 1.0))
+            assert err <= cert + FLOORS["exact"], (k, err, cert)
+
+
+@pytest.mark.parametrize("law_name,kin", [("wu", "planar"), ("rigid", "full"), ("wu", "full")])
+def test_defect_12_large_k_every_law_and_kinematics(law_name, kin):
+    for k in (100.0, 1e4):
+        m = wall_model(_law(law_name, k), kinematics=kin, rtol=1e-10)
+        assert 0.0 < float(m.max_rel_error) <= 1e-10
+
+
+def test_defect_12_second_wall_compiles_nothing():
+    """A new wall (another mu, another k scale: 2 and 1e3) reuses the compiled build and the
+    compiled evaluator: no backend compilation at all (counted by JAX's own monitoring
+    events). The first build may compile or not (earlier tests in the process)."""
+    events = []
+
+    def listen(name, _secs, **_kw):
+        if name == "/jax/core/compile/backend_compile_duration":
+            events.append(name)
+
+    r = jnp.linspace(0.0, 50.0, 257)
+    jax.block_until_ready(wall_model(RigidBody(0.3, 0.9), rtol=1e-8)(r))
+    jax.monitoring.register_event_duration_secs_listener(listen)
+    try:
+        for mu in (0.31, 150.0, 0.0):
+            m = wall_model(RigidBody(mu, 0.9), rtol=1e-8)
+            jax.block_until_ready(m(r))
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listen)
+    assert events == []
+
+
+def test_defect_12_k_zero_is_the_exact_zero():
+    """mu = 0 (k = 0, a frictionless wall): phi' = 0 exactly, certified 0; d/dmu at mu = 0 is
+    the small-k limit phi' ~ k erf(x)/(7 sqrt(pi) x), x = sqrt(3/2) r (from the integral, Eq.
+    39-41), times dk/dmu = 3.5 (1 + e)."""
+    m = wall_model(RigidBody(0.0, 0.9), rtol=1e-13)
+    r = jnp.array([0.0, 1e-300, 0.5, 3.0, 1e5, 1e300, jnp.inf, -2.0])
+    assert float(m.max_rel_error) == 0.0
+    np.testing.assert_array_equal(m(r), 0.0)
+    assert bool(jnp.all(jax.vmap(jax.grad(m))(r) == 0.0))
+    rr = np.array([0.0, 0.5, 3.0])
+    got = jax.vmap(lambda x: jax.grad(lambda mu: wall_model(RigidBody(mu, 0.9))(x))(0.0))(rr)
+    x = math.sqrt(1.5) * rr
+    e_over_x = np.where(x > 0, [math.erf(v) / v if v else 0.0 for v in x], 2 / math.sqrt(math.pi))
+    want = 3.5 * 1.9 * e_over_x / (7 * math.sqrt(math.pi))
+    np.testing.assert_allclose(got, want, rtol=1e-9)
+
+
+def _rigid_any_mu(mu):
+    """A rigid body with any `mu`, past RigidBody's own checks (as a traced law would be)."""
+    leaves, tree = jax.tree_util.tree_flatten(RigidBody(0.3, 0.9))
+    leaves[0] = jnp.asarray(mu)
+    return jax.tree_util.tree_unflatten(tree, leaves)
+
+
+@pytest.mark.parametrize("mu", [3000.0, float("inf"), -0.1, float("nan")])
+def test_defect_12_k_outside_range_refused(mu):
+    # (a negative mu is refused by the law itself, naming mu)
+    with pytest.raises(ValueError, match=r"k = .* is outside \[0, 10000\]|mu must lie in"):
+        wall_model(_rigid_any_mu(mu), rtol=1e-10)
+
+
+def test_defect_12_k_outside_range_nan_under_jit():
+    """Traced: NaN coefficients (never a plausible number) above K_MAX; in range unchanged."""
+    f = jax.jit(lambda mu: wall_model(RigidBody(mu, 0.9))(jnp.array([0.0, 1.0, 5.0])))
+    assert bool(jnp.all(jnp.isnan(f(3000.0))))
+    np.testing.assert_allclose(f(0.3), wall_model(RigidBody(0.3, 0.9))([0.0, 1.0, 5.0]))
+
+
+def test_defect_12_certificate_catches_the_worst_point():
+    """The check grid is fine enough: on a grid 20 times denser (random points in every piece
+    and in the tail), the error against the exact method is within 2 % of the certified one.
+    rtol 1e-6 at k = 1e4, where the interpolation error (5e-7) dwarfs rounding."""
+    k = 1e4
+    m = wall_model(_law("rigid", k), rtol=1e-6)
+    rng = np.random.default_rng(12)
+    s = rng.uniform(0.0, float(m.s_top), 200 * m.terms * m.pieces)
+    r = np.concatenate([np.sinh(s), float(m.scale) * 10.0 ** rng.uniform(0.5, 12, 4000)])
+    ref = np.asarray(phi_prime_exact(jnp.asarray(r), k))
+    err = np.max(np.abs(np.asarray(m(r)) / ref - 1.0))
+    cert = float(m.max_rel_error)
+    assert 0.3 * cert < err <= 1.02 * cert, (err, cert)
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
+def test_edges_of_r(dtype):
+    """r = 0, subnormal, tiny, 1e300 (float64), the largest float, inf, NaN, negative: even,
+    finite value and d/dr, within bounds [0, 1/7], NaN in gives NaN, under jit, vmap, grad."""
+    m = wall_model(_law("rigid", 30.0), rtol=1e-6 if dtype == jnp.float32 else 1e-10)
+    fi = jnp.finfo(dtype)
+    big = [1e300] if dtype == jnp.float64 else [1e30]
+    r = jnp.array(
+        [
+            0.0,
+            float(fi.smallest_subnormal),
+            float(fi.tiny),
+            1e-20,
+            0.3,
+            7.0,
+            2e3,
+            *big,
+            float(fi.max),
+            jnp.inf,
+        ],
+        dtype,
+    )
+    for f in (m, jax.jit(m), jax.vmap(m)):
+        v = f(r)
+        assert v.dtype == dtype
+        np.testing.assert_array_equal(v, f(-r))
+        assert bool(jnp.all((v >= 0) & (v <= 1 / 7)))
+    g = jax.jit(jax.vmap(jax.grad(m)))(r)
+    assert bool(jnp.all(jnp.isfinite(g))) and bool(jnp.all(g <= 0))
+    np.testing.assert_array_equal(g, -jax.vmap(jax.grad(m))(-r))
+    assert bool(jnp.isnan(m(jnp.asarray(jnp.nan, dtype))))
+    assert bool(jnp.isnan(jax.grad(m)(jnp.asarray(jnp.nan, dtype))))
+    # the tail is c_1 k / r to rounding far out
+    far = jnp.asarray(big[0], dtype)
+    np.testing.assert_allclose(float(m(far)) * float(far), C1 * 30.0, rtol=1e-5)

@@ -15,7 +15,8 @@ varying function of `1/r` (for large `k` the plateau `1/7`, the all-non-sliding 
 rounding) and `a = 1.5 sqrt(1 + k_s^2)`:
 
 - `|r| < R_T`: the variable `s = asinh(|r|)` on `[0, s_T]`, `s_T = asinh(R_T)`, is cut into `P`
-  equal pieces. `s` is `|r|` near 0 and `log(2|r|)` far away, so equal pieces in `s` resolve both
+  equal pieces (the first in `s^2`: `phi'` is even in `s`, and the series keeps `d phi'/dr = 0`
+  at `r = 0`). `s` is `|r|` near 0 and `log(2|r|)` far away, so equal pieces in `s` resolve both
   scales for every `k` from 0 to [`K_MAX`][jaxbc._src.methods.wall_model.K_MAX] with the same
   `P`: the pieces adapt to the wall (their ends are data, `s_T`), their number does not.
   Each piece holds `N` Chebyshev coefficients of `phi'` in `s`.
@@ -78,7 +79,7 @@ SIZES: tuple[tuple[float, int, int], ...] = (
     (1e-6, 8, 12),
     (1e-8, 10, 14),
     (1e-10, 12, 16),
-    (0.0, 12, 24),
+    (0.0, 16, 18),
 )
 _CHECK_DENSITY = 10  # check points per node, in every piece
 #: Extra check points `q = q_T 10^-j`, `j = 1..J`, in the far tail (`|r|` up to `~4 a 10^J`).
@@ -152,17 +153,21 @@ def _geometry(law, dtype):
 
 
 def _locate(ra, a, s_top, pieces):
-    """`(x, inner, masks, s, q)` at `ra = |r|`: the local Chebyshev variable of each point's
-    piece, whether it is an inner piece (`|r| < R_T`) and the masks that select its piece."""
+    """`(x, inner, first, masks, s, t, q)` at `ra = |r|`: the local Chebyshev variable of each
+    point's piece, whether it is an inner piece (`|r| < R_T`) or the first one, the masks that
+    select its piece, `s = asinh |r|`, `t = s P / s_T` and the tail's `q`."""
     P = pieces
     s = jnp.arcsinh(ra)
     t = s * (P / s_top)
     inner = t < P  # False for r = inf and for NaN (NaN propagates through x anyway)
     ip = jnp.clip(jnp.floor(jnp.where(inner, t, 0.0)), 0.0, P - 1)
     q = 1.0 / (1.0 + ra / a)  # 0 at r = inf
-    x = jnp.where(inner, 2.0 * (t - ip) - 1.0, 1.0 - q * (2.0 / Q_TAIL))
+    # the first piece in t^2: phi' is even in s, so a series in s^2 keeps d phi'/dr = 0 at 0
+    first = t < 1.0
+    x = jnp.where(first, 2.0 * t * t - 1.0, 2.0 * (t - ip) - 1.0)
+    x = jnp.where(inner, x, 1.0 - q * (2.0 / Q_TAIL))
     masks = [t >= p for p in range(1, P)] + [~inner]
-    return x, inner, masks, s, q
+    return x, inner, first, masks, s, t, q
 
 
 def _clenshaw(coef, x, masks):
@@ -184,7 +189,7 @@ def _clenshaw(coef, x, masks):
 
 def _series(coef, ra, a, s_top, pieces):
     """`phi'` at `ra = |r|` from the piecewise series `coef` (`(pieces + 1, N)`)."""
-    x, inner, masks, _, q = _locate(ra, a, s_top, pieces)
+    x, inner, _, masks, _, _, q = _locate(ra, a, s_top, pieces)
     S = _clenshaw(coef, x, masks)
     return jnp.where(inner, S, S * q)
 
@@ -217,8 +222,9 @@ def _derivative_coef(coef, s_top, pieces):
 
 def _slopes(coef, ra, a, s_top, pieces):
     """`(d phi'/d|r|, d phi'/da, d phi'/ds_T)` at `ra`, from the derivative series."""
-    x, inner, masks, s, q = _locate(ra, a, s_top, pieces)
+    x, inner, first, masks, s, t, q = _locate(ra, a, s_top, pieces)
     Sd = _clenshaw(_derivative_coef(coef, s_top, pieces), x, masks)
+    Sd = jnp.where(first, Sd * (2.0 * t), Sd)  # dx/dt = 4t there, not 2
     fin = jnp.isfinite(ra)
     ra_f = jnp.where(fin, ra, 0.0)
     # inner: d phi'/ds = Sd, ds/d|r| = 1/sqrt(1 + r^2), d phi'/ds_T = -Sd s/s_T (t = s P/s_T)
@@ -436,7 +442,9 @@ def _points(x, pieces, a, s_top, dtype):
     `q` of the tail row (computed without cancellation: `q = q_T (1 - x)/2`)."""
     xs = jnp.asarray(x, dtype)
     p = jnp.arange(pieces, dtype=dtype)[:, None]
-    s = (p + 0.5 * (xs + 1.0)) * (s_top / pieces)
+    tl = 0.5 * (xs + 1.0)  # t - p in [0, 1]; in the first piece x = 2 t^2 - 1
+    tl = jnp.where(p == 0, jnp.sqrt(tl), tl)
+    s = (p + tl) * (s_top / pieces)
     qt = Q_TAIL * 0.5 * (1.0 - xs)
     r_tail = a * ((1.0 - qt) / qt)  # qt > 0 at the points used
     return jnp.concatenate([jnp.sinh(s), r_tail[None, :]], axis=0), qt
