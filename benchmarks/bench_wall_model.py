@@ -1,13 +1,16 @@
 """Wall models: build time, certified error and evaluation speed against the exact method.
 
-For each (law, kinematics, rtol): pieces/terms, certified error, compilation (first build) and
-build time after compilation (median), and on ``--n`` float64 points ``r`` in [0, 10] the
-throughput of the model's value and of value + d/dr, with the exact method (jaxbc, rigid body,
-planar) and NumPy + ``scipy.special.owens_t`` on the closed form measured in the same run as
-baselines (their errors against the exact method are printed too). Medians of ``--repeats``.
+For each (law, kinematics, rtol): pieces/terms, certified error, the first build in a fresh
+process (compilation of the build and of the evaluator included, measured in a subprocess after
+`import jaxbc` and one trivial JAX operation) and the median build of a new wall after it
+(another `mu`, `k` from 0.02 to 1e4: no compilation), and on `--n` float64 points `r` in
+[0, 10] the throughput of the model's value and of value + d/dr, with the exact method (jaxbc,
+rigid body, planar) and NumPy + `scipy.special.owens_t` on the closed form measured in the same
+run as baselines (their errors against the exact method are printed too). Medians of
+`--repeats`.
 
-``--calibrate`` instead prints the smallest terms (8 pieces) meeting each rtol of ``SIZES`` for
-k in [0, 10], the data behind ``jaxbc._src.methods.wall_model.SIZES``.
+`--calibrate` instead prints the largest certified error over `k` in [0, 1e4] of each size of
+`SIZES` for every law and kinematics, the data behind `jaxbc._src.methods.wall_model.SIZES`.
 
 Usage: python benchmarks/bench_wall_model.py [--n 1000000] [--repeats 7] [--json PATH]
 """
@@ -45,37 +48,76 @@ def make_law(name, mu=MU, e=E):
     return (RigidBody if name == "rigid" else WuEtAl)(mu, e)
 
 
+_FIRST = """
+import json, sys, time
+import jax
+jax.config.update("jax_enable_x64", True)
+import jax.numpy as jnp
+jax.block_until_ready(jnp.ones(3) + 1)  # JAX's own start-up, not the wall model's
+import jaxbc
+law = getattr(jaxbc, sys.argv[1])(0.3, 0.9)
+r = jnp.linspace(0.0, 10.0, 1000)
+t0 = time.perf_counter()
+m = jaxbc.wall_model(law, kinematics=sys.argv[2], rtol=float(sys.argv[3]))
+jax.block_until_ready(m.coef)
+t1 = time.perf_counter()
+jax.block_until_ready(m(r))
+t2 = time.perf_counter()
+print(json.dumps({"build": t1 - t0, "first_call": t2 - t1}))
+"""
+
+
+def first_build(name, kin, rtol):
+    """Seconds of the first build in a fresh process, and of the model's first call."""
+    import subprocess
+    import sys
+
+    cls = "RigidBody" if name == "rigid" else "WuEtAl"
+    out = subprocess.run(
+        [sys.executable, "-c", _FIRST, cls, kin, repr(rtol)],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    d = json.loads(out.strip().splitlines()[-1])
+    return d["build"], d["first_call"]
+
+
 def build_times(name, kin, rtol, repeats):
-    law = make_law(name)
-    t0 = time.perf_counter()
-    model = jax.block_until_ready(wall_model(law, kinematics=kin, rtol=rtol))
-    first = time.perf_counter() - t0
-    # a new law each time (other mu): what an inverse problem or a new wall costs
-    laws = [make_law(name, MU * (1 + 1e-3 * i)) for i in range(repeats)]
+    """(model, first build s, first call s, median s of a new wall's build after the first)."""
+    first, first_call = first_build(name, kin, rtol)
+    model = jax.block_until_ready(wall_model(make_law(name), kinematics=kin, rtol=rtol))
+    # a new wall each time (another mu, k from 0.02 to 1e4): what an inverse problem or a new
+    # wall costs once the process has built one
+    mus = np.geomspace(0.003, 1500.0, max(repeats, 3))
     ts = []
-    for lw in laws:
+    for mu in mus:
+        lw = make_law(name, float(mu), 0.9)
         t0 = time.perf_counter()
         jax.block_until_ready(wall_model(lw, kinematics=kin, rtol=rtol).coef)
         ts.append(time.perf_counter() - t0)
-    return model, first, float(np.median(ts))
+    return model, first, first_call, float(np.median(ts))
 
 
 def calibrate():
-    ks = (0.0, 0.05, 0.35, 1.0, 2.0, 4.0, 7.0, 10.0)
-    print("smallest terms (8 pieces) with certified error <= rtol; rigid body, planar")
-    for rtol, pieces, _ in wm.SIZES:
-        rtol = max(rtol, 1e-13)
-        need = []
-        for k in ks:
-            law = RigidBody(k / 7.0, 1.0)
-            for n in range(6, wm.MAX_TERMS + 1, 2):
-                _, _, err = wm._build(law, "planar", pieces, n, True)
-                if float(err) <= rtol:
-                    break
-            need.append(n)
-        print(
-            f"rtol {rtol:8.0e}: " + " ".join(f"k={k:g}:{n}" for k, n in zip(ks, need, strict=True))
-        )
+    ks = (0.0, 1e-8, 0.01, 0.1, 0.3, 1.0, 2.0, 4.0, 10.0, 30.0, 100.0, 300.0, 1e3, 3e3, 1e4)
+    print(
+        "largest certified error over k in [0, 1e4] (k = " + ", ".join(f"{k:g}" for k in ks) + ")"
+    )
+    for name in ("rigid", "wu"):
+        for kin in ("planar", "full"):
+            for lim, pieces, n in wm.SIZES:
+                errs = []
+                for k in ks:
+                    law = make_law(name, k / 6.65, 0.9)
+                    c, a, s, rc, ref = wm._build(law, kin, pieces, n, True)
+                    errs.append(float(wm._certify(c, a, s, rc, ref, pieces)))
+                worst = int(np.argmax(errs))
+                print(
+                    f"{name:5s} {kin:6s} rtol >= {lim:7.0e}: {pieces} x {n}: max {errs[worst]:.2e}"
+                    f" (k = {ks[worst]:g})",
+                    flush=True,
+                )
 
 
 def main(argv=None):
@@ -111,13 +153,13 @@ def main(argv=None):
     )
     hdr = (
         f"{'law':5s} {'kin':6s} {'rtol':>6s} {'P x N':>6s} {'certified':>9s} {'err/exact':>9s} "
-        f"{'1st build':>9s} {'build':>8s} {'Mpts/s':>7s} {'x exact':>7s} {'x owens':>7s} "
-        f"{'v+d/dr':>6s} {'jvp':>5s}"
+        f"{'1st build':>9s} {'1st call':>8s} {'build':>8s} {'Mpts/s':>7s} {'x exact':>7s} "
+        f"{'x owens':>7s} {'v+d/dr':>6s} {'jvp':>5s}"
     )
     print(hdr)
     rows = []
     for name, kin, rtol in CASES:
-        model, first, t_build = build_times(name, kin, rtol, max(3, args.repeats // 2))
+        model, first, first_call, t_build = build_times(name, kin, rtol, args.repeats)
         val = jax.jit(model.__call__)
         vd = jax.jit(model.value_and_derivative)
         jvp = jax.jit(lambda x, m=model: jax.jvp(m, (x,), (jnp.ones_like(x),)))
@@ -137,6 +179,7 @@ def main(argv=None):
             "certified": float(model.max_rel_error),
             "err_vs_exact": err,
             "first_build_s": first,
+            "first_call_s": first_call,
             "build_s": t_build,
             "values_per_s": args.n / t_val,
             "x_exact": t_exact / t_val,
@@ -148,12 +191,14 @@ def main(argv=None):
         e_s = f"{err:9.1e}" if err is not None else f"{'-':>9s}"
         print(
             f"{name:5s} {kin:6s} {rtol:6.0e} {model.pieces + 1:>2d}x{model.terms:<3d} "
-            f"{row['certified']:9.1e} {e_s} {first:8.2f}s {t_build * 1e3:6.1f}ms "
+            f"{row['certified']:9.1e} {e_s} {first:8.2f}s {first_call:7.2f}s "
+            f"{t_build * 1e3:6.1f}ms "
             f"{args.n / t_val / 1e6:7.1f} {row['x_exact']:7.1f} {row['x_owens_t']:7.1f} "
             f"{row['value_and_derivative_ratio']:6.2f} {row['jvp_ratio']:5.2f}",
             flush=True,
         )
-    print("P x N: pieces (incl. the tail) x terms; build: after compilation, a new law each time;")
+    print("P x N: pieces (incl. the tail) x terms; 1st build / 1st call: in a fresh process")
+    print("(compilation included); build: a new wall each time after the first (k 0.02-1e4);")
     print("v+d/dr, jvp: throughput of value+derivative (one pass / jax.jvp) over the value's.")
     if args.json:
         with open(args.json, "w") as fh:

@@ -265,9 +265,10 @@ def test_defect_12_k_outside_range_nan_under_jit():
 
 
 def test_defect_12_certificate_catches_the_worst_point():
-    """The check grid is fine enough: on a grid 20 times denser (random points in every piece
-    and in the tail), the error against the exact method is within 2 % of the certified one.
-    rtol 1e-6 at k = 1e4, where the interpolation error (5e-7) dwarfs rounding."""
+    """The check grid is fine enough: on a grid 50 times denser (random points in every piece
+    and in the tail) the error against the exact method never exceeds the certified one (a
+    bound), nor falls far below it. rtol 1e-6 at k = 1e4, where the interpolation error (5e-7)
+    dwarfs rounding."""
     k = 1e4
     m = wall_model(_law("rigid", k), rtol=1e-6)
     rng = np.random.default_rng(12)
@@ -276,7 +277,7 @@ def test_defect_12_certificate_catches_the_worst_point():
     ref = np.asarray(phi_prime_exact(jnp.asarray(r), k))
     err = np.max(np.abs(np.asarray(m(r)) / ref - 1.0))
     cert = float(m.max_rel_error)
-    assert 0.3 * cert < err <= 1.02 * cert, (err, cert)
+    assert 0.5 * cert < err <= cert, (err, cert)
 
 
 @pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])

@@ -35,19 +35,22 @@ derivative (a `custom_jvp`) is a series of its own with `N` coefficients per pie
 linear map of the value's: `dS/dx` in the pieces, `(1 - x) dS/dx - S` in the tail), evaluated by
 the same loop.
 
-**Certification.** When the law's parameters are concrete, the model is compared with the
-accurate method on `10 N` points per piece equally spaced in the Chebyshev angle
-`theta = arccos x` (the interpolation error is, to leading order, a multiple of
-`cos(N theta)`, so a spacing of `pi/(10 N)` samples each of its extrema within 1.3 %), plus
-`q = q_T 10^-j` in the far tail (`|r|` up to `~4e12 a`; `4e4 a` for user laws).
-`max_rel_error` is the largest relative deviation found, the one certified figure of a wall
-model (the exporters print it). A concrete build that misses `rtol` raises `ValueError`.
+**Certification.** When the law's parameters are concrete, the model, evaluated by its
+compiled evaluator as a user evaluates it, is compared with the accurate method on `4 N` points
+per piece equally spaced in the Chebyshev angle `theta = arccos x`, plus `q = q_T 10^-j` in the
+far tail (`|r|` up to `~4e12 a`; `4e4 a` for user laws) and `r = 0`. The interpolation error is,
+to leading order, a multiple of `cos(N theta)`; each point lies within half a step of a check
+point, so the sampled maximum is at least `cos(pi N/(2 (4 N - 1)))` (0.92) of the true one and
+`max_rel_error` is the sampled maximum divided by that factor. It is the one certified figure of
+a wall model (the exporters print it). A concrete build whose figure exceeds `rtol` raises
+`ValueError`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from typing import ClassVar
 
 import jax
@@ -81,7 +84,7 @@ SIZES: tuple[tuple[float, int, int], ...] = (
     (1e-10, 12, 16),
     (0.0, 16, 18),
 )
-_CHECK_DENSITY = 10  # check points per node, in every piece
+_CHECK_DENSITY = 4  # check points per node, in every piece (see _sampling_margin)
 #: Extra check points `q = q_T 10^-j`, `j = 1..J`, in the far tail (`|r|` up to `~4 a 10^J`).
 #: The quadrature for a user law without `psi_sat` loses accuracy at large `r` (7e-11 at
 #: `r = 1.6e6`, 2e-2 at `1.6e15` for `g = tanh(psi/7)`), so user laws are checked to
@@ -450,6 +453,18 @@ def _points(x, pieces, a, s_top, dtype):
     return jnp.concatenate([jnp.sinh(s), r_tail[None, :]], axis=0), qt
 
 
+def _sampling_margin(n):
+    """`1 / cos(N d/2)`, `d = pi/(m N - 1)` the check grid's step in `theta = arccos x`.
+
+    The interpolation error of `N` Chebyshev terms is, to leading order, `A cos(N theta + c)`;
+    every point of a piece lies within `d/2` of a check point, so the largest error sampled is
+    at least `cos(N d/2)` (0.92 for `m = 4`) of the largest error. The certificate is the
+    sampled maximum times this margin: a bound, not an estimate that may fall short.
+    """
+    m = _CHECK_DENSITY * n
+    return 1.0 / math.cos(math.pi * n / (2.0 * (m - 1)))
+
+
 def _check_x(n):
     m = _CHECK_DENSITY * n
     return np.cos(np.pi * np.arange(m) / (m - 1))  # equal steps in theta = arccos x, x = 1..-1
@@ -484,14 +499,15 @@ def _certify(coef, a, s_top, r_check, ref, pieces):
     evaluator), from the accurate method's values `ref` at `r_check`. `phi' = 0` exactly for
     `k = 0` (a frictionless wall): the model is then exactly 0 too, and the error 0."""
     got = _apply_jit(coef, a, s_top, r_check, pieces)
+    margin = _sampling_margin(coef.shape[-1])
     if all(is_concrete(v) for v in (got, ref)):  # NumPy: no eager JAX operations to compile
         got, ref = np.asarray(got), np.asarray(ref)
         if not np.all(np.isfinite(ref)):
             return np.asarray(np.nan, ref.dtype)
         tiny = np.finfo(ref.dtype).tiny
-        return np.max(np.abs(got - ref) / np.maximum(np.abs(ref), tiny))
+        return np.max(np.abs(got - ref) / np.maximum(np.abs(ref), tiny)) * margin
     tiny = jnp.finfo(ref.dtype).tiny
-    err = jnp.max(jnp.abs(got - ref) / jnp.maximum(jnp.abs(ref), tiny))
+    err = jnp.max(jnp.abs(got - ref) / jnp.maximum(jnp.abs(ref), tiny)) * margin
     return jnp.where(jnp.all(jnp.isfinite(ref)), err, jnp.nan)
 
 
