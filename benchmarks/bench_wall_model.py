@@ -27,10 +27,10 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
-from speed_vs_error import median_time, phi_numpy  # noqa: E402  (same folder)
 
 from jaxbc import wall_model  # noqa: E402
 from jaxbc._src.methods import wall_model as wm  # noqa: E402
+from jaxbc.apps.bench import median_time, phi_numpy  # noqa: E402  (shared timers)
 from jaxbc.collision import RigidBody, WuEtAl  # noqa: E402
 from jaxbc.exact import phi_prime_exact  # noqa: E402
 

@@ -1,10 +1,10 @@
-"""Export one wall's model ([`jaxbc.wall_model`][jaxbc.wall_model]) as Fortran or C source.
+"""Export one wall's model (`jaxbc.wall_model`) as Fortran or C source.
 
 The exported function `jaxbc_phip(uslip, g_theta)` takes the same arguments as MFiX's
 `PHIP_JJ(vslip, g_theta)`: the slip speed and the granular temperature. It computes
 `r = uslip / sqrt(3 g_theta)` with jaxbc's limits (`g_theta = 0`: `r = +-inf`, so `phi' = 0`,
 unless `uslip = 0`, which gives `phi'(0)`; `g_theta < 0` or NaN: NaN) and evaluates the model's
-piecewise Chebyshev series as [`WallModel`][jaxbc.WallModel] does, in double precision. The
+piecewise Chebyshev series as `WallModel` does, in double precision. The
 header comment records the law, kinematics, `mu`, `e_w`, the tolerance and the certified error
 (the model's `max_rel_error`, the one figure jaxbc reports for a wall model). Both sources
 compile without a warning under `-Wall -Wextra -Werror` (gcc `-std=c99`, gfortran

@@ -1,9 +1,9 @@
 r"""Wall models: `phi'(r)` of one wall as a short piecewise Chebyshev series.
 
 A wall has fixed friction and restitution, so its effective specularity coefficient is a
-function of the normalised slip `r` alone. [`wall_model`][jaxbc.wall_model] builds it once from
+function of the normalised slip `r` alone. `wall_model` builds it once from
 the accurate method (the exact closed form of Eq. 39–41 for the rigid body with the planar step,
-quadrature otherwise) and [`WallModel`][jaxbc.WallModel] evaluates it at the cost of a short
+quadrature otherwise) and `WallModel` evaluates it at the cost of a short
 polynomial.
 
 **Two scales.** `phi'` is even, smooth (entire in `r`) and decays like `c_1 / r`
@@ -17,7 +17,7 @@ rounding) and `a = 1.5 sqrt(1 + k_s^2)`:
 - `|r| < R_T`: the variable `s = asinh(|r|)` on `[0, s_T]`, `s_T = asinh(R_T)`, is cut into `P`
   equal pieces (the first in `s^2`: `phi'` is even in `s`, and the series keeps `d phi'/dr = 0`
   at `r = 0`). `s` is `|r|` near 0 and `log(2|r|)` far away, so equal pieces in `s` resolve both
-  scales for every `k` from 0 to [`K_MAX`][jaxbc._src.methods.wall_model.K_MAX] with the same
+  scales for every `k` from 0 to `K_MAX` with the same
   `P`: the pieces adapt to the wall (their ends are data, `s_T`), their number does not.
   Each piece holds `N` Chebyshev coefficients of `phi'` in `s`.
 - `|r| >= R_T`, the tail: with `q = 1/(1 + |r|/a)`, `phi'/q` is a smooth function of `q` on
@@ -25,7 +25,7 @@ rounding) and `a = 1.5 sqrt(1 + k_s^2)`:
 
 Coefficients are interpolated at the `N` Chebyshev points of the first kind (a DCT: the build
 is a matrix product, differentiable in the law's parameters). The sizes `(P, N)` depend on
-`rtol` alone ([`SIZES`][jaxbc._src.methods.wall_model.SIZES]), so every wall built for one
+`rtol` alone (`SIZES`), so every wall built for one
 `rtol` has the same array shapes: one compiled build and one compiled evaluator serve them all.
 
 **Evaluation** is one fused elementwise loop without a gather: the piece index is
@@ -304,14 +304,14 @@ def _float_r(r):
 class WallModel(Method):
     """`phi'(r)` of one wall (fixed law and kinematics), a piecewise Chebyshev series.
 
-    Build with [`wall_model`][jaxbc.wall_model]. Calling `model(r)` evaluates `phi'`
+    Build with `wall_model`. Calling `model(r)` evaluates `phi'`
     elementwise (broadcasting, even in `r`, `r = +-inf` gives 0, NaN propagates) in the floating
     dtype of `r`; it is jit-able, vmap-able and differentiable: in `r` by a `custom_jvp` (the
     derivative series, finite for every `r` including 0, the largest float and `+-inf`), and
     in the coefficients, hence in the law's parameters (`mu`, `e_w`, `nu`, ...) through a
     traced build (`jax.grad(lambda mu: wall_model(RigidBody(mu, e))(r))`).
 
-    A wall model is also a method ([`Method`][jaxbc.methods.Method]) for its own wall:
+    A wall model is also a method (`Method`) for its own wall:
     `effective_specularity(r, law=model.law, method=model)`, `specularity(u, theta,
     law=model.law, method=model)` and `couette.Wall(mu, e_w, law=..., method=model)` use it;
     a different law, `k` or kinematics raises `ValueError` (NaN under `jit` for a different
@@ -546,17 +546,17 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
     Parameters
     ----------
     law : collision law pytree
-        [`RigidBody`][jaxbc.RigidBody], [`WuEtAl`][jaxbc.WuEtAl] or a user law (a pytree with
+        `RigidBody`, `WuEtAl` or a user law (a pytree with
         `mu`, `e_w` and `g(psi)`; `psi_breaks` and `psi_sat` are used if present), with
         `k = (7/2) mu (1 + e_w)` in `[0, 1e4]` (`k = 0`, a frictionless wall, gives the exact
         zero). Its parameters may be traced: the build is a JAX computation, differentiable in
         them.
     kinematics : {"planar", "full"}
-        As for [`effective_specularity`][jaxbc.effective_specularity].
+        As for `effective_specularity`.
     rtol : float
         Relative tolerance (static), down to the floor of the accurate method
-        ([`FLOORS`][jaxbc._src.methods.wall_model.FLOORS]; 2e-6 for a float32 law). The sizes
-        come from `rtol` alone ([`SIZES`][jaxbc._src.methods.wall_model.SIZES]): every wall
+        (`FLOORS`; 2e-6 for a float32 law). The sizes
+        come from `rtol` alone (`SIZES`): every wall
         built for one `rtol` (and law type, kinematics, dtype) shares one compiled build and
         one compiled evaluator.
     certify : bool, optional
