@@ -77,7 +77,9 @@ Q_TAIL = 1.0 / (1.0 + _RHO_T)
 K_MAX = 1e4
 
 #: `(rtol at least, pieces, terms)`: sizes meeting `rtol` for every `k` in `[0, K_MAX]`, every
-#: law and kinematics (`benchmarks/bench_wall_model.py --calibrate`).
+#: law and kinematics (`benchmarks/bench_wall_model.py --calibrate`: largest certified errors
+#: 6.1e-7, 4.1e-9, 1.6e-11, all at `k = 1e4`, and 2.9e-14 rigid planar / 1.4e-12 Wu planar; the
+#: floor's 16 x 18 rather than 12 x 24: fewer terms amplify rounding less in `d/dr`).
 SIZES: tuple[tuple[float, int, int], ...] = (
     (1e-6, 8, 12),
     (1e-8, 10, 14),
