@@ -116,7 +116,7 @@ def test_fortran_export(model, tmp_path):
         (tmp_path / "wall.f90").write_text(wall_fortran(m))
         exe = str(tmp_path / f"wall_f{i}")
         _compile(
-            ["gfortran", "-O2", "-std=f2008", *WARN, "-o", exe, "wall.f90", "main.f90"], tmp_path
+            ["gfortran", "-O2", "-std=f2003", *WARN, "-o", exe, "wall.f90", "main.f90"], tmp_path
         )
         u, th = _points()
         _check(m, _run(exe, u, th), u, th)
@@ -130,12 +130,12 @@ def test_fortran_export_no_uninitialized_warning(model, tmp_path):
     where the flow analysis behind that warning differs."""
     (tmp_path / "wall.f90").write_text(wall_fortran(model))
     for opt in ("-O0", "-O3"):
-        _compile(["gfortran", opt, "-std=f2008", *WARN, "-c", "wall.f90"], tmp_path)
+        _compile(["gfortran", opt, "-std=f2003", *WARN, "-c", "wall.f90"], tmp_path)
 
 
 def test_eq44_and_surrogate_sources_compile_clean(tmp_path):
     """Issue 17: every exported source, not only the wall model's, compiles under
-    -Wall -Wextra -Werror (C99 with <math.h>, Fortran 2008 inside a module)."""
+    -Wall -Wextra -Werror (C99 with <math.h>, Fortran 2003 inside a module)."""
     from jaxbc._src.fitting.export import eq44_c, eq44_fortran, surrogate_c, surrogate_fortran
     from jaxbc.surrogate import load_surrogate
 
@@ -146,4 +146,4 @@ def test_eq44_and_surrogate_sources_compile_clean(tmp_path):
         _compile(["gcc", "-std=c99", *WARN, "-c", "s.c"], tmp_path)
         f_src = "module m\n  implicit none\ncontains\n" + surrogate_fortran(p, law=law)
         (tmp_path / "s.f90").write_text(f_src + eq44_fortran() + "end module m\n")
-        _compile(["gfortran", "-std=f2008", *WARN, "-c", "s.f90"], tmp_path)
+        _compile(["gfortran", "-std=f2003", *WARN, "-c", "s.f90"], tmp_path)

@@ -8,7 +8,7 @@ piecewise Chebyshev series as `WallModel` does, in double precision. The
 header comment records the law, kinematics, `mu`, `e_w`, the tolerance and the certified error
 (the model's `max_rel_error`, the one figure jaxbc reports for a wall model). Both sources
 compile without a warning under `-Wall -Wextra -Werror` (gcc `-std=c99`, gfortran
-`-std=f2008`; the Fortran uses the Fortran 2008 intrinsic `asinh`).
+`-std=f2003`).
 """
 
 from __future__ import annotations
@@ -55,8 +55,8 @@ def _fd(v: float) -> str:
 
 
 def wall_fortran(model) -> str:
-    """Fortran module `jaxbc_wall` with `double precision function jaxbc_phip(uslip, g_theta)`
-    (Fortran 2008: the intrinsic module `ieee_arithmetic` for NaN, the intrinsic `asinh`).
+    """Fortran 90 module `jaxbc_wall` with `double precision function jaxbc_phip(uslip,
+    g_theta)` (uses the Fortran 2003 intrinsic module `ieee_arithmetic` for NaN).
 
     `jaxbc_phip` takes the slip speed `uslip` (m/s, either sign) and the granular
     temperature `g_theta` (m^2/s^2) as MFiX's `PHIP_JJ` does, and returns `phi'(r)` at
@@ -74,7 +74,7 @@ def wall_fortran(model) -> str:
     Returns
     -------
     str
-        The Fortran 2008 source (free form, `\\n` line ends, ending in a newline); a header
+        The Fortran source (free form, `\\n` line ends, ending in a newline); a header
         comment records the law, kinematics, `mu`, `e_w`, `k`, `rtol` and the certified
         error.
 
@@ -127,7 +127,8 @@ def wall_fortran(model) -> str:
         "    else",
         "      ra = abs(uslip) / sqrt(3d0 * g_theta)",
         "    end if",
-        "    t = asinh(ra) * (dble(npiece) / s_top)",
+        "    ! asinh(ra) without the Fortran 2008 intrinsic; ra * ra = inf only far in the tail",
+        "    t = log(ra + sqrt(ra * ra + 1d0)) * (dble(npiece) / s_top)",
         "    q = 1d0",
         "    if (t < 1d0) then",
         "      ip = 0",
