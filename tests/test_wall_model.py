@@ -315,3 +315,34 @@ def test_edges_of_r(dtype):
     # the tail is c_1 k / r to rounding far out
     far = jnp.asarray(big[0], dtype)
     np.testing.assert_allclose(float(m(far)) * float(far), C1 * 30.0, rtol=1e-5)
+
+
+class _UserRigid:
+    """A user law (not a CollisionLaw) equal to the rigid body: g = min(psi / 7, 1)."""
+
+    def __init__(self, mu, e_w=1.0):
+        self.mu, self.e_w = mu, e_w
+
+    psi_breaks = (7.0,)
+    psi_sat = 7.0
+
+    def g(self, psi):
+        return jnp.minimum(psi / 7.0, 1.0)
+
+
+jax.tree_util.register_pytree_node(
+    _UserRigid, lambda s: ((s.mu, s.e_w), None), lambda _, ch: _UserRigid(*ch)
+)
+
+
+@pytest.mark.parametrize("k", [0.5, 1e3])
+def test_defect_12_user_law_against_exact(k):
+    """A user law equal to the rigid body builds at both scales of k, and matches the exact
+    closed form (independent of the quadrature it is built from) within its certificate plus
+    the user-law floor."""
+    m = wall_model(_UserRigid(k / 7.0), rtol=1e-10)
+    cert = float(m.max_rel_error)
+    assert 0.0 < cert <= 1e-10
+    r = jnp.concatenate([jnp.zeros(1), jnp.geomspace(1e-3, 1e3 * max(k, 1.0), 300)])
+    err = float(jnp.max(jnp.abs(m(r) / phi_prime_exact(r, k) - 1.0)))
+    assert err <= cert + FLOORS["user"], (err, cert)
