@@ -16,8 +16,6 @@ import pytest
 import jaxbc
 from jaxbc.methods import Exact, Fit, Quadrature, Series, Surrogate
 
-jax.config.update("jax_enable_x64", True)
-
 LAWS = {"rigid": jaxbc.RigidBody, "wu": jaxbc.WuEtAl}
 CASES = [
     (method, law, kin)
