@@ -26,7 +26,13 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw
-from jaxbc._src.domain import as_float, check_number, check_range, is_concrete
+from jaxbc._src.domain import (
+    as_float,
+    check_broadcast,
+    check_number,
+    check_range,
+    is_concrete,
+)
 from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.coefficient import specularity_times_slip
 
@@ -58,53 +64,123 @@ def dissipation_kernel(theta, contact, rho_p, e_w):
 
 
 def _alpha_fraction(alpha, alpha_max):
-    """Checked ``alpha`` and ``alpha_max``: ``0 < alpha_max <= 1``, ``0 <= alpha < alpha_max``."""
+    """Checked `alpha` and `alpha_max`: `0 < alpha_max <= 1`, `0 <= alpha < alpha_max`."""
+    check_number("alpha", alpha, required=True)
+    check_number("alpha_max", alpha_max, required=True)
+    check_broadcast(alpha=alpha, alpha_max=alpha_max)
     alpha_max = check_range("alpha_max", alpha_max, 0.0, 1.0, lo_open=True)
     alpha = check_range("alpha", alpha, 0.0)
-    if alpha is not None and is_concrete(alpha) and is_concrete(alpha_max):
-        ratio = np.asarray(alpha, float) / np.asarray(alpha_max, float)
-        check_range(
-            "alpha / alpha_max",
-            ratio,
-            0.0,
-            1.0,
-            hi_open=True,
-            hint="The solids fraction at the wall must stay below the packing limit alpha_max.",
-        )
+    if is_concrete(alpha) and is_concrete(alpha_max):
+        a, a_max = np.broadcast_arrays(np.asarray(alpha), np.asarray(alpha_max))
+        at_packing = a >= a_max  # compared directly: the ratio can round to 1 below packing
+        if np.any(at_packing):
+            first = (a[at_packing] / a_max[at_packing]).ravel()[0].item()
+            raise ValueError(
+                f"alpha / alpha_max must lie in [0, 1); got {first!r}. The solids fraction at "
+                "the wall must stay below the packing limit alpha_max."
+            )
     alpha, alpha_max = as_float(alpha, alpha_max)
     return jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max
 
 
+def _cbrt_and_gap(alpha, alpha_max):
+    """`x = alpha/alpha_max`, `c = x^(1/3)` and `1 - c` without cancellation.
+
+    `1 - c = (1 - x)/(1 + c + c^2)` with `1 - x = (alpha_max - alpha)/alpha_max`: the
+    subtraction is exact near packing (Sterbenz), where `1 - cbrt(x)` loses every digit (and,
+    `cbrt` rounding up, turned negative: `g0 = -4.5e15` one ulp below packing).
+    """
+    x = alpha / alpha_max
+    c = jnp.cbrt(x)
+    return x, c, ((alpha_max - alpha) / alpha_max) / (1.0 + c + c * c)
+
+
+@jax.custom_jvp
+def _g0(alpha, alpha_max):
+    """Bagnold's `g0`, unchecked; `custom_jvp`: autodiff through `cbrt` gives `inf * 0`."""
+    return 1.0 / _cbrt_and_gap(alpha, alpha_max)[2]
+
+
+@_g0.defjvp
+def _g0_jvp(primals, tangents):
+    alpha, alpha_max = primals
+    d_alpha, d_alpha_max = tangents
+    x, c, gap = _cbrt_and_gap(alpha, alpha_max)
+    g0 = 1.0 / gap
+    # dg0/dx = g0^2 / (3 x^(2/3)): +inf at x = 0 (the true one-sided derivative, as JAX gives
+    # for sqrt at 0); dg0/dalpha_max = -x dg0/dx / alpha_max = -g0^2 c / (3 alpha_max) is
+    # written without x / c^2, so it is 0, not inf * 0, at alpha = 0
+    g0_sq_3 = g0 * g0 / 3.0
+    return g0, g0_sq_3 / (c * c * alpha_max) * d_alpha - g0_sq_3 * c / alpha_max * d_alpha_max
+
+
+@jax.custom_jvp
+def _contact_bagnold(alpha, alpha_max):
+    """`alpha g0 / alpha_max` with Bagnold's `g0`, unchecked; finite derivatives at 0."""
+    x, _, gap = _cbrt_and_gap(alpha, alpha_max)
+    return x / gap
+
+
+@_contact_bagnold.defjvp
+def _contact_bagnold_jvp(primals, tangents):
+    alpha, alpha_max = primals
+    d_alpha, d_alpha_max = tangents
+    x, c, gap = _cbrt_and_gap(alpha, alpha_max)
+    g0 = 1.0 / gap
+    # d(x g0)/dx = g0 + x g0' = g0 + g0^2 c / 3: 1 at x = 0 (autodiff gives 0 * inf = NaN)
+    slope = (g0 + g0 * g0 * c / 3.0) / alpha_max
+    return x * g0, slope * d_alpha - slope * x * d_alpha_max
+
+
 def bagnold_g0(alpha: ArrayLike, alpha_max: ArrayLike) -> jax.Array:
-    """Bagnold's radial distribution ``1 / (1 - (alpha/alpha_max)^(1/3))`` (Eq. 27's factor).
+    """Bagnold's radial distribution `1 / (1 - (alpha/alpha_max)^(1/3))` (Eq. 27's factor).
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max``.
+        Solids volume fraction, `0 <= alpha < alpha_max`.
     alpha_max : array_like
-        Packing limit, ``0 < alpha_max <= 1``.
+        Packing limit, `0 < alpha_max <= 1`. `alpha` and `alpha_max` broadcast.
 
     Returns
     -------
     jax.Array
-        ``g0 >= 1``.
+        `g0 >= 1`, finite for every `alpha` in `[0, alpha_max)`: `1` at `alpha = 0`, about
+        `3 / (1 - alpha/alpha_max)` just below packing (`1.76e16` one ulp below `0.65`).
 
     Raises
     ------
     ValueError
-        For concrete values out of range (non-numeric included). Under ``jit``: NaN.
+        For concrete values out of range, `alpha = alpha_max` included (`g0` is infinite
+        there: a packed wall cell is an input error, not a value), non-numeric, complex or
+        `None` input, or shapes that do not broadcast. Under `jit`: NaN for out-of-range
+        entries.
+
+    Notes
+    -----
+    `1 - (alpha/alpha_max)^(1/3)` is formed as `(1 - x)/(1 + x^(1/3) + x^(2/3))` with
+    `1 - x = (alpha_max - alpha)/alpha_max`, so it keeps its relative accuracy up to packing.
+    The derivative `d g0/d alpha = g0^2 / (3 alpha_max x^(2/3))` is `+inf` at `alpha = 0` (the
+    true one-sided derivative); `d g0/d alpha_max` is 0 there. Wall terms and closures carry
+    `alpha g0`, whose derivative is finite at 0 (use them, not `alpha * bagnold_g0(...)`).
     """
     alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
-    return 1.0 / (1.0 - jnp.cbrt(alpha / alpha_max))
+    return _g0(alpha, alpha_max)
+
+
+def bagnold_contact(alpha, alpha_max):
+    """Checked `alpha g0 / alpha_max` with Bagnold's `g0` (Eq. 27's contact factor), with the
+    finite derivative `1/alpha_max` at `alpha = 0` (for the wall terms and the closures)."""
+    alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
+    return _contact_bagnold(alpha, alpha_max)
 
 
 def _contact(alpha, alpha_max, g0):
-    """``alpha g0 / alpha_max``, checked."""
+    """`alpha g0 / alpha_max`, checked."""
     if g0 is None:
-        g0 = bagnold_g0(alpha, alpha_max)
-    else:
-        g0 = check_range("g0", g0, 0.0, lo_open=True)
+        return bagnold_contact(alpha, alpha_max)
+    g0 = check_range("g0", g0, 0.0, lo_open=True)
+    check_broadcast(alpha=alpha, alpha_max=alpha_max, g0=g0)
     alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
     alpha, alpha_max, g0 = as_float(alpha, alpha_max, g0)
     return alpha * g0 / alpha_max
@@ -165,8 +241,22 @@ def collisional_wall_stress(
         ``mu``, ``e_w``, ``d_p``, ``dudn``, a law instance or a method; neither ``phi`` nor a
         way to compute it. Under ``jit``: NaN.
     """
-    theta = check_range("theta", theta, 0.0)
-    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
+    check_number("u_slip", u_slip, required=True)
+    theta = check_range("theta", theta, 0.0, required=True)
+    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True, required=True)
+    check_broadcast(
+        u_slip=u_slip,
+        theta=theta,
+        alpha=alpha,
+        rho_p=rho_p,
+        alpha_max=alpha_max,
+        phi=phi,
+        mu=mu,
+        e_w=e_w,
+        d_p=d_p,
+        dudn=dudn,
+        g0=g0,
+    )
     if phi is None:
         if isinstance(law, str) and mu is None and e_w is None:
             raise ValueError(
@@ -248,9 +338,17 @@ def slip_residual(
         As for :func:`collisional_wall_stress`; for negative ``frictional_normal_stress`` or
         ``tan_delta``.
     """
-    check_number("traction", traction)
-    n_f = check_range("frictional_normal_stress", frictional_normal_stress, 0.0)
-    tan_delta = check_range("tan_delta", tan_delta, 0.0)
+    check_number("traction", traction, required=True)
+    n_f = check_range("frictional_normal_stress", frictional_normal_stress, 0.0, required=True)
+    tan_delta = check_range("tan_delta", tan_delta, 0.0, required=True)
+    check_broadcast(
+        traction=traction,
+        u_slip=u_slip,
+        theta=theta,
+        alpha=alpha,
+        frictional_normal_stress=n_f,
+        tan_delta=tan_delta,
+    )
     s = collisional_wall_stress(u_slip, theta, alpha, **stress_kwargs)
     friction = n_f * tan_delta * jnp.sign(jnp.asarray(u_slip))
     return jnp.asarray(traction, s.dtype) + s + friction
@@ -295,9 +393,10 @@ def wall_dissipation(
     ValueError
         For concrete values out of range or non-numeric. Under ``jit``: NaN.
     """
-    theta = check_range("theta", theta, 0.0)
-    e_w = check_range("e_w", e_w, 0.0, 1.0)
-    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
+    theta = check_range("theta", theta, 0.0, required=True)
+    e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
+    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True, required=True)
+    check_broadcast(theta=theta, alpha=alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w, g0=g0)
     contact = _contact(alpha, alpha_max, g0)
     theta, rho_p, e_w = as_float(theta, rho_p, e_w)
     return dissipation_kernel(theta, contact, rho_p, e_w)
@@ -392,7 +491,13 @@ def energy_flux_residual(
     ValueError
         As for :func:`granular_energy_flux`.
     """
-    check_number("conductive_flux_into_flow", conductive_flux_into_flow)
+    check_number("conductive_flux_into_flow", conductive_flux_into_flow, required=True)
+    check_broadcast(
+        conductive_flux_into_flow=conductive_flux_into_flow,
+        u_slip=u_slip,
+        theta=theta,
+        alpha=alpha,
+    )
     net = granular_energy_flux(u_slip, theta, alpha, **kwargs)
     return jnp.asarray(conductive_flux_into_flow, net.dtype) - net
 
@@ -415,7 +520,7 @@ def jenkins_sliding_ratio(mu: ArrayLike) -> jax.Array:
     ValueError
         For concrete ``mu < 0`` or non-numeric input. Under ``jit``: NaN.
     """
-    return jnp.asarray(check_range("mu", mu, 0.0))
+    return jnp.asarray(check_range("mu", mu, 0.0, required=True))
 
 
 def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0) -> jax.Array:
@@ -440,9 +545,10 @@ def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.
     ValueError
         For concrete values out of range or non-numeric input. Under ``jit``: NaN.
     """
-    check_number("r", r)
-    e_w = check_range("e_w", e_w, 0.0, 1.0)
-    beta0 = check_range("beta0", beta0, 0.0, 1.0)
+    check_number("r", r, required=True)
+    e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
+    beta0 = check_range("beta0", beta0, 0.0, 1.0, required=True)
+    check_broadcast(r=r, e_w=e_w, beta0=beta0)
     return (3.0 / 7.0) * (1.0 + beta0) / (1.0 + e_w) * jnp.abs(jnp.asarray(r))
 
 
@@ -470,9 +576,10 @@ def stress_ratio(r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike) -> jax.Arra
     ValueError
         For concrete values out of range or non-numeric input. Under ``jit``: NaN.
     """
-    check_number("r", r)
-    phi_prime = check_range("phi_prime", phi_prime, 0.0)
-    e_w = check_range("e_w", e_w, 0.0, 1.0)
+    check_number("r", r, required=True)
+    phi_prime = check_range("phi_prime", phi_prime, 0.0, required=True)
+    e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
+    check_broadcast(r=r, phi_prime=phi_prime, e_w=e_w)
     return math.sqrt(6.0 * math.pi) * jnp.abs(jnp.asarray(r)) * phi_prime / (1.0 + e_w)
 
 
@@ -498,5 +605,8 @@ def normalised_stress_ratio(
     ValueError
         For concrete values out of range or non-numeric input. Under ``jit``: NaN.
     """
-    beta0 = check_range("beta0", beta0, 0.0, 1.0)
-    return 3.5 * (1.0 + e_w) / (1.0 + beta0) * stress_ratio(r, phi_prime, e_w)
+    beta0 = check_range("beta0", beta0, 0.0, 1.0, required=True)
+    check_broadcast(r=r, phi_prime=phi_prime, e_w=e_w, beta0=beta0)
+    ratio = stress_ratio(r, phi_prime, e_w)  # checks r, phi_prime, e_w first
+    e_w = jnp.asarray(check_range("e_w", e_w, 0.0, 1.0), ratio.dtype)
+    return 3.5 * (1.0 + e_w) / (1.0 + beta0) * ratio

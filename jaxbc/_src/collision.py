@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
-from jaxbc._src.domain import check_range
+from jaxbc._src.domain import check_arrays, check_range, is_value
 from jaxbc._src.pytree import pytree
 
 __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
@@ -96,16 +96,43 @@ class CollisionLaw:
         object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0))
         object.__setattr__(self, "e_w", check_range("e_w", self.e_w, 0.0, 1.0))
 
+    def _check_values(self):
+        """Raise `ValueError` naming a field left `None` or a placeholder.
+
+        The constructor lets those through, since JAX rebuilds pytrees with them (a `vmap`
+        axis spec such as `RigidBody(0, None)`, `tree_map`): only a law that is evaluated
+        must carry numbers.
+        """
+        for name in self._value_fields:
+            value = getattr(self, name)
+            if not is_value(value):
+                raise ValueError(
+                    f"{type(self).__name__}.{name} is {value!r}: a law that is evaluated needs "
+                    f"{name} a real number or an array of real numbers (None and placeholders "
+                    "are for axis specs and tree_map only)."
+                )
+        return self
+
+    _value_fields: ClassVar[tuple[str, ...]] = ("mu", "e_w")
+
     @property
     def k(self):
         """``k = (7/2) mu (1 + e_w)``."""
+        self._check_values()
         return k_parameter(self.mu, self.e_w)
+
+    def _kinematics(self, c_n, c_t, spin_velocity):
+        """Checked velocities of one collision (named errors, lists as arrays)."""
+        self._check_values()
+        check_arrays(c_n=c_n, c_t=c_t, spin_velocity=spin_velocity, mu=self.mu, e_w=self.e_w)
+        return jnp.asarray(c_n), jnp.asarray(c_t), jnp.asarray(spin_velocity)
 
     def g(self, psi):  # pragma: no cover - overridden
         raise NotImplementedError
 
     def psi(self, c_n, c_t, spin_velocity=0.0):
         """Normalised contact-patch angle ``psi = 2 tan(theta_ci) / ((1+e_w) mu)`` (Eq. 21)."""
+        c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         return 7.0 * (c_t - spin_velocity) / (self.k * c_n)
 
     def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
@@ -118,6 +145,7 @@ class CollisionLaw:
         ``M_t / m = (2k/7) c_n g(|psi|) sign(c~_t)``; for the rigid body this is
         ``(2/7) c~_t`` without sliding and ``mu (1+e_w) c_n sign(c~_t)`` with sliding.
         """
+        c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         slip = c_t - spin_velocity
         psi = 7.0 * slip / (self.k * c_n)
         return (2.0 / 7.0) * self.k * c_n * self.g(jnp.abs(psi)) * jnp.sign(slip)
@@ -128,12 +156,14 @@ class CollisionLaw:
         ``c_n,r = -e_w c_n`` (away from the wall); tangential momentum and angular momentum
         change by the impulse ``J_t = -m M_t``, with ``I = (2/5) m R^2`` (Eq. 11).
         """
+        c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         jt = -self.tangential_impulse(c_n, c_t, spin_velocity)
         # Eq. 11 with I = 2mR^2/5: R d(omega) = -(5/2) J_t / m, so R omega_r = R omega_i - (5/2) J_t
         return -self.e_w * c_n, c_t + jt, spin_velocity - 2.5 * jt
 
     def tangential_restitution(self, c_n, c_t, spin_velocity=0.0):
         """``e_t = c_t,r / c_t,i`` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.)."""
+        c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         return 1.0 - self.tangential_impulse(c_n, c_t, spin_velocity) / c_t
 
     def rebound_patch_velocity(self, psi):
@@ -217,6 +247,7 @@ class WuEtAl(CollisionLaw):
     """
 
     kind: ClassVar[str] = "wu"
+    _value_fields: ClassVar[tuple[str, ...]] = ("mu", "e_w", "nu")
     mu: jax.Array
     e_w: jax.Array
     nu: jax.Array = 0.3
@@ -280,9 +311,9 @@ def resolve_law(law: str | CollisionLaw) -> CollisionLaw:
         if law not in _BY_NAME:
             raise ValueError(f"unknown law {law!r}; choose one of: 'rigid', 'wu'.")
         return _BY_NAME[law](1.0, 1.0)
-    if isinstance(law, CollisionLaw) or (
-        callable(getattr(law, "g", None)) and hasattr(law, "mu") and hasattr(law, "e_w")
-    ):
+    if isinstance(law, CollisionLaw):
+        return law._check_values()
+    if callable(getattr(law, "g", None)) and hasattr(law, "mu") and hasattr(law, "e_w"):
         return law
     raise ValueError(
         f"unknown law {law!r}; pass 'rigid', 'wu', a RigidBody/WuEtAl instance, or a pytree "

@@ -1,7 +1,7 @@
 """Domain checks shared by every public function.
 
-Concrete out-of-domain values raise ``ValueError`` naming the parameter and its range.
-Traced values (under ``jit``, ``vmap`` or ``grad``) cannot be inspected, so out-of-domain
+Concrete out-of-domain values raise `ValueError` naming the parameter and its range.
+Traced values (under `jit`, `vmap` or `grad`) cannot be inspected, so out-of-domain
 entries are replaced by NaN instead: a wrong input never yields a plausible finite number.
 NaN inputs propagate silently in both modes.
 """
@@ -12,16 +12,34 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-__all__ = ["as_float", "check_choice", "check_number", "check_range", "is_concrete", "is_value"]
+__all__ = [
+    "as_float",
+    "check_arrays",
+    "check_broadcast",
+    "check_choice",
+    "check_number",
+    "check_range",
+    "is_concrete",
+    "is_value",
+]
 
 
 def is_concrete(x) -> bool:
-    """True when ``x`` holds values that can be inspected now (not a JAX tracer)."""
+    """True when `x` holds values that can be inspected now (not a JAX tracer)."""
     return not isinstance(x, jax.core.Tracer)
 
 
+def _as_array_like(x):
+    """Lists and tuples of numbers as arrays (as NumPy takes them); anything else unchanged."""
+    return jnp.asarray(x) if isinstance(x, (list, tuple)) else x
+
+
 def as_float(*xs):
-    """Convert to JAX arrays of a common floating dtype (that of the inputs, never wider)."""
+    """Convert to JAX arrays of a common floating dtype (that of the inputs, never wider).
+
+    Python lists and tuples of numbers are taken as arrays, as NumPy takes them.
+    """
+    xs = tuple(_as_array_like(x) for x in xs)
     dtype = jnp.result_type(*xs, float)
     if not jnp.issubdtype(dtype, jnp.floating):
         dtype = jnp.result_type(float)
@@ -36,8 +54,8 @@ def _describe(lo, hi, lo_open, hi_open) -> str:
 
 
 def _is_placeholder(x) -> bool:
-    """True for objects JAX puts in a pytree's leaves that are not values (``None``,
-    ``ShapeDtypeStruct``, sentinels): they pass through the checks unchanged."""
+    """True for objects JAX puts in a pytree's leaves that are not values (`None`,
+    `ShapeDtypeStruct`, sentinels): they pass through the checks unchanged."""
     if x is None or isinstance(x, (str, bytes, jax.Array, np.ndarray, np.generic)):
         return x is None
     return not isinstance(x, (int, float, complex, list, tuple))
@@ -48,32 +66,128 @@ def is_value(x) -> bool:
     return x is not None and not _is_placeholder(x)
 
 
-def check_number(name: str, x):
-    """Raise ``ValueError`` unless ``x`` is a number or an array of numbers (or traced).
+_REAL = "a real number or an array of real numbers"
 
-    Returns ``x`` unchanged. A string such as ``"0.5"`` would otherwise fail deep in NumPy.
+
+def _dtype_kind(name: str, x) -> str:
+    """NumPy dtype kind of `x` (a tracer's too); `ValueError` naming `name` for ragged or
+    otherwise unconvertible input."""
+    dtype = getattr(x, "dtype", None)
+    if dtype is not None and not isinstance(x, (list, tuple)):
+        return np.dtype(dtype).kind
+    try:
+        return np.asarray(x).dtype.kind
+    except (ValueError, TypeError) as err:  # ragged lists, objects NumPy cannot convert
+        raise ValueError(f"{name} must be {_REAL}; got {x!r} ({err}).") from None
+
+
+def check_number(name: str, x, *, required: bool = False):
+    """Raise `ValueError` unless `x` is a number or an array of real numbers.
+
+    Returns `x` unchanged. A string such as `"0.5"` would otherwise fail deep in NumPy;
+    complex numbers and complex arrays (NumPy or JAX, traced included: the dtype is known
+    under `jit`) are refused, since every quantity of the model is real. Lists and tuples of
+    numbers are accepted, as NumPy accepts them; ragged ones are refused.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    x : object
+        The value. `None` and the placeholders JAX unflattens pytrees with pass unchanged
+        (an optional argument left out, a `vmap` axis spec), unless `required`.
+    required : bool
+        Refuse `None` and placeholders too (an argument that must carry a value).
     """
-    if x is None or not is_concrete(x) or _is_placeholder(x):
+    if x is None or _is_placeholder(x):
+        if required:
+            raise ValueError(f"{name} must be {_REAL}; got {x!r}.")
         return x
-    kind = np.asarray(x).dtype.kind if not isinstance(x, jax.Array) else "f"
+    kind = _dtype_kind(name, x)
     if kind not in "biuf":
-        raise ValueError(f"{name} must be a real number or an array of real numbers; got {x!r}.")
+        what = "complex " if kind == "c" else ""
+        raise ValueError(f"{name} must be {_REAL}; got {what}{_short(x)}.")
     return x
 
 
-def check_range(name: str, x, lo=0.0, hi=np.inf, *, lo_open=False, hi_open=False, hint: str = ""):
-    """Check ``lo <= x <= hi`` (open ends as flagged); return ``x`` with NaN where it fails.
+def _short(x) -> str:
+    """`repr` of a value for a message: arrays by dtype and shape, scalars by value."""
+    traced = isinstance(x, jax.core.Tracer)
+    shape = x.shape if traced else np.shape(x)
+    if traced or shape:
+        dtype = np.dtype(x.dtype) if hasattr(x, "dtype") else np.asarray(x).dtype
+        return f"an array of dtype {dtype}, shape {shape}"
+    return repr(x)
 
-    ``hint`` is appended to the error message (e.g. which method to use instead).
+
+def check_broadcast(**named):
+    """Raise `ValueError` naming two parameters and their shapes if they do not broadcast.
+
+    `None` and placeholder values are skipped. Returns the broadcast shape. JAX's own error
+    names neither parameter.
+    """
+    shapes = {n: tuple(np.shape(v)) for n, v in named.items() if is_value(v)}
+    try:
+        return np.broadcast_shapes(*shapes.values())
+    except ValueError:
+        pass
+    items = list(shapes.items())
+    for i, (n1, s1) in enumerate(items):
+        for n2, s2 in items[i + 1 :]:
+            try:
+                np.broadcast_shapes(s1, s2)
+            except ValueError:
+                raise ValueError(
+                    f"{n1} (shape {s1}) and {n2} (shape {s2}) do not broadcast together: give "
+                    "scalars, arrays of one shape, or shapes that broadcast as in NumPy."
+                ) from None
+    raise ValueError(  # pragma: no cover - pairwise compatible shapes always broadcast
+        "shapes " + ", ".join(f"{n} {sh}" for n, sh in items) + " do not broadcast together."
+    )
+
+
+def check_arrays(*, optional: tuple[str, ...] = (), **named) -> None:
+    """Check the array arguments of a public function: each a real number or array
+    (:func:`check_number`; `None` only for the names in `optional`), all broadcasting
+    together (:func:`check_broadcast`).
 
     Raises
     ------
     ValueError
-        If ``x`` is not numeric, or is concrete and any entry lies outside the range.
+        Naming the first parameter that is not numeric (or `None` where required), or the
+        first two whose shapes do not broadcast.
+    """
+    for name, x in named.items():
+        check_number(name, x, required=name not in optional)
+    check_broadcast(**named)
+
+
+def check_range(
+    name: str,
+    x,
+    lo=0.0,
+    hi=np.inf,
+    *,
+    lo_open=False,
+    hi_open=False,
+    hint: str = "",
+    required: bool = False,
+):
+    """Check `lo <= x <= hi` (open ends as flagged); return `x` with NaN where it fails.
+
+    `hint` is appended to the error message (e.g. which method to use instead). `None`
+    (and placeholders) pass unchanged unless `required` (see :func:`check_number`). NaN
+    entries pass (they propagate).
+
+    Raises
+    ------
+    ValueError
+        If `x` is not numeric, or is concrete and any entry lies outside the range.
     """
     if x is None or _is_placeholder(x):
-        return x
+        return check_number(name, x, required=required)
     check_number(name, x)
+    x = _as_array_like(x)
     bad_lo = (lambda a: a <= lo) if lo_open else (lambda a: a < lo)
     bad_hi = (lambda a: a >= hi) if hi_open else (lambda a: a > hi)
     if is_concrete(x):
@@ -92,7 +206,7 @@ def check_range(name: str, x, lo=0.0, hi=np.inf, *, lo_open=False, hi_open=False
 
 
 def check_choice(name: str, value, choices):
-    """Raise ``ValueError`` unless ``value`` is one of ``choices`` (strings)."""
+    """Raise `ValueError` unless `value` is one of `choices` (strings)."""
     if value not in choices:
         raise ValueError(
             f"unknown {name} {value!r}; choose one of: " + ", ".join(map(repr, choices)) + "."

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, k_parameter, law_kind, resolve_law
-from jaxbc._src.domain import as_float, check_number, check_range
+from jaxbc._src.domain import as_float, check_arrays, check_number, check_range
 from jaxbc._src.methods.base import Method, as_method, resolve_kinematics
 
 __all__ = [
@@ -129,6 +129,7 @@ def effective_specularity(
         ``[0, 1/7]`` becomes NaN in the :class:`~jaxbc.methods.Fit`, but Eq. 43 then takes
         its sliding branch: the result is finite).
     """
+    check_arrays(r=r, k=k, phi0=phi0, optional=("k", "phi0"))
     law_obj, k = law_and_k(law, k)
     kind = law_kind(law_obj)
     kinematics = resolve_kinematics(method, kinematics)
@@ -240,6 +241,7 @@ def normalised_slip(
         For non-numeric input, concrete ``theta < 0`` or ``d_p <= 0``, or only one of ``d_p``,
         ``dudn``. Under ``jit`` such entries give NaN.
     """
+    check_arrays(u_slip=u_slip, theta=theta, d_p=d_p, dudn=dudn, optional=("d_p", "dudn"))
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
     return slip_over_root(u, theta)
 
@@ -263,6 +265,19 @@ def _wall_k(mu, e_w, law):
             "mu and e_w."
         )
     return None
+
+
+def _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn):
+    """Numeric, non-`None` `u_slip` and `theta`; all broadcasting (names in the errors)."""
+    check_arrays(
+        u_slip=u_slip,
+        theta=theta,
+        mu=mu,
+        e_w=e_w,
+        d_p=d_p,
+        dudn=dudn,
+        optional=("mu", "e_w", "d_p", "dudn"),
+    )
 
 
 def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics):
@@ -308,6 +323,7 @@ def specularity_times_slip(
     ValueError
         As for :func:`specularity`.
     """
+    _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn)
     u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics)
     return phi_p * u
 
@@ -368,6 +384,7 @@ def specularity(
         a law instance, only one of ``d_p``/``dudn``, or anything
         :func:`effective_specularity` refuses. Under ``jit`` such entries give NaN.
     """
+    _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn)
     u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics)
     if d_p is None:
         return phi_p

@@ -27,8 +27,8 @@ import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
-from jaxbc._src.boundary import bagnold_g0
-from jaxbc._src.domain import check_choice
+from jaxbc._src.boundary import bagnold_contact, bagnold_g0
+from jaxbc._src.domain import as_float, check_arrays, check_choice
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -118,10 +118,31 @@ def radial_distribution(alpha: ArrayLike, material: Material) -> jax.Array:
     TypeError
         Carnahan–Starling: for a non-numeric ``alpha``.
     """
+    check_arrays(alpha=alpha)
     if material.radial == "bagnold":
         return bagnold_g0(alpha, material.alpha_max)
-    alpha = jnp.asarray(alpha)
+    (alpha,) = as_float(alpha)
     return (1.0 - 0.5 * alpha) / (1.0 - alpha) ** 3
+
+
+def _g0_terms(alpha, theta, material):
+    """`(alpha, theta, alpha g0, 1/g0)`, checked, for the closures.
+
+    The closures are written in `alpha g0` and `1/g0`, never `alpha * g0`: with Bagnold's
+    `g0`, `d g0/d alpha` is infinite at `alpha = 0` and autodiff of the product gives
+    `0 * inf = NaN` where the true derivative of `alpha g0` is 1 (:func:`jaxbc.bagnold_g0`).
+    """
+    check_arrays(alpha=alpha, theta=theta)
+    if material.radial == "bagnold":
+        alpha_max = material.alpha_max
+        alpha_g0 = jnp.asarray(alpha_max) * bagnold_contact(alpha, alpha_max)
+        inv_g0 = 1.0 / bagnold_g0(alpha, alpha_max)
+    else:
+        g0 = radial_distribution(alpha, material)
+        alpha_g0 = jnp.asarray(alpha, g0.dtype) * g0
+        inv_g0 = 1.0 / g0
+    alpha, theta = as_float(alpha, theta)
+    return alpha, theta, alpha_g0, inv_g0
 
 
 def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
@@ -155,8 +176,8 @@ def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
         For a non-numeric ``theta`` or ``material`` field.
     """
     eta = 0.5 * (1.0 + material.e)
-    g0 = radial_distribution(alpha, material)
-    return material.rho_p * alpha * theta * (1.0 + 4.0 * eta * alpha * g0)
+    alpha, theta, ag, _ = _g0_terms(alpha, theta, material)
+    return material.rho_p * alpha * theta * (1.0 + 4.0 * eta * ag)
 
 
 def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
@@ -193,13 +214,13 @@ def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
         For a non-numeric ``theta`` or ``material`` field.
     """
     eta = 0.5 * (1.0 + material.e)
-    g0 = radial_distribution(alpha, material)
+    alpha, theta, ag, inv_g0 = _g0_terms(alpha, theta, material)
     mu_star = (5.0 / 96.0) * material.rho_p * material.d_p * jnp.sqrt(math.pi * theta)
-    mu_b = 256.0 / (5.0 * math.pi) * mu_star * alpha**2 * g0
-    ag = alpha * g0
+    mu_b = 256.0 / (5.0 * math.pi) * mu_star * alpha * ag
     kinetic = (
         mu_star
-        / (eta * (2.0 - eta) * g0)
+        * inv_g0
+        / (eta * (2.0 - eta))
         * (1.0 + 1.6 * eta * ag)
         * (1.0 + 1.6 * eta * (3.0 * eta - 2.0) * ag)
     )
@@ -239,7 +260,7 @@ def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.
         For a non-numeric ``theta`` or ``material`` field.
     """
     eta = 0.5 * (1.0 + material.e)
-    g0 = radial_distribution(alpha, material)
+    alpha, theta, ag, inv_g0 = _g0_terms(alpha, theta, material)
     k_star = (
         75.0
         * material.rho_p
@@ -247,9 +268,9 @@ def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.
         * jnp.sqrt(math.pi * theta)
         / (48.0 * eta * (41.0 - 33.0 * eta))
     )
-    bracket = (1.0 / g0 + 2.4 * eta * alpha) * (
-        1.0 + 2.4 * eta**2 * (4.0 * eta - 3.0) * alpha * g0
-    ) + 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * (eta * alpha) ** 2 * g0
+    bracket = (inv_g0 + 2.4 * eta * alpha) * (
+        1.0 + 2.4 * eta**2 * (4.0 * eta - 3.0) * ag
+    ) + 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * eta**2 * alpha * ag
     return k_star * bracket
 
 
@@ -284,13 +305,13 @@ def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> 
     TypeError
         For a non-numeric ``theta`` or ``material`` field.
     """
-    g0 = radial_distribution(alpha, material)
+    alpha, theta, ag, _ = _g0_terms(alpha, theta, material)
     return (
         12.0
         * (1.0 - material.e**2)
         * material.rho_p
-        * alpha**2
-        * g0
+        * alpha
+        * ag
         * theta**1.5
         / (_SQRT_PI * material.d_p)
     )
