@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.collision import CollisionLaw
+from jaxbc._src.collision import CollisionLaw, resolve_law
 from jaxbc._src.domain import (
     as_float,
     check_broadcast,
@@ -263,9 +263,17 @@ def collisional_wall_stress(
                 "give either phi (a constant specularity coefficient), or mu and e_w (or a law "
                 "instance) to compute it."
             )
+        # Theta = 0 (a cold wall cell): S = 0, and its slope dS/dTheta is finite (all
+        # collisions slide: r phi' -> mu (1 + e_w) g(inf) / sqrt(6 pi) as r -> inf), whereas
+        # autodiff of sqrt(Theta) phi u there is inf * 0. The slope is written out (double
+        # where: the regular branch is evaluated at Theta = 1 there).
+        theta_f, u_f = as_float(theta, u_slip)
+        cold = theta_f == 0
+        theta_eval = jnp.where(cold, jnp.ones_like(theta_f), theta_f)
+        cold_slope = _cold_wall_slope(u_f, mu, e_w, d_p, dudn, law)
         phi_u = specularity_times_slip(
             u_slip,
-            theta,
+            theta_eval,
             mu=mu,
             e_w=e_w,
             d_p=d_p,
@@ -292,9 +300,35 @@ def collisional_wall_stress(
         check_number("u_slip", u_slip)
         phi = check_range("phi", phi, 0.0, 1.0)
         phi_u = jnp.asarray(phi) * jnp.asarray(u_slip)
+        cold, theta_eval, cold_slope = False, theta, 0.0
     contact = _contact(alpha, alpha_max, g0)
-    theta, rho_p, phi_u = as_float(theta, rho_p, phi_u)
-    return stress_kernel(phi_u, theta, contact, rho_p)
+    theta, theta_eval, rho_p, phi_u, cold_slope = as_float(
+        theta, theta_eval, rho_p, phi_u, cold_slope
+    )
+    regular = stress_kernel(phi_u, theta_eval, contact, rho_p)
+    if cold is False:
+        return regular
+    at_cold = (math.pi * _SQRT3 / 6.0) * rho_p * contact * cold_slope * theta
+    return jnp.where(cold, at_cold, regular)
+
+
+def _cold_wall_slope(u_slip, mu, e_w, d_p, dudn, law):
+    """`d(sqrt(Theta) phi u_sl)/dTheta` at `Theta = 0`: `mu (1 + e_w) g(inf) sign(u)/sqrt(2 pi)`.
+
+    As `Theta -> 0`, `r = u/sqrt(3 Theta) -> inf` and `r phi'(r) -> mu (1 + e_w) g(inf) /
+    sqrt(6 pi)` (every collision slides; Eq. 47), so `sqrt(Theta) phi' u = sqrt(3) Theta r phi'`
+    is linear in `Theta` with this slope. `u = u_sl - (d_p/4) du_sl/dn` with spin (Eq. 46).
+    """
+    if not isinstance(law, str):
+        mu, e_w = law.mu, law.e_w
+    law_obj = resolve_law(law)
+    u = u_slip
+    if d_p is not None and dudn is not None:
+        u = u_slip - 0.25 * jnp.asarray(d_p, u.dtype) * jnp.asarray(dudn, u.dtype)
+    # g at a psi beyond any saturation (1 for the rigid and Wu et al. laws)
+    g_inf = law_obj.g(jnp.asarray(1e30, u.dtype))
+    mu, e_w = (jnp.asarray(x, u.dtype) for x in (mu, e_w))
+    return mu * (1.0 + e_w) * g_inf * jnp.sign(u) / math.sqrt(2.0 * math.pi)
 
 
 def slip_residual(

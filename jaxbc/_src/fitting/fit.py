@@ -32,6 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from jaxbc._src.domain import check_arrays
 from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44, phi_prime_fit
 
 __all__ = [
@@ -98,13 +99,15 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
     RuntimeError
         If float64 is not enabled (:func:`require_float64`).
     ValueError
-        If ``r`` and ``k`` do not broadcast, or as for :func:`jaxbc.effective_specularity`
+        Naming the argument, if `r` or `k` is not real (complex included) or `None`, or if
+        they do not broadcast; or as for :func:`jaxbc.effective_specularity`
         (concrete ``k`` outside the method's range, a law instance with ``k``, an unknown or
         unsupported law, kinematics or method, an option the method does not take).
     """
     from jaxbc._src.methods.coefficient import effective_specularity
 
     require_float64()
+    check_arrays(r=r, k=k)
     r, k = jnp.broadcast_arrays(_f64(r), _f64(k))
     return effective_specularity(r, k, law=law, kinematics=kinematics, method=method, **options)
 
@@ -268,14 +271,16 @@ def fit(
         If float64 is not enabled.
     ValueError
         For an unknown ``loss`` or ``optimizer``, or non-positive targets with
-        ``loss="relative"``; for ``r``, ``k``, ``target`` or ``weights`` that do not
-        broadcast; as for :func:`target_phi_prime` when ``target`` is omitted.
+        ``loss="relative"``; for ``r``, ``k``, ``target`` or ``weights`` that are not real
+        (complex included; `None` for `r`, `k`) or do not broadcast (naming them); as
+        for :func:`target_phi_prime` when ``target`` is omitted.
     """
     require_float64()
     if loss not in ("relative", "absolute"):
         raise ValueError(f"loss must be 'relative' or 'absolute'; got {loss!r}.")
     if optimizer not in ("lbfgs", "adam"):
         raise ValueError(f"optimizer must be 'lbfgs' or 'adam'; got {optimizer!r}.")
+    check_arrays(r=r, k=k, target=target, weights=weights, optional=("target", "weights"))
     t0 = time.perf_counter()
     r, k = jnp.broadcast_arrays(_f64(r), _f64(k))
     if target is None:
@@ -340,8 +345,10 @@ def max_relative_error(approx, exact) -> float:
     Raises
     ------
     ValueError
-        From NumPy, for inputs that are empty, do not broadcast, or are not numbers.
+        Naming the argument, for inputs that are not real numbers (complex included) or
+        `None`, or that do not broadcast; from NumPy, for empty inputs.
     """
+    check_arrays(approx=approx, exact=exact)
     approx = np.asarray(approx, np.float64)
     exact = np.asarray(exact, np.float64)
     return float(np.max(np.abs(approx / exact - 1.0)))
