@@ -99,9 +99,9 @@ class CollisionLaw:
     def _check_values(self):
         """Raise `ValueError` naming a field left `None` or a placeholder.
 
-        The constructor lets those through, since JAX rebuilds pytrees with them (a `vmap`
-        axis spec such as `RigidBody(0, None)`, `tree_map`): only a law that is evaluated
-        must carry numbers.
+        The constructor lets those through, since JAX rebuilds pytrees with them
+        (`tree_map(lambda x: None, law)`, the sentinels of its own unflattening): only a law
+        that is evaluated must carry numbers.
         """
         for name in self._value_fields:
             value = getattr(self, name)

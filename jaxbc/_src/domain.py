@@ -95,7 +95,8 @@ def check_number(name: str, x, *, required: bool = False):
         The parameter's name, for the message.
     x : object
         The value. `None` and the placeholders JAX unflattens pytrees with pass unchanged
-        (an optional argument left out, a `vmap` axis spec), unless `required`.
+        (an optional argument left out, a pytree rebuilt by `tree_map`), unless
+        `required`.
     required : bool
         Refuse `None` and placeholders too (an argument that must carry a value).
     """
@@ -148,7 +149,8 @@ def check_broadcast(**named):
 
 def check_arrays(*, optional: tuple[str, ...] = (), **named) -> None:
     """Check the array arguments of a public function: each a real number or array
-    (:func:`check_number`; `None` only for the names in `optional`), all broadcasting
+    (:func:`check_number`; `None` only for the names in `optional`, other placeholders
+    never), all broadcasting
     together (:func:`check_broadcast`).
 
     Raises
@@ -158,7 +160,9 @@ def check_arrays(*, optional: tuple[str, ...] = (), **named) -> None:
         first two whose shapes do not broadcast.
     """
     for name, x in named.items():
-        check_number(name, x, required=name not in optional)
+        if x is None and name in optional:
+            continue
+        check_number(name, x, required=True)  # a placeholder is no function argument
     check_broadcast(**named)
 
 
