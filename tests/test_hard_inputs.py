@@ -358,6 +358,7 @@ C = jnp.asarray(0.5 + 0.0j)
         (lambda: RigidBody(0.3, E_W).rebound(1.0, C), "c_t"),
         (lambda: jaxbc.fit.target_phi_prime(C, 1.0), "r"),
         (lambda: jaxbc.fit.max_relative_error(C, 1.0), "approx"),
+        (lambda: jaxbc.k_parameter(0.3, C), "e_w"),
     ],
 )
 def test_complex_arrays_are_accepted_silently(call, name):
@@ -416,6 +417,7 @@ def test_complex_traced_input_refused_under_jit():
         (lambda: closures.solids_pressure(None, 0.01, Material()), r"^alpha must be a real number"),
         (lambda: RigidBody(0.3, E_W).tangential_impulse(None, 1.0), r"^c_n must be a real number"),
         (lambda: jaxbc.fit.target_phi_prime(None, 1.0), r"^r must be a real number"),
+        (lambda: jaxbc.k_parameter(None, 0.9), r"^mu must be a real number"),
     ],
 )
 def test_errors_that_do_not_name_the_parameter(call, match):

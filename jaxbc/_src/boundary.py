@@ -1,19 +1,24 @@
 r"""Johnson–Jackson wall conditions (Eq. 27–31) and Jenkins' limits (Eq. 47–48).
 
-All quantities are per unit wall area, scalar components along the wall (slip direction ``t``).
-The contact factor ``alpha / (alpha_max [1 - (alpha/alpha_max)^(1/3)])`` of Eq. 27–30 is written
-``alpha g0 / alpha_max`` with Bagnold's radial distribution ``g0 = 1/(1 - (alpha/alpha_max)^(1/3))``
-(:func:`bagnold_g0`); pass ``g0=`` to use the solver's own.
+All quantities are per unit wall area, scalar components along the wall (slip direction `t`).
+The contact factor `alpha / (alpha_max [1 - (alpha/alpha_max)^(1/3)])` of Eq. 27–30 is written
+`alpha g0 / alpha_max` with Bagnold's radial distribution `g0 = 1/(1 - (alpha/alpha_max)^(1/3))`
+(:func:`bagnold_g0`); pass `g0=` to use the solver's own.
 
-Signs: ``S`` (:func:`collisional_wall_stress`) is the tangential force per unit area the
-particles exert on the wall, along ``u_slip``; the wall exerts ``-S`` on the particles. The slip
-work ``u_slip S >= 0`` feeds fluctuation energy into the flow at the wall and the dissipation
-``D >= 0`` (Eq. 29) removes it, so the net flux of fluctuation energy from the wall into the
-flow is ``u_slip S - D`` (:func:`granular_energy_flux`).
+Signs: `S` (:func:`collisional_wall_stress`) is the tangential force per unit area the
+particles exert on the wall, along `u_slip`; the wall exerts `-S` on the particles. The slip
+work `u_slip S >= 0` feeds fluctuation energy into the flow at the wall and the dissipation
+`D >= 0` (Eq. 29) removes it, so the net flux of fluctuation energy from the wall into the
+flow is `u_slip S - D` (:func:`granular_energy_flux`).
 
-Where ``phi`` is not given it is computed with :func:`jaxbc.specularity_times_slip` from
-``mu`` and ``e_w`` (and the spin correction if ``d_p`` and ``dudn`` are given); the finite
-product ``phi u_slip`` is used, so ``u_slip = 0`` with spin is regular.
+Where `phi` is not given it is computed with :func:`jaxbc.specularity_times_slip` from
+`mu` and `e_w` (and the spin correction if `d_p` and `dudn` are given); the finite
+product `phi u_slip` is used, so `u_slip = 0` with spin is regular.
+
+Inputs are real numbers or arrays (lists and tuples as NumPy takes them) that broadcast
+together; complex, `None` and non-numeric inputs, and shapes that do not broadcast, raise
+`ValueError` naming the parameter. Every wall term is finite with finite derivatives on its
+whole domain, `alpha = 0` and `Theta = 0` included (each function's Notes).
 """
 
 from __future__ import annotations
@@ -53,13 +58,13 @@ _SQRT3 = math.sqrt(3.0)
 
 
 def stress_kernel(phi_u, theta, contact, rho_p):
-    """Eq. 30 unchecked: ``(pi sqrt3/6) rho_p contact sqrt(Theta) phi u``, ``contact =
-    alpha g0 / alpha_max`` (for solvers that validated their parameters once)."""
+    """Eq. 30 unchecked: `(pi sqrt3/6) rho_p contact sqrt(Theta) phi u`, `contact =
+    alpha g0 / alpha_max` (for solvers that validated their parameters once)."""
     return (math.pi * _SQRT3 / 6.0) * rho_p * contact * jnp.sqrt(theta) * phi_u
 
 
 def dissipation_kernel(theta, contact, rho_p, e_w):
-    """Eq. 29 unchecked: ``(pi sqrt3/4) rho_p contact (1 - e_w^2) Theta^1.5``."""
+    """Eq. 29 unchecked: `(pi sqrt3/4) rho_p contact (1 - e_w^2) Theta^1.5`."""
     return (math.pi * _SQRT3 / 4.0) * rho_p * contact * (1.0 - e_w * e_w) * theta**1.5
 
 
@@ -203,43 +208,63 @@ def collisional_wall_stress(
     method: str | Method = "auto",
     kinematics: str | None = None,
 ) -> jax.Array:
-    r"""Collisional wall stress ``S_c^b`` (Eq. 30, the second term of Eq. 27).
+    r"""Collisional wall stress `S_c^b` (Eq. 30, the second term of Eq. 27).
 
-    ``S = (pi sqrt3 / 6) rho_p (alpha g0 / alpha_max) sqrt(Theta) phi u_slip``.
+    `S = (pi sqrt3 / 6) rho_p (alpha g0 / alpha_max) sqrt(Theta) phi u_slip`.
 
     Parameters
     ----------
     u_slip : array_like
         Slip velocity (signed component along the wall), m/s.
     theta : array_like
-        Granular temperature at the wall, ``>= 0``.
+        Granular temperature at the wall, `>= 0`.
     alpha : array_like
-        Solids volume fraction at the wall, ``0 <= alpha < alpha_max``.
+        Solids volume fraction at the wall, `0 <= alpha < alpha_max`.
     rho_p : array_like
-        Particle density, ``> 0``.
+        Particle density, `> 0`.
     alpha_max : array_like
-        Packing limit, ``0 < alpha_max <= 1``.
+        Packing limit, `0 < alpha_max <= 1`.
     phi : array_like, optional
-        Constant specularity coefficient, ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
-        default). If omitted, computed by :func:`jaxbc.specularity_times_slip` from ``mu``,
-        ``e_w`` (or a law instance) and ``d_p``, ``dudn`` for spin, with ``law`` and
-        ``method``.
+        Constant specularity coefficient, `0 <= phi <= 1` (as MFiX and OpenFOAM take it by
+        default). If omitted, computed by :func:`jaxbc.specularity_times_slip` from `mu`,
+        `e_w` (or a law instance) and `d_p`, `dudn` for spin, with `law` and
+        `method`.
     mu, e_w, d_p, dudn, law, method, kinematics
-        As for :func:`jaxbc.specularity`; they conflict with ``phi``.
+        As for :func:`jaxbc.specularity`; they conflict with `phi`.
     g0 : array_like, optional
-        Radial distribution function ``> 0``; default Bagnold's (:func:`bagnold_g0`).
+        Radial distribution function `> 0`; default Bagnold's (:func:`bagnold_g0`).
 
     Returns
     -------
     jax.Array
-        ``S`` (Pa), along ``u_slip``: the force per unit area the particles exert on the wall.
+        `S` (Pa), along `u_slip` (along the contact slip `u` with spin): the force per unit
+        area the particles exert on the wall; finite on the whole domain.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric; ``phi`` given together with any of
-        ``mu``, ``e_w``, ``d_p``, ``dudn``, a law instance or a method; neither ``phi`` nor a
-        way to compute it. Under ``jit``: NaN.
+        For concrete values out of range (`alpha >= alpha_max` included); non-numeric,
+        complex or `None` input; shapes that do not broadcast (naming both); `phi` given
+        together with any of `mu`, `e_w`, `d_p`, `dudn`, a law instance or a method;
+        neither `phi` nor a way to compute it. Under `jit`: NaN for out-of-range entries;
+        NaN input gives NaN.
+
+    Notes
+    -----
+    Values at the edges (limits derived from Eq. 29–30 and 47):
+
+    * `alpha = 0` (a dilute cell): `S = 0`, `dS/dalpha = S|_(contact = 1) / alpha_max`
+      (finite), `dS/dalpha_max = 0`. Just below packing `S` is large and positive along the
+      slip (`g0 ~ 3/(1 - alpha/alpha_max)`).
+    * `Theta = 0` (a cold cell) with `phi` computed: `S = 0` and, every collision sliding,
+      `dS/dTheta = (pi sqrt3/6) rho_p (alpha g0/alpha_max) mu (1 + e_w) g(inf) sign(u) /
+      sqrt(2 pi)`, `u` the contact slip (Eq. 46; `g(inf) = 1` for the rigid and Wu et al.
+      laws); `dS/du_slip = dS/dmu = 0`. With a constant `phi`, `S ~ sqrt(Theta)` and
+      `dS/dTheta` is infinite at `Theta = 0` (the true derivative: `+-inf`, NaN for
+      `u_slip = 0`).
+    * `u_slip = 0` with spin: finite (the product `phi u_slip`, Eq. 46), with finite
+      derivatives; without spin `S = 0`.
+    * `mu = 0`: `S = 0` (`phi' = 0`); `e_w = 0` and `1`: finite.
     """
     check_number("u_slip", u_slip, required=True)
     theta = check_range("theta", theta, 0.0, required=True)
@@ -343,23 +368,23 @@ def slip_residual(
 ) -> jax.Array:
     r"""Residual of the partial-slip condition, Eq. 27 (Eq. 31 with the defaults).
 
-    ``traction + S + N_f tan(delta) sign(u_slip)``: Eq. 27 divided by ``u_sl/|u_sl|``, so
-    there is no ``0/0`` at ``u_slip = 0``. A solver drives it to zero.
+    `traction + S + N_f tan(delta) sign(u_slip)`: Eq. 27 divided by `u_sl/|u_sl|`, so
+    there is no `0/0` at `u_slip = 0`. A solver drives it to zero.
 
     Parameters
     ----------
     traction : array_like
-        Tangential component ``t . (sigma_c + sigma_f) . n`` of the particle stress on the wall
-        (Pa), ``t`` along the slip direction convention of ``u_slip``.
+        Tangential component `t . (sigma_c + sigma_f) . n` of the particle stress on the wall
+        (Pa), `t` along the slip direction convention of `u_slip`.
     u_slip, theta, alpha : array_like
         As for :func:`collisional_wall_stress`.
     frictional_normal_stress : array_like
-        Frictional normal stress ``N_f >= 0`` (Pa); 0 gives Eq. 31.
+        Frictional normal stress `N_f >= 0` (Pa); 0 gives Eq. 31.
     tan_delta : array_like
-        Tangent of the wall's angle of internal friction, ``>= 0``.
+        Tangent of the wall's angle of internal friction, `>= 0`.
     **stress_kwargs
-        Keyword arguments of :func:`collisional_wall_stress` (``rho_p``, ``alpha_max``, ``phi``
-        or ``mu``/``e_w``, ...).
+        Keyword arguments of :func:`collisional_wall_stress` (`rho_p`, `alpha_max`, `phi`
+        or `mu`/`e_w`, ...).
 
     Returns
     -------
@@ -369,8 +394,8 @@ def slip_residual(
     Raises
     ------
     ValueError
-        As for :func:`collisional_wall_stress`; for negative ``frictional_normal_stress`` or
-        ``tan_delta``.
+        As for :func:`collisional_wall_stress`; for negative `frictional_normal_stress` or
+        `tan_delta`; for a non-numeric, complex or `None` `traction`.
     """
     check_number("traction", traction, required=True)
     n_f = check_range("frictional_normal_stress", frictional_normal_stress, 0.0, required=True)
@@ -397,35 +422,44 @@ def wall_dissipation(
     e_w: ArrayLike,
     g0: ArrayLike | None = None,
 ) -> jax.Array:
-    r"""Rate of fluctuation-energy dissipation by wall collisions ``D`` (Eq. 29).
+    r"""Rate of fluctuation-energy dissipation by wall collisions `D` (Eq. 29).
 
-    ``D = (pi sqrt3 / 4) rho_p (alpha g0 / alpha_max) (1 - e_w^2) Theta^(3/2)``; Eq. 29's
-    ``d_p`` factors cancel.
+    `D = (pi sqrt3 / 4) rho_p (alpha g0 / alpha_max) (1 - e_w^2) Theta^(3/2)`; Eq. 29's
+    `d_p` factors cancel.
 
     Parameters
     ----------
     theta : array_like
-        Granular temperature at the wall, ``>= 0``.
+        Granular temperature at the wall, `>= 0`.
     alpha : array_like
-        Solids volume fraction at the wall, ``0 <= alpha < alpha_max``.
+        Solids volume fraction at the wall, `0 <= alpha < alpha_max`.
     rho_p : array_like
-        Particle density, ``> 0``.
+        Particle density, `> 0`.
     alpha_max : array_like
-        Packing limit, ``0 < alpha_max <= 1``.
+        Packing limit, `0 < alpha_max <= 1`.
     e_w : array_like
-        Particle–wall restitution coefficient, ``0 <= e_w <= 1``.
+        Particle–wall restitution coefficient, `0 <= e_w <= 1`.
     g0 : array_like, optional
-        Radial distribution ``> 0``; default Bagnold's.
+        Radial distribution `> 0`; default Bagnold's.
 
     Returns
     -------
     jax.Array
-        ``D >= 0`` (W/m^2).
+        `D >= 0` (W/m^2).
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric. Under ``jit``: NaN.
+        For concrete values out of range (`alpha >= alpha_max` included); non-numeric,
+        complex or `None` input; shapes that do not broadcast (naming both). Under `jit`:
+        NaN for out-of-range entries; NaN input gives NaN.
+
+    Notes
+    -----
+    Finite, with finite derivatives, on the whole domain: `D = 0` at `Theta = 0`, `alpha = 0`
+    or `e_w = 1`; `dD/dalpha = D|_(contact = 1) / alpha_max` at `alpha = 0` (the contact
+    factor `alpha g0/alpha_max = x + x^(4/3) + ...`, `x = alpha/alpha_max`) and
+    `dD/dalpha_max = 0` there; `dD/dTheta = 0` at `Theta = 0`.
     """
     theta = check_range("theta", theta, 0.0, required=True)
     e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
@@ -447,30 +481,36 @@ def granular_energy_flux(
     g0: ArrayLike | None = None,
     **stress_kwargs,
 ) -> jax.Array:
-    r"""Net flux of fluctuation energy from the wall into the flow, ``u_slip S - D`` (Eq. 28).
+    r"""Net flux of fluctuation energy from the wall into the flow, `u_slip S - D` (Eq. 28).
 
     Parameters
     ----------
     u_slip, theta, alpha, rho_p, alpha_max, g0
         As for :func:`collisional_wall_stress`.
     e_w : array_like, optional
-        Particle–wall restitution ``0 <= e_w <= 1``, for ``D`` (Eq. 29) and, unless ``phi`` is
-        given, for ``phi``. Taken from the law when ``law`` is a law instance (then leave it
+        Particle–wall restitution `0 <= e_w <= 1`, for `D` (Eq. 29) and, unless `phi` is
+        given, for `phi`. Taken from the law when `law` is a law instance (then leave it
         out).
     **stress_kwargs
-        ``phi``, or ``mu`` with optional ``d_p``, ``dudn``, ``law``, ``method``: as for
+        `phi`, or `mu` with optional `d_p`, `dudn`, `law`, `method`: as for
         :func:`collisional_wall_stress`.
 
     Returns
     -------
     jax.Array
-        ``u_slip S - D`` (W/m^2); positive when the wall feeds fluctuation energy into the flow.
+        `u_slip S - D` (W/m^2); positive when the wall feeds fluctuation energy into the flow.
 
     Raises
     ------
     ValueError
-        As for :func:`collisional_wall_stress` and :func:`wall_dissipation`; ``e_w`` missing,
+        As for :func:`collisional_wall_stress` and :func:`wall_dissipation`; `e_w` missing,
         or given together with a law instance.
+
+    Notes
+    -----
+    At the edges as :func:`collisional_wall_stress` and :func:`wall_dissipation`: finite
+    values and derivatives at `alpha = 0`, `Theta = 0` (`phi` computed: slope
+    `u_slip dS/dTheta`), `u_slip = 0` with spin.
     """
     law = stress_kwargs.get("law", "rigid")
     if not isinstance(law, str):
@@ -502,14 +542,14 @@ def energy_flux_residual(
 ) -> jax.Array:
     r"""Residual of the granular-energy condition Eq. 28.
 
-    ``q_in - (u_slip S - D)``, with ``q_in = -n . q`` the conductive flux of fluctuation energy
-    from the wall into the flow (``n`` the outward normal of the flow domain, ``q`` its
+    `q_in - (u_slip S - D)`, with `q_in = -n . q` the conductive flux of fluctuation energy
+    from the wall into the flow (`n` the outward normal of the flow domain, `q` its
     conductive flux).
 
     Parameters
     ----------
     conductive_flux_into_flow : array_like
-        ``q_in`` (W/m^2).
+        `q_in` (W/m^2).
     u_slip, theta, alpha : array_like
         As for :func:`granular_energy_flux`.
     **kwargs
@@ -537,47 +577,48 @@ def energy_flux_residual(
 
 
 def jenkins_sliding_ratio(mu: ArrayLike) -> jax.Array:
-    """All-sliding limit of the wall stress ratio, ``S/N = mu`` (Eq. 47).
+    """All-sliding limit of the wall stress ratio, `S/N = mu` (Eq. 47).
 
     Parameters
     ----------
     mu : array_like
-        Particle–wall friction coefficient, ``>= 0``.
+        Particle–wall friction coefficient, `>= 0`.
 
     Returns
     -------
     jax.Array
-        ``S/N``.
+        `S/N`.
 
     Raises
     ------
     ValueError
-        For concrete ``mu < 0`` or non-numeric input. Under ``jit``: NaN.
+        For concrete `mu < 0`; non-numeric, complex or `None` input. Under `jit`: NaN.
     """
     return jnp.asarray(check_range("mu", mu, 0.0, required=True))
 
 
 def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0) -> jax.Array:
-    """No-sliding limit ``S/N = (3/7) (1 + beta_0)/(1 + e_w) r`` (Eq. 48).
+    """No-sliding limit `S/N = (3/7) (1 + beta_0)/(1 + e_w) r` (Eq. 48).
 
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)``.
+        Normalised slip `u / sqrt(3 Theta)`.
     e_w : array_like
-        Particle–wall normal restitution, ``0 <= e_w <= 1``.
+        Particle–wall normal restitution, `0 <= e_w <= 1`.
     beta0 : array_like
-        Tangential restitution of Jenkins' no-sliding collisions, ``0 <= beta0 <= 1``.
+        Tangential restitution of Jenkins' no-sliding collisions, `0 <= beta0 <= 1`.
 
     Returns
     -------
     jax.Array
-        ``S/N``, even in ``r``.
+        `S/N`, even in `r`.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+        For concrete values out of range; non-numeric, complex or `None` input; shapes
+        that do not broadcast (naming both). Under `jit`: NaN.
     """
     check_number("r", r, required=True)
     e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
@@ -587,28 +628,29 @@ def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.
 
 
 def stress_ratio(r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike) -> jax.Array:
-    r"""Wall stress ratio of this model, ``S/N = sqrt(6 pi) r phi' / (1 + e_w)`` (docs/model.md).
+    r"""Wall stress ratio of this model, `S/N = sqrt(6 pi) r phi' / (1 + e_w)` (docs/model.md).
 
-    The normal impulse is averaged over the same half range, ``m (1+e_w) sqrt(Theta/(2 pi))``.
+    The normal impulse is averaged over the same half range, `m (1+e_w) sqrt(Theta/(2 pi))`.
 
     Parameters
     ----------
     r : array_like
         Normalised slip.
     phi_prime : array_like
-        ``phi'(r, k)`` at the same points, ``>= 0``.
+        `phi'(r, k)` at the same points, `>= 0`.
     e_w : array_like
-        Particle–wall normal restitution, ``0 <= e_w <= 1``.
+        Particle–wall normal restitution, `0 <= e_w <= 1`.
 
     Returns
     -------
     jax.Array
-        ``S/N``, even in ``r``.
+        `S/N`, even in `r`.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+        For concrete values out of range; non-numeric, complex or `None` input; shapes
+        that do not broadcast (naming both). Under `jit`: NaN.
     """
     check_number("r", r, required=True)
     phi_prime = check_range("phi_prime", phi_prime, 0.0, required=True)
@@ -620,7 +662,7 @@ def stress_ratio(r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike) -> jax.Arra
 def normalised_stress_ratio(
     r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0
 ) -> jax.Array:
-    r"""``R = (7/2) (1 + e_w)/(1 + beta_0) S/N`` (Fig. 9); tends to ``k`` as ``r -> inf``.
+    r"""`R = (7/2) (1 + e_w)/(1 + beta_0) S/N` (Fig. 9); tends to `k` as `r -> inf`.
 
     Parameters
     ----------
@@ -632,12 +674,13 @@ def normalised_stress_ratio(
     Returns
     -------
     jax.Array
-        ``R``; Jenkins' no-sliding limit is ``R = r``, the all-sliding limit ``R = k``.
+        `R`; Jenkins' no-sliding limit is `R = r`, the all-sliding limit `R = k`.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+        For concrete values out of range; non-numeric, complex or `None` input; shapes
+        that do not broadcast (naming both). Under `jit`: NaN.
     """
     beta0 = check_range("beta0", beta0, 0.0, 1.0, required=True)
     check_broadcast(r=r, phi_prime=phi_prime, e_w=e_w, beta0=beta0)

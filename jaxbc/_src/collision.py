@@ -1,16 +1,16 @@
 """Single particle–wall collision laws with in-plane spin (Eq. 1–26, 33–34).
 
 Each law is a frozen dataclass registered as a JAX pytree, so its parameters can be
-differentiated, vmapped and passed through ``jit``. A law is characterised by its impulse ratio
-``g(psi) = f/mu`` as a function of the normalised contact-patch angle
-``psi = 7 c~_t,i / (k c_n,i)`` (docs/model.md); everything else (rebound velocities, ``e_t``, the
-tangential momentum given to the wall) follows from ``g``. A user law is any pytree with the
-attributes ``mu``, ``e_w`` and a method ``g(psi)``; subclassing :class:`CollisionLaw` gives it all
+differentiated, vmapped and passed through `jit`. A law is characterised by its impulse ratio
+`g(psi) = f/mu` as a function of the normalised contact-patch angle
+`psi = 7 c~_t,i / (k c_n,i)` (docs/model.md); everything else (rebound velocities, `e_t`, the
+tangential momentum given to the wall) follows from `g`. A user law is any pytree with the
+attributes `mu`, `e_w` and a method `g(psi)`; subclassing :class:`CollisionLaw` gives it all
 the derived quantities below.
 
-Sign conventions: ``c_n > 0`` is the approach speed towards the wall, ``c_t`` the tangential
-velocity of the centre, ``omega`` the in-plane spin, ``R omega`` positive when it reduces the
-contact-point velocity ``c~_t = c_t - R omega`` (Eq. 7).
+Sign conventions: `c_n > 0` is the approach speed towards the wall, `c_t` the tangential
+velocity of the centre, `omega` the in-plane spin, `R omega` positive when it reduces the
+contact-point velocity `c~_t = c_t - R omega` (Eq. 7).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax.typing import ArrayLike
 
 from jaxbc._src.domain import check_arrays, check_range, is_value
@@ -28,52 +29,60 @@ __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter"
 
 
 def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:
-    """``k = (7/2) mu (1 + e_w)`` (Eq. 15), the no-sliding bound on ``|c~_t| / c_n``.
+    """`k = (7/2) mu (1 + e_w)` (Eq. 15), the no-sliding bound on `|c~_t| / c_n`.
 
     Parameters
     ----------
     mu : array_like
-        Particle–wall friction coefficient (meaningful for ``mu >= 0``; not checked here).
+        Particle–wall friction coefficient (meaningful for `mu >= 0`; not checked here).
     e_w : array_like
-        Normal particle–wall restitution coefficient (meaningful for ``0 <= e_w <= 1``; not
-        checked here). ``mu`` and ``e_w`` broadcast.
+        Normal particle–wall restitution coefficient (meaningful for `0 <= e_w <= 1`; not
+        checked here). `mu` and `e_w` broadcast.
 
     Returns
     -------
     jax.Array
-        ``k``, the plain product ``3.5 * mu * (1 + e_w)``: its type and dtype are those the
-        arithmetic gives (a ``jax.Array`` for JAX input; a NumPy or Python scalar for NumPy or
+        `k`, the plain product `3.5 * mu * (1 + e_w)`: its type and dtype are those the
+        arithmetic gives (a `jax.Array` for JAX input; a NumPy or Python scalar for NumPy or
         Python numbers).
 
     Raises
     ------
-    TypeError
-        For non-numeric input (from the arithmetic). Nothing else: there is no domain check,
-        so negative ``mu`` or ``e_w > 1`` give a value; :class:`RigidBody` and
-        :func:`jaxbc.specularity` check their ``mu`` and ``e_w``.
+    ValueError
+        For non-numeric, complex or `None` input, or shapes that do not broadcast (naming
+        the parameter). Nothing else: there is no domain check, so negative `mu` or
+        `e_w > 1` give a value; :class:`RigidBody` and :func:`jaxbc.specularity` check their
+        `mu` and `e_w`. Python lists are taken as NumPy arrays.
     """
+    check_arrays(mu=mu, e_w=e_w)
+    mu, e_w = (np.asarray(x) if isinstance(x, (list, tuple)) else x for x in (mu, e_w))
     return 3.5 * mu * (1.0 + e_w)
 
 
 class CollisionLaw:
     """Derived single-collision quantities shared by every law (Eq. 12–14, 20, 24–26, 33–34).
 
-    What the quadrature of ``phi'`` needs to know about a law is carried by the law:
-    :attr:`kind` (``"rigid"``, ``"wu"`` or ``"user"``), :attr:`psi_breaks` (ascending ``psi``
-    where ``g`` is not smooth) and :attr:`psi_sat` (``g = 1`` beyond it, or ``None``). A user
+    What the quadrature of `phi'` needs to know about a law is carried by the law:
+    :attr:`kind` (`"rigid"`, `"wu"` or `"user"`), :attr:`psi_breaks` (ascending `psi`
+    where `g` is not smooth) and :attr:`psi_sat` (`g = 1` beyond it, or `None`). A user
     law may override the last two; both sharpen and speed up the quadrature.
 
-    A subclass declares the fields ``mu`` and ``e_w`` (a frozen dataclass registered as a JAX
-    pytree, as :class:`RigidBody` is) and implements ``g(psi)``, the impulse ratio ``f/mu``
-    for ``psi >= 0`` (finite, ``>= 0``; ``g = 1`` where the contact slides, Eq. 15, 22).
+    A subclass declares the fields `mu` and `e_w` (a frozen dataclass registered as a JAX
+    pytree, as :class:`RigidBody` is) and implements `g(psi)`, the impulse ratio `f/mu`
+    for `psi >= 0` (finite, `>= 0`; `g = 1` where the contact slides, Eq. 15, 22).
 
     Raises
     ------
     ValueError
-        From ``__post_init__`` (run by a dataclass subclass's constructor, and again whenever
-        JAX rebuilds the pytree, e.g. in ``jax.tree_util.tree_map``): a concrete ``mu < 0``,
-        ``e_w`` outside ``[0, 1]``, or a non-numeric ``mu`` or ``e_w``. Traced out-of-range
-        entries (under ``jit``/``vmap``/``grad``) become NaN instead.
+        From `__post_init__` (run by a dataclass subclass's constructor, and again whenever
+        JAX rebuilds the pytree, e.g. in `jax.tree_util.tree_map`): a concrete `mu < 0`,
+        `e_w` outside `[0, 1]`, or a non-numeric or complex `mu` or `e_w`. Traced
+        out-of-range entries (under `jit`/`vmap`/`grad`) become NaN instead. `None` (and
+        JAX's placeholders) are let through, since JAX rebuilds pytrees with them, but a law
+        holding one raises `ValueError` naming the field when it is evaluated (:attr:`k`,
+        the velocity methods, :func:`jaxbc.effective_specularity` and everything using a
+        law). The velocity methods raise `ValueError` for non-numeric, complex or `None`
+        velocities and for shapes that do not broadcast, naming them.
     NotImplementedError
         From :meth:`g` (and so every derived quantity) if a subclass does not override it.
     """
@@ -84,12 +93,12 @@ class CollisionLaw:
 
     @property
     def psi_breaks(self) -> tuple:
-        """``psi`` where ``g`` is not smooth, ascending (none known for a user law)."""
+        """`psi` where `g` is not smooth, ascending (none known for a user law)."""
         return ()
 
     @property
     def psi_sat(self):
-        """``psi`` beyond which every collision slides (``g = 1``); ``None`` if unknown."""
+        """`psi` beyond which every collision slides (`g = 1`); `None` if unknown."""
         return None
 
     def __post_init__(self):
@@ -117,7 +126,7 @@ class CollisionLaw:
 
     @property
     def k(self):
-        """``k = (7/2) mu (1 + e_w)``."""
+        """`k = (7/2) mu (1 + e_w)`."""
         self._check_values()
         return k_parameter(self.mu, self.e_w)
 
@@ -131,19 +140,19 @@ class CollisionLaw:
         raise NotImplementedError
 
     def psi(self, c_n, c_t, spin_velocity=0.0):
-        """Normalised contact-patch angle ``psi = 2 tan(theta_ci) / ((1+e_w) mu)`` (Eq. 21)."""
+        """Normalised contact-patch angle `psi = 2 tan(theta_ci) / ((1+e_w) mu)` (Eq. 21)."""
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         return 7.0 * (c_t - spin_velocity) / (self.k * c_n)
 
     def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
-        """``f = |J_t|/|J_n| = mu g(|psi|)`` (Eq. 14, 21)."""
+        """`f = |J_t|/|J_n| = mu g(|psi|)` (Eq. 14, 21)."""
         return self.mu * self.g(jnp.abs(self.psi(c_n, c_t, spin_velocity)))
 
     def tangential_impulse(self, c_n, c_t, spin_velocity=0.0):
         """Tangential momentum the particle gives the wall, per unit mass (Eq. 33–34).
 
-        ``M_t / m = (2k/7) c_n g(|psi|) sign(c~_t)``; for the rigid body this is
-        ``(2/7) c~_t`` without sliding and ``mu (1+e_w) c_n sign(c~_t)`` with sliding.
+        `M_t / m = (2k/7) c_n g(|psi|) sign(c~_t)`; for the rigid body this is
+        `(2/7) c~_t` without sliding and `mu (1+e_w) c_n sign(c~_t)` with sliding.
         """
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         slip = c_t - spin_velocity
@@ -151,10 +160,10 @@ class CollisionLaw:
         return (2.0 / 7.0) * self.k * c_n * self.g(jnp.abs(psi)) * jnp.sign(slip)
 
     def rebound(self, c_n, c_t, spin_velocity=0.0):
-        """Rebound ``(c_n,r, c_t,r, R omega_r)`` of one collision (Eq. 9–11, 16–19).
+        """Rebound `(c_n,r, c_t,r, R omega_r)` of one collision (Eq. 9–11, 16–19).
 
-        ``c_n,r = -e_w c_n`` (away from the wall); tangential momentum and angular momentum
-        change by the impulse ``J_t = -m M_t``, with ``I = (2/5) m R^2`` (Eq. 11).
+        `c_n,r = -e_w c_n` (away from the wall); tangential momentum and angular momentum
+        change by the impulse `J_t = -m M_t`, with `I = (2/5) m R^2` (Eq. 11).
         """
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         jt = -self.tangential_impulse(c_n, c_t, spin_velocity)
@@ -162,16 +171,16 @@ class CollisionLaw:
         return -self.e_w * c_n, c_t + jt, spin_velocity - 2.5 * jt
 
     def tangential_restitution(self, c_n, c_t, spin_velocity=0.0):
-        """``e_t = c_t,r / c_t,i`` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.)."""
+        """`e_t = c_t,r / c_t,i` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.)."""
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         return 1.0 - self.tangential_impulse(c_n, c_t, spin_velocity) / c_t
 
     def rebound_patch_velocity(self, psi):
-        """``Psi_cr = psi - 7 sign(psi) g(|psi|)`` (Eq. 25–26)."""
+        """`Psi_cr = psi - 7 sign(psi) g(|psi|)` (Eq. 25–26)."""
         return psi - 7.0 * jnp.sign(psi) * self.g(jnp.abs(psi))
 
     def slides(self, c_n, c_t, spin_velocity=0.0):
-        """True where the contact slides throughout (``g = 1``; Eq. 15 / ``psi >= psi_crit``)."""
+        """True where the contact slides throughout (`g = 1`; Eq. 15 / `psi >= psi_crit`)."""
         return self.g(jnp.abs(self.psi(c_n, c_t, spin_velocity))) >= 1.0
 
 
@@ -179,23 +188,24 @@ class CollisionLaw:
 class RigidBody(CollisionLaw):
     """Rigid-body collision with Coulomb friction (Eq. 15–20).
 
-    ``g(psi) = min(psi/7, 1)``: no sliding for ``psi <= 7`` (Eq. 15), sliding beyond.
+    `g(psi) = min(psi/7, 1)`: no sliding for `psi <= 7` (Eq. 15), sliding beyond.
 
     Parameters
     ----------
     mu : array_like
-        Particle–wall friction coefficient, ``mu >= 0``; stored as a ``jax.Array``.
+        Particle–wall friction coefficient, `mu >= 0`; stored as a `jax.Array`.
     e_w : array_like
-        Normal particle–wall restitution coefficient, ``0 <= e_w <= 1``; stored as a
-        ``jax.Array``. ``mu`` and ``e_w`` broadcast in every derived quantity, e.g.
+        Normal particle–wall restitution coefficient, `0 <= e_w <= 1`; stored as a
+        `jax.Array`. `mu` and `e_w` broadcast in every derived quantity, e.g.
         :attr:`k` (Eq. 15).
 
     Raises
     ------
     ValueError
-        For a concrete ``mu < 0`` or ``e_w`` outside ``[0, 1]``, or non-numeric ``mu`` or
-        ``e_w`` (also when JAX rebuilds the pytree, e.g. in ``tree_map``). Traced out-of-range
-        entries become NaN instead.
+        For a concrete `mu < 0` or `e_w` outside `[0, 1]`, or non-numeric or complex `mu`
+        or `e_w` (also when JAX rebuilds the pytree, e.g. in `tree_map`). Traced
+        out-of-range entries become NaN instead. A `mu` or `e_w` left `None` is refused,
+        naming it, when the law is evaluated (see :class:`CollisionLaw`).
     """
 
     kind: ClassVar[str] = "rigid"
@@ -204,7 +214,7 @@ class RigidBody(CollisionLaw):
 
     @property
     def psi_breaks(self) -> tuple:
-        """``(7,)``: the onset of sliding (Eq. 15)."""
+        """`(7,)`: the onset of sliding (Eq. 15)."""
         return (7.0,)
 
     @property
@@ -213,11 +223,11 @@ class RigidBody(CollisionLaw):
         return 7.0
 
     def g(self, psi):
-        """Impulse ratio ``f/mu = min(|psi|/7, 1)``."""
+        """Impulse ratio `f/mu = min(|psi|/7, 1)`."""
         return jnp.minimum(jnp.abs(psi) / 7.0, 1.0)
 
 
-#: Eq. 21's ``f/mu = c1 psi + c2 psi^2 + c3 psi^3``, ``(c1, c2, c3)``, fitted for ``nu = 0.3``.
+#: Eq. 21's `f/mu = c1 psi + c2 psi^2 + c3 psi^3`, `(c1, c2, c3)`, fitted for `nu = 0.3`.
 WU_POLYNOMIAL = (0.094, 0.0563, -0.0074)
 
 
@@ -225,25 +235,25 @@ WU_POLYNOMIAL = (0.094, 0.0563, -0.0074)
 class WuEtAl(CollisionLaw):
     """Semi-analytical elastoplastic collision law of Wu et al. (Eq. 21–26).
 
-    ``f/mu = -0.0074 psi^3 + 0.0563 psi^2 + 0.094 psi`` for ``|psi| < psi_crit``, 1 beyond,
-    with ``psi_crit = (7 kappa - 1)/kappa`` and ``kappa = 2(1-nu)/(2-nu)`` (Eq. 22–23). The
-    polynomial was fitted for ``nu = 0.3`` (``psi_crit = 81/14 = 5.786``, where it reaches
-    0.99528: ``g`` jumps by 0.47%).
+    `f/mu = -0.0074 psi^3 + 0.0563 psi^2 + 0.094 psi` for `|psi| < psi_crit`, 1 beyond,
+    with `psi_crit = (7 kappa - 1)/kappa` and `kappa = 2(1-nu)/(2-nu)` (Eq. 22–23). The
+    polynomial was fitted for `nu = 0.3` (`psi_crit = 81/14 = 5.786`, where it reaches
+    0.99528: `g` jumps by 0.47%).
 
     Parameters
     ----------
     mu, e_w : array_like
         As for :class:`RigidBody`.
     nu : array_like
-        Poisson ratio, ``0 <= nu < 1`` (default 0.3, the value Eq. 21 was fitted for); stored
-        as a ``jax.Array``. It moves ``psi_crit`` (Eq. 22–23) only: the polynomial of Eq. 21
-        stays the one fitted for ``nu = 0.3``.
+        Poisson ratio, `0 <= nu < 1` (default 0.3, the value Eq. 21 was fitted for); stored
+        as a `jax.Array`. It moves `psi_crit` (Eq. 22–23) only: the polynomial of Eq. 21
+        stays the one fitted for `nu = 0.3`.
 
     Raises
     ------
     ValueError
-        As for :class:`RigidBody`, and for a concrete ``nu`` outside ``[0, 1)`` or a
-        non-numeric ``nu``. Traced out-of-range entries become NaN instead.
+        As for :class:`RigidBody`, and for a concrete `nu` outside `[0, 1)` or a
+        non-numeric or complex `nu`. Traced out-of-range entries become NaN instead.
     """
 
     kind: ClassVar[str] = "wu"
@@ -258,22 +268,22 @@ class WuEtAl(CollisionLaw):
 
     @property
     def psi_crit(self):
-        """``psi_crit = (7 kappa - 1)/kappa``, ``kappa = 2(1-nu)/(2-nu)`` (Eq. 22–23)."""
+        """`psi_crit = (7 kappa - 1)/kappa`, `kappa = 2(1-nu)/(2-nu)` (Eq. 22–23)."""
         kappa = 2.0 * (1.0 - self.nu) / (2.0 - self.nu)
         return (7.0 * kappa - 1.0) / kappa
 
     @property
     def psi_breaks(self) -> tuple:
-        """``(psi_crit,)``: where Eq. 21 jumps to 1."""
+        """`(psi_crit,)`: where Eq. 21 jumps to 1."""
         return (self.psi_crit,)
 
     @property
     def psi_sat(self):
-        """``psi_crit`` (Eq. 22)."""
+        """`psi_crit` (Eq. 22)."""
         return self.psi_crit
 
     def g(self, psi):
-        """Impulse ratio ``f/mu`` of Eq. 21, even in ``psi``."""
+        """Impulse ratio `f/mu` of Eq. 21, even in `psi`."""
         a = jnp.abs(psi)
         c1, c2, c3 = WU_POLYNOMIAL
         poly = ((c3 * a + c2) * a + c1) * a
@@ -284,28 +294,29 @@ _BY_NAME = {"rigid": RigidBody, "wu": WuEtAl}
 
 
 def resolve_law(law: str | CollisionLaw) -> CollisionLaw:
-    """The collision law meant by ``law``: a name (``"rigid"``, ``"wu"``) or a law instance.
+    """The collision law meant by `law`: a name (`"rigid"`, `"wu"`) or a law instance.
 
-    A name gives the law with ``mu = e_w = 1`` (and ``nu = 0.3``): only its shape ``g`` matters
-    when ``k`` is passed separately. An instance is returned as is; any object with ``mu``,
-    ``e_w`` and a method ``g(psi)`` counts as a user law.
+    A name gives the law with `mu = e_w = 1` (and `nu = 0.3`): only its shape `g` matters
+    when `k` is passed separately. An instance is returned as is; any object with `mu`,
+    `e_w` and a method `g(psi)` counts as a user law.
 
     Parameters
     ----------
     law : {"rigid", "wu"} or collision law
         A law name, a :class:`CollisionLaw` instance, or any object with the attributes
-        ``mu``, ``e_w`` and a callable ``g``.
+        `mu`, `e_w` and a callable `g`.
 
     Returns
     -------
     CollisionLaw
-        ``RigidBody(1.0, 1.0)`` or ``WuEtAl(1.0, 1.0)`` for a name; otherwise ``law`` itself
+        `RigidBody(1.0, 1.0)` or `WuEtAl(1.0, 1.0)` for a name; otherwise `law` itself
         (a duck-typed user law is returned unchanged, not wrapped).
 
     Raises
     ------
     ValueError
-        For an unknown name or an object that is not a collision law.
+        For an unknown name or an object that is not a collision law; a law instance with
+        `mu`, `e_w` (or `nu`) left `None`, naming the field.
     """
     if isinstance(law, str):
         if law not in _BY_NAME:
@@ -322,5 +333,5 @@ def resolve_law(law: str | CollisionLaw) -> CollisionLaw:
 
 
 def law_kind(law: CollisionLaw) -> str:
-    """``"rigid"``, ``"wu"`` or ``"user"`` for a resolved law."""
+    """`"rigid"`, `"wu"` or `"user"` for a resolved law."""
     return getattr(law, "kind", "user") if isinstance(law, CollisionLaw) else "user"

@@ -1,7 +1,7 @@
-r"""Kinetic-theory closures of a granular material (Lun et al. 1984, MFiX's ``LUN_1984``).
+r"""Kinetic-theory closures of a granular material (Lun et al. 1984, MFiX's `LUN_1984`).
 
 Lun, Savage, Jeffrey & Chepurniy, J. Fluid Mech. 140 (1984) 223–256, in the form MFiX uses for
-``KT_TYPE = LUN_1984``; ``eta = (1 + e)/2``, ``g0`` the radial distribution::
+`KT_TYPE = LUN_1984`; `eta = (1 + e)/2`, `g0` the radial distribution::
 
     P       = rho_p alpha Theta (1 + 4 eta alpha g0)
     mu_s    = ((2 + a)/3) [ mu* / (eta (2 - eta) g0) (1 + 8/5 eta alpha g0)
@@ -12,10 +12,17 @@ Lun, Savage, Jeffrey & Chepurniy, J. Fluid Mech. 140 (1984) 223–256, in the fo
               kappa* = 75 rho_p d_p sqrt(pi Theta) / (48 eta (41 - 33 eta))
     gamma   = 12 (1 - e^2) rho_p alpha^2 g0 Theta^(3/2) / (sqrt(pi) d_p)
 
-``a`` is MFiX's constant ``ALPHA = 1.6`` (:attr:`Material.lun_alpha`; ``1`` recovers the original
-theory). ``g0`` is Bagnold's ``1/(1 - (alpha/alpha_max)^(1/3))`` as in Eq. 27 (default; the one
-implementation, :func:`jaxbc.bagnold_g0`) or Carnahan–Starling ``(1 - alpha/2)/(1 - alpha)^3``.
+`a` is MFiX's constant `ALPHA = 1.6` (:attr:`Material.lun_alpha`; `1` recovers the original
+theory). `g0` is Bagnold's `1/(1 - (alpha/alpha_max)^(1/3))` as in Eq. 27 (default; the one
+implementation, :func:`jaxbc.bagnold_g0`) or Carnahan–Starling `(1 - alpha/2)/(1 - alpha)^3`.
 Nothing here depends on a flow geometry: every solver shares these closures.
+
+They are written in `alpha g0` and `1/g0`, not `alpha * g0`: with Bagnold's `g0` the
+derivative `d g0/d alpha` is infinite at `alpha = 0` while that of `alpha g0` is 1, so `P` and
+`gamma` have finite derivatives in `alpha` at 0 (`dP/dalpha = rho_p Theta`, `dgamma/dalpha =
+0`). `mu_s` and `kappa` carry `1/g0 = 1 - (alpha/alpha_max)^(1/3)`: with Bagnold's `g0` their
+true derivative in `alpha` at 0 is `-inf`, and that is what `grad` gives (finite for
+Carnahan–Starling, and for Bagnold at every `alpha > 0`; XLA flushes subnormal `alpha` to 0).
 """
 
 from __future__ import annotations
@@ -49,32 +56,32 @@ _SQRT_PI = math.sqrt(math.pi)
 class Material:
     """Particle properties for the bulk closures.
 
-    A frozen dataclass registered as a JAX pytree: every field but ``radial`` is a leaf
+    A frozen dataclass registered as a JAX pytree: every field but `radial` is a leaf
     (traced, differentiable, vmappable; a scalar or an array that broadcasts with the
-    closures' ``alpha`` and ``theta``). Only ``radial`` is checked here; the ranges below are
+    closures' `alpha` and `theta`). Only `radial` is checked here; the ranges below are
     checked (concrete values) by :func:`jaxbc.couette.solve_couette`, not by the closures.
 
     Parameters
     ----------
     e : float or array_like
-        Particle–particle restitution coefficient, ``0 < e <= 1``.
+        Particle–particle restitution coefficient, `0 < e <= 1`.
     d_p : float or array_like
-        Particle diameter, m, ``> 0`` (``d_p <= H/2`` in :func:`~jaxbc.couette.solve_couette`).
+        Particle diameter, m, `> 0` (`d_p <= H/2` in :func:`~jaxbc.couette.solve_couette`).
     rho_p : float or array_like
-        Particle density, kg/m^3, ``> 0``.
+        Particle density, kg/m^3, `> 0`.
     alpha_max : float or array_like
-        Packing limit of the Bagnold radial distribution (Eq. 27), ``0 < alpha_max < 1``; also
-        the ``alpha_max`` of the wall terms (Eq. 29–30), with either ``radial``.
+        Packing limit of the Bagnold radial distribution (Eq. 27), `0 < alpha_max < 1`; also
+        the `alpha_max` of the wall terms (Eq. 29–30), with either `radial`.
     lun_alpha : float or array_like
-        MFiX's factor ``(2 + a)/3`` constant ``a >= 0`` in the shear viscosity (1.6 as in MFiX;
+        MFiX's factor `(2 + a)/3` constant `a >= 0` in the shear viscosity (1.6 as in MFiX;
         1 recovers Lun et al. 1984).
     radial : {"bagnold", "carnahan_starling"}
-        Radial distribution ``g0`` (static).
+        Radial distribution `g0` (static).
 
     Raises
     ------
     ValueError
-        For an unknown ``radial``.
+        For an unknown `radial`.
     """
 
     e: Any = 0.9
@@ -89,34 +96,39 @@ class Material:
 
 
 def radial_distribution(alpha: ArrayLike, material: Material) -> jax.Array:
-    """Radial distribution ``g0``: Bagnold (Eq. 27's factor) or Carnahan–Starling.
+    """Radial distribution `g0`: Bagnold (Eq. 27's factor) or Carnahan–Starling.
 
-    Bagnold ``1/(1 - (alpha/alpha_max)^(1/3))`` by :func:`jaxbc.bagnold_g0`, or
-    Carnahan–Starling ``(1 - alpha/2)/(1 - alpha)^3``, as ``material.radial`` says.
+    Bagnold `1/(1 - (alpha/alpha_max)^(1/3))` by :func:`jaxbc.bagnold_g0`, or
+    Carnahan–Starling `(1 - alpha/2)/(1 - alpha)^3`, as `material.radial` says.
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max`` (Bagnold) or ``0 <= alpha < 1``
+        Solids volume fraction, `0 <= alpha < alpha_max` (Bagnold) or `0 <= alpha < 1`
         (Carnahan–Starling).
     material : Material
-        Supplies ``radial`` and, for Bagnold, ``alpha_max`` (``0 < alpha_max <= 1``).
+        Supplies `radial` and, for Bagnold, `alpha_max` (`0 < alpha_max <= 1`).
 
     Returns
     -------
     jax.Array
-        ``g0 >= 1`` (dimensionless), the broadcast shape of ``alpha`` (and, for Bagnold,
-        ``alpha_max``), in their floating dtype.
+        `g0 >= 1` (dimensionless), the broadcast shape of `alpha` (and, for Bagnold,
+        `alpha_max`), in their floating dtype.
 
     Raises
     ------
     ValueError
-        Bagnold only (:func:`jaxbc.bagnold_g0`'s checks): concrete non-numeric ``alpha`` or
-        ``alpha_max``, ``alpha < 0``, ``alpha >= alpha_max`` or ``alpha_max`` outside
-        ``(0, 1]``; traced out-of-range entries give NaN instead. Carnahan–Starling checks
-        nothing: ``alpha = 1`` gives ``inf``, ``alpha > 1`` a negative ``g0``.
+        Bagnold only (:func:`jaxbc.bagnold_g0`'s checks): concrete non-numeric `alpha` or
+        `alpha_max`, `alpha < 0`, `alpha >= alpha_max` or `alpha_max` outside
+        `(0, 1]`; traced out-of-range entries give NaN instead. Carnahan–Starling checks
+        nothing: `alpha = 1` gives `inf`, `alpha > 1` a negative `g0`.
     TypeError
-        Carnahan–Starling: for a non-numeric ``alpha``.
+        Never for `alpha` (checked for both): a non-numeric, complex or `None` `alpha` raises
+        `ValueError` naming it.
+
+    Notes
+    -----
+    Bagnold's `g0` has `d g0/d alpha = +inf` at `alpha = 0` (:func:`jaxbc.bagnold_g0`).
     """
     check_arrays(alpha=alpha)
     if material.radial == "bagnold":
@@ -146,34 +158,39 @@ def _g0_terms(alpha, theta, material):
 
 
 def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
-    """Solids pressure ``P = rho_p alpha Theta (1 + 4 eta alpha g0)`` (Lun et al. 1984).
+    """Solids pressure `P = rho_p alpha Theta (1 + 4 eta alpha g0)` (Lun et al. 1984).
 
-    ``eta = (1 + e)/2``; kinetic plus collisional parts, MFiX's ``LUN_1984`` form.
+    `eta = (1 + e)/2`; kinetic plus collisional parts, MFiX's `LUN_1984` form.
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
     theta : array_like
-        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
-        gives a negative ``P``).
+        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
+        gives a negative `P`).
     material : Material
-        Particle properties (``e``, ``d_p``, ``rho_p``; ``radial`` and ``alpha_max`` for
-        ``g0``); not checked here.
+        Particle properties (`e`, `d_p`, `rho_p`; `radial` and `alpha_max` for
+        `g0`); not checked here.
 
     Returns
     -------
     jax.Array
-        ``P >= 0`` in Pa, in the broadcast shape of ``alpha``, ``theta`` and the material's
+        `P >= 0` in Pa, in the broadcast shape of `alpha`, `theta` and the material's
         array fields and their floating dtype.
 
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
-        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
+        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
+        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
-        For a non-numeric ``theta`` or ``material`` field.
+        For a non-numeric `material` field.
+
+    Notes
+    -----
+    `dP/dalpha = rho_p Theta` at `alpha = 0`, finite with either `g0` (written in `alpha g0`).
     """
     eta = 0.5 * (1.0 + material.e)
     alpha, theta, ag, _ = _g0_terms(alpha, theta, material)
@@ -181,37 +198,44 @@ def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
 
 
 def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
-    """Shear viscosity ``mu_s`` of Lun et al. (1984) with MFiX's ``(2 + a)/3`` factor.
+    """Shear viscosity `mu_s` of Lun et al. (1984) with MFiX's `(2 + a)/3` factor.
 
-    ``mu_s = ((2 + a)/3) [mu*/(eta (2 - eta) g0) (1 + 8/5 eta alpha g0)
-    (1 + 8/5 eta (3 eta - 2) alpha g0) + 3/5 eta mu_b]`` with ``mu* = (5/96) rho_p d_p
-    sqrt(pi Theta)`` and the bulk viscosity ``mu_b = (256/(5 pi)) mu* alpha^2 g0`` (module
-    docstring); ``a = material.lun_alpha``.
+    `mu_s = ((2 + a)/3) [mu*/(eta (2 - eta) g0) (1 + 8/5 eta alpha g0)
+    (1 + 8/5 eta (3 eta - 2) alpha g0) + 3/5 eta mu_b]` with `mu* = (5/96) rho_p d_p
+    sqrt(pi Theta)` and the bulk viscosity `mu_b = (256/(5 pi)) mu* alpha^2 g0` (module
+    docstring); `a = material.lun_alpha`.
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
     theta : array_like
-        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
+        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
         gives NaN).
     material : Material
-        Particle properties (``e``, ``d_p``, ``rho_p``, ``lun_alpha``; ``radial`` and
-        ``alpha_max`` for ``g0``); not checked here.
+        Particle properties (`e`, `d_p`, `rho_p`, `lun_alpha`; `radial` and
+        `alpha_max` for `g0`); not checked here.
 
     Returns
     -------
     jax.Array
-        ``mu_s >= 0`` in Pa s (for ``0 <= e <= 1``), in the broadcast shape of ``alpha``,
-        ``theta`` and the material's array fields and their floating dtype.
+        `mu_s >= 0` in Pa s (for `0 <= e <= 1`), in the broadcast shape of `alpha`,
+        `theta` and the material's array fields and their floating dtype.
 
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
-        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
+        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
+        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
-        For a non-numeric ``theta`` or ``material`` field.
+        For a non-numeric `material` field.
+
+    Notes
+    -----
+    With Bagnold's `g0`, `d mu_s/d alpha = -inf` at `alpha = 0` (the true derivative: `mu_s`
+    carries `1/g0 = 1 - (alpha/alpha_max)^(1/3)`); finite for `alpha > 0` and for
+    Carnahan–Starling. `d mu_s/d Theta = +inf` at `Theta = 0` (`mu_s ~ sqrt(Theta)`).
     """
     eta = 0.5 * (1.0 + material.e)
     alpha, theta, ag, inv_g0 = _g0_terms(alpha, theta, material)
@@ -228,36 +252,43 @@ def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
 
 
 def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
-    """Conductivity of granular temperature ``kappa`` (Lun et al. 1984, MFiX form).
+    """Conductivity of granular temperature `kappa` (Lun et al. 1984, MFiX form).
 
-    ``kappa = kappa* [(1/g0 + 12/5 eta alpha)(1 + 12/5 eta^2 (4 eta - 3) alpha g0)
-    + 64/(25 pi) (41 - 33 eta) (eta alpha)^2 g0]``, ``kappa* = 75 rho_p d_p sqrt(pi Theta)
-    / (48 eta (41 - 33 eta))`` (module docstring).
+    `kappa = kappa* [(1/g0 + 12/5 eta alpha)(1 + 12/5 eta^2 (4 eta - 3) alpha g0)
+    + 64/(25 pi) (41 - 33 eta) (eta alpha)^2 g0]`, `kappa* = 75 rho_p d_p sqrt(pi Theta)
+    / (48 eta (41 - 33 eta))` (module docstring).
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
     theta : array_like
-        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
+        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
         gives NaN).
     material : Material
-        Particle properties (``e``, ``d_p``, ``rho_p``; ``radial`` and ``alpha_max`` for
-        ``g0``); not checked here.
+        Particle properties (`e`, `d_p`, `rho_p`; `radial` and `alpha_max` for
+        `g0`); not checked here.
 
     Returns
     -------
     jax.Array
-        ``kappa >= 0`` in kg/(m s) (for ``0 <= e <= 1``), in the broadcast shape of ``alpha``,
-        ``theta`` and the material's array fields and their floating dtype.
+        `kappa >= 0` in kg/(m s) (for `0 <= e <= 1`), in the broadcast shape of `alpha`,
+        `theta` and the material's array fields and their floating dtype.
 
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
-        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
+        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
+        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
-        For a non-numeric ``theta`` or ``material`` field.
+        For a non-numeric `material` field.
+
+    Notes
+    -----
+    With Bagnold's `g0`, `d kappa/d alpha = -inf` at `alpha = 0` (the true derivative: `kappa`
+    carries `1/g0`); finite for `alpha > 0` and for Carnahan–Starling. `d kappa/d Theta =
+    +inf` at `Theta = 0` (`kappa ~ sqrt(Theta)`).
     """
     eta = 0.5 * (1.0 + material.e)
     alpha, theta, ag, inv_g0 = _g0_terms(alpha, theta, material)
@@ -275,35 +306,40 @@ def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.
 
 
 def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
-    """Collisional dissipation ``gamma = 12 (1-e^2) rho_p alpha^2 g0 Theta^1.5/(sqrt(pi) d_p)``.
+    """Collisional dissipation `gamma = 12 (1-e^2) rho_p alpha^2 g0 Theta^1.5/(sqrt(pi) d_p)`.
 
     The rate of fluctuation-energy loss by inelastic particle collisions (Lun et al. 1984);
-    zero for elastic particles (``e = 1``).
+    zero for elastic particles (`e = 1`).
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max`` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
     theta : array_like
-        Granular temperature ``Theta >= 0``, m^2/s^2 (not checked: a negative ``Theta``
+        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
         gives NaN).
     material : Material
-        Particle properties (``e``, ``d_p``, ``rho_p``; ``radial`` and ``alpha_max`` for
-        ``g0``); not checked here.
+        Particle properties (`e`, `d_p`, `rho_p`; `radial` and `alpha_max` for
+        `g0`); not checked here.
 
     Returns
     -------
     jax.Array
-        ``gamma >= 0`` in W/m^3, in the broadcast shape of ``alpha``, ``theta`` and the material's
+        `gamma >= 0` in W/m^3, in the broadcast shape of `alpha`, `theta` and the material's
         array fields and their floating dtype.
 
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete ``alpha`` outside
-        ``[0, alpha_max)`` or ``alpha_max`` outside ``(0, 1]``; traced: NaN).
+        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
+        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
+        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
-        For a non-numeric ``theta`` or ``material`` field.
+        For a non-numeric `material` field.
+
+    Notes
+    -----
+    `d gamma/d alpha = 0` and `d gamma/d Theta = 0` at 0 (`gamma ~ alpha (alpha g0) Theta^1.5`).
     """
     alpha, theta, ag, _ = _g0_terms(alpha, theta, material)
     return (
