@@ -242,6 +242,32 @@ def test_wall_stress_cold_wall_theta_zero(wall):
     assert float(q) == pytest.approx(u * slope, rel=1e-12)
 
 
+@pytest.mark.parametrize("method", ["exact", "quadrature", "surrogate", "fit"])
+def test_wall_stress_theta_slope_halved_at_huge_slip(method):
+    # before: dS/dTheta at u_slip = 1e300 was half the true one (d phi'/dr ~ 1/r^2 underflows),
+    # and u_slip = inf gave NaN. On paper (all collisions slide, as at Theta = 0): S =
+    # K_S rho c mu (1 + e_w) sign(u) Theta / sqrt(2 pi), linear in Theta, independent of u.
+    alpha, theta, mu = 0.3, 0.01, 0.3
+    c = alpha / A_MAX / (1 - (alpha / A_MAX) ** (1 / 3))
+    slope = K_S * RHO * c * mu * (1 + E_W) / math.sqrt(2 * math.pi)
+
+    def s(u, t):
+        return jaxbc.collisional_wall_stress(
+            u, t, alpha, rho_p=RHO, alpha_max=A_MAX, mu=mu, e_w=E_W, method=method
+        )
+
+    for u in (1e300, np.inf, -np.inf, -1e200):
+        assert float(s(u, theta)) == pytest.approx(np.sign(u) * slope * theta, rel=1e-14)
+        du, dt = jax.grad(s, argnums=(0, 1))(u, theta)
+        assert float(du) == pytest.approx(0.0, abs=1e-290)
+        assert float(dt) == pytest.approx(np.sign(u) * slope, rel=1e-14)
+    # continuous across the switch to the limit at |r| = 1e12; the surrogate's own asymptote
+    # is 1.47e-8 off the exact limit (measured; inside its stated 3.3e-3)
+    u0 = 1e12 * math.sqrt(3 * theta)
+    lo, hi = float(s(u0 * (1 - 1e-9), theta)), float(s(u0 * (1 + 1e-9), theta))
+    assert hi == pytest.approx(lo, rel=2e-8 if method == "surrogate" else 1e-14)
+
+
 @pytest.mark.parametrize("wall", WALLS, ids=lambda w: ",".join(f"{k}={v}" for k, v in w.items()))
 @pytest.mark.parametrize("theta", [0.0, 1e-300, 1e-8, 0.01, 1e10])
 @pytest.mark.parametrize("u", [0.0, 0.4, -3.0])

@@ -55,6 +55,7 @@ __all__ = [
 ]
 
 _SQRT3 = math.sqrt(3.0)
+_R_SLIDING = 1e12  # |r| beyond which every collision slides: r phi' is its limit to rounding
 
 
 def stress_kernel(phi_u, theta, contact, rho_p):
@@ -262,6 +263,9 @@ def collisional_wall_stress(
       laws); `dS/du_slip = dS/dmu = 0`. With a constant `phi`, `S ~ sqrt(Theta)` and
       `dS/dTheta` is infinite at `Theta = 0` (the true derivative: `+-inf`, NaN for
       `u_slip = 0`).
+    * `u_slip = +-inf` (or a contact slip `|u| > 1e12 sqrt(3 Theta)`, where `r phi'` is its
+      limit to rounding) with `phi` computed: the all-sliding value, `Theta` times the slope
+      above: finite, with `dS/du_slip = 0` and the exact `dS/dTheta`.
     * `u_slip = 0` with spin: finite (the product `phi u_slip`, Eq. 46), with finite
       derivatives; without spin `S = 0`.
     * `mu = 0`: `S = 0` (`phi' = 0`); `e_w = 0` and `1`: finite.
@@ -288,21 +292,34 @@ def collisional_wall_stress(
                 "give either phi (a constant specularity coefficient), or mu and e_w (or a law "
                 "instance) to compute it."
             )
-        # Theta = 0 (a cold wall cell): S = 0, and its slope dS/dTheta is finite (all
-        # collisions slide: r phi' -> mu (1 + e_w) g(inf) / sqrt(6 pi) as r -> inf), whereas
-        # autodiff of sqrt(Theta) phi u there is inf * 0. The slope is written out (double
-        # where: the regular branch is evaluated at Theta = 1 there).
+        # r = +-inf: Theta = 0 (a cold wall cell) or an infinite slip (or |r| > 1e12). Every
+        # collision slides and r phi' -> mu (1 + e_w) g(inf)/sqrt(6 pi), so sqrt(Theta) phi u =
+        # sqrt(3) Theta r phi' is linear in Theta: S = 0 at Theta = 0 with a finite slope
+        # dS/dTheta (autodiff of sqrt(Theta) phi u gives inf * 0), finite for u = +-inf. The
+        # limit is written out (double where: the regular branch sees Theta = 1, u = 0 there).
+        check_number("d_p", d_p)
+        check_number("dudn", dudn)
         theta_f, u_f = as_float(theta, u_slip)
-        cold = theta_f == 0
+        spin = d_p is not None and dudn is not None
+        u_c = (
+            u_f - 0.25 * jnp.asarray(d_p, u_f.dtype) * jnp.asarray(dudn, u_f.dtype) if spin else u_f
+        )
+        # beyond |r| = 1e12 the limit is phi' itself to rounding (at 1e8 already: r phi' /
+        # limit - 1 < 3e-16 for exact, quadrature and fit; 1.5e-8 for the surrogate, inside
+        # its error, and ~1/r), and it keeps dS/dTheta: through phi'(r), d phi'/dr ~ 1/r^2
+        # underflows at r ~ 1e160 (the slope came out halved at u_slip = 1e300)
+        cold = (theta_f == 0) | (jnp.abs(u_c) > _R_SLIDING * jnp.sqrt(3.0 * theta_f))
         theta_eval = jnp.where(cold, jnp.ones_like(theta_f), theta_f)
-        cold_slope = _cold_wall_slope(u_f, mu, e_w, d_p, dudn, law)
+        u_eval = jnp.where(cold, jnp.zeros_like(u_f), u_f)
+        dudn_eval = jnp.where(cold, 0.0, jnp.asarray(dudn, u_f.dtype)) if spin else dudn
+        cold_slope = _cold_wall_slope(u_c, mu, e_w, law)
         phi_u = specularity_times_slip(
-            u_slip,
+            u_eval,
             theta_eval,
             mu=mu,
             e_w=e_w,
             d_p=d_p,
-            dudn=dudn,
+            dudn=dudn_eval,
             law=law,
             method=method,
             kinematics=kinematics,
@@ -337,19 +354,16 @@ def collisional_wall_stress(
     return jnp.where(cold, at_cold, regular)
 
 
-def _cold_wall_slope(u_slip, mu, e_w, d_p, dudn, law):
-    """`d(sqrt(Theta) phi u_sl)/dTheta` at `Theta = 0`: `mu (1 + e_w) g(inf) sign(u)/sqrt(2 pi)`.
+def _cold_wall_slope(u, mu, e_w, law):
+    """`sqrt(Theta) phi u_sl / Theta` as `r -> inf`: `mu (1 + e_w) g(inf) sign(u)/sqrt(2 pi)`.
 
-    As `Theta -> 0`, `r = u/sqrt(3 Theta) -> inf` and `r phi'(r) -> mu (1 + e_w) g(inf) /
-    sqrt(6 pi)` (every collision slides; Eq. 47), so `sqrt(Theta) phi' u = sqrt(3) Theta r phi'`
-    is linear in `Theta` with this slope. `u = u_sl - (d_p/4) du_sl/dn` with spin (Eq. 46).
+    As `r = u/sqrt(3 Theta) -> inf` (`Theta -> 0` or `|u| -> inf`), `r phi'(r) -> mu (1 + e_w)
+    g(inf) / sqrt(6 pi)` (every collision slides; Eq. 47), so `sqrt(Theta) phi' u = sqrt(3)
+    Theta r phi'` is linear in `Theta` with this slope; `u` is the contact slip (Eq. 46).
     """
     if not isinstance(law, str):
         mu, e_w = law.mu, law.e_w
     law_obj = resolve_law(law)
-    u = u_slip
-    if d_p is not None and dudn is not None:
-        u = u_slip - 0.25 * jnp.asarray(d_p, u.dtype) * jnp.asarray(dudn, u.dtype)
     # g at a psi beyond any saturation (1 for the rigid and Wu et al. laws)
     g_inf = law_obj.g(jnp.asarray(1e30, u.dtype))
     mu, e_w = (jnp.asarray(x, u.dtype) for x in (mu, e_w))
