@@ -542,3 +542,15 @@ def test_mismatched_shapes_name_both_parameters(call, first, second):
         ValueError, match=rf"^{first} \(shape \(\d,\)\) and {second} \(shape \(\d,\)\) do not"
     ):
         call()
+
+
+@pytest.mark.parametrize("radial", ["bagnold", "carnahan_starling"])
+def test_contact_factor_nan_derivative_at_alpha_zero(radial):
+    # the solvers' wall contact alpha g0 / alpha_max: on paper g0(0) = 1 for both, so the
+    # slope at 0 is 1/alpha_max (alpha * g0(alpha) through autodiff gave NaN with Bagnold)
+    mat = Material(radial=radial)
+    g = jax.grad(closures.contact_factor)(0.0, mat)
+    assert float(g) == pytest.approx(1 / mat.alpha_max, rel=1e-14)
+    a = 0.3
+    g0 = float(g0_mp(a, mat.alpha_max)) if radial == "bagnold" else (1 - a / 2) / (1 - a) ** 3
+    assert float(closures.contact_factor(a, mat)) == pytest.approx(a * g0 / 0.65, rel=1e-14)

@@ -157,6 +157,16 @@ def _g0_terms(alpha, theta, material):
     return alpha, theta, alpha_g0, inv_g0
 
 
+def contact_factor(alpha, material: Material) -> jax.Array:
+    """`alpha g0 / alpha_max`, the contact factor of the wall terms (Eq. 27–30), for the solvers.
+
+    Written in `alpha g0` (Bagnold: :func:`jaxbc.boundary.bagnold_contact`), so that its
+    derivative at `alpha = 0` is finite (`1/alpha_max`); `alpha * g0(alpha)` gives NaN there.
+    """
+    alpha, _, alpha_g0, _ = _g0_terms(alpha, 0.0, material)
+    return alpha_g0 / jnp.asarray(material.alpha_max, alpha_g0.dtype)
+
+
 def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
     """Solids pressure `P = rho_p alpha Theta (1 + 4 eta alpha g0)` (Lun et al. 1984).
 
