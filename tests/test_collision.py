@@ -89,3 +89,42 @@ def test_laws_are_pytrees_grad_and_vmap():
 def test_bad_parameters_raise(make, msg):
     with pytest.raises(ValueError, match=msg):
         make()
+
+
+@pytest.mark.parametrize("law_type", [RigidBody, WuEtAl])
+def test_law_nan_at_frictionless_wall_and_grazing_contact(law_type):
+    # before: mu = 0 gave psi = 0/0 (NaN impulse) for c~_t = 0, and NaN gradients everywhere;
+    # c_n = 0 NaN gradients. On paper both are all-sliding limits: M_t/m = mu (1 + e_w) c_n
+    # sign(c~_t) -> 0, with dM/dmu = (1 + e_w) c_n sign(c~_t) and dM/dc_n = mu (1 + e_w) sign.
+    e_w = 0.9
+    for c_t, spin in [(0.5, 0.0), (0.5, 0.5), (-2.0, 0.1), (0.0, 0.0)]:
+        s = np.sign(c_t - spin)
+        f = lambda m, cn, c_t=c_t, spin=spin: law_type(m, e_w).tangential_impulse(cn, c_t, spin)  # noqa: E731
+        assert float(f(0.0, 1.0)) == 0.0
+        dmu = jax.grad(f, argnums=0)(0.0, 1.0)
+        assert float(dmu) == pytest.approx((1 + e_w) * s, rel=1e-15)
+        assert float(f(0.3, 0.0)) == 0.0
+        dcn = jax.grad(f, argnums=1)(0.3, 0.0)
+        assert float(dcn) == pytest.approx(0.3 * (1 + e_w) * s, rel=1e-15)
+        assert float(law_type(0.0, e_w).impulse_ratio(1.0, c_t, spin)) == 0.0
+        _, ctr, sr = law_type(0.0, e_w).rebound(1.0, c_t, spin)
+        assert float(ctr) == c_t and float(sr) == spin  # no friction: nothing changes
+
+
+def test_wu_nan_gradient_at_huge_psi():
+    # before: the cubic of Eq. 21 overflowed at psi ~ 1e100 and its discarded branch gave a
+    # NaN gradient; beyond psi_crit g = 1, so dM/dc_t = 0 and dM/dmu = (1 + e_w) c_n
+    law = WuEtAl(0.3, 0.9)
+    assert float(jax.grad(lambda c: law.tangential_impulse(1.0, c))(1e300)) == 0.0
+    g = jax.grad(lambda m: WuEtAl(m, 0.9).tangential_impulse(1.0, 1e300))(0.3)
+    assert float(g) == pytest.approx(1.9, rel=1e-15)
+
+
+@pytest.mark.parametrize("law", [RigidBody(0.3, 0.9), WuEtAl(0.3, 0.9)])
+def test_nan_velocity_gives_a_plausible_impulse_ratio(law):
+    # a NaN input must give NaN (the guard for k c_n = 0 must not turn NaN into a number)
+    for args in [(np.nan, 0.5, 0.0), (1.0, np.nan, 0.0), (1.0, 0.5, np.nan)]:
+        for f in (law.impulse_ratio, law.tangential_impulse):
+            assert np.isnan(float(f(*args)))
+        assert not bool(law.slides(*args))  # a boolean: NaN is not "slides"
+    assert np.isnan(float(law.g(np.nan)))

@@ -118,7 +118,7 @@ class CollisionLaw:
                 raise ValueError(
                     f"{type(self).__name__}.{name} is {value!r}: a law that is evaluated needs "
                     f"{name} a real number or an array of real numbers (None and placeholders "
-                    "are for axis specs and tree_map only)."
+                    "are for tree_map and JAX's own unflattening only)."
                 )
         return self
 
@@ -144,20 +144,34 @@ class CollisionLaw:
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         return 7.0 * (c_t - spin_velocity) / (self.k * c_n)
 
+    def _abs_psi(self, c_n, c_t, spin_velocity):
+        """`(|psi|, k c_n, slip)`, with `|psi|` finite where `k c_n = 0`.
+
+        `k c_n = 0` (a frictionless wall, or a grazing particle with no normal impulse) gives
+        `psi = +-inf` or `0/0`; there every collision slides (`g(inf)`), taken at a large
+        finite `psi` (double `where`), so values and gradients stay finite.
+        """
+        c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
+        slip = c_t - spin_velocity
+        q = self.k * c_n
+        ok = (q > 0) | jnp.isnan(q)  # NaN stays NaN
+        a = 7.0 * jnp.abs(slip) / jnp.where(ok, q, jnp.ones_like(q))
+        return jnp.where(ok, a, jnp.full_like(a, 1e30)), q, slip
+
     def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
-        """`f = |J_t|/|J_n| = mu g(|psi|)` (Eq. 14, 21)."""
-        return self.mu * self.g(jnp.abs(self.psi(c_n, c_t, spin_velocity)))
+        """`f = |J_t|/|J_n| = mu g(|psi|)` (Eq. 14, 21); `mu g(inf)` where `k c_n = 0`."""
+        return self.mu * self.g(self._abs_psi(c_n, c_t, spin_velocity)[0])
 
     def tangential_impulse(self, c_n, c_t, spin_velocity=0.0):
         """Tangential momentum the particle gives the wall, per unit mass (Eq. 33–34).
 
         `M_t / m = (2k/7) c_n g(|psi|) sign(c~_t)`; for the rigid body this is
-        `(2/7) c~_t` without sliding and `mu (1+e_w) c_n sign(c~_t)` with sliding.
+        `(2/7) c~_t` without sliding and `mu (1+e_w) c_n sign(c~_t)` with sliding. Finite,
+        with finite derivatives, for `mu = 0`, `c_n = 0` and `c~_t = 0` (0 there; the
+        derivative in `mu` at `mu = 0` is the sliding one, `(1+e_w) c_n g(inf) sign(c~_t)`).
         """
-        c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
-        slip = c_t - spin_velocity
-        psi = 7.0 * slip / (self.k * c_n)
-        return (2.0 / 7.0) * self.k * c_n * self.g(jnp.abs(psi)) * jnp.sign(slip)
+        a, q, slip = self._abs_psi(c_n, c_t, spin_velocity)
+        return (2.0 / 7.0) * q * self.g(a) * jnp.sign(slip)
 
     def rebound(self, c_n, c_t, spin_velocity=0.0):
         """Rebound `(c_n,r, c_t,r, R omega_r)` of one collision (Eq. 9–11, 16–19).
@@ -181,7 +195,7 @@ class CollisionLaw:
 
     def slides(self, c_n, c_t, spin_velocity=0.0):
         """True where the contact slides throughout (`g = 1`; Eq. 15 / `psi >= psi_crit`)."""
-        return self.g(jnp.abs(self.psi(c_n, c_t, spin_velocity))) >= 1.0
+        return self.g(self._abs_psi(c_n, c_t, spin_velocity)[0]) >= 1.0
 
 
 @pytree
@@ -286,8 +300,11 @@ class WuEtAl(CollisionLaw):
         """Impulse ratio `f/mu` of Eq. 21, even in `psi`."""
         a = jnp.abs(psi)
         c1, c2, c3 = WU_POLYNOMIAL
-        poly = ((c3 * a + c2) * a + c1) * a
-        return jnp.where(a < self.psi_crit, poly, 1.0)
+        # the cubic evaluated at most at psi_crit: at huge psi it overflows and its zero
+        # gradient in the discarded branch would be inf * 0 = NaN
+        b = jnp.minimum(a, self.psi_crit)
+        poly = ((c3 * b + c2) * b + c1) * b
+        return jnp.where(a < self.psi_crit, poly, jnp.where(jnp.isnan(a), jnp.nan, 1.0))
 
 
 _BY_NAME = {"rigid": RigidBody, "wu": WuEtAl}
