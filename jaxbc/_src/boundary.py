@@ -1,19 +1,24 @@
 r"""Johnson–Jackson wall conditions (Eq. 27–31) and Jenkins' limits (Eq. 47–48).
 
-All quantities are per unit wall area, scalar components along the wall (slip direction ``t``).
-The contact factor ``alpha / (alpha_max [1 - (alpha/alpha_max)^(1/3)])`` of Eq. 27–30 is written
-``alpha g0 / alpha_max`` with Bagnold's radial distribution ``g0 = 1/(1 - (alpha/alpha_max)^(1/3))``
-(:func:`bagnold_g0`); pass ``g0=`` to use the solver's own.
+All quantities are per unit wall area, scalar components along the wall (slip direction `t`).
+The contact factor `alpha / (alpha_max [1 - (alpha/alpha_max)^(1/3)])` of Eq. 27–30 is written
+`alpha g0 / alpha_max` with Bagnold's radial distribution `g0 = 1/(1 - (alpha/alpha_max)^(1/3))`
+(:func:`bagnold_g0`); pass `g0=` to use the solver's own.
 
-Signs: ``S`` (:func:`collisional_wall_stress`) is the tangential force per unit area the
-particles exert on the wall, along ``u_slip``; the wall exerts ``-S`` on the particles. The slip
-work ``u_slip S >= 0`` feeds fluctuation energy into the flow at the wall and the dissipation
-``D >= 0`` (Eq. 29) removes it, so the net flux of fluctuation energy from the wall into the
-flow is ``u_slip S - D`` (:func:`granular_energy_flux`).
+Signs: `S` (:func:`collisional_wall_stress`) is the tangential force per unit area the
+particles exert on the wall, along `u_slip`; the wall exerts `-S` on the particles. The slip
+work `u_slip S >= 0` feeds fluctuation energy into the flow at the wall and the dissipation
+`D >= 0` (Eq. 29) removes it, so the net flux of fluctuation energy from the wall into the
+flow is `u_slip S - D` (:func:`granular_energy_flux`).
 
-Where ``phi`` is not given it is computed with :func:`jaxbc.specularity_times_slip` from
-``mu`` and ``e_w`` (and the spin correction if ``d_p`` and ``dudn`` are given); the finite
-product ``phi u_slip`` is used, so ``u_slip = 0`` with spin is regular.
+Where `phi` is not given it is computed with :func:`jaxbc.specularity_times_slip` from
+`mu` and `e_w` (and the spin correction if `d_p` and `dudn` are given); the finite
+product `phi u_slip` is used, so `u_slip = 0` with spin is regular.
+
+Inputs are real numbers or arrays (lists and tuples as NumPy takes them) that broadcast
+together; complex, `None` and non-numeric inputs, and shapes that do not broadcast, raise
+`ValueError` naming the parameter. Every wall term is finite with finite derivatives on its
+whole domain, `alpha = 0` and `Theta = 0` included (each function's Notes).
 """
 
 from __future__ import annotations
@@ -25,8 +30,14 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.collision import CollisionLaw
-from jaxbc._src.domain import as_float, check_number, check_range, is_concrete
+from jaxbc._src.collision import CollisionLaw, resolve_law
+from jaxbc._src.domain import (
+    as_float,
+    check_broadcast,
+    check_number,
+    check_range,
+    is_concrete,
+)
 from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.coefficient import specularity_times_slip
 
@@ -44,67 +55,138 @@ __all__ = [
 ]
 
 _SQRT3 = math.sqrt(3.0)
+_R_SLIDING = 1e12  # |r| beyond which every collision slides: r phi' is its limit to rounding
 
 
 def stress_kernel(phi_u, theta, contact, rho_p):
-    """Eq. 30 unchecked: ``(pi sqrt3/6) rho_p contact sqrt(Theta) phi u``, ``contact =
-    alpha g0 / alpha_max`` (for solvers that validated their parameters once)."""
+    """Eq. 30 unchecked: `(pi sqrt3/6) rho_p contact sqrt(Theta) phi u`, `contact =
+    alpha g0 / alpha_max` (for solvers that validated their parameters once)."""
     return (math.pi * _SQRT3 / 6.0) * rho_p * contact * jnp.sqrt(theta) * phi_u
 
 
 def dissipation_kernel(theta, contact, rho_p, e_w):
-    """Eq. 29 unchecked: ``(pi sqrt3/4) rho_p contact (1 - e_w^2) Theta^1.5``."""
+    """Eq. 29 unchecked: `(pi sqrt3/4) rho_p contact (1 - e_w^2) Theta^1.5`."""
     return (math.pi * _SQRT3 / 4.0) * rho_p * contact * (1.0 - e_w * e_w) * theta**1.5
 
 
 def _alpha_fraction(alpha, alpha_max):
-    """Checked ``alpha`` and ``alpha_max``: ``0 < alpha_max <= 1``, ``0 <= alpha < alpha_max``."""
+    """Checked `alpha` and `alpha_max`: `0 < alpha_max <= 1`, `0 <= alpha < alpha_max`."""
+    check_number("alpha", alpha, required=True)
+    check_number("alpha_max", alpha_max, required=True)
+    check_broadcast(alpha=alpha, alpha_max=alpha_max)
     alpha_max = check_range("alpha_max", alpha_max, 0.0, 1.0, lo_open=True)
     alpha = check_range("alpha", alpha, 0.0)
-    if alpha is not None and is_concrete(alpha) and is_concrete(alpha_max):
-        ratio = np.asarray(alpha, float) / np.asarray(alpha_max, float)
-        check_range(
-            "alpha / alpha_max",
-            ratio,
-            0.0,
-            1.0,
-            hi_open=True,
-            hint="The solids fraction at the wall must stay below the packing limit alpha_max.",
-        )
+    if is_concrete(alpha) and is_concrete(alpha_max):
+        a, a_max = np.broadcast_arrays(np.asarray(alpha), np.asarray(alpha_max))
+        at_packing = a >= a_max  # compared directly: the ratio can round to 1 below packing
+        if np.any(at_packing):
+            first = (a[at_packing] / a_max[at_packing]).ravel()[0].item()
+            raise ValueError(
+                f"alpha / alpha_max must lie in [0, 1); got {first!r}. The solids fraction at "
+                "the wall must stay below the packing limit alpha_max."
+            )
     alpha, alpha_max = as_float(alpha, alpha_max)
     return jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max
 
 
+def _cbrt_and_gap(alpha, alpha_max):
+    """`x = alpha/alpha_max`, `c = x^(1/3)` and `1 - c` without cancellation.
+
+    `1 - c = (1 - x)/(1 + c + c^2)` with `1 - x = (alpha_max - alpha)/alpha_max`: the
+    subtraction is exact near packing (Sterbenz), where `1 - cbrt(x)` loses every digit (and,
+    `cbrt` rounding up, turned negative: `g0 = -4.5e15` one ulp below packing).
+    """
+    x = alpha / alpha_max
+    c = jnp.cbrt(x)
+    return x, c, ((alpha_max - alpha) / alpha_max) / (1.0 + c + c * c)
+
+
+@jax.custom_jvp
+def _g0(alpha, alpha_max):
+    """Bagnold's `g0`, unchecked; `custom_jvp`: autodiff through `cbrt` gives `inf * 0`."""
+    return 1.0 / _cbrt_and_gap(alpha, alpha_max)[2]
+
+
+@_g0.defjvp
+def _g0_jvp(primals, tangents):
+    alpha, alpha_max = primals
+    d_alpha, d_alpha_max = tangents
+    x, c, gap = _cbrt_and_gap(alpha, alpha_max)
+    g0 = 1.0 / gap
+    # dg0/dx = g0^2 / (3 x^(2/3)): +inf at x = 0 (the true one-sided derivative, as JAX gives
+    # for sqrt at 0); dg0/dalpha_max = -x dg0/dx / alpha_max = -g0^2 c / (3 alpha_max) is
+    # written without x / c^2, so it is 0, not inf * 0, at alpha = 0
+    g0_sq_3 = g0 * g0 / 3.0
+    return g0, g0_sq_3 / (c * c * alpha_max) * d_alpha - g0_sq_3 * c / alpha_max * d_alpha_max
+
+
+@jax.custom_jvp
+def _contact_bagnold(alpha, alpha_max):
+    """`alpha g0 / alpha_max` with Bagnold's `g0`, unchecked; finite derivatives at 0."""
+    x, _, gap = _cbrt_and_gap(alpha, alpha_max)
+    return x / gap
+
+
+@_contact_bagnold.defjvp
+def _contact_bagnold_jvp(primals, tangents):
+    alpha, alpha_max = primals
+    d_alpha, d_alpha_max = tangents
+    x, c, gap = _cbrt_and_gap(alpha, alpha_max)
+    g0 = 1.0 / gap
+    # d(x g0)/dx = g0 + x g0' = g0 + g0^2 c / 3: 1 at x = 0 (autodiff gives 0 * inf = NaN)
+    slope = (g0 + g0 * g0 * c / 3.0) / alpha_max
+    return x * g0, slope * d_alpha - slope * x * d_alpha_max
+
+
 def bagnold_g0(alpha: ArrayLike, alpha_max: ArrayLike) -> jax.Array:
-    """Bagnold's radial distribution ``1 / (1 - (alpha/alpha_max)^(1/3))`` (Eq. 27's factor).
+    """Bagnold's radial distribution `1 / (1 - (alpha/alpha_max)^(1/3))` (Eq. 27's factor).
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < alpha_max``.
+        Solids volume fraction, `0 <= alpha < alpha_max`.
     alpha_max : array_like
-        Packing limit, ``0 < alpha_max <= 1``.
+        Packing limit, `0 < alpha_max <= 1`. `alpha` and `alpha_max` broadcast.
 
     Returns
     -------
     jax.Array
-        ``g0 >= 1``.
+        `g0 >= 1`, finite for every `alpha` in `[0, alpha_max)`: `1` at `alpha = 0`, about
+        `3 / (1 - alpha/alpha_max)` just below packing (`1.76e16` one ulp below `0.65`).
 
     Raises
     ------
     ValueError
-        For concrete values out of range (non-numeric included). Under ``jit``: NaN.
+        For concrete values out of range, `alpha = alpha_max` included (`g0` is infinite
+        there: a packed wall cell is an input error, not a value), non-numeric, complex or
+        `None` input, or shapes that do not broadcast. Under `jit`: NaN for out-of-range
+        entries.
+
+    Notes
+    -----
+    `1 - (alpha/alpha_max)^(1/3)` is formed as `(1 - x)/(1 + x^(1/3) + x^(2/3))` with
+    `1 - x = (alpha_max - alpha)/alpha_max`, so it keeps its relative accuracy up to packing.
+    The derivative `d g0/d alpha = g0^2 / (3 alpha_max x^(2/3))` is `+inf` at `alpha = 0` (the
+    true one-sided derivative); `d g0/d alpha_max` is 0 there. Wall terms and closures carry
+    `alpha g0`, whose derivative is finite at 0 (use them, not `alpha * bagnold_g0(...)`).
     """
     alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
-    return 1.0 / (1.0 - jnp.cbrt(alpha / alpha_max))
+    return _g0(alpha, alpha_max)
+
+
+def bagnold_contact(alpha, alpha_max):
+    """Checked `alpha g0 / alpha_max` with Bagnold's `g0` (Eq. 27's contact factor), with the
+    finite derivative `1/alpha_max` at `alpha = 0` (for the wall terms and the closures)."""
+    alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
+    return _contact_bagnold(alpha, alpha_max)
 
 
 def _contact(alpha, alpha_max, g0):
-    """``alpha g0 / alpha_max``, checked."""
+    """`alpha g0 / alpha_max`, checked."""
     if g0 is None:
-        g0 = bagnold_g0(alpha, alpha_max)
-    else:
-        g0 = check_range("g0", g0, 0.0, lo_open=True)
+        return bagnold_contact(alpha, alpha_max)
+    g0 = check_range("g0", g0, 0.0, lo_open=True)
+    check_broadcast(alpha=alpha, alpha_max=alpha_max, g0=g0)
     alpha, alpha_max = _alpha_fraction(alpha, alpha_max)
     alpha, alpha_max, g0 = as_float(alpha, alpha_max, g0)
     return alpha * g0 / alpha_max
@@ -127,59 +209,117 @@ def collisional_wall_stress(
     method: str | Method = "auto",
     kinematics: str | None = None,
 ) -> jax.Array:
-    r"""Collisional wall stress ``S_c^b`` (Eq. 30, the second term of Eq. 27).
+    r"""Collisional wall stress `S_c^b` (Eq. 30, the second term of Eq. 27).
 
-    ``S = (pi sqrt3 / 6) rho_p (alpha g0 / alpha_max) sqrt(Theta) phi u_slip``.
+    `S = (pi sqrt3 / 6) rho_p (alpha g0 / alpha_max) sqrt(Theta) phi u_slip`.
 
     Parameters
     ----------
     u_slip : array_like
         Slip velocity (signed component along the wall), m/s.
     theta : array_like
-        Granular temperature at the wall, ``>= 0``.
+        Granular temperature at the wall, `>= 0`.
     alpha : array_like
-        Solids volume fraction at the wall, ``0 <= alpha < alpha_max``.
+        Solids volume fraction at the wall, `0 <= alpha < alpha_max`.
     rho_p : array_like
-        Particle density, ``> 0``.
+        Particle density, `> 0`.
     alpha_max : array_like
-        Packing limit, ``0 < alpha_max <= 1``.
+        Packing limit, `0 < alpha_max <= 1`.
     phi : array_like, optional
-        Constant specularity coefficient, ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
-        default). If omitted, computed by :func:`jaxbc.specularity_times_slip` from ``mu``,
-        ``e_w`` (or a law instance) and ``d_p``, ``dudn`` for spin, with ``law`` and
-        ``method``.
+        Constant specularity coefficient, `0 <= phi <= 1` (as MFiX and OpenFOAM take it by
+        default). If omitted, computed by :func:`jaxbc.specularity_times_slip` from `mu`,
+        `e_w` (or a law instance) and `d_p`, `dudn` for spin, with `law` and
+        `method`.
     mu, e_w, d_p, dudn, law, method, kinematics
-        As for :func:`jaxbc.specularity`; they conflict with ``phi``.
+        As for :func:`jaxbc.specularity`; they conflict with `phi`.
     g0 : array_like, optional
-        Radial distribution function ``> 0``; default Bagnold's (:func:`bagnold_g0`).
+        Radial distribution function `> 0`; default Bagnold's (:func:`bagnold_g0`).
 
     Returns
     -------
     jax.Array
-        ``S`` (Pa), along ``u_slip``: the force per unit area the particles exert on the wall.
+        `S` (Pa), along `u_slip` (along the contact slip `u` with spin): the force per unit
+        area the particles exert on the wall; finite on the whole domain.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric; ``phi`` given together with any of
-        ``mu``, ``e_w``, ``d_p``, ``dudn``, a law instance or a method; neither ``phi`` nor a
-        way to compute it. Under ``jit``: NaN.
+        For concrete values out of range (`alpha >= alpha_max` included); non-numeric,
+        complex or `None` input; shapes that do not broadcast (naming both); `phi` given
+        together with any of `mu`, `e_w`, `d_p`, `dudn`, a law instance or a method;
+        neither `phi` nor a way to compute it. Under `jit`: NaN for out-of-range entries;
+        NaN input gives NaN.
+
+    Notes
+    -----
+    Values at the edges (limits derived from Eq. 29–30 and 47):
+
+    * `alpha = 0` (a dilute cell): `S = 0`, `dS/dalpha = S|_(contact = 1) / alpha_max`
+      (finite), `dS/dalpha_max = 0`. Just below packing `S` is large and positive along the
+      slip (`g0 ~ 3/(1 - alpha/alpha_max)`).
+    * `Theta = 0` (a cold cell) with `phi` computed: `S = 0` and, every collision sliding,
+      `dS/dTheta = (pi sqrt3/6) rho_p (alpha g0/alpha_max) mu (1 + e_w) g(inf) sign(u) /
+      sqrt(2 pi)`, `u` the contact slip (Eq. 46; `g(inf) = 1` for the rigid and Wu et al.
+      laws); `dS/du_slip = dS/dmu = 0`. With a constant `phi`, `S ~ sqrt(Theta)` and
+      `dS/dTheta` is infinite at `Theta = 0` (the true derivative: `+-inf`, NaN for
+      `u_slip = 0`).
+    * `u_slip = +-inf` (or a contact slip `|u| > 1e12 sqrt(3 Theta)`, where `r phi'` is its
+      limit to rounding) with `phi` computed: the all-sliding value, `Theta` times the slope
+      above: finite, with `dS/du_slip = 0` and the exact `dS/dTheta`.
+    * `u_slip = 0` with spin: finite (the product `phi u_slip`, Eq. 46), with finite
+      derivatives; without spin `S = 0`.
+    * `mu = 0`: `S = 0` (`phi' = 0`); `e_w = 0` and `1`: finite.
     """
-    theta = check_range("theta", theta, 0.0)
-    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
+    check_number("u_slip", u_slip, required=True)
+    theta = check_range("theta", theta, 0.0, required=True)
+    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True, required=True)
+    check_broadcast(
+        u_slip=u_slip,
+        theta=theta,
+        alpha=alpha,
+        rho_p=rho_p,
+        alpha_max=alpha_max,
+        phi=phi,
+        mu=mu,
+        e_w=e_w,
+        d_p=d_p,
+        dudn=dudn,
+        g0=g0,
+    )
     if phi is None:
         if isinstance(law, str) and mu is None and e_w is None:
             raise ValueError(
                 "give either phi (a constant specularity coefficient), or mu and e_w (or a law "
                 "instance) to compute it."
             )
+        # r = +-inf: Theta = 0 (a cold wall cell) or an infinite slip (or |r| > 1e12). Every
+        # collision slides and r phi' -> mu (1 + e_w) g(inf)/sqrt(6 pi), so sqrt(Theta) phi u =
+        # sqrt(3) Theta r phi' is linear in Theta: S = 0 at Theta = 0 with a finite slope
+        # dS/dTheta (autodiff of sqrt(Theta) phi u gives inf * 0), finite for u = +-inf. The
+        # limit is written out (double where: the regular branch sees Theta = 1, u = 0 there).
+        check_number("d_p", d_p)
+        check_number("dudn", dudn)
+        theta_f, u_f = as_float(theta, u_slip)
+        spin = d_p is not None and dudn is not None
+        u_c = (
+            u_f - 0.25 * jnp.asarray(d_p, u_f.dtype) * jnp.asarray(dudn, u_f.dtype) if spin else u_f
+        )
+        # beyond |r| = 1e12 the limit is phi' itself to rounding (at 1e8 already: r phi' /
+        # limit - 1 < 3e-16 for exact, quadrature and fit; 1.5e-8 for the surrogate, inside
+        # its error, and ~1/r), and it keeps dS/dTheta: through phi'(r), d phi'/dr ~ 1/r^2
+        # underflows at r ~ 1e160 (the slope came out halved at u_slip = 1e300)
+        cold = (theta_f == 0) | (jnp.abs(u_c) > _R_SLIDING * jnp.sqrt(3.0 * theta_f))
+        theta_eval = jnp.where(cold, jnp.ones_like(theta_f), theta_f)
+        u_eval = jnp.where(cold, jnp.zeros_like(u_f), u_f)
+        dudn_eval = jnp.where(cold, 0.0, jnp.asarray(dudn, u_f.dtype)) if spin else dudn
+        cold_slope = _cold_wall_slope(u_c, mu, e_w, law)
         phi_u = specularity_times_slip(
-            u_slip,
-            theta,
+            u_eval,
+            theta_eval,
             mu=mu,
             e_w=e_w,
             d_p=d_p,
-            dudn=dudn,
+            dudn=dudn_eval,
             law=law,
             method=method,
             kinematics=kinematics,
@@ -202,9 +342,32 @@ def collisional_wall_stress(
         check_number("u_slip", u_slip)
         phi = check_range("phi", phi, 0.0, 1.0)
         phi_u = jnp.asarray(phi) * jnp.asarray(u_slip)
+        cold, theta_eval, cold_slope = False, theta, 0.0
     contact = _contact(alpha, alpha_max, g0)
-    theta, rho_p, phi_u = as_float(theta, rho_p, phi_u)
-    return stress_kernel(phi_u, theta, contact, rho_p)
+    theta, theta_eval, rho_p, phi_u, cold_slope = as_float(
+        theta, theta_eval, rho_p, phi_u, cold_slope
+    )
+    regular = stress_kernel(phi_u, theta_eval, contact, rho_p)
+    if cold is False:
+        return regular
+    at_cold = (math.pi * _SQRT3 / 6.0) * rho_p * contact * cold_slope * theta
+    return jnp.where(cold, at_cold, regular)
+
+
+def _cold_wall_slope(u, mu, e_w, law):
+    """`sqrt(Theta) phi u_sl / Theta` as `r -> inf`: `mu (1 + e_w) g(inf) sign(u)/sqrt(2 pi)`.
+
+    As `r = u/sqrt(3 Theta) -> inf` (`Theta -> 0` or `|u| -> inf`), `r phi'(r) -> mu (1 + e_w)
+    g(inf) / sqrt(6 pi)` (every collision slides; Eq. 47), so `sqrt(Theta) phi' u = sqrt(3)
+    Theta r phi'` is linear in `Theta` with this slope; `u` is the contact slip (Eq. 46).
+    """
+    if not isinstance(law, str):
+        mu, e_w = law.mu, law.e_w
+    law_obj = resolve_law(law)
+    # g at a psi beyond any saturation (1 for the rigid and Wu et al. laws)
+    g_inf = law_obj.g(jnp.asarray(1e30, u.dtype))
+    mu, e_w = (jnp.asarray(x, u.dtype) for x in (mu, e_w))
+    return mu * (1.0 + e_w) * g_inf * jnp.sign(u) / math.sqrt(2.0 * math.pi)
 
 
 def slip_residual(
@@ -219,23 +382,23 @@ def slip_residual(
 ) -> jax.Array:
     r"""Residual of the partial-slip condition, Eq. 27 (Eq. 31 with the defaults).
 
-    ``traction + S + N_f tan(delta) sign(u_slip)``: Eq. 27 divided by ``u_sl/|u_sl|``, so
-    there is no ``0/0`` at ``u_slip = 0``. A solver drives it to zero.
+    `traction + S + N_f tan(delta) sign(u_slip)`: Eq. 27 divided by `u_sl/|u_sl|`, so
+    there is no `0/0` at `u_slip = 0`. A solver drives it to zero.
 
     Parameters
     ----------
     traction : array_like
-        Tangential component ``t . (sigma_c + sigma_f) . n`` of the particle stress on the wall
-        (Pa), ``t`` along the slip direction convention of ``u_slip``.
+        Tangential component `t . (sigma_c + sigma_f) . n` of the particle stress on the wall
+        (Pa), `t` along the slip direction convention of `u_slip`.
     u_slip, theta, alpha : array_like
         As for :func:`collisional_wall_stress`.
     frictional_normal_stress : array_like
-        Frictional normal stress ``N_f >= 0`` (Pa); 0 gives Eq. 31.
+        Frictional normal stress `N_f >= 0` (Pa); 0 gives Eq. 31.
     tan_delta : array_like
-        Tangent of the wall's angle of internal friction, ``>= 0``.
+        Tangent of the wall's angle of internal friction, `>= 0`.
     **stress_kwargs
-        Keyword arguments of :func:`collisional_wall_stress` (``rho_p``, ``alpha_max``, ``phi``
-        or ``mu``/``e_w``, ...).
+        Keyword arguments of :func:`collisional_wall_stress` (`rho_p`, `alpha_max`, `phi`
+        or `mu`/`e_w`, ...).
 
     Returns
     -------
@@ -245,12 +408,20 @@ def slip_residual(
     Raises
     ------
     ValueError
-        As for :func:`collisional_wall_stress`; for negative ``frictional_normal_stress`` or
-        ``tan_delta``.
+        As for :func:`collisional_wall_stress`; for negative `frictional_normal_stress` or
+        `tan_delta`; for a non-numeric, complex or `None` `traction`.
     """
-    check_number("traction", traction)
-    n_f = check_range("frictional_normal_stress", frictional_normal_stress, 0.0)
-    tan_delta = check_range("tan_delta", tan_delta, 0.0)
+    check_number("traction", traction, required=True)
+    n_f = check_range("frictional_normal_stress", frictional_normal_stress, 0.0, required=True)
+    tan_delta = check_range("tan_delta", tan_delta, 0.0, required=True)
+    check_broadcast(
+        traction=traction,
+        u_slip=u_slip,
+        theta=theta,
+        alpha=alpha,
+        frictional_normal_stress=n_f,
+        tan_delta=tan_delta,
+    )
     s = collisional_wall_stress(u_slip, theta, alpha, **stress_kwargs)
     friction = n_f * tan_delta * jnp.sign(jnp.asarray(u_slip))
     return jnp.asarray(traction, s.dtype) + s + friction
@@ -265,39 +436,49 @@ def wall_dissipation(
     e_w: ArrayLike,
     g0: ArrayLike | None = None,
 ) -> jax.Array:
-    r"""Rate of fluctuation-energy dissipation by wall collisions ``D`` (Eq. 29).
+    r"""Rate of fluctuation-energy dissipation by wall collisions `D` (Eq. 29).
 
-    ``D = (pi sqrt3 / 4) rho_p (alpha g0 / alpha_max) (1 - e_w^2) Theta^(3/2)``; Eq. 29's
-    ``d_p`` factors cancel.
+    `D = (pi sqrt3 / 4) rho_p (alpha g0 / alpha_max) (1 - e_w^2) Theta^(3/2)`; Eq. 29's
+    `d_p` factors cancel.
 
     Parameters
     ----------
     theta : array_like
-        Granular temperature at the wall, ``>= 0``.
+        Granular temperature at the wall, `>= 0`.
     alpha : array_like
-        Solids volume fraction at the wall, ``0 <= alpha < alpha_max``.
+        Solids volume fraction at the wall, `0 <= alpha < alpha_max`.
     rho_p : array_like
-        Particle density, ``> 0``.
+        Particle density, `> 0`.
     alpha_max : array_like
-        Packing limit, ``0 < alpha_max <= 1``.
+        Packing limit, `0 < alpha_max <= 1`.
     e_w : array_like
-        Particle–wall restitution coefficient, ``0 <= e_w <= 1``.
+        Particle–wall restitution coefficient, `0 <= e_w <= 1`.
     g0 : array_like, optional
-        Radial distribution ``> 0``; default Bagnold's.
+        Radial distribution `> 0`; default Bagnold's.
 
     Returns
     -------
     jax.Array
-        ``D >= 0`` (W/m^2).
+        `D >= 0` (W/m^2).
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric. Under ``jit``: NaN.
+        For concrete values out of range (`alpha >= alpha_max` included); non-numeric,
+        complex or `None` input; shapes that do not broadcast (naming both). Under `jit`:
+        NaN for out-of-range entries; NaN input gives NaN.
+
+    Notes
+    -----
+    Finite, with finite derivatives, on the whole domain: `D = 0` at `Theta = 0`, `alpha = 0`
+    or `e_w = 1`; `dD/dalpha = D|_(contact = 1) / alpha_max` at `alpha = 0` (the contact
+    factor `alpha g0/alpha_max = x + x^(4/3) + ...`, `x = alpha/alpha_max`) and
+    `dD/dalpha_max = 0` there; `dD/dTheta = 0` at `Theta = 0`.
     """
-    theta = check_range("theta", theta, 0.0)
-    e_w = check_range("e_w", e_w, 0.0, 1.0)
-    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True)
+    theta = check_range("theta", theta, 0.0, required=True)
+    e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
+    rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True, required=True)
+    check_broadcast(theta=theta, alpha=alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w, g0=g0)
     contact = _contact(alpha, alpha_max, g0)
     theta, rho_p, e_w = as_float(theta, rho_p, e_w)
     return dissipation_kernel(theta, contact, rho_p, e_w)
@@ -314,30 +495,36 @@ def granular_energy_flux(
     g0: ArrayLike | None = None,
     **stress_kwargs,
 ) -> jax.Array:
-    r"""Net flux of fluctuation energy from the wall into the flow, ``u_slip S - D`` (Eq. 28).
+    r"""Net flux of fluctuation energy from the wall into the flow, `u_slip S - D` (Eq. 28).
 
     Parameters
     ----------
     u_slip, theta, alpha, rho_p, alpha_max, g0
         As for :func:`collisional_wall_stress`.
     e_w : array_like, optional
-        Particle–wall restitution ``0 <= e_w <= 1``, for ``D`` (Eq. 29) and, unless ``phi`` is
-        given, for ``phi``. Taken from the law when ``law`` is a law instance (then leave it
+        Particle–wall restitution `0 <= e_w <= 1`, for `D` (Eq. 29) and, unless `phi` is
+        given, for `phi`. Taken from the law when `law` is a law instance (then leave it
         out).
     **stress_kwargs
-        ``phi``, or ``mu`` with optional ``d_p``, ``dudn``, ``law``, ``method``: as for
+        `phi`, or `mu` with optional `d_p`, `dudn`, `law`, `method`: as for
         :func:`collisional_wall_stress`.
 
     Returns
     -------
     jax.Array
-        ``u_slip S - D`` (W/m^2); positive when the wall feeds fluctuation energy into the flow.
+        `u_slip S - D` (W/m^2); positive when the wall feeds fluctuation energy into the flow.
 
     Raises
     ------
     ValueError
-        As for :func:`collisional_wall_stress` and :func:`wall_dissipation`; ``e_w`` missing,
+        As for :func:`collisional_wall_stress` and :func:`wall_dissipation`; `e_w` missing,
         or given together with a law instance.
+
+    Notes
+    -----
+    At the edges as :func:`collisional_wall_stress` and :func:`wall_dissipation`: finite
+    values and derivatives at `alpha = 0`, `Theta = 0` (`phi` computed: slope
+    `u_slip dS/dTheta`), `u_slip = 0` with spin.
     """
     law = stress_kwargs.get("law", "rigid")
     if not isinstance(law, str):
@@ -369,14 +556,14 @@ def energy_flux_residual(
 ) -> jax.Array:
     r"""Residual of the granular-energy condition Eq. 28.
 
-    ``q_in - (u_slip S - D)``, with ``q_in = -n . q`` the conductive flux of fluctuation energy
-    from the wall into the flow (``n`` the outward normal of the flow domain, ``q`` its
+    `q_in - (u_slip S - D)`, with `q_in = -n . q` the conductive flux of fluctuation energy
+    from the wall into the flow (`n` the outward normal of the flow domain, `q` its
     conductive flux).
 
     Parameters
     ----------
     conductive_flux_into_flow : array_like
-        ``q_in`` (W/m^2).
+        `q_in` (W/m^2).
     u_slip, theta, alpha : array_like
         As for :func:`granular_energy_flux`.
     **kwargs
@@ -392,94 +579,104 @@ def energy_flux_residual(
     ValueError
         As for :func:`granular_energy_flux`.
     """
-    check_number("conductive_flux_into_flow", conductive_flux_into_flow)
+    check_number("conductive_flux_into_flow", conductive_flux_into_flow, required=True)
+    check_broadcast(
+        conductive_flux_into_flow=conductive_flux_into_flow,
+        u_slip=u_slip,
+        theta=theta,
+        alpha=alpha,
+    )
     net = granular_energy_flux(u_slip, theta, alpha, **kwargs)
     return jnp.asarray(conductive_flux_into_flow, net.dtype) - net
 
 
 def jenkins_sliding_ratio(mu: ArrayLike) -> jax.Array:
-    """All-sliding limit of the wall stress ratio, ``S/N = mu`` (Eq. 47).
+    """All-sliding limit of the wall stress ratio, `S/N = mu` (Eq. 47).
 
     Parameters
     ----------
     mu : array_like
-        Particle–wall friction coefficient, ``>= 0``.
+        Particle–wall friction coefficient, `>= 0`.
 
     Returns
     -------
     jax.Array
-        ``S/N``.
+        `S/N`.
 
     Raises
     ------
     ValueError
-        For concrete ``mu < 0`` or non-numeric input. Under ``jit``: NaN.
+        For concrete `mu < 0`; non-numeric, complex or `None` input. Under `jit`: NaN.
     """
-    return jnp.asarray(check_range("mu", mu, 0.0))
+    return jnp.asarray(check_range("mu", mu, 0.0, required=True))
 
 
 def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0) -> jax.Array:
-    """No-sliding limit ``S/N = (3/7) (1 + beta_0)/(1 + e_w) r`` (Eq. 48).
+    """No-sliding limit `S/N = (3/7) (1 + beta_0)/(1 + e_w) r` (Eq. 48).
 
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)``.
+        Normalised slip `u / sqrt(3 Theta)`.
     e_w : array_like
-        Particle–wall normal restitution, ``0 <= e_w <= 1``.
+        Particle–wall normal restitution, `0 <= e_w <= 1`.
     beta0 : array_like
-        Tangential restitution of Jenkins' no-sliding collisions, ``0 <= beta0 <= 1``.
+        Tangential restitution of Jenkins' no-sliding collisions, `0 <= beta0 <= 1`.
 
     Returns
     -------
     jax.Array
-        ``S/N``, even in ``r``.
+        `S/N`, even in `r`.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+        For concrete values out of range; non-numeric, complex or `None` input; shapes
+        that do not broadcast (naming both). Under `jit`: NaN.
     """
-    check_number("r", r)
-    e_w = check_range("e_w", e_w, 0.0, 1.0)
-    beta0 = check_range("beta0", beta0, 0.0, 1.0)
+    check_number("r", r, required=True)
+    e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
+    beta0 = check_range("beta0", beta0, 0.0, 1.0, required=True)
+    check_broadcast(r=r, e_w=e_w, beta0=beta0)
     return (3.0 / 7.0) * (1.0 + beta0) / (1.0 + e_w) * jnp.abs(jnp.asarray(r))
 
 
 def stress_ratio(r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike) -> jax.Array:
-    r"""Wall stress ratio of this model, ``S/N = sqrt(6 pi) r phi' / (1 + e_w)`` (docs/model.md).
+    r"""Wall stress ratio of this model, `S/N = sqrt(6 pi) r phi' / (1 + e_w)` (docs/model.md).
 
-    The normal impulse is averaged over the same half range, ``m (1+e_w) sqrt(Theta/(2 pi))``.
+    The normal impulse is averaged over the same half range, `m (1+e_w) sqrt(Theta/(2 pi))`.
 
     Parameters
     ----------
     r : array_like
         Normalised slip.
     phi_prime : array_like
-        ``phi'(r, k)`` at the same points, ``>= 0``.
+        `phi'(r, k)` at the same points, `>= 0`.
     e_w : array_like
-        Particle–wall normal restitution, ``0 <= e_w <= 1``.
+        Particle–wall normal restitution, `0 <= e_w <= 1`.
 
     Returns
     -------
     jax.Array
-        ``S/N``, even in ``r``.
+        `S/N`, even in `r`.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+        For concrete values out of range; non-numeric, complex or `None` input; shapes
+        that do not broadcast (naming both). Under `jit`: NaN.
     """
-    check_number("r", r)
-    phi_prime = check_range("phi_prime", phi_prime, 0.0)
-    e_w = check_range("e_w", e_w, 0.0, 1.0)
+    check_number("r", r, required=True)
+    phi_prime = check_range("phi_prime", phi_prime, 0.0, required=True)
+    e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
+    check_broadcast(r=r, phi_prime=phi_prime, e_w=e_w)
     return math.sqrt(6.0 * math.pi) * jnp.abs(jnp.asarray(r)) * phi_prime / (1.0 + e_w)
 
 
 def normalised_stress_ratio(
     r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0
 ) -> jax.Array:
-    r"""``R = (7/2) (1 + e_w)/(1 + beta_0) S/N`` (Fig. 9); tends to ``k`` as ``r -> inf``.
+    r"""`R = (7/2) (1 + e_w)/(1 + beta_0) S/N` (Fig. 9); tends to `k` as `r -> inf`.
 
     Parameters
     ----------
@@ -491,12 +688,16 @@ def normalised_stress_ratio(
     Returns
     -------
     jax.Array
-        ``R``; Jenkins' no-sliding limit is ``R = r``, the all-sliding limit ``R = k``.
+        `R`; Jenkins' no-sliding limit is `R = r`, the all-sliding limit `R = k`.
 
     Raises
     ------
     ValueError
-        For concrete values out of range or non-numeric input. Under ``jit``: NaN.
+        For concrete values out of range; non-numeric, complex or `None` input; shapes
+        that do not broadcast (naming both). Under `jit`: NaN.
     """
-    beta0 = check_range("beta0", beta0, 0.0, 1.0)
-    return 3.5 * (1.0 + e_w) / (1.0 + beta0) * stress_ratio(r, phi_prime, e_w)
+    beta0 = check_range("beta0", beta0, 0.0, 1.0, required=True)
+    check_broadcast(r=r, phi_prime=phi_prime, e_w=e_w, beta0=beta0)
+    ratio = stress_ratio(r, phi_prime, e_w)  # checks r, phi_prime, e_w first
+    e_w = jnp.asarray(check_range("e_w", e_w, 0.0, 1.0), ratio.dtype)
+    return 3.5 * (1.0 + e_w) / (1.0 + beta0) * ratio
