@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
+from jaxbc._src.collision import WU_POLYNOMIAL, law_kind
 from jaxbc._src.domain import check_range
 from jaxbc._src.pytree import pytree
 
@@ -30,11 +31,67 @@ __all__ = [
     "Surrogate",
     "as_method",
     "auto_method",
+    "no_sliding_limit",
+    "phi_prime_bound",
     "resolve_kinematics",
 ]
 
 KINEMATICS = ("planar", "full")
 _INF = math.inf
+
+
+def no_sliding_limit(law_kind: str) -> float:
+    r"""``phi'(r, k)`` as ``k -> inf`` at finite ``r``: the wall on which no collision slides.
+
+    Every impact angle ``psi = 7|w|/(k t)`` tends to 0, so ``a g(7|w|/a) -> 7 g'(0) |w|`` and
+    (D) of docs/model.md gives ``phi' -> g'(0)`` for both kinematics and every ``r``: ``1/7``
+    for the rigid body (``g = psi/7``), ``0.094`` (the linear coefficient of Eq. 21) for Wu
+    et al. A user law does not state ``g'(0)``: NaN.
+
+    Parameters
+    ----------
+    law_kind : str
+        ``"rigid"``, ``"wu"`` or ``"user"``.
+
+    Returns
+    -------
+    float
+        The limit (NaN for a user law).
+    """
+    if law_kind == "rigid":
+        return 1.0 / 7.0
+    if law_kind == "wu":
+        return WU_POLYNOMIAL[0]
+    return math.nan
+
+
+def phi_prime_bound(law_kind: str) -> float:
+    r"""Upper bound of ``phi'(r, k)`` over all ``r`` and ``k``: ``sup_psi g(psi)/psi``.
+
+    With ``h(x) = a g(7x/a)`` and ``h(x) <= L x`` (``L = 7 sup g(psi)/psi``), the inner mean of
+    (D) (docs/model.md) is ``M = int_0^inf h(x) [N(x-v) - N(x+v)] dx <= L v`` (the bracket is
+    positive; the Bessel form of the full kinematics likewise), so ``phi' <= L/7``. Rigid body:
+    ``1/7``, attained as ``k -> inf``. Wu et al.: the maximum of
+    ``0.094 + 0.0563 psi - 0.0074 psi^2`` (at ``psi = 3.80``, below ``psi_crit`` for
+    ``0 <= nu <= 0.5``), 0.2011: compliant contacts give more than the no-sliding limit 0.094
+    at finite ``k`` (``phi'(0, 5) = 0.148``). User laws: ``inf`` (not known).
+
+    Parameters
+    ----------
+    law_kind : str
+        ``"rigid"``, ``"wu"`` or ``"user"``.
+
+    Returns
+    -------
+    float
+        The bound.
+    """
+    if law_kind == "rigid":
+        return 1.0 / 7.0
+    if law_kind == "wu":
+        c1, c2, c3 = WU_POLYNOMIAL
+        return c1 - c2 * c2 / (4.0 * c3)
+    return math.inf
 
 
 class Method:
@@ -77,6 +134,11 @@ class Method:
     def evaluate(self, r, k, law, kinematics: str):
         """``phi'(r, k)`` for arrays of one floating dtype, already checked; override."""
         raise NotImplementedError
+
+    def k_inf_limit(self, law, kinematics: str, dtype):
+        """``phi'`` at ``k = inf`` and finite ``r`` (:func:`no_sliding_limit`); override where
+        the method's own expression has another limit."""
+        return jnp.asarray(no_sliding_limit(law_kind(law)), dtype)
 
     def own_kinematics(self) -> str | None:
         """The kinematics this method is tied to (a wall model's), or ``None``."""
@@ -181,6 +243,12 @@ class Fit(Method):
     def k_range(self, law_kind):
         return (0.0, 10.0) if self.phi0 is None else (0.0, _INF)
 
+    def k_inf_limit(self, law, kinematics, dtype):
+        # Eq. 43 as k -> inf: the branch point r_b -> inf and the slope -> 0, so phi' -> phi0
+        # (only reached with a given phi0: Eq. 44 is refused beyond k = 10)
+        phi0 = math.nan if self.phi0 is None else self.phi0
+        return jnp.asarray(phi0, dtype)
+
     def evaluate(self, r, k, law, kinematics):
         from jaxbc._src.methods.correlations import phi_prime_fit
 
@@ -257,7 +325,9 @@ class Surrogate(Method):
     def evaluate(self, r, k, law, kinematics):
         from jaxbc._src.methods.surrogate import load_surrogate, surrogate_phi_prime
 
-        return surrogate_phi_prime(r, k, load_surrogate(law.kind)["params"])
+        phi = surrogate_phi_prime(r, k, load_surrogate(law.kind)["params"])
+        # the fitted phi'(0, k) overshoots the bound by up to 9e-4 for k >~ 600 (rigid)
+        return jnp.minimum(phi, phi_prime_bound(law.kind))
 
 
 _ALIASES: dict[str, type[Method]] = {

@@ -160,11 +160,16 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
     r, k = jnp.broadcast_arrays(r, k)
     if law_kind(law) != "user":
         law = jax.tree_util.tree_map(lambda a: jnp.asarray(a, r.dtype), law)
-    # r = +-inf (Theta -> 0 with slip) is the limit 0 for every method: evaluated at r = 0 and
-    # replaced, so that no method sees inf and gradients there are 0, not NaN
+    # r = +-inf (Theta -> 0 with slip) is the limit 0 for every method, and k = inf (no
+    # collision slides) the method's k_inf_limit (1/7 rigid); both are evaluated at finite
+    # values and replaced, so that no method sees inf and gradients there are 0, not NaN.
+    # r = k = inf has no limit (phi' depends on r/k there): NaN.
     r_inf = jnp.isinf(r)
-    phi = method.evaluate(jnp.where(r_inf, 0.0, r), k, law, kinematics)
+    k_inf = jnp.isinf(k)
+    phi = method.evaluate(jnp.where(r_inf, 0.0, r), jnp.where(k_inf, 1.0, k), law, kinematics)
     phi = jnp.where(r_inf, 0.0, phi)
+    k_lim = jnp.where(r_inf, jnp.nan, method.k_inf_limit(law, kinematics, phi.dtype))
+    phi = jnp.where(k_inf, k_lim, phi)
     # out-of-range k became NaN: it must stay NaN whatever guards a method has at k = 0
     return jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
 

@@ -151,9 +151,14 @@ def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
     r = jnp.where(r_inf, 0.0, jnp.abs(r))  # r = +-inf: the limit 0, set at the end
     c2 = 1.0 / (1.0 + k * k)
     a = math.sqrt(1.5)
-    r2 = r * r
-    poly = 15.0 + 5.0 * k**2 * (-4.0 + 3.0 * r2) + 3.0 * k**4 * (6.0 - 11.0 * r2 + 3.0 * r2 * r2)
-    first = 2.0 * jnp.exp(-1.5 * r2) * k * math.sqrt(3.0 * math.pi) * poly
+    # exp(-1.5 r^2) underflows for r > 31 (float64) long before the polynomial's r^4 overflows
+    # (r > 1e77: inf * 0 = NaN); the capped r gives the same 0 with finite gradients
+    rc2 = jnp.minimum(r, 40.0) ** 2
+    poly = 15.0 + 5.0 * k**2 * (-4.0 + 3.0 * rc2) + 3.0 * k**4 * (6.0 - 11.0 * rc2 + 3.0 * rc2 * rc2)
+    first = 2.0 * jnp.exp(-1.5 * rc2) * k * math.sqrt(3.0 * math.pi) * poly
+    # likewise exp(-1.5 c^2 r^2): its argument capped where the factor is 0 to rounding anyway
+    rg = jnp.minimum(r, 1e10)  # r^2 itself overflows (inf * 0 in the gradient in k)
+    gauss = jnp.exp(-jnp.minimum(1.5 * c2 * rg * rg, 800.0))
     # 15 sqrt2 pi (erf(a r) k - c exp(-1.5 c^2 r^2) erf(a k c r)) / r, with erf(y)/y:
     second = (
         15.0
@@ -161,6 +166,6 @@ def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
         * math.pi
         * a
         * k
-        * (erf_over_x(a * r) - c2 * jnp.exp(-1.5 * c2 * r2) * erf_over_x(a * k * jnp.sqrt(c2) * r))
+        * (erf_over_x(a * r) - c2 * gauss * erf_over_x(a * k * jnp.sqrt(c2) * r))
     )
     return jnp.where(r_inf, 0.0, (first + second) / (105.0 * math.sqrt(3.0) * math.pi**1.5))

@@ -108,11 +108,12 @@ def _integral(ra, k, derivative=True):
     y_top = jnp.where(k < 1.0, U + jnp.log(zp), jnp.log(x * (1.0 + k * c)))
     ya = jnp.where(z < 1.0, jnp.log1p(sq1), jnp.log(zp))
     yb = jnp.where(x <= X, y_top, jnp.where(z < X, jnp.log(X + sqX), jnp.log(zp)))
-    has2 = (~all_small) & (z > 0) & (yb > ya)
-    ya = jnp.where(has2, ya, 0.0)
     # Widths that start at u = 0 are computed directly (U, or asinh(sinh ub)), not as
-    # differences of logarithms.
+    # differences of logarithms; the piece exists where its width is positive (not yb > ya:
+    # for k < eps, U + log z rounds to log z and the whole integral, ~U E(z), was lost).
     width = jnp.where(z >= 1.0, jnp.where(x <= X, U, jnp.arcsinh(sqX / zp)), yb - ya)
+    has2 = (~all_small) & (z > 0) & (width > 0)
+    ya = jnp.where(has2, ya, 0.0)
     half = jnp.where(has2, 0.5 * width, 0.0)
     zz = jnp.where(has2, z, one)
     t, wts = np.polynomial.legendre.leggauss(n_gl)
@@ -150,13 +151,19 @@ def _integral(ra, k, derivative=True):
 
 
 def _value_and_partials(r, k, derivative=True):
+    # k = inf (no collision slides) is the limit 1/7 for every finite r, with zero partials;
+    # evaluated at k = 1 and replaced (the integral itself would give inf - inf). r = inf with
+    # k = inf has no limit (phi' depends on r/k there, docs/model.md): NaN.
+    k_inf = jnp.isinf(k)
+    k = jnp.where(k_inf, 1.0, k)
     s = jnp.sign(r)
     x = math.sqrt(1.5) * jnp.abs(r)
     I, dIdz, z_dIdz, c = _integral(jnp.abs(r), k, derivative)
     norm = 1.0 / (7.0 * _SQRT_PI)
-    phi = jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, norm * I)
-    dphi_dr = norm * math.sqrt(1.5) * s * c * dIdz
-    dphi_dk = norm * c * (c * erf_over_x(x) - (k * c) * z_dIdz)
+    phi = jnp.where(k_inf, jnp.where(jnp.isinf(r), jnp.nan, 1.0 / 7.0), norm * I)
+    phi = jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
+    dphi_dr = jnp.where(k_inf, 0.0, norm * math.sqrt(1.5) * s * c * dIdz)
+    dphi_dk = jnp.where(k_inf, 0.0, norm * c * (c * erf_over_x(x) - (k * c) * z_dIdz))
     return phi, dphi_dr, dphi_dk
 
 

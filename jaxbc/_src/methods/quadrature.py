@@ -178,16 +178,17 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 def _settings(dtype):
     """Numerical settings for ``dtype`` (:class:`_Settings`)."""
     if jnp.finfo(dtype).bits >= 64:
-        return _Settings(7.5, 9.0, 1e-3, 1e150, 1e-3, 2, 0.0, 0)
-    return _Settings(5.0, 6.0, 3e-2, 1e18, 0.5, 5, 0.5, 5)
+        return _Settings(7.5, 9.0, 1e-3, 1e9, 1e-3, 2, 0.1, 5)
+    return _Settings(5.0, 6.0, 3e-2, 1e5, 0.5, 5, 0.5, 5)
 
 
 class _Settings(NamedTuple):
     """Per-dtype settings of the integrator.
 
     L: window half-width in units of the ``w`` spread; T_max: end of the Gaussian; v0: the
-    small-``v`` switch of the Wu et al. inner mean; v_max: a clamp that keeps ``r = inf``
-    finite. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series in ``v``
+    small-``v`` switch of the Wu et al. inner mean; v_max: beyond, ``phi'`` depends on
+    ``v / k`` only (to ``O(v_max^-2)`` relative, below rounding), and ``(v, k)`` is evaluated
+    as ``(v_max, k v_max / v)``. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series in ``v``
     (``v_series`` terms) below ``v_rigid``, the series in ``a`` (``a_series`` terms, none:
     off) below ``a_rigid``, the closed form above both.
     """
@@ -269,16 +270,27 @@ def _law_info(law, dtype) -> _Law:
 # Inner means M(v, a)/v, planar, closed form
 
 
-def _rigid_a_coefficients(v):
+def _rigid_a_coefficients(v, n_terms):
     """Per-point factors of the small-``a`` series of the rigid planar ``M(v, a)/v``.
 
     ``M(v, a) = int_0^a [Phi(s + v) - Phi(s - v)] ds``; its Taylor series in ``a`` is
     ``a erf(v/sqrt2) - 2 N(v) sum_j He_{2j-1}(v) a^(2j+1) / (2j+1)!``, so
     ``M/v = a (E - 2 N(v) sum_j Q_j(v) a^(2j) / (2j+1)!)`` with ``E = erf(v/sqrt2)/v`` and
     ``Q_j = He_{2j-1}(v)/v``, a polynomial (no division by ``v``, exact at ``v = 0``).
-    ``v`` is constant over the outer integral: ``(E, 2 N(v))`` are computed once per point.
+    ``v`` is constant over the outer integral: ``(E, 2 N(v), Q_1..Q_J)`` are computed once
+    per point (not at each node). Recurrences: ``Q_1 = E_0 = 1``,
+    ``Q_{j+1} = E_{2j} - 2j Q_j``, ``E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}`` (``E_n = He_n(v)``
+    for even ``n``).
     """
-    return _slide_factor(v, "planar"), 2.0 * _N(v)
+    vc = jnp.minimum(v, 40.0)  # beyond, N(v) underflows and the powers would overflow
+    v2 = vc * vc
+    q, e = jnp.ones_like(v), v2 - 1.0  # Q_1, E_2
+    qs = [q]
+    for j in range(1, n_terms):
+        q = e - 2 * j * q
+        e = v2 * q - (2 * j + 1) * e
+        qs.append(q)
+    return _slide_factor(v, "planar"), 2.0 * _N(v), tuple(qs)
 
 
 def _rigid_planar_mean(v, a, s: _Settings, a_coef):
@@ -331,23 +343,14 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
     out = jnp.where(small, (1.0 - e1) - 2.0 * n1 * acc, direct)
     if not s.a_series:
         return out
-    # series in a: Q_1 = E_0 = 1, Q_{j+1} = E_{2j} - 2j Q_j, E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}
-    # (E_n = He_n(v) for even n)
-    E, two_n = a_coef
+    # series in a, Horner in a^2 with the per-point Q_j (_rigid_a_coefficients)
+    E, two_n, qs = a_coef
     as_ = jnp.where(small_a, a, 0.0)
-    vc = jnp.minimum(v, 40.0)  # beyond, N(v) underflows and the powers would overflow
     a2 = as_ * as_
-    v2 = vc * vc
-    q, e = jnp.ones_like(v), v2 - 1.0  # Q_1, E_2
-    ap = a2
-    acc_a = jnp.zeros_like(a)
-    for j in range(1, s.a_series + 1):
-        acc_a = acc_a + q * ap / math.factorial(2 * j + 1)
-        if j < s.a_series:
-            ap = ap * a2
-            q = e - 2 * j * q
-            e = v2 * q - (2 * j + 1) * e
-    return jnp.where(small_a, as_ * (E - two_n * acc_a), out)
+    acc_a = qs[-1] / math.factorial(2 * len(qs) + 1)
+    for j in range(len(qs) - 1, 0, -1):
+        acc_a = acc_a * a2 + qs[j - 1] / math.factorial(2 * j + 1)
+    return jnp.where(small_a, as_ * (E - two_n * (acc_a * a2)), out)
 
 
 def _trunc_moments(lo, hi, v):
@@ -545,14 +548,21 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
     pos = r != 0
     # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
-    v = jnp.where(pos, _SQRT3 * jnp.abs(jnp.where(pos, r, 1.0)), 0.0)
-    v = jnp.minimum(v, v_max)
+    ra = jnp.abs(jnp.where(pos, r, 1.0))
+    v = jnp.where(pos, _SQRT3 * ra, 0.0)
     kz = k > 0
     ks = jnp.where(kz, k, 1.0)
+    # Large v: the spread of w (1) is negligible against v, and phi' is a function of v/k alone
+    # (docs/model.md, Section 10), so (v, k) -> (v_max, k v_max/v). The old clamp v = v_max kept
+    # k: phi' stuck at its value for r = v_max/sqrt3 (1.7x too large at r = 1e150).
+    big_v = ra > v_max / _SQRT3
+    ratio = (v_max / _SQRT3) / jnp.where(big_v, ra, 1.0)  # not v_max / v: v overflows at 1e308
+    ks = jnp.where(big_v, jnp.maximum(ks * ratio, jnp.finfo(dtype).tiny), ks)
+    v = jnp.where(big_v, v_max, v)
     small = v < v0
 
     if law.kind == "rigid" and kinematics == "planar":
-        a_coef = _rigid_a_coefficients(v) if st.a_series else None
+        a_coef = _rigid_a_coefficients(v, st.a_series) if st.a_series else None
         mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
     elif law.kind == "wu" and kinematics == "planar":
         mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731

@@ -111,6 +111,7 @@ def erf_over_x(x: ArrayLike) -> jax.Array:
     x = jnp.asarray(x)
     small = jnp.abs(x) < 1e-3
     xs = jnp.where(small, 1.0, x)
-    x2 = x * x
+    xq = jnp.where(small, x, 0.0)  # x^2 overflows beyond 1e154: inf * 0 in the gradient
+    x2 = xq * xq
     series = (2.0 / math.sqrt(math.pi)) * (1.0 - x2 / 3.0 + x2 * x2 / 10.0)
     return jnp.where(small, series, jax.scipy.special.erf(xs) / xs)
