@@ -109,14 +109,33 @@ def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> 
         (a finite value) rather than propagating. The checked entry point is
         ``jaxbc.effective_specularity(..., method="fit")`` (:class:`jaxbc.methods.Fit`).
     """
-    r = jnp.abs(r)
+    # |r| with derivative 0 at r = 0 (Eq. 43 has a corner there; 0 is the even subgradient)
+    r = jnp.where(r == 0, 0.0, jnp.abs(r))
     phi0 = phi0_eq44(k) if phi0 is None else jnp.asarray(phi0)
-    k_safe = jnp.where(k > 0, k, 1.0)
-    r_safe = jnp.where(r > 0, r, 1.0)
-    linear = phi0 - 7.0 * _SQRT_6PI * phi0**2 / (8.0 * k_safe) * r
-    sliding = 2.0 * k / (7.0 * _SQRT_6PI * r_safe)
+    kz = k == 0
     first = r * (7.0 * _SQRT_6PI * phi0) <= 4.0 * k  # r <= 4k/(7 sqrt(6pi) phi0), no division
-    return jnp.where(k == 0, 0.0, jnp.where(first, linear, sliding))  # NaN propagates
+    # each branch sees only the arguments where it is used (double where): the other branch's
+    # 1/r^2 or 1/k^2 would make 0 * inf = NaN gradients at r or k near 0
+    k_safe = jnp.where(kz | ~first, 1.0, k)
+    r_safe = jnp.where(kz | first, 1.0, r)
+    linear = phi0 - 7.0 * _SQRT_6PI * phi0 / 8.0 * _ratio(phi0 * r, k_safe)
+    sliding = 2.0 / (7.0 * _SQRT_6PI) * _ratio(k, r_safe)
+    return jnp.where(kz, 0.0, jnp.where(first, linear, sliding))  # NaN propagates
+
+
+@jax.custom_jvp
+def _ratio(x, y):
+    """``x / y`` for ``y > 0``, differentiated as ``(dx - (x/y) dy) / y``: finite where the
+    quotient is, unlike ``x dy / y^2`` (``y^2`` underflows below 1e-154)."""
+    return x / y
+
+
+@_ratio.defjvp
+def _ratio_jvp(primals, tangents):
+    x, y = primals
+    dx, dy = tangents
+    q = x / y
+    return q, (dx - q * dy) / y
 
 
 def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:

@@ -65,6 +65,7 @@ from jax.scipy.special import erf, erfc, i0e, i1e
 
 from jaxbc._src.collision import WU_POLYNOMIAL, law_kind
 from jaxbc._src.domain import is_concrete
+from jaxbc._src.methods.special import erf_over_x
 
 __all__ = [
     "DEFAULT_NODES",
@@ -178,8 +179,8 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 def _settings(dtype):
     """Numerical settings for ``dtype`` (:class:`_Settings`)."""
     if jnp.finfo(dtype).bits >= 64:
-        return _Settings(7.5, 9.0, 1e-3, 1e9, 1e-3, 2, 0.1, 5)
-    return _Settings(5.0, 6.0, 3e-2, 1e5, 0.5, 5, 0.5, 5)
+        return _Settings(7.5, 9.0, 1e-3, 1e9, 1e-3, 2, 0.1, 5, 1e-9, 1e27)
+    return _Settings(5.0, 6.0, 3e-2, 1e5, 0.5, 5, 0.5, 5, 1e-4, 1e14)
 
 
 class _Settings(NamedTuple):
@@ -190,7 +191,9 @@ class _Settings(NamedTuple):
     ``v / k`` only (to ``O(v_max^-2)`` relative, below rounding), and ``(v, k)`` is evaluated
     as ``(v_max, k v_max / v)``. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series in ``v``
     (``v_series`` terms) below ``v_rigid``, the series in ``a`` (``a_series`` terms, none:
-    off) below ``a_rigid``, the closed form above both.
+    off) below ``a_rigid``, the closed form above both. k_lin: below, the all-sliding
+    ``phi' = (2/7) k E[s]/(sqrt(2 pi) v)`` (relative error ``~k^2``). k_max: a clamp of
+    ``k`` (after the large-``v`` scaling), beyond which ``phi'`` is constant to rounding.
     """
 
     L: float
@@ -201,6 +204,8 @@ class _Settings(NamedTuple):
     v_series: int
     a_rigid: float
     a_series: int
+    k_lin: float
+    k_max: float
 
 
 def _N(x):
@@ -464,14 +469,15 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     g = jnp.where(jnp.isfinite(g), g, 0.0)
     if kinematics == "planar":
         # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
-        vpos = vn > 0
+        # below v_cut the series 2x(1 - x v): the quotient's derivative is 0/0 at tiny v
+        vpos = vn > _v_cut(dtype)
         vs = jnp.where(vpos, vn, 1.0)
-        dens = _N(ds) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
+        dens = _N(ds) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs * (1.0 - xs * vn))
     else:
         z = xs * vn
-        zpos = z > 0
+        zpos = z > _v_cut(dtype)
         zs = jnp.where(zpos, z, 1.0)
-        i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5)  # I1e(z)/z
+        i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5 - 0.5 * z)  # I1e(z)/z
         dens = xs * xs * jnp.exp(-0.5 * ds * ds) * i1_over
     total = jnp.sum(wt * an * g * dens, axis=-1)
     return total, bad
@@ -484,8 +490,7 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
 def _slide_factor(v, kinematics):
     """``E[sign w] / v`` (planar) or ``E[w_1/|w|] / v`` (full) at the clamped ``v``."""
     if kinematics == "planar":
-        vs = jnp.where(v > 0, v, 1.0)
-        return jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
+        return erf_over_x(v / _SQRT2) / _SQRT2  # series at small v: finite gradients
     x = 0.25 * v * v
     bessel = math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
     # large v: the asymptotic series (to 2e-18 at v = 200, 2e-10 at v = 20). The Bessel form is
@@ -496,6 +501,11 @@ def _slide_factor(v, kinematics):
     u = 1.0 / (vb * vb)
     asym = (1.0 - u * (0.5 + u * (0.375 + u * 0.9375))) / vb
     return jnp.where(big, asym, bessel)
+
+
+def _v_cut(dtype):
+    """``v`` below which quotients by ``v`` use their series (``v^2`` stays normal)."""
+    return float(jnp.finfo(dtype).tiny) ** 0.25
 
 
 def _v_asymptotic(dtype):
@@ -521,8 +531,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
     if law.kind == "rigid":
         return qt
     c1, c2, c3 = law.poly
-    vs = jnp.where(v > 0, v, 1.0)
-    erf_over = jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
+    erf_over = erf_over_x(v / _SQRT2) / _SQRT2
     if kinematics == "planar":
         # E[w|w|]/v and E[w^3]/v, w ~ N(v, 1)
         m2 = (v * v + 1.0) * erf_over + 2.0 * _N(v)
@@ -550,15 +559,25 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
     ra = jnp.abs(jnp.where(pos, r, 1.0))
     v = jnp.where(pos, _SQRT3 * ra, 0.0)
-    kz = k > 0
-    ks = jnp.where(kz, k, 1.0)
     # Large v: the spread of w (1) is negligible against v, and phi' is a function of v/k alone
     # (docs/model.md, Section 10), so (v, k) -> (v_max, k v_max/v). The old clamp v = v_max kept
     # k: phi' stuck at its value for r = v_max/sqrt3 (1.7x too large at r = 1e150).
     big_v = ra > v_max / _SQRT3
     ratio = (v_max / _SQRT3) / jnp.where(big_v, ra, 1.0)  # not v_max / v: v overflows at 1e308
-    ks = jnp.where(big_v, jnp.maximum(ks * ratio, jnp.finfo(dtype).tiny), ks)
+    k = jnp.where(big_v, k * ratio, k)
     v = jnp.where(big_v, v_max, v)
+    # Large k: phi' = its k -> inf limit + O(v/k) (Section 4.4), below rounding beyond k_max
+    # once v <= v_max; the clamp keeps k^2 in the tail finite (NaN gradients at k = 1e308)
+    k = jnp.minimum(k, st.k_max)
+    # Small k: every collision slides to O(k^2) relative (docs/model.md, Section 4.4), so
+    # phi' = (2/7) k E[s]/(sqrt(2 pi) v) for every law with psi_sat; below k_lin that is exact to
+    # rounding, and the integrator (whose closed forms cancel there) is not used. This also
+    # gives k = 0 its derivative and keeps subnormal k (flushed to 0 by some ops only) away.
+    # Laws without psi_sat (g need not tend to 1) keep phi' = 0 below the smallest normal k.
+    k_lin = st.k_lin if law.psi_sat is not None else float(jnp.finfo(dtype).tiny)
+    kz = k >= k_lin
+    ks = jnp.where(kz, k, 1.0)
+    sf = _slide_factor(v, kinematics)
     small = v < v0
 
     if law.kind == "rigid" and kinematics == "planar":
@@ -577,7 +596,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     t_hi = jnp.minimum(t_hi_raw, T_max)
     if law.psi_sat is not None:  # every collision slides below t_lo: closed form
         # N(0) - N(t_lo) = N(0) (1 - exp(-t_lo^2/2)), without cancellation at small t_lo
-        slide = ks * _slide_factor(v, kinematics) * (_INV_SQRT_2PI * -jnp.expm1(-0.5 * t_lo * t_lo))
+        slide = ks * sf * (_INV_SQRT_2PI * -jnp.expm1(-0.5 * t_lo * t_lo))
     else:
         slide = jnp.zeros_like(v)
     use_gh = ks < 1.0
@@ -621,7 +640,8 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     (integral, bad), _ = jax.lax.scan(body, init, consts)
 
     phi = (2.0 / 7.0) * (slide + integral + tail)
-    phi = jnp.where(kz, phi, 0.0)
+    linear = (2.0 / 7.0) * _INV_SQRT_2PI * sf * k if law.psi_sat is not None else 0.0
+    phi = jnp.where(kz, phi, linear)
     phi = jnp.where(r_inf, 0.0, phi)
     if law.kind == "user":
         if is_concrete(bad) and bool(np.any(np.asarray(bad))):

@@ -63,6 +63,7 @@ M_DEFAULT = 5
 DQ_DEFAULT = 4
 DA_DEFAULT = 6
 _Z_MAX = 1e6  # beyond, G = 1 to 1e-6 or better; keeps zeta^M finite in float32
+_Y_MAX = 1e9  # r a beyond which phi' ~ 1/r (zeta > Z_MAX, 1/t below float64 rounding)
 SURROGATE_LAWS = ("rigid", "wu")
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
 
@@ -120,10 +121,19 @@ def surrogate_phi_prime(r: ArrayLike, k: ArrayLike, params: dict) -> jax.Array:
     P = 1.0 + x2 * _horner(A, x2)
     phi0 = (4.0 / (7.0 * math.pi)) * x * P
     a = 2.0 * P * w  # atan(k)/k for the rigid law
+    # Far beyond r_c (zeta clamped, t >> 1) phi' is C/r to rounding: evaluated at r_cap and
+    # scaled by r_cap/r, so that r^2 (inf beyond 1e154) never enters the value or the gradient
+    r = jnp.abs(r)
+    far = r * a > _Y_MAX
+    r_cap = jnp.where(far, _Y_MAX / a, r)
+    scale = jnp.where(far, r_cap / jnp.where(far, r, 1.0), 1.0)
+    r = r_cap
     t = (6.0 / math.pi) * (r * a) ** 2  # (r / r_c)^2
     # zeta ~ t / 2 (in units of r_c^2 / 1.5) for r << 1, -> r / r_c for r >> 1: a smooth,
     # even variable for the linear no-sliding decrease of phi' at large k (docs/model.md)
-    zeta = (jnp.sqrt(1.0 + 1.5 * r * r) - 1.0) * ((2.0 / math.sqrt(math.pi)) * a)
+    # sqrt(1 + y^2) - 1 = y * y / (hypot(1, y) + 1): no r^2 (overflows float32 at r ~ 1e19)
+    y = math.sqrt(1.5) * r
+    zeta = y * (y / (jnp.hypot(1.0, y) + 1.0)) * ((2.0 / math.sqrt(math.pi)) * a)
     zc = jnp.minimum(zeta, _Z_MAX)
     c = [_horner(C[i], x) for i in range(len(C))]
     num = c[m - 1]
@@ -133,7 +143,7 @@ def surrogate_phi_prime(r: ArrayLike, k: ArrayLike, params: dict) -> jax.Array:
     for ci in c[: m - 1 : -1]:
         den = den * zc + ci
     G = (1.0 + zc * num) / (1.0 + zc * den)
-    return phi0 * G * jax.lax.rsqrt(1.0 + t)
+    return phi0 * G * jax.lax.rsqrt(1.0 + t) * scale
 
 
 def surrogate_sample_points(
