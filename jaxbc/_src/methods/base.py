@@ -41,17 +41,17 @@ _INF = math.inf
 
 
 def no_sliding_limit(law_kind: str) -> float:
-    r"""``phi'(r, k)`` as ``k -> inf`` at finite ``r``: the wall on which no collision slides.
+    r"""`phi'(r, k)` as `k -> inf` at finite `r`: the wall on which no collision slides.
 
-    Every impact angle ``psi = 7|w|/(k t)`` tends to 0, so ``a g(7|w|/a) -> 7 g'(0) |w|`` and
-    (D) of docs/model.md gives ``phi' -> g'(0)`` for both kinematics and every ``r``: ``1/7``
-    for the rigid body (``g = psi/7``), ``0.094`` (the linear coefficient of Eq. 21) for Wu
-    et al. A user law does not state ``g'(0)``: NaN.
+    Every impact angle `psi = 7|w|/(k t)` tends to 0, so `a g(7|w|/a) -> 7 g'(0) |w|` and
+    (D) of docs/model.md gives `phi' -> g'(0)` for both kinematics and every `r`: `1/7`
+    for the rigid body (`g = psi/7`), `0.094` (the linear coefficient of Eq. 21) for Wu
+    et al. A user law does not state `g'(0)`: NaN.
 
     Parameters
     ----------
     law_kind : str
-        ``"rigid"``, ``"wu"`` or ``"user"``.
+        `"rigid"`, `"wu"` or `"user"`.
 
     Returns
     -------
@@ -66,20 +66,20 @@ def no_sliding_limit(law_kind: str) -> float:
 
 
 def phi_prime_bound(law_kind: str) -> float:
-    r"""Upper bound of ``phi'(r, k)`` over all ``r`` and ``k``: ``sup_psi g(psi)/psi``.
+    r"""Upper bound of `phi'(r, k)` over all `r` and `k`: `sup_psi g(psi)/psi`.
 
-    With ``h(x) = a g(7x/a)`` and ``h(x) <= L x`` (``L = 7 sup g(psi)/psi``), the inner mean of
-    (D) (docs/model.md) is ``M = int_0^inf h(x) [N(x-v) - N(x+v)] dx <= L v`` (the bracket is
-    positive; the Bessel form of the full kinematics likewise), so ``phi' <= L/7``. Rigid body:
-    ``1/7``, attained as ``k -> inf``. Wu et al.: the maximum of
-    ``0.094 + 0.0563 psi - 0.0074 psi^2`` (at ``psi = 3.80``, below ``psi_crit`` for
-    ``0 <= nu <= 0.5``), 0.2011: compliant contacts give more than the no-sliding limit 0.094
-    at finite ``k`` (``phi'(0, 5) = 0.148``). User laws: ``inf`` (not known).
+    With `h(x) = a g(7x/a)` and `h(x) <= L x` (`L = 7 sup g(psi)/psi`), the inner mean of
+    (D) (docs/model.md) is `M = int_0^inf h(x) [N(x-v) - N(x+v)] dx <= L v` (the bracket is
+    positive; the Bessel form of the full kinematics likewise), so `phi' <= L/7`. Rigid body:
+    `1/7`, attained as `k -> inf`. Wu et al.: the maximum of
+    `0.094 + 0.0563 psi - 0.0074 psi^2` (at `psi = 3.80`, below `psi_crit` for
+    `0 <= nu <= 0.5`), 0.2011: compliant contacts give more than the no-sliding limit 0.094
+    at finite `k` (`phi'(0, 5) = 0.148`). User laws: `inf` (not known).
 
     Parameters
     ----------
     law_kind : str
-        ``"rigid"``, ``"wu"`` or ``"user"``.
+        `"rigid"`, `"wu"` or `"user"`.
 
     Returns
     -------
@@ -136,7 +136,7 @@ class Method:
         raise NotImplementedError
 
     def k_inf_limit(self, law, kinematics: str, dtype):
-        """``phi'`` at ``k = inf`` and finite ``r`` (:func:`no_sliding_limit`); override where
+        """`phi'` at `k = inf` and finite `r` (:func:`no_sliding_limit`); override where
         the method's own expression has another limit."""
         return jnp.asarray(no_sliding_limit(law_kind(law)), dtype)
 

@@ -120,13 +120,19 @@ def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> 
     r_safe = jnp.where(kz | first, 1.0, r)
     linear = phi0 - 7.0 * _SQRT_6PI * phi0 / 8.0 * _ratio(phi0 * r, k_safe)
     sliding = 2.0 / (7.0 * _SQRT_6PI) * _ratio(k, r_safe)
-    return jnp.where(kz, 0.0, jnp.where(first, linear, sliding))  # NaN propagates
+    # k = 0: the value 0 with Eq. 43's slope in k there (sliding branch for r > 0, MFiX's
+    # 2/(7 pi) at r = 0), so that d/dk is the limit, not 0
+    tiny = jnp.finfo(jnp.result_type(r, k, float)).tiny
+    at_zero = k * jnp.where(
+        r > 0, 2.0 / (7.0 * _SQRT_6PI) / jnp.maximum(r, tiny), MFIX_LINEAR_SLOPE
+    )
+    return jnp.where(kz, at_zero, jnp.where(first, linear, sliding))  # NaN propagates
 
 
 @jax.custom_jvp
 def _ratio(x, y):
-    """``x / y`` for ``y > 0``, differentiated as ``(dx - (x/y) dy) / y``: finite where the
-    quotient is, unlike ``x dy / y^2`` (``y^2`` underflows below 1e-154)."""
+    """`x / y` for `y > 0`, differentiated as `(dx - (x/y) dy) / y`: finite where the
+    quotient is, unlike `x dy / y^2` (`y^2` underflows below 1e-154)."""
     return x / y
 
 
@@ -173,7 +179,9 @@ def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
     # exp(-1.5 r^2) underflows for r > 31 (float64) long before the polynomial's r^4 overflows
     # (r > 1e77: inf * 0 = NaN); the capped r gives the same 0 with finite gradients
     rc2 = jnp.minimum(r, 40.0) ** 2
-    poly = 15.0 + 5.0 * k**2 * (-4.0 + 3.0 * rc2) + 3.0 * k**4 * (6.0 - 11.0 * rc2 + 3.0 * rc2 * rc2)
+    poly = (
+        15.0 + 5.0 * k**2 * (-4.0 + 3.0 * rc2) + 3.0 * k**4 * (6.0 - 11.0 * rc2 + 3.0 * rc2 * rc2)
+    )
     first = 2.0 * jnp.exp(-1.5 * rc2) * k * math.sqrt(3.0 * math.pi) * poly
     # likewise exp(-1.5 c^2 r^2): its argument capped where the factor is 0 to rounding anyway
     rg = jnp.minimum(r, 1e10)  # r^2 itself overflows (inf * 0 in the gradient in k)

@@ -186,14 +186,14 @@ def _settings(dtype):
 class _Settings(NamedTuple):
     """Per-dtype settings of the integrator.
 
-    L: window half-width in units of the ``w`` spread; T_max: end of the Gaussian; v0: the
-    small-``v`` switch of the Wu et al. inner mean; v_max: beyond, ``phi'`` depends on
-    ``v / k`` only (to ``O(v_max^-2)`` relative, below rounding), and ``(v, k)`` is evaluated
-    as ``(v_max, k v_max / v)``. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series in ``v``
-    (``v_series`` terms) below ``v_rigid``, the series in ``a`` (``a_series`` terms, none:
-    off) below ``a_rigid``, the closed form above both. k_lin: below, the all-sliding
-    ``phi' = (2/7) k E[s]/(sqrt(2 pi) v)`` (relative error ``~k^2``). k_max: a clamp of
-    ``k`` (after the large-``v`` scaling), beyond which ``phi'`` is constant to rounding.
+    L: window half-width in units of the `w` spread; T_max: end of the Gaussian; v0: the
+    small-`v` switch of the Wu et al. inner mean; v_max: beyond, `phi'` depends on `v / k`
+    only (to `O(v_max^-2)` relative, below rounding), and `(v, k)` is evaluated as
+    `(v_max, k v_max / v)`. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series
+    in `v` (`v_series` terms) below `v_rigid`, the series in `a` (`a_series` terms, none: off)
+    below `a_rigid`, the closed form above both. k_lin: below, the all-sliding
+    `phi' = (2/7) k E[s]/(sqrt(2 pi) v)` (relative error `~k^2`). k_max: a clamp of `k`
+    (after the large-`v` scaling), beyond which `phi'` is constant to rounding.
     """
 
     L: float
@@ -276,16 +276,16 @@ def _law_info(law, dtype) -> _Law:
 
 
 def _rigid_a_coefficients(v, n_terms):
-    """Per-point factors of the small-``a`` series of the rigid planar ``M(v, a)/v``.
+    """Per-point factors of the small-`a` series of the rigid planar `M(v, a)/v`.
 
-    ``M(v, a) = int_0^a [Phi(s + v) - Phi(s - v)] ds``; its Taylor series in ``a`` is
-    ``a erf(v/sqrt2) - 2 N(v) sum_j He_{2j-1}(v) a^(2j+1) / (2j+1)!``, so
-    ``M/v = a (E - 2 N(v) sum_j Q_j(v) a^(2j) / (2j+1)!)`` with ``E = erf(v/sqrt2)/v`` and
-    ``Q_j = He_{2j-1}(v)/v``, a polynomial (no division by ``v``, exact at ``v = 0``).
-    ``v`` is constant over the outer integral: ``(E, 2 N(v), Q_1..Q_J)`` are computed once
-    per point (not at each node). Recurrences: ``Q_1 = E_0 = 1``,
-    ``Q_{j+1} = E_{2j} - 2j Q_j``, ``E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}`` (``E_n = He_n(v)``
-    for even ``n``).
+    `M(v, a) = int_0^a [Phi(s + v) - Phi(s - v)] ds`; its Taylor series in `a` is
+    `a erf(v/sqrt2) - 2 N(v) sum_j He_{2j-1}(v) a^(2j+1) / (2j+1)!`, so
+    `M/v = a (E - 2 N(v) sum_j Q_j(v) a^(2j) / (2j+1)!)` with `E = erf(v/sqrt2)/v` and
+    `Q_j = He_{2j-1}(v)/v`, a polynomial (no division by `v`, exact at `v = 0`).
+    `v` is constant over the outer integral: `(E, 2 N(v), Q_1..Q_J)` are computed once
+    per point (not at each node). Recurrences: `Q_1 = E_0 = 1`,
+    `Q_{j+1} = E_{2j} - 2j Q_j`, `E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}` (`E_n = He_n(v)`
+    for even `n`).
     """
     vc = jnp.minimum(v, 40.0)  # beyond, N(v) underflows and the powers would overflow
     v2 = vc * vc
@@ -504,7 +504,7 @@ def _slide_factor(v, kinematics):
 
 
 def _v_cut(dtype):
-    """``v`` below which quotients by ``v`` use their series (``v^2`` stays normal)."""
+    """`v` below which quotients by `v` use their series (`v^2` stays normal)."""
     return float(jnp.finfo(dtype).tiny) ** 0.25
 
 
