@@ -301,9 +301,10 @@ class Quadrature(Method):
 class Surrogate(Method):
     """The smooth fitted surrogate of :mod:`jaxbc.surrogate`, planar step.
 
-    Rigid body: exact at ``r = 0`` and as ``r -> inf`` and valid for all ``k >= 0`` (5.3e-4
-    for ``0.01 <= k <= 10``, 2.9e-3 up to ``k = 100``, 3.3e-3 up to ``k = 1000``). Wu et al.:
-    fitted on ``k <= 10`` only (9.9e-4 there, 9.7e-2 at ``k = 100``), so ``k > 10`` is
+    Rigid body: exact as `r -> inf`, within 1e-4 of `2 atan(k)/(7 pi)` at `r = 0` for
+    `k <= 10` (a fitted polynomial; 1e-3 beyond), clamped to `1/7`, valid for all `k >= 0` (5.3e-4
+    for `0.01 <= k <= 10`, 2.9e-3 up to `k = 100`, 3.3e-3 up to `k = 1000`). Wu et al.:
+    fitted on `k <= 10` only (9.9e-4 there, 9.7e-2 at `k = 100`), so `k > 10` is
     refused. Takes no parameters: the
     coefficients are the shipped ones (:func:`jaxbc.surrogate.load_surrogate`).
 
@@ -311,8 +312,8 @@ class Surrogate(Method):
     ------
     ValueError
         Construction raises nothing. Calling it raises as :func:`jaxbc.effective_specularity`
-        does, in particular for concrete ``k < 0``, or ``k > 10`` with the Wu et al. law (NaN
-        under ``jit``), and for a user law or ``kinematics="full"``.
+        does, in particular for concrete `k < 0`, or `k > 10` with the Wu et al. law (NaN
+        under `jit`), and for a user law or `kinematics="full"`.
     """
 
     name: ClassVar[str] = "surrogate"

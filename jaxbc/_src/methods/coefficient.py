@@ -72,12 +72,14 @@ def effective_specularity(
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)``. ``phi'`` is even in ``r``; ``r = +-inf``
-        (``Theta -> 0``) gives the limit 0. NaN propagates.
+        Normalised slip `u / sqrt(3 Theta)`. `phi'` is even in `r`; `r = +-inf`
+        (`Theta -> 0`) gives the limit 0, except with `k = inf` (no joint limit: NaN). NaN
+        propagates.
     k : array_like, optional
         ``k = (7/2) mu (1 + e_w) >= 0``, with ``law`` given by name. A law instance carries its
         own ``k`` (``law.k``): then leave ``k`` out (passing both is an error). ``r`` and ``k``
-        broadcast.
+        broadcast. `k = inf` (a wall on which no collision slides) gives the limit `g'(0)` of
+        the law (`1/7` rigid, `0.094` Wu; `phi0` for `Fit(phi0=...)`; NaN for a user law).
     law : {"rigid", "wu"} or collision law pytree
         Collision law: :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a
         pytree with ``mu``, ``e_w`` and ``g(psi)``). By name, only the law's shape is used

@@ -229,28 +229,30 @@ def _checked(r, k):
 
 
 def phi_prime_exact(r, k):
-    r"""Exact effective specularity coefficient ``phi'(r, k)``, rigid body, planar step.
+    r"""Exact effective specularity coefficient `phi'(r, k)`, rigid body, planar step.
 
     The closed form of docs/model.md (Eq. 39–41 integrated exactly; the paper's Eq. 42/A5 is its
-    small-``k`` series), evaluated to rounding for every ``r`` and ``k >= 0``.
+    small-`k` series), evaluated to rounding for every `r` and `k >= 0`.
 
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)``; ``phi'`` is even in ``r``; ``r = +-inf`` gives 0.
+        Normalised slip `u / sqrt(3 Theta)`; `phi'` is even in `r`; `r = +-inf` gives 0.
     k : array_like
-        ``(7/2) mu (1 + e_w)``, ``k >= 0`` (not checked here; see ``effective_specularity``).
+        `(7/2) mu (1 + e_w)`, `k >= 0` (not checked here; see `effective_specularity`).
 
     Returns
     -------
     jax.Array
-        ``phi'`` in ``[0, 1/7]``, in the floating dtype of the inputs, of their broadcast shape.
+        `phi'` in `[0, 1/7]`, in the floating dtype of the inputs, of their broadcast shape.
 
     Raises
     ------
     ValueError
-        If ``r`` or ``k`` is not numeric, concrete ``k < 0`` (under ``jit``: NaN), or the
-        shapes do not broadcast. ``k = inf`` gives NaN; NaN propagates.
+        If `r` or `k` is not numeric, concrete `k < 0` (under `jit`: NaN), or the
+        shapes do not broadcast. `k = inf` gives the limit `1/7` (NaN with `r = +-inf`, where
+        there is no limit); NaN propagates. Relative accuracy holds while `phi'` is a normal
+        number (`k` above about 1e-306 in float64, 1e-36 in float32).
     """
     r, k = _checked(r, k)
     return _phi_compiled(r, k)
