@@ -57,6 +57,10 @@ def no_sliding_limit(law_kind: str) -> float:
     -------
     float
         The limit (NaN for a user law).
+
+    Raises
+    ------
+    Nothing: an unknown kind is treated as a user law.
     """
     if law_kind == "rigid":
         return 1.0 / 7.0
@@ -85,6 +89,10 @@ def phi_prime_bound(law_kind: str) -> float:
     -------
     float
         The bound.
+
+    Raises
+    ------
+    Nothing: an unknown kind is treated as a user law.
     """
     if law_kind == "rigid":
         return 1.0 / 7.0
