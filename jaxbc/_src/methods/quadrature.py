@@ -299,20 +299,20 @@ def _rigid_a_coefficients(v, n_terms):
 
 
 def _rigid_planar_mean(v, a, s: _Settings, a_coef):
-    """``M(v, a) / v`` for the rigid body, ``M = E[clip(w, -a, a)]``, ``w ~ N(v, 1)``.
+    """`M(v, a) / v` for the rigid body, `M = E[clip(w, -a, a)]`, `w ~ N(v, 1)`.
 
     Three branches, chosen per node, each free of cancellation where it is used:
 
-    * ``a < a_rigid`` (float32 only): the series in ``a`` (:func:`_rigid_a_coefficients`,
-      any ``v``);
-    * ``v < v_rigid``: the series in ``v``,
-      ``M/v = erf(a/sqrt2) - 2 N(a) sum_j He_{2j-1}(a) v^(2j) / (2j+1)!``;
-    * otherwise ``M = min(a, v) - psi(-|a - v|) + psi(-a - v)``, ``psi(x) = x P(x) + N(x)``.
-      Its terms are ``O(N(0))`` while ``M ~ min(a, 1) min(v, 1)``: it loses
-      ``log10(1 / (min(a, 1) min(v, 1)))`` digits, so in float32 it is used only for
-      ``a, v >= 0.5`` (it cost 6e-3 at ``v = 0.03``, ``k = 1e-4``). In float64 the switch
-      is ``v = 1e-3`` and there is no ``a`` series: the loss stays below ~4e-10 on the
-      dense grid (``benchmarks/float32_accuracy.py``), and the series would cost ~10% speed.
+    * `a < a_rigid`: the series in `a` (:func:`_rigid_a_coefficients`,
+      any `v`);
+    * `v < v_rigid`: the series in `v`,
+      `M/v = erf(a/sqrt2) - 2 N(a) sum_j He_{2j-1}(a) v^(2j) / (2j+1)!`;
+    * otherwise `M = min(a, v) - psi(-|a - v|) + psi(-a - v)`, `psi(x) = x P(x) + N(x)`.
+      Its terms are `O(N(0))` while `M ~ min(a, 1) min(v, 1)`: it loses
+      `log10(1 / (min(a, 1) min(v, 1)))` digits, so in float32 it is used only for
+      `a, v >= 0.5` (it cost 6e-3 at `v = 0.03`, `k = 1e-4`). In float64 the switches
+      are `v = 1e-3` and `a = 0.1` (5 terms): without the `a` series the loss grew
+      like `1/k` below `k = 1e-3` (1.8e-6 at `k = 1e-8`, negative values at 1e-18).
 
     The v-series and the closed form share the two erfc and exp calls.
     """
