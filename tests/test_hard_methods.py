@@ -326,3 +326,17 @@ def test_k_zero_slope_is_the_all_sliding_limit(method, law, kin):
             assert got == pytest.approx(ref, rel=2e-3)
         else:
             assert got == pytest.approx(ref, rel=1e-12), (r, got, ref)
+
+
+def test_monte_carlo_k_inf_is_the_no_sliding_limit():
+    from jaxbc import effective_specularity_mc
+
+    key = jax.random.PRNGKey(0)
+    for law, limit in (("rigid", 1 / 7), ("wu", WU_C[0])):
+        for kin in ("planar", "full"):
+            est, err = effective_specularity_mc(
+                key, 0.8, INF, law=law, kinematics=kin, n_samples=1000
+            )
+            assert float(est) == pytest.approx(limit, rel=1e-15) and float(err) == 0.0
+    est, err = effective_specularity_mc(key, INF, INF, n_samples=1000)
+    assert np.isnan(float(est)) and np.isnan(float(err))

@@ -28,8 +28,9 @@ import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
-from jaxbc._src.collision import CollisionLaw
+from jaxbc._src.collision import CollisionLaw, law_kind
 from jaxbc._src.domain import as_float, check_choice, check_number, check_range
+from jaxbc._src.methods.base import no_sliding_limit
 from jaxbc._src.methods.coefficient import law_and_k
 
 __all__ = ["effective_specularity_mc"]
@@ -103,7 +104,8 @@ def effective_specularity_mc(
     c_y = jax.random.normal(k_y, (n_pairs,), dtype)
     c_z = jax.random.normal(k_z, (n_pairs,), dtype)
     u = math.sqrt(3.0) * jnp.abs(r)
-    ks = jnp.where(k > 0, k, 1.0)
+    k_inf = jnp.isinf(k)
+    ks = jnp.where((k > 0) & ~k_inf, k, 1.0)
 
     def along_u(cy):
         """Component along the slip of the impulse of a particle with ``C_y = cy``."""
@@ -125,4 +127,10 @@ def effective_specularity_mc(
     nan = jnp.isnan(r) | jnp.isnan(k)
     est = jnp.where(nan, jnp.nan, jnp.where(k > 0, est, 0.0))
     err = jnp.where(nan, jnp.nan, jnp.where(k > 0, err, 0.0))
+    # k = inf: no collision slides, the limit g'(0) of every method (exact: the antithetic pair
+    # of a linear impulse has no variance); with r = inf there is no limit (NaN)
+    r_inf = jnp.isinf(r)
+    limit = jnp.where(r_inf, jnp.nan, no_sliding_limit(law_kind(law)))
+    est = jnp.where(k_inf, limit, est)
+    err = jnp.where(k_inf, jnp.where(r_inf, jnp.nan, 0.0), err)
     return est, err
