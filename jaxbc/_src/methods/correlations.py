@@ -121,11 +121,12 @@ def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> 
     linear = phi0 - 7.0 * _SQRT_6PI * phi0 / 8.0 * _ratio(phi0 * r, k_safe)
     sliding = 2.0 / (7.0 * _SQRT_6PI) * _ratio(k, r_safe)
     # k = 0: the value 0 with Eq. 43's slope in k there (sliding branch for r > 0, MFiX's
-    # 2/(7 pi) at r = 0), so that d/dk is the limit, not 0
+    # 2/(7 pi) at r = 0), so that d/dk is the limit, not 0; phi' = 0 for every r there, so
+    # d/dr = 0 (stop_gradient: the slope's own 1/r^2 would give 0 * inf)
     tiny = jnp.finfo(jnp.result_type(r, k, float)).tiny
-    at_zero = k * jnp.where(
-        r > 0, 2.0 / (7.0 * _SQRT_6PI) / jnp.maximum(r, tiny), MFIX_LINEAR_SLOPE
-    )
+    r_z = jnp.where(kz, jnp.maximum(r, tiny), 1.0)
+    slope = jnp.where(r > 0, 2.0 / (7.0 * _SQRT_6PI) / r_z, MFIX_LINEAR_SLOPE)
+    at_zero = k * jax.lax.stop_gradient(slope)
     return jnp.where(kz, at_zero, jnp.where(first, linear, sliding))  # NaN propagates
 
 
