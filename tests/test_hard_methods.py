@@ -340,3 +340,26 @@ def test_monte_carlo_k_inf_is_the_no_sliding_limit():
             assert float(est) == pytest.approx(limit, rel=1e-15) and float(err) == 0.0
     est, err = effective_specularity_mc(key, INF, INF, n_samples=1000)
     assert np.isnan(float(est)) and np.isnan(float(err))
+
+
+@pytest.mark.parametrize("law,kin", QUAD_COMBOS)
+def test_quadrature_gradients_at_huge_r_and_tiny_k(law, kin):
+    # derivatives of the limits: the asymptote 2k/(7 sqrt(6 pi) r) at huge r (k = 1), and the
+    # all-sliding value (linear in k) at tiny k
+    g = jax.jit(
+        jax.grad(
+            lambda a, b: effective_specularity(a, b, law=law, kinematics=kin, method="quadrature"),
+            argnums=(0, 1),
+        )
+    )
+    for r in (1e20, 1e150):
+        ref = 2.0 / (7.0 * math.sqrt(6 * math.pi) * r)
+        dr, dk = (float(x) for x in g(r, 1.0))
+        assert dr == pytest.approx(-ref / r, rel=1e-10)
+        assert dk == pytest.approx(ref, rel=1e-10)
+    for r in (0.5, 2.0):
+        dr, dk = (float(x) for x in g(r, 1e-12))
+        h = 1e-5
+        slope = (_slide_limit(r + h, 1.0, kin) - _slide_limit(r - h, 1.0, kin)) / (2 * h)
+        assert dk == pytest.approx(_slide_limit(r, 1.0, kin), rel=1e-13)
+        assert dr == pytest.approx(1e-12 * slope, rel=1e-8)
