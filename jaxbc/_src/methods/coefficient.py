@@ -72,12 +72,14 @@ def effective_specularity(
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)``. ``phi'`` is even in ``r``; ``r = +-inf``
-        (``Theta -> 0``) gives the limit 0. NaN propagates.
+        Normalised slip `u / sqrt(3 Theta)`. `phi'` is even in `r`; `r = +-inf`
+        (`Theta -> 0`) gives the limit 0, except with `k = inf` (no joint limit: NaN). NaN
+        propagates.
     k : array_like, optional
         ``k = (7/2) mu (1 + e_w) >= 0``, with ``law`` given by name. A law instance carries its
         own ``k`` (``law.k``): then leave ``k`` out (passing both is an error). ``r`` and ``k``
-        broadcast.
+        broadcast. `k = inf` (a wall on which no collision slides) gives the limit `g'(0)` of
+        the law (`1/7` rigid, `0.094` Wu; `phi0` for `Fit(phi0=...)`; NaN for a user law).
     law : {"rigid", "wu"} or collision law pytree
         Collision law: :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a
         pytree with ``mu``, ``e_w`` and ``g(psi)``). By name, only the law's shape is used
@@ -161,11 +163,16 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
     r, k = jnp.broadcast_arrays(r, k)
     if law_kind(law) != "user":
         law = jax.tree_util.tree_map(lambda a: jnp.asarray(a, r.dtype), law)
-    # r = +-inf (Theta -> 0 with slip) is the limit 0 for every method: evaluated at r = 0 and
-    # replaced, so that no method sees inf and gradients there are 0, not NaN
+    # r = +-inf (Theta -> 0 with slip) is the limit 0 for every method, and k = inf (no
+    # collision slides) the method's k_inf_limit (1/7 rigid); both are evaluated at finite
+    # values and replaced, so that no method sees inf and gradients there are 0, not NaN.
+    # r = k = inf has no limit (phi' depends on r/k there): NaN.
     r_inf = jnp.isinf(r)
-    phi = method.evaluate(jnp.where(r_inf, 0.0, r), k, law, kinematics)
+    k_inf = jnp.isinf(k)
+    phi = method.evaluate(jnp.where(r_inf, 0.0, r), jnp.where(k_inf, 1.0, k), law, kinematics)
     phi = jnp.where(r_inf, 0.0, phi)
+    k_lim = jnp.where(r_inf, jnp.nan, method.k_inf_limit(law, kinematics, phi.dtype))
+    phi = jnp.where(k_inf, k_lim, phi)
     # out-of-range k became NaN: it must stay NaN whatever guards a method has at k = 0
     return jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
 

@@ -109,14 +109,40 @@ def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> 
         (a finite value) rather than propagating. The checked entry point is
         ``jaxbc.effective_specularity(..., method="fit")`` (:class:`jaxbc.methods.Fit`).
     """
-    r = jnp.abs(r)
+    # |r| with derivative 0 at r = 0 (Eq. 43 has a corner there; 0 is the even subgradient)
+    r = jnp.where(r == 0, 0.0, jnp.abs(r))
     phi0 = phi0_eq44(k) if phi0 is None else jnp.asarray(phi0)
-    k_safe = jnp.where(k > 0, k, 1.0)
-    r_safe = jnp.where(r > 0, r, 1.0)
-    linear = phi0 - 7.0 * _SQRT_6PI * phi0**2 / (8.0 * k_safe) * r
-    sliding = 2.0 * k / (7.0 * _SQRT_6PI * r_safe)
+    kz = k == 0
     first = r * (7.0 * _SQRT_6PI * phi0) <= 4.0 * k  # r <= 4k/(7 sqrt(6pi) phi0), no division
-    return jnp.where(k == 0, 0.0, jnp.where(first, linear, sliding))  # NaN propagates
+    # each branch sees only the arguments where it is used (double where): the other branch's
+    # 1/r^2 or 1/k^2 would make 0 * inf = NaN gradients at r or k near 0
+    k_safe = jnp.where(kz | ~first, 1.0, k)
+    r_safe = jnp.where(kz | first, 1.0, r)
+    linear = phi0 - 7.0 * _SQRT_6PI * phi0 / 8.0 * _ratio(phi0 * r, k_safe)
+    sliding = 2.0 / (7.0 * _SQRT_6PI) * _ratio(k, r_safe)
+    # k = 0: the value 0 with Eq. 43's slope in k there (sliding branch for r > 0, MFiX's
+    # 2/(7 pi) at r = 0), so that d/dk is the limit, not 0; phi' = 0 for every r there, so
+    # d/dr = 0 (stop_gradient: the slope's own 1/r^2 would give 0 * inf)
+    tiny = jnp.finfo(jnp.result_type(r, k, float)).tiny
+    r_z = jnp.where(kz, jnp.maximum(r, tiny), 1.0)
+    slope = jnp.where(r > 0, 2.0 / (7.0 * _SQRT_6PI) / r_z, MFIX_LINEAR_SLOPE)
+    at_zero = k * jax.lax.stop_gradient(slope)
+    return jnp.where(kz, at_zero, jnp.where(first, linear, sliding))  # NaN propagates
+
+
+@jax.custom_jvp
+def _ratio(x, y):
+    """`x / y` for `y > 0`, differentiated as `(dx - (x/y) dy) / y`: finite where the
+    quotient is, unlike `x dy / y^2` (`y^2` underflows below 1e-154)."""
+    return x / y
+
+
+@_ratio.defjvp
+def _ratio_jvp(primals, tangents):
+    x, y = primals
+    dx, dy = tangents
+    q = x / y
+    return q, (dx - q * dy) / y
 
 
 def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
@@ -151,9 +177,16 @@ def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
     r = jnp.where(r_inf, 0.0, jnp.abs(r))  # r = +-inf: the limit 0, set at the end
     c2 = 1.0 / (1.0 + k * k)
     a = math.sqrt(1.5)
-    r2 = r * r
-    poly = 15.0 + 5.0 * k**2 * (-4.0 + 3.0 * r2) + 3.0 * k**4 * (6.0 - 11.0 * r2 + 3.0 * r2 * r2)
-    first = 2.0 * jnp.exp(-1.5 * r2) * k * math.sqrt(3.0 * math.pi) * poly
+    # exp(-1.5 r^2) underflows for r > 31 (float64) long before the polynomial's r^4 overflows
+    # (r > 1e77: inf * 0 = NaN); the capped r gives the same 0 with finite gradients
+    rc2 = jnp.minimum(r, 40.0) ** 2
+    poly = (
+        15.0 + 5.0 * k**2 * (-4.0 + 3.0 * rc2) + 3.0 * k**4 * (6.0 - 11.0 * rc2 + 3.0 * rc2 * rc2)
+    )
+    first = 2.0 * jnp.exp(-1.5 * rc2) * k * math.sqrt(3.0 * math.pi) * poly
+    # likewise exp(-1.5 c^2 r^2): its argument capped where the factor is 0 to rounding anyway
+    rg = jnp.minimum(r, 1e10)  # r^2 itself overflows (inf * 0 in the gradient in k)
+    gauss = jnp.exp(-jnp.minimum(1.5 * c2 * rg * rg, 800.0))
     # 15 sqrt2 pi (erf(a r) k - c exp(-1.5 c^2 r^2) erf(a k c r)) / r, with erf(y)/y:
     second = (
         15.0
@@ -161,6 +194,6 @@ def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
         * math.pi
         * a
         * k
-        * (erf_over_x(a * r) - c2 * jnp.exp(-1.5 * c2 * r2) * erf_over_x(a * k * jnp.sqrt(c2) * r))
+        * (erf_over_x(a * r) - c2 * gauss * erf_over_x(a * k * jnp.sqrt(c2) * r))
     )
     return jnp.where(r_inf, 0.0, (first + second) / (105.0 * math.sqrt(3.0) * math.pi**1.5))

@@ -65,6 +65,7 @@ from jax.scipy.special import erf, erfc, i0e, i1e
 
 from jaxbc._src.collision import WU_POLYNOMIAL, law_kind
 from jaxbc._src.domain import is_concrete
+from jaxbc._src.methods.special import erf_over_x
 
 __all__ = [
     "DEFAULT_NODES",
@@ -178,18 +179,21 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 def _settings(dtype):
     """Numerical settings for ``dtype`` (:class:`_Settings`)."""
     if jnp.finfo(dtype).bits >= 64:
-        return _Settings(7.5, 9.0, 1e-3, 1e150, 1e-3, 2, 0.0, 0)
-    return _Settings(5.0, 6.0, 3e-2, 1e18, 0.5, 5, 0.5, 5)
+        return _Settings(7.5, 9.0, 1e-3, 1e9, 1e-3, 2, 0.1, 5, 1e-9, 1e27)
+    return _Settings(5.0, 6.0, 3e-2, 1e5, 0.5, 5, 0.5, 5, 1e-4, 1e14)
 
 
 class _Settings(NamedTuple):
     """Per-dtype settings of the integrator.
 
-    L: window half-width in units of the ``w`` spread; T_max: end of the Gaussian; v0: the
-    small-``v`` switch of the Wu et al. inner mean; v_max: a clamp that keeps ``r = inf``
-    finite. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series in ``v``
-    (``v_series`` terms) below ``v_rigid``, the series in ``a`` (``a_series`` terms, none:
-    off) below ``a_rigid``, the closed form above both.
+    L: window half-width in units of the `w` spread; T_max: end of the Gaussian; v0: the
+    small-`v` switch of the Wu et al. inner mean; v_max: beyond, `phi'` depends on `v / k`
+    only (to `O(v_max^-2)` relative, below rounding), and `(v, k)` is evaluated as
+    `(v_max, k v_max / v)`. Rigid planar inner mean (:func:`_rigid_planar_mean`): the series
+    in `v` (`v_series` terms) below `v_rigid`, the series in `a` (`a_series` terms, none: off)
+    below `a_rigid`, the closed form above both. k_lin: below, the all-sliding
+    `phi' = (2/7) k E[s]/(sqrt(2 pi) v)` (relative error `~k^2`). k_max: a clamp of `k`
+    (after the large-`v` scaling), beyond which `phi'` is constant to rounding.
     """
 
     L: float
@@ -200,6 +204,8 @@ class _Settings(NamedTuple):
     v_series: int
     a_rigid: float
     a_series: int
+    k_lin: float
+    k_max: float
 
 
 def _N(x):
@@ -269,33 +275,44 @@ def _law_info(law, dtype) -> _Law:
 # Inner means M(v, a)/v, planar, closed form
 
 
-def _rigid_a_coefficients(v):
-    """Per-point factors of the small-``a`` series of the rigid planar ``M(v, a)/v``.
+def _rigid_a_coefficients(v, n_terms):
+    """Per-point factors of the small-`a` series of the rigid planar `M(v, a)/v`.
 
-    ``M(v, a) = int_0^a [Phi(s + v) - Phi(s - v)] ds``; its Taylor series in ``a`` is
-    ``a erf(v/sqrt2) - 2 N(v) sum_j He_{2j-1}(v) a^(2j+1) / (2j+1)!``, so
-    ``M/v = a (E - 2 N(v) sum_j Q_j(v) a^(2j) / (2j+1)!)`` with ``E = erf(v/sqrt2)/v`` and
-    ``Q_j = He_{2j-1}(v)/v``, a polynomial (no division by ``v``, exact at ``v = 0``).
-    ``v`` is constant over the outer integral: ``(E, 2 N(v))`` are computed once per point.
+    `M(v, a) = int_0^a [Phi(s + v) - Phi(s - v)] ds`; its Taylor series in `a` is
+    `a erf(v/sqrt2) - 2 N(v) sum_j He_{2j-1}(v) a^(2j+1) / (2j+1)!`, so
+    `M/v = a (E - 2 N(v) sum_j Q_j(v) a^(2j) / (2j+1)!)` with `E = erf(v/sqrt2)/v` and
+    `Q_j = He_{2j-1}(v)/v`, a polynomial (no division by `v`, exact at `v = 0`).
+    `v` is constant over the outer integral: `(E, 2 N(v), Q_1..Q_J)` are computed once
+    per point (not at each node). Recurrences: `Q_1 = E_0 = 1`,
+    `Q_{j+1} = E_{2j} - 2j Q_j`, `E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}` (`E_n = He_n(v)`
+    for even `n`).
     """
-    return _slide_factor(v, "planar"), 2.0 * _N(v)
+    vc = jnp.minimum(v, 40.0)  # beyond, N(v) underflows and the powers would overflow
+    v2 = vc * vc
+    q, e = jnp.ones_like(v), v2 - 1.0  # Q_1, E_2
+    qs = [q]
+    for j in range(1, n_terms):
+        q = e - 2 * j * q
+        e = v2 * q - (2 * j + 1) * e
+        qs.append(q)
+    return _slide_factor(v, "planar"), 2.0 * _N(v), tuple(qs)
 
 
 def _rigid_planar_mean(v, a, s: _Settings, a_coef):
-    """``M(v, a) / v`` for the rigid body, ``M = E[clip(w, -a, a)]``, ``w ~ N(v, 1)``.
+    """`M(v, a) / v` for the rigid body, `M = E[clip(w, -a, a)]`, `w ~ N(v, 1)`.
 
     Three branches, chosen per node, each free of cancellation where it is used:
 
-    * ``a < a_rigid`` (float32 only): the series in ``a`` (:func:`_rigid_a_coefficients`,
-      any ``v``);
-    * ``v < v_rigid``: the series in ``v``,
-      ``M/v = erf(a/sqrt2) - 2 N(a) sum_j He_{2j-1}(a) v^(2j) / (2j+1)!``;
-    * otherwise ``M = min(a, v) - psi(-|a - v|) + psi(-a - v)``, ``psi(x) = x P(x) + N(x)``.
-      Its terms are ``O(N(0))`` while ``M ~ min(a, 1) min(v, 1)``: it loses
-      ``log10(1 / (min(a, 1) min(v, 1)))`` digits, so in float32 it is used only for
-      ``a, v >= 0.5`` (it cost 6e-3 at ``v = 0.03``, ``k = 1e-4``). In float64 the switch
-      is ``v = 1e-3`` and there is no ``a`` series: the loss stays below ~4e-10 on the
-      dense grid (``benchmarks/float32_accuracy.py``), and the series would cost ~10% speed.
+    * `a < a_rigid`: the series in `a` (:func:`_rigid_a_coefficients`,
+      any `v`);
+    * `v < v_rigid`: the series in `v`,
+      `M/v = erf(a/sqrt2) - 2 N(a) sum_j He_{2j-1}(a) v^(2j) / (2j+1)!`;
+    * otherwise `M = min(a, v) - psi(-|a - v|) + psi(-a - v)`, `psi(x) = x P(x) + N(x)`.
+      Its terms are `O(N(0))` while `M ~ min(a, 1) min(v, 1)`: it loses
+      `log10(1 / (min(a, 1) min(v, 1)))` digits, so in float32 it is used only for
+      `a, v >= 0.5` (it cost 6e-3 at `v = 0.03`, `k = 1e-4`). In float64 the switches
+      are `v = 1e-3` and `a = 0.1` (5 terms): without the `a` series the loss grew
+      like `1/k` below `k = 1e-3` (1.8e-6 at `k = 1e-8`, negative values at 1e-18).
 
     The v-series and the closed form share the two erfc and exp calls.
     """
@@ -331,23 +348,14 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
     out = jnp.where(small, (1.0 - e1) - 2.0 * n1 * acc, direct)
     if not s.a_series:
         return out
-    # series in a: Q_1 = E_0 = 1, Q_{j+1} = E_{2j} - 2j Q_j, E_{2j+2} = v^2 Q_{j+1} - (2j+1) E_{2j}
-    # (E_n = He_n(v) for even n)
-    E, two_n = a_coef
+    # series in a, Horner in a^2 with the per-point Q_j (_rigid_a_coefficients)
+    E, two_n, qs = a_coef
     as_ = jnp.where(small_a, a, 0.0)
-    vc = jnp.minimum(v, 40.0)  # beyond, N(v) underflows and the powers would overflow
     a2 = as_ * as_
-    v2 = vc * vc
-    q, e = jnp.ones_like(v), v2 - 1.0  # Q_1, E_2
-    ap = a2
-    acc_a = jnp.zeros_like(a)
-    for j in range(1, s.a_series + 1):
-        acc_a = acc_a + q * ap / math.factorial(2 * j + 1)
-        if j < s.a_series:
-            ap = ap * a2
-            q = e - 2 * j * q
-            e = v2 * q - (2 * j + 1) * e
-    return jnp.where(small_a, as_ * (E - two_n * acc_a), out)
+    acc_a = qs[-1] / math.factorial(2 * len(qs) + 1)
+    for j in range(len(qs) - 1, 0, -1):
+        acc_a = acc_a * a2 + qs[j - 1] / math.factorial(2 * j + 1)
+    return jnp.where(small_a, as_ * (E - two_n * (acc_a * a2)), out)
 
 
 def _trunc_moments(lo, hi, v):
@@ -461,14 +469,15 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     g = jnp.where(jnp.isfinite(g), g, 0.0)
     if kinematics == "planar":
         # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
-        vpos = vn > 0
+        # below v_cut the series 2x(1 - x v): the quotient's derivative is 0/0 at tiny v
+        vpos = vn > _v_cut(dtype)
         vs = jnp.where(vpos, vn, 1.0)
-        dens = _N(ds) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs)
+        dens = _N(ds) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs * (1.0 - xs * vn))
     else:
         z = xs * vn
-        zpos = z > 0
+        zpos = z > _v_cut(dtype)
         zs = jnp.where(zpos, z, 1.0)
-        i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5)  # I1e(z)/z
+        i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5 - 0.5 * z)  # I1e(z)/z
         dens = xs * xs * jnp.exp(-0.5 * ds * ds) * i1_over
     total = jnp.sum(wt * an * g * dens, axis=-1)
     return total, bad
@@ -481,8 +490,7 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
 def _slide_factor(v, kinematics):
     """``E[sign w] / v`` (planar) or ``E[w_1/|w|] / v`` (full) at the clamped ``v``."""
     if kinematics == "planar":
-        vs = jnp.where(v > 0, v, 1.0)
-        return jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
+        return erf_over_x(v / _SQRT2) / _SQRT2  # series at small v: finite gradients
     x = 0.25 * v * v
     bessel = math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
     # large v: the asymptotic series (to 2e-18 at v = 200, 2e-10 at v = 20). The Bessel form is
@@ -493,6 +501,11 @@ def _slide_factor(v, kinematics):
     u = 1.0 / (vb * vb)
     asym = (1.0 - u * (0.5 + u * (0.375 + u * 0.9375))) / vb
     return jnp.where(big, asym, bessel)
+
+
+def _v_cut(dtype):
+    """`v` below which quotients by `v` use their series (`v^2` stays normal)."""
+    return float(jnp.finfo(dtype).tiny) ** 0.25
 
 
 def _v_asymptotic(dtype):
@@ -518,8 +531,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
     if law.kind == "rigid":
         return qt
     c1, c2, c3 = law.poly
-    vs = jnp.where(v > 0, v, 1.0)
-    erf_over = jnp.where(v > 0, erf(vs / _SQRT2) / vs, 2.0 * _INV_SQRT_2PI)
+    erf_over = erf_over_x(v / _SQRT2) / _SQRT2
     if kinematics == "planar":
         # E[w|w|]/v and E[w^3]/v, w ~ N(v, 1)
         m2 = (v * v + 1.0) * erf_over + 2.0 * _N(v)
@@ -545,14 +557,31 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
     pos = r != 0
     # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
-    v = jnp.where(pos, _SQRT3 * jnp.abs(jnp.where(pos, r, 1.0)), 0.0)
-    v = jnp.minimum(v, v_max)
-    kz = k > 0
+    ra = jnp.abs(jnp.where(pos, r, 1.0))
+    v = jnp.where(pos, _SQRT3 * ra, 0.0)
+    # Large v: the spread of w (1) is negligible against v, and phi' is a function of v/k alone
+    # (docs/model.md, Section 10), so (v, k) -> (v_max, k v_max/v). The old clamp v = v_max kept
+    # k: phi' stuck at its value for r = v_max/sqrt3 (1.7x too large at r = 1e150).
+    big_v = ra > v_max / _SQRT3
+    ratio = (v_max / _SQRT3) / jnp.where(big_v, ra, 1.0)  # not v_max / v: v overflows at 1e308
+    k = jnp.where(big_v, k * ratio, k)
+    v = jnp.where(big_v, v_max, v)
+    # Large k: phi' = its k -> inf limit + O(v/k) (Section 4.4), below rounding beyond k_max
+    # once v <= v_max; the clamp keeps k^2 in the tail finite (NaN gradients at k = 1e308)
+    k = jnp.minimum(k, st.k_max)
+    # Small k: every collision slides to O(k^2) relative (docs/model.md, Section 4.4), so
+    # phi' = (2/7) k E[s]/(sqrt(2 pi) v) for every law with psi_sat; below k_lin that is exact to
+    # rounding, and the integrator (whose closed forms cancel there) is not used. This also
+    # gives k = 0 its derivative and keeps subnormal k (flushed to 0 by some ops only) away.
+    # Laws without psi_sat (g need not tend to 1) keep phi' = 0 below the smallest normal k.
+    k_lin = st.k_lin if law.psi_sat is not None else float(jnp.finfo(dtype).tiny)
+    kz = k >= k_lin
     ks = jnp.where(kz, k, 1.0)
+    sf = _slide_factor(v, kinematics)
     small = v < v0
 
     if law.kind == "rigid" and kinematics == "planar":
-        a_coef = _rigid_a_coefficients(v) if st.a_series else None
+        a_coef = _rigid_a_coefficients(v, st.a_series) if st.a_series else None
         mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
     elif law.kind == "wu" and kinematics == "planar":
         mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
@@ -567,7 +596,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     t_hi = jnp.minimum(t_hi_raw, T_max)
     if law.psi_sat is not None:  # every collision slides below t_lo: closed form
         # N(0) - N(t_lo) = N(0) (1 - exp(-t_lo^2/2)), without cancellation at small t_lo
-        slide = ks * _slide_factor(v, kinematics) * (_INV_SQRT_2PI * -jnp.expm1(-0.5 * t_lo * t_lo))
+        slide = ks * sf * (_INV_SQRT_2PI * -jnp.expm1(-0.5 * t_lo * t_lo))
     else:
         slide = jnp.zeros_like(v)
     use_gh = ks < 1.0
@@ -611,7 +640,8 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     (integral, bad), _ = jax.lax.scan(body, init, consts)
 
     phi = (2.0 / 7.0) * (slide + integral + tail)
-    phi = jnp.where(kz, phi, 0.0)
+    linear = (2.0 / 7.0) * _INV_SQRT_2PI * sf * k if law.psi_sat is not None else 0.0
+    phi = jnp.where(kz, phi, linear)
     phi = jnp.where(r_inf, 0.0, phi)
     if law.kind == "user":
         if is_concrete(bad) and bool(np.any(np.asarray(bad))):
