@@ -26,8 +26,7 @@ from jaxbc.couette import (
     solve_couette,
 )
 from jaxbc.methods import Fit
-
-jax.config.update("jax_enable_x64", True)
+from tests.compile_count import count_compilations
 
 FLOW = CouetteFlow(wall_speed=1.5, gap=0.02, alpha_mean=0.3)
 MAT = Material(e=0.9, d_p=1e-3, rho_p=2500.0)
@@ -63,9 +62,12 @@ def face_stresses(s):
     return np.concatenate([[mu_w[0] * du_b], inner, [mu_w[1] * du_t]]), du_b, du_t
 
 
-def test_converged(sol32):
-    assert bool(sol32.converged) and float(sol32.residual) < 1e-12
-    assert 0 < int(sol32.iterations) < 30
+def test_converged_solution_reports_success(sol32):
+    # merged from test_converged: the flags, the code, and throw=False changes nothing
+    assert bool(sol32.converged) and int(sol32.result) == RESULTS.successful
+    assert float(sol32.residual) < 1e-12 and 0 < int(sol32.iterations) < 30
+    s = solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=32, throw=False)
+    np.testing.assert_array_equal(np.asarray(s.u), np.asarray(sol32.u))
 
 
 def test_shear_stress_uniform_and_equal_to_wall_stress(sol32):
@@ -166,10 +168,10 @@ def test_non_convergence_is_reported_eager():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(bottom=Wall(e_w=1.5)), r"^bottom\.e_w must lie in \[0, 1\]; got 1\.5"),
+        (dict(bottom=Wall(mu=0.3, e_w=1.5)), r"^bottom\.e_w must lie in \[0, 1\]; got 1\.5"),
         (dict(flow=CouetteFlow(alpha_mean=0.7)), r"^alpha_mean must lie in \(0, 0\.65\); got 0\.7"),
         (dict(material=Material(e=0.0)), r"^e must lie in \(0, 1\]; got 0\.0"),
-        (dict(bottom=Wall(mu=-0.1)), r"^bottom\.mu must lie in \[0, inf\); got -0\.1"),
+        (dict(bottom=Wall(mu=-0.1, e_w=0.9)), r"^bottom\.mu must lie in \[0, inf\); got -0\.1"),
     ],
 )
 def test_bad_input_raises(kwargs, message):
@@ -224,19 +226,13 @@ def test_result_max_steps_reached():
 
 
 def test_result_nonfinite():
-    # NaN inputs pass the range checks (they propagate); the solve stops at once and says why
-    flow = CouetteFlow(wall_speed=1.5, gap=0.02, alpha_mean=float("nan"))
-    s = solve_couette(flow, MAT, BOTTOM, TOP, n_cells=32, throw=False)
+    # a traced NaN input cannot raise: the solve stops at once and says why (eagerly it is a
+    # ValueError, tests/test_hard_solvers.py)
+    solve = jax.jit(lambda a: solve_couette(CouetteFlow(1.5, 0.02, a), MAT, BOTTOM, TOP,
+                                            n_cells=32))  # fmt: skip
+    s = solve(float("nan"))
     assert int(s.result) == RESULTS.nonfinite and int(s.iterations) == 0  # no step taken
     assert not bool(s.converged) and np.all(np.isnan(np.asarray(s.theta)))
-    with pytest.raises(CouetteConvergenceError, match="nonfinite"):
-        solve_couette(flow, MAT, BOTTOM, TOP, n_cells=32)
-
-
-def test_converged_solution_reports_success(sol32):
-    assert int(sol32.result) == RESULTS.successful
-    s = solve_couette(FLOW, MAT, BOTTOM, TOP, n_cells=32, throw=False)
-    np.testing.assert_array_equal(np.asarray(s.u), np.asarray(sol32.u))
 
 
 def test_wall_phi_means_constant_specularity():
@@ -254,9 +250,9 @@ def test_wall_phi_with_method_conflicts(method):
 
 def test_wall_constant_alias_needs_phi_and_law_is_a_name():
     with pytest.raises(ValueError, match=r"^Wall: method='constant' needs phi"):
-        Wall(method="constant")
+        Wall(e_w=0.9, method="constant")
     with pytest.raises(ValueError, match=r"^Wall.law must be a law name"):
-        Wall(law=jaxbc.WuEtAl(0.3, 0.9))
+        Wall(mu=0.3, e_w=0.9, law=jaxbc.WuEtAl(0.3, 0.9))
 
 
 def test_wall_holds_a_method_object_whose_parameters_are_leaves():
@@ -267,7 +263,15 @@ def test_wall_holds_a_method_object_whose_parameters_are_leaves():
     wall = Wall(mu=0.3, e_w=0.9, method=Fit(phi0=0.08))
     leaves = jax.tree_util.tree_leaves(wall)
     assert len(leaves) == 3 and float(leaves[-1]) == pytest.approx(0.08)
-    assert hash(jax.tree_util.tree_structure(wall)) is not None  # usable as a jit key
+    # the structure (the jit key) holds the method and the static fields, not the values: a
+    # wall with other mu, e_w and phi0 reuses a compiled solve, another method does not
+    other = Wall(mu=0.5, e_w=0.7, method=Fit(phi0=0.1))
+    same = jax.tree_util.tree_structure(wall) == jax.tree_util.tree_structure(other)
+    assert same and hash(jax.tree_util.tree_structure(wall)) == hash(
+        jax.tree_util.tree_structure(other)
+    )
+    exact = Wall(mu=0.3, e_w=0.9, method="exact")
+    assert jax.tree_util.tree_structure(exact) != jax.tree_util.tree_structure(wall)
 
 
 def test_method_object_passed_unchanged(monkeypatch):
@@ -306,18 +310,20 @@ def test_wall_model_in_the_solver_agrees_with_its_accurate_method():
         Wall(mu=0.4, e_w=0.9, law="wu", method=model)
 
 
-def test_floats_and_arrays_share_one_compiled_solve(capfd):
-    # the solve is compiled once per configuration and says so on stderr; a wall's mu given
-    # as a Python float or as an array (and a new value) is the same configuration
+def test_floats_and_arrays_share_one_compiled_solve():
+    # a wall's mu given as a Python float or as an array (and a new value) is the same
+    # configuration: counted with JAX's compile events, whatever ran before in the process
+    # (the first call compiles the solve unless an earlier test compiled it; the others never)
     flow = CouetteFlow(wall_speed=1.3, gap=0.02, alpha_mean=0.3)
-    first = solve_couette(flow, MAT, Wall(mu=0.3, e_w=0.9), n_cells=18)
-    note = capfd.readouterr().err
-    assert note.count("jaxbc.couette: compiling the solver for n_cells=18") == 1, note
-    again = solve_couette(flow, MAT, Wall(mu=jnp.asarray(0.3), e_w=jnp.asarray(0.9)), n_cells=18)
-    other = solve_couette(flow, MAT, Wall(mu=np.float64(0.35), e_w=0.9), n_cells=18)
-    assert "compiling" not in capfd.readouterr().err
-    np.testing.assert_array_equal(first.theta, again.theta)
-    assert bool(other.converged) and float(other.slip[0]) != float(first.slip[0])
+    with count_compilations() as first:
+        a = solve_couette(flow, MAT, Wall(mu=0.3, e_w=0.9), n_cells=18)
+    with count_compilations() as later:
+        b = solve_couette(flow, MAT, Wall(mu=jnp.asarray(0.3), e_w=jnp.asarray(0.9)), n_cells=18)
+        other = solve_couette(flow, MAT, Wall(mu=np.float64(0.35), e_w=0.9), n_cells=18)
+    assert later.count == 0, later.count
+    assert first.count <= 1, first.count  # the solve is one program
+    np.testing.assert_array_equal(a.theta, b.theta)
+    assert bool(other.converged) and float(other.slip[0]) != float(a.slip[0])
 
 
 def test_eager_derivatives_match_central_differences():

@@ -24,8 +24,6 @@ from jaxbc.riser import (
     solve_riser,
 )
 
-jax.config.update("jax_enable_x64", True)
-
 MAT = Material(e=0.9, d_p=1.5e-4, rho_p=1500.0)
 GAS = Gas(rho=1.2, mu=1.8e-5)
 FLOW = RiserFlow(radius=0.015, solids_flux=20.0, gas_flux=6.0)  # U_g = 5 m/s
@@ -171,8 +169,8 @@ def test_gradients_match_central_differences():
         (dict(material=Material(e=1.2, d_p=1.5e-4)), "e"),
         (dict(material=Material(d_p=0.01)), "d_p / radius"),
         (dict(wall=Wall(e_w=1.5, phi=0.1)), "e_w"),
-        (dict(wall=Wall(phi=2.0)), "phi"),
-        (dict(wall=Wall(mu=-0.1)), "mu"),
+        (dict(wall=Wall(phi=2.0, e_w=0.9)), "phi"),
+        (dict(wall=Wall(mu=-0.1, e_w=0.9)), "mu"),
     ],
 )
 def test_bad_input_raises(kwargs, name):
@@ -203,11 +201,13 @@ def test_result_max_steps_reached():
 
 
 def test_result_nonfinite():
-    flow = RiserFlow(radius=0.015, solids_flux=float("nan"), gas_flux=6.0)
-    s = solve_riser(flow, GAS, MAT, WALL, n_cells=N, throw=False)
+    # traced, a NaN input cannot raise: flagged nonfinite, NaN profiles (eagerly: ValueError,
+    # tests/test_hard_solvers.py)
+    solve = jax.jit(lambda w: solve_riser(RiserFlow(radius=0.015, solids_flux=w, gas_flux=6.0),
+                                          GAS, MAT, WALL, n_cells=N))  # fmt: skip
+    s = solve(float("nan"))
     assert int(s.result) == RESULTS.nonfinite and np.all(np.isnan(np.asarray(s.alpha)))
-    with pytest.raises(RiserConvergenceError, match="nonfinite"):
-        solve_riser(flow, GAS, MAT, WALL, n_cells=N)
+    assert not bool(s.converged) and int(s.iterations) == 0
 
 
 def test_under_jit_flags_failure():

@@ -66,7 +66,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import check_range, is_concrete
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
@@ -83,7 +82,17 @@ from jaxbc._src.solvers.newton import (
     newton_solve,
     raise_on_failure,
 )
-from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
+from jaxbc._src.solvers.walls import (
+    Spec,
+    Wall,
+    check_specs,
+    check_wall,
+    control_specs,
+    material_specs,
+    ratio,
+    wall_dissipations,
+    wall_terms,
+)
 
 __all__ = [
     "CouetteConvergenceError",
@@ -378,23 +387,34 @@ def _dimensional(sol, flow, material, bottom, top):
     )
 
 
-def _check_inputs(flow, material, bottom, top, n_cells):
-    if not isinstance(n_cells, int | np.integer) or n_cells < 4 or n_cells % 2:
+def _specs(flow, material, bottom, top):
+    """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
+    return [
+        Spec("wall_speed", flow.wall_speed, 0.0, lo_open=True),
+        Spec("gap", flow.gap, 0.0, lo_open=True),
+        *material_specs(material),
+        Spec("alpha_mean", flow.alpha_mean, 0.0, material.alpha_max, lo_open=True, hi_open=True),
+        Spec("d_p / gap", lambda: ratio(material.d_p, flow.gap), 0.0, 0.5),
+    ]
+
+
+def _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter):
+    """Concrete inputs: `ValueError` naming a bad one. Traced: the mask of valid inputs."""
+    if (
+        not isinstance(n_cells, int | np.integer)
+        or isinstance(n_cells, bool)
+        or n_cells < 4
+        or n_cells % 2
+    ):
         raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
-    check_range("wall_speed", flow.wall_speed, 0.0, lo_open=True)
-    check_range("gap", flow.gap, 0.0, lo_open=True)
-    check_range("e", material.e, 0.0, 1.0, lo_open=True)
-    check_range("d_p", material.d_p, 0.0, lo_open=True)
-    check_range("rho_p", material.rho_p, 0.0, lo_open=True)
-    check_range("alpha_max", material.alpha_max, 0.0, 1.0, lo_open=True, hi_open=True)
-    check_range("lun_alpha", material.lun_alpha, 0.0)
-    if is_concrete(flow.gap) and is_concrete(material.d_p):
-        check_range("d_p / gap", np.asarray(material.d_p) / np.asarray(flow.gap), 0.0, 0.5)
-    if is_concrete(material.alpha_max):
-        hi = float(np.max(material.alpha_max))
-        check_range("alpha_mean", flow.alpha_mean, 0.0, hi, lo_open=True, hi_open=True)
+    for name, value, cls in (("flow", flow, CouetteFlow), ("material", material, Material)):
+        if not isinstance(value, cls):
+            raise ValueError(f"{name} must be a {cls.__name__}; got {value!r}.")
     for name, wall in (("bottom", bottom), ("top", top)):
-        check_wall(name, wall)
+        if not isinstance(wall, Wall):
+            raise ValueError(f"{name} must be a Wall; got {wall!r}.")
+    ok = check_specs(_specs(flow, material, bottom, top) + control_specs(tol, max_iter))
+    return ok & check_wall("bottom", bottom) & check_wall("top", top)
 
 
 def _default_tol(dtype) -> float:
@@ -462,7 +482,7 @@ def solve_couette(
         (``max_steps_reached``, ``line_search_failed``, ``nonfinite``).
     """
     top = bottom if top is None else top
-    _check_inputs(flow, material, bottom, top, n_cells)
+    _check_inputs(flow, material, bottom, top, n_cells, 1.0 if tol is None else tol, max_iter)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     if tol is None:
         tol = _default_tol(dtype)
@@ -487,8 +507,11 @@ def _cast(flow, material, bottom, top, tol, max_iter):
 
 def _forward(flow, material, bottom, top, n, tol, max_iter):
     flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
+    ok = _check_inputs(flow, material, bottom, top, n, tol, max_iter)  # traced: a mask
     fun, linear_solver, mat = _equations(flow, material, bottom, top, n)
     x0, _ = _initial_guess(n, mat, flow.alpha_mean)
+    # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
+    x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
     sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
     return _dimensional(sol, flow, material, bottom, top), sol
 

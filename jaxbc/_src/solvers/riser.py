@@ -86,7 +86,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import check_choice, check_range, is_concrete
+from jaxbc._src.domain import check_choice
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
@@ -103,7 +103,17 @@ from jaxbc._src.solvers.newton import (
     newton_solve,
     raise_on_failure,
 )
-from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
+from jaxbc._src.solvers.walls import (
+    Spec,
+    Wall,
+    check_specs,
+    check_wall,
+    control_specs,
+    material_specs,
+    ratio,
+    wall_dissipations,
+    wall_terms,
+)
 
 __all__ = [
     "DRAG",
@@ -634,34 +644,47 @@ def _dimensional(sol, flow, gas, material, wall):
     )
 
 
-def _check_inputs(flow, gas, material, wall, n_cells):
-    if not isinstance(n_cells, int | np.integer) or n_cells < 4 or n_cells % 2:
+def _specs(flow, gas, material):
+    """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
+    specs = [
+        Spec("radius", flow.radius, 0.0, lo_open=True),
+        Spec("solids_flux", flow.solids_flux, 0.0, lo_open=True),
+        Spec("gravity", flow.gravity, 0.0, lo_open=True),
+    ]
+    if flow.gas_flux is not None:
+        specs.append(Spec("gas_flux", flow.gas_flux, 0.0, lo_open=True))
+    if flow.pressure_gradient is not None:
+        specs.append(Spec("pressure_gradient", flow.pressure_gradient, -np.inf, 0.0,
+                          hi_open=True))  # fmt: skip
+    return specs + [
+        Spec("gas.rho", gas.rho, 0.0, lo_open=True),
+        Spec("gas.mu", gas.mu, 0.0, lo_open=True),
+        *material_specs(material),
+        Spec("gas.rho / rho_p", lambda: ratio(gas.rho, material.rho_p), 0.0, 1.0, hi_open=True),
+        Spec("d_p / radius", lambda: ratio(material.d_p, flow.radius), 0.0, 0.1),
+    ]
+
+
+def _check_inputs(flow, gas, material, wall, n_cells, tol, max_iter):
+    """Concrete inputs: `ValueError` naming a bad one. Traced: the mask of valid inputs."""
+    if (
+        not isinstance(n_cells, int | np.integer)
+        or isinstance(n_cells, bool)
+        or n_cells < 4
+        or n_cells % 2
+    ):
         raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
+    for name, value, cls in (("flow", flow, RiserFlow), ("gas", gas, Gas),
+                             ("material", material, Material), ("wall", wall, Wall)):  # fmt: skip
+        if not isinstance(value, cls):
+            raise ValueError(f"{name} must be a {cls.__name__}; got {value!r}.")
     if (flow.pressure_gradient is None) == (flow.gas_flux is None):
         raise ValueError(
             "RiserFlow: give exactly one of pressure_gradient (mode a: dp/dz and the solids "
             "flux) and gas_flux (mode b: both mass fluxes, dp/dz solved for)."
         )
-    check_range("radius", flow.radius, 0.0, lo_open=True)
-    check_range("solids_flux", flow.solids_flux, 0.0, lo_open=True)
-    check_range("gravity", flow.gravity, 0.0, lo_open=True)
-    if flow.gas_flux is not None:
-        check_range("gas_flux", flow.gas_flux, 0.0, lo_open=True)
-    if flow.pressure_gradient is not None:
-        check_range("pressure_gradient", flow.pressure_gradient, -np.inf, 0.0, hi_open=True)
-    check_range("gas.rho", gas.rho, 0.0, lo_open=True)
-    check_range("gas.mu", gas.mu, 0.0, lo_open=True)
-    check_range("e", material.e, 0.0, 1.0, lo_open=True)
-    check_range("d_p", material.d_p, 0.0, lo_open=True)
-    check_range("rho_p", material.rho_p, 0.0, lo_open=True)
-    check_range("alpha_max", material.alpha_max, 0.0, 1.0, lo_open=True, hi_open=True)
-    check_range("lun_alpha", material.lun_alpha, 0.0)
-    if is_concrete(gas.rho) and is_concrete(material.rho_p):
-        check_range("gas.rho / rho_p", np.asarray(gas.rho) / np.asarray(material.rho_p), 0.0,
-                    1.0, hi_open=True)  # fmt: skip
-    if is_concrete(flow.radius) and is_concrete(material.d_p):
-        check_range("d_p / radius", np.asarray(material.d_p) / np.asarray(flow.radius), 0.0, 0.1)
-    check_wall("wall", wall)
+    ok = check_specs(_specs(flow, gas, material) + control_specs(tol, max_iter))
+    return ok & check_wall("wall", wall)
 
 
 def solve_riser(
@@ -719,7 +742,7 @@ def solve_riser(
     RiserConvergenceError
         Eagerly with ``throw=True`` when the Newton solve fails.
     """
-    _check_inputs(flow, gas, material, wall, n_cells)
+    _check_inputs(flow, gas, material, wall, n_cells, 1.0 if tol is None else tol, max_iter)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
     if tol is None:
         # the flat profiles near the axis hold velocity differences ~ (r h / R^2) v: their
@@ -754,10 +777,13 @@ def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
     fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz) = _equations(
         flow, gas, material, wall, n
     )
+    ok = _check_inputs(flow, gas, material, wall, n, tol, max_iter)  # traced: a mask
     if initial is None:
         x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, flow.mode)
     else:
         x0 = _from_solution(initial, flow, material, U, stress, flow.mode)
+    # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
+    x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
     sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
     return _dimensional(sol, flow, gas, material, wall), sol
 

@@ -12,32 +12,62 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
-from jaxbc._src.domain import check_range, is_value
+from jaxbc._src.domain import check_range, is_concrete, is_value
 from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.closures import Material, radial_distribution
 
-__all__ = ["Wall", "check_wall", "stack_walls", "wall_dissipations", "wall_terms"]
+__all__ = [
+    "REQUIRED",
+    "Spec",
+    "Wall",
+    "check_specs",
+    "check_wall",
+    "control_specs",
+    "material_specs",
+    "ratio",
+    "stack_walls",
+    "wall_dissipations",
+    "wall_terms",
+    "wall_specs",
+]
+
+
+class _Required:
+    """The default of a field the user must give (shown as `<required>` in the signature)."""
+
+    def __repr__(self) -> str:
+        return "<required>"
+
+
+#: Placeholder default of :class:`Wall`'s `mu` and `e_w`: omitting them raises `ValueError`.
+REQUIRED = _Required()
 
 
 @pytree(meta=("spin", "law", "kinematics"))
 class Wall:
     """One Johnson–Jackson wall: ``phi`` a constant or from collision physics (Eq. 28–31, 41–46).
 
+    A wall's physics is the user's to state: `e_w` is always required, `mu` unless a constant
+    `phi` is given (there is no default wall).
+
     Parameters
     ----------
     mu : float
-        Particle–wall friction coefficient ``mu_w >= 0`` (unused with a constant ``phi``).
+        Particle–wall friction coefficient `mu_w >= 0`, required unless `phi` is given (then
+        unused, and stored as `None` when omitted).
     e_w : float
-        Particle–wall restitution ``0 <= e_w <= 1``: wall dissipation (Eq. 29) and ``k``.
+        Particle–wall restitution `0 <= e_w <= 1` (required): wall dissipation (Eq. 29) and
+        `k = 3.5 mu (1 + e_w)`.
     phi : float, optional
         Constant specularity coefficient ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
         default). Given, it is used and ``mu``, ``spin`` and ``law`` are not.
@@ -59,14 +89,14 @@ class Wall:
     Raises
     ------
     ValueError
-        If ``phi`` is given together with a method (other than the default ``"auto"`` or
+        If `e_w` is omitted, or `mu` without `phi`; if ``phi`` is given together with a method (other than the default ``"auto"`` or
         ``"constant"``), ``"constant"`` without ``phi``, an unknown method or law, a
         method that does not support the law or kinematics, or a wall model built for another
         wall (``k = 3.5 mu (1 + e_w)`` or ``nu`` differs).
     """
 
-    mu: Any = 0.3
-    e_w: Any = 0.9
+    mu: Any = REQUIRED
+    e_w: Any = REQUIRED
     phi: Any = None
     method: Any = "auto"
     spin: bool = False
@@ -80,6 +110,22 @@ class Wall:
                 f"Wall.law must be a law name ('rigid' or 'wu'); got {self.law!r}. The wall's "
                 "mu and e_w are its own fields."
             )
+        if self.e_w is REQUIRED:
+            raise ValueError(
+                "Wall: e_w (the particle–wall restitution coefficient, 0 <= e_w <= 1) is "
+                "required; there is no default wall."
+            )
+        if self.phi is None and isinstance(self.method, str) and self.method == "constant":
+            raise ValueError("Wall: method='constant' needs phi (the constant specularity).")
+        if self.mu is REQUIRED:
+            if self.phi is None:
+                raise ValueError(
+                    "Wall: mu (the particle–wall friction coefficient, mu >= 0) is required "
+                    "unless a constant phi is given; there is no default wall."
+                )
+            object.__setattr__(self, "mu", None)  # unused with a constant phi
+        for name in ("mu", "e_w", "phi"):
+            _check_real(f"Wall.{name}", getattr(self, name))
         law = resolve_law(self.law)
         kind = law_kind(law)
         method = self.method
@@ -90,8 +136,6 @@ class Wall:
                     "specularity) or a method to compute it, not both."
                 )
             method = None
-        elif isinstance(method, str) and method == "constant":
-            raise ValueError("Wall: method='constant' needs phi (the constant specularity).")
         elif method is not None:
             kinematics = resolve_kinematics(method, self.kinematics)
             method = as_method(method, kind, kinematics)
@@ -104,25 +148,140 @@ class Wall:
 _CONSTANT = ("auto", "constant")
 
 
-def check_wall(name: str, wall: Wall) -> None:
-    """Raise ``ValueError`` for a concrete ``mu``, ``e_w``, ``phi`` or ``k`` out of range.
+class Spec(NamedTuple):
+    """One scalar input of a solver and its domain `lo <= value <= hi` (ends open as flagged).
 
-    ``k = 3.5 mu (1 + e_w)`` is checked against the wall's method (``Fit`` to 10, ...); under
-    ``jit`` such a wall gives NaN wall terms (and a failed solve), never a finite stress.
+    `lo` and `hi` may be inputs themselves (`alpha_mean < alpha_max`); `value` may be a
+    callable of no arguments, evaluated only once the inputs it uses have passed (a ratio).
     """
-    check_range(f"{name}.mu", wall.mu, 0.0)
-    check_range(f"{name}.e_w", wall.e_w, 0.0, 1.0)
-    if wall.phi is not None:
-        check_range(f"{name}.phi", wall.phi, 0.0, 1.0)
+
+    name: str
+    value: Any
+    lo: Any = 0.0
+    hi: Any = np.inf
+    lo_open: bool = False
+    hi_open: bool = False
+    hint: str = ""
+
+
+def _check_real(name: str, x) -> None:
+    """Raise `ValueError` for a concrete `x` that is not real numbers (`None` and tracers
+    pass: they are checked where the value is needed)."""
+    if x is None or not is_concrete(x) or not is_value(x) and not isinstance(x, str | bytes):
         return
+    try:
+        kind = np.asarray(x).dtype.kind
+    except (TypeError, ValueError):  # ragged lists
+        kind = "O"
+    if isinstance(x, bool | np.bool_) or kind not in "iuf":
+        raise ValueError(f"{name} must be a real number; got {x!r}.")
+
+
+def _describe(spec: Spec) -> str:
+    lo, hi = float(np.asarray(spec.lo)), float(np.asarray(spec.hi))
+    left = "(" if spec.lo_open or lo == -np.inf else "["
+    right = ")" if spec.hi_open or hi == np.inf else "]"
+    return f"a finite real number in {left}{lo:g}, {hi:g}{right}"
+
+
+def check_specs(specs: Sequence[Spec]) -> Any:
+    """Check a solver's scalar inputs: raise for concrete ones, a mask for traced ones.
+
+    Concrete inputs (an eager call) raise `ValueError` naming the input and what it takes when
+    they are `None`, not real (strings, complex, objects), not scalars (a list or an array:
+    batch with `jax.vmap`), not finite (NaN, inf) or out of range; nothing is compiled (NumPy
+    only). Traced inputs (under `jit`, `vmap`, `grad`) cannot raise: the returned boolean
+    (`True` when every input is concrete) is `False` where one is non-finite or out of range,
+    and the solvers then report `RESULTS.nonfinite` with NaN profiles (never a plausible
+    number, never `successful`).
+    """
+    ok = True
+    for spec in specs:
+        x = spec.value() if callable(spec.value) else spec.value
+        bounds = (spec.lo, spec.hi)
+        if all(is_concrete(v) for v in (x, *bounds)):
+            what = _describe(spec)
+            if x is None or not is_value(x):
+                raise ValueError(f"{spec.name} must be {what}; got {x!r}.")
+            _check_real(spec.name, x)
+            a = np.asarray(x)
+            if a.ndim:
+                raise ValueError(
+                    f"{spec.name} must be a scalar (batch solves with jax.vmap); got an array "
+                    f"of shape {a.shape}."
+                )
+            if not np.isfinite(a):
+                raise ValueError(f"{spec.name} must be {what}; got {a.item()!r}.")
+            lo, hi = float(np.asarray(spec.lo)), float(np.asarray(spec.hi))
+            # in range: a float array, for which check_range runs no JAX operation
+            check_range(spec.name, a.astype(np.result_type(a, np.float32)), lo, hi,
+                        lo_open=spec.lo_open, hi_open=spec.hi_open, hint=spec.hint)  # fmt: skip
+            continue
+        if x is None or not is_value(x):
+            raise ValueError(f"{spec.name} must be a real number; got {x!r}.")
+        x = jnp.asarray(x)
+        if not jnp.issubdtype(x.dtype, jnp.floating) and not jnp.issubdtype(x.dtype, jnp.integer):
+            raise ValueError(f"{spec.name} must be real; got an array of dtype {x.dtype}.")
+        below = x <= spec.lo if spec.lo_open else x < spec.lo
+        above = x >= spec.hi if spec.hi_open else x > spec.hi
+        ok = ok & jnp.all(jnp.isfinite(x) & ~below & ~above)
+    return ok
+
+
+def material_specs(material: Material) -> list[Spec]:
+    """The :class:`Spec` of a :class:`~jaxbc._src.solvers.closures.Material`'s fields."""
+    return [
+        Spec("e", material.e, 0.0, 1.0, lo_open=True),
+        Spec("d_p", material.d_p, 0.0, lo_open=True),
+        Spec("rho_p", material.rho_p, 0.0, lo_open=True),
+        Spec("alpha_max", material.alpha_max, 0.0, 1.0, lo_open=True, hi_open=True),
+        Spec("lun_alpha", material.lun_alpha, 0.0),
+    ]
+
+
+def control_specs(tol, max_iter) -> list[Spec]:
+    """The Newton controls: `tol > 0` and an integer `max_iter >= 1` (both may be traced)."""
+    if is_concrete(max_iter) and not isinstance(max_iter, bool) and is_value(max_iter):
+        if np.asarray(max_iter).dtype.kind not in "iu":
+            raise ValueError(f"max_iter must be an integer >= 1; got {max_iter!r}.")
+    return [Spec("tol", tol, 0.0, lo_open=True), Spec("max_iter", max_iter, 1.0)]
+
+
+def ratio(a, b):
+    """`a / b` in NumPy when both are concrete (no JAX operation), else in JAX."""
+    if is_concrete(a) and is_concrete(b):
+        return np.asarray(a) / np.asarray(b)
+    return jnp.asarray(a) / jnp.asarray(b)
+
+
+def wall_specs(name: str, wall: Wall) -> list[Spec]:
+    """The :class:`Spec` of a wall's `mu`, `e_w`, `phi` (the `k` range: :func:`check_wall`)."""
+    specs = [Spec(f"{name}.e_w", wall.e_w, 0.0, 1.0)]
+    if wall.phi is not None:
+        return specs + [Spec(f"{name}.phi", wall.phi, 0.0, 1.0)]
+    return [Spec(f"{name}.mu", wall.mu, 0.0)] + specs
+
+
+def check_wall(name: str, wall: Wall) -> Any:
+    """Check a wall's inputs (:func:`check_specs`) and, concrete, its `k` range.
+
+    `k = 3.5 mu (1 + e_w)` is checked against the wall's method (`Fit` to 10, ...); under
+    `jit` such a wall gives NaN wall terms (and a failed solve), never a finite stress.
+    Returns the mask of :func:`check_specs`.
+    """
+    ok = check_specs(wall_specs(name, wall))
+    if wall.phi is not None or not (is_concrete(wall.mu) and is_concrete(wall.e_w)):
+        return ok
     kind = law_kind(resolve_law(wall.law))
     lo, hi = wall.method.k_range(kind)
+    # k (Eq. 15) in NumPy: no JAX operation (and no compilation) before the solve
     check_range(
-        f"{name}: k = 3.5 mu (1 + e_w)", k_parameter(wall.mu, wall.e_w), lo, hi,
+        f"{name}: k = 3.5 mu (1 + e_w)", 3.5 * float(wall.mu) * (1.0 + float(wall.e_w)), lo, hi,
         hi_open=wall.method.k_hi_open,
         hint=f"That is the range of method {wall.method.name!r} for law {kind!r}; outside it "
         f"use {wall.method.instead}.",
     )  # fmt: skip
+    return ok
 
 
 def stack_walls(walls: Sequence[Wall]) -> Wall | None:
