@@ -72,7 +72,7 @@ class RESULTS(enum.IntEnum):
         If ``value`` is not one of the codes.
     """
 
-    #: ``max |F| <= tol``.
+    #: ``max |F| <= tol`` (with a rounding-error bound: every ``|F_i| <= tol + noise_i``).
     successful = 0
     #: ``max_steps`` iterations (accepted or rejected steps) without reaching ``tol``.
     max_steps_reached = 1
@@ -187,9 +187,16 @@ def _axpy(lam, dx, x):
     return jax.tree_util.tree_map(lambda a, b: a + lam * b, x, dx)
 
 
+def _excess(f, noise) -> jax.Array:
+    """`max(|F| - noise)` over every entry: how far `F` lies above its rounding error."""
+    pairs = zip(jax.tree_util.tree_leaves(f), jax.tree_util.tree_leaves(noise), strict=True)
+    return jnp.max(jnp.stack([jnp.max(jnp.abs(a) - b) for a, b in pairs]))
+
+
 def _iterate(
-    fun, x0, linear_solver, tol, max_steps, max_step, step_size, max_halvings, max_rejections
-):
+    fun, x0, linear_solver, tol, max_steps, max_step, step_size, max_halvings, max_rejections,
+    noise=None,
+):  # fmt: skip
     """The globalised Newton loop (not differentiated). Returns ``x, aux``.
 
     One ``while_loop``; each pass evaluates ``F`` and ``J`` at a trial point ``y = x + lam dx``
@@ -207,9 +214,11 @@ def _iterate(
         return linear_solver.assemble(lambda t: jax.jvp(fun, (y,), (t,)))
 
     def body(state):
-        x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, fresh, nonfinite = state
+        x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, fresh, nonfinite = state
         y = _axpy(lam, dx, x)
         fy, system = evaluate(y)
+        # the convergence test: every entry within tol of its own rounding error
+        e = _maxnorm(fy) if noise is None else _excess(fy, noise(y))
         m = _sqnorm(fy)
         m = jnp.where(jnp.isfinite(m), m, jnp.inf)
         accept = fresh | (m <= (1.0 - 1e-4 * lam) * f0)  # Armijo; a fresh pass is taken
@@ -221,6 +230,7 @@ def _iterate(
         jac = where(accept, system, jac)
         f0 = jnp.where(accept, m, f0)
         res = jnp.where(accept, _maxnorm(fy), res)
+        err = jnp.where(accept, e, err)
         nonfinite = nonfinite | (fresh & ~jnp.isfinite(m))
         it = it + (step | give_up).astype(jnp.int32)
         rejected = jnp.where(step, 0, rejected + give_up.astype(jnp.int32))
@@ -232,15 +242,15 @@ def _iterate(
             return d, jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
 
         # no new step once converged; a rejected step evaluates x again (lam = 0)
-        dx, lam = jax.lax.cond(accept & (res > tol), new_step, lambda _: (dx, 0.5 * lam), None)
+        dx, lam = jax.lax.cond(accept & (err > tol), new_step, lambda _: (dx, 0.5 * lam), None)
         dx = where(give_up, jax.tree_util.tree_map(jnp.zeros_like, dx), dx)
         lam = jnp.where(give_up, 0.0, lam)
         halvings = jnp.where(accept | give_up, 0, halvings + 1)
-        return x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, give_up, nonfinite
+        return x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, give_up, nonfinite
 
     def cond(state):
-        *_, it, _, rejected, res, _, nonfinite = state
-        return (res > tol) & (it < max_steps) & (rejected < max_rejections) & ~nonfinite
+        *_, it, _, rejected, _, err, _, nonfinite = state
+        return (err > tol) & (it < max_steps) & (rejected < max_rejections) & ~nonfinite
 
     dx0 = jax.tree_util.tree_map(jnp.zeros_like, x0)
     scalar = lambda v: jnp.asarray(v, dtype)  # noqa: E731
@@ -248,11 +258,11 @@ def _iterate(
     # found without tracing F
     shapes = jax.eval_shape(lambda y: linear_solver.assemble(lambda t: (y, t))[1], x0)
     jac0 = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
-    init = (x0, jac0, inf, dx0, scalar(0.0), scalar(0.0), zero, zero, zero, inf,
+    init = (x0, jac0, inf, dx0, scalar(0.0), scalar(0.0), zero, zero, zero, inf, inf,
             jnp.asarray(True), jnp.asarray(False))  # fmt: skip
-    x, jac, *_, it, _, rejected, res, _, nonfinite = jax.lax.while_loop(cond, body, init)
+    x, jac, *_, it, _, rejected, res, err, _, nonfinite = jax.lax.while_loop(cond, body, init)
     result = jnp.select(
-        [res <= tol, nonfinite, rejected >= max_rejections],
+        [err <= tol, nonfinite, rejected >= max_rejections],
         [RESULTS.successful, RESULTS.nonfinite, RESULTS.line_search_failed],
         RESULTS.max_steps_reached,
     )
@@ -344,6 +354,7 @@ def newton_solve(
     step_size: Callable[[Any], jax.Array] | None = None,
     max_halvings: int = 12,
     max_rejections: int = 10,
+    noise: Callable[[Any], Any] | None = None,
 ) -> NewtonSolution:
     r"""Solve ``fun(x) = 0`` by globalised Newton; differentiable by the implicit function theorem.
 
@@ -372,6 +383,12 @@ def newton_solve(
     max_rejections : int
         Consecutive rejected steps (each raising ``sigma`` tenfold) before giving up with
         ``line_search_failed`` (may be traced).
+    noise : callable, optional
+        `noise(x)`, shaped like `F`: a bound on the rounding error of each entry of `F` at `x`
+        (machine epsilon times the magnitudes its terms cancel from). Given, the solve has
+        converged when every entry lies within `tol` of its own bound, `|F_i| <= tol +
+        noise_i`: the tolerance follows the attainable floor, which on fine grids can exceed
+        a fixed `tol`. Default: `|F_i| <= tol`.
 
     Returns
     -------
@@ -385,9 +402,13 @@ def newton_solve(
     converted, consts = jax.closure_convert(fun, x0)
     residual = jax.jit(converted)  # traced once; each use binds the cached jaxpr
     frozen = [jax.lax.stop_gradient(c) for c in consts]
+    if noise is not None:
+        noise_of, noise_consts = jax.closure_convert(noise, x0)
+        frozen_noise = [jax.lax.stop_gradient(c) for c in noise_consts]
+        noise = lambda x: noise_of(x, *frozen_noise)  # noqa: E731
     x, (it, res, result, jac) = _iterate(
         lambda x: residual(x, *frozen), jax.lax.stop_gradient(x0), linear_solver, tol,
-        max_steps, max_step, step_size, max_halvings, max_rejections,
+        max_steps, max_step, step_size, max_halvings, max_rejections, noise,
     )  # fmt: skip
     # the loop's last Jacobian serves the derivatives (unused, XLA drops the factorisation)
     factors = linear_solver.factor(jac, jnp.zeros((), res.dtype))

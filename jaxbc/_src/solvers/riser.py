@@ -497,6 +497,73 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
     return r, jnp.stack(border)
 
 
+_ROUNDING = 4.0  # safety factor on the first-order rounding-error bound of the residual
+
+
+def _noise(xp, mat, ug, wall, targets, dpdz_given, n_border):
+    """A bound on the rounding error of each residual entry (shaped like :func:`_residual`).
+
+    Machine epsilon times the magnitudes the entry cancels from: a centred flux `c (f_{i+1}
+    - f_i)/h` errs by `eps c (|f_{i+1}| + |f_i|)/h`, large where a profile is flat (near the
+    axis, a nearly plug flow), and that error grows as `N^2` relative to the flux divergence.
+    Newton stops when every entry is within `tol` of its bound (`newton_solve(noise=...)`).
+    """
+    x, p = xp
+    dpdz = p[1] if n_border == 2 else dpdz_given
+    eps = jnp.finfo(x.dtype).eps
+    f = _fields(x, mat, ug)
+    c, rf, vol, h = f["cells"], f["rf"], f["vol"], f["h"]
+    al, th = f["al"], f["th"]
+    mu_s = shear_viscosity(al, th, mat)
+    coefs = dict(g=(1.0 - al) * ug.mu, s=mu_s, q=conductivity(al, th, mat))
+
+    def spread(coef, v):  # rf * (rounding magnitude of coef df/dr) on the N + 1 faces
+        cc, a = coef[c], jnp.abs(v)
+        inner = 0.5 * (cc[1:] + cc[:-1]) * (a[c][1:] + a[c][:-1]) / h
+        wall_face = coef[-1] * (8.0 * a[-1] + 9.0 * a[-2] + a[-3]) / (3.0 * h)
+        return rf * jnp.concatenate([jnp.zeros(1, x.dtype), inner, wall_face[None]])
+
+    e_g, e_s, e_q = spread(coefs["g"], f["vg"]), spread(coefs["s"], f["vs"]), spread(coefs["q"], th)
+    # the row scales of _residual (their own rounding is relative, eps)
+    src_g, src_s, sink, damp, _ = _cell_sources(f, mat, ug, dpdz)
+    rtg, rts, rq = rf * f["tau_g"], rf * f["tau_s"], rf * f["q"]
+    a_c = al[c]
+    drag = jnp.abs(src_s + a_c * (dpdz + 1.0))
+    m_g = (
+        (jnp.abs(rtg[1:]) + jnp.abs(rtg[:-1])) / vol + (1.0 - a_c) * (jnp.abs(dpdz) + ug.rho) + drag
+    )
+    m_s = (jnp.abs(rts[1:]) + jnp.abs(rts[:-1])) / vol + a_c * (jnp.abs(dpdz) + 1.0) + drag
+    prod = _production(f)
+    vs, vf = f["vs"][c], f["vs_face"]
+    e_prod = rf[1:] * jnp.abs(f["tau_s"][1:]) * (jnp.abs(vf[1:]) + jnp.abs(vs)) + rf[:-1] * jnp.abs(
+        f["tau_s"][:-1]
+    ) * (jnp.abs(vs) + jnp.abs(vf[:-1]))
+    e_cell = jnp.abs(rq[1:]) + jnp.abs(rq[:-1]) + jnp.abs(prod) + vol * (sink + damp)
+    logp = jnp.abs(jnp.log(solids_pressure(al, th, mat))) + 1.0
+    cell = jnp.stack(
+        [
+            (e_g[1:] + e_g[:-1]) / (vol * m_g) + 1.0,
+            (e_s[1:] + e_s[:-1]) / (vol * m_s) + 1.0,
+            (e_q[1:] + e_q[:-1] + e_prod) / e_cell + 1.0,
+            logp[c],
+        ],
+        axis=1,
+    )
+    s, d = _wall_terms(f, mat, wall)
+    q_w = jnp.abs(f["q"][-1]) + jnp.abs(f["vs"][-1] * s) + d
+    wall_row = jnp.stack(
+        [jnp.abs(f["vg"][-2]), e_s[-1] + jnp.abs(s), e_q[-1] / q_w + 1.0, logp[-1]]
+    )
+    axis_row = jnp.abs(x[0]) + (9.0 * jnp.abs(x[1]) + jnp.abs(x[2])) / 8.0
+    r = jnp.concatenate([axis_row[None], cell, wall_row[None]])
+    ws_terms = 2.0 * jnp.sum(vol * jnp.abs(a_c * vs)) / jnp.abs(targets[0]) + 1.0
+    border = [ws_terms]
+    if n_border == 2:
+        vg = f["vg"][c]
+        border.append(2.0 * jnp.sum(vol * ug.rho * (1.0 - a_c) * jnp.abs(vg)) / targets[1] + 1.0)
+    return _ROUNDING * eps * r, _ROUNDING * eps * jnp.stack(border)
+
+
 _BANDWIDTH = 2
 _NVAR = 4
 
@@ -527,17 +594,24 @@ def _bisect(fun, lo, hi, steps=60):
     return 0.5 * (a + b)
 
 
+def _buoyant_weight(a, ug):
+    """The solids' weight less their buoyancy per unit volume, in units (drag carries it)."""
+    return a * (1.0 - a) * (1.0 - ug.rho)
+
+
+def _drag_force(a, dv, ug, mat):
+    """`beta dv` per unit volume, in units."""
+    return drag_coefficient(a, dv, ug, mat, slip_floor=_SLIP_FLOOR) * dv
+
+
 def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     """Uniform ``alpha`` and ``Theta`` of the homogeneous flow (drag carries the solids' weight),
     a parabolic ``v_s`` and a gas velocity with a wall layer of the drag length ``sqrt(mu_g /
     beta)``; all in units."""
     dtype = jnp.result_type(ws, float)
     amax = mat.alpha_max
-    buoy = lambda a: a * (1.0 - a) * (1.0 - ug.rho)  # drag = solids' weight less the buoyancy
-
-    def drag(a, dv):
-        return drag_coefficient(a, dv, ug, mat, slip_floor=_SLIP_FLOOR) * dv
-
+    buoy = lambda a: _buoyant_weight(a, ug)  # noqa: E731
+    drag = lambda a, dv: _drag_force(a, dv, ug, mat)  # noqa: E731
     if mode == "fluxes":
         ug_sup = wg / ug.rho
 
@@ -573,8 +647,10 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     return x, p
 
 
-def _from_solution(init: RiserSolution, flow, material, U, stress, mode):
-    """Unknowns from a previous solution (continuation), in units."""
+def _from_solution(init: RiserSolution, flow, material, U, stress, mode, n):
+    """Unknowns from a previous solution (continuation, grid sequencing), in units, on `n`
+    cells: interpolated linearly in `r` from the nodes of `init` (axis, its cells, wall), in
+    the variables of the unknowns (velocities, `log Theta`, `logit(alpha/alpha_max)`)."""
     ax = init.axis
     vg = jnp.concatenate([ax[:1], init.gas_velocity, jnp.zeros(1, ax.dtype)]) / U
     vs = jnp.concatenate([ax[1:2], init.solids_velocity, init.slip[None]]) / U
@@ -582,6 +658,12 @@ def _from_solution(init: RiserSolution, flow, material, U, stress, mode):
     al = jnp.concatenate([ax[3:4], init.alpha, init.alpha_wall[None]])
     z = jnp.log(al / (material.alpha_max - al))
     x = jnp.stack([vg, vs, jnp.log(th), z], axis=1)
+    m = init.r.shape[-1]
+    if m != n:
+        node = lambda k: jnp.concatenate(  # noqa: E731
+            [jnp.zeros(1), (jnp.arange(k) + 0.5) / k, jnp.ones(1)]
+        ).astype(x.dtype)
+        x = jax.vmap(lambda col: jnp.interp(node(n), node(m), col), in_axes=1, out_axes=1)(x)
     logp = jnp.log(init.solids_pressure / stress)
     dpdz = init.pressure_gradient / (material.rho_p * flow.gravity)
     return x, (jnp.stack([logp, dpdz]) if mode == "fluxes" else logp[None])
@@ -602,8 +684,11 @@ def _equations(flow, gas, material, wall, n):
     def fun(xp):
         return _residual(xp, mat, ug, wall, targets, dpdz, n_border)
 
+    def noise(xp):
+        return _noise(xp, mat, ug, wall, targets, dpdz, n_border)
+
     linear_solver = _linear_solver(n + 2, n_border, jnp.result_type(ws))
-    return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz)
+    return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise)
 
 
 def _dimensional(sol, flow, gas, material, wall):
@@ -745,13 +830,11 @@ def solve_riser(
     _check_inputs(flow, gas, material, wall, n_cells, 1.0 if tol is None else tol, max_iter)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
     if tol is None:
-        # the flat profiles near the axis hold velocity differences ~ (r h / R^2) v: their
-        # roundoff, relative to the row's terms, grows as N^2 eps
-        tol = max(1e-12, 1e-16 * n_cells**2) if jnp.finfo(dtype).bits >= 64 else 1e-4
-    if initial is not None and initial.r.shape[-1] != n_cells:
-        raise ValueError(
-            f"initial has {initial.r.shape[-1]} cells; n_cells is {n_cells} (they must match)."
-        )
+        tol = 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
+    if initial is not None and not isinstance(initial, RiserSolution):
+        raise ValueError(f"initial must be a RiserSolution or None; got {initial!r}.")
+    if initial is None:
+        initial = _sequence(flow, gas, material, wall, n_cells, max_iter)
     # every leaf an array of one dtype: Python floats and arrays then share a compiled solve
     flow, gas, material, wall, tol, max_iter, initial = _cast(
         flow, gas, material, wall, tol, max_iter, initial
@@ -760,6 +843,66 @@ def solve_riser(
     if throw:
         raise_on_failure(sol, tol, RiserConvergenceError, "riser solve")
     return sol
+
+
+_COARSE = 16  # the grid every default start begins on (Newton converges there from the guess)
+_RATIO = 8  # largest refinement between two levels of the grid sequence
+
+
+def _levels(n: int) -> list[int]:
+    """Grids of the sequence ending at `n`: `16`, then refinements by at most 8 (even sizes)."""
+    levels = [n]
+    while levels[-1] > _RATIO * _COARSE:
+        levels.append(2 * math.ceil(levels[-1] / (2 * _RATIO)))
+    return [_COARSE, *levels[::-1]] if n > _COARSE else levels[::-1]
+
+
+def _sequence(flow, gas, material, wall, n, max_iter):
+    """The default start of a solve on `n` cells: solutions on coarser grids (`None` when
+    `n` is the coarsest grid of mode (b)), each started from the previous one.
+
+    Mode (a) (`dp/dz` given) begins with a mode-(b) solve on the coarsest grid, at the gas flux
+    of a superficial velocity of 5 terminal velocities (or the homogeneous flow's, if larger),
+    and a mode-(a) solve there started from it: from the homogeneous guess Newton finds no
+    flow or another steady state. No derivatives flow through these solves (they only make
+    the start).
+    """
+    levels = _levels(n)[:-1]
+    if flow.mode == "fluxes" and not levels:
+        return None
+    flow, gas, material, wall = jax.lax.stop_gradient((flow, gas, material, wall))
+    args = dict(max_iter=max_iter, throw=False)
+    prev = None
+    if flow.mode == "pressure":
+        probe = dataclasses.replace(
+            flow, pressure_gradient=None, gas_flux=_probe_gas_flux(flow, gas, material)
+        )
+        prev = solve_riser(probe, gas, material, wall, n_cells=_COARSE, **args)
+        levels = levels or [_COARSE]
+        if n == _COARSE:
+            return prev
+    for m in levels:
+        prev = solve_riser(flow, gas, material, wall, n_cells=m, initial=prev, **args)
+    return prev
+
+
+@jax.jit
+def _probe_gas_flux(flow, gas, material):
+    """A gas flux that carries the solids (the start of mode (a), :func:`_sequence`)."""
+    mat, ug, U, _ = _units(flow, gas, material)
+    ws = flow.solids_flux / (material.rho_p * U)
+    dpdz = flow.pressure_gradient / (material.rho_p * flow.gravity)
+    dtype = jnp.result_type(ws, float)
+    buoy = lambda a: _buoyant_weight(a, ug)  # noqa: E731
+    drag = lambda a, dv: _drag_force(a, dv, ug, mat)  # noqa: E731
+    big = jnp.asarray(1e3, dtype)
+    # terminal velocity of one particle, and the homogeneous flow at the given dp/dz
+    a_t = jnp.asarray(1e-7, dtype)
+    v_t = _bisect(lambda dv: drag(a_t, dv) - buoy(a_t), jnp.zeros((), dtype), big)
+    a0 = jnp.clip((-dpdz - ug.rho) / (1.0 - ug.rho), 1e-7, 0.5 * mat.alpha_max)
+    dv0 = _bisect(lambda dv: drag(a0, dv) - buoy(a0), jnp.zeros((), dtype), big)
+    u_hom = (1.0 - a0) * (ws / a0 + dv0)
+    return jnp.maximum(u_hom, 5.0 * v_t) * ug.rho * material.rho_p * U
 
 
 def _cast(flow, gas, material, wall, tol, max_iter, initial):
@@ -774,17 +917,23 @@ def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
     flow, gas, material, wall, tol, max_iter, initial = _cast(
         flow, gas, material, wall, tol, max_iter, initial
     )
-    fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz) = _equations(
+    fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise) = _equations(
         flow, gas, material, wall, n
     )
     ok = _check_inputs(flow, gas, material, wall, n, tol, max_iter)  # traced: a mask
-    if initial is None:
-        x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, flow.mode)
-    else:
-        x0 = _from_solution(initial, flow, material, U, stress, flow.mode)
+    x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, flow.mode)
+    if initial is not None:
+        # a failed (NaN) previous solve, e.g. a coarse level of the grid sequence, falls back
+        # on the default guess
+        x1 = _from_solution(initial, flow, material, U, stress, flow.mode, n)
+        finite = jnp.all(
+            jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree_util.tree_leaves(x1)])
+        )
+        x0 = jax.tree_util.tree_map(lambda a, b: jnp.where(finite, a, b), x1, x0)
     # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
     x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
-    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
+                       noise=noise)  # fmt: skip
     return _dimensional(sol, flow, gas, material, wall), sol
 
 

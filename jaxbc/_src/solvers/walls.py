@@ -89,10 +89,10 @@ class Wall:
     Raises
     ------
     ValueError
-        If `e_w` is omitted, or `mu` without `phi`; if ``phi`` is given together with a method (other than the default ``"auto"`` or
-        ``"constant"``), ``"constant"`` without ``phi``, an unknown method or law, a
-        method that does not support the law or kinematics, or a wall model built for another
-        wall (``k = 3.5 mu (1 + e_w)`` or ``nu`` differs).
+        If `e_w` is omitted, or `mu` without `phi`; if `phi` is given together with a method
+        (other than the default `"auto"` or `"constant"`), `"constant"` without `phi`, an
+        unknown method or law, a method that does not support the law or kinematics, or a
+        wall model built for another wall (`k = 3.5 mu (1 + e_w)` or `nu` differs).
     """
 
     mu: Any = REQUIRED
