@@ -96,7 +96,7 @@ def test_granular_energy_balance(sol):
     np.testing.assert_allclose(float(b["wall_dissipation"]), FLOW.radius * float(d), rtol=1e-12)
 
 
-def test_modes_agree_and_a_second_steady_state(sol):
+def test_modes_agree(sol):
     # mode (a) at the pressure gradient mode (b) found, started from that solution, returns
     # the gas flux mode (b) was given
     flow = RiserFlow(radius=FLOW.radius, solids_flux=FLOW.solids_flux,
@@ -105,11 +105,11 @@ def test_modes_agree_and_a_second_steady_state(sol):
     np.testing.assert_allclose(float(a.gas_flux), FLOW.gas_flux, rtol=1e-9)
     np.testing.assert_allclose(a.solids_velocity, sol.solids_velocity, rtol=1e-9)
     np.testing.assert_allclose(float(a.solids_flux), FLOW.solids_flux, rtol=1e-10)
-    # from the default (homogeneous) guess Newton finds another steady flow at the same
-    # dp/dz and W_s: a slower gas and a dense core of solids falling at the axis
+    # and so does its default start (a mode-(b) solve, then mode (a), on the coarse grid):
+    # from the homogeneous guess Newton used to find another steady flow at the same dp/dz
+    # and W_s, a slower gas and a dense core of solids falling at the axis (W_g < 3.6)
     b = solve_riser(flow, GAS, MAT, WALL, n_cells=N)
-    assert float(b.gas_flux) < 0.6 * FLOW.gas_flux
-    assert float(b.axis[1]) < 0 < float(np.max(b.solids_velocity))
+    np.testing.assert_allclose(float(b.gas_flux), FLOW.gas_flux, rtol=1e-9)
     np.testing.assert_allclose(float(b.solids_flux), FLOW.solids_flux, rtol=1e-10)
 
 
@@ -121,9 +121,13 @@ def test_second_order_grid_convergence():
                      float(s.axis[1]), float(s.gas_wall_shear_stress)] for s in sols])  # fmt: skip
     d = np.abs(np.diff(out, axis=0))
     orders = np.log2(d[0] / d[1])
-    # measured: [2.32, 1.58, 2.12, 2.55, 2.34]
-    assert np.all(orders > 1.5) and np.all(orders < 2.7), orders
-    assert abs(np.mean(orders) - 2.0) < 0.3, orders
+    # Measured on 64/128/256: [2.32, 1.58, 2.12, 2.55, 2.34]; on 128/256/512 [2.33, 1.62,
+    # 1.95, 2.84, 2.39] and 256/512/1024 [2.14, 1.58, 1.57, 3.50, 2.29] (there the differences,
+    # ~1e-6 relative, approach the solver's tolerance). The scheme is second order; the slip
+    # converges at a steady 1.6 (+-0.03 over the three triples), a wall-layer effect, not a
+    # pre-asymptotic one: bounds at 0.1-0.2 from what was measured on these grids.
+    assert np.all(orders[[0, 2, 3, 4]] > 1.9) and np.all(orders < 2.75), orders
+    assert 1.45 < orders[1] < 1.75, orders
 
 
 P_NAMES = ("wall.mu", "wall.e_w", "e", "d_p", "rho_p")

@@ -49,6 +49,10 @@ Eq. 44's range ``k < 10``), constant ``0.05 <= phi <= 0.8``. Beyond, the core ap
 close packing (``alpha -> alpha_max``, ``Theta -> 0``: a plug that needs frictional stresses,
 not modelled) or ``phi -> 0`` removes the shear; non-convergence is then reported.
 
+Bad input: every field is checked before anything is compiled (`ValueError` naming it); traced,
+a non-finite or out-of-range entry starts Newton at NaN, so the result is `nonfinite` with
+NaN profiles (:func:`~jaxbc._src.solvers.walls.check_specs`).
+
 Failures: the Newton solve ends with a :class:`~jaxbc._src.solvers.newton.RESULTS` code,
 stored in :attr:`CouetteSolution.result`. Called eagerly with ``throw=True`` (the default),
 :func:`solve_couette` raises :class:`CouetteConvergenceError` naming it. Under ``jit``/``vmap``
@@ -475,8 +479,12 @@ def solve_couette(
     Raises
     ------
     ValueError
-        For concrete out-of-range parameters (naming the parameter and its range), a wall with
-        ``method="constant"`` but no ``phi``, or a ``method``/``law`` the wall terms reject.
+        Before anything is compiled, for a concrete field of `flow`, `material` or a wall that
+        is `None`, not a real number (a string, complex, a list), not finite, or out of range
+        (naming the field and what it takes), a bad `n_cells`, `tol` or `max_iter`, a wall
+        with `method="constant"` but no `phi`, or a `method`/`law` the wall terms reject.
+        Traced (under `jit`, `vmap`, `grad`) such an entry gives `result = nonfinite` and NaN
+        profiles instead, never `successful`.
     CouetteConvergenceError
         Eagerly with ``throw=True``, when the Newton solve fails; the message names the result
         (``max_steps_reached``, ``line_search_failed``, ``nonfinite``).

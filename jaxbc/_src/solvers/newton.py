@@ -80,7 +80,7 @@ class RESULTS(enum.IntEnum):
     #: pseudo-time damping (a local minimum of ``|F|`` or a singular Jacobian).
     line_search_failed = 2
     #: ``F`` is not finite at the initial guess (NaN or infinite inputs, a guess outside the
-    #: domain of ``F``).
+    #: domain of ``F``; the solvers also start at NaN for traced inputs out of their domain).
     nonfinite = 3
 
 

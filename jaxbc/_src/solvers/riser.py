@@ -71,6 +71,17 @@ Scales: lengths ``R``, densities ``rho_p``, velocities ``U = sqrt(g R)``. The Ja
 solve (:mod:`jaxbc._src.solvers.banded`), Newton with line search and pseudo-time
 (:mod:`jaxbc._src.solvers.newton`), implicit derivatives with respect to every parameter.
 
+Default start (:func:`solve_riser` without `initial`): grid sequencing. On 16 cells Newton
+starts from the homogeneous guess; finer grids are reached by refinements of at most 8, each
+level started from the previous solution interpolated (from the homogeneous guess Newton
+failed on 256-1024 cells). Mode (a) begins with a mode-(b) solve on 16 cells at the gas flux
+of a superficial velocity of five terminal velocities (or the homogeneous flow's), then mode
+(a) from it (from the homogeneous guess it found no flow on 16-64 cells, or the slow steady
+state with solids falling at the axis). Convergence: every residual row within `tol` of its
+rounding-error bound, ``4 eps`` times the magnitudes it cancels from (a centred flux of a
+flat profile errs by ``eps c (|f_{i+1}| + |f_i|)/h``; relative to the flux divergence that
+grows as ``N^2``).
+
 Failures: as :func:`~jaxbc._src.solvers.couette.solve_couette`: a
 :class:`~jaxbc._src.solvers.newton.RESULTS` code in :attr:`RiserSolution.result`, NaN
 profiles when not converged, :class:`RiserConvergenceError` eagerly with ``throw=True``.
@@ -805,13 +816,19 @@ def solve_riser(
     n_cells : int
         Number of uniform radial cells, even, ``>= 4`` (static).
     tol : float, optional
-        Newton tolerance on the max-norm of the residual rows, each relative to the magnitude
-        of its terms; default ``max(1e-12, 1e-16 N^2)`` in float64 (the roundoff floor of the
-        nearly flat profiles at the axis grows as ``N^2 eps``), ``1e-4`` in float32.
+        Newton tolerance on the residual rows, each relative to the magnitude of its terms:
+        converged when every row lies within `tol` of its own rounding-error bound (which
+        grows on fine grids, see the module); default `1e-12` in float64, `1e-4` in float32.
     max_iter : int
         Newton iteration limit (accepted and rejected steps).
     throw : bool
         Raise :class:`RiserConvergenceError` eagerly when the solve fails.
+    initial : RiserSolution, optional
+        Start Newton from this solution (continuation, or the choice of a branch), on the same
+        or another grid (interpolated). Default: grid sequencing from 16 cells, refining by at
+        most 8 per level, each level started from the previous one; mode (a) begins with a
+        mode-(b) solve (see the module). A non-finite `initial` falls back on the homogeneous
+        guess.
 
     Returns
     -------

@@ -20,6 +20,7 @@ import numpy as np
 
 from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
+from jaxbc._src.domain import _describe as _range
 from jaxbc._src.domain import check_range, is_concrete, is_value
 from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
@@ -169,6 +170,8 @@ def _check_real(name: str, x) -> None:
     pass: they are checked where the value is needed)."""
     if x is None or not is_concrete(x) or not is_value(x) and not isinstance(x, str | bytes):
         return
+    if isinstance(x, list | tuple):
+        raise ValueError(f"{name} must be a real number or an array; got {x!r}.")
     try:
         kind = np.asarray(x).dtype.kind
     except (TypeError, ValueError):  # ragged lists
@@ -213,9 +216,13 @@ def check_specs(specs: Sequence[Spec]) -> Any:
             if not np.isfinite(a):
                 raise ValueError(f"{spec.name} must be {what}; got {a.item()!r}.")
             lo, hi = float(np.asarray(spec.lo)), float(np.asarray(spec.hi))
-            # in range: a float array, for which check_range runs no JAX operation
-            check_range(spec.name, a.astype(np.result_type(a, np.float32)), lo, hi,
-                        lo_open=spec.lo_open, hi_open=spec.hi_open, hint=spec.hint)  # fmt: skip
+            # as check_range, in NumPy: it would end with a JAX conversion, compiled once
+            below = a <= lo if spec.lo_open else a < lo
+            above = a >= hi if spec.hi_open else a > hi
+            if below or above:
+                where = _range(lo, hi, spec.lo_open, spec.hi_open)
+                hint = f" {spec.hint}" if spec.hint else ""
+                raise ValueError(f"{spec.name} must lie in {where}; got {a.item()!r}.{hint}")
             continue
         if x is None or not is_value(x):
             raise ValueError(f"{spec.name} must be a real number; got {x!r}.")
