@@ -226,30 +226,27 @@ def test_traced_bad_input_is_flagged_nonfinite_riser():
 
 def test_frictionless_and_specular_walls_couette():
     # mu = 0 (phi' = 0: a frictionless wall) and phi = 0 (specular) transmit no shear: the
-    # moving wall does no work, the profiles are uniform shear-free; phi = 1 converges
+    # moving wall does no work (the velocity level is then arbitrary, the stress is not)
     for wall in (Wall(mu=0.0, e_w=0.9), Wall(phi=0.0, e_w=0.9)):
-        s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16, throw=False)
-        if bool(s.converged):
-            assert abs(float(s.wall_shear_stress[0])) < 1e-10 * float(s.pressure)
-        else:  # no shear, no fluctuation source: the collapsed state, reported
-            assert int(s.result) != RESULTS.successful
-            assert np.all(np.isnan(np.asarray(s.u)))
-    s = solve_couette(C_FLOW, C_MAT, Wall(phi=1.0, e_w=0.9), n_cells=16)
-    b = energy_budget(s, C_FLOW, C_MAT, Wall(phi=1.0, e_w=0.9))
-    assert abs(float(b["imbalance"])) <= 1e-8 * float(b["wall_work"])
+        s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16)
+        assert float(jnp.max(jnp.abs(s.wall_shear_stress))) <= 1e-12 * float(s.pressure)
+    # phi = 1 and the extreme restitutions e_w = 0, 1: converged, energy balance closed
+    for wall in (Wall(phi=1.0, e_w=0.9), Wall(mu=0.3, e_w=0.0), Wall(mu=0.3, e_w=1.0)):
+        s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16)
+        b = energy_budget(s, C_FLOW, C_MAT, wall)
+        assert abs(float(b["imbalance"])) <= 1e-8 * float(b["wall_work"])
 
 
 def test_near_packing_is_reported_not_wrong():
-    # alpha_mean just below alpha_max: either a converged, uniform-pressure solution or a
-    # reported failure with NaN profiles, never a plausible wrong number
-    flow = CouetteFlow(wall_speed=1.5, gap=0.02, alpha_mean=0.6499)
-    s = solve_couette(flow, C_MAT, C_WALL, n_cells=16, throw=False)
-    if bool(s.converged):
-        p = couette.solids_pressure(s.alpha, s.theta, C_MAT)
-        np.testing.assert_allclose(p, float(s.pressure), rtol=1e-10)
-        assert float(np.max(s.alpha)) < C_MAT.alpha_max
-    else:
-        assert np.all(np.isnan(np.asarray(s.alpha)))
+    # alpha_mean = 0.64 (alpha_max = 0.65) converges with a uniform pressure below packing;
+    # at 0.6499 the core reaches packing (a plug, frictional stresses not modelled): reported,
+    # with NaN profiles, never a plausible wrong number
+    s = solve_couette(CouetteFlow(1.5, 0.02, 0.64), C_MAT, C_WALL, n_cells=16)
+    p = couette.solids_pressure(s.alpha, s.theta, C_MAT)
+    np.testing.assert_allclose(p, float(s.pressure), rtol=1e-10)
+    assert float(np.max(s.alpha)) < C_MAT.alpha_max
+    s = solve_couette(CouetteFlow(1.5, 0.02, 0.6499), C_MAT, C_WALL, n_cells=16, throw=False)
+    assert int(s.result) != RESULTS.successful and np.all(np.isnan(np.asarray(s.alpha)))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -71,8 +71,9 @@ Scales: lengths ``R``, densities ``rho_p``, velocities ``U = sqrt(g R)``. The Ja
 solve (:mod:`jaxbc._src.solvers.banded`), Newton with line search and pseudo-time
 (:mod:`jaxbc._src.solvers.newton`), implicit derivatives with respect to every parameter.
 
-Default start (:func:`solve_riser` without `initial`): grid sequencing. On 16 cells Newton
-starts from the homogeneous guess; finer grids are reached by refinements of at most 8, each
+Default start (:func:`solve_riser` without `initial`): grid sequencing. Up to 128 cells (mode
+(b)) Newton starts from the homogeneous guess; finer grids are reached from that start on 16
+cells by refinements of at most 8, each
 level started from the previous solution interpolated (from the homogeneous guess Newton
 failed on 256-1024 cells). Mode (a) begins with a mode-(b) solve on 16 cells at the gas flux
 of a superficial velocity of five terminal velocities (or the homogeneous flow's), then mode
@@ -825,10 +826,10 @@ def solve_riser(
         Raise :class:`RiserConvergenceError` eagerly when the solve fails.
     initial : RiserSolution, optional
         Start Newton from this solution (continuation, or the choice of a branch), on the same
-        or another grid (interpolated). Default: grid sequencing from 16 cells, refining by at
-        most 8 per level, each level started from the previous one; mode (a) begins with a
-        mode-(b) solve (see the module). A non-finite `initial` falls back on the homogeneous
-        guess.
+        or another grid (interpolated). Default: the homogeneous guess in mode (b) up to 128
+        cells, else grid sequencing from 16 cells, refining by at most 8 per level, each level
+        started from the previous one; mode (a) begins with a mode-(b) solve (see the
+        module). A non-finite `initial` falls back on the homogeneous guess.
 
     Returns
     -------
@@ -866,8 +867,18 @@ _COARSE = 16  # the grid every default start begins on (Newton converges there f
 _RATIO = 8  # largest refinement between two levels of the grid sequence
 
 
-def _levels(n: int) -> list[int]:
-    """Grids of the sequence ending at `n`: `16`, then refinements by at most 8 (even sizes)."""
+_DIRECT = 128  # mode (b) up to this grid starts from the homogeneous guess (no coarse level)
+
+
+def _levels(n: int, mode: str) -> list[int]:
+    """Grids of the sequence ending at `n`: `16`, then refinements by at most 8 (even sizes).
+
+    Mode (b) on at most 128 cells is solved directly (from the homogeneous guess Newton
+    converged there for every documented case; a coarse level would cost another compiled
+    program per configuration).
+    """
+    if mode == "fluxes" and n <= _DIRECT:
+        return [n]
     levels = [n]
     while levels[-1] > _RATIO * _COARSE:
         levels.append(2 * math.ceil(levels[-1] / (2 * _RATIO)))
@@ -884,7 +895,7 @@ def _sequence(flow, gas, material, wall, n, max_iter):
     flow or another steady state. No derivatives flow through these solves (they only make
     the start).
     """
-    levels = _levels(n)[:-1]
+    levels = _levels(n, flow.mode)[:-1]
     if flow.mode == "fluxes" and not levels:
         return None
     flow, gas, material, wall = jax.lax.stop_gradient((flow, gas, material, wall))
