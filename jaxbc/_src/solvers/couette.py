@@ -313,6 +313,54 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
     return r, mean
 
 
+_ROUNDING = 4.0  # safety factor on the first-order rounding-error bound of the residual
+
+
+def _noise(xp, mat: Material):
+    """A bound on the rounding error of each entry of :func:`_residual` (same structure).
+
+    Machine epsilon times the magnitudes each entry cancels from: a face flux `c (f_{i+1} -
+    f_i)/h` errs by `eps c (|f_{i+1}| + |f_i|)/h`, the shear heating `tau (u_f - u_i)` by
+    `eps |tau| (|u_f| + |u_i|)`; relative to the rows this grows as `N` to `N^2`. Newton
+    stops when every entry is within `tol` of its bound (`newton_solve(noise=...)`).
+    """
+    x, _ = xp
+    n = x.shape[0] - 2
+    h = 1.0 / n
+    eps = jnp.finfo(x.dtype).eps
+    u, th, al = _state(x, mat)
+    tau, q, u_face, _ = _fluxes(x, mat)
+    mu, ka = shear_viscosity(al, th, mat), conductivity(al, th, mat)
+    cells = slice(1, n + 1)
+    au, at = jnp.abs(u), th
+
+    def spread(coef, a):  # rounding magnitude of coef df/dy on the N + 1 faces
+        c, ac = coef[cells], a[cells]
+        inner = 0.5 * (c[1:] + c[:-1]) * (ac[1:] + ac[:-1]) / h
+        b = coef[0] * (9.0 * a[1] + a[2] + 8.0 * a[0]) / (3.0 * h)
+        t = coef[-1] * (9.0 * a[-2] + a[-3] + 8.0 * a[-1]) / (3.0 * h)
+        return jnp.concatenate([b[None], inner, t[None]])
+
+    e_tau, e_q = spread(mu, au), spread(ka, at)
+    ac = au[cells]
+    e_heat = jnp.abs(tau[1:]) * (jnp.abs(u_face[1:]) + ac) + jnp.abs(tau[:-1]) * (
+        ac + jnp.abs(u_face[:-1])
+    )
+    gamma = h * dissipation_rate(al[cells], th[cells], mat)
+    scale = jax.lax.stop_gradient(jnp.mean(mu[cells]))  # as _residual scales its rows
+    # the wall terms S, D by what balances them at the root (|tau|, |q|): evaluating them
+    # again would trace the specularity a second time into the Newton loop
+    s_b, s_t, d_b, d_t = jnp.abs(tau[0]), jnp.abs(tau[-1]), jnp.abs(q[0]), jnp.abs(q[-1])
+    logp = (jnp.abs(jnp.log(solids_pressure(al, th, mat))) + 1.0) * scale
+    mom = e_tau[1:] + e_tau[:-1] + jnp.abs(tau[1:]) + jnp.abs(tau[:-1])
+    energy = e_q[1:] + e_q[:-1] + e_heat + jnp.abs(q[1:]) + jnp.abs(q[:-1]) + gamma
+    wall_b = jnp.stack([e_tau[0] + s_b, e_q[0] + au[0] * s_b + d_b, logp[0]])
+    wall_t = jnp.stack([e_tau[-1] + s_t, e_q[-1] + (au[-1] + 1.0) * s_t + d_t, logp[-1]])
+    cell = jnp.stack([mom, energy, logp[cells]], axis=1)
+    r = jnp.concatenate([wall_b[None], cell, wall_t[None]]) / scale
+    return _ROUNDING * eps * r, _ROUNDING * eps * jnp.asarray(2.0, x.dtype)
+
+
 # ----------------------------------------------------------------------------------------------
 # Newton's method on the discrete equations, with the banded linear solver.
 
@@ -517,10 +565,12 @@ def _forward(flow, material, bottom, top, n, tol, max_iter):
     flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
     ok = _check_inputs(flow, material, bottom, top, n, tol, max_iter)  # traced: a mask
     fun, linear_solver, mat = _equations(flow, material, bottom, top, n)
+    noise = lambda xp: _noise(xp, mat)  # noqa: E731
     x0, _ = _initial_guess(n, mat, flow.alpha_mean)
     # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
     x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
-    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
+                       noise=noise)  # fmt: skip
     return _dimensional(sol, flow, material, bottom, top), sol
 
 

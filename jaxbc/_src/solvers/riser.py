@@ -561,8 +561,10 @@ def _noise(xp, mat, ug, wall, targets, dpdz_given, n_border):
         ],
         axis=1,
     )
-    s, d = _wall_terms(f, mat, wall)
-    q_w = jnp.abs(f["q"][-1]) + jnp.abs(f["vs"][-1] * s) + d
+    # the wall terms S, D by what balances them at the root (|tau_s|, |q|): evaluating them
+    # again would trace the specularity a second time into the Newton loop
+    s = jnp.abs(f["tau_s"][-1])
+    q_w = 2.0 * jnp.abs(f["q"][-1]) + jnp.abs(f["vs"][-1]) * s
     wall_row = jnp.stack(
         [jnp.abs(f["vg"][-2]), e_s[-1] + jnp.abs(s), e_q[-1] / q_w + 1.0, logp[-1]]
     )
