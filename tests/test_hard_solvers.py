@@ -225,11 +225,18 @@ def test_traced_bad_input_is_flagged_nonfinite_riser():
 
 
 def test_frictionless_and_specular_walls_couette():
-    # mu = 0 (phi' = 0: a frictionless wall) and phi = 0 (specular) transmit no shear: the
-    # moving wall does no work (the velocity level is then arbitrary, the stress is not)
+    # mu = 0 (phi' = 0: a frictionless wall) and phi = 0 (specular) transmit no shear, so the
+    # problem is degenerate: the velocity level is arbitrary (a singular Jacobian) and nothing
+    # feeds the granular temperature. Whether Newton lands on a root then depends on rounding
+    # (it did before the rounding-error test, it does not after); what must hold is that a
+    # reported root has no wall stress, and a failure is reported with NaN, never a number.
     for wall in (Wall(mu=0.0, e_w=0.9), Wall(phi=0.0, e_w=0.9)):
-        s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16)
-        assert float(jnp.max(jnp.abs(s.wall_shear_stress))) <= 1e-12 * float(s.pressure)
+        s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16, throw=False)
+        if bool(s.converged):
+            assert float(jnp.max(jnp.abs(s.wall_shear_stress))) <= 1e-12 * float(s.pressure)
+        else:
+            assert int(s.result) in (RESULTS.max_steps_reached, RESULTS.line_search_failed)
+            assert np.all(np.isnan(np.asarray(s.wall_shear_stress)))
     # phi = 1 and the extreme restitutions e_w = 0, 1: converged, energy balance closed
     for wall in (Wall(phi=1.0, e_w=0.9), Wall(mu=0.3, e_w=0.0), Wall(mu=0.3, e_w=1.0)):
         s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16)

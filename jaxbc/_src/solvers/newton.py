@@ -190,7 +190,9 @@ def _axpy(lam, dx, x):
 def _excess(f, noise) -> jax.Array:
     """`max(|F| - noise)` over every entry: how far `F` lies above its rounding error."""
     pairs = zip(jax.tree_util.tree_leaves(f), jax.tree_util.tree_leaves(noise), strict=True)
-    return jnp.max(jnp.stack([jnp.max(jnp.abs(a) - b) for a, b in pairs]))
+    # a bound that is not finite (a degenerate state) allows nothing: the plain test there
+    bound = lambda b: jnp.where(jnp.isfinite(b), b, 0.0)  # noqa: E731
+    return jnp.max(jnp.stack([jnp.max(jnp.abs(a) - bound(b)) for a, b in pairs]))
 
 
 def _iterate(
