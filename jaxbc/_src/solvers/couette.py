@@ -49,6 +49,10 @@ Eq. 44's range ``k < 10``), constant ``0.05 <= phi <= 0.8``. Beyond, the core ap
 close packing (``alpha -> alpha_max``, ``Theta -> 0``: a plug that needs frictional stresses,
 not modelled) or ``phi -> 0`` removes the shear; non-convergence is then reported.
 
+Bad input: every field is checked before anything is compiled (`ValueError` naming it); traced,
+a non-finite or out-of-range entry starts Newton at NaN, so the result is `nonfinite` with
+NaN profiles (:func:`~jaxbc._src.solvers.walls.check_specs`).
+
 Failures: the Newton solve ends with a :class:`~jaxbc._src.solvers.newton.RESULTS` code,
 stored in :attr:`CouetteSolution.result`. Called eagerly with ``throw=True`` (the default),
 :func:`solve_couette` raises :class:`CouetteConvergenceError` naming it. Under ``jit``/``vmap``
@@ -66,7 +70,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import check_range, is_concrete
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
@@ -83,7 +86,17 @@ from jaxbc._src.solvers.newton import (
     newton_solve,
     raise_on_failure,
 )
-from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
+from jaxbc._src.solvers.walls import (
+    Spec,
+    Wall,
+    check_specs,
+    check_wall,
+    control_specs,
+    material_specs,
+    ratio,
+    wall_dissipations,
+    wall_terms,
+)
 
 __all__ = [
     "CouetteConvergenceError",
@@ -300,6 +313,54 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
     return r, mean
 
 
+_ROUNDING = 4.0  # safety factor on the first-order rounding-error bound of the residual
+
+
+def _noise(xp, mat: Material):
+    """A bound on the rounding error of each entry of :func:`_residual` (same structure).
+
+    Machine epsilon times the magnitudes each entry cancels from: a face flux `c (f_{i+1} -
+    f_i)/h` errs by `eps c (|f_{i+1}| + |f_i|)/h`, the shear heating `tau (u_f - u_i)` by
+    `eps |tau| (|u_f| + |u_i|)`; relative to the rows this grows as `N` to `N^2`. Newton
+    stops when every entry is within `tol` of its bound (`newton_solve(noise=...)`).
+    """
+    x, _ = xp
+    n = x.shape[0] - 2
+    h = 1.0 / n
+    eps = jnp.finfo(x.dtype).eps
+    u, th, al = _state(x, mat)
+    tau, q, u_face, _ = _fluxes(x, mat)
+    mu, ka = shear_viscosity(al, th, mat), conductivity(al, th, mat)
+    cells = slice(1, n + 1)
+    au, at = jnp.abs(u), th
+
+    def spread(coef, a):  # rounding magnitude of coef df/dy on the N + 1 faces
+        c, ac = coef[cells], a[cells]
+        inner = 0.5 * (c[1:] + c[:-1]) * (ac[1:] + ac[:-1]) / h
+        b = coef[0] * (9.0 * a[1] + a[2] + 8.0 * a[0]) / (3.0 * h)
+        t = coef[-1] * (9.0 * a[-2] + a[-3] + 8.0 * a[-1]) / (3.0 * h)
+        return jnp.concatenate([b[None], inner, t[None]])
+
+    e_tau, e_q = spread(mu, au), spread(ka, at)
+    ac = au[cells]
+    e_heat = jnp.abs(tau[1:]) * (jnp.abs(u_face[1:]) + ac) + jnp.abs(tau[:-1]) * (
+        ac + jnp.abs(u_face[:-1])
+    )
+    gamma = h * dissipation_rate(al[cells], th[cells], mat)
+    scale = jax.lax.stop_gradient(jnp.mean(mu[cells]))  # as _residual scales its rows
+    # the wall terms S, D by what balances them at the root (|tau|, |q|): evaluating them
+    # again would trace the specularity a second time into the Newton loop
+    s_b, s_t, d_b, d_t = jnp.abs(tau[0]), jnp.abs(tau[-1]), jnp.abs(q[0]), jnp.abs(q[-1])
+    logp = (jnp.abs(jnp.log(solids_pressure(al, th, mat))) + 1.0) * scale
+    mom = e_tau[1:] + e_tau[:-1] + jnp.abs(tau[1:]) + jnp.abs(tau[:-1])
+    energy = e_q[1:] + e_q[:-1] + e_heat + jnp.abs(q[1:]) + jnp.abs(q[:-1]) + gamma
+    wall_b = jnp.stack([e_tau[0] + s_b, e_q[0] + au[0] * s_b + d_b, logp[0]])
+    wall_t = jnp.stack([e_tau[-1] + s_t, e_q[-1] + (au[-1] + 1.0) * s_t + d_t, logp[-1]])
+    cell = jnp.stack([mom, energy, logp[cells]], axis=1)
+    r = jnp.concatenate([wall_b[None], cell, wall_t[None]]) / scale
+    return _ROUNDING * eps * r, _ROUNDING * eps * jnp.asarray(2.0, x.dtype)
+
+
 # ----------------------------------------------------------------------------------------------
 # Newton's method on the discrete equations, with the banded linear solver.
 
@@ -378,23 +439,34 @@ def _dimensional(sol, flow, material, bottom, top):
     )
 
 
-def _check_inputs(flow, material, bottom, top, n_cells):
-    if not isinstance(n_cells, int | np.integer) or n_cells < 4 or n_cells % 2:
+def _specs(flow, material, bottom, top):
+    """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
+    return [
+        Spec("wall_speed", flow.wall_speed, 0.0, lo_open=True),
+        Spec("gap", flow.gap, 0.0, lo_open=True),
+        *material_specs(material),
+        Spec("alpha_mean", flow.alpha_mean, 0.0, material.alpha_max, lo_open=True, hi_open=True),
+        Spec("d_p / gap", lambda: ratio(material.d_p, flow.gap), 0.0, 0.5),
+    ]
+
+
+def _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter):
+    """Concrete inputs: `ValueError` naming a bad one. Traced: the mask of valid inputs."""
+    if (
+        not isinstance(n_cells, int | np.integer)
+        or isinstance(n_cells, bool)
+        or n_cells < 4
+        or n_cells % 2
+    ):
         raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
-    check_range("wall_speed", flow.wall_speed, 0.0, lo_open=True)
-    check_range("gap", flow.gap, 0.0, lo_open=True)
-    check_range("e", material.e, 0.0, 1.0, lo_open=True)
-    check_range("d_p", material.d_p, 0.0, lo_open=True)
-    check_range("rho_p", material.rho_p, 0.0, lo_open=True)
-    check_range("alpha_max", material.alpha_max, 0.0, 1.0, lo_open=True, hi_open=True)
-    check_range("lun_alpha", material.lun_alpha, 0.0)
-    if is_concrete(flow.gap) and is_concrete(material.d_p):
-        check_range("d_p / gap", np.asarray(material.d_p) / np.asarray(flow.gap), 0.0, 0.5)
-    if is_concrete(material.alpha_max):
-        hi = float(np.max(material.alpha_max))
-        check_range("alpha_mean", flow.alpha_mean, 0.0, hi, lo_open=True, hi_open=True)
+    for name, value, cls in (("flow", flow, CouetteFlow), ("material", material, Material)):
+        if not isinstance(value, cls):
+            raise ValueError(f"{name} must be a {cls.__name__}; got {value!r}.")
     for name, wall in (("bottom", bottom), ("top", top)):
-        check_wall(name, wall)
+        if not isinstance(wall, Wall):
+            raise ValueError(f"{name} must be a Wall; got {wall!r}.")
+    ok = check_specs(_specs(flow, material, bottom, top) + control_specs(tol, max_iter))
+    return ok & check_wall("bottom", bottom) & check_wall("top", top)
 
 
 def _default_tol(dtype) -> float:
@@ -455,14 +527,18 @@ def solve_couette(
     Raises
     ------
     ValueError
-        For concrete out-of-range parameters (naming the parameter and its range), a wall with
-        ``method="constant"`` but no ``phi``, or a ``method``/``law`` the wall terms reject.
+        Before anything is compiled, for a concrete field of `flow`, `material` or a wall that
+        is `None`, not a real number (a string, complex, a list), not finite, or out of range
+        (naming the field and what it takes), a bad `n_cells`, `tol` or `max_iter`, a wall
+        with `method="constant"` but no `phi`, or a `method`/`law` the wall terms reject.
+        Traced (under `jit`, `vmap`, `grad`) such an entry gives `result = nonfinite` and NaN
+        profiles instead, never `successful`.
     CouetteConvergenceError
         Eagerly with ``throw=True``, when the Newton solve fails; the message names the result
         (``max_steps_reached``, ``line_search_failed``, ``nonfinite``).
     """
     top = bottom if top is None else top
-    _check_inputs(flow, material, bottom, top, n_cells)
+    _check_inputs(flow, material, bottom, top, n_cells, 1.0 if tol is None else tol, max_iter)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     if tol is None:
         tol = _default_tol(dtype)
@@ -487,9 +563,14 @@ def _cast(flow, material, bottom, top, tol, max_iter):
 
 def _forward(flow, material, bottom, top, n, tol, max_iter):
     flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
+    ok = _check_inputs(flow, material, bottom, top, n, tol, max_iter)  # traced: a mask
     fun, linear_solver, mat = _equations(flow, material, bottom, top, n)
+    noise = lambda xp: _noise(xp, mat)  # noqa: E731
     x0, _ = _initial_guess(n, mat, flow.alpha_mean)
-    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
+    x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
+                       noise=noise)  # fmt: skip
     return _dimensional(sol, flow, material, bottom, top), sol
 
 

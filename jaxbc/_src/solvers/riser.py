@@ -71,6 +71,18 @@ Scales: lengths ``R``, densities ``rho_p``, velocities ``U = sqrt(g R)``. The Ja
 solve (:mod:`jaxbc._src.solvers.banded`), Newton with line search and pseudo-time
 (:mod:`jaxbc._src.solvers.newton`), implicit derivatives with respect to every parameter.
 
+Default start (:func:`solve_riser` without `initial`): grid sequencing. Up to 128 cells (mode
+(b)) Newton starts from the homogeneous guess; finer grids are reached from that start on 16
+cells by refinements of at most 8, each
+level started from the previous solution interpolated (from the homogeneous guess Newton
+failed on 256-1024 cells). Mode (a) begins with a mode-(b) solve on 16 cells at the gas flux
+of a superficial velocity of five terminal velocities (or the homogeneous flow's), then mode
+(a) from it (from the homogeneous guess it found no flow on 16-64 cells, or the slow steady
+state with solids falling at the axis). Convergence: every residual row within `tol` of its
+rounding-error bound, ``4 eps`` times the magnitudes it cancels from (a centred flux of a
+flat profile errs by ``eps c (|f_{i+1}| + |f_i|)/h``; relative to the flux divergence that
+grows as ``N^2``).
+
 Failures: as :func:`~jaxbc._src.solvers.couette.solve_couette`: a
 :class:`~jaxbc._src.solvers.newton.RESULTS` code in :attr:`RiserSolution.result`, NaN
 profiles when not converged, :class:`RiserConvergenceError` eagerly with ``throw=True``.
@@ -86,7 +98,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import check_choice, check_range, is_concrete
+from jaxbc._src.domain import check_choice
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
@@ -103,7 +115,17 @@ from jaxbc._src.solvers.newton import (
     newton_solve,
     raise_on_failure,
 )
-from jaxbc._src.solvers.walls import Wall, check_wall, wall_dissipations, wall_terms
+from jaxbc._src.solvers.walls import (
+    Spec,
+    Wall,
+    check_specs,
+    check_wall,
+    control_specs,
+    material_specs,
+    ratio,
+    wall_dissipations,
+    wall_terms,
+)
 
 __all__ = [
     "DRAG",
@@ -487,6 +509,75 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
     return r, jnp.stack(border)
 
 
+_ROUNDING = 4.0  # safety factor on the first-order rounding-error bound of the residual
+
+
+def _noise(xp, mat, ug, wall, targets, dpdz_given, n_border):
+    """A bound on the rounding error of each residual entry (shaped like :func:`_residual`).
+
+    Machine epsilon times the magnitudes the entry cancels from: a centred flux `c (f_{i+1}
+    - f_i)/h` errs by `eps c (|f_{i+1}| + |f_i|)/h`, large where a profile is flat (near the
+    axis, a nearly plug flow), and that error grows as `N^2` relative to the flux divergence.
+    Newton stops when every entry is within `tol` of its bound (`newton_solve(noise=...)`).
+    """
+    x, p = xp
+    dpdz = p[1] if n_border == 2 else dpdz_given
+    eps = jnp.finfo(x.dtype).eps
+    f = _fields(x, mat, ug)
+    c, rf, vol, h = f["cells"], f["rf"], f["vol"], f["h"]
+    al, th = f["al"], f["th"]
+    mu_s = shear_viscosity(al, th, mat)
+    coefs = dict(g=(1.0 - al) * ug.mu, s=mu_s, q=conductivity(al, th, mat))
+
+    def spread(coef, v):  # rf * (rounding magnitude of coef df/dr) on the N + 1 faces
+        cc, a = coef[c], jnp.abs(v)
+        inner = 0.5 * (cc[1:] + cc[:-1]) * (a[c][1:] + a[c][:-1]) / h
+        wall_face = coef[-1] * (8.0 * a[-1] + 9.0 * a[-2] + a[-3]) / (3.0 * h)
+        return rf * jnp.concatenate([jnp.zeros(1, x.dtype), inner, wall_face[None]])
+
+    e_g, e_s, e_q = spread(coefs["g"], f["vg"]), spread(coefs["s"], f["vs"]), spread(coefs["q"], th)
+    # the row scales of _residual (their own rounding is relative, eps)
+    src_g, src_s, sink, damp, _ = _cell_sources(f, mat, ug, dpdz)
+    rtg, rts, rq = rf * f["tau_g"], rf * f["tau_s"], rf * f["q"]
+    a_c = al[c]
+    drag = jnp.abs(src_s + a_c * (dpdz + 1.0))
+    m_g = (
+        (jnp.abs(rtg[1:]) + jnp.abs(rtg[:-1])) / vol + (1.0 - a_c) * (jnp.abs(dpdz) + ug.rho) + drag
+    )
+    m_s = (jnp.abs(rts[1:]) + jnp.abs(rts[:-1])) / vol + a_c * (jnp.abs(dpdz) + 1.0) + drag
+    prod = _production(f)
+    vs, vf = f["vs"][c], f["vs_face"]
+    e_prod = rf[1:] * jnp.abs(f["tau_s"][1:]) * (jnp.abs(vf[1:]) + jnp.abs(vs)) + rf[:-1] * jnp.abs(
+        f["tau_s"][:-1]
+    ) * (jnp.abs(vs) + jnp.abs(vf[:-1]))
+    e_cell = jnp.abs(rq[1:]) + jnp.abs(rq[:-1]) + jnp.abs(prod) + vol * (sink + damp)
+    logp = jnp.abs(jnp.log(solids_pressure(al, th, mat))) + 1.0
+    cell = jnp.stack(
+        [
+            (e_g[1:] + e_g[:-1]) / (vol * m_g) + 1.0,
+            (e_s[1:] + e_s[:-1]) / (vol * m_s) + 1.0,
+            (e_q[1:] + e_q[:-1] + e_prod) / e_cell + 1.0,
+            logp[c],
+        ],
+        axis=1,
+    )
+    # the wall terms S, D by what balances them at the root (|tau_s|, |q|): evaluating them
+    # again would trace the specularity a second time into the Newton loop
+    s = jnp.abs(f["tau_s"][-1])
+    q_w = 2.0 * jnp.abs(f["q"][-1]) + jnp.abs(f["vs"][-1]) * s
+    wall_row = jnp.stack(
+        [jnp.abs(f["vg"][-2]), e_s[-1] + jnp.abs(s), e_q[-1] / q_w + 1.0, logp[-1]]
+    )
+    axis_row = jnp.abs(x[0]) + (9.0 * jnp.abs(x[1]) + jnp.abs(x[2])) / 8.0
+    r = jnp.concatenate([axis_row[None], cell, wall_row[None]])
+    ws_terms = 2.0 * jnp.sum(vol * jnp.abs(a_c * vs)) / jnp.abs(targets[0]) + 1.0
+    border = [ws_terms]
+    if n_border == 2:
+        vg = f["vg"][c]
+        border.append(2.0 * jnp.sum(vol * ug.rho * (1.0 - a_c) * jnp.abs(vg)) / targets[1] + 1.0)
+    return _ROUNDING * eps * r, _ROUNDING * eps * jnp.stack(border)
+
+
 _BANDWIDTH = 2
 _NVAR = 4
 
@@ -517,17 +608,24 @@ def _bisect(fun, lo, hi, steps=60):
     return 0.5 * (a + b)
 
 
+def _buoyant_weight(a, ug):
+    """The solids' weight less their buoyancy per unit volume, in units (drag carries it)."""
+    return a * (1.0 - a) * (1.0 - ug.rho)
+
+
+def _drag_force(a, dv, ug, mat):
+    """`beta dv` per unit volume, in units."""
+    return drag_coefficient(a, dv, ug, mat, slip_floor=_SLIP_FLOOR) * dv
+
+
 def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     """Uniform ``alpha`` and ``Theta`` of the homogeneous flow (drag carries the solids' weight),
     a parabolic ``v_s`` and a gas velocity with a wall layer of the drag length ``sqrt(mu_g /
     beta)``; all in units."""
     dtype = jnp.result_type(ws, float)
     amax = mat.alpha_max
-    buoy = lambda a: a * (1.0 - a) * (1.0 - ug.rho)  # drag = solids' weight less the buoyancy
-
-    def drag(a, dv):
-        return drag_coefficient(a, dv, ug, mat, slip_floor=_SLIP_FLOOR) * dv
-
+    buoy = lambda a: _buoyant_weight(a, ug)  # noqa: E731
+    drag = lambda a, dv: _drag_force(a, dv, ug, mat)  # noqa: E731
     if mode == "fluxes":
         ug_sup = wg / ug.rho
 
@@ -563,8 +661,10 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     return x, p
 
 
-def _from_solution(init: RiserSolution, flow, material, U, stress, mode):
-    """Unknowns from a previous solution (continuation), in units."""
+def _from_solution(init: RiserSolution, flow, material, U, stress, mode, n):
+    """Unknowns from a previous solution (continuation, grid sequencing), in units, on `n`
+    cells: interpolated linearly in `r` from the nodes of `init` (axis, its cells, wall), in
+    the variables of the unknowns (velocities, `log Theta`, `logit(alpha/alpha_max)`)."""
     ax = init.axis
     vg = jnp.concatenate([ax[:1], init.gas_velocity, jnp.zeros(1, ax.dtype)]) / U
     vs = jnp.concatenate([ax[1:2], init.solids_velocity, init.slip[None]]) / U
@@ -572,6 +672,12 @@ def _from_solution(init: RiserSolution, flow, material, U, stress, mode):
     al = jnp.concatenate([ax[3:4], init.alpha, init.alpha_wall[None]])
     z = jnp.log(al / (material.alpha_max - al))
     x = jnp.stack([vg, vs, jnp.log(th), z], axis=1)
+    m = init.r.shape[-1]
+    if m != n:
+        node = lambda k: jnp.concatenate(  # noqa: E731
+            [jnp.zeros(1), (jnp.arange(k) + 0.5) / k, jnp.ones(1)]
+        ).astype(x.dtype)
+        x = jax.vmap(lambda col: jnp.interp(node(n), node(m), col), in_axes=1, out_axes=1)(x)
     logp = jnp.log(init.solids_pressure / stress)
     dpdz = init.pressure_gradient / (material.rho_p * flow.gravity)
     return x, (jnp.stack([logp, dpdz]) if mode == "fluxes" else logp[None])
@@ -592,8 +698,11 @@ def _equations(flow, gas, material, wall, n):
     def fun(xp):
         return _residual(xp, mat, ug, wall, targets, dpdz, n_border)
 
+    def noise(xp):
+        return _noise(xp, mat, ug, wall, targets, dpdz, n_border)
+
     linear_solver = _linear_solver(n + 2, n_border, jnp.result_type(ws))
-    return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz)
+    return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise)
 
 
 def _dimensional(sol, flow, gas, material, wall):
@@ -634,34 +743,47 @@ def _dimensional(sol, flow, gas, material, wall):
     )
 
 
-def _check_inputs(flow, gas, material, wall, n_cells):
-    if not isinstance(n_cells, int | np.integer) or n_cells < 4 or n_cells % 2:
+def _specs(flow, gas, material):
+    """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
+    specs = [
+        Spec("radius", flow.radius, 0.0, lo_open=True),
+        Spec("solids_flux", flow.solids_flux, 0.0, lo_open=True),
+        Spec("gravity", flow.gravity, 0.0, lo_open=True),
+    ]
+    if flow.gas_flux is not None:
+        specs.append(Spec("gas_flux", flow.gas_flux, 0.0, lo_open=True))
+    if flow.pressure_gradient is not None:
+        specs.append(Spec("pressure_gradient", flow.pressure_gradient, -np.inf, 0.0,
+                          hi_open=True))  # fmt: skip
+    return specs + [
+        Spec("gas.rho", gas.rho, 0.0, lo_open=True),
+        Spec("gas.mu", gas.mu, 0.0, lo_open=True),
+        *material_specs(material),
+        Spec("gas.rho / rho_p", lambda: ratio(gas.rho, material.rho_p), 0.0, 1.0, hi_open=True),
+        Spec("d_p / radius", lambda: ratio(material.d_p, flow.radius), 0.0, 0.1),
+    ]
+
+
+def _check_inputs(flow, gas, material, wall, n_cells, tol, max_iter):
+    """Concrete inputs: `ValueError` naming a bad one. Traced: the mask of valid inputs."""
+    if (
+        not isinstance(n_cells, int | np.integer)
+        or isinstance(n_cells, bool)
+        or n_cells < 4
+        or n_cells % 2
+    ):
         raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
+    for name, value, cls in (("flow", flow, RiserFlow), ("gas", gas, Gas),
+                             ("material", material, Material), ("wall", wall, Wall)):  # fmt: skip
+        if not isinstance(value, cls):
+            raise ValueError(f"{name} must be a {cls.__name__}; got {value!r}.")
     if (flow.pressure_gradient is None) == (flow.gas_flux is None):
         raise ValueError(
             "RiserFlow: give exactly one of pressure_gradient (mode a: dp/dz and the solids "
             "flux) and gas_flux (mode b: both mass fluxes, dp/dz solved for)."
         )
-    check_range("radius", flow.radius, 0.0, lo_open=True)
-    check_range("solids_flux", flow.solids_flux, 0.0, lo_open=True)
-    check_range("gravity", flow.gravity, 0.0, lo_open=True)
-    if flow.gas_flux is not None:
-        check_range("gas_flux", flow.gas_flux, 0.0, lo_open=True)
-    if flow.pressure_gradient is not None:
-        check_range("pressure_gradient", flow.pressure_gradient, -np.inf, 0.0, hi_open=True)
-    check_range("gas.rho", gas.rho, 0.0, lo_open=True)
-    check_range("gas.mu", gas.mu, 0.0, lo_open=True)
-    check_range("e", material.e, 0.0, 1.0, lo_open=True)
-    check_range("d_p", material.d_p, 0.0, lo_open=True)
-    check_range("rho_p", material.rho_p, 0.0, lo_open=True)
-    check_range("alpha_max", material.alpha_max, 0.0, 1.0, lo_open=True, hi_open=True)
-    check_range("lun_alpha", material.lun_alpha, 0.0)
-    if is_concrete(gas.rho) and is_concrete(material.rho_p):
-        check_range("gas.rho / rho_p", np.asarray(gas.rho) / np.asarray(material.rho_p), 0.0,
-                    1.0, hi_open=True)  # fmt: skip
-    if is_concrete(flow.radius) and is_concrete(material.d_p):
-        check_range("d_p / radius", np.asarray(material.d_p) / np.asarray(flow.radius), 0.0, 0.1)
-    check_wall("wall", wall)
+    ok = check_specs(_specs(flow, gas, material) + control_specs(tol, max_iter))
+    return ok & check_wall("wall", wall)
 
 
 def solve_riser(
@@ -697,13 +819,19 @@ def solve_riser(
     n_cells : int
         Number of uniform radial cells, even, ``>= 4`` (static).
     tol : float, optional
-        Newton tolerance on the max-norm of the residual rows, each relative to the magnitude
-        of its terms; default ``max(1e-12, 1e-16 N^2)`` in float64 (the roundoff floor of the
-        nearly flat profiles at the axis grows as ``N^2 eps``), ``1e-4`` in float32.
+        Newton tolerance on the residual rows, each relative to the magnitude of its terms:
+        converged when every row lies within `tol` of its own rounding-error bound (which
+        grows on fine grids, see the module); default `1e-12` in float64, `1e-4` in float32.
     max_iter : int
         Newton iteration limit (accepted and rejected steps).
     throw : bool
         Raise :class:`RiserConvergenceError` eagerly when the solve fails.
+    initial : RiserSolution, optional
+        Start Newton from this solution (continuation, or the choice of a branch), on the same
+        or another grid (interpolated). Default: the homogeneous guess in mode (b) up to 128
+        cells, else grid sequencing from 16 cells, refining by at most 8 per level, each level
+        started from the previous one; mode (a) begins with a mode-(b) solve (see the
+        module). A non-finite `initial` falls back on the homogeneous guess.
 
     Returns
     -------
@@ -719,16 +847,14 @@ def solve_riser(
     RiserConvergenceError
         Eagerly with ``throw=True`` when the Newton solve fails.
     """
-    _check_inputs(flow, gas, material, wall, n_cells)
+    _check_inputs(flow, gas, material, wall, n_cells, 1.0 if tol is None else tol, max_iter)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
     if tol is None:
-        # the flat profiles near the axis hold velocity differences ~ (r h / R^2) v: their
-        # roundoff, relative to the row's terms, grows as N^2 eps
-        tol = max(1e-12, 1e-16 * n_cells**2) if jnp.finfo(dtype).bits >= 64 else 1e-4
-    if initial is not None and initial.r.shape[-1] != n_cells:
-        raise ValueError(
-            f"initial has {initial.r.shape[-1]} cells; n_cells is {n_cells} (they must match)."
-        )
+        tol = 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
+    if initial is not None and not isinstance(initial, RiserSolution):
+        raise ValueError(f"initial must be a RiserSolution or None; got {initial!r}.")
+    if initial is None:
+        initial = _sequence(flow, gas, material, wall, n_cells, max_iter)
     # every leaf an array of one dtype: Python floats and arrays then share a compiled solve
     flow, gas, material, wall, tol, max_iter, initial = _cast(
         flow, gas, material, wall, tol, max_iter, initial
@@ -737,6 +863,76 @@ def solve_riser(
     if throw:
         raise_on_failure(sol, tol, RiserConvergenceError, "riser solve")
     return sol
+
+
+_COARSE = 16  # the grid every default start begins on (Newton converges there from the guess)
+_RATIO = 8  # largest refinement between two levels of the grid sequence
+
+
+_DIRECT = 128  # mode (b) up to this grid starts from the homogeneous guess (no coarse level)
+
+
+def _levels(n: int, mode: str) -> list[int]:
+    """Grids of the sequence ending at `n`: `16`, then refinements by at most 8 (even sizes).
+
+    Mode (b) on at most 128 cells is solved directly (from the homogeneous guess Newton
+    converged there for every documented case; a coarse level would cost another compiled
+    program per configuration).
+    """
+    if mode == "fluxes" and n <= _DIRECT:
+        return [n]
+    levels = [n]
+    while levels[-1] > _RATIO * _COARSE:
+        levels.append(2 * math.ceil(levels[-1] / (2 * _RATIO)))
+    return [_COARSE, *levels[::-1]] if n > _COARSE else levels[::-1]
+
+
+def _sequence(flow, gas, material, wall, n, max_iter):
+    """The default start of a solve on `n` cells: solutions on coarser grids (`None` when
+    `n` is the coarsest grid of mode (b)), each started from the previous one.
+
+    Mode (a) (`dp/dz` given) begins with a mode-(b) solve on the coarsest grid, at the gas flux
+    of a superficial velocity of 5 terminal velocities (or the homogeneous flow's, if larger),
+    and a mode-(a) solve there started from it: from the homogeneous guess Newton finds no
+    flow or another steady state. No derivatives flow through these solves (they only make
+    the start).
+    """
+    levels = _levels(n, flow.mode)[:-1]
+    if flow.mode == "fluxes" and not levels:
+        return None
+    flow, gas, material, wall = jax.lax.stop_gradient((flow, gas, material, wall))
+    args = dict(max_iter=max_iter, throw=False)
+    prev = None
+    if flow.mode == "pressure":
+        probe = dataclasses.replace(
+            flow, pressure_gradient=None, gas_flux=_probe_gas_flux(flow, gas, material)
+        )
+        prev = solve_riser(probe, gas, material, wall, n_cells=_COARSE, **args)
+        levels = levels or [_COARSE]
+        if n == _COARSE:
+            return prev
+    for m in levels:
+        prev = solve_riser(flow, gas, material, wall, n_cells=m, initial=prev, **args)
+    return prev
+
+
+@jax.jit
+def _probe_gas_flux(flow, gas, material):
+    """A gas flux that carries the solids (the start of mode (a), :func:`_sequence`)."""
+    mat, ug, U, _ = _units(flow, gas, material)
+    ws = flow.solids_flux / (material.rho_p * U)
+    dpdz = flow.pressure_gradient / (material.rho_p * flow.gravity)
+    dtype = jnp.result_type(ws, float)
+    buoy = lambda a: _buoyant_weight(a, ug)  # noqa: E731
+    drag = lambda a, dv: _drag_force(a, dv, ug, mat)  # noqa: E731
+    big = jnp.asarray(1e3, dtype)
+    # terminal velocity of one particle, and the homogeneous flow at the given dp/dz
+    a_t = jnp.asarray(1e-7, dtype)
+    v_t = _bisect(lambda dv: drag(a_t, dv) - buoy(a_t), jnp.zeros((), dtype), big)
+    a0 = jnp.clip((-dpdz - ug.rho) / (1.0 - ug.rho), 1e-7, 0.5 * mat.alpha_max)
+    dv0 = _bisect(lambda dv: drag(a0, dv) - buoy(a0), jnp.zeros((), dtype), big)
+    u_hom = (1.0 - a0) * (ws / a0 + dv0)
+    return jnp.maximum(u_hom, 5.0 * v_t) * ug.rho * material.rho_p * U
 
 
 def _cast(flow, gas, material, wall, tol, max_iter, initial):
@@ -751,14 +947,23 @@ def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
     flow, gas, material, wall, tol, max_iter, initial = _cast(
         flow, gas, material, wall, tol, max_iter, initial
     )
-    fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz) = _equations(
+    fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise) = _equations(
         flow, gas, material, wall, n
     )
-    if initial is None:
-        x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, flow.mode)
-    else:
-        x0 = _from_solution(initial, flow, material, U, stress, flow.mode)
-    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size)
+    ok = _check_inputs(flow, gas, material, wall, n, tol, max_iter)  # traced: a mask
+    x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, flow.mode)
+    if initial is not None:
+        # a failed (NaN) previous solve, e.g. a coarse level of the grid sequence, falls back
+        # on the default guess
+        x1 = _from_solution(initial, flow, material, U, stress, flow.mode, n)
+        finite = jnp.all(
+            jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree_util.tree_leaves(x1)])
+        )
+        x0 = jax.tree_util.tree_map(lambda a, b: jnp.where(finite, a, b), x1, x0)
+    # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
+    x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
+    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
+                       noise=noise)  # fmt: skip
     return _dimensional(sol, flow, gas, material, wall), sol
 
 
