@@ -25,7 +25,7 @@ from jaxbc._src.domain import check_range, is_concrete, is_value
 from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
 from jaxbc._src.pytree import pytree
-from jaxbc._src.solvers.closures import Material, radial_distribution
+from jaxbc._src.solvers.closures import Material, contact_factor
 
 __all__ = [
     "REQUIRED",
@@ -315,10 +315,6 @@ def stack_walls(walls: Sequence[Wall]) -> Wall | None:
     return dataclasses.replace(first, mu=stack("mu"), e_w=stack("e_w"), phi=stack("phi"))
 
 
-def _contact(alpha, mat: Material):
-    return alpha * radial_distribution(alpha, mat) / mat.alpha_max
-
-
 def _stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
     """``S`` (Eq. 30) without the public functions' checks: the solver validated its inputs
     once, and ``alpha``, ``Theta`` come from unknowns that keep them in range."""
@@ -329,11 +325,11 @@ def _stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
         r = slip_over_root(u, theta)
         k = k_parameter(wall.mu, wall.e_w)
         phi_u = phi_prime_in_range(wall.method, r, k, resolve_law(wall.law), wall.kinematics) * u
-    return stress_kernel(phi_u, theta, _contact(alpha, mat), mat.rho_p)
+    return stress_kernel(phi_u, theta, contact_factor(alpha, mat), mat.rho_p)
 
 
 def _dissipation(wall: Wall, theta, alpha, mat: Material):
-    return dissipation_kernel(theta, _contact(alpha, mat), mat.rho_p, wall.e_w)
+    return dissipation_kernel(theta, contact_factor(alpha, mat), mat.rho_p, wall.e_w)
 
 
 def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material):
