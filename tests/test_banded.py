@@ -11,8 +11,6 @@ import pytest
 
 from jaxbc._src.solvers import banded
 
-jax.config.update("jax_enable_x64", True)
-
 
 def random_system(rng, m, k, q):
     """Blocks of a block diagonally dominant bordered matrix and its dense form."""

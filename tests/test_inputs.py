@@ -9,8 +9,6 @@ import jaxbc
 from jaxbc import RigidBody, WuEtAl
 from jaxbc.methods import Fit, Quadrature
 
-jax.config.update("jax_enable_x64", True)
-
 WALL = dict(rho_p=2500.0, alpha_max=0.65)
 
 

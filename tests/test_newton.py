@@ -15,8 +15,6 @@ from jax.flatten_util import ravel_pytree
 
 from jaxbc._src.solvers.newton import RESULTS, newton_solve, result_message
 
-jax.config.update("jax_enable_x64", True)
-
 
 class DenseSolver:
     """``(J - sigma |diag J|) dx = rhs`` by a dense LU, for unknowns shaped like ``x0``.
