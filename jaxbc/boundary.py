@@ -1,6 +1,6 @@
 """Johnson–Jackson wall conditions (Eq. 27–31) and Jenkins' limits (Eq. 47–48).
 
-Public namespace; the implementation is in ``jaxbc._src.boundary``.
+Public namespace; the implementation is in `jaxbc._src.boundary`.
 """
 
 from jaxbc._src.boundary import (

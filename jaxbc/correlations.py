@@ -1,6 +1,6 @@
-"""The paper's working expressions for ``phi'`` (Eq. 42 = A5, Eq. 43, Eq. 44) and MFiX's form.
+"""The paper's working expressions for `phi'` (Eq. 42 = A5, Eq. 43, Eq. 44) and MFiX's form.
 
-Public namespace; the implementation is in ``jaxbc._src.methods.correlations``.
+Public namespace; the implementation is in `jaxbc._src.methods.correlations`.
 """
 
 from jaxbc._src.methods.correlations import (

@@ -1,8 +1,8 @@
 """Steady granular plane Couette flow between Johnson–Jackson walls.
 
-Public namespace; the implementation is in ``jaxbc._src.solvers``: ``couette`` (discretisation
-and API), ``closures`` (Lun et al. 1984), ``walls`` (:class:`Wall` and its terms), ``newton``
-(the solver and its result codes), ``banded`` and ``compile``.
+Public namespace; the implementation is in `jaxbc._src.solvers`: `couette` (discretisation
+and API), `closures` (Lun et al. 1984), `walls` (:class:`Wall` and its terms), `newton`
+(the solver and its result codes), `banded` and `compile`.
 """
 
 from jaxbc._src.solvers.closures import (

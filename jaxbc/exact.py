@@ -1,6 +1,6 @@
 """Exact effective specularity coefficient, rigid-body law, planar step (Eq. 39–41).
 
-Public namespace; the implementation is in ``jaxbc._src.methods.exact``.
+Public namespace; the implementation is in `jaxbc._src.methods.exact`.
 """
 
 from jaxbc._src.methods.exact import (

@@ -1,6 +1,6 @@
-"""Gradient fitting of working expressions for ``phi'`` (optax), and the refit of Eq. 44.
+"""Gradient fitting of working expressions for `phi'` (optax), and the refit of Eq. 44.
 
-Public namespace; the implementation is in ``jaxbc._src.fitting.fit``.
+Public namespace; the implementation is in `jaxbc._src.fitting.fit`.
 """
 
 from jaxbc._src.fitting.fit import (

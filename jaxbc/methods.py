@@ -1,7 +1,7 @@
-"""Methods for the effective specularity coefficient ``phi'(r, k)``, as objects.
+"""Methods for the effective specularity coefficient `phi'(r, k)`, as objects.
 
-Public namespace; the implementation is in ``jaxbc._src.methods.base`` and
-``jaxbc._src.methods.wall_model`` (per-wall models).
+Public namespace; the implementation is in `jaxbc._src.methods.base` and
+`jaxbc._src.methods.wall_model` (per-wall models).
 """
 
 from jaxbc._src.methods.base import (

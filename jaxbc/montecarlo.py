@@ -1,6 +1,6 @@
 """Monte Carlo estimate of the effective specularity coefficient (Eq. 35–41, docs/model.md).
 
-Public namespace; the implementation is in ``jaxbc._src.methods.montecarlo``.
+Public namespace; the implementation is in `jaxbc._src.methods.montecarlo`.
 """
 
 from jaxbc._src.methods.montecarlo import (

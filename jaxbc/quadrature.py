@@ -1,6 +1,6 @@
 """Effective specularity coefficient by quadrature, any collision law (Eq. 35–41, docs/model.md).
 
-Public namespace; the implementation is in ``jaxbc._src.methods.quadrature``.
+Public namespace; the implementation is in `jaxbc._src.methods.quadrature`.
 """
 
 from jaxbc._src.methods.quadrature import (

@@ -1,8 +1,8 @@
 """Steady fully developed gas–solid flow up a vertical pipe with Johnson–Jackson walls.
 
-Public namespace; the implementation is in ``jaxbc._src.solvers.riser`` (discretisation and
-API), on the shared core: ``closures`` (Lun et al. 1984), ``walls`` (:class:`Wall`, the same
-as the Couette solver's), ``banded``, ``newton`` and ``compile``.
+Public namespace; the implementation is in `jaxbc._src.solvers.riser` (discretisation and
+API), on the shared core: `closures` (Lun et al. 1984), `walls` (:class:`Wall`, the same
+as the Couette solver's), `banded`, `newton` and `compile`.
 """
 
 from jaxbc._src.solvers.closures import Material

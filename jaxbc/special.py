@@ -1,6 +1,6 @@
 """Special functions the closed forms need, written for JAX where none exists.
 
-Public namespace; the implementation is in ``jaxbc._src.methods.special``.
+Public namespace; the implementation is in `jaxbc._src.methods.special`.
 """
 
 from jaxbc._src.methods.special import (

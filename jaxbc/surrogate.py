@@ -1,6 +1,6 @@
-"""A smooth surrogate working expression for ``phi'(r, k)`` (``method="surrogate"``).
+"""A smooth surrogate working expression for `phi'(r, k)` (`method="surrogate"`).
 
-Public namespace; the implementation is in ``jaxbc._src.methods.surrogate``.
+Public namespace; the implementation is in `jaxbc._src.methods.surrogate`.
 """
 
 from jaxbc._src.methods.surrogate import (

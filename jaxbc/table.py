@@ -1,4 +1,4 @@
-"""``python -m jaxbc.table [--json]``: see :mod:`jaxbc.apps.table` (= ``python -m jaxbc table``)."""
+"""`python -m jaxbc.table [--json]`: see :mod:`jaxbc.apps.table` (= `python -m jaxbc table`)."""
 
 import sys
 

@@ -10,11 +10,11 @@ __all__ = ["pytree"]
 
 
 def pytree(cls=None, *, meta: tuple[str, ...] = ()):
-    """Make ``cls`` a frozen dataclass registered as a JAX pytree.
+    """Make `cls` a frozen dataclass registered as a JAX pytree.
 
-    Fields named in ``meta`` are static (part of the tree structure: hashable, not traced);
-    every other field is a leaf (traced, differentiable, vmappable). Use as ``@pytree`` or
-    ``@pytree(meta=("name",))``.
+    Fields named in `meta` are static (part of the tree structure: hashable, not traced);
+    every other field is a leaf (traced, differentiable, vmappable). Use as `@pytree` or
+    `@pytree(meta=("name",))`.
     """
 
     def wrap(c):

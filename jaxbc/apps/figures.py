@@ -1,18 +1,18 @@
 r"""The paper's figures (Li & Benyahia 2012, Fig. 2–9 and A1), drawn with matplotlib.
 
-Every ``fig*`` function computes its curves with the library (collision laws, exact/quadrature
-``phi'``, Eq. 42–44, the stress ratio) and returns a :class:`matplotlib.figure.Figure` drawn on
+Every `fig*` function computes its curves with the library (collision laws, exact/quadrature
+`phi'`, Eq. 42–44, the stress ratio) and returns a :class:`matplotlib.figure.Figure` drawn on
 an Agg canvas: no pyplot, no global matplotlib state, and matplotlib is imported only when a
-figure is drawn (``import jaxbc`` does not import it). :func:`write_all` writes them as PNG
-(``python -m jaxbc figures --out DIR``).
+figure is drawn (`import jaxbc` does not import it). :func:`write_all` writes them as PNG
+(`python -m jaxbc figures --out DIR`).
 
-Curves of the Wu et al. law and of the full kinematics use ``method="quadrature"``
+Curves of the Wu et al. law and of the full kinematics use `method="quadrature"`
 (:mod:`jaxbc.quadrature`); if that module is missing, those curves are left out and the panel
 says so. Numbers follow the dtype JAX gives NumPy float64 input: float32 unless the caller
 enabled x64 (the CLI and the notebooks do).
 
 The paper does not list every parameter of Fig. 4–5; the defaults below are stated in each
-docstring (Fig. 3's ``mu = 0.35``, ``e_w = 1``, ``c_n = 0.5`` m/s for Fig. 4; Dong and Moys'
+docstring (Fig. 3's `mu = 0.35`, `e_w = 1`, `c_n = 0.5` m/s for Fig. 4; Dong and Moys'
 44.5 mm ball with 80 rad/s spin for Fig. 5, with an assumed speed and friction).
 """
 
@@ -68,23 +68,23 @@ def _note(ax, text: str) -> None:
 
 
 def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", method=None):
-    """``phi'`` on the grid ``k[:, None] x r[None, :]`` in one library call (NumPy array).
+    """`phi'` on the grid `k[:, None] x r[None, :]` in one library call (NumPy array).
 
     Parameters
     ----------
     r, k : array_like
-        1-D arrays of normalised slip and ``k = (7/2) mu (1 + e_w)``.
+        1-D arrays of normalised slip and `k = (7/2) mu (1 + e_w)`.
     law : {"rigid", "wu"}
         Collision law (Eq. 15–19 or Eq. 21–23).
     kinematics : {"planar", "full"}
         With or without the planar step of Eq. 40.
     method : str, optional
-        Default ``"exact"`` for rigid/planar, else ``"quadrature"``.
+        Default `"exact"` for rigid/planar, else `"quadrature"`.
 
     Returns
     -------
     numpy.ndarray
-        Shape ``(len(k), len(r))``.
+        Shape `(len(k), len(r))`.
     """
     from jaxbc import effective_specularity
 
@@ -140,12 +140,12 @@ def _colors(n: int):
 
 
 def fig2_impulse_ratio(psi_max: float = 10.0):
-    """Fig. 2: impulse ratio ``f/mu`` against ``psi`` (Wu et al. Eq. 21, rigid body Eq. 15–19).
+    """Fig. 2: impulse ratio `f/mu` against `psi` (Wu et al. Eq. 21, rigid body Eq. 15–19).
 
     Parameters
     ----------
     psi_max : float
-        Upper end of the ``psi`` axis.
+        Upper end of the `psi` axis.
 
     Returns
     -------
@@ -171,11 +171,11 @@ def fig2_impulse_ratio(psi_max: float = 10.0):
 
 
 def fig3_rebound_patch_velocity(psi_max: float = 15.0):
-    """Fig. 3: rebound contact-patch velocity ``Psi_cr`` against ``psi`` (Eq. 25).
+    """Fig. 3: rebound contact-patch velocity `Psi_cr` against `psi` (Eq. 25).
 
-    ``Psi_cr = psi - 7 sign(psi) f/mu`` is odd in ``psi`` (initial spin gives ``psi < 0``). The
-    relation depends on ``psi`` only; the caption's ``c_n = 0.5`` m/s, ``mu = 0.35``,
-    ``e_w = 1`` fix the physical scales of the DEM data, not the curve.
+    `Psi_cr = psi - 7 sign(psi) f/mu` is odd in `psi` (initial spin gives `psi < 0`). The
+    relation depends on `psi` only; the caption's `c_n = 0.5` m/s, `mu = 0.35`,
+    `e_w = 1` fix the physical scales of the DEM data, not the curve.
 
     Returns
     -------
@@ -199,7 +199,7 @@ def fig3_rebound_patch_velocity(psi_max: float = 15.0):
 
 
 def _transition_angles(law, c_n, spin):
-    """Impact angles (deg from the normal, fixed ``c_n``) where ``|psi|`` crosses saturation."""
+    """Impact angles (deg from the normal, fixed `c_n`) where `|psi|` crosses saturation."""
     sat = float(getattr(law, "psi_crit", 7.0))
     out = []
     for sgn in (1.0, -1.0):
@@ -215,12 +215,12 @@ def fig4_tangential_restitution(
     c_n: float = 0.5,
     spins: Sequence[float] = (-0.5, -0.25, 0.25, 0.5),
 ):
-    r"""Fig. 4: tangential restitution ``e_t`` against the impact angle, (a) without and (b) with
+    r"""Fig. 4: tangential restitution `e_t` against the impact angle, (a) without and (b) with
     initial spin (rigid body Eq. 20, Wu et al. Eq. 24).
 
-    ``theta_i`` is measured from the wall normal, ``tan(theta_i) = c_t / c_n``, at fixed
-    ``c_n``; vertical lines mark the sliding/non-sliding transition (``|psi| = 7`` rigid,
-    ``psi_crit`` Wu).
+    `theta_i` is measured from the wall normal, `tan(theta_i) = c_t / c_n`, at fixed
+    `c_n`; vertical lines mark the sliding/non-sliding transition (`|psi| = 7` rigid,
+    `psi_crit` Wu).
 
     Parameters
     ----------
@@ -229,8 +229,8 @@ def fig4_tangential_restitution(
     c_n : float
         Normal impact speed (m/s).
     spins : sequence of float
-        Initial ``R omega`` (m/s) for panel (b); positive reduces the contact-point velocity
-        ``c~_t = c_t - R omega`` (Eq. 7).
+        Initial `R omega` (m/s) for panel (b); positive reduces the contact-point velocity
+        `c~_t = c_t - R omega` (Eq. 7).
 
     Returns
     -------
@@ -288,18 +288,18 @@ def fig5_tangential_restitution_spin(
     mu: float = 0.1,
     e_w: float = 0.8,
 ):
-    r"""Fig. 5: ``e_t`` against the impact angle with an initial spin of 80 rad/s, (a) forward,
+    r"""Fig. 5: `e_t` against the impact angle with an initial spin of 80 rad/s, (a) forward,
     (b) backward (Eq. 20 and 24; Dong and Moys' 44.5 mm steel ball).
 
-    The paper gives the ball and the spin; the impact ``speed``, ``mu`` and ``e_w`` here are
+    The paper gives the ball and the spin; the impact `speed`, `mu` and `e_w` here are
     assumed values of a steel–steel impact. Forward spin raises the contact-point velocity
-    (``R omega = -d_p omega / 2`` in the convention of Eq. 7): the ball slides throughout and
-    both laws coincide; backward spin (``+d_p omega / 2``) hinders sliding.
+    (`R omega = -d_p omega / 2` in the convention of Eq. 7): the ball slides throughout and
+    both laws coincide; backward spin (`+d_p omega / 2`) hinders sliding.
 
     Parameters
     ----------
     speed : float
-        Impact speed ``|c_i|`` (m/s); ``c_n = speed cos(theta_i)``, ``c_t = speed sin(theta_i)``.
+        Impact speed `|c_i|` (m/s); `c_n = speed cos(theta_i)`, `c_t = speed sin(theta_i)`.
     omega, d_p : float
         Spin (rad/s) and ball diameter (m).
     mu, e_w : float
@@ -339,7 +339,7 @@ def fig5_tangential_restitution_spin(
 
 
 def _fig6_panels(cases, axes):
-    """Fig. 6/9 panels: ``(panel, ax, [(case index, colour, mu, e_w, label), ...])``."""
+    """Fig. 6/9 panels: `(panel, ax, [(case index, colour, mu, e_w, label), ...])`."""
     for panel, ax in zip("ab", axes, strict=True):
         idx = [i for i, c in enumerate(cases) if c[0] == panel]
         rows = []
@@ -351,14 +351,14 @@ def _fig6_panels(cases, axes):
 
 
 def fig6_effective_specularity(n_r: int = 120):
-    r"""Fig. 6: ``phi'`` against ``r``: (a) ``e_w = 0.9``, ``mu = 0.1 .. 0.4``; (b) ``mu = 0.3``,
-    ``e_w = 0.5 .. 1``; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
-    ``2k / (7 sqrt(6 pi) r)`` and no-sliding ``1/7`` limits (docs/model.md).
+    r"""Fig. 6: `phi'` against `r`: (a) `e_w = 0.9`, `mu = 0.1 .. 0.4`; (b) `mu = 0.3`,
+    `e_w = 0.5 .. 1`; rigid body (exact) and Wu et al. (quadrature), with the all-sliding
+    `2k / (7 sqrt(6 pi) r)` and no-sliding `1/7` limits (docs/model.md).
 
     Parameters
     ----------
     n_r : int
-        Points in ``r`` (log-spaced on ``[1e-2, 1e2]``).
+        Points in `r` (log-spaced on `[1e-2, 1e2]`).
 
     Returns
     -------
@@ -391,8 +391,8 @@ def _note_lines(ax) -> None:
 
 
 def fig7_phi0_vs_k(r_values: Sequence[float] = (0.01, 0.001, 0.0001), k_max: float = 10.0):
-    """Fig. 7: ``phi'`` against ``k`` at small ``r`` (rigid body), which collapse onto
-    ``phi'_0(k) = 2 atan(k) / (7 pi)``; with Eq. 44 for comparison.
+    """Fig. 7: `phi'` against `k` at small `r` (rigid body), which collapse onto
+    `phi'_0(k) = 2 atan(k) / (7 pi)`; with Eq. 44 for comparison.
 
     Returns
     -------
@@ -417,7 +417,7 @@ def fig7_phi0_vs_k(r_values: Sequence[float] = (0.01, 0.001, 0.0001), k_max: flo
 
 
 def _approximation_vs_exact(method, label, title, ks, r, ylim=None):
-    """Two panels: ``phi'`` by ``method`` (dashed) and exact (solid); its relative error."""
+    """Two panels: `phi'` by `method` (dashed) and exact (solid); its relative error."""
     exact = phi_prime_curves(r, ks)
     approx = phi_prime_curves(r, ks, method=method)
     fig, (a, b) = _figure(2)
@@ -438,8 +438,8 @@ def _approximation_vs_exact(method, label, title, ks, r, ylim=None):
 
 
 def fig8_eq43_vs_exact(ks: Sequence[float] = (0.1, 0.5, 1.0, 2.0, 5.0, 10.0), n_r: int = 200):
-    """Fig. 8: Eq. 43 (with Eq. 44, as MFiX) against the exact rigid-body ``phi'`` for several
-    ``k``; (b) its relative error (the jump in curvature where the branches meet).
+    """Fig. 8: Eq. 43 (with Eq. 44, as MFiX) against the exact rigid-body `phi'` for several
+    `k`; (b) its relative error (the jump in curvature where the branches meet).
 
     Returns
     -------
@@ -450,8 +450,8 @@ def fig8_eq43_vs_exact(ks: Sequence[float] = (0.1, 0.5, 1.0, 2.0, 5.0, 10.0), n_
 
 
 def figA1_series_vs_exact(ks: Sequence[float] = (0.1, 0.5, 0.8, 0.95), n_r: int = 200):
-    """Fig. A1: the series Eq. A5 (= Eq. 42) against the exact ``phi'`` for ``k = 0.1, 0.5,
-    0.8, 0.95``; (b) its relative error, growing with ``k`` in the non-sliding range.
+    """Fig. A1: the series Eq. A5 (= Eq. 42) against the exact `phi'` for `k = 0.1, 0.5,
+    0.8, 0.95`; (b) its relative error, growing with `k` in the non-sliding range.
 
     Returns
     -------
@@ -462,9 +462,9 @@ def figA1_series_vs_exact(ks: Sequence[float] = (0.1, 0.5, 0.8, 0.95), n_r: int 
 
 
 def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
-    r"""Planar step of Eq. 40 against the full kinematics: (a) ``phi'`` of both (rigid body);
-    (b) ``phi'_planar / phi'_full - 1`` for the rigid body and Wu et al. (docs/model.md: 27% as
-    ``k -> 0``, 21% at ``k = 0.5`` for small ``r``, about 2% at ``r = 3``).
+    r"""Planar step of Eq. 40 against the full kinematics: (a) `phi'` of both (rigid body);
+    (b) `phi'_planar / phi'_full - 1` for the rigid body and Wu et al. (docs/model.md: 27% as
+    `k -> 0`, 21% at `k = 0.5` for small `r`, about 2% at `r = 3`).
 
     Returns
     -------
@@ -497,10 +497,10 @@ def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
 
 
 def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
-    r"""Fig. 9: ``R = (7/2) (1+e_w)/(1+beta_0) S/N`` against ``r`` for the cases of Fig. 6
-    ((a) ``e_w = 0.9``, (b) ``mu = 0.3``), both laws, with Jenkins' limits: all sliding
-    ``S/N = mu`` (Eq. 47, ``R = k``) and no sliding ``S/N = (3/7)(1+beta_0)/(1+e_w) r``
-    (Eq. 48, ``R = 3r/2``). Louge's particle-simulation data are not reproduced.
+    r"""Fig. 9: `R = (7/2) (1+e_w)/(1+beta_0) S/N` against `r` for the cases of Fig. 6
+    ((a) `e_w = 0.9`, (b) `mu = 0.3`), both laws, with Jenkins' limits: all sliding
+    `S/N = mu` (Eq. 47, `R = k`) and no sliding `S/N = (3/7)(1+beta_0)/(1+e_w) r`
+    (Eq. 48, `R = 3r/2`). Louge's particle-simulation data are not reproduced.
 
     Returns
     -------
@@ -543,7 +543,7 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
 
 # --------------------------------------------------------------------------------------------
 
-#: Figure name -> function (``python -m jaxbc figures --only NAME ...``).
+#: Figure name -> function (`python -m jaxbc figures --only NAME ...`).
 FIGURES: dict[str, Callable] = {
     "fig2": fig2_impulse_ratio,
     "fig3": fig3_rebound_patch_velocity,
@@ -564,7 +564,7 @@ def write_all(
     progress: Callable[[str], None] | None = None,
     dpi: int = 110,
 ) -> list[Path]:
-    """Draw the figures and write them as ``<out_dir>/<name>.png``.
+    """Draw the figures and write them as `<out_dir>/<name>.png`.
 
     Parameters
     ----------

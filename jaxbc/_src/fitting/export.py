@@ -4,10 +4,10 @@ Every snippet states in its header comment which law, kinematics and reference m
 fitted for and its measured max relative error against that reference. Exported:
 
 * Eq. 44 (any coefficient set, e.g. a refit from :func:`jaxbc.fit.refit_eq44`) as a function
-  ``phip0(k)``, with MFiX's ``2k/(7 pi)`` branch for ``k <= 0.2``;
-* the surrogate of :mod:`jaxbc.surrogate` as ``phip(r, k)``;
-* MFiX's ``PHIP0`` keyword for given ``mu`` and ``e_w``: ``phi'(0, k)`` of the law instead of
-  Eq. 44 (for the rigid body the exact ``2 atan(k)/(7 pi)``, docs/model.md; for Wu et al. by
+  `phip0(k)`, with MFiX's `2k/(7 pi)` branch for `k <= 0.2`;
+* the surrogate of :mod:`jaxbc.surrogate` as `phip(r, k)`;
+* MFiX's `PHIP0` keyword for given `mu` and `e_w`: `phi'(0, k)` of the law instead of
+  Eq. 44 (for the rigid body the exact `2 atan(k)/(7 pi)`, docs/model.md; for Wu et al. by
   quadrature).
 """
 
@@ -27,7 +27,7 @@ from jaxbc._src.methods import correlations as _correlations
 from jaxbc._src.methods.base import Fit, Surrogate
 from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44
 
-#: ``phi'_0 = 2k/(7 pi)`` for ``k <= 0.2`` in MFiX (one source: jaxbc's Eq. 44 module)
+#: `phi'_0 = 2k/(7 pi)` for `k <= 0.2` in MFiX (one source: jaxbc's Eq. 44 module)
 _LINEAR_SLOPE = _correlations.MFIX_LINEAR_SLOPE
 _LAWS = ("rigid", "wu")
 _KINEMATICS = ("planar", "full")
@@ -55,7 +55,7 @@ def _fd(v: float) -> str:
 
 def _fitted_for(law, kinematics, reference, max_rel_error, method=None):
     """Header text: what the snippet was fitted for, its error against that reference and the
-    range of ``k`` jaxbc states for ``method`` (a :class:`jaxbc.methods.Method`) with the law."""
+    range of `k` jaxbc states for `method` (a :class:`jaxbc.methods.Method`) with the law."""
     law = check_choice("law", law, _LAWS)
     kinematics = check_choice("kinematics", kinematics, _KINEMATICS)
     if reference is None:
@@ -77,22 +77,22 @@ def to_json(record: dict[str, Any]) -> str:
     ----------
     record : dict
         A coefficient record, e.g. :func:`jaxbc.surrogate.surrogate_record`'s (or the one the
-        ``jaxbc`` command line writes): string keys; values JSON types, NumPy arrays (written
+        `jaxbc` command line writes): string keys; values JSON types, NumPy arrays (written
         as nested lists) or NumPy scalars (written as Python numbers), nested freely.
 
     Returns
     -------
     str
         The JSON text (indent 1) with a trailing newline. Non-finite floats are written as
-        ``NaN`` / ``Infinity`` (Python's :mod:`json` default, not strict JSON).
+        `NaN` / `Infinity` (Python's :mod:`json` default, not strict JSON).
 
     Raises
     ------
     TypeError
         For a value of any other type (a JAX array included: convert it with
-        :func:`numpy.asarray` first) or a key that is not a string, number, bool or ``None``.
+        :func:`numpy.asarray` first) or a key that is not a string, number, bool or `None`.
     ValueError
-        For a circular reference in ``record``.
+        For a circular reference in `record`.
     """
 
     def conv(o):
@@ -118,24 +118,24 @@ def eq44_c(
     kinematics: str = "planar",
     reference: str | None = None,
 ) -> str:
-    """C function ``double name(double k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch.
+    """C function `double name(double k)`: Eq. 44 with MFiX's `k <= 0.2` branch.
 
-    ``phi'_0(k)`` (Li & Benyahia 2012, Eq. 44): ``2k/(7 pi)`` (MFiX's slope) for ``k <= 0.2``,
-    the polynomial otherwise. ``law``, ``kinematics`` and ``reference`` (default: ``"exact"``
-    for the rigid body with the planar step, ``"quadrature"`` otherwise) say in the header
-    comment what the coefficients were fitted for; ``max_rel_error``, if given, is their
+    `phi'_0(k)` (Li & Benyahia 2012, Eq. 44): `2k/(7 pi)` (MFiX's slope) for `k <= 0.2`,
+    the polynomial otherwise. `law`, `kinematics` and `reference` (default: `"exact"`
+    for the rigid body with the planar step, `"quadrature"` otherwise) say in the header
+    comment what the coefficients were fitted for; `max_rel_error`, if given, is their
     measured error against it (the same for :func:`eq44_fortran`, :func:`surrogate_c`,
-    :func:`surrogate_fortran`). The header also states jaxbc's range ``0 <= k <= 10`` for
-    Eq. 44. The generated code checks nothing (Eq. 44 turns negative beyond ``k = 10``).
+    :func:`surrogate_fortran`). The header also states jaxbc's range `0 <= k <= 10` for
+    Eq. 44. The generated code checks nothing (Eq. 44 turns negative beyond `k = 10`).
 
     Parameters
     ----------
     coefficients : sequence of float
-        Polynomial coefficients of Eq. 44 in ``k``, constant term first (default: Eq. 44 of
+        Polynomial coefficients of Eq. 44 in `k`, constant term first (default: Eq. 44 of
         Li & Benyahia 2012, :data:`jaxbc.correlations.EQ44_COEFFICIENTS`; or a refit from
-        :func:`jaxbc.fit.refit_eq44`), evaluated by Horner's rule for ``k > 0.2``. At least one.
+        :func:`jaxbc.fit.refit_eq44`), evaluated by Horner's rule for `k > 0.2`. At least one.
     max_rel_error : float, optional
-        Measured max relative error of the expression against ``reference``; quoted in the
+        Measured max relative error of the expression against `reference`; quoted in the
         header comment (3 significant digits) if given.
     name : str
         Name of the generated function, inserted verbatim (not checked: it must be a valid
@@ -145,22 +145,22 @@ def eq44_c(
     kinematics : {"planar", "full"}
         Kinematics they were fitted for (header comment only).
     reference : str, optional
-        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
-        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+        Reference method they were measured against; default `"exact"` for `law="rigid"`
+        with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).
 
     Returns
     -------
     str
         C source of the function (C89 and later; no header needed), with a header comment and
-        a trailing newline; coefficients written with ``repr`` (round-trip double precision).
+        a trailing newline; coefficients written with `repr` (round-trip double precision).
 
     Raises
     ------
     ValueError
-        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
-        cannot be converted to ``float``.
+        For an unknown `law` or `kinematics`, or a coefficient or `max_rel_error` that
+        cannot be converted to `float`.
     IndexError
-        For an empty ``coefficients``.
+        For an empty `coefficients`.
     """
     cs = list(coefficients)
     horner = _f(cs[-1])
@@ -185,20 +185,20 @@ def eq44_fortran(
     kinematics: str = "planar",
     reference: str | None = None,
 ) -> str:
-    """Fortran function ``name(k)``: Eq. 44 with MFiX's ``k <= 0.2`` branch.
+    """Fortran function `name(k)`: Eq. 44 with MFiX's `k <= 0.2` branch.
 
-    The same expression as :func:`eq44_c` (Li & Benyahia 2012, Eq. 44, and ``2k/(7 pi)`` for
-    ``k <= 0.2``) as a free-form ``pure double precision function``; lines longer than 100
-    characters are continued with ``&`` (comments as comments).
+    The same expression as :func:`eq44_c` (Li & Benyahia 2012, Eq. 44, and `2k/(7 pi)` for
+    `k <= 0.2`) as a free-form `pure double precision function`; lines longer than 100
+    characters are continued with `&` (comments as comments).
 
     Parameters
     ----------
     coefficients : sequence of float
-        Polynomial coefficients of Eq. 44 in ``k``, constant term first (default: Eq. 44 of
+        Polynomial coefficients of Eq. 44 in `k`, constant term first (default: Eq. 44 of
         Li & Benyahia 2012, :data:`jaxbc.correlations.EQ44_COEFFICIENTS`; or a refit from
-        :func:`jaxbc.fit.refit_eq44`), evaluated by Horner's rule for ``k > 0.2``. At least one.
+        :func:`jaxbc.fit.refit_eq44`), evaluated by Horner's rule for `k > 0.2`. At least one.
     max_rel_error : float, optional
-        Measured max relative error of the expression against ``reference``; quoted in the
+        Measured max relative error of the expression against `reference`; quoted in the
         header comment (3 significant digits) if given.
     name : str
         Name of the generated function, inserted verbatim (not checked: it must be a valid
@@ -208,22 +208,22 @@ def eq44_fortran(
     kinematics : {"planar", "full"}
         Kinematics they were fitted for (header comment only).
     reference : str, optional
-        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
-        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+        Reference method they were measured against; default `"exact"` for `law="rigid"`
+        with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).
 
     Returns
     -------
     str
         Fortran 90 source of the function, with header comments and a trailing newline;
-        coefficients as ``d``-exponent double-precision literals (17 significant digits).
+        coefficients as `d`-exponent double-precision literals (17 significant digits).
 
     Raises
     ------
     ValueError
-        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
-        cannot be converted to ``float``.
+        For an unknown `law` or `kinematics`, or a coefficient or `max_rel_error` that
+        cannot be converted to `float`.
     IndexError
-        For an empty ``coefficients``.
+        For an empty `coefficients`.
     """
     cs = list(coefficients)
     horner = f"({_fd(cs[-1])})"
@@ -249,7 +249,7 @@ def eq44_fortran(
 
 
 def _wrap_fortran(lines, width=100):
-    """Free-form lines of at most ``width`` characters: statements continued with ``&``,
+    """Free-form lines of at most `width` characters: statements continued with `&`,
     comments continued as comments."""
     out = []
     for line in lines:
@@ -277,23 +277,23 @@ def surrogate_c(
     kinematics: str = "planar",
     reference: str | None = None,
 ) -> str:
-    """C function ``double name(double r, double k)``: the surrogate ``phi'`` (C99, <math.h>).
+    """C function `double name(double r, double k)`: the surrogate `phi'` (C99, <math.h>).
 
-    The expression :func:`jaxbc.surrogate.surrogate_phi_prime` evaluates, with ``r =
-    u_sl/sqrt(3 Theta)`` and ``k = (7/2) mu (1 + e_w)`` (Eq. 15). The header comment says what
-    the coefficients were fitted for and, for ``law="wu"``, jaxbc's range ``0 <= k <= 10`` of the
-    shipped surrogate. The generated code checks nothing (negative ``k`` gives a negative value).
+    The expression :func:`jaxbc.surrogate.surrogate_phi_prime` evaluates, with `r =
+    u_sl/sqrt(3 Theta)` and `k = (7/2) mu (1 + e_w)` (Eq. 15). The header comment says what
+    the coefficients were fitted for and, for `law="wu"`, jaxbc's range `0 <= k <= 10` of the
+    shipped surrogate. The generated code checks nothing (negative `k` gives a negative value).
 
     Parameters
     ----------
     params : dict
-        Surrogate coefficients ``{"A": (DA,), "C": (2M-1, DQ+1)}`` as
-        :func:`jaxbc.surrogate.surrogate_phi_prime` takes them (e.g. the ``"params"`` of
+        Surrogate coefficients `{"A": (DA,), "C": (2M-1, DQ+1)}` as
+        :func:`jaxbc.surrogate.surrogate_phi_prime` takes them (e.g. the `"params"` of
         :func:`jaxbc.surrogate.load_surrogate` or :func:`jaxbc.surrogate.fit_surrogate`); any
-        sequences or arrays of numbers, concrete (converted to ``float``). Not otherwise checked:
-        ``A`` and ``C`` must be non-empty for the generated code to compile.
+        sequences or arrays of numbers, concrete (converted to `float`). Not otherwise checked:
+        `A` and `C` must be non-empty for the generated code to compile.
     max_rel_error : float, optional
-        Measured max relative error of the expression against ``reference``; quoted in the
+        Measured max relative error of the expression against `reference`; quoted in the
         header comment (3 significant digits) if given.
     name : str
         Name of the generated function, inserted verbatim (not checked: it must be a valid
@@ -303,24 +303,24 @@ def surrogate_c(
     kinematics : {"planar", "full"}
         Kinematics they were fitted for (header comment only).
     reference : str, optional
-        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
-        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+        Reference method they were measured against; default `"exact"` for `law="rigid"`
+        with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).
 
     Returns
     -------
     str
-        C99 source of the function (needs ``<math.h>`` for ``sqrt``), with a header comment and
-        a trailing newline; coefficients written with ``repr`` (round-trip double precision).
+        C99 source of the function (needs `<math.h>` for `sqrt`), with a header comment and
+        a trailing newline; coefficients written with `repr` (round-trip double precision).
 
     Raises
     ------
     KeyError
-        If ``params`` lacks ``"A"`` or ``"C"``.
+        If `params` lacks `"A"` or `"C"`.
     ValueError
-        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
-        cannot be converted to ``float``.
+        For an unknown `law` or `kinematics`, or a coefficient or `max_rel_error` that
+        cannot be converted to `float`.
     IndexError
-        For an empty ``C``.
+        For an empty `C`.
     """
     A, C = _surrogate_parts(params)
     m = (len(C) + 1) // 2
@@ -368,22 +368,22 @@ def surrogate_fortran(
     kinematics: str = "planar",
     reference: str | None = None,
 ) -> str:
-    """Fortran function ``name(r, k)``: the surrogate ``phi'`` (double precision).
+    """Fortran function `name(r, k)`: the surrogate `phi'` (double precision).
 
-    The same expression as :func:`surrogate_c` as a free-form ``pure double precision
-    function``, the coefficients as ``parameter`` arrays (``cq`` column major); lines longer
-    than 100 characters are continued with ``&``.
+    The same expression as :func:`surrogate_c` as a free-form `pure double precision
+    function`, the coefficients as `parameter` arrays (`cq` column major); lines longer
+    than 100 characters are continued with `&`.
 
     Parameters
     ----------
     params : dict
-        Surrogate coefficients ``{"A": (DA,), "C": (2M-1, DQ+1)}`` as
-        :func:`jaxbc.surrogate.surrogate_phi_prime` takes them (e.g. the ``"params"`` of
+        Surrogate coefficients `{"A": (DA,), "C": (2M-1, DQ+1)}` as
+        :func:`jaxbc.surrogate.surrogate_phi_prime` takes them (e.g. the `"params"` of
         :func:`jaxbc.surrogate.load_surrogate` or :func:`jaxbc.surrogate.fit_surrogate`); any
-        sequences or arrays of numbers, concrete (converted to ``float``). Not otherwise checked:
-        ``A`` and ``C`` must be non-empty for the generated code to compile.
+        sequences or arrays of numbers, concrete (converted to `float`). Not otherwise checked:
+        `A` and `C` must be non-empty for the generated code to compile.
     max_rel_error : float, optional
-        Measured max relative error of the expression against ``reference``; quoted in the
+        Measured max relative error of the expression against `reference`; quoted in the
         header comment (3 significant digits) if given.
     name : str
         Name of the generated function, inserted verbatim (not checked: it must be a valid
@@ -393,24 +393,24 @@ def surrogate_fortran(
     kinematics : {"planar", "full"}
         Kinematics they were fitted for (header comment only).
     reference : str, optional
-        Reference method they were measured against; default ``"exact"`` for ``law="rigid"``
-        with ``kinematics="planar"``, ``"quadrature"`` otherwise (header comment only).
+        Reference method they were measured against; default `"exact"` for `law="rigid"`
+        with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).
 
     Returns
     -------
     str
         Fortran 90 source of the function, with header comments and a trailing newline;
-        coefficients as ``d``-exponent double-precision literals (17 significant digits).
+        coefficients as `d`-exponent double-precision literals (17 significant digits).
 
     Raises
     ------
     KeyError
-        If ``params`` lacks ``"A"`` or ``"C"``.
+        If `params` lacks `"A"` or `"C"`.
     ValueError
-        For an unknown ``law`` or ``kinematics``, or a coefficient or ``max_rel_error`` that
-        cannot be converted to ``float``.
+        For an unknown `law` or `kinematics`, or a coefficient or `max_rel_error` that
+        cannot be converted to `float`.
     IndexError
-        For an empty ``C``.
+        For an empty `C`.
     """
     A, C = _surrogate_parts(params)
     m = (len(C) + 1) // 2
@@ -465,29 +465,29 @@ def surrogate_fortran(
 def mfix_phip0(
     mu: float, e_w: float, *, law: str = "rigid", coefficients: Sequence[float] | None = None
 ) -> str:
-    """MFiX input line setting ``PHIP0`` to ``phi'(0, k)`` of the law (not Eq. 44's fit).
+    """MFiX input line setting `PHIP0` to `phi'(0, k)` of the law (not Eq. 44's fit).
 
     Parameters
     ----------
     mu : float
-        Particle–wall friction coefficient, ``mu >= 0``.
+        Particle–wall friction coefficient, `mu >= 0`.
     e_w : float
-        Particle–wall restitution coefficient, ``0 <= e_w <= 1``.
+        Particle–wall restitution coefficient, `0 <= e_w <= 1`.
     law : {"rigid", "wu"}
-        ``"rigid"``: the exact ``2 atan(k)/(7 pi)`` (docs/model.md); ``"wu"``: the law of Wu et
+        `"rigid"`: the exact `2 atan(k)/(7 pi)` (docs/model.md); `"wu"`: the law of Wu et
         al. by quadrature (planar kinematics, as MFiX's Eq. 43).
     coefficients : sequence, optional
-        A refit of Eq. 44 (e.g. :func:`jaxbc.fit.refit_eq44`): its value at ``k`` is quoted too.
+        A refit of Eq. 44 (e.g. :func:`jaxbc.fit.refit_eq44`): its value at `k` is quoted too.
 
     Returns
     -------
     str
-        ``"PHIP0 = ..."`` with a comment giving ``k`` and the value and error of Eq. 44 there.
+        `"PHIP0 = ..."` with a comment giving `k` and the value and error of Eq. 44 there.
 
     Raises
     ------
     ValueError
-        For ``mu``, ``e_w`` or ``law`` out of range.
+        For `mu`, `e_w` or `law` out of range.
     """
     check_range("mu", mu, 0.0)
     check_range("e_w", e_w, 0.0, 1.0)

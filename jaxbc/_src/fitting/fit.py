@@ -1,20 +1,20 @@
-r"""Gradient fitting of working expressions for ``phi'`` (optax), and the refit of Eq. 44.
+r"""Gradient fitting of working expressions for `phi'` (optax), and the refit of Eq. 44.
 
-Any parametric working expression ``model(r, k, params) -> phi'`` (``params`` any pytree of
-arrays) can be fitted to ``phi'`` from any law, kinematics and method of
+Any parametric working expression `model(r, k, params) -> phi'` (`params` any pytree of
+arrays) can be fitted to `phi'` from any law, kinematics and method of
 :func:`jaxbc.effective_specularity` with :func:`fit`. The loss is a relative (or absolute) error
-norm over the sample points; ``p = 2`` is least squares and a schedule of growing ``p``
+norm over the sample points; `p = 2` is least squares and a schedule of growing `p`
 (:data:`MINIMAX_SCHEDULE`) drives the fit towards the smallest *maximum* error. The optimiser is
-optax's L-BFGS (with its zoom line search) or Adam; the whole run is one compiled ``lax.scan``,
+optax's L-BFGS (with its zoom line search) or Adam; the whole run is one compiled `lax.scan`,
 seeded and deterministic.
 
 :func:`refit_eq44` refits the seven coefficients of Eq. 44 (the polynomial for
-``phi'_0(k) = phi'(0, k)``) against the exact ``phi'_0 = 2 atan(k) / (7 pi)`` (docs/model.md) or any
-other law's ``phi'(0, k)``. It works in a Chebyshev basis on the fitting interval (well
+`phi'_0(k) = phi'(0, k)`) against the exact `phi'_0 = 2 atan(k) / (7 pi)` (docs/model.md) or any
+other law's `phi'(0, k)`. It works in a Chebyshev basis on the fitting interval (well
 conditioned) and reports the coefficients in Eq. 44's monomial form, constant term first.
 
 Precision: fitting needs float64. These functions do not change JAX's configuration; they raise
-``RuntimeError`` unless float64 is enabled (``jax.config.update("jax_enable_x64", True)`` in the
+`RuntimeError` unless float64 is enabled (`jax.config.update("jax_enable_x64", True)` in the
 calling script), and they cast every input to float64.
 """
 
@@ -47,7 +47,7 @@ __all__ = [
     "target_phi_prime",
 ]
 
-#: ``(p, steps)`` stages: least squares, then growing ``p`` towards the max norm.
+#: `(p, steps)` stages: least squares, then growing `p` towards the max norm.
 MINIMAX_SCHEDULE: tuple[tuple[float, int], ...] = (
     (2.0, 300),
     (8.0, 300),
@@ -57,14 +57,14 @@ MINIMAX_SCHEDULE: tuple[tuple[float, int], ...] = (
 
 
 def require_float64() -> None:
-    """Raise ``RuntimeError`` unless JAX float64 is enabled (fits are done in float64).
+    """Raise `RuntimeError` unless JAX float64 is enabled (fits are done in float64).
 
-    Only reads ``jax_enable_x64``; never changes JAX's configuration.
+    Only reads `jax_enable_x64`; never changes JAX's configuration.
 
     Raises
     ------
     RuntimeError
-        If ``jax.config.read("jax_enable_x64")`` is false.
+        If `jax.config.read("jax_enable_x64")` is false.
     """
     if not jax.config.read("jax_enable_x64"):
         raise RuntimeError(
@@ -78,21 +78,21 @@ def _f64(x):
 
 
 def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", **options):
-    """``phi'(r, k)`` by :func:`jaxbc.effective_specularity`, in float64, as fit targets.
+    """`phi'(r, k)` by :func:`jaxbc.effective_specularity`, in float64, as fit targets.
 
     Parameters
     ----------
     r, k : array_like
         Sample points (broadcast); cast to float64.
     law, kinematics, method, **options
-        As for :func:`jaxbc.effective_specularity` (e.g. ``law="wu", method="quadrature"``;
-        ``options``: ``nodes`` or ``phi0``). ``law`` must be a name: ``k`` is always passed, and
+        As for :func:`jaxbc.effective_specularity` (e.g. `law="wu", method="quadrature"`;
+        `options`: `nodes` or `phi0`). `law` must be a name: `k` is always passed, and
         a law instance carries its own.
 
     Returns
     -------
     jax.Array
-        float64 ``phi'`` at the points, in their broadcast shape.
+        float64 `phi'` at the points, in their broadcast shape.
 
     Raises
     ------
@@ -101,7 +101,7 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
     ValueError
         Naming the argument, if `r` or `k` is not real (complex included) or `None`, or if
         they do not broadcast; or as for :func:`jaxbc.effective_specularity`
-        (concrete ``k`` outside the method's range, a law instance with ``k``, an unknown or
+        (concrete `k` outside the method's range, a law instance with `k`, an unknown or
         unsupported law, kinematics or method, an option the method does not take).
     """
     from jaxbc._src.methods.coefficient import effective_specularity
@@ -126,10 +126,10 @@ class FitResult:
     loss_history : numpy.ndarray
         Loss after every optimiser step, all stages concatenated.
     stage_ends : tuple of int
-        Index in ``loss_history`` where each ``(p, steps)`` stage ends.
+        Index in `loss_history` where each `(p, steps)` stage ends.
     max_rel_error : float
-        ``max |model/target - 1|`` over the sample points (``max |model - target|`` for
-        ``loss="absolute"``).
+        `max |model/target - 1|` over the sample points (`max |model - target|` for
+        `loss="absolute"`).
     seconds : float
         Wall time of the fit, compilation included.
 
@@ -137,7 +137,7 @@ class FitResult:
     ------
     TypeError
         From the dataclass constructor, for a missing or unexpected field; the values are not
-        checked. Assigning to a field raises ``dataclasses.FrozenInstanceError``.
+        checked. Assigning to a field raises `dataclasses.FrozenInstanceError`.
     """
 
     params: Any
@@ -157,8 +157,8 @@ def _errors(model, params, r, k, target, weights, kind):
 
 
 def _lp_loss(e, p):
-    """``max|e| (mean (|e|/max|e|)^p)^(1/p)`` (``p`` may be traced), the ``L_p`` mean of the
-    errors, scaled by ``max |e|`` so that large ``p`` neither under- nor overflows."""
+    """`max|e| (mean (|e|/max|e|)^p)^(1/p)` (`p` may be traced), the `L_p` mean of the
+    errors, scaled by `max |e|` so that large `p` neither under- nor overflows."""
     a = jnp.abs(e)
     m = jax.lax.stop_gradient(jnp.max(a)) + 1e-300
     return m * jnp.mean((a / m) ** p) ** (1.0 / p)
@@ -166,8 +166,8 @@ def _lp_loss(e, p):
 
 @functools.lru_cache(maxsize=64)
 def _compiled_run(model, loss, optimizer, learning_rate, steps):
-    """One jitted ``lax.scan`` of ``steps`` optimiser steps (cached: one compilation per
-    model, settings and data shapes; ``p`` is an argument)."""
+    """One jitted `lax.scan` of `steps` optimiser steps (cached: one compilation per
+    model, settings and data shapes; `p` is an argument)."""
 
     def run(params, r, k, target, w, p):
         def loss_fn(q):
@@ -219,42 +219,42 @@ def fit(
     init_noise: float = 0.0,
     progress: Callable[[str], None] | None = None,
 ) -> FitResult:
-    r"""Fit ``model(r, k, params)`` to ``phi'`` by gradient descent (optax), float64.
+    r"""Fit `model(r, k, params)` to `phi'` by gradient descent (optax), float64.
 
-    Minimises ``|| w (model/target - 1) ||_p`` (``loss="relative"``) or ``|| w (model -
-    target) ||_p`` (``"absolute"``) over the sample points, for each ``(p, steps)`` of
-    ``schedule`` in turn, continuing from the previous stage. Growing ``p`` approaches the
+    Minimises `|| w (model/target - 1) ||_p` (`loss="relative"`) or `|| w (model -
+    target) ||_p` (`"absolute"`) over the sample points, for each `(p, steps)` of
+    `schedule` in turn, continuing from the previous stage. Growing `p` approaches the
     minimax (max-error) fit.
 
     Parameters
     ----------
     model : callable
-        ``model(r, k, params) -> phi'``, jit- and grad-able in ``params``.
+        `model(r, k, params) -> phi'`, jit- and grad-able in `params`.
     params : pytree
         Initial parameters (cast to float64).
     r, k : array_like
         Sample points, broadcast together (cast to float64).
     target : array_like, optional
-        ``phi'`` at the points. Default: :func:`target_phi_prime` with ``law``, ``kinematics``
-        and ``method`` (e.g. ``law="wu", method="quadrature"``); any law, method of the library.
+        `phi'` at the points. Default: :func:`target_phi_prime` with `law`, `kinematics`
+        and `method` (e.g. `law="wu", method="quadrature"`); any law, method of the library.
     loss : {"relative", "absolute"}
         Error measured.
     schedule : sequence of (p, steps)
         Norm exponent and number of optimiser steps per stage (default
         :data:`MINIMAX_SCHEDULE`).
     optimizer : {"lbfgs", "adam"}
-        ``optax.lbfgs`` (zoom line search; deterministic, no learning rate) or ``optax.adam``
-        with ``learning_rate``.
+        `optax.lbfgs` (zoom line search; deterministic, no learning rate) or `optax.adam`
+        with `learning_rate`.
     weights : array_like, optional
         Per-point weights on the error (broadcast with the points).
     seed : int
-        Seed of ``jax.random`` for the initial perturbation (used when ``init_noise > 0``).
+        Seed of `jax.random` for the initial perturbation (used when `init_noise > 0`).
     init_noise : float
         Relative size of a random perturbation of the initial parameters (default 0: none).
     progress : callable, optional
         Called with one line of text at the end of each stage.
     law, kinematics, method
-        Reference ``phi'`` when ``target`` is omitted, as for :func:`target_phi_prime`.
+        Reference `phi'` when `target` is omitted, as for :func:`target_phi_prime`.
     learning_rate : float
         Adam's step size (ignored by L-BFGS).
 
@@ -270,10 +270,10 @@ def fit(
     RuntimeError
         If float64 is not enabled.
     ValueError
-        For an unknown ``loss`` or ``optimizer``, or non-positive targets with
-        ``loss="relative"``; for ``r``, ``k``, ``target`` or ``weights`` that are not real
+        For an unknown `loss` or `optimizer`, or non-positive targets with
+        `loss="relative"`; for `r`, `k`, `target` or `weights` that are not real
         (complex included; `None` for `r`, `k`) or do not broadcast (naming them); as
-        for :func:`target_phi_prime` when ``target`` is omitted.
+        for :func:`target_phi_prime` when `target` is omitted.
     """
     require_float64()
     if loss not in ("relative", "absolute"):
@@ -327,7 +327,7 @@ def fit(
 
 
 def max_relative_error(approx, exact) -> float:
-    """``max |approx/exact - 1|`` (NaN-free inputs expected).
+    """`max |approx/exact - 1|` (NaN-free inputs expected).
 
     Plain NumPy in float64; does not need JAX float64.
 
@@ -339,8 +339,8 @@ def max_relative_error(approx, exact) -> float:
     Returns
     -------
     float
-        The largest relative error: ``inf`` where ``exact = 0`` and ``approx != 0`` (with a
-        NumPy ``RuntimeWarning``), NaN if any input is NaN.
+        The largest relative error: `inf` where `exact = 0` and `approx != 0` (with a
+        NumPy `RuntimeWarning`), NaN if any input is NaN.
 
     Raises
     ------
@@ -385,13 +385,13 @@ class Eq44Fit:
     loss_history : numpy.ndarray
         Loss per optimiser step.
     stage_ends : tuple of int
-        Stage boundaries in ``loss_history``.
+        Stage boundaries in `loss_history`.
     k_range : tuple of float
-        Fitting interval ``(k_min, k_max)``.
+        Fitting interval `(k_min, k_max)`.
     law : str
-        Law whose ``phi'(0, k)`` was fitted.
+        Law whose `phi'(0, k)` was fitted.
     errors : dict
-        :func:`eq44_error_table` rows for ``"paper"`` and ``"refit"``.
+        :func:`eq44_error_table` rows for `"paper"` and `"refit"`.
     seconds : float
         Wall time.
 
@@ -399,7 +399,7 @@ class Eq44Fit:
     ------
     TypeError
         From the dataclass constructor, for a missing or unexpected field; the values are not
-        checked. Assigning to a field raises ``dataclasses.FrozenInstanceError``.
+        checked. Assigning to a field raises `dataclasses.FrozenInstanceError`.
     """
 
     coefficients: tuple[float, ...]
@@ -437,40 +437,40 @@ def eq44_error_table(
     coefficients : sequence of float
         Monomial coefficients, constant first (seven for Eq. 44; any length is evaluated).
     law, kinematics, method
-        Reference ``phi'`` (default: exact rigid, planar), as for :func:`target_phi_prime`
-        (``law`` a name). For the rigid law, planar, with ``"auto"`` or ``"exact"``, the
-        ``phi'_0`` target is the closed form ``2 atan(k) / (7 pi)``.
+        Reference `phi'` (default: exact rigid, planar), as for :func:`target_phi_prime`
+        (`law` a name). For the rigid law, planar, with `"auto"` or `"exact"`, the
+        `phi'_0` target is the closed form `2 atan(k) / (7 pi)`.
     k_min, k_max : float
-        Interval where Eq. 44 is used (MFiX uses ``2k/(7 pi)`` for ``k <= 0.2``),
-        ``0 < k_max``; ``k_min <= k_max`` is assumed, not checked.
+        Interval where Eq. 44 is used (MFiX uses `2k/(7 pi)` for `k <= 0.2`),
+        `0 < k_max`; `k_min <= k_max` is assumed, not checked.
     n_k : int
-        Number of ``k`` points (geometric on ``[1e-4, k_max]``) for ``phi'_0``; the Eq. 43
-        grid uses ``max(n_k // 8, 20)`` of them on ``[max(k_min, 0.05), k_max]``.
+        Number of `k` points (geometric on `[1e-4, k_max]`) for `phi'_0`; the Eq. 43
+        grid uses `max(n_k // 8, 20)` of them on `[max(k_min, 0.05), k_max]`.
     n_r : int
-        Number of nonzero ``r`` points (geometric on ``[1e-3, 1e3]``, plus ``r = 0``) of the
+        Number of nonzero `r` points (geometric on `[1e-3, 1e3]`, plus `r = 0`) of the
         Eq. 43 grid.
     phi0_k : array_like, optional
-        ``k`` points for the ``phi'_0`` comparison instead of the default grid.
+        `k` points for the `phi'_0` comparison instead of the default grid.
     phi0_target : array_like, optional
-        ``phi'(0, k)`` at those points instead of the computed reference (broadcast with
+        `phi'(0, k)` at those points instead of the computed reference (broadcast with
         them).
 
     Returns
     -------
     dict
-        ``phi0_max_rel`` (Eq. 44 on ``[k_min, k_max]``), ``phi0_argmax_k``, ``phi0_max_abs``
-        (on ``(0, k_max]``, polynomial alone), ``phi0_mfix_max_rel`` (with MFiX's linear branch
-        below 0.2, on ``(0, k_max]``), ``eq43_max_rel`` (Eq. 43 fed by it, over
-        ``r in [0, inf)``, ``k in [max(k_min, 0.05), k_max]``) and its location.
+        `phi0_max_rel` (Eq. 44 on `[k_min, k_max]`), `phi0_argmax_k`, `phi0_max_abs`
+        (on `(0, k_max]`, polynomial alone), `phi0_mfix_max_rel` (with MFiX's linear branch
+        below 0.2, on `(0, k_max]`), `eq43_max_rel` (Eq. 43 fed by it, over
+        `r in [0, inf)`, `k in [max(k_min, 0.05), k_max]`) and its location.
 
     Raises
     ------
     RuntimeError
         If float64 is not enabled.
     ValueError
-        As for :func:`target_phi_prime` (e.g. ``method="series"`` on ``k >= 1``,
-        ``method="fit"`` beyond ``k = 10``, an unknown or unsupported law or method), or from
-        ``numpy.geomspace`` for ``k_max = 0``.
+        As for :func:`target_phi_prime` (e.g. `method="series"` on `k >= 1`,
+        `method="fit"` beyond `k = 10`, an unknown or unsupported law or method), or from
+        `numpy.geomspace` for `k_max = 0`.
     """
     require_float64()
     kk = jnp.asarray(np.geomspace(1e-4, k_max, n_k) if phi0_k is None else phi0_k, jnp.float64)
@@ -516,19 +516,19 @@ def refit_eq44(
 ) -> Eq44Fit:
     r"""Refit the seven coefficients of Eq. 44 by gradient descent (optax), float64.
 
-    Fits ``phi'_0(k) = sum_j c_j k^j`` (``j = 0..6``) to ``phi'(0, k)`` of the given law on
-    ``k_min <= k <= k_max``; for the default (exact rigid, planar) the target is
-    ``2 atan(k) / (7 pi)`` (docs/model.md). Internally the polynomial is written in the Chebyshev
-    basis of ``[k_min, k_max]`` (well conditioned); the result is converted back to the
-    monomial form of Eq. 44. The default ``k_min = 0.2`` is where MFiX switches to
-    ``2k/(7 pi)``; ``loss="relative"`` minimises the relative error there.
+    Fits `phi'_0(k) = sum_j c_j k^j` (`j = 0..6`) to `phi'(0, k)` of the given law on
+    `k_min <= k <= k_max`; for the default (exact rigid, planar) the target is
+    `2 atan(k) / (7 pi)` (docs/model.md). Internally the polynomial is written in the Chebyshev
+    basis of `[k_min, k_max]` (well conditioned); the result is converted back to the
+    monomial form of Eq. 44. The default `k_min = 0.2` is where MFiX switches to
+    `2k/(7 pi)`; `loss="relative"` minimises the relative error there.
 
     Parameters
     ----------
     law, kinematics, method
-        Reference ``phi'(0, k)`` (e.g. ``law="wu", method="quadrature"``).
+        Reference `phi'(0, k)` (e.g. `law="wu", method="quadrature"`).
     k_min, k_max : float
-        Fitting interval, ``0 <= k_min < k_max``.
+        Fitting interval, `0 <= k_min < k_max`.
     n_k : int
         Number of sample points (geometric spacing).
     loss, schedule, seed
@@ -544,8 +544,8 @@ def refit_eq44(
     Raises
     ------
     ValueError
-        For ``k_min < 0`` or ``k_max <= k_min``; as for :func:`fit` (e.g. a ``phi'(0, k)``
-        target that is not positive with ``loss="relative"``) and
+        For `k_min < 0` or `k_max <= k_min`; as for :func:`fit` (e.g. a `phi'(0, k)`
+        target that is not positive with `loss="relative"`) and
         :func:`eq44_error_table` (a law, kinematics or method :func:`target_phi_prime`
         refuses).
     RuntimeError
@@ -602,7 +602,7 @@ def refit_eq44(
 
 
 def _chebval(u, c):
-    """Clenshaw evaluation of ``sum_j c_j T_j(u)``."""
+    """Clenshaw evaluation of `sum_j c_j T_j(u)`."""
     b1 = jnp.zeros_like(u)
     b2 = jnp.zeros_like(u)
     for cj in c[:0:-1]:

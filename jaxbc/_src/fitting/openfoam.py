@@ -991,13 +991,14 @@ if [ -z "$tree" ] || [ ! -f "$tree/src/OpenFOAM/db/IOobject/IOobject.H" ]; then
         if ! apt-get source --download-only openfoam >/dev/null 2>&1; then
             if [ "$(id -u)" = 0 ]; then
                 # deb-src twins of this machine's own deb entries (same mirrors, suites, keys)
+                src=/etc/apt/sources.list.d/jaxbc-openfoam-src
                 for f in /etc/apt/sources.list.d/*.sources; do
                     [ -e "$f" ] && grep -q '^Types:.*deb' "$f" || continue
                     sed 's/^Types:.*/Types: deb-src/' "$f"
                     echo
-                done > /etc/apt/sources.list.d/jaxbc-openfoam-src.sources
+                done > "$src.sources"
                 grep -hs '^deb ' /etc/apt/sources.list /etc/apt/sources.list.d/*.list \
-                    | sed 's/^deb /deb-src /' > /etc/apt/sources.list.d/jaxbc-openfoam-src.list || true
+                    | sed 's/^deb /deb-src /' > "$src.list" || true
                 apt-get update -qq
                 apt-get source --download-only openfoam >/dev/null
             else

@@ -1,10 +1,10 @@
-"""Methods for ``phi'(r, k)`` as objects (docs/model.md, Eq. 39–44).
+"""Methods for `phi'(r, k)` as objects (docs/model.md, Eq. 39–44).
 
 Each method is a frozen dataclass registered as a JAX pytree, so it can be passed through
-``jit`` and differentiated in its array fields (``Fit.phi0``); its other fields (``nodes``) are
+`jit` and differentiated in its array fields (`Fit.phi0`); its other fields (`nodes`) are
 static. A method states which collision laws and kinematics it supports and on which range of
-``k`` it is valid; :func:`jaxbc.effective_specularity` enforces both. Strings (``"exact"``,
-``"quadrature"``, ...) are aliases of the default instances; ``"auto"`` is :func:`auto_method`.
+`k` it is valid; :func:`jaxbc.effective_specularity` enforces both. Strings (`"exact"`,
+`"quadrature"`, ...) are aliases of the default instances; `"auto"` is :func:`auto_method`.
 Nothing here is registered at import: the methods are the classes below.
 """
 
@@ -103,21 +103,21 @@ def phi_prime_bound(law_kind: str) -> float:
 
 
 class Method:
-    """A way of computing ``phi'(r, k)``: what it supports and where it is valid.
+    """A way of computing `phi'(r, k)`: what it supports and where it is valid.
 
-    Subclasses set :attr:`name`, :attr:`laws` (law kinds ``"rigid"``, ``"wu"``, ``"user"``) and
+    Subclasses set :attr:`name`, :attr:`laws` (law kinds `"rigid"`, `"wu"`, `"user"`) and
     :attr:`supported_kinematics`, and implement :meth:`evaluate`. :meth:`k_range` gives the closed
-    interval of ``k`` on which the method is stated valid for a law kind.
+    interval of `k` on which the method is stated valid for a law kind.
 
-    Calling an instance, ``method(r, k, law=..., kinematics=...)``, is
-    :func:`jaxbc.effective_specularity` with ``method=`` that instance.
+    Calling an instance, `method(r, k, law=..., kinematics=...)`, is
+    :func:`jaxbc.effective_specularity` with `method=` that instance.
 
     Raises
     ------
     ValueError
-        Calling an instance raises what :func:`jaxbc.effective_specularity` raises: ``k``
-        outside :meth:`k_range` (concrete; NaN under ``jit``), a law or kinematics the method
-        does not support (the base class supports none), ``k`` missing with a law name or
+        Calling an instance raises what :func:`jaxbc.effective_specularity` raises: `k`
+        outside :meth:`k_range` (concrete; NaN under `jit`), a law or kinematics the method
+        does not support (the base class supports none), `k` missing with a law name or
         given with a law instance, non-numeric input.
     NotImplementedError
         From :meth:`evaluate` in a subclass that supports a law but does not override it.
@@ -132,15 +132,15 @@ class Method:
     instead: ClassVar[str] = "'exact' (rigid, planar) or 'quadrature'"
 
     def k_range(self, law_kind: str) -> tuple[float, float]:
-        """Closed interval of ``k`` on which this method is valid for ``law_kind``."""
+        """Closed interval of `k` on which this method is valid for `law_kind`."""
         return (0.0, _INF)
 
     def supports(self, law_kind: str, kinematics: str) -> bool:
-        """True when this method can evaluate ``phi'`` for the law kind and kinematics."""
+        """True when this method can evaluate `phi'` for the law kind and kinematics."""
         return law_kind in self.laws and kinematics in self.supported_kinematics
 
     def evaluate(self, r, k, law, kinematics: str):
-        """``phi'(r, k)`` for arrays of one floating dtype, already checked; override."""
+        """`phi'(r, k)` for arrays of one floating dtype, already checked; override."""
         raise NotImplementedError
 
     def k_inf_limit(self, law, kinematics: str, dtype):
@@ -149,14 +149,14 @@ class Method:
         return jnp.asarray(no_sliding_limit(law_kind(law)), dtype)
 
     def own_kinematics(self) -> str | None:
-        """The kinematics this method is tied to (a wall model's), or ``None``."""
+        """The kinematics this method is tied to (a wall model's), or `None`."""
         return None
 
     def check_wall(self, law, k, by_name: bool) -> None:
-        """Raise ``ValueError`` if this method cannot serve ``law`` (a wall model's own wall)."""
+        """Raise `ValueError` if this method cannot serve `law` (a wall model's own wall)."""
 
     def __call__(self, r, k=None, *, law="rigid", kinematics: str = "planar"):
-        """``jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)``."""
+        """`jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)`."""
         from jaxbc._src.methods.coefficient import effective_specularity
 
         return effective_specularity(r, k, law=law, kinematics=kinematics, method=self)
@@ -164,7 +164,7 @@ class Method:
 
 @pytree
 class Exact(Method):
-    """The exact closed form for the rigid body with the planar step, for all ``k >= 0``.
+    """The exact closed form for the rigid body with the planar step, for all `k >= 0`.
 
     Owen's-T form of docs/model.md, evaluated to rounding (:func:`jaxbc.exact.phi_prime_exact`).
     Takes no parameters.
@@ -173,8 +173,8 @@ class Exact(Method):
     ------
     ValueError
         Construction raises nothing. Calling it raises as :func:`jaxbc.effective_specularity`
-        does, in particular for concrete ``k < 0`` (NaN under ``jit``) and for a law other
-        than the rigid body or ``kinematics="full"``.
+        does, in particular for concrete `k < 0` (NaN under `jit`) and for a law other
+        than the rigid body or `kinematics="full"`.
     """
 
     name: ClassVar[str] = "exact"
@@ -188,17 +188,17 @@ class Exact(Method):
 
 @pytree
 class Series(Method):
-    """The paper's series Eq. 42 (= Eq. A5), rigid body, planar step; valid for ``k < 1``.
+    """The paper's series Eq. 42 (= Eq. A5), rigid body, planar step; valid for `k < 1`.
 
-    Its error grows like ``k^6`` (1e-6 at ``k = 0.1``, 1.5% at ``k = 0.5``, 42% at ``k = 0.9``);
-    beyond ``k = 1`` it diverges, so ``k >= 1`` is refused. Takes no parameters.
+    Its error grows like `k^6` (1e-6 at `k = 0.1`, 1.5% at `k = 0.5`, 42% at `k = 0.9`);
+    beyond `k = 1` it diverges, so `k >= 1` is refused. Takes no parameters.
 
     Raises
     ------
     ValueError
         Construction raises nothing. Calling it raises as :func:`jaxbc.effective_specularity`
-        does, in particular for concrete ``k`` outside ``[0, 1)`` (NaN under ``jit``) and for a
-        law other than the rigid body or ``kinematics="full"``.
+        does, in particular for concrete `k` outside `[0, 1)` (NaN under `jit`) and for a
+        law other than the rigid body or `kinematics="full"`.
     """
 
     name: ClassVar[str] = "series"
@@ -218,25 +218,25 @@ class Series(Method):
 
 @pytree
 class Fit(Method):
-    """The working expression Eq. 43, as MFiX's ``PHIP_JJ`` evaluates it.
+    """The working expression Eq. 43, as MFiX's `PHIP_JJ` evaluates it.
 
     Parameters
     ----------
     phi0 : array_like, optional
-        ``phi'_0`` (MFiX's ``PHIP0``), ``0 <= phi0 <= 1/7``; default Eq. 44 with MFiX's
-        ``2k/(7 pi)`` below ``k = 0.2``, which is valid for ``0 <= k <= 10`` only (Eq. 44 turns
-        negative beyond). With a given ``phi0`` every ``k >= 0`` is accepted. A pytree leaf
-        (differentiable); it broadcasts with ``r`` and ``k`` and is cast to their dtype.
+        `phi'_0` (MFiX's `PHIP0`), `0 <= phi0 <= 1/7`; default Eq. 44 with MFiX's
+        `2k/(7 pi)` below `k = 0.2`, which is valid for `0 <= k <= 10` only (Eq. 44 turns
+        negative beyond). With a given `phi0` every `k >= 0` is accepted. A pytree leaf
+        (differentiable); it broadcasts with `r` and `k` and is cast to their dtype.
 
     Raises
     ------
     ValueError
-        At construction (and whenever JAX rebuilds the pytree): a concrete ``phi0`` outside
-        ``[0, 1/7]`` or a non-numeric one; traced out-of-range entries become NaN instead
-        (Eq. 43 then takes its sliding branch, so the resulting ``phi'`` is finite, not NaN).
+        At construction (and whenever JAX rebuilds the pytree): a concrete `phi0` outside
+        `[0, 1/7]` or a non-numeric one; traced out-of-range entries become NaN instead
+        (Eq. 43 then takes its sliding branch, so the resulting `phi'` is finite, not NaN).
         Calling it raises as :func:`jaxbc.effective_specularity` does, in particular for
-        concrete ``k`` outside ``[0, 10]`` without ``phi0`` or ``k < 0`` with it (NaN under
-        ``jit``), and for a law other than the rigid body or ``kinematics="full"``.
+        concrete `k` outside `[0, 10]` without `phi0` or `k < 0` with it (NaN under
+        `jit`), and for a law other than the rigid body or `kinematics="full"`.
     """
 
     name: ClassVar[str] = "fit"
@@ -281,11 +281,11 @@ class Quadrature(Method):
     Raises
     ------
     ValueError
-        At construction, for ``nodes`` that is not ``None`` or an int in
-        :data:`jaxbc.quadrature.QUADRATURE_SIZES` (a ``bool`` is refused). Calling it raises as
-        :func:`jaxbc.effective_specularity` does, in particular for concrete ``k < 0`` (NaN
-        under ``jit``) and, in eager mode, for a user law whose ``g`` is not finite or is
-        negative at the quadrature points (NaN under ``jit``).
+        At construction, for `nodes` that is not `None` or an int in
+        :data:`jaxbc.quadrature.QUADRATURE_SIZES` (a `bool` is refused). Calling it raises as
+        :func:`jaxbc.effective_specularity` does, in particular for concrete `k < 0` (NaN
+        under `jit`) and, in eager mode, for a user law whose `g` is not finite or is
+        negative at the quadrature points (NaN under `jit`).
     """
 
     name: ClassVar[str] = "quadrature"
@@ -342,33 +342,33 @@ class Surrogate(Method):
 _ALIASES: dict[str, type[Method]] = {
     cls.name: cls for cls in (Exact, Series, Fit, Quadrature, Surrogate)
 }
-#: Names accepted for ``method=``.
+#: Names accepted for `method=`.
 METHOD_NAMES: tuple[str, ...] = ("auto", *_ALIASES)
 
 
 def auto_method(law_kind: str, kinematics: str) -> Method:
-    """The method ``method="auto"`` picks: the most accurate one for the law and kinematics.
+    """The method `method="auto"` picks: the most accurate one for the law and kinematics.
 
-    ``Exact()`` for the rigid body with the planar step (exact to rounding); ``Quadrature()``
+    `Exact()` for the rigid body with the planar step (exact to rounding); `Quadrature()`
     otherwise (1e-10 or better at its default nodes).
 
     Parameters
     ----------
     law_kind : str
-        Kind of collision law: ``"rigid"``, ``"wu"`` or ``"user"`` (``CollisionLaw.kind``).
+        Kind of collision law: `"rigid"`, `"wu"` or `"user"` (`CollisionLaw.kind`).
     kinematics : str
-        ``"planar"`` or ``"full"``.
+        `"planar"` or `"full"`.
 
     Returns
     -------
     Method
-        A new ``Exact()`` for ``("rigid", "planar")``, a new ``Quadrature()`` for any other
+        A new `Exact()` for `("rigid", "planar")`, a new `Quadrature()` for any other
         pair.
 
     Raises
     ------
     Nothing: the arguments are not validated here (any other pair, even an unknown name,
-    gives ``Quadrature()``); :func:`as_method` validates them.
+    gives `Quadrature()`); :func:`as_method` validates them.
     """
     if law_kind == "rigid" and kinematics == "planar":
         return Exact()
@@ -376,14 +376,14 @@ def auto_method(law_kind: str, kinematics: str) -> Method:
 
 
 def resolve_kinematics(method, kinematics: str | None) -> str:
-    """``kinematics``, or the one the method is tied to (a wall model's), or ``"planar"``.
+    """`kinematics`, or the one the method is tied to (a wall model's), or `"planar"`.
 
     Parameters
     ----------
     method : str or Method
         The method asked for.
     kinematics : {"planar", "full"} or None
-        The kinematics asked for (``None``: not given).
+        The kinematics asked for (`None`: not given).
 
     Returns
     -------
@@ -393,7 +393,7 @@ def resolve_kinematics(method, kinematics: str | None) -> str:
     Raises
     ------
     ValueError
-        If ``kinematics`` conflicts with the method's own (a wall model built for the other).
+        If `kinematics` conflicts with the method's own (a wall model built for the other).
     """
     own = method.own_kinematics() if isinstance(method, Method) else None
     if own is None:
@@ -413,24 +413,24 @@ def as_method(
     nodes: int | None = None,
     phi0: ArrayLike | None = None,
 ) -> Method:
-    """Resolve ``method`` (a :class:`Method` or a name) for a law kind and kinematics.
+    """Resolve `method` (a :class:`Method` or a name) for a law kind and kinematics.
 
-    ``nodes`` and ``phi0`` are options of a method given by name (``"quadrature"`` and
-    ``"fit"``); with any other method, or with a method object, they conflict.
+    `nodes` and `phi0` are options of a method given by name (`"quadrature"` and
+    `"fit"`); with any other method, or with a method object, they conflict.
 
     Parameters
     ----------
     method : str or Method
-        A method object, or one of :data:`METHOD_NAMES` (``"auto"`` is :func:`auto_method`).
+        A method object, or one of :data:`METHOD_NAMES` (`"auto"` is :func:`auto_method`).
     law_kind : str
-        Kind of collision law, ``"rigid"``, ``"wu"`` or ``"user"``.
+        Kind of collision law, `"rigid"`, `"wu"` or `"user"`.
     kinematics : {"planar", "full"}
         Kinematics of the average (Eq. 40 step or not).
     nodes : int, optional
-        ``Quadrature(nodes=...)``: only with ``"quadrature"`` (or ``"auto"`` where it picks
+        `Quadrature(nodes=...)`: only with `"quadrature"` (or `"auto"` where it picks
         quadrature); one of :data:`jaxbc.quadrature.QUADRATURE_SIZES`.
     phi0 : array_like, optional
-        ``Fit(phi0=...)``: only with ``"fit"``; ``0 <= phi0 <= 1/7``.
+        `Fit(phi0=...)`: only with `"fit"`; `0 <= phi0 <= 1/7`.
 
     Returns
     -------
@@ -442,8 +442,8 @@ def as_method(
     ValueError
         For an unknown name or kinematics, an option the method does not take (or any option
         with a method object), a method that does not support the law or kinematics (the
-        message lists those that do), or an option value the method refuses (``nodes`` not
-        shipped; concrete ``phi0`` outside ``[0, 1/7]`` or non-numeric).
+        message lists those that do), or an option value the method refuses (`nodes` not
+        shipped; concrete `phi0` outside `[0, 1/7]` or non-numeric).
     """
     if not isinstance(kinematics, str) or kinematics not in KINEMATICS:
         raise ValueError(f"unknown kinematics {kinematics!r}; choose one of: 'planar', 'full'.")

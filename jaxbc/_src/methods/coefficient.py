@@ -1,8 +1,8 @@
-"""Specularity coefficients: effective ``phi'(r, k)`` (Eq. 39–44), ``phi`` with spin (Eq. 45–46).
+"""Specularity coefficients: effective `phi'(r, k)` (Eq. 39–44), `phi` with spin (Eq. 45–46).
 
 :func:`effective_specularity` resolves the law (:func:`jaxbc.collision.resolve_law`) and the
-method (:func:`jaxbc.methods.as_method`: a method object, or a name; ``"auto"`` is
-:func:`jaxbc.methods.auto_method`), enforces the method's range of ``k`` and evaluates it.
+method (:func:`jaxbc.methods.as_method`: a method object, or a name; `"auto"` is
+:func:`jaxbc.methods.auto_method`), enforces the method's range of `k` and evaluates it.
 """
 
 from __future__ import annotations
@@ -30,12 +30,12 @@ def _describe_law(law) -> str:
 
 
 def law_and_k(law, k: ArrayLike | None):
-    """The resolved law and ``k``: ``k`` is given with a law name, taken from a law instance.
+    """The resolved law and `k`: `k` is given with a law name, taken from a law instance.
 
     Raises
     ------
     ValueError
-        For ``k`` missing with a name, ``k`` given with an instance (it would be ignored), or an
+        For `k` missing with a name, `k` given with an instance (it would be ignored), or an
         unknown law.
     """
     law_obj = resolve_law(law)
@@ -64,10 +64,10 @@ def effective_specularity(
     nodes: int | None = None,
     phi0: ArrayLike | None = None,
 ) -> jax.Array:
-    r"""Effective specularity coefficient ``phi'(r, k)`` (Eq. 39–41, docs/model.md).
+    r"""Effective specularity coefficient `phi'(r, k)` (Eq. 39–41, docs/model.md).
 
     The tangential momentum given to a flat wall per collision, averaged over the particles that
-    approach it under an isotropic Maxwellian, divided by ``m u``.
+    approach it under an isotropic Maxwellian, divided by `m u`.
 
     Parameters
     ----------
@@ -76,59 +76,59 @@ def effective_specularity(
         (`Theta -> 0`) gives the limit 0, except with `k = inf` (no joint limit: NaN). NaN
         propagates.
     k : array_like, optional
-        ``k = (7/2) mu (1 + e_w) >= 0``, with ``law`` given by name. A law instance carries its
-        own ``k`` (``law.k``): then leave ``k`` out (passing both is an error). ``r`` and ``k``
+        `k = (7/2) mu (1 + e_w) >= 0`, with `law` given by name. A law instance carries its
+        own `k` (`law.k`): then leave `k` out (passing both is an error). `r` and `k`
         broadcast. `k = inf` (a wall on which no collision slides) gives the limit `g'(0)` of
         the law (`1/7` rigid, `0.094` Wu; `phi0` for `Fit(phi0=...)`; NaN for a user law).
     law : {"rigid", "wu"} or collision law pytree
         Collision law: :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a
-        pytree with ``mu``, ``e_w`` and ``g(psi)``). By name, only the law's shape is used
-        (``nu = 0.3`` for Wu et al.).
+        pytree with `mu`, `e_w` and `g(psi)`). By name, only the law's shape is used
+        (`nu = 0.3` for Wu et al.).
     kinematics : {"planar", "full"}, optional
-        ``"planar"``: the paper's step ``|(u + C_y, C_z)| ~ |u + C_y|`` (Eq. 40);
-        ``"full"``: without it. Default: the method's own (a wall model's), else ``"planar"``.
+        `"planar"`: the paper's step `|(u + C_y, C_z)| ~ |u + C_y|` (Eq. 40);
+        `"full"`: without it. Default: the method's own (a wall model's), else `"planar"`.
     method : str or jaxbc.methods.Method
         A method object or its name:
 
-        * ``"exact"`` / :class:`~jaxbc.methods.Exact`: closed form, rigid law, planar step,
-          all ``k >= 0``; exact to rounding.
-        * ``"quadrature"`` / :class:`~jaxbc.methods.Quadrature`: any law, both kinematics,
-          all ``k >= 0``; 1e-10 or better at the default nodes.
-        * ``"surrogate"`` / :class:`~jaxbc.methods.Surrogate`: smooth fitted expression,
-          planar, rigid (all ``k``; 5.3e-4 for ``0.01 <= k <= 10``, 3.3e-3 to ``k = 1000``)
-          or Wu et al. (``k <= 10``; 9.9e-4).
-        * ``"fit"`` / :class:`~jaxbc.methods.Fit`: Eq. 43 with Eq. 44 (``k <= 10``) or a
-          given ``phi0``, rigid, planar; MFiX's ``PHIP_JJ``; 7e-2.
-        * ``"series"`` / :class:`~jaxbc.methods.Series`: Eq. 42/A5, rigid, planar, ``k < 1``.
-        * ``"auto"`` (:func:`~jaxbc.methods.auto_method`): ``"exact"`` for the rigid law with
-          the planar step, ``"quadrature"`` otherwise.
-        * a :class:`~jaxbc.WallModel` (:func:`jaxbc.wall_model`): one wall's ``phi'(r)``,
-          for that wall's law (and ``k``) and kinematics only.
+        * `"exact"` / :class:`~jaxbc.methods.Exact`: closed form, rigid law, planar step,
+          all `k >= 0`; exact to rounding.
+        * `"quadrature"` / :class:`~jaxbc.methods.Quadrature`: any law, both kinematics,
+          all `k >= 0`; 1e-10 or better at the default nodes.
+        * `"surrogate"` / :class:`~jaxbc.methods.Surrogate`: smooth fitted expression,
+          planar, rigid (all `k`; 5.3e-4 for `0.01 <= k <= 10`, 3.3e-3 to `k = 1000`)
+          or Wu et al. (`k <= 10`; 9.9e-4).
+        * `"fit"` / :class:`~jaxbc.methods.Fit`: Eq. 43 with Eq. 44 (`k <= 10`) or a
+          given `phi0`, rigid, planar; MFiX's `PHIP_JJ`; 7e-2.
+        * `"series"` / :class:`~jaxbc.methods.Series`: Eq. 42/A5, rigid, planar, `k < 1`.
+        * `"auto"` (:func:`~jaxbc.methods.auto_method`): `"exact"` for the rigid law with
+          the planar step, `"quadrature"` otherwise.
+        * a :class:`~jaxbc.WallModel` (:func:`jaxbc.wall_model`): one wall's `phi'(r)`,
+          for that wall's law (and `k`) and kinematics only.
     nodes : int, optional
-        Quadrature nodes; only with ``method="quadrature"`` (or ``"auto"`` where it picks
+        Quadrature nodes; only with `method="quadrature"` (or `"auto"` where it picks
         quadrature).
     phi0 : array_like, optional
-        ``phi'_0`` for ``method="fit"`` (MFiX's ``PHIP0``), ``0 <= phi0 <= 1/7``; default
+        `phi'_0` for `method="fit"` (MFiX's `PHIP0`), `0 <= phi0 <= 1/7`; default
         Eq. 44.
 
     Returns
     -------
     jax.Array
-        ``phi'`` in the floating dtype of the inputs.
+        `phi'` in the floating dtype of the inputs.
 
     Raises
     ------
     ValueError
-        For a non-numeric ``r`` or ``k``; concrete ``k`` outside the method's range (``k < 0``
-        for every method; ``k > 10`` for ``"fit"`` without ``phi0`` and the Wu surrogate;
-        ``k >= 1`` for ``"series"``), naming the method to use instead; ``k`` given together
+        For a non-numeric `r` or `k`; concrete `k` outside the method's range (`k < 0`
+        for every method; `k > 10` for `"fit"` without `phi0` and the Wu surrogate;
+        `k >= 1` for `"series"`), naming the method to use instead; `k` given together
         with a law instance, or omitted with a law name; an unknown law, kinematics or method;
-        a method that does not support the law or kinematics; an option (``nodes``, ``phi0``)
-        the method does not take, ``nodes`` not a shipped rule size, a concrete ``phi0``
-        outside ``[0, 1/7]``; in eager mode, a user law whose ``g`` is not finite or is
-        negative at the quadrature points. Under ``jit``, entries with ``k`` outside the
-        range, or where a user law's ``g`` is invalid, give NaN (a traced ``phi0`` outside
-        ``[0, 1/7]`` becomes NaN in the :class:`~jaxbc.methods.Fit`, but Eq. 43 then takes
+        a method that does not support the law or kinematics; an option (`nodes`, `phi0`)
+        the method does not take, `nodes` not a shipped rule size, a concrete `phi0`
+        outside `[0, 1/7]`; in eager mode, a user law whose `g` is not finite or is
+        negative at the quadrature points. Under `jit`, entries with `k` outside the
+        range, or where a user law's `g` is invalid, give NaN (a traced `phi0` outside
+        `[0, 1/7]` becomes NaN in the :class:`~jaxbc.methods.Fit`, but Eq. 43 then takes
         its sliding branch: the result is finite).
     """
     check_arrays(r=r, k=k, phi0=phi0, optional=("k", "phi0"))
@@ -178,8 +178,8 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
 
 
 def phi_prime_in_range(method: Method, r, k, law, kinematics):
-    """``phi'`` without the argument checks (a solver's wall, validated once): NaN where ``k``
-    is outside the method's range, as :func:`effective_specularity` gives under ``jit``."""
+    """`phi'` without the argument checks (a solver's wall, validated once): NaN where `k`
+    is outside the method's range, as :func:`effective_specularity` gives under `jit`."""
     lo, hi = method.k_range(law_kind(law))
     above = (k >= hi) if method.k_hi_open else (k > hi)
     k = jnp.where((k < lo) | above, jnp.nan, k)
@@ -194,7 +194,7 @@ _evaluate = jax.jit(_evaluate_impl, static_argnums=(4,))
 
 
 def slip_over_root(u, theta):
-    """``u / sqrt(3 Theta)``, with ``Theta = 0`` giving ``+-inf`` (0 when ``u = 0``)."""
+    """`u / sqrt(3 Theta)`, with `Theta = 0` giving `+-inf` (0 when `u = 0`)."""
     pos = theta > 0
     root = jnp.sqrt(3.0 * jnp.where(pos, theta, 1.0))
     at_zero = jnp.where(u == 0, 0.0, jnp.sign(u) * jnp.inf)
@@ -202,7 +202,7 @@ def slip_over_root(u, theta):
 
 
 def _contact_slip(u_slip, theta, d_p, dudn):
-    """Checked ``(u, theta)``: ``u = u_sl - (d_p/4) du_sl/dn`` with spin (Eq. 45–46)."""
+    """Checked `(u, theta)`: `u = u_sl - (d_p/4) du_sl/dn` with spin (Eq. 45–46)."""
     check_number("u_slip", u_slip)
     check_number("dudn", dudn)
     theta = check_range("theta", theta, 0.0)
@@ -223,30 +223,30 @@ def normalised_slip(
     d_p: ArrayLike | None = None,
     dudn: ArrayLike | None = None,
 ) -> jax.Array:
-    r"""Normalised slip ``r = u / sqrt(3 Theta)`` at which ``phi'`` is evaluated (Eq. 41, 46).
+    r"""Normalised slip `r = u / sqrt(3 Theta)` at which `phi'` is evaluated (Eq. 41, 46).
 
-    ``u = u_sl`` without spin, ``u = u_sl - (d_p/4) du_sl/dn`` with it (Eq. 45–46). ``Theta = 0``
-    gives ``r = +-inf`` (``phi' = 0``) for ``u != 0`` and ``r = 0`` for ``u = 0``.
+    `u = u_sl` without spin, `u = u_sl - (d_p/4) du_sl/dn` with it (Eq. 45–46). `Theta = 0`
+    gives `r = +-inf` (`phi' = 0`) for `u != 0` and `r = 0` for `u = 0`.
 
     Parameters
     ----------
     u_slip : array_like
         Slip velocity (signed component along the wall), m/s.
     theta : array_like
-        Granular temperature at the wall, ``Theta >= 0`` (m^2/s^2).
+        Granular temperature at the wall, `Theta >= 0` (m^2/s^2).
     d_p, dudn : array_like, optional
-        Particle diameter ``> 0`` (m) and ``d u_sl / dn`` (1/s), both or neither (spin).
+        Particle diameter `> 0` (m) and `d u_sl / dn` (1/s), both or neither (spin).
 
     Returns
     -------
     jax.Array
-        ``r``, signed like ``u``.
+        `r`, signed like `u`.
 
     Raises
     ------
     ValueError
-        For non-numeric input, concrete ``theta < 0`` or ``d_p <= 0``, or only one of ``d_p``,
-        ``dudn``. Under ``jit`` such entries give NaN.
+        For non-numeric input, concrete `theta < 0` or `d_p <= 0`, or only one of `d_p`,
+        `dudn`. Under `jit` such entries give NaN.
     """
     check_arrays(u_slip=u_slip, theta=theta, d_p=d_p, dudn=dudn, optional=("d_p", "dudn"))
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
@@ -254,7 +254,7 @@ def normalised_slip(
 
 
 def _wall_k(mu, e_w, law):
-    """``k`` for a wall: from ``mu`` and ``e_w`` with a law name, or ``None`` (the law's own)."""
+    """`k` for a wall: from `mu` and `e_w` with a law name, or `None` (the law's own)."""
     if isinstance(law, str):
         if mu is None or e_w is None:
             raise ValueError(
@@ -288,7 +288,7 @@ def _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn):
 
 
 def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics):
-    """Return ``(u, phi'(u / sqrt(3 Theta), k))`` with ``u`` the contact-corrected slip."""
+    """Return `(u, phi'(u / sqrt(3 Theta), k))` with `u` the contact-corrected slip."""
     k = _wall_k(mu, e_w, law)
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
     r = slip_over_root(u, theta)
@@ -309,10 +309,10 @@ def specularity_times_slip(
     method: str | Method = "auto",
     kinematics: str | None = None,
 ) -> jax.Array:
-    r"""``phi * u_slip``, finite everywhere, ``u_slip = 0`` with spin included.
+    r"""`phi * u_slip`, finite everywhere, `u_slip = 0` with spin included.
 
-    With spin (Eq. 45–46) ``phi u_sl = phi'(u / sqrt(3 Theta)) u`` where
-    ``u = u_sl - (d_p/4) du_sl/dn``; without it ``phi'(u_sl / sqrt(3 Theta)) u_sl``. This is the
+    With spin (Eq. 45–46) `phi u_sl = phi'(u / sqrt(3 Theta)) u` where
+    `u = u_sl - (d_p/4) du_sl/dn`; without it `phi'(u_sl / sqrt(3 Theta)) u_sl`. This is the
     product the wall stress (Eq. 27, 30) needs.
 
     Parameters
@@ -323,7 +323,7 @@ def specularity_times_slip(
     Returns
     -------
     jax.Array
-        ``phi u_slip`` (m/s).
+        `phi u_slip` (m/s).
 
     Raises
     ------
@@ -347,12 +347,12 @@ def specularity(
     method: str | Method = "auto",
     kinematics: str | None = None,
 ) -> jax.Array:
-    r"""Specularity coefficient ``phi`` of the Johnson–Jackson conditions (Eq. 41, 45–46).
+    r"""Specularity coefficient `phi` of the Johnson–Jackson conditions (Eq. 41, 45–46).
 
-    Without spin ``phi = phi'(r, k)`` with ``r = u_sl/sqrt(3 Theta)`` and
-    ``k = (7/2) mu (1 + e_w)``. With the mean spin ``omega = (1/2) du_sl/dn`` (Eq. 45)
-    ``phi = (1 - R/(2 u_sl) du_sl/dn) phi'(u/sqrt(3 Theta), k)``, ``u = u_sl - R omega``
-    (Eq. 46), which diverges as ``u_sl -> 0`` while ``phi u_sl`` stays finite: use
+    Without spin `phi = phi'(r, k)` with `r = u_sl/sqrt(3 Theta)` and
+    `k = (7/2) mu (1 + e_w)`. With the mean spin `omega = (1/2) du_sl/dn` (Eq. 45)
+    `phi = (1 - R/(2 u_sl) du_sl/dn) phi'(u/sqrt(3 Theta), k)`, `u = u_sl - R omega`
+    (Eq. 46), which diverges as `u_sl -> 0` while `phi u_sl` stays finite: use
     :func:`specularity_times_slip` (or the wall terms in :mod:`jaxbc.boundary`) for stresses.
 
     Parameters
@@ -360,36 +360,36 @@ def specularity(
     u_slip : array_like
         Slip velocity of the particles relative to the wall (a signed component), m/s.
     theta : array_like
-        Granular temperature at the wall, ``Theta >= 0`` (m^2/s^2).
+        Granular temperature at the wall, `Theta >= 0` (m^2/s^2).
     mu : array_like, optional
-        Particle–wall friction coefficient, ``mu >= 0``; required with a law name.
+        Particle–wall friction coefficient, `mu >= 0`; required with a law name.
     e_w : array_like, optional
-        Particle–wall normal restitution coefficient, ``0 <= e_w <= 1``; required with a law
+        Particle–wall normal restitution coefficient, `0 <= e_w <= 1`; required with a law
         name.
     d_p : array_like, optional
-        Particle diameter ``> 0`` (m); with ``dudn`` enables the spin correction.
+        Particle diameter `> 0` (m); with `dudn` enables the spin correction.
     dudn : array_like, optional
-        Normal gradient of the slip velocity at the wall, ``d u_sl / dn`` (1/s).
+        Normal gradient of the slip velocity at the wall, `d u_sl / dn` (1/s).
     law : {"rigid", "wu"} or collision law pytree
-        Collision law for ``phi'``. A law instance carries ``mu`` and ``e_w``: then leave them
+        Collision law for `phi'`. A law instance carries `mu` and `e_w`: then leave them
         out.
     method : str or jaxbc.methods.Method
-        Method for ``phi'`` (see :func:`effective_specularity`).
+        Method for `phi'` (see :func:`effective_specularity`).
     kinematics : {"planar", "full"}, optional
         As for :func:`effective_specularity`.
 
     Returns
     -------
     jax.Array
-        ``phi``. With spin and ``u_slip = 0`` it is ``+-inf`` (or NaN if also ``u = 0``).
+        `phi`. With spin and `u_slip = 0` it is `+-inf` (or NaN if also `u = 0`).
 
     Raises
     ------
     ValueError
-        For non-numeric input, concrete values out of range (``theta < 0``, ``mu < 0``, ``e_w``
-        outside ``[0, 1]``, ``d_p <= 0``), ``mu``/``e_w`` missing with a law name or given with
-        a law instance, only one of ``d_p``/``dudn``, or anything
-        :func:`effective_specularity` refuses. Under ``jit`` such entries give NaN.
+        For non-numeric input, concrete values out of range (`theta < 0`, `mu < 0`, `e_w`
+        outside `[0, 1]`, `d_p <= 0`), `mu`/`e_w` missing with a law name or given with
+        a law instance, only one of `d_p`/`dudn`, or anything
+        :func:`effective_specularity` refuses. Under `jit` such entries give NaN.
     """
     _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn)
     u, phi_p = _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics)

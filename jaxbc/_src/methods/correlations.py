@@ -1,12 +1,12 @@
-"""The paper's working expressions for ``phi'`` (Eq. 42 = A5, Eq. 43, Eq. 44) and MFiX's form.
+"""The paper's working expressions for `phi'` (Eq. 42 = A5, Eq. 43, Eq. 44) and MFiX's form.
 
-These are approximations of the exact rigid-body, planar ``phi'`` (:mod:`jaxbc.exact`):
+These are approximations of the exact rigid-body, planar `phi'` (:mod:`jaxbc.exact`):
 
-* Eq. 42/A5 is a truncated series in ``k``; usable for ``k < 1`` only (its error grows with
-  ``k`` like ``k^6``: 1e-6 at ``k = 0.1``, 1.5% at ``k = 0.5``, 42% at ``k = 0.9``).
+* Eq. 42/A5 is a truncated series in `k`; usable for `k < 1` only (its error grows with
+  `k` like `k^6`: 1e-6 at `k = 0.1`, 1.5% at `k = 0.5`, 42% at `k = 0.9`).
 * Eq. 43 is a linear/hyperbolic blend joined with equal slope (a jump in curvature), fed by
-  ``phi'_0`` from the polynomial fit Eq. 44 (valid for ``0 < k < 10``) or supplied by the user
-  (MFiX's keyword ``PHIP0``). MFiX's ``PHIP_JJ`` replaces Eq. 44 by ``2k/(7 pi)`` for ``k <= 0.2``.
+  `phi'_0` from the polynomial fit Eq. 44 (valid for `0 < k < 10`) or supplied by the user
+  (MFiX's keyword `PHIP0`). MFiX's `PHIP_JJ` replaces Eq. 44 by `2k/(7 pi)` for `k <= 0.2`.
 """
 
 from __future__ import annotations
@@ -45,32 +45,32 @@ _SQRT_6PI = math.sqrt(6.0 * math.pi)
 def phi0_eq44(
     k: ArrayLike, coefficients=EQ44_COEFFICIENTS, *, small_k_linear: bool = True
 ) -> jax.Array:
-    """``phi'_0(k)``, the ``r -> 0`` value of ``phi'``, by the polynomial fit Eq. 44.
+    """`phi'_0(k)`, the `r -> 0` value of `phi'`, by the polynomial fit Eq. 44.
 
     Parameters
     ----------
     k : array_like
-        ``(7/2) mu (1 + e_w)``; the fit was made on ``0 < k < 10``.
+        `(7/2) mu (1 + e_w)`; the fit was made on `0 < k < 10`.
     coefficients : sequence
         Polynomial coefficients, constant term first (default: Eq. 44). Differentiable, so a
         refit can pass its own.
     small_k_linear : bool
-        Use ``2k/(7 pi)`` for ``k <= 0.2`` as MFiX does (Eq. 44 is negative at ``k = 0``).
+        Use `2k/(7 pi)` for `k <= 0.2` as MFiX does (Eq. 44 is negative at `k = 0`).
 
     Returns
     -------
     jax.Array
-        ``phi'_0`` with the shape of ``k``, in its floating dtype (an integer ``k`` gives the
+        `phi'_0` with the shape of `k`, in its floating dtype (an integer `k` gives the
         default float; coefficients passed as arrays take part in the type promotion).
 
     Raises
     ------
     TypeError
-        For non-numeric ``k`` or coefficients (from ``jax.numpy``). There is no domain check:
-        ``k`` outside ``(0, 10)`` is extrapolated (the polynomial turns negative beyond about
-        ``k = 10``, and negative ``k`` gives a negative value); NaN propagates. The checked
-        entry point is ``jaxbc.effective_specularity(..., method="fit")``, which refuses
-        ``k > 10`` without ``phi0``.
+        For non-numeric `k` or coefficients (from `jax.numpy`). There is no domain check:
+        `k` outside `(0, 10)` is extrapolated (the polynomial turns negative beyond about
+        `k = 10`, and negative `k` gives a negative value); NaN propagates. The checked
+        entry point is `jaxbc.effective_specularity(..., method="fit")`, which refuses
+        `k > 10` without `phi0`.
     """
     k = jnp.asarray(k)
     poly = jnp.zeros_like(k)
@@ -82,32 +82,32 @@ def phi0_eq44(
 
 
 def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> jax.Array:
-    """``phi'`` by the working expression Eq. 43, as MFiX's ``PHIP_JJ`` evaluates it.
+    """`phi'` by the working expression Eq. 43, as MFiX's `PHIP_JJ` evaluates it.
 
-    ``phi' = phi0 - 7 sqrt(6 pi) phi0^2 r / (8k)`` for ``r <= 4k / (7 sqrt(6 pi) phi0)``,
-    else ``2k / (7 sqrt(6 pi) r)`` (all sliding). Even in ``r``.
+    `phi' = phi0 - 7 sqrt(6 pi) phi0^2 r / (8k)` for `r <= 4k / (7 sqrt(6 pi) phi0)`,
+    else `2k / (7 sqrt(6 pi) r)` (all sliding). Even in `r`.
 
     Parameters
     ----------
     r, k : array_like
-        Normalised slip and ``k``.
+        Normalised slip and `k`.
     phi0 : array_like, optional
-        ``phi'_0``, meaningful for ``0 <= phi0 <= 1/7``; default Eq. 44 with MFiX's small-``k``
-        branch (:func:`phi0_eq44`). ``r``, ``k`` and ``phi0`` broadcast.
+        `phi'_0`, meaningful for `0 <= phi0 <= 1/7`; default Eq. 44 with MFiX's small-`k`
+        branch (:func:`phi0_eq44`). `r`, `k` and `phi0` broadcast.
 
     Returns
     -------
     jax.Array
-        ``phi'`` in the broadcast shape and the promoted floating dtype of the inputs; 0 where
-        ``k = 0`` and as ``r -> +-inf``. NaN in ``r`` or ``k`` propagates.
+        `phi'` in the broadcast shape and the promoted floating dtype of the inputs; 0 where
+        `k = 0` and as `r -> +-inf`. NaN in `r` or `k` propagates.
 
     Raises
     ------
     TypeError
-        For non-numeric input (from ``jax.numpy``). There is no domain check: negative ``k``
-        or ``phi0`` give meaningless values, and a NaN ``phi0`` selects the sliding branch
+        For non-numeric input (from `jax.numpy`). There is no domain check: negative `k`
+        or `phi0` give meaningless values, and a NaN `phi0` selects the sliding branch
         (a finite value) rather than propagating. The checked entry point is
-        ``jaxbc.effective_specularity(..., method="fit")`` (:class:`jaxbc.methods.Fit`).
+        `jaxbc.effective_specularity(..., method="fit")` (:class:`jaxbc.methods.Fit`).
     """
     # |r| with derivative 0 at r = 0 (Eq. 43 has a corner there; 0 is the even subgradient)
     r = jnp.where(r == 0, 0.0, jnp.abs(r))
@@ -146,32 +146,32 @@ def _ratio_jvp(primals, tangents):
 
 
 def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
-    """``phi'`` by the paper's analytic approximation Eq. 42 (= Eq. A5), as printed.
+    """`phi'` by the paper's analytic approximation Eq. 42 (= Eq. A5), as printed.
 
-    A series in ``k`` truncated at ``k^5``: good for small ``k``, off by tens of percent as
-    ``k -> 1`` and useless beyond (the paper recommends Eq. 43 there). Written with
-    ``erf(x)/x`` so that ``r = 0`` is its limit, not 0/0.
+    A series in `k` truncated at `k^5`: good for small `k`, off by tens of percent as
+    `k -> 1` and useless beyond (the paper recommends Eq. 43 there). Written with
+    `erf(x)/x` so that `r = 0` is its limit, not 0/0.
 
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)``; even, ``r = +-inf`` gives the limit 0.
+        Normalised slip `u / sqrt(3 Theta)`; even, `r = +-inf` gives the limit 0.
     k : array_like
-        ``(7/2) mu (1 + e_w)``; meaningful for ``0 <= k < 1``. ``r`` and ``k`` broadcast.
+        `(7/2) mu (1 + e_w)`; meaningful for `0 <= k < 1`. `r` and `k` broadcast.
 
     Returns
     -------
     jax.Array
-        ``phi'`` in the broadcast shape and the promoted floating dtype of ``r`` and ``k``.
+        `phi'` in the broadcast shape and the promoted floating dtype of `r` and `k`.
         NaN propagates.
 
     Raises
     ------
     TypeError
-        For non-numeric input (from ``jax.numpy``). There is no domain check: ``k >= 1`` is
+        For non-numeric input (from `jax.numpy`). There is no domain check: `k >= 1` is
         evaluated as printed (wrong by tens of percent and more), and the series is odd in
-        ``k``. The checked entry point is ``jaxbc.effective_specularity(..., method="series")``
-        (:class:`jaxbc.methods.Series`), which refuses ``k < 0`` and ``k >= 1``.
+        `k`. The checked entry point is `jaxbc.effective_specularity(..., method="series")`
+        (:class:`jaxbc.methods.Series`), which refuses `k < 0` and `k >= 1`.
     """
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 0.0, jnp.abs(r))  # r = +-inf: the limit 0, set at the end

@@ -8,10 +8,10 @@ docs/model.md gives the closed form
                  - N(cv)\,\mathrm{erf}(kcv/\sqrt2)/c\big)/v\Big],
     \qquad v=\sqrt3 r,\; c = 1/\sqrt{1+k^2}.
 
-Evaluated as written it is 0/0 at ``r = 0`` and loses ``log10(k)`` digits to cancellation at
-large ``k``. We evaluate the same function through an equivalent positive integral. From
-``d(v phi')/dv = (4/7) T(cv, k)`` and Owen's ``T(h,a) = (1/2pi) int_0^{asinh a}
-exp(-h^2 cosh^2 u / 2) sech u du`` (the substitution ``x = sinh u``),
+Evaluated as written it is 0/0 at `r = 0` and loses `log10(k)` digits to cancellation at
+large `k`. We evaluate the same function through an equivalent positive integral. From
+`d(v phi')/dv = (4/7) T(cv, k)` and Owen's `T(h,a) = (1/2pi) int_0^{asinh a}
+exp(-h^2 cosh^2 u / 2) sech u du` (the substitution `x = sinh u`),
 
 .. math::
 
@@ -19,17 +19,17 @@ exp(-h^2 cosh^2 u / 2) sech u du`` (the substitution ``x = sinh u``),
                  E(z\cosh u)\,\operatorname{sech}u\,du,
     \qquad E(w) = \frac{\operatorname{erf} w}{w},\; z = \frac{v c}{\sqrt2}.
 
-``w = z cosh u`` runs from ``z`` to ``x = v/sqrt2``. The integral is split where ``w`` crosses
-1 and ``X`` (``erfc(X)`` below rounding):
+`w = z cosh u` runs from `z` to `x = v/sqrt2`. The integral is split where `w` crosses
+1 and `X` (`erfc(X)` below rounding):
 
-1. ``w <= 1``: the Taylor series of ``E`` integrated term by term against the positive moments
-   ``J_n = int cosh^(2n-1) u du`` (a stable upward recursion); no cancellation.
-2. ``1 <= w <= X``: Gauss–Legendre in ``u`` (the integrand is smooth over a width ``<= 2.6``).
-3. ``w >= X``: ``E(w) = 1/w`` to rounding, so the piece is ``(tanh U - tanh u_X) / z``, written
+1. `w <= 1`: the Taylor series of `E` integrated term by term against the positive moments
+   `J_n = int cosh^(2n-1) u du` (a stable upward recursion); no cancellation.
+2. `1 <= w <= X`: Gauss–Legendre in `u` (the integrand is smooth over a width `<= 2.6`).
+3. `w >= X`: `E(w) = 1/w` to rounding, so the piece is `(tanh U - tanh u_X) / z`, written
    without cancellation.
 
-The derivatives are elementary and computed in the same pass (``custom_jvp``):
-``dI/dU = E(x) c`` and ``dI/dz = int E'(z cosh u) du`` over the same three pieces.
+The derivatives are elementary and computed in the same pass (`custom_jvp`):
+`dI/dU = E(x) c` and `dI/dz = int E'(z cosh u) du` over the same three pieces.
 """
 
 from __future__ import annotations
@@ -50,14 +50,14 @@ _TWO_OVER_SQRT_PI = 2.0 / _SQRT_PI
 
 
 def _settings(dtype):
-    """(series terms, Gauss–Legendre nodes, cut-off X) reaching rounding in ``dtype``."""
+    """(series terms, Gauss–Legendre nodes, cut-off X) reaching rounding in `dtype`."""
     if jnp.finfo(dtype).bits >= 64:
         return 18, 20, 6.0
     return 11, 12, 4.0
 
 
 def _integral(ra, k, derivative=True):
-    """``I``, ``dI/dz`` at fixed ``U``, with ``x = sqrt(3/2) |r|``, ``z = x c``; ``k >= 0``."""
+    """`I`, `dI/dz` at fixed `U`, with `x = sqrt(3/2) |r|`, `z = x c`; `k >= 0`."""
     dtype = ra.dtype
     n_series, n_gl, X = _settings(dtype)
     one = jnp.ones((), dtype)
@@ -173,10 +173,10 @@ _GROUPS = 8  # a leading axis of 8 contiguous groups: a flat array sharded over 
 
 
 def _chunked(fn, r, k):
-    """Apply the elementwise ``fn`` in cache-sized blocks (1.6-2.2x faster on CPU).
+    """Apply the elementwise `fn` in cache-sized blocks (1.6-2.2x faster on CPU).
 
     XLA materialises each quadrature node's intermediates; in blocks they stay in cache. The
-    blocks are taken inside ``_GROUPS`` contiguous groups and the loop runs over the blocks of
+    blocks are taken inside `_GROUPS` contiguous groups and the loop runs over the blocks of
     all groups at once, so arrays sharded along their flattened axis stay sharded.
     """
     n = r.size
@@ -217,12 +217,12 @@ _partials_compiled = jax.jit(lambda r, k: _chunked(_value_and_partials, r, k))
 
 
 def phi_prime_exact_unchecked(r, k):
-    """:func:`phi_prime_exact` for float arrays already checked (``effective_specularity``)."""
+    """:func:`phi_prime_exact` for float arrays already checked (`effective_specularity`)."""
     return _phi_compiled(*jnp.broadcast_arrays(r, k))
 
 
 def _checked(r, k):
-    """``r``, ``k`` as floating arrays of one broadcast shape; ``k < 0`` refused (NaN traced)."""
+    """`r`, `k` as floating arrays of one broadcast shape; `k < 0` refused (NaN traced)."""
     check_number("r", r)
     k = check_range("k", k, 0.0)
     return jnp.broadcast_arrays(*as_float(r, k))
@@ -259,7 +259,7 @@ def phi_prime_exact(r, k):
 
 
 def phi_prime_exact_and_partials(r, k):
-    """``(phi', d phi'/dr, d phi'/dk)`` in one pass, elementwise (what the JVP rule uses).
+    """`(phi', d phi'/dr, d phi'/dk)` in one pass, elementwise (what the JVP rule uses).
 
     Cheaper than two reverse-mode passes when a solver needs both partial derivatives at many
     wall faces. Arguments as for :func:`phi_prime_exact`.
@@ -267,16 +267,16 @@ def phi_prime_exact_and_partials(r, k):
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)``, any real value (``+-inf`` gives ``phi' = 0``).
+        Normalised slip `u / sqrt(3 Theta)`, any real value (`+-inf` gives `phi' = 0`).
     k : array_like
-        ``(7/2) mu (1 + e_w)``, ``k >= 0`` (not checked here; see ``effective_specularity``).
+        `(7/2) mu (1 + e_w)`, `k >= 0` (not checked here; see `effective_specularity`).
 
     Returns
     -------
     tuple of jax.Array
-        ``(phi', d phi'/dr, d phi'/dk)``, each of the broadcast shape of ``r`` and ``k`` and in
-        their floating dtype. ``phi'`` is even in ``r``, so ``d phi'/dr`` is odd (0 at
-        ``r = 0``); ``d phi'/dk >= 0``.
+        `(phi', d phi'/dr, d phi'/dk)`, each of the broadcast shape of `r` and `k` and in
+        their floating dtype. `phi'` is even in `r`, so `d phi'/dr` is odd (0 at
+        `r = 0`); `d phi'/dk >= 0`.
 
     Raises
     ------

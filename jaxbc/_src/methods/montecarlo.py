@@ -1,23 +1,23 @@
 r"""Monte Carlo estimate of the effective specularity coefficient (Eq. 35–41, docs/model.md).
 
 Particles approaching the wall are drawn from the isotropic Maxwellian (Eq. 36–38) in units of
-``sqrt(Theta)``: tangential velocity ``(u + C_y, C_z)`` with ``u = sqrt(3) r``, and normal
-velocity ``c_n``. Each one collides once with the wall under the given law, which returns the
-tangential momentum it gives the wall, ``M_t/m = (2k/7) c_n g(|psi|) e_t``, ``psi = 7 |c~_t| /
-(k c_n)``, ``e_t`` the direction of the contact-point velocity (Eq. 33–34); with the planar step of
-Eq. 40, ``c~_t = u + C_y`` is a scalar and ``e_t = sign(c~_t)``. The component along the slip,
-divided by ``m u``, is averaged as in docs/model.md:
+`sqrt(Theta)`: tangential velocity `(u + C_y, C_z)` with `u = sqrt(3) r`, and normal
+velocity `c_n`. Each one collides once with the wall under the given law, which returns the
+tangential momentum it gives the wall, `M_t/m = (2k/7) c_n g(|psi|) e_t`, `psi = 7 |c~_t| /
+(k c_n)`, `e_t` the direction of the contact-point velocity (Eq. 33–34); with the planar step of
+Eq. 40, `c~_t = u + C_y` is a scalar and `e_t = sign(c~_t)`. The component along the slip,
+divided by `m u`, is averaged as in docs/model.md:
 
 .. math::
 
     \phi' = \frac1u \int_{C_x > 0} N_3(C)\, M_t(C)/m \, dC,
 
-the half-range average that is *not* renormalised (``int_0^inf N = 1/2``). The normal speeds are
-drawn from the flux-weighted (Rayleigh) density ``t exp(-t^2/2)`` of the particles that reach the
-wall, so each collision carries the weight ``1/(sqrt(2 pi) c_n)``: the estimator per particle,
-``(2k/7) g(|psi|) (e_t . e_u) / (sqrt(2 pi) u)``, is bounded. Antithetic pairs ``C_y -> -C_y``
-keep its variance bounded as ``u -> 0``; at ``r = 0`` the limit ``d/du`` (score function
-``E[M_t C_y]``) is estimated.
+the half-range average that is *not* renormalised (`int_0^inf N = 1/2`). The normal speeds are
+drawn from the flux-weighted (Rayleigh) density `t exp(-t^2/2)` of the particles that reach the
+wall, so each collision carries the weight `1/(sqrt(2 pi) c_n)`: the estimator per particle,
+`(2k/7) g(|psi|) (e_t . e_u) / (sqrt(2 pi) u)`, is bounded. Antithetic pairs `C_y -> -C_y`
+keep its variance bounded as `u -> 0`; at `r = 0` the limit `d/du` (score function
+`E[M_t C_y]`) is estimated.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 
 
 def _impulse_per_cn(law, k, c_n, slip):
-    """``|M_t| / (m c_n) = (2k/7) g(7 |c~_t| / (k c_n))`` (Eq. 21, 34) for one collision."""
+    """`|M_t| / (m c_n) = (2k/7) g(7 |c~_t| / (k c_n))` (Eq. 21, 34) for one collision."""
     return (2.0 / 7.0) * k * law.g(7.0 * jnp.abs(slip) / (k * c_n))
 
 
@@ -52,43 +52,43 @@ def effective_specularity_mc(
     kinematics: str = "planar",
     n_samples: int = 1_000_000,
 ) -> tuple[jax.Array, jax.Array]:
-    r"""Monte Carlo estimate of ``phi'(r, k)`` with its standard error (Eq. 35–41).
+    r"""Monte Carlo estimate of `phi'(r, k)` with its standard error (Eq. 35–41).
 
-    Samples ``n_samples`` impacting particles (in antithetic pairs), applies the single
+    Samples `n_samples` impacting particles (in antithetic pairs), applies the single
     collision law to each (Eq. 14–26, 33–34), and averages the tangential momentum given to the
     wall as in docs/model.md. An independent check of :func:`jaxbc.quadrature.phi_prime_quadrature`.
 
     Parameters
     ----------
     key : jax.Array
-        A ``jax.random`` key.
+        A `jax.random` key.
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)`` (scalar; ``vmap`` for many).
+        Normalised slip `u / sqrt(3 Theta)` (scalar; `vmap` for many).
     k : array_like, optional
-        ``k = (7/2) mu (1 + e_w)`` (Eq. 15), with ``law`` given by name; a law instance
-        carries its own ``k`` (then leave ``k`` out).
+        `k = (7/2) mu (1 + e_w)` (Eq. 15), with `law` given by name; a law instance
+        carries its own `k` (then leave `k` out).
     law : {"rigid", "wu"} or collision law pytree
-        A name, or any object with ``mu``, ``e_w`` and an impulse-ratio method ``g(psi)``.
+        A name, or any object with `mu`, `e_w` and an impulse-ratio method `g(psi)`.
     kinematics : {"planar", "full"}
-        ``"planar"``: the step ``|(u + C_y, C_z)| ~ |u + C_y|`` of Eq. 40; ``"full"``: 3-D
+        `"planar"`: the step `|(u + C_y, C_z)| ~ |u + C_y|` of Eq. 40; `"full"`: 3-D
         velocities, the impulse along the 2-D contact-point velocity.
     n_samples : int
-        Number of particles, ``>= 1`` (rounded up to even; 0 gives NaN).
+        Number of particles, `>= 1` (rounded up to even; 0 gives NaN).
 
     Returns
     -------
     estimate, stderr : jax.Array
-        The estimate of ``phi'`` and its standard error (one standard deviation), scalars in
-        the floating dtype of ``r`` and ``k``; both 0 for ``k = 0``, NaN for NaN input.
+        The estimate of `phi'` and its standard error (one standard deviation), scalars in
+        the floating dtype of `r` and `k`; both 0 for `k = 0`, NaN for NaN input.
 
     Raises
     ------
     ValueError
-        For an unknown law or kinematics, ``k`` missing with a law name or given with a law
-        instance, non-numeric ``r``, concrete ``k < 0``. Under ``jit``: NaN.
+        For an unknown law or kinematics, `k` missing with a law name or given with a law
+        instance, non-numeric `r`, concrete `k < 0`. Under `jit`: NaN.
     TypeError
-        For a non-scalar ``r`` or ``k`` whose shape does not broadcast with the samples (use
-        ``vmap``).
+        For a non-scalar `r` or `k` whose shape does not broadcast with the samples (use
+        `vmap`).
     """
     check_choice("kinematics", kinematics, ("planar", "full"))
     law, k = law_and_k(law, k)
@@ -108,7 +108,7 @@ def effective_specularity_mc(
     ks = jnp.where((k > 0) & ~k_inf, k, 1.0)
 
     def along_u(cy):
-        """Component along the slip of the impulse of a particle with ``C_y = cy``."""
+        """Component along the slip of the impulse of a particle with `C_y = cy`."""
         wy = u + cy
         if kinematics == "planar":
             return _impulse_per_cn(law, ks, c_n, wy) * jnp.sign(wy)

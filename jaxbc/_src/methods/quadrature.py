@@ -1,54 +1,54 @@
 r"""Effective specularity coefficient by quadrature, any collision law (Eq. 35–41, docs/model.md).
 
-With ``t = C_x / sqrt(Theta)`` and ``v = sqrt(3) r`` (docs/model.md),
+With `t = C_x / sqrt(Theta)` and `v = sqrt(3) r` (docs/model.md),
 
 .. math::
 
     \phi'(r, k) = \frac{2}{7}\,\frac1v \int_0^\infty N(t)\, M(v, k t)\, dt,
 
-where the inner mean ``M(v, a)`` over the tangential velocity ``w`` of the impacting particles is
+where the inner mean `M(v, a)` over the tangential velocity `w` of the impacting particles is
 
-* planar (the paper's step in Eq. 40): ``M = E[a g(7|w|/a) sign(w)]``, ``w ~ N(v, 1)``;
-* full kinematics: ``M = E[a g(7|w|/a) w_1/|w|]``, ``w ~ N((v, 0), I_2)``, in polar form
-  ``M = int_0^inf a g(7 rho/a) rho exp(-(rho^2 + v^2)/2) I_1(rho v) d rho``.
+* planar (the paper's step in Eq. 40): `M = E[a g(7|w|/a) sign(w)]`, `w ~ N(v, 1)`;
+* full kinematics: `M = E[a g(7|w|/a) w_1/|w|]`, `w ~ N((v, 0), I_2)`, in polar form
+  `M = int_0^inf a g(7 rho/a) rho exp(-(rho^2 + v^2)/2) I_1(rho v) d rho`.
 
-``g = f/mu`` is the law's impulse ratio (Eq. 21; ``min(psi/7, 1)`` for the rigid body, Eq. 15–19).
+`g = f/mu` is the law's impulse ratio (Eq. 21; `min(psi/7, 1)` for the rigid body, Eq. 15–19).
 
-**Outer integral.** ``M(v, k t)`` changes only for ``k t`` in ``[v - L, v + L] * 7/psi_sat``
-(``psi_sat`` the angle beyond which ``g = 1``, ``L`` a few standard deviations of ``w``): below,
-every collision slides and ``M = a E[sign w]`` (resp. ``a E[w_1/|w|]``); above, no collision
-reaches ``psi_sat`` and ``M`` is a polynomial in ``1/a``. Both outer pieces are integrated in
-closed form (``int N(t) t``, ``Q``, ``E_1``) and only the window in between needs nodes. For
-``k < 1`` the window is wider than the Gaussian and a half-range Gauss–Hermite rule (weight
-``exp(-t^2/2)`` on ``[0, inf)``, shifted to the window's start) is used; for ``k >= 1`` the
-integrand changes over a width ``~ 1/k`` near ``t = v/k`` and a Gauss–Legendre rule on the window
+**Outer integral.** `M(v, k t)` changes only for `k t` in `[v - L, v + L] * 7/psi_sat`
+(`psi_sat` the angle beyond which `g = 1`, `L` a few standard deviations of `w`): below,
+every collision slides and `M = a E[sign w]` (resp. `a E[w_1/|w|]`); above, no collision
+reaches `psi_sat` and `M` is a polynomial in `1/a`. Both outer pieces are integrated in
+closed form (`int N(t) t`, `Q`, `E_1`) and only the window in between needs nodes. For
+`k < 1` the window is wider than the Gaussian and a half-range Gauss–Hermite rule (weight
+`exp(-t^2/2)` on `[0, inf)`, shifted to the window's start) is used; for `k >= 1` the
+integrand changes over a width `~ 1/k` near `t = v/k` and a Gauss–Legendre rule on the window
 is used instead. The choice is made per point, with the same node count. User laws without a
-known ``psi_sat`` get the window ``[0, 7 (v + L) / (psi_ref k)]`` and a half-range Gauss–Hermite
+known `psi_sat` get the window `[0, 7 (v + L) / (psi_ref k)]` and a half-range Gauss–Hermite
 rule on the rest.
 
-**Inner mean.** Rigid body and Wu et al. (piecewise polynomial ``g``), planar: truncated Gaussian
-moments, in closed form. The rigid body's closed form cancels where ``a`` or ``v`` is small (its
-terms are ``O(1)``, ``M ~ min(a, 1) min(v, 1)``); Taylor series in ``v`` and, in float32, in ``a``
-replace it there (``_rigid_planar_mean``). Other laws, and the full kinematics: Gauss–Legendre over
-the window ``|w| in [v - L, v + L]`` split at the law's kinks ``|w| = a psi_b / 7``, on the odd
-part ``int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx`` (planar) or the Bessel form above (full).
+**Inner mean.** Rigid body and Wu et al. (piecewise polynomial `g`), planar: truncated Gaussian
+moments, in closed form. The rigid body's closed form cancels where `a` or `v` is small (its
+terms are `O(1)`, `M ~ min(a, 1) min(v, 1)`); Taylor series in `v` and, in float32, in `a`
+replace it there (`_rigid_planar_mean`). Other laws, and the full kinematics: Gauss–Legendre over
+the window `|w| in [v - L, v + L]` split at the law's kinks `|w| = a psi_b / 7`, on the odd
+part `int_0^inf a g(7x/a) [N(x - v) - N(x + v)] dx` (planar) or the Bessel form above (full).
 
 **float32** follows float64 to ~1e-6 relative in value on the dense grid of
-``benchmarks/float32_accuracy.py``. The partials follow to ~1e-6 of ``phi/r`` and ``phi/k``
-except (1) in the full kinematics at large ``r`` and ``k``: there ``M(v, a)`` is
-differentiated along ``a ~ v`` (the window moves with ``v``), where its two partials cancel to
-``~1/v``: an error ``~ eps v`` (1e-3 of ``d ln phi'/d ln r`` at ``r = k = 1000``); (2) for
-``v`` just above the float32 window half-width ``L = 5`` (``r ~ 2.9``) at small ``k``, where the
-window's start ``t_lo = (v - L)/k`` begins to move, at the rate ``1/k`` (up to 9e-4 of
-``d ln phi'/d ln r`` at ``r = 2.89, k = 5.8e-4``; float64, with ``L = 7.5``: 2e-12). The
-error follows that split if it is moved (to ``v = 7.5``: 2e-3 at ``r = 4.33``); not resolved.
+`benchmarks/float32_accuracy.py`. The partials follow to ~1e-6 of `phi/r` and `phi/k`
+except (1) in the full kinematics at large `r` and `k`: there `M(v, a)` is
+differentiated along `a ~ v` (the window moves with `v`), where its two partials cancel to
+`~1/v`: an error `~ eps v` (1e-3 of `d ln phi'/d ln r` at `r = k = 1000`); (2) for
+`v` just above the float32 window half-width `L = 5` (`r ~ 2.9`) at small `k`, where the
+window's start `t_lo = (v - L)/k` begins to move, at the rate `1/k` (up to 9e-4 of
+`d ln phi'/d ln r` at `r = 2.89, k = 5.8e-4`; float64, with `L = 7.5`: 2e-12). The
+error follows that split if it is moved (to `v = 7.5`: 2e-3 at `r = 4.33`); not resolved.
 
-**r = 0** is the limit ``d M / d v`` at ``v = 0``, joined smoothly (``v^2``) to the value at a
-small ``v_0`` where the closed forms would cancel; every branch is guarded (double ``where``) so
+**r = 0** is the limit `d M / d v` at `v = 0`, joined smoothly (`v^2`) to the value at a
+small `v_0` where the closed forms would cancel; every branch is guarded (double `where`) so
 gradients stay finite.
 
-The node tables are ``jaxbc/data/halfrange_gh.json`` (made by
-``scripts/make_halfrange_rules.py`` in ``4n + 60``-digit arithmetic).
+The node tables are `jaxbc/data/halfrange_gh.json` (made by
+`scripts/make_halfrange_rules.py` in `4n + 60`-digit arithmetic).
 """
 
 from __future__ import annotations
@@ -78,8 +78,8 @@ __all__ = [
 _DATA = json.loads(resources.files("jaxbc").joinpath("data/halfrange_gh.json").read_text())
 #: Node counts of the shipped rules.
 QUADRATURE_SIZES: tuple[int, ...] = tuple(_DATA["sizes"])
-#: Default ``nodes`` per ``(law, kinematics)``: the cheapest shipped count meeting the accuracy
-#: targets (``benchmarks/speed_vs_error.py``).
+#: Default `nodes` per `(law, kinematics)`: the cheapest shipped count meeting the accuracy
+#: targets (`benchmarks/speed_vs_error.py`).
 DEFAULT_NODES: dict[tuple[str, str], int] = {
     ("rigid", "planar"): 24,
     ("wu", "planar"): 24,
@@ -96,12 +96,12 @@ _CUT = 2.5  # the inner window is also split at max(v, _CUT)
 
 
 def check_nodes(n) -> int:
-    """``n`` as an int if it is a shipped rule size.
+    """`n` as an int if it is a shipped rule size.
 
     Raises
     ------
     ValueError
-        If ``n`` is not one of :data:`QUADRATURE_SIZES`.
+        If `n` is not one of :data:`QUADRATURE_SIZES`.
     """
     if (
         isinstance(n, bool)
@@ -115,58 +115,58 @@ def check_nodes(n) -> int:
 
 
 def _inner_nodes(n: int) -> int:
-    """Nodes per piece of the inner rule for ``nodes = n``: the largest size <= 2n/3."""
+    """Nodes per piece of the inner rule for `nodes = n`: the largest size <= 2n/3."""
     return max([m for m in QUADRATURE_SIZES if 3 * m <= 2 * n] or [QUADRATURE_SIZES[0]])
 
 
 def halfrange_gauss_hermite(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Half-range Gauss–Hermite rule: ``sum w_i f(t_i) = int_0^inf exp(-t^2/2) f(t) dt``.
+    """Half-range Gauss–Hermite rule: `sum w_i f(t_i) = int_0^inf exp(-t^2/2) f(t) dt`.
 
-    Exact for polynomials of degree ``< 2n``; float64 nodes and weights from
-    ``jaxbc/data/halfrange_gh.json``.
+    Exact for polynomials of degree `< 2n`; float64 nodes and weights from
+    `jaxbc/data/halfrange_gh.json`.
 
     Parameters
     ----------
     n : int
         Number of nodes, one of :data:`QUADRATURE_SIZES` (a Python or NumPy integer; not a
-        ``bool``, a float or an array).
+        `bool`, a float or an array).
 
     Returns
     -------
     nodes, weights : numpy.ndarray
-        Two new ``float64`` arrays of shape ``(n,)``: the nodes in ``(0, inf)``, increasing,
-        and the positive weights (summing to ``sqrt(pi/2)``).
+        Two new `float64` arrays of shape `(n,)`: the nodes in `(0, inf)`, increasing,
+        and the positive weights (summing to `sqrt(pi/2)`).
 
     Raises
     ------
     ValueError
-        If ``n`` is not one of :data:`QUADRATURE_SIZES`.
+        If `n` is not one of :data:`QUADRATURE_SIZES`.
     """
     rule = _DATA["halfrange_hermite"][str(check_nodes(n))]
     return np.array(rule["nodes"]), np.array(rule["weights"])
 
 
 def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Legendre rule on ``[-1, 1]`` from the same table (``n`` in ``QUADRATURE_SIZES``).
+    """Gauss–Legendre rule on `[-1, 1]` from the same table (`n` in `QUADRATURE_SIZES`).
 
-    ``sum w_i f(x_i) = int_{-1}^1 f(x) dx``, exact for polynomials of degree ``< 2n``.
+    `sum w_i f(x_i) = int_{-1}^1 f(x) dx`, exact for polynomials of degree `< 2n`.
 
     Parameters
     ----------
     n : int
         Number of nodes, one of :data:`QUADRATURE_SIZES` (a Python or NumPy integer; not a
-        ``bool``, a float or an array).
+        `bool`, a float or an array).
 
     Returns
     -------
     nodes, weights : numpy.ndarray
-        Two new ``float64`` arrays of shape ``(n,)``: the nodes in ``(-1, 1)``, increasing and
+        Two new `float64` arrays of shape `(n,)`: the nodes in `(-1, 1)`, increasing and
         symmetric about 0, and the positive weights (summing to 2).
 
     Raises
     ------
     ValueError
-        If ``n`` is not one of :data:`QUADRATURE_SIZES`.
+        If `n` is not one of :data:`QUADRATURE_SIZES`.
     """
     rule = _DATA["legendre"][str(check_nodes(n))]
     return np.array(rule["nodes"]), np.array(rule["weights"])
@@ -177,7 +177,7 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _settings(dtype):
-    """Numerical settings for ``dtype`` (:class:`_Settings`)."""
+    """Numerical settings for `dtype` (:class:`_Settings`)."""
     if jnp.finfo(dtype).bits >= 64:
         return _Settings(7.5, 9.0, 1e-3, 1e9, 1e-3, 2, 0.1, 5, 1e-9, 1e27)
     return _Settings(5.0, 6.0, 3e-2, 1e5, 0.5, 5, 0.5, 5, 1e-4, 1e14)
@@ -221,10 +221,10 @@ def _Q(x):
 
 
 def _exp1(x):
-    """Exponential integral ``E_1(x)``, ``x > 0``, to ~1e-13 relative (small, fast program).
+    """Exponential integral `E_1(x)`, `x > 0`, to ~1e-13 relative (small, fast program).
 
-    Series ``-gamma - ln x - sum (-x)^n / (n n!)`` for ``x < 3``; continued fraction
-    ``e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))`` (30 levels) above.
+    Series `-gamma - ln x - sum (-x)^n / (n n!)` for `x < 3`; continued fraction
+    `e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))` (30 levels) above.
     """
     small = x < 3.0
     xs = jnp.where(small, x, 1.0)
@@ -242,7 +242,7 @@ def _exp1(x):
 
 
 def _safe_div(x, y):
-    """``x / y`` with ``y == 0`` giving 0 (gradients finite)."""
+    """`x / y` with `y == 0` giving 0 (gradients finite)."""
     ok = y != 0
     return jnp.where(ok, x / jnp.where(ok, y, 1.0), 0.0)
 
@@ -359,7 +359,7 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
 
 
 def _trunc_moments(lo, hi, v):
-    """``E[w^j 1{lo < w < hi}]``, ``j = 0..3``, ``w ~ N(v, 1)``."""
+    """`E[w^j 1{lo < w < hi}]`, `j = 0..3`, `w ~ N(v, 1)`."""
     al, be = lo - v, hi - v
     m0 = jnp.where(al > 0, _Q(al) - _Q(be), _Phi(be) - _Phi(al))
     na, nb = _N(al), _N(be)
@@ -405,7 +405,7 @@ def _wu_planar_M(v, a, psi_c, poly):
 
 
 def _wu_planar_limit(a, psi_c, poly):
-    """``dM/dv`` at ``v = 0`` (the jump of ``g`` at ``psi_c`` contributes ``2 J N(b)``)."""
+    """`dM/dv` at `v = 0` (the jump of `g` at `psi_c` contributes `2 J N(b)`)."""
     c1, c2, c3 = poly
     b = a * psi_c / 7.0
     nb = _N(b)
@@ -435,9 +435,9 @@ def _wu_planar_mean(v, a, small, v0, law: _Law):
 
 
 def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
-    """``M(v, a)/v`` by Gauss–Legendre over ``|w|`` in the window, split at the law's kinks.
+    """`M(v, a)/v` by Gauss–Legendre over `|w|` in the window, split at the law's kinks.
 
-    ``v`` and ``a`` broadcast; returns their broadcast shape. ``v = 0`` gives the limit.
+    `v` and `a` broadcast; returns their broadcast shape. `v = 0` gives the limit.
     """
     x, w = gauss_legendre(m)
     dtype = a.dtype
@@ -488,7 +488,7 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
 
 
 def _slide_factor(v, kinematics):
-    """``E[sign w] / v`` (planar) or ``E[w_1/|w|] / v`` (full) at the clamped ``v``."""
+    """`E[sign w] / v` (planar) or `E[w_1/|w|] / v` (full) at the clamped `v`."""
     if kinematics == "planar":
         return erf_over_x(v / _SQRT2) / _SQRT2  # series at small v: finite gradients
     x = 0.25 * v * v
@@ -509,12 +509,12 @@ def _v_cut(dtype):
 
 
 def _v_asymptotic(dtype):
-    """``v`` above which the large-``v`` expansions of the full-kinematics means are used."""
+    """`v` above which the large-`v` expansions of the full-kinematics means are used."""
     return 200.0 if jnp.finfo(dtype).bits >= 64 else 20.0
 
 
 def _mean_abs_full(v):
-    """``E|w|``, ``w ~ N((v, 0), I_2)`` (the Rice mean); asymptotic series at large ``v``
+    """`E|w|`, `w ~ N((v, 0), I_2)` (the Rice mean); asymptotic series at large `v`
     (to 3e-23 at v = 200, 3e-13 at v = 20), whose derivative does not cancel."""
     x = 0.25 * v * v
     bessel = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * i0e(x) + 2.0 * x * i1e(x))
@@ -526,7 +526,7 @@ def _mean_abs_full(v):
 
 
 def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
-    """``int_T^inf N(t) M(v, k t)/v dt`` where ``M`` is a polynomial in ``1/(kt)``."""
+    """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`."""
     qt = _Q(T)
     if law.kind == "rigid":
         return qt
@@ -654,7 +654,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
 
 
 def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None):
-    """``phi'`` by quadrature for checked float arrays ``r``, ``k`` and a resolved law."""
+    """`phi'` by quadrature for checked float arrays `r`, `k` and a resolved law."""
     r, k = jnp.broadcast_arrays(r, k)
     info = _law_info(law, r.dtype)
     n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else check_nodes(nodes)
@@ -662,25 +662,25 @@ def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None):
 
 
 def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
-    r"""Effective specularity coefficient ``phi'(r, k)`` by quadrature (Eq. 39–41, docs/model.md).
+    r"""Effective specularity coefficient `phi'(r, k)` by quadrature (Eq. 39–41, docs/model.md).
 
     Works for the rigid-body law (Eq. 15–19), the law of Wu et al. (Eq. 21–23) and any user law
-    with an impulse-ratio method ``g(psi)``, with the paper's planar step (Eq. 40) or the full
-    kinematics. Differentiable in ``r``, ``k`` and the law's parameters. The same as
-    ``effective_specularity(r, k, law=law, kinematics=kinematics, method=Quadrature(nodes))``.
+    with an impulse-ratio method `g(psi)`, with the paper's planar step (Eq. 40) or the full
+    kinematics. Differentiable in `r`, `k` and the law's parameters. The same as
+    `effective_specularity(r, k, law=law, kinematics=kinematics, method=Quadrature(nodes))`.
 
     Parameters
     ----------
     r : array_like
-        Normalised slip ``u / sqrt(3 Theta)`` (``phi'`` is even in ``r``; ``+-inf`` gives 0).
+        Normalised slip `u / sqrt(3 Theta)` (`phi'` is even in `r`; `+-inf` gives 0).
     k : array_like, optional
-        ``k = (7/2) mu (1 + e_w) >= 0`` (Eq. 15), with ``law`` given by name; a law instance
-        carries its own ``k`` (passing both is an error).
+        `k = (7/2) mu (1 + e_w) >= 0` (Eq. 15), with `law` given by name; a law instance
+        carries its own `k` (passing both is an error).
     law : {"rigid", "wu"} or collision law pytree
-        A user law may also define ``psi_breaks`` (ascending ``psi`` where ``g`` is not smooth)
-        and ``psi_sat`` (``g = 1`` for ``psi >= psi_sat``); both speed up and sharpen the rule.
+        A user law may also define `psi_breaks` (ascending `psi` where `g` is not smooth)
+        and `psi_sat` (`g = 1` for `psi >= psi_sat`); both speed up and sharpen the rule.
     kinematics : {"planar", "full"}
-        With or without the planar step ``|(u + C_y, C_z)| ~ |u + C_y|`` of Eq. 40.
+        With or without the planar step `|(u + C_y, C_z)| ~ |u + C_y|` of Eq. 40.
     nodes : int, optional
         Nodes of the outer (and, where used, of each inner) rule; one of
         :data:`QUADRATURE_SIZES`. Default :data:`DEFAULT_NODES`.
@@ -688,14 +688,14 @@ def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=N
     Returns
     -------
     jax.Array
-        ``phi'`` in the floating dtype of ``r`` and ``k``.
+        `phi'` in the floating dtype of `r` and `k`.
 
     Raises
     ------
     ValueError
-        For ``nodes`` not shipped, concrete ``k < 0``, ``k`` given with a law instance, or
-        (eager mode) a user law whose ``g`` is not finite or negative at the quadrature points;
-        under ``jit`` such entries are NaN.
+        For `nodes` not shipped, concrete `k < 0`, `k` given with a law instance, or
+        (eager mode) a user law whose `g` is not finite or negative at the quadrature points;
+        under `jit` such entries are NaN.
     """
     from jaxbc._src.methods.base import Quadrature
     from jaxbc._src.methods.coefficient import effective_specularity

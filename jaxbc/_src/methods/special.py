@@ -59,22 +59,22 @@ def erfc_pieces(w: jax.Array) -> tuple[jax.Array, jax.Array]:
     Parameters
     ----------
     w : jax.Array
-        Floating-point array (a ``dtype`` is required: the coefficient set is chosen from it,
+        Floating-point array (a `dtype` is required: the coefficient set is chosen from it,
         the float64 set for 64-bit floats, the float32 set otherwise), accurate for
-        ``1 <= w <= 6.5`` (:data:`ERFC_PIECES_RANGE`). Not checked: outside the range the
+        `1 <= w <= 6.5` (:data:`ERFC_PIECES_RANGE`). Not checked: outside the range the
         values are inaccurate (not NaN-flagged).
 
     Returns
     -------
     gauss, erfc : jax.Array
-        ``exp(-w**2)`` and ``erfc(w)``, each with the shape and dtype of ``w``.
+        `exp(-w**2)` and `erfc(w)`, each with the shape and dtype of `w`.
 
     Raises
     ------
     AttributeError
-        If ``w`` has no ``dtype`` (e.g. a Python float).
+        If `w` has no `dtype` (e.g. a Python float).
     ValueError
-        If ``w`` has an integer dtype (from ``jnp.finfo``).
+        If `w` has an integer dtype (from `jnp.finfo`).
     """
     coeffs = _ERFCX_F64 if jnp.finfo(w.dtype).bits >= 64 else _ERFCX_F32
     d = 1.0 / ((w + _L) * (1.0 + 2.0 * w))  # one division for both quotients
@@ -87,26 +87,26 @@ def erfc_pieces(w: jax.Array) -> tuple[jax.Array, jax.Array]:
 
 
 def erf_over_x(x: ArrayLike) -> jax.Array:
-    """``erf(x)/x``, smooth through ``x = 0`` (value ``2/sqrt(pi)``), gradients finite there.
+    """`erf(x)/x`, smooth through `x = 0` (value `2/sqrt(pi)`), gradients finite there.
 
-    Used by Eq. 42 (= A5) so that its ``r = 0`` value is the limit, not 0/0
+    Used by Eq. 42 (= A5) so that its `r = 0` value is the limit, not 0/0
     (:func:`jaxbc.correlations.phi_prime_series`).
 
     Parameters
     ----------
     x : array_like
-        Any real value; a three-term Taylor series is used for ``|x| < 1e-3``.
+        Any real value; a three-term Taylor series is used for `|x| < 1e-3`.
 
     Returns
     -------
     jax.Array
-        ``erf(x)/x``, with the shape of ``x`` and its floating dtype (integer ``x`` gives the
+        `erf(x)/x`, with the shape of `x` and its floating dtype (integer `x` gives the
         default float). NaN propagates.
 
     Raises
     ------
     TypeError
-        For non-numeric ``x`` (from ``jax.numpy``); nothing else.
+        For non-numeric `x` (from `jax.numpy`); nothing else.
     """
     x = jnp.asarray(x)
     small = jnp.abs(x) < 1e-3

@@ -1,33 +1,33 @@
-r"""A smooth surrogate working expression for ``phi'(r, k)`` (``method="surrogate"``).
+r"""A smooth surrogate working expression for `phi'(r, k)` (`method="surrogate"`).
 
-Eq. 43 jumps in curvature where its two branches meet and starts linearly in ``r`` (the exact
-``phi'`` is even and analytic in ``r``). The surrogate keeps the two exact limits of
+Eq. 43 jumps in curvature where its two branches meet and starts linearly in `r` (the exact
+`phi'` is even and analytic in `r`). The surrogate keeps the two exact limits of
 docs/model.md and fits a smooth correction between them:
 
-* ``phi'(0, k) = 2 atan(k) / (7 pi)``, with ``atan(k) = 2 x P(x^2)``, ``x = k / (1 + sqrt(1 +
-  k^2))`` (the half-angle argument, ``0 <= x < 1``) and ``P`` a fitted polynomial (for the rigid
-  law ``P`` approximates ``atan(x)/x``; for other laws it absorbs their ``phi'(0, k)``);
-* ``phi' -> 2k / (7 sqrt(6 pi) r)`` as ``r -> inf`` (all sliding), built in exactly.
+* `phi'(0, k) = 2 atan(k) / (7 pi)`, with `atan(k) = 2 x P(x^2)`, `x = k / (1 + sqrt(1 +
+  k^2))` (the half-angle argument, `0 <= x < 1`) and `P` a fitted polynomial (for the rigid
+  law `P` approximates `atan(x)/x`; for other laws it absorbs their `phi'(0, k)`);
+* `phi' -> 2k / (7 sqrt(6 pi) r)` as `r -> inf` (all sliding), built in exactly.
 
-With ``phi'_0`` the first, ``r_c = 2k / (7 sqrt(6 pi) phi'_0)`` the slip where the two limits
-cross (the branch point of Eq. 43, halved) and ``t = (r / r_c)^2``,
+With `phi'_0` the first, `r_c = 2k / (7 sqrt(6 pi) phi'_0)` the slip where the two limits
+cross (the branch point of Eq. 43, halved) and `t = (r / r_c)^2`,
 
 .. math::
 
     \phi' = \phi'_0(k)\, \frac{G(t, x)}{\sqrt{1 + t}}, \qquad
     G = \frac{1 + a_1 t + \dots + a_M t^M}{1 + b_1 t + \dots + b_{M-1} t^{M-1} + a_M t^M},
 
-whose coefficients are polynomials in ``x`` (the shipped sets keep numerator and denominator
-above 0.5 for ``0 <= x <= 1``, ``t >= 0``: no pole; tests check it). ``G(0) = 1`` and ``G -> 1``
-as ``t -> inf`` give both limits exactly; ``G`` is a function of ``r^2``, so ``phi'`` is even and
-smooth (C-infinity) in ``r`` and ``k``. The cost is a few dozen multiply-adds, two square roots,
+whose coefficients are polynomials in `x` (the shipped sets keep numerator and denominator
+above 0.5 for `0 <= x <= 1`, `t >= 0`: no pole; tests check it). `G(0) = 1` and `G -> 1`
+as `t -> inf` give both limits exactly; `G` is a function of `r^2`, so `phi'` is even and
+smooth (C-infinity) in `r` and `k`. The cost is a few dozen multiply-adds, two square roots,
 one reciprocal square root and two divisions (no transcendental functions).
 
-Coefficients are fitted with :func:`jaxbc.fit.fit` (``scripts/make_surrogates.py``,
-:func:`fit_surrogate`) and shipped in ``jaxbc/data/surrogate_<law>.json`` with their measured
-errors: rigid body (against the exact ``phi'``; 5.3e-4 for ``0.01 <= k <= 10``, 2.9e-3 up to
-``k = 100``) and Wu et al. (against ``method="quadrature"``; 9.9e-4 for ``0.01 <= k <= 10``;
-fitted there only, about 10% at ``k = 100``, where Wu's ``phi'`` falls towards 0.094).
+Coefficients are fitted with :func:`jaxbc.fit.fit` (`scripts/make_surrogates.py`,
+:func:`fit_surrogate`) and shipped in `jaxbc/data/surrogate_<law>.json` with their measured
+errors: rigid body (against the exact `phi'`; 5.3e-4 for `0.01 <= k <= 10`, 2.9e-3 up to
+`k = 100`) and Wu et al. (against `method="quadrature"`; 9.9e-4 for `0.01 <= k <= 10`;
+fitted there only, about 10% at `k = 100`, where Wu's `phi'` falls towards 0.094).
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ __all__ = [
     "surrogate_sample_points",
 ]
 
-#: Numerator degree ``M`` of ``G`` in ``t`` and polynomial degree of its coefficients in ``x``.
+#: Numerator degree `M` of `G` in `t` and polynomial degree of its coefficients in `x`.
 M_DEFAULT = 5
 DQ_DEFAULT = 4
 DA_DEFAULT = 6
@@ -77,34 +77,34 @@ def _horner(coeffs, x):
 
 
 def surrogate_phi_prime(r: ArrayLike, k: ArrayLike, params: dict) -> jax.Array:
-    r"""Evaluate the surrogate ``phi'(r, k)`` for given coefficients (module docstring).
+    r"""Evaluate the surrogate `phi'(r, k)` for given coefficients (module docstring).
 
     Parameters
     ----------
     r : array_like
-        Normalised slip; even, ``+-inf`` gives 0.
+        Normalised slip; even, `+-inf` gives 0.
     k : array_like
-        ``(7/2) mu (1 + e_w) >= 0`` (not checked here). ``r`` and ``k`` broadcast.
+        `(7/2) mu (1 + e_w) >= 0` (not checked here). `r` and `k` broadcast.
     params : dict
-        ``{"A": (DA,), "C": (2M-1, DQ+1)}``: ``P(x^2) = 1 + x^2 sum_j A_j x^(2j)``; row ``i``
-        of ``C`` holds the polynomial in ``x`` whose square is the ``i``-th rational coefficient
-        (``a_1..a_M``, then ``b_1..b_(M-1)``). Concrete coefficients are folded in as Python
-        floats; traced ones (under ``grad`` in a fit) are differentiated.
+        `{"A": (DA,), "C": (2M-1, DQ+1)}`: `P(x^2) = 1 + x^2 sum_j A_j x^(2j)`; row `i`
+        of `C` holds the polynomial in `x` whose square is the `i`-th rational coefficient
+        (`a_1..a_M`, then `b_1..b_(M-1)`). Concrete coefficients are folded in as Python
+        floats; traced ones (under `grad` in a fit) are differentiated.
 
     Returns
     -------
     jax.Array
-        ``phi'`` in the broadcast shape of ``r`` and ``k`` and their floating dtype (traced
+        `phi'` in the broadcast shape of `r` and `k` and their floating dtype (traced
         array coefficients take part in the type promotion).
 
     Raises
     ------
     KeyError
-        If ``params`` lacks ``"A"`` or ``"C"``.
+        If `params` lacks `"A"` or `"C"`.
     TypeError
-        For non-numeric ``r``, ``k`` or coefficients (from ``jax.numpy``). There is no domain
-        check (negative ``k`` gives a negative value); the checked entry point is
-        ``jaxbc.effective_specularity(..., method="surrogate")``.
+        For non-numeric `r`, `k` or coefficients (from `jax.numpy`). There is no domain
+        check (negative `k` gives a negative value); the checked entry point is
+        `jaxbc.effective_specularity(..., method="surrogate")`.
     """
     r, k = jnp.broadcast_arrays(r, k)
     A, C = params["A"], params["C"]
@@ -153,34 +153,34 @@ def surrogate_sample_points(
     n_s: int = 140,
     law: str = "rigid",
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Fitting/measuring points: ``k`` geometric, ``r = s r_c(k)`` with ``s`` in
-    ``{0} U [1e-3, 1e4]`` geometric (``r_c`` of the rigid law), as float64 numpy arrays.
+    """Fitting/measuring points: `k` geometric, `r = s r_c(k)` with `s` in
+    `{0} U [1e-3, 1e4]` geometric (`r_c` of the rigid law), as float64 numpy arrays.
 
-    ``r_c(k) = k sqrt(pi/6) / atan(k)`` is the slip where the two limits of the rigid-body
-    ``phi'`` cross (module docstring).
+    `r_c(k) = k sqrt(pi/6) / atan(k)` is the slip where the two limits of the rigid-body
+    `phi'` cross (module docstring).
 
     Parameters
     ----------
     k_min, k_max : float
-        Interval of ``k``, both ``> 0`` (geometric spacing).
+        Interval of `k`, both `> 0` (geometric spacing).
     n_k : int
-        Number of ``k`` values, ``>= 0``.
+        Number of `k` values, `>= 0`.
     n_s : int
-        Number of nonzero ``s`` values, ``>= 0`` (``s = 0`` is always included).
+        Number of nonzero `s` values, `>= 0` (`s = 0` is always included).
     law : str
-        Unused: the points are those of the rigid law whatever ``law`` is.
+        Unused: the points are those of the rigid law whatever `law` is.
 
     Returns
     -------
     r, k : numpy.ndarray
-        Flat float64 arrays of ``n_k * (n_s + 1)`` points, ordered by ``k`` then ``s``.
+        Flat float64 arrays of `n_k * (n_s + 1)` points, ordered by `k` then `s`.
 
     Raises
     ------
     ValueError
-        From ``numpy.geomspace`` for ``k_min`` or ``k_max`` equal to 0, or for negative
-        ``n_k`` or ``n_s``. (Negative ``k_min`` is not refused here: the end points are
-        ``k_min`` and ``k_max``, those between NaN, with a NumPy ``RuntimeWarning``.)
+        From `numpy.geomspace` for `k_min` or `k_max` equal to 0, or for negative
+        `n_k` or `n_s`. (Negative `k_min` is not refused here: the end points are
+        `k_min` and `k_max`, those between NaN, with a NumPy `RuntimeWarning`.)
     """
     ks = np.geomspace(k_min, k_max, n_k)
     ss = np.concatenate([[0.0], np.geomspace(1e-3, 1e4, n_s)])
@@ -190,8 +190,8 @@ def surrogate_sample_points(
 
 
 def _initial_params(m, dq, da):
-    """Start: ``P`` a truncated Taylor series of ``atan(x)/x``; ``G`` a fixed rational fitted
-    (once, by least squares, in this parametrisation) to the exact ``phi'`` at ``k = 0.01``."""
+    """Start: `P` a truncated Taylor series of `atan(x)/x`; `G` a fixed rational fitted
+    (once, by least squares, in this parametrisation) to the exact `phi'` at `k = 0.01`."""
     A = np.zeros(da)
     for j in range(min(da, 3)):
         A[j] = (-1.0) ** (j + 1) / (2 * j + 3)
@@ -224,20 +224,20 @@ def fit_surrogate(
 ) -> dict:
     """Fit the surrogate's coefficients with :func:`jaxbc.fit.fit` (float64 required).
 
-    Stages: (1) ``P`` alone against ``phi'(0, k)``; (2) everything, least squares, widening the
-    ``k`` interval through ``continuation`` up to ``k_max``; (3) minimax refinement (growing
-    ``p``). Deterministic: fixed starting point, L-BFGS.
+    Stages: (1) `P` alone against `phi'(0, k)`; (2) everything, least squares, widening the
+    `k` interval through `continuation` up to `k_max`; (3) minimax refinement (growing
+    `p`). Deterministic: fixed starting point, L-BFGS.
 
     Parameters
     ----------
     law, kinematics, method
-        Reference ``phi'`` (e.g. ``law="wu", method="quadrature"``).
+        Reference `phi'` (e.g. `law="wu", method="quadrature"`).
     m, dq, da : int
         Degrees (see :func:`surrogate_phi_prime`).
     k_min, k_max : float
-        Fitting interval of ``k``.
+        Fitting interval of `k`.
     continuation : sequence of float
-        Intermediate upper ends of the ``k`` interval.
+        Intermediate upper ends of the `k` interval.
     steps : int
         L-BFGS steps per stage.
     n_k, n_s : int
@@ -245,15 +245,15 @@ def fit_surrogate(
     init : dict, optional
         Starting parameters (default: a fixed guess).
     final_schedule : sequence of (p, steps), optional
-        Schedule of the last stage (default ``((2, steps), (8, steps), (32, steps))``); e.g.
-        ``((32, 1000), (128, 1000))`` to continue a minimax fit from ``init``.
+        Schedule of the last stage (default `((2, steps), (8, steps), (32, steps))`); e.g.
+        `((32, 1000), (128, 1000))` to continue a minimax fit from `init`.
     progress : callable, optional
         Receives one line per stage.
 
     Returns
     -------
     dict
-        ``{"params", "loss_history", "seconds", "law", ...}``; JSON-ready via
+        `{"params", "loss_history", "seconds", "law", ...}`; JSON-ready via
         :func:`surrogate_record`.
 
     Raises
@@ -262,12 +262,12 @@ def fit_surrogate(
         If float64 is not enabled (:func:`jaxbc.fit.require_float64`).
     ValueError
         From :func:`jaxbc.fit.target_phi_prime` (as for :func:`jaxbc.effective_specularity`):
-        an unknown law, kinematics or method, a method that does not support them, or ``k``
-        outside the method's range. The first stage samples ``k`` up to ``max(k_max, 100)``,
-        so methods limited to ``k <= 10`` (``"fit"``, ``"series"``, the Wu surrogate) are
-        refused. ``law`` must be a name: a law instance conflicts with the ``k`` of the sample
-        points. Also for ``k_min <= 0`` (from ``numpy.geomspace`` at 0; from the check
-        ``k >= 0`` of :func:`jaxbc.effective_specularity` below 0).
+        an unknown law, kinematics or method, a method that does not support them, or `k`
+        outside the method's range. The first stage samples `k` up to `max(k_max, 100)`,
+        so methods limited to `k <= 10` (`"fit"`, `"series"`, the Wu surrogate) are
+        refused. `law` must be a name: a law instance conflicts with the `k` of the sample
+        points. Also for `k_min <= 0` (from `numpy.geomspace` at 0; from the check
+        `k >= 0` of :func:`jaxbc.effective_specularity` below 0).
     """
     from jaxbc._src.fitting.fit import fit, require_float64, target_phi_prime
 
@@ -323,8 +323,8 @@ def fit_surrogate(
 
 
 #: Laws whose shipped coefficients come from a chain of warm-started fits (one fit from the fixed
-#: start does not reach 1e-3 for Wu et al.): stages ``(dq, da, steps, final_schedule)``, the
-#: polynomial degrees in ``x`` zero-padded from the previous stage.
+#: start does not reach 1e-3 for Wu et al.): stages `(dq, da, steps, final_schedule)`, the
+#: polynomial degrees in `x` zero-padded from the previous stage.
 FIT_CHAINS: dict[str, tuple] = {
     "wu": (
         (6, 8, 400, None),  # from the fixed start, with continuation in k_max
@@ -351,23 +351,23 @@ def fit_surrogate_shipped(
     method: str = "auto",
     progress: Callable[[str], None] | None = None,
 ) -> dict:
-    """Fit the surrogate as shipped for ``law``: :func:`fit_surrogate` with its defaults, or the
+    """Fit the surrogate as shipped for `law`: :func:`fit_surrogate` with its defaults, or the
     chain of warm-started fits in :data:`FIT_CHAINS` (deterministic; Wu et al.: a few minutes).
 
     Parameters
     ----------
     law : str
-        Law name; a chain is used where :data:`FIT_CHAINS` has one (``"wu"``), otherwise one
+        Law name; a chain is used where :data:`FIT_CHAINS` has one (`"wu"`), otherwise one
         :func:`fit_surrogate` call with its defaults.
     method : str
-        Reference method for ``phi'``, as for :func:`fit_surrogate`.
+        Reference method for `phi'`, as for :func:`fit_surrogate`.
     progress : callable, optional
         Receives one line per chain stage and per fitting stage.
 
     Returns
     -------
     dict
-        As :func:`fit_surrogate`; ``seconds`` sums the chain.
+        As :func:`fit_surrogate`; `seconds` sums the chain.
 
     Raises
     ------
@@ -404,28 +404,28 @@ def surrogate_errors(
     n_k: int = 120,
     n_s: int = 200,
 ) -> dict:
-    """Max relative error of the surrogate against ``phi'`` on dense grids (float64).
+    """Max relative error of the surrogate against `phi'` on dense grids (float64).
 
-    Returns ``{"k<=K": {"max_rel": e, "r": r, "k": k}}`` for each ``(k_lo, K)`` in
-    ``k_ranges``; ``r`` covers ``{0} U [1e-3 r_c, 1e4 r_c]`` (and beyond, the asymptote holds).
+    Returns `{"k<=K": {"max_rel": e, "r": r, "k": k}}` for each `(k_lo, K)` in
+    `k_ranges`; `r` covers `{0} U [1e-3 r_c, 1e4 r_c]` (and beyond, the asymptote holds).
 
     Parameters
     ----------
     params : dict
-        Surrogate coefficients ``{"A", "C"}`` (see :func:`surrogate_phi_prime`).
+        Surrogate coefficients `{"A", "C"}` (see :func:`surrogate_phi_prime`).
     law, kinematics, method
-        Reference ``phi'``, as for :func:`jaxbc.fit.target_phi_prime` (``law`` a name).
+        Reference `phi'`, as for :func:`jaxbc.fit.target_phi_prime` (`law` a name).
     k_ranges : sequence of (float, float)
-        ``(k_lo, K)`` intervals, ``0 < k_lo <= K``, each measured separately.
+        `(k_lo, K)` intervals, `0 < k_lo <= K`, each measured separately.
     n_k, n_s : int
-        Grid size per interval, as for :func:`surrogate_sample_points`; the ``r`` of that grid
+        Grid size per interval, as for :func:`surrogate_sample_points`; the `r` of that grid
         is scaled by 1.0137 to stay off the fitting points.
 
     Returns
     -------
     dict
-        One entry ``"k<=K"`` per interval (``K`` formatted with ``%g``): ``max_rel``, the
-        largest ``|surrogate/reference - 1|``, and the ``r`` and ``k`` where it occurs (Python
+        One entry `"k<=K"` per interval (`K` formatted with `%g`): `max_rel`, the
+        largest `|surrogate/reference - 1|`, and the `r` and `k` where it occurs (Python
         floats).
 
     Raises
@@ -434,10 +434,10 @@ def surrogate_errors(
         If float64 is not enabled.
     ValueError
         From :func:`jaxbc.fit.target_phi_prime` (unknown or unsupported law, kinematics or
-        method; ``k`` outside the method's range, including ``k_lo < 0``), or from
-        ``numpy.geomspace`` for ``k_lo = 0``.
+        method; `k` outside the method's range, including `k_lo < 0`), or from
+        `numpy.geomspace` for `k_lo = 0`.
     KeyError
-        If ``params`` lacks ``"A"`` or ``"C"``.
+        If `params` lacks `"A"` or `"C"`.
     """
     from jaxbc._src.fitting.fit import require_float64, target_phi_prime
 
@@ -458,26 +458,26 @@ def surrogate_errors(
 def surrogate_record(result: dict, errors: dict) -> dict:
     """JSON-ready dict of a fitted surrogate (coefficients, degrees, measured errors).
 
-    The form of ``jaxbc/data/surrogate_<law>.json`` and of ``python -m jaxbc refit``'s output.
+    The form of `jaxbc/data/surrogate_<law>.json` and of `python -m jaxbc refit`'s output.
 
     Parameters
     ----------
     result : dict
-        What :func:`fit_surrogate` or :func:`fit_surrogate_shipped` returns (``params``,
-        ``law``, ``kinematics``, ``method``, ``k_fit_range``, ``seconds``).
+        What :func:`fit_surrogate` or :func:`fit_surrogate_shipped` returns (`params`,
+        `law`, `kinematics`, `method`, `k_fit_range`, `seconds`).
     errors : dict
         What :func:`surrogate_errors` returns for these parameters.
 
     Returns
     -------
     dict
-        Plain floats and lists: ``form``, ``law``, ``kinematics``, ``reference_method``, ``A``,
-        ``C``, ``k_fit_range``, ``max_rel_error``, ``fit_seconds``.
+        Plain floats and lists: `form`, `law`, `kinematics`, `reference_method`, `A`,
+        `C`, `k_fit_range`, `max_rel_error`, `fit_seconds`.
 
     Raises
     ------
     KeyError
-        If ``result`` lacks one of the keys above.
+        If `result` lacks one of the keys above.
     """
     p = result["params"]
     return {
@@ -499,7 +499,7 @@ def _data_path(law: str) -> Path:
 
 @functools.cache
 def load_surrogate(law: str = "rigid") -> dict:
-    """The shipped surrogate record for ``law`` (``jaxbc/data/surrogate_<law>.json``).
+    """The shipped surrogate record for `law` (`jaxbc/data/surrogate_<law>.json`).
 
     Parameters
     ----------
@@ -509,18 +509,18 @@ def load_surrogate(law: str = "rigid") -> dict:
     Returns
     -------
     dict
-        The JSON record (``form``, ``law``, ``kinematics``, ``reference_method``, ``A``,
-        ``C``, ``k_fit_range``, ``max_rel_error``, ``fit_seconds``) plus ``params``, the
-        coefficients as ``{"A": tuple, "C": tuple of tuples}`` for
-        :func:`surrogate_phi_prime`. Cached: every call for one ``law`` returns the same dict
+        The JSON record (`form`, `law`, `kinematics`, `reference_method`, `A`,
+        `C`, `k_fit_range`, `max_rel_error`, `fit_seconds`) plus `params`, the
+        coefficients as `{"A": tuple, "C": tuple of tuples}` for
+        :func:`surrogate_phi_prime`. Cached: every call for one `law` returns the same dict
         object, so do not modify it.
 
     Raises
     ------
     ValueError
-        If no surrogate is shipped for ``law``.
+        If no surrogate is shipped for `law`.
     TypeError
-        If ``law`` is unhashable (the result is cached per ``law``).
+        If `law` is unhashable (the result is cached per `law`).
     """
     path = _data_path(law)
     if not path.exists():
@@ -531,22 +531,22 @@ def load_surrogate(law: str = "rigid") -> dict:
 
 
 def surrogate_from_params(params: dict) -> Callable:
-    """``fn(r, k)`` evaluating the surrogate with fixed ``params``.
+    """`fn(r, k)` evaluating the surrogate with fixed `params`.
 
     Parameters
     ----------
     params : dict
-        Surrogate coefficients ``{"A", "C"}`` (see :func:`surrogate_phi_prime`); held by
+        Surrogate coefficients `{"A", "C"}` (see :func:`surrogate_phi_prime`); held by
         reference, not copied or checked.
 
     Returns
     -------
     callable
-        ``fn(r, k) = surrogate_phi_prime(r, k, params)``.
+        `fn(r, k) = surrogate_phi_prime(r, k, params)`.
 
     Raises
     ------
-    Nothing beyond what calling ``fn`` raises, as :func:`surrogate_phi_prime` does
-    (``KeyError`` for missing ``"A"`` or ``"C"``, ``TypeError`` for non-numeric input).
+    Nothing beyond what calling `fn` raises, as :func:`surrogate_phi_prime` does
+    (`KeyError` for missing `"A"` or `"C"`, `TypeError` for non-numeric input).
     """
     return lambda r, k: surrogate_phi_prime(r, k, params)

@@ -1,25 +1,25 @@
 r"""Block-banded linear algebra: block-tridiagonal LU, bordered Schur solves, coloured assembly.
 
-Nothing here knows about a flow. The unknowns of a one-dimensional discretisation are ``rows``
-nodes of ``nvar`` components each; an equation at node ``i`` involves nodes ``j`` with
-``|i - j| <= bandwidth``. Grouping ``g = max(bandwidth, 1)`` consecutive nodes into one block of
-size ``k = g nvar`` makes the Jacobian block tridiagonal (``M = rows / g`` blocks). A few
-global unknowns ``p`` (``q`` of them: a pressure level, an eigenvalue, a flow rate) with as
+Nothing here knows about a flow. The unknowns of a one-dimensional discretisation are `rows`
+nodes of `nvar` components each; an equation at node `i` involves nodes `j` with
+`|i - j| <= bandwidth`. Grouping `g = max(bandwidth, 1)` consecutive nodes into one block of
+size `k = g nvar` makes the Jacobian block tridiagonal (`M = rows / g` blocks). A few
+global unknowns `p` (`q` of them: a pressure level, an eigenvalue, a flow rate) with as
 many global equations border it::
 
     [ A    B ] [x]   [r]        A: block tridiagonal (M blocks of k x k)
     [ C^T  D ] [p] = [s]        B, C: (M, k, q);  D: (q, q)
 
-:func:`bordered_solve` eliminates ``x`` by the Schur complement ``D - C^T A^{-1} B`` in
-``O(M k^3 + M k^2 q)``. The factorisation depends only on the matrix and the substitution is
-linear in the right-hand side, so a solve is transposable in ``(r, s)``: what an implicit
+:func:`bordered_solve` eliminates `x` by the Schur complement `D - C^T A^{-1} B` in
+`O(M k^3 + M k^2 q)`. The factorisation depends only on the matrix and the substitution is
+linear in the right-hand side, so a solve is transposable in `(r, s)`: what an implicit
 tangent solve needs for reverse-mode derivatives. :class:`BorderedNewtonSolver` packages the
 assembly, a pseudo-time shift and the solve as the linear solver of a Newton step.
 
-:func:`assemble_bordered` materialises such a matrix from a linear map (a ``jax.linearize``
-result) with ``(2 bandwidth + 1) nvar + q`` JVPs (columns ``j`` and ``j + 2 bandwidth + 1``
-never meet in one equation, so they share a seed) and ``q`` transposes of the border rows for
-the dense rows ``C^T``.
+:func:`assemble_bordered` materialises such a matrix from a linear map (a `jax.linearize`
+result) with `(2 bandwidth + 1) nvar + q` JVPs (columns `j` and `j + 2 bandwidth + 1`
+never meet in one equation, so they share a seed) and `q` transposes of the border rows for
+the dense rows `C^T`.
 """
 
 from __future__ import annotations
@@ -54,9 +54,9 @@ __all__ = [
 
 @pytree
 class BlockTridiagonal:
-    """Block-tridiagonal matrix: block row ``K`` is ``lower[K], diag[K], upper[K]``.
+    """Block-tridiagonal matrix: block row `K` is `lower[K], diag[K], upper[K]`.
 
-    Each field has shape ``(M, k, k)``; ``lower[0]`` and ``upper[M - 1]`` lie outside the
+    Each field has shape `(M, k, k)`; `lower[0]` and `upper[M - 1]` lie outside the
     matrix and must be zero.
     """
 
@@ -67,8 +67,8 @@ class BlockTridiagonal:
 
 @pytree
 class BlockTridiagonalLU:
-    """Block-Thomas factors: ``lower`` blocks, inverses of the eliminated diagonal blocks
-    ``S_K = D_K - L_K U'_{K-1}`` and reduced upper blocks ``U'_K = S_K^{-1} U_K``."""
+    """Block-Thomas factors: `lower` blocks, inverses of the eliminated diagonal blocks
+    `S_K = D_K - L_K U'_{K-1}` and reduced upper blocks `U'_K = S_K^{-1} U_K`."""
 
     lower: jax.Array
     inverse: jax.Array
@@ -77,8 +77,8 @@ class BlockTridiagonalLU:
 
 @pytree
 class Bordered:
-    """Bordered matrix ``[A B; C^T D]``: ``A`` a :class:`BlockTridiagonal`, ``B, C`` of shape
-    ``(M, k, q)``, ``D`` of shape ``(q, q)``."""
+    """Bordered matrix `[A B; C^T D]`: `A` a :class:`BlockTridiagonal`, `B, C` of shape
+    `(M, k, q)`, `D` of shape `(q, q)`."""
 
     matrix: BlockTridiagonal
     b: jax.Array
@@ -88,8 +88,8 @@ class Bordered:
 
 @pytree
 class BorderedLU:
-    """Factors of a :class:`Bordered` matrix: ``A``'s, ``Z = A^{-1} B``, ``C`` and the Schur
-    complement ``D - C^T Z``."""
+    """Factors of a :class:`Bordered` matrix: `A`'s, `Z = A^{-1} B`, `C` and the Schur
+    complement `D - C^T Z`."""
 
     factors: BlockTridiagonalLU
     z: jax.Array
@@ -107,7 +107,7 @@ def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
     Parameters
     ----------
     matrix : BlockTridiagonal
-        Blocks of shape ``(M, k, k)``.
+        Blocks of shape `(M, k, k)`.
 
     Returns
     -------
@@ -135,19 +135,19 @@ def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
 
 
 def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) -> jax.Array:
-    """Solve with :func:`block_tridiagonal_factor`'s output; linear (transposable) in ``rhs``.
+    """Solve with :func:`block_tridiagonal_factor`'s output; linear (transposable) in `rhs`.
 
     Parameters
     ----------
     factors : BlockTridiagonalLU
-        Factors of ``A``.
+        Factors of `A`.
     rhs : jax.Array
-        Right-hand side(s), shape ``(M, k)`` or ``(M, k, p)`` for ``p`` of them at once.
+        Right-hand side(s), shape `(M, k)` or `(M, k, p)` for `p` of them at once.
 
     Returns
     -------
     jax.Array
-        ``A^{-1} rhs``, the shape of ``rhs``.
+        `A^{-1} rhs`, the shape of `rhs`.
     """
     carry0 = jnp.zeros(rhs.shape[1:], rhs.dtype)
 
@@ -168,25 +168,25 @@ def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) ->
 
 
 def block_tridiagonal_solve(matrix: BlockTridiagonal, rhs: jax.Array) -> jax.Array:
-    """Solve ``A x = rhs`` for block-tridiagonal ``A`` (``rhs`` ``(M, k)`` or ``(M, k, p)``).
+    """Solve `A x = rhs` for block-tridiagonal `A` (`rhs` `(M, k)` or `(M, k, p)`).
 
     Parameters
     ----------
     matrix : BlockTridiagonal
-        ``A``.
+        `A`.
     rhs : jax.Array
         Right-hand side(s).
 
     Returns
     -------
     jax.Array
-        ``x``, the shape of ``rhs``.
+        `x`, the shape of `rhs`.
     """
     return block_tridiagonal_substitute(block_tridiagonal_factor(matrix), rhs)
 
 
 def bordered_factor(system: Bordered) -> BorderedLU:
-    """Factor ``[A B; C^T D]``: ``A`` by blocks, then the ``q x q`` Schur complement.
+    """Factor `[A B; C^T D]`: `A` by blocks, then the `q x q` Schur complement.
 
     Parameters
     ----------
@@ -205,21 +205,21 @@ def bordered_factor(system: Bordered) -> BorderedLU:
 
 
 def bordered_substitute(factors: BorderedLU, r: jax.Array, s: jax.Array):
-    """Solve with :func:`bordered_factor`'s output; linear (transposable) in ``(r, s)``.
+    """Solve with :func:`bordered_factor`'s output; linear (transposable) in `(r, s)`.
 
     Parameters
     ----------
     factors : BorderedLU
         Factors of the bordered matrix.
     r : jax.Array
-        Banded part of the right-hand side, ``M k`` entries in any shape (node-major).
+        Banded part of the right-hand side, `M k` entries in any shape (node-major).
     s : jax.Array
-        Border part, shape ``(q,)``.
+        Border part, shape `(q,)`.
 
     Returns
     -------
     tuple of jax.Array
-        ``(x, p)``: ``x`` the shape of ``r``, ``p`` the shape of ``s``.
+        `(x, p)`: `x` the shape of `r`, `p` the shape of `s`.
     """
     m, k, _ = factors.z.shape
     y = block_tridiagonal_substitute(factors.factors, r.reshape(m, k))
@@ -233,34 +233,34 @@ def bordered_substitute(factors: BorderedLU, r: jax.Array, s: jax.Array):
 
 
 def bordered_solve(system: Bordered, r: jax.Array, s: jax.Array):
-    """Solve ``[A B; C^T D] [x; p] = [r; s]`` by the Schur complement of ``A``.
+    """Solve `[A B; C^T D] [x; p] = [r; s]` by the Schur complement of `A`.
 
     Parameters
     ----------
     system : Bordered
         The matrix.
     r : jax.Array
-        Banded part of the right-hand side, ``M k`` entries in any shape (node-major).
+        Banded part of the right-hand side, `M k` entries in any shape (node-major).
     s : jax.Array
-        Border part, shape ``(q,)``.
+        Border part, shape `(q,)`.
 
     Returns
     -------
     tuple of jax.Array
-        ``(x, p)``: ``x`` the shape of ``r``, ``p`` the shape of ``s``.
+        `(x, p)`: `x` the shape of `r`, `p` the shape of `s`.
     """
     return bordered_substitute(bordered_factor(system), r, s)
 
 
 def shift_diagonal(matrix: BlockTridiagonal, shift: jax.Array) -> BlockTridiagonal:
-    """``A - diag(shift)``, ``shift`` of shape ``(M, k)`` (pseudo-time or Levenberg damping).
+    """`A - diag(shift)`, `shift` of shape `(M, k)` (pseudo-time or Levenberg damping).
 
     Parameters
     ----------
     matrix : BlockTridiagonal
-        ``A``.
+        `A`.
     shift : jax.Array
-        Diagonal to subtract, one entry per unknown, shape ``(M, k)``.
+        Diagonal to subtract, one entry per unknown, shape `(M, k)`.
 
     Returns
     -------
@@ -275,7 +275,7 @@ def shift_diagonal(matrix: BlockTridiagonal, shift: jax.Array) -> BlockTridiagon
 
 
 def _layout(shape: tuple[int, int], bandwidth: int) -> tuple[int, int, int, int]:
-    """``(rows, nvar, g, colours)``: nodes per block and seed colours for ``bandwidth``."""
+    """`(rows, nvar, g, colours)`: nodes per block and seed colours for `bandwidth`."""
     rows, nvar = shape
     if bandwidth < 0:
         raise ValueError(f"bandwidth must be >= 0; got {bandwidth!r}.")
@@ -286,7 +286,7 @@ def _layout(shape: tuple[int, int], bandwidth: int) -> tuple[int, int, int, int]
 
 
 def _seeds(shape: tuple[int, int], bandwidth: int, dtype) -> jax.Array:
-    """Coloured seeds ``(colours nvar, rows, nvar)``: component ``j`` of nodes of one colour."""
+    """Coloured seeds `(colours nvar, rows, nvar)`: component `j` of nodes of one colour."""
     rows, nvar, _, colours = _layout(shape, bandwidth)
     seeds = np.zeros((colours, nvar, rows, nvar))
     for colour in range(colours):
@@ -296,10 +296,10 @@ def _seeds(shape: tuple[int, int], bandwidth: int, dtype) -> jax.Array:
 
 
 def _band_blocks(jv: jax.Array, shape: tuple[int, int], bandwidth: int) -> BlockTridiagonal:
-    """Block-tridiagonal blocks from the coloured JVPs ``jv`` ``(colours nvar, rows, nvar)``.
+    """Block-tridiagonal blocks from the coloured JVPs `jv` `(colours nvar, rows, nvar)`.
 
-    Block ``K`` holds nodes ``g K + a``; its block against ``K + shift`` holds
-    ``d r[g K + a] / d x[g (K + shift) + b]``, read from the colour of column node ``j``.
+    Block `K` holds nodes `g K + a`; its block against `K + shift` holds
+    `d r[g K + a] / d x[g (K + shift) + b]`, read from the colour of column node `j`.
     """
     rows, nvar, g, colours = _layout(shape, bandwidth)
     m = rows // g
@@ -319,15 +319,15 @@ def _band_blocks(jv: jax.Array, shape: tuple[int, int], bandwidth: int) -> Block
 def assemble_block_tridiagonal(
     lin: Callable[[jax.Array], jax.Array], shape: tuple[int, int], bandwidth: int, dtype: Any
 ) -> BlockTridiagonal:
-    """Materialise a banded linear map on ``(rows, nvar)`` arrays by coloured JVPs.
+    """Materialise a banded linear map on `(rows, nvar)` arrays by coloured JVPs.
 
     Parameters
     ----------
     lin : callable
-        Linear map ``dx -> dr``, both of shape ``shape``; equation ``i`` may involve only nodes
-        ``|i - j| <= bandwidth`` (entries outside the band are silently wrong, not detected).
+        Linear map `dx -> dr`, both of shape `shape`; equation `i` may involve only nodes
+        `|i - j| <= bandwidth` (entries outside the band are silently wrong, not detected).
     shape : tuple of int
-        ``(rows, nvar)``; ``rows`` a multiple of ``max(bandwidth, 1)`` (static).
+        `(rows, nvar)`; `rows` a multiple of `max(bandwidth, 1)` (static).
     bandwidth : int
         Band half-width in nodes (static).
     dtype : dtype
@@ -336,12 +336,12 @@ def assemble_block_tridiagonal(
     Returns
     -------
     BlockTridiagonal
-        Blocks of size ``max(bandwidth, 1) nvar``.
+        Blocks of size `max(bandwidth, 1) nvar`.
 
     Raises
     ------
     ValueError
-        If ``bandwidth < 0`` or ``rows`` is not a multiple of ``max(bandwidth, 1)``.
+        If `bandwidth < 0` or `rows` is not a multiple of `max(bandwidth, 1)`.
     """
     jv = jax.vmap(lin)(_seeds(shape, bandwidth, dtype))
     return _band_blocks(jv, shape, bandwidth)
@@ -356,36 +356,36 @@ def assemble_bordered(
     *,
     with_value: bool = False,
 ) -> Bordered | tuple[Any, Bordered]:
-    """Materialise a bordered banded linear map ``(dx, dp) -> (dr, ds)`` (see the module).
+    """Materialise a bordered banded linear map `(dx, dp) -> (dr, ds)` (see the module).
 
     Parameters
     ----------
     lin : callable
-        Linear map; ``dx, dr`` of shape ``shape`` (banded as in
-        :func:`assemble_block_tridiagonal`), ``dp, ds`` of shape ``(n_border,)`` (dense).
-        With ``with_value``, a JVP instead: ``(dx, dp) -> (F, (dr, ds))``, ``F`` the value at
+        Linear map; `dx, dr` of shape `shape` (banded as in
+        :func:`assemble_block_tridiagonal`), `dp, ds` of shape `(n_border,)` (dense).
+        With `with_value`, a JVP instead: `(dx, dp) -> (F, (dr, ds))`, `F` the value at
         the linearisation point (computed once, not once per seed).
     shape : tuple of int
-        ``(rows, nvar)`` (static).
+        `(rows, nvar)` (static).
     n_border : int
-        Number ``q >= 1`` of global unknowns and equations (static).
+        Number `q >= 1` of global unknowns and equations (static).
     bandwidth : int
         Band half-width in nodes (static).
     dtype : dtype
         Floating dtype of the unknowns.
     with_value : bool
-        ``lin`` is a JVP; return ``(F, system)``.
+        `lin` is a JVP; return `(F, system)`.
 
     Returns
     -------
     Bordered or (pytree, Bordered)
-        ``A`` from ``(2 bandwidth + 1) nvar`` coloured JVPs, ``B`` and ``D`` from ``q`` JVPs,
-        ``C`` from ``q`` transposes of the border rows.
+        `A` from `(2 bandwidth + 1) nvar` coloured JVPs, `B` and `D` from `q` JVPs,
+        `C` from `q` transposes of the border rows.
 
     Raises
     ------
     ValueError
-        As :func:`assemble_block_tridiagonal`, or if ``n_border < 1``.
+        As :func:`assemble_block_tridiagonal`, or if `n_border < 1`.
     """
     if n_border < 1:
         raise ValueError(f"n_border must be >= 1; got {n_border!r}.")
@@ -417,15 +417,15 @@ def assemble_bordered(
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class BorderedNewtonSolver:
-    """The linear solver of a Newton step on unknowns ``(x, p)``: ``x`` banded, ``p`` a border.
+    """The linear solver of a Newton step on unknowns `(x, p)`: `x` banded, `p` a border.
 
-    ``x`` has shape ``shape = (rows, nvar)``; ``p`` has ``n_border`` entries, or is a scalar
-    with ``scalar_border`` (one global unknown). The :class:`~jaxbc._src.solvers.newton.
-    LinearSolver` of :func:`~jaxbc._src.solvers.newton.newton_solve`: ``assemble`` builds
-    ``J`` from coloured JVPs (and returns ``F``, computed once with them), ``factor`` factors
-    ``J - sigma D``, ``D = |J_ii|`` where ``transient`` (a ``(rows, nvar)`` 0/1 mask) is 1 (a
-    backward-Euler step of ``dx/dt = F`` on those rows: pseudo-transient continuation;
-    ``sigma = 0`` is Newton), and ``substitute`` solves with the factors, so one
+    `x` has shape `shape = (rows, nvar)`; `p` has `n_border` entries, or is a scalar
+    with `scalar_border` (one global unknown). The :class:`~jaxbc._src.solvers.newton.
+    LinearSolver` of :func:`~jaxbc._src.solvers.newton.newton_solve`: `assemble` builds
+    `J` from coloured JVPs (and returns `F`, computed once with them), `factor` factors
+    `J - sigma D`, `D = |J_ii|` where `transient` (a `(rows, nvar)` 0/1 mask) is 1 (a
+    backward-Euler step of `dx/dt = F` on those rows: pseudo-transient continuation;
+    `sigma = 0` is Newton), and `substitute` solves with the factors, so one
     factorisation serves several right-hand sides or another program.
     """
 
@@ -437,7 +437,7 @@ class BorderedNewtonSolver:
     scalar_border: bool = False
 
     def assemble(self, jvp: Callable) -> tuple[Any, Bordered]:
-        """``(F, J)`` from ``jvp(t) = (F, J t)`` at one point, ``t = (dx, p)``."""
+        """`(F, J)` from `jvp(t) = (F, J t)` at one point, `t = (dx, p)`."""
 
         def jvp_bordered(dx, dp):
             f, (dr, ds) = jvp((dx, dp[0] if self.scalar_border else dp))
@@ -447,14 +447,14 @@ class BorderedNewtonSolver:
                                  self.dtype, with_value=True)  # fmt: skip
 
     def factor(self, system: Bordered, sigma) -> BorderedLU:
-        """Factor ``J - sigma D``."""
+        """Factor `J - sigma D`."""
         a = system.matrix
         d = jnp.abs(jnp.diagonal(a.diag, axis1=1, axis2=2))
         d = d * jnp.asarray(self.transient, a.diag.dtype).reshape(d.shape)
         return bordered_factor(dataclasses.replace(system, matrix=shift_diagonal(a, sigma * d)))
 
     def substitute(self, factors: BorderedLU, rhs):
-        """Solve with ``factor``'s output; linear (transposable) in ``rhs = (r, s)``."""
+        """Solve with `factor`'s output; linear (transposable) in `rhs = (r, s)`."""
         r, s = rhs
         dx, dp = bordered_substitute(factors, r, s[None] if self.scalar_border else s)
         return dx, (dp[0] if self.scalar_border else dp)

@@ -5,7 +5,7 @@ on a CPU its compilation, not its run, is what a user waits for. :func:`implicit
 compiles a solver's top-level calls with XLA:CPU options that cut it by 2-3x (the Couette
 solve, 200 cells: 5.9 s -> 2.4 s on 2 cores) for about twice the run time of a converged
 solve (9 -> 18 ms): the fusion emitters off and LLVM's optimisation level 0. Calls inside a user's
-own ``jit``, ``vmap`` or ``grad`` are compiled by that transformation with XLA's defaults (the
+own `jit`, `vmap` or `grad` are compiled by that transformation with XLA's defaults (the
 way to get the fastest runs for many solves). On other backends, or a jaxlib that lacks the
 options, nothing changes.
 
@@ -60,8 +60,8 @@ def _aval(leaf):
 class _Program:
     """One of a solver's programs: compiled ahead of time, per configuration, for top-level
     calls on a CPU (with :data:`FAST_COMPILE_OPTIONS`, announced on stderr), else a plain
-    ``jax.jit``. The ahead-of-time cache lets a call from a ``custom_jvp`` rule under an eager
-    ``jax.grad`` reuse the program a plain call compiled (``jax.jit``'s own cache keys on the
+    `jax.jit`. The ahead-of-time cache lets a call from a `custom_jvp` rule under an eager
+    `jax.grad` reuse the program a plain call compiled (`jax.jit`'s own cache keys on the
     transformation context too, and would compile it again)."""
 
     def __init__(self, fun: Callable, static_argnum: int, label: str, options: dict):
@@ -99,21 +99,21 @@ def implicit_solver(
 ) -> Callable:
     """A solver compiled as three programs: the solve, its linearisation, the tangents.
 
-    ``forward(*args) -> (solution, state)`` runs the Newton solve; ``factor(state, *args)``
-    factors the Jacobian at the converged ``state``; ``finish(state, factors, *args) ->
-    solution`` recomputes the solution from ``state`` with the implicit derivatives attached
+    `forward(*args) -> (solution, state)` runs the Newton solve; `factor(state, *args)`
+    factors the Jacobian at the converged `state`; `finish(state, factors, *args) ->
+    solution` recomputes the solution from `state` with the implicit derivatives attached
     (:func:`~jaxbc._src.solvers.newton.implicit_root` with those factors: the factorisation
-    is not traced through the linearisation); ``args[static_argnum]`` is static (the grid
-    size). The returned ``solve(*args)`` is
-    ``forward(*args)[0]``, with a :func:`jax.custom_jvp` rule that reuses ``forward`` (a
-    first gradient after a solve compiles no second solve), linearises ``finish`` at the
+    is not traced through the linearisation); `args[static_argnum]` is static (the grid
+    size). The returned `solve(*args)` is
+    `forward(*args)[0]`, with a :func:`jax.custom_jvp` rule that reuses `forward` (a
+    first gradient after a solve compiles no second solve), linearises `finish` at the
     solution in a second program (the factors of the Jacobian the solve returned in
-    ``state``, the derivatives of the closures: everything but the tangents), in the
+    `state`, the derivatives of the closures: everything but the tangents), in the
     arguments whose tangents are not symbolic zeros only (one program per such set), and
     applies that linear map in a third, small one.
-    Top-level calls, also those of an eager ``jax.grad`` (whose primal values are concrete),
-    compile the first two with ``options`` (a subset of :data:`FAST_COMPILE_OPTIONS`) on a
-    CPU. ``name`` labels the note on stderr.
+    Top-level calls, also those of an eager `jax.grad` (whose primal values are concrete),
+    compile the first two with `options` (a subset of :data:`FAST_COMPILE_OPTIONS`) on a
+    CPU. `name` labels the note on stderr.
     """
 
     def insert(static, others):

@@ -2,63 +2,63 @@ r"""Steady granular plane Couette flow between Johnson–Jackson walls.
 
 A differentiable solver that embeds the wall terms of :mod:`jaxbc.boundary`: the textbook case of
 Johnson & Jackson (J. Fluid Mech. 176, 1987), granular material sheared between a stationary wall
-(``y = 0``, "bottom") and a wall moving at ``U_w`` along ``x`` (``y = H``, "top"); no gas, no
-gravity, fully developed. Unknowns across the gap: velocity ``u(y)``, granular temperature
-``Theta(y)`` and volume fraction ``alpha(y)``; the mean volume fraction fixes the pressure.
+(`y = 0`, "bottom") and a wall moving at `U_w` along `x` (`y = H`, "top"); no gas, no
+gravity, fully developed. Unknowns across the gap: velocity `u(y)`, granular temperature
+`Theta(y)` and volume fraction `alpha(y)`; the mean volume fraction fixes the pressure.
 
-Equations (steady, ``d/dx = 0``)::
+Equations (steady, `d/dx = 0`)::
 
     d tau / dy = 0,            tau = mu_s du/dy                 (x momentum)
     d P / dy = 0,              P = P(alpha, Theta)              (y momentum)
     d/dy(kappa dTheta/dy) + tau du/dy - gamma = 0               (fluctuation energy)
     (1/H) int alpha dy = alpha_mean
 
-Closures: Lun et al. (1984) as MFiX's ``LUN_1984`` (:mod:`jaxbc._src.solvers.closures`, shared by
-every solver); the same ``g0`` enters the wall terms.
+Closures: Lun et al. (1984) as MFiX's `LUN_1984` (:mod:`jaxbc._src.solvers.closures`, shared by
+every solver); the same `g0` enters the wall terms.
 
-Walls (Eq. 28–31): the particle shear stress balances the collisional wall stress ``S`` (Eq. 30),
-``tau(0) = S(u(0))`` and ``tau(H) = -S(u(H) - U_w)``; the conductive flux of fluctuation energy
-into the flow is ``u_sl S - D`` (Eq. 28, 29). ``phi`` per wall: a constant, or from any jaxbc
+Walls (Eq. 28–31): the particle shear stress balances the collisional wall stress `S` (Eq. 30),
+`tau(0) = S(u(0))` and `tau(H) = -S(u(H) - U_w)`; the conductive flux of fluctuation energy
+into the flow is `u_sl S - D` (Eq. 28, 29). `phi` per wall: a constant, or from any jaxbc
 method (:class:`Wall`). The spin correction (Eq. 45–46) uses the normal gradient of the slip
 velocity into the flow.
 
-Discretisation: finite volume on ``N`` uniform cells (``N`` even), cell-centred unknowns plus the
+Discretisation: finite volume on `N` uniform cells (`N` even), cell-centred unknowns plus the
 wall-face states. Interior fluxes take arithmetic means of the cell properties; wall fluxes use
-the wall-face properties and the second-order one-sided gradient ``(9 f_0 - f_1 - 8 f_w)/(3h)``.
-Shear heating in a cell is ``sum over its faces of tau_f (u_f - u_i)`` (``u_f`` the face velocity):
-the cell values telescope to ``tau (u(H) - u(0))``, so the discrete energy balance
+the wall-face properties and the second-order one-sided gradient `(9 f_0 - f_1 - 8 f_w)/(3h)`.
+Shear heating in a cell is `sum over its faces of tau_f (u_f - u_i)` (`u_f` the face velocity):
+the cell values telescope to `tau (u(H) - u(0))`, so the discrete energy balance
 
     tau U_w = h sum gamma_i + D(0) + D(H)        (wall work = bulk + wall dissipation)
 
-holds to the solver tolerance. Unknowns ``(u, log Theta, logit(alpha/alpha_max))`` on ``N + 2``
-nodes plus ``log P``. The layers below are generic: the Jacobian is banded (bandwidth 2 nodes,
+holds to the solver tolerance. Unknowns `(u, log Theta, logit(alpha/alpha_max))` on `N + 2`
+nodes plus `log P`. The layers below are generic: the Jacobian is banded (bandwidth 2 nodes,
 the wall gradients) and bordered by the pressure, assembled from 16 coloured JVPs and solved in
-``O(N)`` (:mod:`jaxbc._src.solvers.banded`); Newton's method with a backtracking line search and a
+`O(N)` (:mod:`jaxbc._src.solvers.banded`); Newton's method with a backtracking line search and a
 pseudo-time fallback on the cell momentum and energy rows, and implicit derivatives with respect
 to every parameter, never through the iterations (:mod:`jaxbc._src.solvers.newton`); the wall
 terms of both walls in one call (:mod:`jaxbc._src.solvers.walls`); the solve, its
 linearisation and its tangents as separate programs (:mod:`jaxbc._src.solvers.compile`).
 
-Initial guess: uniform ``alpha = alpha_mean`` and uniform ``Theta`` (the homogeneous simple-shear
-balance ``mu_s (U_w/H)^2 = gamma``), linear ``u`` without slip. From it Newton converged (to
-``1e-12``, in 4–20 iterations) over, one parameter at a time about ``alpha_mean = 0.3``,
-``H/d_p = 20``, ``e = e_w = 0.9``, ``mu_w = 0.3`` (Bagnold, ``alpha_max = 0.65``, 32 cells, methods
-"fit", "exact" with spin, constant): ``0.02 <= alpha_mean <= 0.6``, ``5 <= H/d_p <= 100``,
-``0.5 <= e <= 1``, ``0.5 <= e_w <= 1``, ``0.05 <= mu_w <= 1`` (to 2 with "exact"; "fit" is
-Eq. 44's range ``k < 10``), constant ``0.05 <= phi <= 0.8``. Beyond, the core approaches random
-close packing (``alpha -> alpha_max``, ``Theta -> 0``: a plug that needs frictional stresses,
-not modelled) or ``phi -> 0`` removes the shear; non-convergence is then reported.
+Initial guess: uniform `alpha = alpha_mean` and uniform `Theta` (the homogeneous simple-shear
+balance `mu_s (U_w/H)^2 = gamma`), linear `u` without slip. From it Newton converged (to
+`1e-12`, in 4–20 iterations) over, one parameter at a time about `alpha_mean = 0.3`,
+`H/d_p = 20`, `e = e_w = 0.9`, `mu_w = 0.3` (Bagnold, `alpha_max = 0.65`, 32 cells, methods
+"fit", "exact" with spin, constant): `0.02 <= alpha_mean <= 0.6`, `5 <= H/d_p <= 100`,
+`0.5 <= e <= 1`, `0.5 <= e_w <= 1`, `0.05 <= mu_w <= 1` (to 2 with "exact"; "fit" is
+Eq. 44's range `k < 10`), constant `0.05 <= phi <= 0.8`. Beyond, the core approaches random
+close packing (`alpha -> alpha_max`, `Theta -> 0`: a plug that needs frictional stresses,
+not modelled) or `phi -> 0` removes the shear; non-convergence is then reported.
 
 Bad input: every field is checked before anything is compiled (`ValueError` naming it); traced,
 a non-finite or out-of-range entry starts Newton at NaN, so the result is `nonfinite` with
 NaN profiles (:func:`~jaxbc._src.solvers.walls.check_specs`).
 
 Failures: the Newton solve ends with a :class:`~jaxbc._src.solvers.newton.RESULTS` code,
-stored in :attr:`CouetteSolution.result`. Called eagerly with ``throw=True`` (the default),
-:func:`solve_couette` raises :class:`CouetteConvergenceError` naming it. Under ``jit``/``vmap``
-nothing can be raised (the outcome is a traced value), so ``throw`` has no effect there: a
-failed solve returns ``converged = False``, its ``result`` code and NaN profiles, never a quiet
-wrong answer. ``throw=False`` gives the same eagerly.
+stored in :attr:`CouetteSolution.result`. Called eagerly with `throw=True` (the default),
+:func:`solve_couette` raises :class:`CouetteConvergenceError` naming it. Under `jit`/`vmap`
+nothing can be raised (the outcome is a traced value), so `throw` has no effect there: a
+failed solve returns `converged = False`, its `result` code and NaN profiles, never a quiet
+wrong answer. `throw=False` gives the same eagerly.
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ __all__ = [
 
 @pytree
 class CouetteFlow:
-    """Flow parameters: top-wall speed ``U_w > 0`` (m/s), gap ``H`` (m), mean volume fraction.
+    """Flow parameters: top-wall speed `U_w > 0` (m/s), gap `H` (m), mean volume fraction.
 
     A frozen dataclass registered as a JAX pytree; every field is a leaf (traced,
     differentiable, vmappable).
@@ -118,12 +118,12 @@ class CouetteFlow:
     Parameters
     ----------
     wall_speed : float or array_like
-        Speed ``U_w > 0`` of the top wall (``y = H``) along ``x``, m/s; the bottom wall is at
+        Speed `U_w > 0` of the top wall (`y = H`) along `x`, m/s; the bottom wall is at
         rest.
     gap : float or array_like
-        Wall spacing ``H > 0``, m, at least two particle diameters (``d_p / H <= 1/2``).
+        Wall spacing `H > 0`, m, at least two particle diameters (`d_p / H <= 1/2`).
     alpha_mean : float or array_like
-        Mean solids volume fraction over the gap, ``0 < alpha_mean < alpha_max``; it fixes the
+        Mean solids volume fraction over the gap, `0 < alpha_mean < alpha_max`; it fixes the
         (uniform) solids pressure.
 
     Raises
@@ -142,50 +142,50 @@ class CouetteFlow:
 class CouetteSolution:
     """Converged Couette profiles (SI units).
 
-    ``y, u, theta, alpha``: cell centres and cell values, shape ``(N,)``. ``u_wall``,
-    ``theta_wall``, ``alpha_wall``, ``slip``: wall-face values ``[bottom, top]``; ``slip`` is
-    ``u - U_wall`` (``[u(0), u(H) - U_w]``). ``wall_shear_stress``: ``S`` on each wall
-    (Eq. 30), ``[S(u(0)), -S(u(H) - U_w)]``, equal to the uniform shear stress ``tau``.
-    ``pressure``: uniform solids pressure. ``converged``, ``iterations`` and ``residual``
-    (max scaled residual) report the Newton solve; ``result`` is its
-    :class:`~jaxbc._src.solvers.newton.RESULTS` code (``int32``, 0 when converged). When not
+    `y, u, theta, alpha`: cell centres and cell values, shape `(N,)`. `u_wall`,
+    `theta_wall`, `alpha_wall`, `slip`: wall-face values `[bottom, top]`; `slip` is
+    `u - U_wall` (`[u(0), u(H) - U_w]`). `wall_shear_stress`: `S` on each wall
+    (Eq. 30), `[S(u(0)), -S(u(H) - U_w)]`, equal to the uniform shear stress `tau`.
+    `pressure`: uniform solids pressure. `converged`, `iterations` and `residual`
+    (max scaled residual) report the Newton solve; `result` is its
+    :class:`~jaxbc._src.solvers.newton.RESULTS` code (`int32`, 0 when converged). When not
     converged every profile and wall value is NaN.
 
     Built by :func:`solve_couette` (a frozen dataclass registered as a JAX pytree, every field
     a leaf); the fields are its constructor's parameters. The shapes below are those of one
-    solve: a solve under ``vmap`` adds the batch axes in front. Floating fields have the
-    floating dtype of the inputs (``float64`` only with ``jax_enable_x64``).
+    solve: a solve under `vmap` adds the batch axes in front. Floating fields have the
+    floating dtype of the inputs (`float64` only with `jax_enable_x64`).
 
     Parameters
     ----------
     y : jax.Array
-        Cell centres ``(i + 1/2) H / N``, m, shape ``(N,)`` (finite even when not converged).
+        Cell centres `(i + 1/2) H / N`, m, shape `(N,)` (finite even when not converged).
     u : jax.Array
-        Particle velocity along ``x`` in the cells, m/s, shape ``(N,)``.
+        Particle velocity along `x` in the cells, m/s, shape `(N,)`.
     theta : jax.Array
-        Granular temperature in the cells, m^2/s^2, shape ``(N,)``.
+        Granular temperature in the cells, m^2/s^2, shape `(N,)`.
     alpha : jax.Array
-        Solids volume fraction in the cells, shape ``(N,)``, ``0 < alpha < alpha_max``.
+        Solids volume fraction in the cells, shape `(N,)`, `0 < alpha < alpha_max`.
     u_wall : jax.Array
-        Particle velocity at the wall faces ``[u(0), u(H)]``, m/s, shape ``(2,)``.
+        Particle velocity at the wall faces `[u(0), u(H)]`, m/s, shape `(2,)`.
     theta_wall : jax.Array
-        Granular temperature at the wall faces, m^2/s^2, shape ``(2,)``.
+        Granular temperature at the wall faces, m^2/s^2, shape `(2,)`.
     alpha_wall : jax.Array
-        Solids volume fraction at the wall faces, shape ``(2,)``.
+        Solids volume fraction at the wall faces, shape `(2,)`.
     slip : jax.Array
-        Slip velocities ``[u(0), u(H) - U_w]``, m/s, shape ``(2,)``.
+        Slip velocities `[u(0), u(H) - U_w]`, m/s, shape `(2,)`.
     wall_shear_stress : jax.Array
-        ``[S(u(0)), -S(u(H) - U_w)]`` (Eq. 30), Pa, shape ``(2,)``; both equal ``tau``.
+        `[S(u(0)), -S(u(H) - U_w)]` (Eq. 30), Pa, shape `(2,)`; both equal `tau`.
     pressure : jax.Array
-        Uniform solids pressure ``P`` (Lun et al. 1984), Pa, shape ``()``.
+        Uniform solids pressure `P` (Lun et al. 1984), Pa, shape `()`.
     converged : jax.Array
-        ``bool``, shape ``()``: ``result == RESULTS.successful``.
+        `bool`, shape `()`: `result == RESULTS.successful`.
     iterations : jax.Array
-        ``int32``, shape ``()``: Newton steps taken, accepted and rejected.
+        `int32`, shape `()`: Newton steps taken, accepted and rejected.
     residual : jax.Array
-        Max-norm of the scaled residual at the last accepted iterate, shape ``()``.
+        Max-norm of the scaled residual at the last accepted iterate, shape `()`.
     result : jax.Array
-        ``int32``, shape ``()``: the :class:`~jaxbc._src.solvers.newton.RESULTS` code.
+        `int32`, shape `()`: the :class:`~jaxbc._src.solvers.newton.RESULTS` code.
 
     Raises
     ------
@@ -211,7 +211,7 @@ class CouetteSolution:
 
 
 class CouetteConvergenceError(RuntimeError):
-    """Raised eagerly (``throw=True``) when the Newton solve fails.
+    """Raised eagerly (`throw=True`) when the Newton solve fails.
 
     Attributes
     ----------
@@ -236,14 +236,14 @@ def _unit_material(material: Material, flow: CouetteFlow) -> Material:
 
 
 def _state(x, mat: Material):
-    """Physical ``(u, Theta, alpha)`` rows from unknowns ``(u, log Theta, logit(alpha/amax))``."""
+    """Physical `(u, Theta, alpha)` rows from unknowns `(u, log Theta, logit(alpha/amax))`."""
     return x[:, 0], jnp.exp(x[:, 1]), mat.alpha_max * jax.nn.sigmoid(x[:, 2])
 
 
 def _fluxes(x, mat: Material, wall_speed=1.0):
-    """Face shear stresses ``tau``, conductive fluxes ``q`` (+y) and wall gradients, ``N+1`` faces.
+    """Face shear stresses `tau`, conductive fluxes `q` (+y) and wall gradients, `N+1` faces.
 
-    ``x`` has ``N + 2`` rows: bottom wall face, ``N`` cells, top wall face.
+    `x` has `N + 2` rows: bottom wall face, `N` cells, top wall face.
     """
     n = x.shape[0] - 2
     h = 1.0 / n
@@ -269,17 +269,17 @@ def _fluxes(x, mat: Material, wall_speed=1.0):
 
 
 def _walls(x, mat: Material, bottom: Wall, top: Wall, du_b, du_t):
-    """``(S, D)`` at ``[bottom, top]``: S along the slip (the wall exerts -S); the top slip
-    gradient into the flow is ``-du/dy``."""
+    """`(S, D)` at `[bottom, top]`: S along the slip (the wall exerts -S); the top slip
+    gradient into the flow is `-du/dy`."""
     u, th, al = _state(x[np.array([0, -1])], mat)
     slip = u - jnp.array([0.0, 1.0], u.dtype)
     return wall_terms((bottom, top), slip, th, al, jnp.stack([du_b, -du_t]), mat)
 
 
 def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None):
-    """Scaled residuals, same structure as the unknowns ``(x, log P)``.
+    """Scaled residuals, same structure as the unknowns `(x, log P)`.
 
-    Row 0 / ``N+1`` (walls): slip (Eq. 31), energy flux (Eq. 28), pressure. Cell rows:
+    Row 0 / `N+1` (walls): slip (Eq. 31), energy flux (Eq. 28), pressure. Cell rows:
     x momentum, fluctuation energy, pressure. Scalar: mean volume fraction.
     """
     x, logp = xp
@@ -368,7 +368,7 @@ _BANDWIDTH = 2  # the one-sided wall gradients reach two nodes into the flow
 
 
 def _linear_solver(rows: int, dtype) -> banded.BorderedNewtonSolver:
-    """The Newton step's solver on the unknowns ``(x, log P)``: banded ``x``, the scalar
+    """The Newton step's solver on the unknowns `(x, log P)`: banded `x`, the scalar
     pressure as a border; pseudo-time on the cell momentum and energy rows (diffusion makes
     their diagonals negative)."""
     transient = np.zeros((rows, 3))
@@ -377,13 +377,13 @@ def _linear_solver(rows: int, dtype) -> banded.BorderedNewtonSolver:
 
 
 def _step_size(dxp):
-    """Largest change of a log variable (``u`` is O(1) and unbounded: not capped)."""
+    """Largest change of a log variable (`u` is O(1) and unbounded: not capped)."""
     dx, dp = dxp
     return jnp.maximum(jnp.max(jnp.abs(dx[:, 1:])), jnp.abs(dp))
 
 
 def _initial_guess(n, mat: Material, alpha_mean):
-    """Uniform ``alpha = alpha_mean`` and ``Theta`` (homogeneous simple shear), linear ``u``."""
+    """Uniform `alpha = alpha_mean` and `Theta` (homogeneous simple shear), linear `u`."""
     one = jnp.ones((), jnp.result_type(alpha_mean, float))
     mu1 = shear_viscosity(alpha_mean, one, mat)  # ~ sqrt(Theta)
     gam1 = dissipation_rate(alpha_mean, one, mat)  # ~ Theta^1.5
@@ -486,42 +486,42 @@ def solve_couette(
 ) -> CouetteSolution:
     r"""Solve steady plane Couette flow between Johnson–Jackson walls (Eq. 27–31).
 
-    The bottom wall (``y = 0``) is at rest, the top wall (``y = H``) moves at ``U_w``. Both carry
+    The bottom wall (`y = 0`) is at rest, the top wall (`y = H`) moves at `U_w`. Both carry
     the slip condition (Eq. 31 with the collisional stress Eq. 30) and the energy condition
-    (Eq. 28 with the dissipation Eq. 29), ``phi`` per wall as :class:`Wall` says (constant, or
+    (Eq. 28 with the dissipation Eq. 29), `phi` per wall as :class:`Wall` says (constant, or
     Eq. 41–44 from collision physics, with or without the spin correction Eq. 45–46). Bulk
     closures of Lun et al. (1984), see :mod:`jaxbc._src.solvers.closures`.
 
-    Differentiable with respect to every array field of ``flow``, ``material`` and the walls
-    (``mu_w``, ``e_w``, ``phi``, ``e``, ``d_p``, ``U_w``, ``alpha_mean``, ...) by implicit
+    Differentiable with respect to every array field of `flow`, `material` and the walls
+    (`mu_w`, `e_w`, `phi`, `e`, `d_p`, `U_w`, `alpha_mean`, ...) by implicit
     differentiation of the converged discrete equations; jit- and vmap-able.
 
     Parameters
     ----------
     flow : CouetteFlow
-        Wall speed ``U_w > 0``, gap ``H > 0``, mean volume fraction ``0 < alpha_mean <
-        alpha_max``.
+        Wall speed `U_w > 0`, gap `H > 0`, mean volume fraction `0 < alpha_mean <
+        alpha_max`.
     material : Material
-        Particle restitution, diameter (``d_p <= H/2``), density, packing limit, ``g0`` choice.
+        Particle restitution, diameter (`d_p <= H/2`), density, packing limit, `g0` choice.
     bottom, top : Wall
-        Wall models; ``top`` defaults to ``bottom``.
+        Wall models; `top` defaults to `bottom`.
     n_cells : int
-        Number of uniform cells, even, ``>= 4`` (static).
+        Number of uniform cells, even, `>= 4` (static).
     tol : float, optional
-        Newton tolerance on the max-norm of the scaled residual; default ``1e-12`` in float64,
-        ``1e-4`` in float32 (may be traced).
+        Newton tolerance on the max-norm of the scaled residual; default `1e-12` in float64,
+        `1e-4` in float32 (may be traced).
     max_iter : int
         Newton iteration limit, accepted and rejected steps together (may be traced).
     throw : bool
         Raise :class:`CouetteConvergenceError` when the solve fails (eagerly only: under
-        ``jit`` or ``vmap`` a failure cannot raise and is flagged as with ``throw=False``).
+        `jit` or `vmap` a failure cannot raise and is flagged as with `throw=False`).
 
     Returns
     -------
     CouetteSolution
-        Profiles and wall values in SI units; ``result`` is the Newton solve's
+        Profiles and wall values in SI units; `result` is the Newton solve's
         :class:`~jaxbc._src.solvers.newton.RESULTS` code. A failed solve (returned with
-        ``throw=False``, or under ``jit``/``vmap``) has ``converged = False``, its code and
+        `throw=False`, or under `jit`/`vmap`) has `converged = False`, its code and
         NaN profiles.
 
     Raises
@@ -534,8 +534,8 @@ def solve_couette(
         Traced (under `jit`, `vmap`, `grad`) such an entry gives `result = nonfinite` and NaN
         profiles instead, never `successful`.
     CouetteConvergenceError
-        Eagerly with ``throw=True``, when the Newton solve fails; the message names the result
-        (``max_steps_reached``, ``line_search_failed``, ``nonfinite``).
+        Eagerly with `throw=True`, when the Newton solve fails; the message names the result
+        (`max_steps_reached`, `line_search_failed`, `nonfinite`).
     """
     top = bottom if top is None else top
     _check_inputs(flow, material, bottom, top, n_cells, 1.0 if tol is None else tol, max_iter)
@@ -553,7 +553,7 @@ def solve_couette(
 
 
 def _cast(flow, material, bottom, top, tol, max_iter):
-    """Every leaf in the floating dtype of the inputs; ``top=None`` is the bottom wall."""
+    """Every leaf in the floating dtype of the inputs; `top=None` is the bottom wall."""
     top = bottom if top is None else top
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
     cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)  # noqa: E731
@@ -599,36 +599,36 @@ def energy_budget(
 ) -> dict[str, jax.Array]:
     r"""Global fluctuation-energy budget per unit wall area (W/m^2).
 
-    Returns ``wall_work = U_w S_top`` (work of the moving wall), ``bulk_dissipation`` (midpoint
-    sum of ``gamma`` over the cells, as discretised), ``wall_dissipation`` ``[D(0), D(H)]``
-    (Eq. 29) and ``imbalance = wall_work - bulk - sum(wall)``, zero to solver tolerance.
+    Returns `wall_work = U_w S_top` (work of the moving wall), `bulk_dissipation` (midpoint
+    sum of `gamma` over the cells, as discretised), `wall_dissipation` `[D(0), D(H)]`
+    (Eq. 29) and `imbalance = wall_work - bulk - sum(wall)`, zero to solver tolerance.
 
     Parameters
     ----------
     solution : CouetteSolution
         A solution of :func:`solve_couette`, possibly batched (leading axes, e.g. from
-        ``vmap``); a failed solve's NaN profiles give a NaN budget.
+        `vmap`); a failed solve's NaN profiles give a NaN budget.
     flow : CouetteFlow
-        The flow it was solved for (``wall_speed`` and ``gap`` are used).
+        The flow it was solved for (`wall_speed` and `gap` are used).
     material : Material
-        The material it was solved for (closures of Lun et al. 1984 and ``g0``).
+        The material it was solved for (closures of Lun et al. 1984 and `g0`).
     bottom, top : Wall
-        The walls it was solved for; ``top`` defaults to ``bottom``. Only ``e_w`` enters
-        (``D``, Eq. 29).
+        The walls it was solved for; `top` defaults to `bottom`. Only `e_w` enters
+        (`D`, Eq. 29).
 
     Returns
     -------
     dict of str to jax.Array
-        ``"wall_work"``, ``"bulk_dissipation"`` and ``"imbalance"``, W/m^2, with the
-        solution's batch shape (``()`` for one solve); ``"wall_dissipation"``, W/m^2,
-        ``[D(0), D(H)]`` along a last axis of length 2. In the solution's floating dtype.
+        `"wall_work"`, `"bulk_dissipation"` and `"imbalance"`, W/m^2, with the
+        solution's batch shape (`()` for one solve); `"wall_dissipation"`, W/m^2,
+        `[D(0), D(H)]` along a last axis of length 2. In the solution's floating dtype.
 
     Raises
     ------
     ValueError
         For concrete values out of the wall terms' ranges (:func:`jaxbc.wall_dissipation`,
-        :func:`jaxbc.bagnold_g0`): a wall ``e_w`` outside ``[0, 1]``, ``rho_p <= 0``,
-        ``alpha_max`` outside ``(0, 1]``, or a wall ``alpha`` outside ``[0, alpha_max)``
+        :func:`jaxbc.bagnold_g0`): a wall `e_w` outside `[0, 1]`, `rho_p <= 0`,
+        `alpha_max` outside `(0, 1]`, or a wall `alpha` outside `[0, alpha_max)`
         (traced: NaN). Nothing checks that the inputs are those of the solve.
     """
     top = bottom if top is None else top

@@ -1,31 +1,31 @@
 r"""Globalised Newton's method with implicit differentiation, for any residual pytree.
 
-:func:`newton_solve` finds ``x`` with ``F(x) = 0`` for a residual ``F`` mapping a pytree to a
+:func:`newton_solve` finds `x` with `F(x) = 0` for a residual `F` mapping a pytree to a
 pytree of the same structure. The caller supplies the linear algebra (:class:`LinearSolver`),
-as lineax supplies it to optimistix, in three parts: ``assemble`` materialises ``J`` from the
-JVP of ``F`` at a point (and returns ``F`` there, computed once with it), ``factor`` factors
-``J - sigma D`` for a damping ``sigma``, ``D`` a non-negative diagonal the caller chooses (the
-"transient" unknowns of a pseudo-time continuation, scaled by ``|J_ii|``), and ``substitute``
+as lineax supplies it to optimistix, in three parts: `assemble` materialises `J` from the
+JVP of `F` at a point (and returns `F` there, computed once with it), `factor` factors
+`J - sigma D` for a damping `sigma`, `D` a non-negative diagonal the caller chooses (the
+"transient" unknowns of a pseudo-time continuation, scaled by `|J_ii|`), and `substitute`
 solves with the factors.
 
-Globalisation: the Newton step ``(J - sigma D) dx = -F`` is capped at ``max_step`` (in the
-norm ``step_size``) and halved until ``|F|^2`` decreases by Armijo's rule. Every trial point
+Globalisation: the Newton step `(J - sigma D) dx = -F` is capped at `max_step` (in the
+norm `step_size`) and halved until `|F|^2` decreases by Armijo's rule. Every trial point
 is evaluated with its JVPs (an accepted one starts the next step), so the residual appears in
 the compiled loop once, not again in a separate line search: that compiles faster. If
-``max_halvings`` halvings do not do, the step is rejected and ``sigma`` raised tenfold (a
-shorter pseudo-time step); after an accepted step ``sigma`` follows the residual (switched
+`max_halvings` halvings do not do, the step is rejected and `sigma` raised tenfold (a
+shorter pseudo-time step); after an accepted step `sigma` follows the residual (switched
 evolution relaxation,
-``sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)``), so the iteration ends as Newton,
-quadratically. ``sigma = 0`` is plain Newton, where it starts.
+`sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)`), so the iteration ends as Newton,
+quadratically. `sigma = 0` is plain Newton, where it starts.
 
 Derivatives come from the implicit function theorem (:func:`implicit_root`, a
 :func:`jax.custom_jvp` rule as :func:`jax.lax.custom_root` gives, but traced only when
-differentiating): the tangent of the solution solves ``J dx = -dF/dtheta dtheta`` with the
-same linear solver at ``sigma = 0``, never by differentiating the iterations; reverse mode
+differentiating): the tangent of the solution solves `J dx = -dF/dtheta dtheta` with the
+same linear solver at `sigma = 0`, never by differentiating the iterations; reverse mode
 transposes that linear solve.
 
 The outcome is an integer :class:`RESULTS` code (as diffrax and optimistix report theirs),
-never an exception: a caller decides whether to raise (eagerly) or to flag (under ``jit``).
+never an exception: a caller decides whether to raise (eagerly) or to flag (under `jit`).
 """
 
 from __future__ import annotations
@@ -55,32 +55,32 @@ __all__ = [
 
 
 class RESULTS(enum.IntEnum):
-    """Outcome of :func:`newton_solve` (stored as an ``int32`` array).
+    """Outcome of :func:`newton_solve` (stored as an `int32` array).
 
-    An :class:`enum.IntEnum`: ``RESULTS(code)`` looks a stored code up, e.g.
-    ``RESULTS(int(solution.result))``; :func:`result_message` explains it.
+    An :class:`enum.IntEnum`: `RESULTS(code)` looks a stored code up, e.g.
+    `RESULTS(int(solution.result))`; :func:`result_message` explains it.
 
     Parameters
     ----------
     value : int
-        A code: 0 ``successful``, 1 ``max_steps_reached``, 2 ``line_search_failed``,
-        3 ``nonfinite``.
+        A code: 0 `successful`, 1 `max_steps_reached`, 2 `line_search_failed`,
+        3 `nonfinite`.
 
     Raises
     ------
     ValueError
-        If ``value`` is not one of the codes.
+        If `value` is not one of the codes.
     """
 
-    #: ``max |F| <= tol`` (with a rounding-error bound: every ``|F_i| <= tol + noise_i``).
+    #: `max |F| <= tol` (with a rounding-error bound: every `|F_i| <= tol + noise_i`).
     successful = 0
-    #: ``max_steps`` iterations (accepted or rejected steps) without reaching ``tol``.
+    #: `max_steps` iterations (accepted or rejected steps) without reaching `tol`.
     max_steps_reached = 1
-    #: ``max_rejections`` consecutive steps rejected: no decrease of ``|F|`` even with strong
-    #: pseudo-time damping (a local minimum of ``|F|`` or a singular Jacobian).
+    #: `max_rejections` consecutive steps rejected: no decrease of `|F|` even with strong
+    #: pseudo-time damping (a local minimum of `|F|` or a singular Jacobian).
     line_search_failed = 2
-    #: ``F`` is not finite at the initial guess (NaN or infinite inputs, a guess outside the
-    #: domain of ``F``; the solvers also start at NaN for traced inputs out of their domain).
+    #: `F` is not finite at the initial guess (NaN or infinite inputs, a guess outside the
+    #: domain of `F`; the solvers also start at NaN for traced inputs out of their domain).
     nonfinite = 3
 
 
@@ -94,7 +94,7 @@ _MESSAGES = {
 
 
 def result_message(code: Any) -> str:
-    """``"name (explanation)"`` for a result code (an int or a concrete scalar array).
+    """`"name (explanation)"` for a result code (an int or a concrete scalar array).
 
     Parameters
     ----------
@@ -109,18 +109,18 @@ def result_message(code: Any) -> str:
     Raises
     ------
     ValueError
-        If ``code`` is not a :class:`RESULTS` value.
+        If `code` is not a :class:`RESULTS` value.
     """
     result = RESULTS(int(code))
     return f"{result.name} ({_MESSAGES[result]})"
 
 
 def raise_on_failure(solution: Any, tol: Any, error: type[Exception], what: str) -> None:
-    """Raise ``error(message, code, solution)`` if a concrete ``solution.result`` (any entry
-    of a batch) is not ``successful``; traced results pass (they are flagged, not raised).
+    """Raise `error(message, code, solution)` if a concrete `solution.result` (any entry
+    of a batch) is not `successful`; traced results pass (they are flagged, not raised).
 
-    ``solution`` has ``result``, ``iterations`` and ``residual`` (a solver's solution);
-    ``what`` names the solve in the message ("riser solve").
+    `solution` has `result`, `iterations` and `residual` (a solver's solution);
+    `what` names the solve in the message ("riser solve").
     """
     if not is_concrete(solution.result):
         return
@@ -139,14 +139,14 @@ def raise_on_failure(solution: Any, tol: Any, error: type[Exception], what: str)
 
 
 class LinearSolver(Protocol):
-    """How :func:`newton_solve` solves ``(J - sigma D) dx = rhs`` (see the module).
+    """How :func:`newton_solve` solves `(J - sigma D) dx = rhs` (see the module).
 
-    ``assemble(jvp) -> (F, system)``: ``jvp(t) = (F(x), J t)`` at one ``x`` (pytrees shaped
-    like the unknowns and the residual); ``system`` is ``J`` in whatever form ``factor`` takes.
-    ``factor(system, sigma) -> factors`` for a scalar ``sigma >= 0``; ``sigma = 0`` must be
-    ``J`` itself (it gives the implicit derivatives). ``substitute(factors, rhs) -> dx`` must
-    be linear in ``rhs`` (transposable) for reverse-mode derivatives. A solver without
-    pseudo-time may ignore ``sigma``; a rejected step then only shortens the line search.
+    `assemble(jvp) -> (F, system)`: `jvp(t) = (F(x), J t)` at one `x` (pytrees shaped
+    like the unknowns and the residual); `system` is `J` in whatever form `factor` takes.
+    `factor(system, sigma) -> factors` for a scalar `sigma >= 0`; `sigma = 0` must be
+    `J` itself (it gives the implicit derivatives). `substitute(factors, rhs) -> dx` must
+    be linear in `rhs` (transposable) for reverse-mode derivatives. A solver without
+    pseudo-time may ignore `sigma`; a rejected step then only shortens the line search.
     """
 
     def assemble(self, jvp: Callable[[Any], tuple[Any, Any]]) -> tuple[Any, Any]: ...
@@ -160,10 +160,10 @@ class LinearSolver(Protocol):
 class NewtonSolution:
     """Result of :func:`newton_solve`.
 
-    ``value``: the last accepted iterate (the root when ``result`` is ``successful``), carrying
-    implicit derivatives. ``result``: a :class:`RESULTS` code (``int32``). ``iterations``:
-    steps taken, accepted or rejected (``int32``). ``residual``: ``max |F|`` at ``value``.
-    ``jacobian``: the linear solver's ``system`` (``J``) at ``value``, as the last pass
+    `value`: the last accepted iterate (the root when `result` is `successful`), carrying
+    implicit derivatives. `result`: a :class:`RESULTS` code (`int32`). `iterations`:
+    steps taken, accepted or rejected (`int32`). `residual`: `max |F|` at `value`.
+    `jacobian`: the linear solver's `system` (`J`) at `value`, as the last pass
     assembled it; factored, it gives the implicit derivatives without a new assembly.
     """
 
@@ -199,13 +199,13 @@ def _iterate(
     fun, x0, linear_solver, tol, max_steps, max_step, step_size, max_halvings, max_rejections,
     noise=None,
 ):  # fmt: skip
-    """The globalised Newton loop (not differentiated). Returns ``x, aux``.
+    """The globalised Newton loop (not differentiated). Returns `x, aux`.
 
-    One ``while_loop``; each pass evaluates ``F`` and ``J`` at a trial point ``y = x + lam dx``
-    (one site of the residual in the program). Accepted, ``y`` becomes ``x`` and the next
-    step is solved there; refused, ``lam`` is halved; after ``max_halvings`` refusals the step
-    is rejected: ``sigma`` rises and ``x`` is evaluated again (``lam = 0``, a "fresh" pass, as
-    the first pass evaluates ``x0``).
+    One `while_loop`; each pass evaluates `F` and `J` at a trial point `y = x + lam dx`
+    (one site of the residual in the program). Accepted, `y` becomes `x` and the next
+    step is solved there; refused, `lam` is halved; after `max_halvings` refusals the step
+    is rejected: `sigma` rises and `x` is evaluated again (`lam = 0`, a "fresh" pass, as
+    the first pass evaluates `x0`).
     """
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(x0))
     inf = jnp.asarray(jnp.inf, dtype)
@@ -282,11 +282,11 @@ def _default_step_size(dx) -> jax.Array:
 def implicit_root(
     fun: Callable[[Any], Any], x: Any, linear_solver: LinearSolver, factors: Any = None
 ) -> Any:
-    r"""``x``, a root of ``fun``, with the derivatives of the implicit function theorem.
+    r"""`x`, a root of `fun`, with the derivatives of the implicit function theorem.
 
-    The value is ``x`` unchanged (no derivative flows into ``x`` itself); the tangent with
-    respect to the parameters ``theta`` that ``fun`` closes over solves
-    ``J dx = -(dF/dtheta) dtheta`` at ``x`` with ``linear_solver`` at ``sigma = 0``. A
+    The value is `x` unchanged (no derivative flows into `x` itself); the tangent with
+    respect to the parameters `theta` that `fun` closes over solves
+    `J dx = -(dF/dtheta) dtheta` at `x` with `linear_solver` at `sigma = 0`. A
     :func:`jax.custom_jvp` rule, traced only when differentiating; reverse mode transposes
     the linear solve. :func:`newton_solve` ends with it; a solver that found the root in one
     program can attach the derivatives in another.
@@ -294,34 +294,34 @@ def implicit_root(
     Parameters
     ----------
     fun : callable
-        Residual ``F``, as for :func:`newton_solve`.
+        Residual `F`, as for :func:`newton_solve`.
     x : pytree
-        A root of ``F`` (the derivatives are those of the root through ``x``).
+        A root of `F` (the derivatives are those of the root through `x`).
     linear_solver : LinearSolver
         As for :func:`newton_solve`.
     factors : pytree, optional
-        :func:`factor_at` ``(fun, x, linear_solver)``, computed beforehand (e.g. in another
-        program); then the rule only calls ``linear_solver.substitute``.
+        :func:`factor_at` `(fun, x, linear_solver)`, computed beforehand (e.g. in another
+        program); then the rule only calls `linear_solver.substitute`.
 
     Returns
     -------
     pytree
-        ``x``, carrying implicit derivatives.
+        `x`, carrying implicit derivatives.
     """
     converted, consts = jax.closure_convert(fun, x)
     return _implicit_root(jax.jit(converted), consts, x, linear_solver, factors)
 
 
 def jvp_at(fun: Callable[[Any], Any], x: Any) -> Callable[[Any], tuple[Any, Any]]:
-    """``t -> (F(x), J t)`` at ``x`` (under ``vmap`` over ``t``, ``F(x)`` is computed once);
-    ``fun`` is traced once, however often the map is applied or transformed."""
+    """`t -> (F(x), J t)` at `x` (under `vmap` over `t`, `F(x)` is computed once);
+    `fun` is traced once, however often the map is applied or transformed."""
     converted, consts = jax.closure_convert(fun, x)
     residual = jax.jit(converted)
     return lambda t: jax.jvp(lambda y: residual(y, *consts), (x,), (t,))
 
 
 def factor_at(fun: Callable[[Any], Any], x: Any, linear_solver: LinearSolver) -> Any:
-    """``linear_solver``'s factors of the Jacobian of ``fun`` at ``x`` (``sigma = 0``)."""
+    """`linear_solver`'s factors of the Jacobian of `fun` at `x` (`sigma = 0`)."""
     _, system = linear_solver.assemble(jvp_at(fun, x))
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(x))
     return linear_solver.factor(system, jnp.zeros((), dtype))
@@ -358,33 +358,33 @@ def newton_solve(
     max_rejections: int = 10,
     noise: Callable[[Any], Any] | None = None,
 ) -> NewtonSolution:
-    r"""Solve ``fun(x) = 0`` by globalised Newton; differentiable by the implicit function theorem.
+    r"""Solve `fun(x) = 0` by globalised Newton; differentiable by the implicit function theorem.
 
     Parameters
     ----------
     fun : callable
-        Residual ``F``: a pytree of float arrays to a pytree of the same structure. Every
+        Residual `F`: a pytree of float arrays to a pytree of the same structure. Every
         parameter it depends on (closed over) gets implicit derivatives.
     x0 : pytree
         Initial guess (its derivatives are zero: the root does not depend on it).
     linear_solver : LinearSolver
-        ``assemble``, ``factor`` and ``substitute`` for ``(J - sigma D) dx = rhs``; see
+        `assemble`, `factor` and `substitute` for `(J - sigma D) dx = rhs`; see
         :class:`LinearSolver`. It must hold no traced arrays (it is closed over by a
-        ``custom_jvp`` rule).
+        `custom_jvp` rule).
     tol : float or array
-        Tolerance on ``max |F|`` (may be traced).
+        Tolerance on `max |F|` (may be traced).
     max_steps : int or array
         Iteration limit, accepted and rejected steps together (may be traced).
     max_step : float
-        Cap on ``step_size(dx)`` of a full step (for unknowns in log variables: a factor
-        ``e^2``).
+        Cap on `step_size(dx)` of a full step (for unknowns in log variables: a factor
+        `e^2`).
     step_size : callable, optional
-        Size of a step ``dx`` for the cap; default ``max |dx|`` over every leaf.
+        Size of a step `dx` for the cap; default `max |dx|` over every leaf.
     max_halvings : int
         Step halvings per line search before the step is rejected (static).
     max_rejections : int
-        Consecutive rejected steps (each raising ``sigma`` tenfold) before giving up with
-        ``line_search_failed`` (may be traced).
+        Consecutive rejected steps (each raising `sigma` tenfold) before giving up with
+        `line_search_failed` (may be traced).
     noise : callable, optional
         `noise(x)`, shaped like `F`: a bound on the rounding error of each entry of `F` at `x`
         (machine epsilon times the magnitudes its terms cancel from). Given, the solve has
@@ -395,8 +395,8 @@ def newton_solve(
     Returns
     -------
     NewtonSolution
-        The last accepted iterate, a :class:`RESULTS` code, the iteration count, ``max |F|``
-        and the Jacobian there. Failures are reported in ``result``, never raised.
+        The last accepted iterate, a :class:`RESULTS` code, the iteration count, `max |F|`
+        and the Jacobian there. Failures are reported in `result`, never raised.
     """
     step_size = _default_step_size if step_size is None else step_size
     # The loop is not differentiated: it sees the parameters without their tangents, and

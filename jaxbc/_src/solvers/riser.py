@@ -2,10 +2,10 @@ r"""Steady, fully developed gas–solid flow up a vertical pipe with Johnson–J
 
 The second scene on the shared core (after :mod:`jaxbc._src.solvers.couette`): the problem of
 Sinclair & Jackson, AIChE J. 35 (1989) 1473–1486, a two-fluid kinetic-theory model of gas and
-particles flowing upward in a pipe of radius ``R``, fully developed (``d/dz = 0`` except the
-uniform axial pressure gradient ``dp/dz``). Unknowns across the radius: gas axial velocity
-``v_g(r)``, solids axial velocity ``v_s(r)``, solids volume fraction ``alpha(r)`` and granular
-temperature ``Theta(r)``; ``z`` points up, gravity ``g`` down, ``eps = 1 - alpha``.
+particles flowing upward in a pipe of radius `R`, fully developed (`d/dz = 0` except the
+uniform axial pressure gradient `dp/dz`). Unknowns across the radius: gas axial velocity
+`v_g(r)`, solids axial velocity `v_s(r)`, solids volume fraction `alpha(r)` and granular
+temperature `Theta(r)`; `z` points up, gravity `g` down, `eps = 1 - alpha`.
 
 Equations (per unit volume)::
 
@@ -15,14 +15,14 @@ Equations (per unit volume)::
              not vary across the radius in fully developed flow)
     energy:  0 = (1/r) d/dr(r kappa dTheta/dr) + mu_s (dv_s/dr)^2 - gamma - 3 beta Theta
 
-``mu_g`` is the laminar gas viscosity (as Sinclair & Jackson), ``eps mu_g`` the gas-phase
-viscosity as MFiX writes it. ``P``, ``mu_s``, ``kappa``, ``gamma``: Lun et al. (1984) as MFiX's
-``LUN_1984`` (:mod:`jaxbc._src.solvers.closures`, shared with the Couette solver). ``3 beta
-Theta``: damping of the particle velocity fluctuations by the gas (viscous dissipation; MFiX's
-``-3 F_gs Theta``; switch off with ``Gas.damping=False``). No gas turbulence, no
+`mu_g` is the laminar gas viscosity (as Sinclair & Jackson), `eps mu_g` the gas-phase
+viscosity as MFiX writes it. `P`, `mu_s`, `kappa`, `gamma`: Lun et al. (1984) as MFiX's
+`LUN_1984` (:mod:`jaxbc._src.solvers.closures`, shared with the Couette solver). `3 beta
+Theta`: damping of the particle velocity fluctuations by the gas (viscous dissipation; MFiX's
+`-3 F_gs Theta`; switch off with `Gas.damping=False`). No gas turbulence, no
 fluctuation production by gas–particle slip.
 
-Drag ``beta`` (kg/m^3/s), as MFiX writes it (``drag_gs``)::
+Drag `beta` (kg/m^3/s), as MFiX writes it (`drag_gs`)::
 
     "wen_yu" (Wen & Yu, Chem. Eng. Prog. Symp. Ser. 62 (1966) 100):
         beta = (3/4) C_d rho_g eps alpha |v_g - v_s| eps^(-2.65) / d_p
@@ -33,41 +33,41 @@ Drag ``beta`` (kg/m^3/s), as MFiX writes it (``drag_gs``)::
     "gidaspow_blend" (MFiX GIDASPOW_BLEND, Lathouwers & Bellan 2000): the two branches blended
         by w = 1/2 + arctan(262.5 (alpha - 0.2))/pi (smooth, better for Newton).
 
-``|dv|`` is regularised as ``sqrt(dv^2 + (1e-12 U)^2)`` (``U`` the velocity unit) so the drag
+`|dv|` is regularised as `sqrt(dv^2 + (1e-12 U)^2)` (`U` the velocity unit) so the drag
 is smooth at zero slip.
 
 Boundary conditions: symmetry at the axis (zero gradients, zero flux through the axis face of
-zero area). At the wall ``r = R``: no slip for the gas; for the solids the Johnson–Jackson
+zero area). At the wall `r = R`: no slip for the gas; for the solids the Johnson–Jackson
 slip and energy conditions with the core wall terms (:mod:`jaxbc._src.boundary`)::
 
     -mu_s dv_s/dr = S(v_s(R))                           (Eq. 31 with S from Eq. 30)
     kappa dTheta/dr = v_s(R) S - D                      (Eq. 28 with D from Eq. 29)
 
-``phi`` constant or from any jaxbc method (:class:`~jaxbc._src.solvers.walls.Wall`, shared
-with the Couette solver); the spin correction uses ``-dv_s/dr`` (gradient into the flow).
+`phi` constant or from any jaxbc method (:class:`~jaxbc._src.solvers.walls.Wall`, shared
+with the Couette solver); the spin correction uses `-dv_s/dr` (gradient into the flow).
 
 Two modes (:class:`RiserFlow`): (a) the pressure gradient and the solids mass flux given, or
 (b) the gas and solids mass fluxes given and the pressure gradient an unknown. Mass fluxes are
-cross-section means, ``W_s = (2/R^2) int rho_p alpha v_s r dr``, ``W_g = (2/R^2) int rho_g eps
-v_g r dr`` (kg/m^2/s). The solids-pressure level (and in mode (b) the pressure gradient) are
+cross-section means, `W_s = (2/R^2) int rho_p alpha v_s r dr`, `W_g = (2/R^2) int rho_g eps
+v_g r dr` (kg/m^2/s). The solids-pressure level (and in mode (b) the pressure gradient) are
 global unknowns bordering the banded Jacobian, fixed by the flux constraints.
 
-Discretisation: finite volumes on ``N`` uniform annular cells (``N`` even), cell ``i`` on
-``[i h, (i+1) h]``, ``h = R/N``, of exact area ``r_i h`` per radian (``r_i`` the centre).
-Face fluxes are ``r_f`` times arithmetic means of cell properties times the centred gradient;
-at the wall, the wall-face properties and the second-order one-sided gradient ``(8 f_w - 9
-f_{N-1} + f_{N-2})/(3h)``; the axis face carries none (``r_f = 0``). The shear production in a
-cell is ``sum over its faces of r_f tau_f (v_f - v_i)`` (``v_f`` the face velocity), so the
+Discretisation: finite volumes on `N` uniform annular cells (`N` even), cell `i` on
+`[i h, (i+1) h]`, `h = R/N`, of exact area `r_i h` per radian (`r_i` the centre).
+Face fluxes are `r_f` times arithmetic means of cell properties times the centred gradient;
+at the wall, the wall-face properties and the second-order one-sided gradient `(8 f_w - 9
+f_{N-1} + f_{N-2})/(3h)`; the axis face carries none (`r_f = 0`). The shear production in a
+cell is `sum over its faces of r_f tau_f (v_f - v_i)` (`v_f` the face velocity), so the
 discrete balances telescope exactly (per radian, :func:`riser_budgets`)::
 
     R^2/2 (-dp/dz) = sum_i r_i h (eps_i rho_g + alpha_i rho_p) g + R (tau_g,w + S)
     sum_i prod_i + R (v_s(R) S - D) = sum_i r_i h (gamma_i + 3 beta_i Theta_i)
 
-Both hold to the solver tolerance (tested to 1e-10). Unknowns ``(v_g, v_s, log Theta,
-logit(alpha/alpha_max))`` on ``N + 2`` nodes (axis face, ``N`` cells, wall face; the axis row
-is the second-order zero-gradient extrapolation ``f_a = (9 f_0 - f_1)/8``) plus the border.
-Scales: lengths ``R``, densities ``rho_p``, velocities ``U = sqrt(g R)``. The Jacobian is banded
-(bandwidth 2) and bordered (one or two global unknowns): 20 + q coloured JVPs and an ``O(N)``
+Both hold to the solver tolerance (tested to 1e-10). Unknowns `(v_g, v_s, log Theta,
+logit(alpha/alpha_max))` on `N + 2` nodes (axis face, `N` cells, wall face; the axis row
+is the second-order zero-gradient extrapolation `f_a = (9 f_0 - f_1)/8`) plus the border.
+Scales: lengths `R`, densities `rho_p`, velocities `U = sqrt(g R)`. The Jacobian is banded
+(bandwidth 2) and bordered (one or two global unknowns): 20 + q coloured JVPs and an `O(N)`
 solve (:mod:`jaxbc._src.solvers.banded`), Newton with line search and pseudo-time
 (:mod:`jaxbc._src.solvers.newton`), implicit derivatives with respect to every parameter.
 
@@ -79,13 +79,13 @@ failed on 256-1024 cells). Mode (a) begins with a mode-(b) solve on 16 cells at 
 of a superficial velocity of five terminal velocities (or the homogeneous flow's), then mode
 (a) from it (from the homogeneous guess it found no flow on 16-64 cells, or the slow steady
 state with solids falling at the axis). Convergence: every residual row within `tol` of its
-rounding-error bound, ``4 eps`` times the magnitudes it cancels from (a centred flux of a
-flat profile errs by ``eps c (|f_{i+1}| + |f_i|)/h``; relative to the flux divergence that
-grows as ``N^2``).
+rounding-error bound, `4 eps` times the magnitudes it cancels from (a centred flux of a
+flat profile errs by `eps c (|f_{i+1}| + |f_i|)/h`; relative to the flux divergence that
+grows as `N^2`).
 
 Failures: as :func:`~jaxbc._src.solvers.couette.solve_couette`: a
 :class:`~jaxbc._src.solvers.newton.RESULTS` code in :attr:`RiserSolution.result`, NaN
-profiles when not converged, :class:`RiserConvergenceError` eagerly with ``throw=True``.
+profiles when not converged, :class:`RiserConvergenceError` eagerly with `throw=True`.
 """
 
 from __future__ import annotations
@@ -154,13 +154,13 @@ class Gas:
     drag : {"wen_yu", "gidaspow", "gidaspow_blend"}
         Drag law as MFiX writes it (see the module; static).
     damping : bool
-        Include the viscous damping ``3 beta Theta`` of the fluctuations (static).
+        Include the viscous damping `3 beta Theta` of the fluctuations (static).
 
     Raises
     ------
     ValueError
-        For an unknown ``drag``. ``rho`` and ``mu`` are not checked here: :func:`solve_riser`
-        raises it for concrete values out of range (and ``rho >= rho_p``).
+        For an unknown `drag`. `rho` and `mu` are not checked here: :func:`solve_riser`
+        raises it for concrete values out of range (and `rho >= rho_p`).
     """
 
     rho: Any = 1.2
@@ -174,28 +174,28 @@ class Gas:
 
 @pytree
 class RiserFlow:
-    """Pipe and operating point; give exactly one of ``pressure_gradient`` and ``gas_flux``.
+    """Pipe and operating point; give exactly one of `pressure_gradient` and `gas_flux`.
 
     Parameters
     ----------
     radius : float
-        Pipe radius ``R``, m.
+        Pipe radius `R`, m.
     solids_flux : float
-        Cross-section mean solids mass flux ``W_s > 0``, kg/m^2/s (upward).
+        Cross-section mean solids mass flux `W_s > 0`, kg/m^2/s (upward).
     pressure_gradient : float, optional
-        ``dp/dz < 0`` in Pa/m (mode (a)); the gas flux is then an output.
+        `dp/dz < 0` in Pa/m (mode (a)); the gas flux is then an output.
     gas_flux : float, optional
-        Cross-section mean gas mass flux ``W_g > 0``, kg/m^2/s (mode (b)); the pressure
+        Cross-section mean gas mass flux `W_g > 0`, kg/m^2/s (mode (b)); the pressure
         gradient is then an unknown.
     gravity : float
-        ``g > 0``, m/s^2.
+        `g > 0`, m/s^2.
 
     Raises
     ------
     ValueError
         Never on construction (nothing is checked here): :func:`solve_riser` raises it for
         concrete fields out of range (naming the field and its range) and for both or neither
-        of ``pressure_gradient`` and ``gas_flux``.
+        of `pressure_gradient` and `gas_flux`.
     """
 
     radius: Any = 0.015
@@ -206,7 +206,7 @@ class RiserFlow:
 
     @property
     def mode(self) -> str:
-        """``"pressure"`` (mode (a)) or ``"fluxes"`` (mode (b))."""
+        """`"pressure"` (mode (a)) or `"fluxes"` (mode (b))."""
         return "fluxes" if self.pressure_gradient is None else "pressure"
 
 
@@ -214,64 +214,64 @@ class RiserFlow:
 class RiserSolution:
     """Converged riser profiles (SI units).
 
-    ``r, gas_velocity, solids_velocity, theta, alpha``: cell centres and cell values, shape
-    ``(N,)``; ``solids_flux_profile = rho_p alpha v_s`` (kg/m^2/s). ``axis``: the values
-    ``[v_g, v_s, Theta, alpha]`` extrapolated to ``r = 0``. Wall values: ``slip`` (``v_s(R)``,
-    the gas does not slip), ``theta_wall``, ``alpha_wall``; ``gas_wall_shear_stress`` ``=
-    -eps mu_g dv_g/dr`` and ``solids_wall_shear_stress`` ``= S`` (Eq. 30) are the stresses the
-    phases exert on the wall, upward positive. ``pressure_gradient``: ``dp/dz`` (given or
-    solved); ``solids_pressure``: the uniform ``P``; ``gas_flux``, ``solids_flux``: the cross-
-    section means. ``converged``, ``iterations``, ``residual``, ``result`` as for Couette; when
+    `r, gas_velocity, solids_velocity, theta, alpha`: cell centres and cell values, shape
+    `(N,)`; `solids_flux_profile = rho_p alpha v_s` (kg/m^2/s). `axis`: the values
+    `[v_g, v_s, Theta, alpha]` extrapolated to `r = 0`. Wall values: `slip` (`v_s(R)`,
+    the gas does not slip), `theta_wall`, `alpha_wall`; `gas_wall_shear_stress` `=
+    -eps mu_g dv_g/dr` and `solids_wall_shear_stress` `= S` (Eq. 30) are the stresses the
+    phases exert on the wall, upward positive. `pressure_gradient`: `dp/dz` (given or
+    solved); `solids_pressure`: the uniform `P`; `gas_flux`, `solids_flux`: the cross-
+    section means. `converged`, `iterations`, `residual`, `result` as for Couette; when
     not converged every profile and value is NaN.
 
     Built by :func:`solve_riser` (a frozen dataclass registered as a JAX pytree, every field a
     leaf); the fields are its constructor's parameters. The shapes below are those of one
-    solve: a solve under ``vmap`` adds the batch axes in front. Floating fields have the
-    floating dtype of the inputs (``float64`` only with ``jax_enable_x64``).
+    solve: a solve under `vmap` adds the batch axes in front. Floating fields have the
+    floating dtype of the inputs (`float64` only with `jax_enable_x64`).
 
     Parameters
     ----------
     r : jax.Array
-        Cell centres ``(i + 1/2) R / N``, m, shape ``(N,)`` (finite even when not converged).
+        Cell centres `(i + 1/2) R / N`, m, shape `(N,)` (finite even when not converged).
     gas_velocity : jax.Array
-        Gas axial velocity ``v_g`` in the cells, m/s, shape ``(N,)``.
+        Gas axial velocity `v_g` in the cells, m/s, shape `(N,)`.
     solids_velocity : jax.Array
-        Solids axial velocity ``v_s`` in the cells, m/s, shape ``(N,)``.
+        Solids axial velocity `v_s` in the cells, m/s, shape `(N,)`.
     theta : jax.Array
-        Granular temperature in the cells, m^2/s^2, shape ``(N,)``.
+        Granular temperature in the cells, m^2/s^2, shape `(N,)`.
     alpha : jax.Array
-        Solids volume fraction in the cells, shape ``(N,)``, ``0 < alpha < alpha_max``.
+        Solids volume fraction in the cells, shape `(N,)`, `0 < alpha < alpha_max`.
     solids_flux_profile : jax.Array
-        ``rho_p alpha v_s`` in the cells, kg/m^2/s, shape ``(N,)``.
+        `rho_p alpha v_s` in the cells, kg/m^2/s, shape `(N,)`.
     axis : jax.Array
-        ``[v_g, v_s, Theta, alpha]`` extrapolated to ``r = 0`` (m/s, m/s, m^2/s^2, -),
-        shape ``(4,)``.
+        `[v_g, v_s, Theta, alpha]` extrapolated to `r = 0` (m/s, m/s, m^2/s^2, -),
+        shape `(4,)`.
     slip : jax.Array
-        Solids slip velocity ``v_s(R)`` at the wall, m/s, shape ``()``.
+        Solids slip velocity `v_s(R)` at the wall, m/s, shape `()`.
     theta_wall : jax.Array
-        Granular temperature at the wall face, m^2/s^2, shape ``()``.
+        Granular temperature at the wall face, m^2/s^2, shape `()`.
     alpha_wall : jax.Array
-        Solids volume fraction at the wall face, shape ``()``.
+        Solids volume fraction at the wall face, shape `()`.
     gas_wall_shear_stress : jax.Array
-        ``-eps mu_g dv_g/dr`` at the wall, Pa, shape ``()`` (upward positive).
+        `-eps mu_g dv_g/dr` at the wall, Pa, shape `()` (upward positive).
     solids_wall_shear_stress : jax.Array
-        ``S`` (Eq. 30) at the wall, Pa, shape ``()`` (upward positive).
+        `S` (Eq. 30) at the wall, Pa, shape `()` (upward positive).
     pressure_gradient : jax.Array
-        ``dp/dz`` (given in mode (a), solved for in mode (b)), Pa/m, shape ``()``.
+        `dp/dz` (given in mode (a), solved for in mode (b)), Pa/m, shape `()`.
     solids_pressure : jax.Array
-        Uniform solids pressure ``P`` (Lun et al. 1984), Pa, shape ``()``.
+        Uniform solids pressure `P` (Lun et al. 1984), Pa, shape `()`.
     gas_flux : jax.Array
-        Cross-section mean gas mass flux ``W_g``, kg/m^2/s, shape ``()``.
+        Cross-section mean gas mass flux `W_g`, kg/m^2/s, shape `()`.
     solids_flux : jax.Array
-        Cross-section mean solids mass flux ``W_s``, kg/m^2/s, shape ``()``.
+        Cross-section mean solids mass flux `W_s`, kg/m^2/s, shape `()`.
     converged : jax.Array
-        ``bool``, shape ``()``: ``result == RESULTS.successful``.
+        `bool`, shape `()`: `result == RESULTS.successful`.
     iterations : jax.Array
-        ``int32``, shape ``()``: Newton steps taken, accepted and rejected.
+        `int32`, shape `()`: Newton steps taken, accepted and rejected.
     residual : jax.Array
-        Max-norm of the scaled residual at the last accepted iterate, shape ``()``.
+        Max-norm of the scaled residual at the last accepted iterate, shape `()`.
     result : jax.Array
-        ``int32``, shape ``()``: the :class:`~jaxbc._src.solvers.newton.RESULTS` code.
+        `int32`, shape `()`: the :class:`~jaxbc._src.solvers.newton.RESULTS` code.
 
     Raises
     ------
@@ -303,7 +303,7 @@ class RiserSolution:
 
 
 class RiserConvergenceError(RuntimeError):
-    """Raised eagerly (``throw=True``) when the Newton solve fails (``result``, ``solution``)."""
+    """Raised eagerly (`throw=True`) when the Newton solve fails (`result`, `solution`)."""
 
     def __init__(self, message: str, result: RESULTS, solution: RiserSolution):
         super().__init__(message)
@@ -316,36 +316,36 @@ class RiserConvergenceError(RuntimeError):
 
 
 def drag_coefficient(alpha, slip, gas: Gas, material: Material, *, slip_floor=0.0) -> jax.Array:
-    r"""Gas–solid momentum exchange coefficient ``beta`` (kg/m^3/s), as MFiX writes it.
+    r"""Gas–solid momentum exchange coefficient `beta` (kg/m^3/s), as MFiX writes it.
 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, ``0 <= alpha < 1`` (not checked).
+        Solids volume fraction, `0 <= alpha < 1` (not checked).
     slip : array_like
-        Gas–solid relative velocity ``v_g - v_s`` (m/s); only ``|slip|`` enters.
+        Gas–solid relative velocity `v_g - v_s` (m/s); only `|slip|` enters.
     gas : Gas
-        Gas density, viscosity and ``drag`` law (``"wen_yu"``, ``"gidaspow"``,
-        ``"gidaspow_blend"``; formulas in the module docstring).
+        Gas density, viscosity and `drag` law (`"wen_yu"`, `"gidaspow"`,
+        `"gidaspow_blend"`; formulas in the module docstring).
     material : Material
         Particle diameter.
     slip_floor : float
-        ``|slip|`` is taken as ``sqrt(slip^2 + slip_floor^2)`` (smooth at zero slip).
+        `|slip|` is taken as `sqrt(slip^2 + slip_floor^2)` (smooth at zero slip).
 
     Returns
     -------
     jax.Array
-        ``beta >= 0``, kg/m^3/s, of the broadcast shape of ``alpha``, ``slip`` and the
-        array fields of ``gas`` and ``material`` used, in their floating dtype.
+        `beta >= 0`, kg/m^3/s, of the broadcast shape of `alpha`, `slip` and the
+        array fields of `gas` and `material` used, in their floating dtype.
 
     Raises
     ------
     ValueError
         Never: nothing is checked (the function is the solver's inner kernel). Zero slip is
-        fine (finite ``beta``, no ``1/|slip|``); out-of-domain values give non-physical
-        numbers instead: ``alpha = 1`` gives NaN (``"gidaspow"``: ``inf``), ``alpha > 1`` NaN
-        (``"gidaspow"``: a negative ``beta``), ``d_p = 0`` or ``rho = 0`` ``inf``/NaN. An
-        unknown ``drag`` cannot occur (:class:`Gas` rejects it).
+        fine (finite `beta`, no `1/|slip|`); out-of-domain values give non-physical
+        numbers instead: `alpha = 1` gives NaN (`"gidaspow"`: `inf`), `alpha > 1` NaN
+        (`"gidaspow"`: a negative `beta`), `d_p = 0` or `rho = 0` `inf`/NaN. An
+        unknown `drag` cannot occur (:class:`Gas` rejects it).
     """
     eps = 1.0 - alpha
     d_p = material.d_p
@@ -380,7 +380,7 @@ _SLIP_FLOOR = 1e-12  # |v_g - v_s| floor in units of U (smooth drag at zero slip
 
 
 def _units(flow: RiserFlow, gas: Gas, material: Material):
-    """Unit material and gas, and the scales ``(U, stress = rho_p g R)``."""
+    """Unit material and gas, and the scales `(U, stress = rho_p g R)`."""
     R, g = flow.radius, flow.gravity
     U = jnp.sqrt(g * R)
     mat = dataclasses.replace(material, rho_p=1.0, d_p=material.d_p / R)
@@ -390,7 +390,7 @@ def _units(flow: RiserFlow, gas: Gas, material: Material):
 
 
 def _state(x, mat: Material):
-    """``(v_g, v_s, Theta, alpha)`` from ``(v_g, v_s, log Theta, logit(alpha/alpha_max))``."""
+    """`(v_g, v_s, Theta, alpha)` from `(v_g, v_s, log Theta, logit(alpha/alpha_max))`."""
     return x[:, 0], x[:, 1], jnp.exp(x[:, 2]), mat.alpha_max * jax.nn.sigmoid(x[:, 3])
 
 
@@ -402,7 +402,7 @@ def _geometry(n, dtype):
 
 
 def _fields(x, mat: Material, ug: Gas):
-    """Face fluxes (per unit face length, times ``r_f``) and cell quantities."""
+    """Face fluxes (per unit face length, times `r_f`) and cell quantities."""
     n = x.shape[0] - 2
     h, rc, rf, vol = _geometry(n, x.dtype)
     vg, vs, th, al = _state(x, mat)
@@ -451,7 +451,7 @@ def _cell_sources(f, mat, ug, dpdz):
 
 
 def _production(f):
-    """Shear production per cell, ``sum over faces of r_f tau_f (v_f - v_i)`` (telescoping)."""
+    """Shear production per cell, `sum over faces of r_f tau_f (v_f - v_i)` (telescoping)."""
     c, rf, tau, vf = f["cells"], f["rf"], f["tau_s"], f["vs_face"]
     vs = f["vs"][c]
     return rf[1:] * tau[1:] * (vf[1:] - vs) + rf[:-1] * tau[:-1] * (vs - vf[:-1])
@@ -465,7 +465,7 @@ def _fluxes_mean(f, ug):
 
 
 def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
-    """Scaled residuals shaped like the unknowns ``(x, p)``, ``p = [log P(, dp/dz)]``."""
+    """Scaled residuals shaped like the unknowns `(x, p)`, `p = [log P(, dp/dz)]`."""
     x, p = xp
     logp = p[0]
     dpdz = p[1] if n_border == 2 else dpdz_given
@@ -583,7 +583,7 @@ _NVAR = 4
 
 
 def _linear_solver(rows: int, n_border: int, dtype) -> banded.BorderedNewtonSolver:
-    """``(J - sigma D) dx = rhs``, ``D = |J_ii|`` on the cell momentum and energy rows."""
+    """`(J - sigma D) dx = rhs`, `D = |J_ii|` on the cell momentum and energy rows."""
     transient = np.zeros((rows, _NVAR))
     transient[1:-1, :3] = 1.0
     return banded.BorderedNewtonSolver((rows, _NVAR), n_border, _BANDWIDTH, transient, dtype)
@@ -596,7 +596,7 @@ def _step_size(xp):
 
 
 def _bisect(fun, lo, hi, steps=60):
-    """Root of an increasing scalar ``fun`` on ``[lo, hi]`` (the end if there is none)."""
+    """Root of an increasing scalar `fun` on `[lo, hi]` (the end if there is none)."""
 
     def body(_, ab):
         a, b = ab
@@ -619,9 +619,9 @@ def _drag_force(a, dv, ug, mat):
 
 
 def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
-    """Uniform ``alpha`` and ``Theta`` of the homogeneous flow (drag carries the solids' weight),
-    a parabolic ``v_s`` and a gas velocity with a wall layer of the drag length ``sqrt(mu_g /
-    beta)``; all in units."""
+    """Uniform `alpha` and `Theta` of the homogeneous flow (drag carries the solids' weight),
+    a parabolic `v_s` and a gas velocity with a wall layer of the drag length `sqrt(mu_g /
+    beta)`; all in units."""
     dtype = jnp.result_type(ws, float)
     amax = mat.alpha_max
     buoy = lambda a: _buoyant_weight(a, ug)  # noqa: E731
@@ -801,23 +801,23 @@ def solve_riser(
     r"""Solve steady fully developed gas–solid upflow in a vertical pipe (Sinclair & Jackson 1989).
 
     Model, boundary conditions and discretisation: see :mod:`jaxbc._src.solvers.riser`.
-    Differentiable with respect to every array field of ``flow``, ``gas``, ``material`` and
-    ``wall`` by implicit differentiation of the converged discrete equations; jit-/vmap-able.
+    Differentiable with respect to every array field of `flow`, `gas`, `material` and
+    `wall` by implicit differentiation of the converged discrete equations; jit-/vmap-able.
 
     Parameters
     ----------
     flow : RiserFlow
-        Radius, solids flux and exactly one of ``pressure_gradient`` (mode (a)) or
-        ``gas_flux`` (mode (b)).
+        Radius, solids flux and exactly one of `pressure_gradient` (mode (a)) or
+        `gas_flux` (mode (b)).
     gas : Gas
         Gas density, laminar viscosity, drag law, fluctuation damping.
     material : Material
-        Particle restitution, diameter (``d_p <= R/10``), density, packing limit, ``g0``.
+        Particle restitution, diameter (`d_p <= R/10`), density, packing limit, `g0`.
     wall : Wall
-        The Johnson–Jackson wall (constant ``phi`` or ``phi`` from ``mu``, ``e_w``, ``method``,
-        ``law``, ``spin``), as for :func:`~jaxbc._src.solvers.couette.solve_couette`.
+        The Johnson–Jackson wall (constant `phi` or `phi` from `mu`, `e_w`, `method`,
+        `law`, `spin`), as for :func:`~jaxbc._src.solvers.couette.solve_couette`.
     n_cells : int
-        Number of uniform radial cells, even, ``>= 4`` (static).
+        Number of uniform radial cells, even, `>= 4` (static).
     tol : float, optional
         Newton tolerance on the residual rows, each relative to the magnitude of its terms:
         converged when every row lies within `tol` of its own rounding-error bound (which
@@ -836,16 +836,16 @@ def solve_riser(
     Returns
     -------
     RiserSolution
-        Profiles, wall values, ``dp/dz``, mass fluxes and the Newton outcome (NaN profiles when
+        Profiles, wall values, `dp/dz`, mass fluxes and the Newton outcome (NaN profiles when
         not converged).
 
     Raises
     ------
     ValueError
         For concrete out-of-range parameters (naming the parameter and its range), a flow
-        with both or neither of ``pressure_gradient`` and ``gas_flux``, a bad ``n_cells``.
+        with both or neither of `pressure_gradient` and `gas_flux`, a bad `n_cells`.
     RiserConvergenceError
-        Eagerly with ``throw=True`` when the Newton solve fails.
+        Eagerly with `throw=True` when the Newton solve fails.
     """
     _check_inputs(flow, gas, material, wall, n_cells, 1.0 if tol is None else tol, max_iter)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
@@ -992,45 +992,45 @@ def riser_budgets(
 
     Evaluated from the returned profiles with the same face fluxes as the solver:
 
-    * axial momentum: ``pressure_force = R^2/2 (-dp/dz)``, ``weight = sum r_i h (eps rho_g +
-      alpha rho_p) g``, ``wall_shear = R (tau_g,w + S)``; ``momentum_imbalance = pressure_force
-      - weight - wall_shear``;
-    * granular energy: ``shear_production`` (discrete, telescoping), ``wall_flux = R (v_s(R) S
-      - D)`` (net, into the flow), ``wall_slip_work = R v_s(R) S``, ``wall_dissipation = R D``,
-      ``collisional_dissipation = sum r_i h gamma_i``, ``drag_dissipation = sum r_i h 3 beta
-      Theta`` and ``energy_imbalance = production + wall_flux - collisional - drag``.
+    * axial momentum: `pressure_force = R^2/2 (-dp/dz)`, `weight = sum r_i h (eps rho_g +
+      alpha rho_p) g`, `wall_shear = R (tau_g,w + S)`; `momentum_imbalance =
+      pressure_force - weight - wall_shear`;
+    * granular energy: `shear_production` (discrete, telescoping), `wall_flux = R (v_s(R)
+      S - D)` (net, into the flow), `wall_slip_work = R v_s(R) S`, `wall_dissipation = R D`,
+      `collisional_dissipation = sum r_i h gamma_i`, `drag_dissipation = sum r_i h 3 beta
+      Theta` and `energy_imbalance = production + wall_flux - collisional - drag`.
 
     Both imbalances vanish to the solver tolerance (relative to the largest term).
 
     Parameters
     ----------
     solution : RiserSolution
-        One converged solve (not a batch: under ``vmap`` call this inside the ``vmap``), from
-        :func:`solve_riser` with the same ``flow``, ``gas``, ``material`` and ``wall``; a
+        One converged solve (not a batch: under `vmap` call this inside the `vmap`), from
+        :func:`solve_riser` with the same `flow`, `gas`, `material` and `wall`; a
         non-converged (NaN) solution gives NaN budgets.
     flow : RiserFlow
-        Radius and gravity (``pressure_gradient``/``gas_flux`` are read from ``solution``).
+        Radius and gravity (`pressure_gradient`/`gas_flux` are read from `solution`).
     gas : Gas
-        Gas density, viscosity, drag law and ``damping`` (``drag_dissipation`` is 0 without).
+        Gas density, viscosity, drag law and `damping` (`drag_dissipation` is 0 without).
     material : Material
-        As for the solve (closures of Lun et al. 1984 and ``rho_p``).
+        As for the solve (closures of Lun et al. 1984 and `rho_p`).
     wall : Wall
-        As for the solve; only ``e_w`` enters (the wall dissipation ``D``; ``S`` is read from
-        ``solution``).
+        As for the solve; only `e_w` enters (the wall dissipation `D`; `S` is read from
+        `solution`).
 
     Returns
     -------
     dict of str to jax.Array
-        Scalars (shape ``()``), per radian and per metre of pipe: ``pressure_force``,
-        ``weight``, ``wall_shear``, ``momentum_imbalance`` in N/m; ``shear_production``,
-        ``wall_flux``, ``wall_slip_work``, ``wall_dissipation``, ``collisional_dissipation``,
-        ``drag_dissipation``, ``energy_imbalance`` in W/m.
+        Scalars (shape `()`), per radian and per metre of pipe: `pressure_force`,
+        `weight`, `wall_shear`, `momentum_imbalance` in N/m; `shear_production`,
+        `wall_flux`, `wall_slip_work`, `wall_dissipation`, `collisional_dissipation`,
+        `drag_dissipation`, `energy_imbalance` in W/m.
 
     Raises
     ------
     ValueError
-        From the closures and wall terms for concrete out-of-range inputs (e.g. ``e_w``
-        outside ``[0, 1]``, ``rho_p <= 0``, Bagnold ``alpha_max`` outside ``(0, 1]``), naming
+        From the closures and wall terms for concrete out-of-range inputs (e.g. `e_w`
+        outside `[0, 1]`, `rho_p <= 0`, Bagnold `alpha_max` outside `(0, 1]`), naming
         the parameter; traced: NaN. Nothing else is checked: use the arguments of the solve.
     """
     R, g, rho_p = flow.radius, flow.gravity, material.rho_p

@@ -1,9 +1,9 @@
 r"""The Johnson–Jackson wall of the solvers: its parameters and its terms in one place.
 
-:class:`Wall` holds one wall's friction, restitution and the way ``phi`` is found (a constant,
+:class:`Wall` holds one wall's friction, restitution and the way `phi` is found (a constant,
 or any jaxbc method or wall model, Eq. 41–46); :func:`wall_terms` evaluates the collisional
-stress ``S`` (Eq. 30) and the dissipation ``D`` (Eq. 29) on several walls at once. Walls that
-differ only in ``mu``, ``e_w`` and ``phi`` (the common case: the same method on both Couette
+stress `S` (Eq. 30) and the dissipation `D` (Eq. 29) on several walls at once. Walls that
+differ only in `mu`, `e_w` and `phi` (the common case: the same method on both Couette
 walls) are evaluated in one vectorised call, so the specularity code is traced and compiled
 once per solve, not once per wall. Every solver (Couette, riser) uses these and nothing else.
 """
@@ -56,7 +56,7 @@ REQUIRED = _Required()
 
 @pytree(meta=("spin", "law", "kinematics"))
 class Wall:
-    """One Johnson–Jackson wall: ``phi`` a constant or from collision physics (Eq. 28–31, 41–46).
+    """One Johnson–Jackson wall: `phi` a constant or from collision physics (Eq. 28–31, 41–46).
 
     A wall's physics is the user's to state: `e_w` is always required, `mu` unless a constant
     `phi` is given (there is no default wall).
@@ -70,22 +70,22 @@ class Wall:
         Particle–wall restitution `0 <= e_w <= 1` (required): wall dissipation (Eq. 29) and
         `k = 3.5 mu (1 + e_w)`.
     phi : float, optional
-        Constant specularity coefficient ``0 <= phi <= 1`` (as MFiX and OpenFOAM take it by
-        default). Given, it is used and ``mu``, ``spin`` and ``law`` are not.
+        Constant specularity coefficient `0 <= phi <= 1` (as MFiX and OpenFOAM take it by
+        default). Given, it is used and `mu`, `spin` and `law` are not.
     method : str or jaxbc.methods.Method
-        How ``phi`` follows from ``mu`` and ``e_w`` when ``phi`` is not given: a method object
+        How `phi` follows from `mu` and `e_w` when `phi` is not given: a method object
         (:class:`jaxbc.methods.Exact`, :class:`~jaxbc.methods.Fit`, ...) or its name, the same
-        ones :func:`jaxbc.effective_specularity` takes; ``"auto"`` picks
-        :func:`jaxbc.methods.auto_method` for ``law`` (planar step). Stored as the method
-        object, a pytree: its array parameters (``Fit.phi0``) are differentiable.
-        ``"constant"`` is a legacy alias that requires ``phi``.
+        ones :func:`jaxbc.effective_specularity` takes; `"auto"` picks
+        :func:`jaxbc.methods.auto_method` for `law` (planar step). Stored as the method
+        object, a pytree: its array parameters (`Fit.phi0`) are differentiable.
+        `"constant"` is a legacy alias that requires `phi`.
     spin : bool
         Apply the spin correction Eq. 45–46 (static).
     law : {"rigid", "wu"}
         Collision law by name (static).
     kinematics : {"planar", "full"}, optional
         As for :func:`jaxbc.effective_specularity` (static): default the method's own (a wall
-        model's, :func:`jaxbc.wall_model`), else ``"planar"``.
+        model's, :func:`jaxbc.wall_model`), else `"planar"`.
 
     Raises
     ------
@@ -292,7 +292,7 @@ def check_wall(name: str, wall: Wall) -> Any:
 
 
 def stack_walls(walls: Sequence[Wall]) -> Wall | None:
-    """One :class:`Wall` with ``mu``, ``e_w``, ``phi`` stacked along a first axis, or ``None``.
+    """One :class:`Wall` with `mu`, `e_w`, `phi` stacked along a first axis, or `None`.
 
     Possible when the walls share their static fields and their method (the same object, or
     one without array parameters): then one evaluation serves them all.
@@ -316,8 +316,8 @@ def stack_walls(walls: Sequence[Wall]) -> Wall | None:
 
 
 def _stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
-    """``S`` (Eq. 30) without the public functions' checks: the solver validated its inputs
-    once, and ``alpha``, ``Theta`` come from unknowns that keep them in range."""
+    """`S` (Eq. 30) without the public functions' checks: the solver validated its inputs
+    once, and `alpha`, `Theta` come from unknowns that keep them in range."""
     if wall.phi is not None:
         phi_u = wall.phi * u_slip
     else:
@@ -333,9 +333,9 @@ def _dissipation(wall: Wall, theta, alpha, mat: Material):
 
 
 def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material):
-    """``(S, D)`` on each wall (Eq. 30, 29): arrays of shape ``(len(walls),)``.
+    """`(S, D)` on each wall (Eq. 30, 29): arrays of shape `(len(walls),)`.
 
-    ``u_slip``, ``theta``, ``alpha`` are the wall-face values and ``dudn`` the slip gradient
+    `u_slip`, `theta`, `alpha` are the wall-face values and `dudn` the slip gradient
     into the flow (used only by the spin correction), one entry per wall.
     """
     stacked = stack_walls(walls)
@@ -350,7 +350,7 @@ def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material)
 
 
 def wall_dissipations(walls: Sequence[Wall], theta, alpha, mat: Material):
-    """``D`` (Eq. 29) on each wall, along the last axis of ``theta`` and ``alpha``."""
+    """`D` (Eq. 29) on each wall, along the last axis of `theta` and `alpha`."""
     return jnp.stack(
         [_dissipation(w, theta[..., i], alpha[..., i], mat) for i, w in enumerate(walls)],
         axis=-1,
