@@ -26,6 +26,7 @@ nav:
   - The riser solver: riser.md
   - Sharded evaluation: sharding.md
   - The paper's claims: claims.md
+  - Domains and edge values: domain.md
   - Notebooks:
       - Collision laws: notebooks/collision_laws.ipynb
       - Effective specularity: notebooks/effective_specularity.ipynb

@@ -1,0 +1,164 @@
+"""Hard inputs, references and settings for the property suite (tests/test_domain_properties.py).
+
+The rows of docs/domain.md are checked on arrays of `N` generated values evaluated in one
+vectorised call, so that each function compiles once per dtype and mode. The references here
+are limits derived on paper (docs/domain.md, "Limits used as references"), independent of the
+library's code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, Phase, settings
+from hypothesis import strategies as st
+from scipy import special as sp
+
+#: Values per generated example: every example is one vectorised call of this fixed shape.
+N = 128
+
+#: Examples per property: derandomized (a fixed seed), no example database, no deadline (the
+#: first example of each property includes the compilation). No shrinking: an array of `N`
+#: values shrinks for minutes; the failure message lists the offending entries themselves
+#: (each a minimal input), see `report` in tests/test_domain_properties.py.
+DOMAIN_SETTINGS = settings(
+    max_examples=10,
+    derandomize=True,
+    database=None,
+    deadline=None,
+    phases=(Phase.explicit, Phase.reuse, Phase.generate),
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+#: For the costlier properties (full kinematics, gradients of the quadrature, solvers).
+FEW_SETTINGS = settings(DOMAIN_SETTINGS, max_examples=4)
+
+#: Inputs tried, per property (test id -> count); the last test of the suite checks the total.
+TRIED: dict[str, int] = {}
+
+
+def count(test_id: str, n: int) -> None:
+    """Record `n` more inputs tried by the property `test_id`."""
+    TRIED[test_id] = TRIED.get(test_id, 0) + int(n)
+
+
+def edges(dtype) -> list[float]:
+    """The non-negative edge values of a dtype: 0, the smallest subnormal and normal numbers,
+    a few decades, the largest finite. Signs, inf and NaN are added by the strategies."""
+    fi = np.finfo(dtype)
+    sub = float(np.nextafter(dtype(0), dtype(1)))
+    vals = [0.0, sub, 2 * sub, float(fi.tiny), 1e-300, 1e-150, 1e-38, 1e-30, 1e-18, 1e-15]
+    vals += [1e-10, 1e-8, 1e-4, 0.1, 0.5, 1.0, 1.0 - float(fi.eps), 2.9, 7.0, 10.0, 1e3, 1e4]
+    vals += [1e8, 1e15, 1e30, 1e38, 1e150, 1e300, float(fi.max)]
+    out = sorted({float(dtype(v)) for v in vals if np.isfinite(dtype(v))})
+    return out
+
+
+def magnitudes(dtype, lo: float = 0.0, hi: float = math.inf, *, lo_open=False, hi_open=False):
+    """Non-negative floats of `dtype` in `[lo, hi]`: edge values and log-uniform values over
+    the whole range (every decade equally likely), as Python floats exactly representable."""
+    fi = np.finfo(dtype)
+    top = min(hi, float(fi.max))
+    bottom = max(lo, float(np.nextafter(dtype(0), dtype(1))))
+
+    def ok(x: float) -> bool:
+        if lo_open and x <= lo or x < lo:
+            return False
+        return not (hi_open and x >= hi or x > hi)
+
+    picked = [v for v in edges(dtype) if ok(v)]
+    if ok(hi) and math.isfinite(hi):
+        picked.append(float(dtype(hi)))
+    if ok(lo):
+        picked.append(float(dtype(lo)))
+    strategies = [st.sampled_from(sorted(set(picked)))] if picked else []
+    if bottom < top:
+        e_lo, e_hi = math.log10(bottom), math.log10(top)
+
+        def from_exponent(e: float) -> float:
+            x = 10.0 ** min(e, 308.0) * 10.0 ** max(e - 308.0, 0.0) if e < e_hi else top
+            return float(dtype(min(max(x, bottom), top)))
+
+        strategies.append(st.floats(e_lo, e_hi).map(from_exponent))
+    return st.one_of(*strategies).filter(ok)
+
+
+def hard_array(
+    dtype,
+    lo: float = 0.0,
+    hi: float = math.inf,
+    *,
+    signed: bool = False,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    inf: bool = False,
+):
+    """Arrays of `N` hard values of `dtype`: magnitudes in `[lo, hi]`, with random signs when
+    `signed` (then the domain is `|x| in [lo, hi]`), and `+-inf` mixed in when `inf`."""
+    elem = magnitudes(dtype, lo, hi, lo_open=lo_open, hi_open=hi_open)
+    if signed:
+        elem = st.tuples(elem, st.booleans()).map(lambda t: -t[0] if t[1] else t[0])
+    if inf:
+        elem = st.one_of(elem, st.sampled_from([math.inf, -math.inf] if signed else [math.inf]))
+    return st.lists(elem, min_size=N, max_size=N).map(lambda xs: np.asarray(xs, dtype))
+
+
+def bad_mask():
+    """Boolean masks of length `N` marking the entries to spoil (at least one)."""
+    return st.lists(st.booleans(), min_size=N, max_size=N).map(np.asarray).filter(np.any)
+
+
+# ---- references derived on paper (docs/domain.md, "Limits used as references") -------------
+
+SQRT_2PI = math.sqrt(2.0 * math.pi)
+
+
+def full_mean_cosine(v):
+    """`E[w_1/|w|]` for `w ~ N((v, 0), I_2)`: `sqrt(pi/8) v e^(-x) (I_0(x) + I_1(x))`,
+    `x = v^2/4` (a Rice distribution's mean cosine), with its asymptotic series for large `x`."""
+    v = np.abs(np.asarray(v, np.float64))
+    with np.errstate(over="ignore", invalid="ignore"):
+        x = v * v / 4.0
+        small = x < 1e6
+        xs = np.where(small, x, 1.0)
+        exact = math.sqrt(math.pi / 8.0) * v * (sp.ive(0, xs) + sp.ive(1, xs))
+        xl = np.where(small, 1.0, x)
+        asym = 1.0 - 1.0 / (8.0 * xl) - 3.0 / (128.0 * xl * xl)  # 2 sqrt(pi/8) v / sqrt(2 pi x) = 1
+    return np.where(small, exact, asym)
+
+
+def sliding_limit(r, k, kinematics: str):
+    """`phi'` when every collision slides (`g = 1`): `(2k / (7 sqrt(2 pi))) m(v) / v`, `v = sqrt3
+    r`, `m = erf(v/sqrt2)` (planar) or `E[w_1/|w|]` (full). It is the limit `k -> 0` at any `r`
+    (relative error O(k^2)) and `r -> inf` at fixed `k` (exponentially small once `v >= 50 (1+k)`),
+    for every law with `g = 1` beyond a finite `psi_sat` (rigid: 7, Wu: 5.79)."""
+    r = np.abs(np.asarray(r, np.float64))
+    k = np.asarray(k, np.float64)
+    v = math.sqrt(3.0) * r
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        if kinematics == "planar":
+            m_over_v = np.where(v < 1e-8, math.sqrt(2.0 / math.pi), sp.erf(v / math.sqrt(2)) / v)
+        else:
+            m_over_v = np.where(
+                v < 1e-8, math.sqrt(math.pi / 8.0), full_mean_cosine(v) / np.where(v > 0, v, 1.0)
+            )
+        return 2.0 * k / (7.0 * SQRT_2PI) * m_over_v
+
+
+#: `phi'(r, inf)`, every finite `r` (no collision slides): `g'(0)`, i.e. 1/7 for the rigid law
+#: (both kinematics), Eq. 21's linear coefficient 0.094 for Wu et al.
+NO_SLIDING_LIMIT = {"rigid": 1.0 / 7.0, "wu": 0.094}
+
+#: Upper bounds of `phi'` over all `r` and `k`: rigid `phi'(0, inf) = 1/7` (both kinematics);
+#: Wu et al. exceed it (their `g(psi)/psi` peaks above 1/7): the maximum measured with the
+#: quadrature on a dense grid, rounded up (docs/domain.md).
+BOUND = {"rigid": 1.0 / 7.0, "wu": 0.153}
+
+
+def rigid_planar_d_rphi_dr(r, k):
+    """`d (r phi') / dr = (4/7) T(c v, k)`, `c = 1/sqrt(1+k^2)`, `v = sqrt3 r` (docs/model.md),
+    rigid law with the planar step, by SciPy's Owen's T (independent of the library)."""
+    r = np.asarray(r, np.float64)
+    k = np.asarray(k, np.float64)
+    c = 1.0 / np.sqrt(1.0 + k * k)
+    return (4.0 / 7.0) * sp.owens_t(c * math.sqrt(3.0) * np.abs(r), k)
