@@ -160,5 +160,22 @@ def rigid_planar_d_rphi_dr(r, k):
     rigid law with the planar step, by SciPy's Owen's T (independent of the library)."""
     r = np.asarray(r, np.float64)
     k = np.asarray(k, np.float64)
-    c = 1.0 / np.sqrt(1.0 + k * k)
-    return (4.0 / 7.0) * sp.owens_t(c * math.sqrt(3.0) * np.abs(r), k)
+    with np.errstate(over="ignore"):
+        c = np.where(k < 1e150, 1.0 / np.sqrt(1.0 + k * k), 1.0 / k)
+    return (4.0 / 7.0) * owens_t(c * math.sqrt(3.0) * np.abs(r), k)
+
+
+def owens_t(h, a):
+    """Owen's `T(h, a)` for `h >= 0`, `a >= 0`: SciPy's for `a <= 1`, and for `a > 1` (where
+    SciPy's loses accuracy as `a -> inf`) the reflection `T(h, a) = (P(h) Q(ah) + P(ah) Q(h))/2
+    - T(ah, 1/a)`, `Q = 1 - P`, written without cancellation."""
+    h = np.asarray(h, np.float64)
+    a = np.asarray(a, np.float64)
+    big = a > 1
+    a_small = np.where(big, 1.0, a)
+    a_big = np.where(big, a, 2.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        ah = h * a_big
+        reflected = 0.5 * (sp.ndtr(h) * sp.ndtr(-ah) + sp.ndtr(ah) * sp.ndtr(-h))
+        reflected = reflected - sp.owens_t(ah, 1.0 / a_big)
+    return np.where(big, reflected, sp.owens_t(h, a_small))

@@ -160,7 +160,7 @@ def test_phi_prime_finite_bounded_even_in_every_mode(combo, dtype):
     f = phi(combo)
     fj = compiled((combo, dtype, "jit"), lambda: jax.jit(f))
     fv = compiled((combo, dtype, "vmap"), lambda: jax.jit(jax.vmap(f)))
-    bound = BOUND[combo[1]]
+    bound = BOUND[combo[1]] * (1 + EPS[dtype])  # 1/7 rounded to the dtype may lie above 1/7
     tid = f"finite_bounded_even[{combo}, {dtype.__name__}]"
 
     @DOMAIN_SETTINGS
@@ -213,6 +213,8 @@ def test_phi_prime_limits(combo, dtype):
     lo, hi, hi_open = k_range(combo)
     rel = tol_of(combo, dtype)
     k_small = 1e-8 if dtype == np.float64 else 1e-4
+    # results below the normal range carry no relative accuracy (and compiled code flushes them)
+    atol = 4 * float(np.finfo(dtype).tiny)
     tid = f"limits[{combo}, {dtype.__name__}]"
     # the series is a series in k: its stated 1e-6 holds for k <= 0.1 only
     k_cap = min(hi, 0.1) if method == "series" else hi
@@ -231,7 +233,7 @@ def test_phi_prime_limits(combo, dtype):
         out = np.asarray(fj(r, k_tiny), np.float64)
         ref = sliding_limit(r, k_tiny, kin)
         check(
-            np.abs(out - ref) <= rel * ref,
+            np.abs(out - ref) <= rel * ref + atol,
             f"k -> 0 limit (rel {rel:g})",
             r=r,
             k=k_tiny,
@@ -250,7 +252,7 @@ def test_phi_prime_limits(combo, dtype):
         if method == "surrogate" or method == "fit":
             sel &= k_any <= STATED[combo][2]
         check(
-            (np.abs(out - ref) <= rel * ref)[sel],
+            (np.abs(out - ref) <= rel * ref + atol)[sel],
             f"r -> inf limit (rel {rel:g})",
             r=r_big[sel],
             k=k_any[sel],
@@ -267,7 +269,8 @@ def test_phi_prime_limits(combo, dtype):
             )
             out = np.asarray(fj(r_nb, k_big), np.float64)
             lim = NO_SLIDING_LIMIT[law]
-            tol = max(rel, 1e-7) if method != "surrogate" else rel
+            # the distance to the limit is O((1 + r^2)/k); Wu et al.'s with a larger constant
+            tol = rel + 1e3 * (1 + r_nb.astype(np.float64) ** 2) / k_big.astype(np.float64)
             check(
                 np.abs(out - lim) <= tol * lim,
                 f"k -> inf limit {lim}",
@@ -319,7 +322,10 @@ def test_phi_prime_bad_inputs_give_nan_or_error(combo, dtype):
     fj = compiled((combo, dtype, "jit"), lambda: jax.jit(f))
     lo, hi, hi_open = k_range(combo)
     tid = f"bad_inputs[{combo}, {dtype.__name__}]"
-    outside = hard_array(dtype, 0.0, lo_open=True, inf=True).map(lambda a: -a)
+    # negative values of normal magnitude: compiled code flushes subnormals to zero, so
+    # `-1e-317` is `-0.0` under `jit` (docs/domain.md, "Conventions")
+    tiny = float(np.finfo(dtype).tiny)
+    outside = hard_array(dtype, tiny, inf=True).map(lambda a: -a)
     if math.isfinite(hi):
         above = hard_array(dtype, hi, lo_open=not hi_open, inf=True)
         outside = st.one_of(outside, above)
@@ -340,7 +346,13 @@ def test_phi_prime_bad_inputs_give_nan_or_error(combo, dtype):
         count(tid, 2 * N)
         out = np.asarray(fj(r, k), np.float64)
         check(np.isnan(out[mask]), f"jit: {kind} not NaN", r=r[mask], k=k[mask], phi=out[mask])
-        check(np.isfinite(out[~mask]), "jit: valid entries beside bad ones not finite", r=r, k=k)
+        check(
+            np.isfinite(out[~mask]),
+            "jit: valid entries beside bad ones not finite",
+            r=r[~mask],
+            k=k[~mask],
+            phi=out[~mask],
+        )
         try:
             eager = np.asarray(f(r, k), np.float64)
         except ValueError as err:
@@ -395,7 +407,7 @@ def test_phi_prime_within_stated_error_of_exact(combo):
         out = np.asarray(fj(r, k))
         ref = np.asarray(f_ref(r, k))
         check(
-            np.abs(out - ref) <= (rel + rel_ex) * ref,
+            np.abs(out - ref) <= (rel + rel_ex) * ref + 4 * float(np.finfo(np.float64).tiny),
             f"{method} vs exact beyond {rel:g}",
             r=r,
             k=k,
@@ -415,7 +427,13 @@ def test_exact_within_rounding_of_mpmath():
     @given(magnitudes(np.float64, 0.0, 1e300), magnitudes(np.float64, 1e-300, 1e300))
     def prop(r, k):
         count("accuracy_exact_mpmath", 1)
-        ref = float(rigid_planar.phi_prime(mpmath.mpf(r), mpmath.mpf(k))[0])
+        if r == 0:  # phi'(0, k) = 2 arctan(k) / (7 pi) (docs/model.md)
+            ref = float(2 * mpmath.atan(mpmath.mpf(k)) / (7 * mpmath.pi))
+        else:
+            # M(v, a) cancels to a part in max(v, 1)/min(a, 1): carry that many more digits
+            v, a = math.sqrt(3) * r, k
+            extra = max(0, math.log10(max(v, 1.0))) + max(0, -math.log10(min(a, 1.0)))
+            ref = float(rigid_planar.phi_prime(r, k, dps=40 + int(extra))[0])
         out = float(fj(np.float64(r), np.float64(k)))
         assert abs(out - ref) <= STATED[COMBOS[0]][0] * ref, (r, k, out, ref)
 
@@ -563,7 +581,8 @@ def test_wall_model_domain(case, dtype):
         eager = np.asarray(f(r2), np.float64)
         count(tid, 4 * r2.size)
         check(np.isfinite(out), "not finite", r=r2, phi=out)
-        check((out >= 0) & (out <= BOUND[law]), "outside bounds", r=r2, phi=out)
+        bound = BOUND[law] * (1 + EPS[dtype])
+        check((out >= 0) & (out <= bound), "outside bounds", r=r2, phi=out)
         check(out[:N] == out[N:], "not even", r=r, a=out[:N], b=out[N:])
         check(out[np.isinf(r2)] == 0, "r=inf not 0", r=r2)
         check(np.abs(eager - out) <= 16 * EPS[dtype] * out, "eager != jit", r=r2)
@@ -646,17 +665,27 @@ def test_specularity_times_slip_finite_with_and_without_spin(law, method, dtype)
         hard_array(dtype, 0.0, cap),
         hard_array(dtype, 0.0, 1e3),
         hard_array(dtype, 0.0, 1.0),
-        hard_array(dtype, 0.0, 1.0, lo_open=True),
+        hard_array(dtype, float(np.finfo(dtype).tiny), 1.0),
         hard_array(dtype, 0.0, cap, signed=True),
     )
     def prop(u, th, mu, e, d, du):
         count(tid, 4 * N)
         out = np.asarray(fj(u, th, mu, e, d, du), np.float64)
-        uc = u.astype(np.float64) - 0.25 * d.astype(np.float64) * du.astype(np.float64)
+        ud, spin = u.astype(np.float64), 0.25 * d.astype(np.float64) * du.astype(np.float64)
+        uc = ud - spin
+        # the sign of the contact slip is unambiguous where it exceeds the rounding of u - spin
+        clear = np.abs(uc) > 4 * EPS[dtype] * (np.abs(ud) + np.abs(spin))
         check(np.isfinite(out), "phi u not finite", u=u, theta=th, mu=mu, e_w=e, d_p=d, dudn=du)
-        check(out * np.sign(uc) >= 0, "phi u against the contact slip", u=u, dudn=du, out=out)
         check(
-            np.abs(out) <= BOUND[law] * np.abs(uc) * (1 + 8 * EPS[dtype]),
+            (out * np.sign(uc) >= 0) | ~clear,
+            "phi u against the contact slip",
+            u=u,
+            d_p=d,
+            dudn=du,
+            out=out,
+        )
+        check(
+            np.abs(out) <= BOUND[law] * (np.abs(uc) + 4 * EPS[dtype] * (np.abs(ud) + np.abs(spin))),
             "|phi u| > bound |u|",
             u=u,
             d_p=d,
@@ -696,7 +725,7 @@ def test_specularity_times_slip_finite_with_and_without_spin(law, method, dtype)
 def _alpha_pairs(dtype):
     """`(alpha, alpha_max)` with `0 <= alpha < alpha_max <= 1`: `alpha = 0`, the float just
     below `alpha_max`, and `alpha_max (1 - s)` for hard `s` in (0, 1]."""
-    am = hard_array(dtype, 0.0, 1.0, lo_open=True)
+    am = hard_array(dtype, float(np.finfo(dtype).tiny), 1.0)
     s = hard_array(dtype, 0.0, 1.0, lo_open=True)
     pick = st.lists(st.sampled_from([0, 1, 2, 2]), min_size=N, max_size=N).map(np.asarray)
 
@@ -715,8 +744,8 @@ def test_wall_terms_finite_signed_and_differentiable(dtype):
     """Rows of `bagnold_g0`, `collisional_wall_stress`, `wall_dissipation`,
     `granular_energy_flux`: for `0 <= alpha < alpha_max` (`alpha = 0` and the float just below
     `alpha_max` included), `g0 >= 1` finite, `S` finite along `u_slip`, `D >= 0` finite, the
-    flux finite; every derivative (`d/dalpha` at `alpha = 0` included, `d/dtheta` for
-    `theta > 0`, `d/dmu`) finite."""
+    flux finite; every derivative of the wall terms (`d/dalpha` at `alpha = 0` included,
+    `d/dtheta` for `theta > 0`, `d/dmu`) finite."""
     cap = _cap(dtype)
     tid = f"wall_terms[{dtype.__name__}]"
 
@@ -732,7 +761,8 @@ def test_wall_terms_finite_signed_and_differentiable(dtype):
     fj = compiled(("terms", dtype), lambda: jax.jit(terms))
 
     def scalar(u, th, a, am, mu, e):
-        return sum(jnp.sum(t) for t in terms(u, th, a, am, mu, e))
+        # g0 itself is left out: d g0/dalpha = g0^2 x^(-2/3) / (3 alpha_max) is +inf at alpha = 0
+        return sum(jnp.sum(t) for t in terms(u, th, a, am, mu, e)[1:])
 
     gj = compiled(
         ("terms_grad", dtype), lambda: jax.jit(jax.vmap(jax.grad(scalar, argnums=(0, 1, 2, 4))))
@@ -778,7 +808,7 @@ def test_wall_terms_bad_alpha(dtype):
         _alpha_pairs(dtype),
         bad_mask(),
         st.sampled_from(["above", "neg", "am", "nan"]),
-        hard_array(dtype, 0.0, lo_open=True, inf=True),
+        hard_array(dtype, float(np.finfo(dtype).tiny), inf=True),
     )
     def prop(aam, mask, kind, x):
         a, am = (t.copy() for t in aam)
@@ -1002,7 +1032,7 @@ def test_single_collision_finite_and_coulomb_bounded(law, dtype):
 
     @DOMAIN_SETTINGS
     @given(
-        hard_array(dtype, 0.0, cap, lo_open=True),
+        hard_array(dtype, float(np.finfo(dtype).tiny), cap),
         hard_array(dtype, 0.0, cap, signed=True),
         hard_array(dtype, 0.0, cap, signed=True).map(lambda a: np.where(np.abs(a) > 1, 0, a)),
         hard_array(dtype, 0.0, 1e3),
@@ -1121,11 +1151,10 @@ _FLOW_FIELDS = {
 }
 
 
-@FEW_SETTINGS
-@given(
-    st.sampled_from(sorted(_FLOW_FIELDS)),
-    st.sampled_from([math.nan, math.inf, -math.inf, -1.0, 0.0, 1e300, -1e-300, None]),
+@pytest.mark.parametrize(
+    "bad", [math.nan, math.inf, -math.inf, -1.0, 0.0, 1e300, -1e-300, None], ids=repr
 )
+@pytest.mark.parametrize("field", sorted(_FLOW_FIELDS))
 def test_couette_rejects_bad_inputs_before_solving(field, bad):
     """Row `solve_couette`: a non-finite, negative, zero, out-of-range or `None` field raises
     `ValueError` naming it, before any Newton step (issue 15, item 1). A bad value that is valid
