@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from scipy import special as sp
 
@@ -335,8 +335,8 @@ def test_phi_prime_bad_inputs_give_nan_or_error(combo, dtype):
         valid_rk(combo, dtype), bad_mask(), st.sampled_from(["r_nan", "k_nan", "k_out"]), outside
     )
     def prop(rk, mask, kind, k_bad):
-        r, k = rk
-        r, k = r.copy(), k.copy()
+        r0, k0 = rk
+        r, k = r0.copy(), k0.copy()
         if kind == "r_nan":
             r[mask] = np.nan
         elif kind == "k_nan":
@@ -362,8 +362,8 @@ def test_phi_prime_bad_inputs_give_nan_or_error(combo, dtype):
             assert kind != "k_out", "eager: k outside the method's range accepted"
             check(np.isnan(eager[mask]), f"eager: {kind} not NaN", r=r[mask], k=k[mask])
         # complex arrays (issue 15, item 10)
-        for name, args in (("r", (r.astype(complex), k)), ("k", (r, k.astype(complex)))):
-            with pytest.raises(ValueError, match=name):
+        for name, args in (("r", (r0.astype(complex), k0)), ("k", (r0, k0.astype(complex)))):
+            with pytest.raises(ValueError, match=rf"\b{name}\b"):
                 f(jnp.asarray(args[0]), jnp.asarray(args[1]))
 
     prop()
@@ -453,6 +453,12 @@ def test_phi_prime_float32_within_stated_error_of_float64(combo):
     tid = f"float32[{combo}]"
 
     @DOMAIN_SETTINGS
+    # inputs where earlier runs of this property exceeded the stated float32 errors
+    @example(np.full(N, 2.9, np.float32), np.full(N, max(klo, min(khi, 0.15004002)), np.float32))
+    @example(
+        np.full(N, 1.3634315, np.float32),
+        np.full(N, 0.5 if hi_open and khi <= 1 else 1.0, np.float32),
+    )
     @given(
         hard_array(np.float32, 1e-4, 1e3, signed=True).map(
             lambda a: np.where(np.abs(a) < 1e-4, np.float32(0), a)
@@ -591,7 +597,7 @@ def test_wall_model_domain(case, dtype):
         if dtype == np.float64:
             ref = np.asarray(quad(r2), np.float64)
             check(
-                np.abs(out - ref) <= (rtol + rel_q) * ref,
+                np.abs(out - ref) <= (rtol + rel_q) * ref + 4 * float(np.finfo(dtype).tiny),
                 f"wall model vs quadrature beyond {rtol + rel_q:g}",
                 r=r2,
                 wm=out,
