@@ -1194,4 +1194,5 @@ def test_at_least_10000_hard_inputs_tried():
     """The suite above tried at least 10,000 generated hard or bad inputs (run the whole file:
     the count is what the tests before this one tried in this process)."""
     total = sum(TRIED.values())
+    print(f"inputs tried: {total} in {len(TRIED)} properties")
     assert total >= 10_000, f"only {total} inputs tried: {TRIED}"
