@@ -44,8 +44,27 @@ def _info(model):
         "phip = phi'(r), r = uslip / sqrt(3 g_theta); g_theta = 0 gives 0 (phi'(0) if uslip = 0),",
         "g_theta < 0 or NaN input gives NaN.",
     ]
-    geometry = (float(np.asarray(model.scale)), float(np.asarray(model.s_top)))
-    return coef, geometry, lines
+    return coef, _geometry(model), lines
+
+
+def _geometry(model):
+    """`(a, ends, g, h)` in float64 as `WallModel` computes them (the same function): the tail
+    scale, the pieces' ends `r_1..r_P` and the Moebius parameters of pieces `1..P-1`."""
+    s_top = np.asarray(model.s_top, np.float64)
+    ends, g, h = _wm._piece_ends(s_top, model.pieces, xp=np)
+    return float(np.asarray(model.scale)), ends, g, h
+
+
+def _f_list(vals) -> str:
+    """Fortran array constructor items, three a line (continued with `&`)."""
+    chunks = [", ".join(vals[i : i + 3]) for i in range(0, len(vals), 3)]
+    return ", &\n      ".join(chunks)
+
+
+def _c_list(vals) -> str:
+    """C initialiser items, three a line."""
+    v = [repr(float(x)) for x in vals]
+    return ",\n    ".join(", ".join(v[i : i + 3]) for i in range(0, len(v), 3))
 
 
 def _fd(v: float) -> str:
@@ -89,11 +108,10 @@ def wall_fortran(model) -> str:
     AttributeError
         If `model` is not a :class:`~jaxbc.WallModel` (no `law`, `coef`, ...).
     """
-    coef, (a, s_top), lines = _info(model)
+    coef, (a, ends, g, h), lines = _info(model)
     P, n = model.pieces, model.terms
     vals = [_fd(c) for c in coef.ravel()]  # row by row: column-major (nterm, 0:npiece)
-    chunks = [", ".join(vals[i : i + 3]) for i in range(0, len(vals), 3)]
-    body = ", &\n      ".join(chunks)
+    body = _f_list(vals)
     out = ["! " + s for s in lines]
     out += [
         "module jaxbc_wall",
@@ -102,8 +120,11 @@ def wall_fortran(model) -> str:
         "  public :: jaxbc_phip",
         f"  integer, parameter :: npiece = {P}, nterm = {n}",
         f"  double precision, parameter :: scale = {_fd(a)}",
-        f"  double precision, parameter :: s_top = {_fd(s_top)}",
         f"  double precision, parameter :: q_tail = {_fd(_wm.Q_TAIL)}",
+        "  ! ends of the pieces (r_1..r_npiece) and Moebius map of pieces 1..npiece-1",
+        f"  double precision, parameter :: ends(npiece) = (/ {_f_list([_fd(v) for v in ends])} /)",
+        f"  double precision, parameter :: gm(npiece - 1) = (/ {_f_list([_fd(v) for v in g])} /)",
+        f"  double precision, parameter :: hm(npiece - 1) = (/ {_f_list([_fd(v) for v in h])} /)",
         "  double precision, parameter :: coef(nterm, 0:npiece) = reshape((/ &",
         f"      {body} /), &",
         "      (/ nterm, npiece + 1 /))",
@@ -111,7 +132,7 @@ def wall_fortran(model) -> str:
         "  double precision function jaxbc_phip(uslip, g_theta)",
         "    use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan, ieee_is_nan",
         "    double precision, intent(in) :: uslip, g_theta",
-        "    double precision :: ra, t, q, x, b0, b1, b2",
+        "    double precision :: ra, u, q, x, b0, b1, b2",
         "    integer :: ip, j",
         "    if (ieee_is_nan(uslip) .or. ieee_is_nan(g_theta) .or. g_theta < 0d0) then",
         "      jaxbc_phip = ieee_value(1d0, ieee_quiet_nan)",
@@ -127,17 +148,19 @@ def wall_fortran(model) -> str:
         "    else",
         "      ra = abs(uslip) / sqrt(3d0 * g_theta)",
         "    end if",
-        "    ! asinh(ra) without the Fortran 2008 intrinsic; ra * ra = inf only far in the tail",
-        "    t = log(ra + sqrt(ra * ra + 1d0)) * (dble(npiece) / s_top)",
+        "    ! the piece: the number of ends at or below ra (0 for the first, npiece: the tail)",
+        "    ip = 0",
+        "    do j = 1, npiece",
+        "      if (ra < ends(j)) exit",
+        "      ip = j",
+        "    end do",
         "    q = 1d0",
-        "    if (t < 1d0) then",
-        "      ip = 0",
-        "      x = 2d0 * t * t - 1d0",
-        "    else if (t < dble(npiece)) then",
-        "      ip = min(int(t), npiece - 1)",
-        "      x = 2d0 * (t - dble(ip)) - 1d0",
+        "    if (ip == 0) then",
+        "      u = ra / ends(1)",
+        "      x = 2d0 * u * u - 1d0",
+        "    else if (ip < npiece) then",
+        "      x = hm(ip) * (ra - gm(ip)) / (ra + gm(ip))",
         "    else",
-        "      ip = npiece",
         "      q = 1d0 / (1d0 + ra / scale)",
         "      x = 1d0 - q * (2d0 / q_tail)",
         "    end if",
@@ -188,7 +211,7 @@ def wall_c(model) -> str:
     AttributeError
         If `model` is not a :class:`~jaxbc.WallModel` (no `law`, `coef`, ...).
     """
-    coef, (a, s_top), lines = _info(model)
+    coef, (a, ends, g, h), lines = _info(model)
     P, n = model.pieces, model.terms
     rows = []
     for p in range(P + 1):
@@ -202,12 +225,16 @@ def wall_c(model) -> str:
         f"static const double jaxbc_wall_coef[{P + 1}][{n}] = {{",
         ",\n".join(rows),
         "};",
+        "/* ends of the pieces (r_1..r_npiece) and Moebius map of pieces 1..npiece-1 */",
+        f"static const double jaxbc_wall_ends[{P}] = {{{_c_list(ends)}}};",
+        f"static const double jaxbc_wall_g[{P - 1}] = {{{_c_list(g)}}};",
+        f"static const double jaxbc_wall_h[{P - 1}] = {{{_c_list(h)}}};",
         "",
         "double jaxbc_phip(double uslip, double g_theta)",
         "{",
         f"    const int npiece = {P}, nterm = {n};",
-        f"    const double scale = {a!r}, s_top = {s_top!r}, q_tail = {_wm.Q_TAIL!r};",
-        "    double ra, t, q = 1.0, x, b0, b1 = 0.0, b2 = 0.0;",
+        f"    const double scale = {a!r}, q_tail = {_wm.Q_TAIL!r};",
+        "    double ra, u, g, q = 1.0, x, b0, b1 = 0.0, b2 = 0.0;",
         "    const double *c;",
         "    int ip, j;",
         "    if (isnan(uslip) || isnan(g_theta) || g_theta < 0.0) return NAN;",
@@ -217,16 +244,16 @@ def wall_c(model) -> str:
         "    } else {",
         "        ra = fabs(uslip) / sqrt(3.0 * g_theta);",
         "    }",
-        "    t = asinh(ra) * ((double)npiece / s_top);",
-        "    if (t < 1.0) {  /* the first piece is a series in t^2 */",
-        "        ip = 0;",
-        "        x = 2.0 * t * t - 1.0;",
-        "    } else if (t < (double)npiece) {",
-        "        ip = (int)t;",
-        "        if (ip > npiece - 1) ip = npiece - 1;",
-        "        x = 2.0 * (t - (double)ip) - 1.0;",
+        "    /* the piece: the number of ends at or below ra (0: the first, npiece: the tail) */",
+        "    for (ip = 0; ip < npiece && !(ra < jaxbc_wall_ends[ip]); ++ip) {",
+        "    }",
+        "    if (ip == 0) {  /* the first piece is a series in (r/r_1)^2 */",
+        "        u = ra / jaxbc_wall_ends[0];",
+        "        x = 2.0 * u * u - 1.0;",
+        "    } else if (ip < npiece) {",
+        "        g = jaxbc_wall_g[ip - 1];",
+        "        x = jaxbc_wall_h[ip - 1] * (ra - g) / (ra + g);",
         "    } else {",
-        "        ip = npiece;",
         "        q = 1.0 / (1.0 + ra / scale);",
         "        x = 1.0 - q * (2.0 / q_tail);",
         "    }",

@@ -81,10 +81,10 @@ K_MAX = 1e4
 #: 6.1e-7, 4.1e-9, 1.6e-11, all at `k = 1e4`, and 2.9e-14 rigid planar / 1.4e-12 Wu planar; the
 #: floor's 16 x 18 rather than 12 x 24: fewer terms amplify rounding less in `d/dr`).
 SIZES: tuple[tuple[float, int, int], ...] = (
-    (1e-6, 8, 12),
-    (1e-8, 10, 14),
-    (1e-10, 12, 16),
-    (0.0, 16, 18),
+    (1e-6, 16, 8),
+    (1e-8, 16, 10),
+    (1e-10, 20, 12),
+    (0.0, 24, 14),
 )
 _CHECK_DENSITY = 4  # check points per node, in every piece (see _sampling_margin)
 #: Extra check points `q = q_T 10^-j`, `j = 1..J`, in the far tail (`|r|` up to `~4 a 10^J`).
@@ -157,45 +157,67 @@ def _geometry(law, dtype):
 # Evaluation
 
 
+def _piece_ends(s_top, pieces, xp=jnp):
+    """`(r_1, ..., r_P)`, `r_p = sinh(p s_T / P)`: the ends of the pieces (equal in
+    `s = asinh |r|`, `r_P = R_T`), and `(g_p, h_p)`, `p = 1..P-1`, of the Moebius map
+    `x = h_p (|r| - g_p)/(|r| + g_p)` of piece `p` onto `[-1, 1]`: `g_p = sqrt(r_p r_{p+1})`,
+    `h_p = (sqrt(r_{p+1}) + sqrt(r_p))/(sqrt(r_{p+1}) - sqrt(r_p))`. A function of `log |r|` on
+    a piece of ratio `rho = r_{p+1}/r_p` then converges like a series in `x` with its
+    singularities (`r = 0` and `r = inf`) at `x = +-h_p`, twice as far (in the Bernstein
+    ellipse) as with an affine map, and `x` costs a division where `s` costs an `asinh`.
+    `xp`: `jax.numpy`, or `numpy` for the exporters (float64 whatever JAX's x64 setting)."""
+    p = xp.arange(1, pieces + 1, dtype=s_top.dtype)
+    ends = xp.sinh(p * (s_top / pieces))
+    sq = xp.sqrt(ends)
+    g = sq[:-1] * sq[1:]
+    h = (sq[1:] + sq[:-1]) / (sq[1:] - sq[:-1])
+    return ends, g, h
+
+
+def _pick(table, idx):
+    """`table[idx]` per point: the piece's entry of a small table (`(pieces + 1,)`), a gather
+    that XLA fuses into the elementwise loop (`idx` is in range by construction)."""
+    return jnp.take(table, idx, mode="clip")
+
+
 def _locate(ra, a, s_top, pieces):
-    """`(x, inner, first, masks, s, t, q)` at `ra = |r|`: the local Chebyshev variable of each
-    point's piece, whether it is an inner piece (`|r| < R_T`) or the first one, the masks that
-    select its piece, `s = asinh |r|`, `t = s P / s_T` and the tail's `q`."""
+    """`(x, idx, inner, first, gp, hp, q)` at `ra = |r|`: the local Chebyshev variable of each
+    point's piece, the piece's index (`P` for the tail; from comparisons `|r| >= r_p`, no
+    `asinh`), whether it is an inner piece (`|r| < R_T`) or the first one, the Moebius
+    parameters of its piece and the tail's `q`."""
     P = pieces
-    s = jnp.arcsinh(ra)
-    t = s * (P / s_top)
-    inner = t < P  # False for r = inf and for NaN (NaN propagates through x anyway)
-    ip = jnp.clip(jnp.floor(jnp.where(inner, t, 0.0)), 0.0, P - 1)
+    ends, g, h = _piece_ends(s_top, P)
+    inner = ra < ends[P - 1]  # False for r = inf and for NaN (NaN propagates through x anyway)
+    first = ra < ends[0]
+    idx = sum((ra >= ends[p]).astype(jnp.int32) for p in range(P))  # NaN: 0, x is NaN
+    one = jnp.ones((1,), ra.dtype)
+    # pieces 1..P-1: (g, h) of the piece (piece 0 and the tail: harmless finite stand-ins)
+    gp = _pick(jnp.concatenate([one, g, one]), idx)
+    hp = _pick(jnp.concatenate([one, h, one]), idx)
+    rm = jnp.where(inner & ~first, ra, 0.0)  # finite in every branch (double where)
+    xm = hp * (rm - gp) / (rm + gp)
+    # the first piece in (r/r_1)^2: phi' is even in r, so d phi'/dr = 0 at r = 0
+    u = ra / ends[0]
+    x = jnp.where(first, 2.0 * u * u - 1.0, xm)
     q = 1.0 / (1.0 + ra / a)  # 0 at r = inf
-    # the first piece in t^2: phi' is even in s, so a series in s^2 keeps d phi'/dr = 0 at 0
-    first = t < 1.0
-    x = jnp.where(first, 2.0 * t * t - 1.0, 2.0 * (t - ip) - 1.0)
     x = jnp.where(inner, x, 1.0 - q * (2.0 / Q_TAIL))
-    masks = [t >= p for p in range(1, P)] + [~inner]
-    return x, inner, first, masks, s, t, q
+    return x, idx, inner, first, gp, hp, q
 
 
-def _clenshaw(coef, x, masks):
-    """`sum_j c_j T_j(x)` with each `c_j` picked among the pieces by `masks` (no gather)."""
+def _clenshaw(coef, x, idx):
+    """`sum_j c_j T_j(x)` with each `c_j` taken from the point's piece (row `idx` of `coef`)."""
     n = coef.shape[-1]
-
-    def pick(j):
-        c = coef[0, j]
-        for p, m in enumerate(masks, start=1):
-            c = jnp.where(m, coef[p, j], c)
-        return c
-
     x2 = x + x
     b1 = b2 = jnp.zeros_like(x)
     for j in range(n - 1, 0, -1):
-        b1, b2 = pick(j) + x2 * b1 - b2, b1
-    return pick(0) + x * b1 - b2
+        b1, b2 = _pick(coef[:, j], idx) + x2 * b1 - b2, b1
+    return _pick(coef[:, 0], idx) + x * b1 - b2
 
 
 def _series(coef, ra, a, s_top, pieces):
     """`phi'` at `ra = |r|` from the piecewise series `coef` (`(pieces + 1, N)`)."""
-    x, inner, _, masks, _, _, q = _locate(ra, a, s_top, pieces)
-    S = _clenshaw(coef, x, masks)
+    x, idx, inner, _, _, _, q = _locate(ra, a, s_top, pieces)
+    S = _clenshaw(coef, x, idx)
     return jnp.where(inner, S, S * q)
 
 
@@ -218,25 +240,37 @@ def _derivative_maps(n):
     return D, H
 
 
-def _derivative_coef(coef, s_top, pieces):
-    """Coefficients of `d phi'/ds` (inner pieces) and of `d phi'/d rho / q^2` (the tail)."""
+def _derivative_coef(coef, pieces):
+    """Coefficients of `dS/dx` (inner pieces) and of `d phi'/d rho / q^2` (the tail)."""
     D, H = (jnp.asarray(m, coef.dtype) for m in _derivative_maps(coef.shape[-1]))
-    inner = (coef[:pieces] @ D) * (2.0 * pieces / s_top)
-    return jnp.concatenate([inner, coef[pieces:] @ H], axis=0)
+    return jnp.concatenate([coef[:pieces] @ D, coef[pieces:] @ H], axis=0)
 
 
-def _slopes(coef, ra, a, s_top, pieces):
+def _slopes(coef, ra, a, s_top, pieces, with_s=True):
     """`(d phi'/d|r|, d phi'/da, d phi'/ds_T)` at `ra`, from the derivative series."""
-    x, inner, first, masks, s, t, q = _locate(ra, a, s_top, pieces)
-    Sd = _clenshaw(_derivative_coef(coef, s_top, pieces), x, masks)
-    Sd = jnp.where(first, Sd * (2.0 * t), Sd)  # dx/dt = 4t there, not 2
+    x, idx, inner, first, gp, hp, q = _locate(ra, a, s_top, pieces)
+    Sd = _clenshaw(_derivative_coef(coef, pieces), x, idx)
+    ends = _piece_ends(s_top, pieces)[0]
     fin = jnp.isfinite(ra)
     ra_f = jnp.where(fin, ra, 0.0)
-    # inner: d phi'/ds = Sd, ds/d|r| = 1/sqrt(1 + r^2), d phi'/ds_T = -Sd s/s_T (t = s P/s_T)
+    rm = jnp.where(inner & ~first, ra, 0.0)
+    den = 1.0 / (rm + gp)
+    # dx/d|r|: 4 |r| / r_1^2 in the first piece, 2 h g / (|r| + g)^2 in the others
+    dx = jnp.where(first, 4.0 * ra_f / (ends[0] * ends[0]), 2.0 * hp * gp * den * den)
     # tail: d phi'/d rho = q^2 Sd, rho = |r|/a
-    d_ra = jnp.where(inner, Sd / jnp.hypot(1.0, ra_f), Sd * (q * q) / a)
+    d_ra = jnp.where(inner, Sd * dx, Sd * (q * q) / a)
     d_a = jnp.where(inner | ~fin, 0.0, -Sd * (q * q) * (ra_f / a) / a)
-    d_s = jnp.where(inner, -Sd * jnp.where(inner, s, 0.0) / s_top, 0.0)
+    if not with_s:
+        return d_ra, d_a, None
+    # d x/d s_T through the pieces' ends (x at fixed |r|): r_1 in the first piece, (g, h) after
+    dends, dg, dh = jax.jvp(lambda s: _piece_ends(s, pieces), (s_top,), (jnp.ones_like(s_top),))[1]
+    zero = jnp.zeros((1,), ra.dtype)
+    gd = _pick(jnp.concatenate([zero, dg, zero]), idx)
+    hd = _pick(jnp.concatenate([zero, dh, zero]), idx)
+    u = jnp.where(first, ra, 0.0) / ends[0]
+    dx_s0 = -4.0 * u * u * (dends[0] / ends[0])
+    dx_sm = -2.0 * hp * rm * den * den * gd + (rm - gp) * den * hd
+    d_s = jnp.where(inner, Sd * jnp.where(first, dx_s0, dx_sm), 0.0)
     return d_ra, d_a, d_s
 
 
@@ -260,7 +294,7 @@ def _apply_jvp(pieces, primals, tangents):
     phi = _series(coef, ra, a, s_top, pieces)
     out = jnp.zeros_like(phi)
     if not (_is_zero(da) and _is_zero(ds_top) and _is_zero(dr)):
-        d_ra, d_a, d_s = _slopes(coef, ra, a, s_top, pieces)
+        d_ra, d_a, d_s = _slopes(coef, ra, a, s_top, pieces, not _is_zero(ds_top))
         if not _is_zero(dr):
             out = out + d_ra * jnp.sign(r) * dr
         if not _is_zero(da):
@@ -282,7 +316,7 @@ _apply_jit = jax.jit(_apply, static_argnums=(4,))
 def _value_and_derivative(coef, a, s_top, r, pieces):
     ra = jnp.abs(r)
     phi = _series(coef, ra, a, s_top, pieces)
-    d_ra = _slopes(coef, ra, a, s_top, pieces)[0]
+    d_ra = _slopes(coef, ra, a, s_top, pieces, with_s=False)[0]
     return phi, d_ra * jnp.sign(r)
 
 
@@ -446,13 +480,13 @@ def _points(x, pieces, a, s_top, dtype):
     """`r >= 0` at the local variables `x` (`(n,)`) of every piece, `(pieces + 1, n)`, and
     `q` of the tail row (computed without cancellation: `q = q_T (1 - x)/2`)."""
     xs = jnp.asarray(x, dtype)
-    p = jnp.arange(pieces, dtype=dtype)[:, None]
-    tl = 0.5 * (xs + 1.0)  # t - p in [0, 1]; in the first piece x = 2 t^2 - 1
-    tl = jnp.where(p == 0, jnp.sqrt(tl), tl)
-    s = (p + tl) * (s_top / pieces)
+    ends, g, h = _piece_ends(jnp.asarray(s_top, dtype), pieces)
+    r0 = ends[0] * jnp.sqrt(0.5 * (xs + 1.0))[None, :]  # x = 2 (r/r_1)^2 - 1
+    # x = h (r - g)/(r + g): r = g (h + x)/(h - x), h > 1 >= |x|
+    rm = g[:, None] * (h[:, None] + xs) / (h[:, None] - xs)
     qt = Q_TAIL * 0.5 * (1.0 - xs)
     r_tail = a * ((1.0 - qt) / qt)  # qt > 0 at the points used
-    return jnp.concatenate([jnp.sinh(s), r_tail[None, :]], axis=0), qt
+    return jnp.concatenate([r0, rm, r_tail[None, :]], axis=0), qt
 
 
 def _sampling_margin(n):
