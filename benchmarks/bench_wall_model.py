@@ -3,16 +3,17 @@
 For each (law, kinematics, rtol): pieces/terms, certified error, the first build in a fresh
 process (compilation of the build and of the evaluator included, measured in a subprocess after
 `import jaxbc` and one trivial JAX operation) and the median build of a new wall after it
-(another `mu`, `k` from 0.02 to 1e4: no compilation), and on `--n` float64 points `r` in
-[0, 10] the throughput of the model's value and of value + d/dr, with the exact method (jaxbc,
-rigid body, planar) and NumPy + `scipy.special.owens_t` on the closed form measured in the same
-run as baselines (their errors against the exact method are printed too). Medians of
-`--repeats`.
+(another `mu`, `k` from 0.02 to 1e4: no compilation), and on `--n` float64 points `r` uniform
+in [0, `--rmax`] (default 1e6, as in the README's table) the throughput of the model's value
+and of value + d/dr, with the exact method (jaxbc, rigid body, planar) and NumPy +
+`scipy.special.owens_t` on the closed form measured in the same run as baselines (their
+errors against the exact method are printed too). Medians of `--repeats`.
 
 `--calibrate` instead prints the largest certified error over `k` in [0, 1e4] of each size of
 `SIZES` for every law and kinematics, the data behind `jaxbc._src.methods.wall_model.SIZES`.
 
-Usage: python benchmarks/bench_wall_model.py [--n 1000000] [--repeats 7] [--json PATH]
+Usage: python benchmarks/bench_wall_model.py [--n 1000000] [--rmax 1e6] [--repeats 7]
+    [--json PATH]
 """
 
 from __future__ import annotations
@@ -123,6 +124,7 @@ def calibrate():
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=10**6)
+    p.add_argument("--rmax", type=float, default=1e6)
     p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--json", type=str, default=None)
     p.add_argument("--calibrate", action="store_true")
@@ -132,7 +134,7 @@ def main(argv=None):
         return
 
     rng = np.random.default_rng(0)
-    r = rng.uniform(0.0, 10.0, args.n)
+    r = rng.uniform(0.0, args.rmax, args.n)
     rj = jnp.asarray(r)
     k = 3.5 * MU * (1 + E)
     kj = jnp.full_like(rj, k)
@@ -144,7 +146,7 @@ def main(argv=None):
     t_np = median_time(lambda: phi_numpy(r, kn), max(3, args.repeats // 2))
     err_np = float(np.max(np.abs(phi_numpy(r, kn) / ref - 1)))
     print(
-        f"{args.n:,} float64 points, r in [0, 10], mu = {MU}, e = {E} (k = {k:g}); "
+        f"{args.n:,} float64 points, r in [0, {args.rmax:g}], mu = {MU}, e = {E} (k = {k:g}); "
         f"median of {args.repeats}"
     )
     print(
@@ -203,7 +205,13 @@ def main(argv=None):
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(
-                {"n": args.n, "exact_s": t_exact, "numpy_owens_t_s": t_np, "rows": rows},
+                {
+                    "n": args.n,
+                    "rmax": args.rmax,
+                    "exact_s": t_exact,
+                    "numpy_owens_t_s": t_np,
+                    "rows": rows,
+                },
                 fh,
                 indent=1,
             )

@@ -118,6 +118,33 @@ def test_derivative_against_exact(rigid):
     np.testing.assert_allclose(dd, d, rtol=1e-14)
 
 
+def test_derivative_in_the_piece_ends_against_central_differences():
+    """The Moebius pieces' hand-written d/d s_top (through the ends r_p and the maps g_p, h_p)
+    against central differences of the model at fixed coefficients, in every piece and the
+    tail (jvp and reverse mode)."""
+    import dataclasses
+
+    m = wall_model(_law("rigid", 30.0), rtol=1e-10)
+    s0 = float(m.s_top)
+    ends = np.sinh(np.arange(1, m.pieces + 1) * s0 / m.pieces)
+    mid = np.concatenate([[0.5 * ends[0]], np.sqrt(ends[:-1] * ends[1:]), [2.0 * ends[-1]]])
+    r = jnp.asarray(np.concatenate([-mid[:1], mid]))
+
+    def f(s):
+        return dataclasses.replace(m, s_top=s)(r)
+
+    h = 1e-6
+    fd = (f(jnp.asarray(s0 + h)) - f(jnp.asarray(s0 - h))) / (2 * h)
+    _, jv = jax.jvp(f, (jnp.asarray(s0),), (jnp.asarray(1.0),))
+    np.testing.assert_allclose(jv, fd, rtol=1e-6, atol=1e-9)
+    g = jax.vmap(jax.grad(lambda s, x: dataclasses.replace(m, s_top=s)(x)), (None, 0))(
+        jnp.asarray(s0), r
+    )
+    np.testing.assert_allclose(g, jv, rtol=1e-13, atol=1e-16)
+    assert float(jnp.max(jnp.abs(jv[:-1]))) > 1e-4  # the inner pieces do depend on s_top
+    assert float(jv[-1]) == 0.0  # the tail does not
+
+
 def test_jit_vmap(rigid):
     r = jnp.linspace(-5.0, 5.0, 11)
     np.testing.assert_allclose(jax.jit(rigid)(r), rigid(r), rtol=1e-15)

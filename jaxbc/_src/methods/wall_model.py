@@ -14,12 +14,18 @@ varying function of `1/r` (for large `k` the plateau `1/7`, the all-non-sliding 
 `R_T = 5.5 sqrt(1 + k_s^2)` (beyond it the terms `exp(-3 r^2 / (2 (1 + k_s^2)))` are below
 rounding) and `a = 1.5 sqrt(1 + k_s^2)`:
 
-- `|r| < R_T`: the variable `s = asinh(|r|)` on `[0, s_T]`, `s_T = asinh(R_T)`, is cut into `P`
-  equal pieces (the first in `s^2`: `phi'` is even in `s`, and the series keeps `d phi'/dr = 0`
-  at `r = 0`). `s` is `|r|` near 0 and `log(2|r|)` far away, so equal pieces in `s` resolve both
-  scales for every `k` from 0 to `K_MAX` with the same
-  `P`: the pieces adapt to the wall (their ends are data, `s_T`), their number does not.
-  Each piece holds `N` Chebyshev coefficients of `phi'` in `s`.
+- `|r| < R_T`: `[0, R_T]` is cut into `P` pieces with ends `r_p = sinh(p s_T / P)`, equal in
+  `s = asinh |r|`, `s_T = asinh(R_T)`. `s` is `|r|` near 0 and `log(2|r|)` far away, so
+  pieces equal in `s` resolve both scales for every `k` from 0 to `K_MAX` with the same `P`:
+  the pieces adapt to the wall (their ends are data, from `s_T`), their number does not. The
+  local variable is not `s` (an `asinh` per point) but, on piece `p >= 1`, the Moebius map
+  `x = h_p (|r| - g_p)/(|r| + g_p)` with `g_p = sqrt(r_p r_{p+1})` (a division per point): it
+  sends `[r_p, r_{p+1}]` onto `[-1, 1]` and `r = 0`, `r = inf`, where a function of `log |r|`
+  is singular, to `x = -+h_p`: Bernstein-ellipse parameter 8.4 for a piece of ratio
+  `r_{p+1}/r_p = 2.6`, against 4.3 for a map affine in `r` (at `k = 1e4`, 12 x 16 reach
+  1.2e-11 with it, 1.6e-11 with `s` as the variable). The first piece is a series
+  in `x = 2 (r/r_1)^2 - 1` (`phi'` is even in `r`: `d phi'/dr = 0` at `r = 0`). Each piece
+  holds `N` Chebyshev coefficients.
 - `|r| >= R_T`, the tail: with `q = 1/(1 + |r|/a)`, `phi'/q` is a smooth function of `q` on
   `[0, q_T]` (finite at `q = 0`, `r = inf`), one more piece of `N` coefficients.
 
@@ -28,12 +34,13 @@ is a matrix product, differentiable in the law's parameters). The sizes `(P, N)`
 `rtol` alone (`SIZES`), so every wall built for one
 `rtol` has the same array shapes: one compiled build and one compiled evaluator serve them all.
 
-**Evaluation** is one fused elementwise loop without a gather: the piece index is
-`floor(s P / s_T)` (or the tail); Clenshaw's recurrence runs over the `N` terms and picks each
-coefficient from the `P + 1` pieces with a `jnp.where` chain on precomputed masks. The
-derivative (a `custom_jvp`) is a series of its own with `N` coefficients per piece (a fixed
-linear map of the value's: `dS/dx` in the pieces, `(1 - x) dS/dx - S` in the tail), evaluated by
-the same loop.
+**Evaluation** is one fused elementwise loop: the piece index is the number of ends `r_p` at
+or below `|r|` (comparisons, no `asinh`); Clenshaw's recurrence runs over the `N` terms and
+takes each coefficient from the point's piece by a gather from the `(P + 1, N)` table, which
+XLA fuses into the loop, so the cost follows `N`, not `P` (a `where` chain over the pieces,
+`P N` selects, was 4x slower at 20 x 12). The derivative (a `custom_jvp`) is a series of its
+own with `N` coefficients per piece (a fixed linear map of the value's: `dS/dx` in the
+pieces, `(1 - x) dS/dx - S` in the tail) times `dx/d|r|`, evaluated by the same loop.
 
 **Certification.** When the law's parameters are concrete, the model, evaluated by its
 compiled evaluator as a user evaluates it, is compared with the accurate method on `4 N` points
@@ -78,8 +85,10 @@ K_MAX = 1e4
 
 #: `(rtol at least, pieces, terms)`: sizes meeting `rtol` for every `k` in `[0, K_MAX]`, every
 #: law and kinematics (`benchmarks/bench_wall_model.py --calibrate`: largest certified errors
-#: 6.1e-7, 4.1e-9, 1.6e-11, all at `k = 1e4`, and 2.9e-14 rigid planar / 1.4e-12 Wu planar; the
-#: floor's 16 x 18 rather than 12 x 24: fewer terms amplify rounding less in `d/dr`).
+#: 1.5e-7, 3.6e-9, 5.4e-12 (rigid, `k` = 1e4, 1e4, 3e3), and 5.9e-14 full kinematics /
+#: 2.9e-14 rigid planar / 1.4e-12 Wu planar at the floor). The evaluation's cost follows the
+#: terms, not the pieces (a gather), so these are many pieces of few terms; fewer terms also
+#: amplify rounding less in `d/dr`.
 SIZES: tuple[tuple[float, int, int], ...] = (
     (1e-6, 16, 8),
     (1e-8, 16, 10),
@@ -163,8 +172,9 @@ def _piece_ends(s_top, pieces, xp=jnp):
     `x = h_p (|r| - g_p)/(|r| + g_p)` of piece `p` onto `[-1, 1]`: `g_p = sqrt(r_p r_{p+1})`,
     `h_p = (sqrt(r_{p+1}) + sqrt(r_p))/(sqrt(r_{p+1}) - sqrt(r_p))`. A function of `log |r|` on
     a piece of ratio `rho = r_{p+1}/r_p` then converges like a series in `x` with its
-    singularities (`r = 0` and `r = inf`) at `x = +-h_p`, twice as far (in the Bernstein
-    ellipse) as with an affine map, and `x` costs a division where `s` costs an `asinh`.
+    singularities (`r = 0` and `r = inf`) at `x = +-h_p`, about twice as large a Bernstein
+    ellipse parameter as with an affine map, and `x` costs a division where `s` costs an
+    `asinh`.
     `xp`: `jax.numpy`, or `numpy` for the exporters (float64 whatever JAX's x64 setting)."""
     p = xp.arange(1, pieces + 1, dtype=s_top.dtype)
     ends = xp.sinh(p * (s_top / pieces))
@@ -356,12 +366,13 @@ class WallModel(Method):
     Parameters
     ----------
     coef : jax.Array
-        `(pieces + 1, terms)` Chebyshev coefficients: of `phi'` in `s = asinh |r|` on each of
-        the `pieces` equal pieces of `[0, s_top]`, and (last row) of `phi'/q` in the tail.
+        `(pieces + 1, terms)` Chebyshev coefficients: of `phi'` on each of the `pieces` pieces
+        of `[0, sinh(s_top)]` (equal in `asinh |r|`; in the local variable of the module
+        notes), and (last row) of `phi'/q` in the tail.
     scale : jax.Array
         `a`: `q = 1/(1 + |r|/a)` in the tail.
     s_top : jax.Array
-        `asinh(R_T)`, where the tail begins.
+        `asinh(R_T)`, where the tail begins; the pieces' ends are `sinh(p s_top / pieces)`.
     max_rel_error : jax.Array
         Largest relative deviation from the accurate method found when built (see the module
         notes on certification): the certified error of this wall model. NaN when built under
