@@ -57,7 +57,7 @@ import jax.numpy as jnp
 jax.block_until_ready(jnp.ones(3) + 1)  # JAX's own start-up, not the wall model's
 import jaxbc
 law = getattr(jaxbc, sys.argv[1])(0.3, 0.9)
-r = jnp.linspace(0.0, 10.0, 1000)
+r = jnp.linspace(0.0, 10.0, 1237)  # a shape no certification grid has (it would be compiled)
 t0 = time.perf_counter()
 m = jaxbc.wall_model(law, kinematics=sys.argv[2], rtol=float(sys.argv[3]))
 jax.block_until_ready(m.coef)

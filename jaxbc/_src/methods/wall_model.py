@@ -288,6 +288,13 @@ def _is_zero(t):
     return type(t) is jax.custom_derivatives.SymbolicZero
 
 
+def _apart(ra):
+    """`ra` behind an optimisation barrier: the derivative series' loop stays apart from the
+    value's (fused into one two-output loop, the gathers of both made value + derivative 2.6x
+    the value's time instead of 1.6x, measured at 20 x 12)."""
+    return jax.lax.optimization_barrier(ra)
+
+
 def _apply_value(coef, a, s_top, r, pieces):
     return _series(coef, jnp.abs(r), a, s_top, pieces)
 
@@ -304,7 +311,7 @@ def _apply_jvp(pieces, primals, tangents):
     phi = _series(coef, ra, a, s_top, pieces)
     out = jnp.zeros_like(phi)
     if not (_is_zero(da) and _is_zero(ds_top) and _is_zero(dr)):
-        d_ra, d_a, d_s = _slopes(coef, ra, a, s_top, pieces, not _is_zero(ds_top))
+        d_ra, d_a, d_s = _slopes(coef, _apart(ra), a, s_top, pieces, not _is_zero(ds_top))
         if not _is_zero(dr):
             out = out + d_ra * jnp.sign(r) * dr
         if not _is_zero(da):
@@ -326,7 +333,7 @@ _apply_jit = jax.jit(_apply, static_argnums=(4,))
 def _value_and_derivative(coef, a, s_top, r, pieces):
     ra = jnp.abs(r)
     phi = _series(coef, ra, a, s_top, pieces)
-    d_ra = _slopes(coef, ra, a, s_top, pieces, with_s=False)[0]
+    d_ra = _slopes(coef, _apart(ra), a, s_top, pieces, with_s=False)[0]
     return phi, d_ra * jnp.sign(r)
 
 
