@@ -14,12 +14,18 @@ varying function of `1/r` (for large `k` the plateau `1/7`, the all-non-sliding 
 `R_T = 5.5 sqrt(1 + k_s^2)` (beyond it the terms `exp(-3 r^2 / (2 (1 + k_s^2)))` are below
 rounding) and `a = 1.5 sqrt(1 + k_s^2)`:
 
-- `|r| < R_T`: the variable `s = asinh(|r|)` on `[0, s_T]`, `s_T = asinh(R_T)`, is cut into `P`
-  equal pieces (the first in `s^2`: `phi'` is even in `s`, and the series keeps `d phi'/dr = 0`
-  at `r = 0`). `s` is `|r|` near 0 and `log(2|r|)` far away, so equal pieces in `s` resolve both
-  scales for every `k` from 0 to `K_MAX` with the same
-  `P`: the pieces adapt to the wall (their ends are data, `s_T`), their number does not.
-  Each piece holds `N` Chebyshev coefficients of `phi'` in `s`.
+- `|r| < R_T`: `[0, R_T]` is cut into `P` pieces with ends `r_p = sinh(p s_T / P)`, equal in
+  `s = asinh |r|`, `s_T = asinh(R_T)`. `s` is `|r|` near 0 and `log(2|r|)` far away, so
+  pieces equal in `s` resolve both scales for every `k` from 0 to `K_MAX` with the same `P`:
+  the pieces adapt to the wall (their ends are data, from `s_T`), their number does not. The
+  local variable is not `s` (an `asinh` per point) but, on piece `p >= 1`, the Moebius map
+  `x = h_p (|r| - g_p)/(|r| + g_p)` with `g_p = sqrt(r_p r_{p+1})` (a division per point): it
+  sends `[r_p, r_{p+1}]` onto `[-1, 1]` and `r = 0`, `r = inf`, where a function of `log |r|`
+  is singular, to `x = -+h_p`: Bernstein-ellipse parameter 8.4 for a piece of ratio
+  `r_{p+1}/r_p = 2.6`, against 4.3 for a map affine in `r` (at `k = 1e4`, 12 x 16 reach
+  1.2e-11 with it, 1.6e-11 with `s` as the variable). The first piece is a series
+  in `x = 2 (r/r_1)^2 - 1` (`phi'` is even in `r`: `d phi'/dr = 0` at `r = 0`). Each piece
+  holds `N` Chebyshev coefficients.
 - `|r| >= R_T`, the tail: with `q = 1/(1 + |r|/a)`, `phi'/q` is a smooth function of `q` on
   `[0, q_T]` (finite at `q = 0`, `r = inf`), one more piece of `N` coefficients.
 
@@ -28,12 +34,13 @@ is a matrix product, differentiable in the law's parameters). The sizes `(P, N)`
 `rtol` alone (`SIZES`), so every wall built for one
 `rtol` has the same array shapes: one compiled build and one compiled evaluator serve them all.
 
-**Evaluation** is one fused elementwise loop without a gather: the piece index is
-`floor(s P / s_T)` (or the tail); Clenshaw's recurrence runs over the `N` terms and picks each
-coefficient from the `P + 1` pieces with a `jnp.where` chain on precomputed masks. The
-derivative (a `custom_jvp`) is a series of its own with `N` coefficients per piece (a fixed
-linear map of the value's: `dS/dx` in the pieces, `(1 - x) dS/dx - S` in the tail), evaluated by
-the same loop.
+**Evaluation** is one fused elementwise loop: the piece index is the number of ends `r_p` at
+or below `|r|` (comparisons, no `asinh`); Clenshaw's recurrence runs over the `N` terms and
+takes each coefficient from the point's piece by a gather from the `(P + 1, N)` table, which
+XLA fuses into the loop, so the cost follows `N`, not `P` (a `where` chain over the pieces,
+`P N` selects, was 4x slower at 20 x 12). The derivative (a `custom_jvp`) is a series of its
+own with `N` coefficients per piece (a fixed linear map of the value's: `dS/dx` in the
+pieces, `(1 - x) dS/dx - S` in the tail) times `dx/d|r|`, evaluated by the same loop.
 
 **Certification.** When the law's parameters are concrete, the model, evaluated by its
 compiled evaluator as a user evaluates it, is compared with the accurate method on `4 N` points
@@ -78,13 +85,15 @@ K_MAX = 1e4
 
 #: `(rtol at least, pieces, terms)`: sizes meeting `rtol` for every `k` in `[0, K_MAX]`, every
 #: law and kinematics (`benchmarks/bench_wall_model.py --calibrate`: largest certified errors
-#: 6.1e-7, 4.1e-9, 1.6e-11, all at `k = 1e4`, and 2.9e-14 rigid planar / 1.4e-12 Wu planar; the
-#: floor's 16 x 18 rather than 12 x 24: fewer terms amplify rounding less in `d/dr`).
+#: 1.5e-7, 3.6e-9, 5.4e-12 (rigid, `k` = 1e4, 1e4, 3e3), and 5.9e-14 full kinematics /
+#: 2.9e-14 rigid planar / 1.4e-12 Wu planar at the floor). The evaluation's cost follows the
+#: terms, not the pieces (a gather), so these are many pieces of few terms; fewer terms also
+#: amplify rounding less in `d/dr`.
 SIZES: tuple[tuple[float, int, int], ...] = (
-    (1e-6, 8, 12),
-    (1e-8, 10, 14),
-    (1e-10, 12, 16),
-    (0.0, 16, 18),
+    (1e-6, 16, 8),
+    (1e-8, 16, 10),
+    (1e-10, 20, 12),
+    (0.0, 24, 14),
 )
 _CHECK_DENSITY = 4  # check points per node, in every piece (see _sampling_margin)
 #: Extra check points `q = q_T 10^-j`, `j = 1..J`, in the far tail (`|r|` up to `~4 a 10^J`).
@@ -157,45 +166,68 @@ def _geometry(law, dtype):
 # Evaluation
 
 
+def _piece_ends(s_top, pieces, xp=jnp):
+    """`(r_1, ..., r_P)`, `r_p = sinh(p s_T / P)`: the ends of the pieces (equal in
+    `s = asinh |r|`, `r_P = R_T`), and `(g_p, h_p)`, `p = 1..P-1`, of the Moebius map
+    `x = h_p (|r| - g_p)/(|r| + g_p)` of piece `p` onto `[-1, 1]`: `g_p = sqrt(r_p r_{p+1})`,
+    `h_p = (sqrt(r_{p+1}) + sqrt(r_p))/(sqrt(r_{p+1}) - sqrt(r_p))`. A function of `log |r|` on
+    a piece of ratio `rho = r_{p+1}/r_p` then converges like a series in `x` with its
+    singularities (`r = 0` and `r = inf`) at `x = +-h_p`, about twice as large a Bernstein
+    ellipse parameter as with an affine map, and `x` costs a division where `s` costs an
+    `asinh`.
+    `xp`: `jax.numpy`, or `numpy` for the exporters (float64 whatever JAX's x64 setting)."""
+    p = xp.arange(1, pieces + 1, dtype=s_top.dtype)
+    ends = xp.sinh(p * (s_top / pieces))
+    sq = xp.sqrt(ends)
+    g = sq[:-1] * sq[1:]
+    h = (sq[1:] + sq[:-1]) / (sq[1:] - sq[:-1])
+    return ends, g, h
+
+
+def _pick(table, idx):
+    """`table[idx]` per point: the piece's entry of a small table (`(pieces + 1,)`), a gather
+    that XLA fuses into the elementwise loop (`idx` is in range by construction)."""
+    return jnp.take(table, idx, mode="clip")
+
+
 def _locate(ra, a, s_top, pieces):
-    """`(x, inner, first, masks, s, t, q)` at `ra = |r|`: the local Chebyshev variable of each
-    point's piece, whether it is an inner piece (`|r| < R_T`) or the first one, the masks that
-    select its piece, `s = asinh |r|`, `t = s P / s_T` and the tail's `q`."""
+    """`(x, idx, inner, first, gp, hp, q)` at `ra = |r|`: the local Chebyshev variable of each
+    point's piece, the piece's index (`P` for the tail; from comparisons `|r| >= r_p`, no
+    `asinh`), whether it is an inner piece (`|r| < R_T`) or the first one, the Moebius
+    parameters of its piece and the tail's `q`."""
     P = pieces
-    s = jnp.arcsinh(ra)
-    t = s * (P / s_top)
-    inner = t < P  # False for r = inf and for NaN (NaN propagates through x anyway)
-    ip = jnp.clip(jnp.floor(jnp.where(inner, t, 0.0)), 0.0, P - 1)
+    ends, g, h = _piece_ends(s_top, P)
+    inner = ra < ends[P - 1]  # False for r = inf and for NaN (NaN propagates through x anyway)
+    first = ra < ends[0]
+    idx = sum((ra >= ends[p]).astype(jnp.int32) for p in range(P))  # NaN: 0, x is NaN
+    one = jnp.ones((1,), ra.dtype)
+    # pieces 1..P-1: (g, h) of the piece (piece 0 and the tail: harmless finite stand-ins)
+    gp = _pick(jnp.concatenate([one, g, one]), idx)
+    hp = _pick(jnp.concatenate([one, h, one]), idx)
+    rm = jnp.where(inner & ~first, ra, 0.0)  # finite in every branch (double where)
+    xm = hp * (rm - gp) / (rm + gp)
+    # the first piece in (r/r_1)^2: phi' is even in r, so d phi'/dr = 0 at r = 0
+    u = ra / ends[0]
+    x = jnp.where(first, 2.0 * u * u - 1.0, xm)
     q = 1.0 / (1.0 + ra / a)  # 0 at r = inf
-    # the first piece in t^2: phi' is even in s, so a series in s^2 keeps d phi'/dr = 0 at 0
-    first = t < 1.0
-    x = jnp.where(first, 2.0 * t * t - 1.0, 2.0 * (t - ip) - 1.0)
     x = jnp.where(inner, x, 1.0 - q * (2.0 / Q_TAIL))
-    masks = [t >= p for p in range(1, P)] + [~inner]
-    return x, inner, first, masks, s, t, q
+    return x, idx, inner, first, gp, hp, q
 
 
-def _clenshaw(coef, x, masks):
-    """`sum_j c_j T_j(x)` with each `c_j` picked among the pieces by `masks` (no gather)."""
+def _clenshaw(coef, x, idx):
+    """`sum_j c_j T_j(x)` with each `c_j` taken from the point's piece (row `idx` of `coef`)."""
     n = coef.shape[-1]
-
-    def pick(j):
-        c = coef[0, j]
-        for p, m in enumerate(masks, start=1):
-            c = jnp.where(m, coef[p, j], c)
-        return c
-
     x2 = x + x
     b1 = b2 = jnp.zeros_like(x)
     for j in range(n - 1, 0, -1):
-        b1, b2 = pick(j) + x2 * b1 - b2, b1
-    return pick(0) + x * b1 - b2
+        b1, b2 = _pick(coef[:, j], idx) + x2 * b1 - b2, b1
+    return _pick(coef[:, 0], idx) + x * b1 - b2
 
 
 def _series(coef, ra, a, s_top, pieces):
     """`phi'` at `ra = |r|` from the piecewise series `coef` (`(pieces + 1, N)`)."""
-    x, inner, _, masks, _, _, q = _locate(ra, a, s_top, pieces)
-    S = _clenshaw(coef, x, masks)
+    x, idx, inner, _, _, _, q = _locate(ra, a, s_top, pieces)
+    S = _clenshaw(coef, x, idx)
     return jnp.where(inner, S, S * q)
 
 
@@ -218,30 +250,49 @@ def _derivative_maps(n):
     return D, H
 
 
-def _derivative_coef(coef, s_top, pieces):
-    """Coefficients of `d phi'/ds` (inner pieces) and of `d phi'/d rho / q^2` (the tail)."""
+def _derivative_coef(coef, pieces):
+    """Coefficients of `dS/dx` (inner pieces) and of `d phi'/d rho / q^2` (the tail)."""
     D, H = (jnp.asarray(m, coef.dtype) for m in _derivative_maps(coef.shape[-1]))
-    inner = (coef[:pieces] @ D) * (2.0 * pieces / s_top)
-    return jnp.concatenate([inner, coef[pieces:] @ H], axis=0)
+    return jnp.concatenate([coef[:pieces] @ D, coef[pieces:] @ H], axis=0)
 
 
-def _slopes(coef, ra, a, s_top, pieces):
+def _slopes(coef, ra, a, s_top, pieces, with_s=True):
     """`(d phi'/d|r|, d phi'/da, d phi'/ds_T)` at `ra`, from the derivative series."""
-    x, inner, first, masks, s, t, q = _locate(ra, a, s_top, pieces)
-    Sd = _clenshaw(_derivative_coef(coef, s_top, pieces), x, masks)
-    Sd = jnp.where(first, Sd * (2.0 * t), Sd)  # dx/dt = 4t there, not 2
+    x, idx, inner, first, gp, hp, q = _locate(ra, a, s_top, pieces)
+    Sd = _clenshaw(_derivative_coef(coef, pieces), x, idx)
+    ends = _piece_ends(s_top, pieces)[0]
     fin = jnp.isfinite(ra)
     ra_f = jnp.where(fin, ra, 0.0)
-    # inner: d phi'/ds = Sd, ds/d|r| = 1/sqrt(1 + r^2), d phi'/ds_T = -Sd s/s_T (t = s P/s_T)
+    rm = jnp.where(inner & ~first, ra, 0.0)
+    den = 1.0 / (rm + gp)
+    # dx/d|r|: 4 |r| / r_1^2 in the first piece, 2 h g / (|r| + g)^2 in the others
+    dx = jnp.where(first, 4.0 * ra_f / (ends[0] * ends[0]), 2.0 * hp * gp * den * den)
     # tail: d phi'/d rho = q^2 Sd, rho = |r|/a
-    d_ra = jnp.where(inner, Sd / jnp.hypot(1.0, ra_f), Sd * (q * q) / a)
+    d_ra = jnp.where(inner, Sd * dx, Sd * (q * q) / a)
     d_a = jnp.where(inner | ~fin, 0.0, -Sd * (q * q) * (ra_f / a) / a)
-    d_s = jnp.where(inner, -Sd * jnp.where(inner, s, 0.0) / s_top, 0.0)
+    if not with_s:
+        return d_ra, d_a, None
+    # d x/d s_T through the pieces' ends (x at fixed |r|): r_1 in the first piece, (g, h) after
+    dends, dg, dh = jax.jvp(lambda s: _piece_ends(s, pieces), (s_top,), (jnp.ones_like(s_top),))[1]
+    zero = jnp.zeros((1,), ra.dtype)
+    gd = _pick(jnp.concatenate([zero, dg, zero]), idx)
+    hd = _pick(jnp.concatenate([zero, dh, zero]), idx)
+    u = jnp.where(first, ra, 0.0) / ends[0]
+    dx_s0 = -4.0 * u * u * (dends[0] / ends[0])
+    dx_sm = -2.0 * hp * rm * den * den * gd + (rm - gp) * den * hd
+    d_s = jnp.where(inner, Sd * jnp.where(first, dx_s0, dx_sm), 0.0)
     return d_ra, d_a, d_s
 
 
 def _is_zero(t):
     return type(t) is jax.custom_derivatives.SymbolicZero
+
+
+def _apart(ra):
+    """`ra` behind an optimisation barrier: the derivative series' loop stays apart from the
+    value's (fused into one two-output loop, the gathers of both made value + derivative 2.6x
+    the value's time instead of 1.6x, measured at 20 x 12)."""
+    return jax.lax.optimization_barrier(ra)
 
 
 def _apply_value(coef, a, s_top, r, pieces):
@@ -260,7 +311,7 @@ def _apply_jvp(pieces, primals, tangents):
     phi = _series(coef, ra, a, s_top, pieces)
     out = jnp.zeros_like(phi)
     if not (_is_zero(da) and _is_zero(ds_top) and _is_zero(dr)):
-        d_ra, d_a, d_s = _slopes(coef, ra, a, s_top, pieces)
+        d_ra, d_a, d_s = _slopes(coef, _apart(ra), a, s_top, pieces, not _is_zero(ds_top))
         if not _is_zero(dr):
             out = out + d_ra * jnp.sign(r) * dr
         if not _is_zero(da):
@@ -282,7 +333,7 @@ _apply_jit = jax.jit(_apply, static_argnums=(4,))
 def _value_and_derivative(coef, a, s_top, r, pieces):
     ra = jnp.abs(r)
     phi = _series(coef, ra, a, s_top, pieces)
-    d_ra = _slopes(coef, ra, a, s_top, pieces)[0]
+    d_ra = _slopes(coef, _apart(ra), a, s_top, pieces, with_s=False)[0]
     return phi, d_ra * jnp.sign(r)
 
 
@@ -322,12 +373,13 @@ class WallModel(Method):
     Parameters
     ----------
     coef : jax.Array
-        `(pieces + 1, terms)` Chebyshev coefficients: of `phi'` in `s = asinh |r|` on each of
-        the `pieces` equal pieces of `[0, s_top]`, and (last row) of `phi'/q` in the tail.
+        `(pieces + 1, terms)` Chebyshev coefficients: of `phi'` on each of the `pieces` pieces
+        of `[0, sinh(s_top)]` (equal in `asinh |r|`; in the local variable of the module
+        notes), and (last row) of `phi'/q` in the tail.
     scale : jax.Array
         `a`: `q = 1/(1 + |r|/a)` in the tail.
     s_top : jax.Array
-        `asinh(R_T)`, where the tail begins.
+        `asinh(R_T)`, where the tail begins; the pieces' ends are `sinh(p s_top / pieces)`.
     max_rel_error : jax.Array
         Largest relative deviation from the accurate method found when built (see the module
         notes on certification): the certified error of this wall model. NaN when built under
@@ -446,13 +498,13 @@ def _points(x, pieces, a, s_top, dtype):
     """`r >= 0` at the local variables `x` (`(n,)`) of every piece, `(pieces + 1, n)`, and
     `q` of the tail row (computed without cancellation: `q = q_T (1 - x)/2`)."""
     xs = jnp.asarray(x, dtype)
-    p = jnp.arange(pieces, dtype=dtype)[:, None]
-    tl = 0.5 * (xs + 1.0)  # t - p in [0, 1]; in the first piece x = 2 t^2 - 1
-    tl = jnp.where(p == 0, jnp.sqrt(tl), tl)
-    s = (p + tl) * (s_top / pieces)
+    ends, g, h = _piece_ends(jnp.asarray(s_top, dtype), pieces)
+    r0 = ends[0] * jnp.sqrt(0.5 * (xs + 1.0))[None, :]  # x = 2 (r/r_1)^2 - 1
+    # x = h (r - g)/(r + g): r = g (h + x)/(h - x), h > 1 >= |x|
+    rm = g[:, None] * (h[:, None] + xs) / (h[:, None] - xs)
     qt = Q_TAIL * 0.5 * (1.0 - xs)
     r_tail = a * ((1.0 - qt) / qt)  # qt > 0 at the points used
-    return jnp.concatenate([jnp.sinh(s), r_tail[None, :]], axis=0), qt
+    return jnp.concatenate([r0, rm, r_tail[None, :]], axis=0), qt
 
 
 def _sampling_margin(n):
