@@ -567,7 +567,7 @@ BAD = [
     (["scene", *WALL, "--kinematics", "3d"], "--kinematics: invalid choice"),
     (["scene", "--e-w", "0.9"], "--mu"),
     # export
-    (["export", *WALL], "--fortran FILE and/or --c FILE"),
+    (["export", *WALL], "--fortran FILE, --c FILE and/or --openfoam DIR"),
     (["export", *WALL, "--c", "/nonexistent/dir/w.c"], "does not exist"),
     (["export", *WALL, "--c", "/proc/x.c"], "cannot be written"),
     (["export", *WALL, "--fortran", "{tmp}/x", "--c", "{tmp}/x"], "same file"),
