@@ -452,22 +452,31 @@ def test_errors_that_do_not_name_the_parameter(call, match):
         call()
 
 
-def test_law_with_none_fails_later_without_naming_the_field():
-    # before: RigidBody(None, 0.9) was accepted and failed later with "unsupported operand".
-    # A placeholder stays allowed (tree_map and JAX's own unflattening build laws of None and
-    # sentinels), but a law
-    # that is evaluated names its field.
-    law = RigidBody(None, 0.9)
-    blank = jax.tree_util.tree_map(lambda x: None, RigidBody(0.3, 0.9))  # JAX builds these
-    assert blank.mu is None and blank.e_w is None
-    with pytest.raises(ValueError, match=r"^RigidBody.mu is None: a law that is evaluated"):
-        jaxbc.effective_specularity(0.5, law=law)
-    with pytest.raises(ValueError, match=r"^RigidBody.mu is None"):
-        _ = law.k
-    with pytest.raises(ValueError, match=r"^RigidBody.mu is None"):
-        law.rebound(1.0, 0.5)
-    with pytest.raises(ValueError, match=r"^WuEtAl.nu is None"):
-        jaxbc.specularity(0.5, 0.01, law=WuEtAl(0.3, 0.9, nu=None))
+def test_law_with_none_accepted_and_failing_on_use():
+    # before: RigidBody(None, 0.9) was accepted (JAX rebuilt pytrees through __init__ with None
+    # and sentinel leaves, so the constructor had to let them through) and failed on use.
+    # Issue 15 defect 11, issue 16: refused at construction, naming the field; JAX's rebuilding
+    # goes around the constructor, so tree_map to None still works.
+    for make, field in [
+        (lambda: RigidBody(None, 0.9), "mu"),
+        (lambda: RigidBody(0.3, None), "e_w"),
+        (lambda: WuEtAl(None, 0.9), "mu"),
+        (lambda: WuEtAl(0.3, 0.9, nu=None), "nu"),
+        (lambda: RigidBody(object(), 0.9), "mu"),
+        (lambda: WuEtAl(0.3, jax.ShapeDtypeStruct((), jnp.float64)), "e_w"),
+    ]:
+        with pytest.raises(ValueError, match=rf"^{field} must be a real number"):
+            make()
+    blank = jax.tree_util.tree_map(lambda x: None, WuEtAl(0.3, 0.9))
+    assert blank.mu is None and blank.e_w is None and blank.nu is None
+    sentinel = object()
+    odd = jax.tree_util.tree_map(lambda x: sentinel, RigidBody(0.3, 0.9))
+    assert odd.mu is sentinel and odd.e_w is sentinel
+    # a rebuilt law keeps the constructor's (checked, converted) leaves unchanged
+    law = WuEtAl(0.3, 0.9, nu=0.25)
+    back = jax.tree_util.tree_map(lambda x: x, law)
+    assert type(back) is WuEtAl and (back.mu, back.e_w, back.nu) == (law.mu, law.e_w, law.nu)
+    np.testing.assert_allclose(float(back.psi_crit), float(law.psi_crit), rtol=0)
 
 
 def test_lists_work_as_numpy_arrays():

@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.domain import check_arrays, check_range, is_value
+from jaxbc._src.domain import check_arrays, check_range
 from jaxbc._src.pytree import pytree
 
 __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
@@ -74,14 +74,11 @@ class CollisionLaw:
     Raises
     ------
     ValueError
-        From `__post_init__` (run by a dataclass subclass's constructor, and again whenever
-        JAX rebuilds the pytree, e.g. in `jax.tree_util.tree_map`): a concrete `mu < 0`,
-        `e_w` outside `[0, 1]`, or a non-numeric or complex `mu` or `e_w`. Traced
-        out-of-range entries (under `jit`/`vmap`/`grad`) become NaN instead. `None` (and
-        JAX's placeholders) are let through, since JAX rebuilds pytrees with them, but a law
-        holding one raises `ValueError` naming the field when it is evaluated (:attr:`k`,
-        the velocity methods, :func:`jaxbc.effective_specularity` and everything using a
-        law). The velocity methods raise `ValueError` for non-numeric, complex or `None`
+        From `__post_init__` (run by a dataclass subclass's constructor, and only there: JAX
+        rebuilds the pytree without it, see `jaxbc._src.pytree`): a concrete `mu < 0`, `e_w`
+        outside `[0, 1]`, or a `mu` or `e_w` that is `None`, non-numeric or complex, naming
+        the field. Traced out-of-range entries (under `jit`/`vmap`/`grad`) become NaN
+        instead. The velocity methods raise `ValueError` for non-numeric, complex or `None`
         velocities and for shapes that do not broadcast, naming them.
     NotImplementedError
         From :meth:`g` (and so every derived quantity) if a subclass does not override it.
@@ -102,37 +99,17 @@ class CollisionLaw:
         return None
 
     def __post_init__(self):
-        object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0))
-        object.__setattr__(self, "e_w", check_range("e_w", self.e_w, 0.0, 1.0))
-
-    def _check_values(self):
-        """Raise `ValueError` naming a field left `None` or a placeholder.
-
-        The constructor lets those through, since JAX rebuilds pytrees with them
-        (`tree_map(lambda x: None, law)`, the sentinels of its own unflattening): only a law
-        that is evaluated must carry numbers.
-        """
-        for name in self._value_fields:
-            value = getattr(self, name)
-            if not is_value(value):
-                raise ValueError(
-                    f"{type(self).__name__}.{name} is {value!r}: a law that is evaluated needs "
-                    f"{name} a real number or an array of real numbers (None and placeholders "
-                    "are for tree_map and JAX's own unflattening only)."
-                )
-        return self
-
-    _value_fields: ClassVar[tuple[str, ...]] = ("mu", "e_w")
+        # required: None is refused here; JAX's own rebuilding never calls the constructor
+        object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0, required=True))
+        object.__setattr__(self, "e_w", check_range("e_w", self.e_w, 0.0, 1.0, required=True))
 
     @property
     def k(self):
         """`k = (7/2) mu (1 + e_w)`."""
-        self._check_values()
         return k_parameter(self.mu, self.e_w)
 
     def _kinematics(self, c_n, c_t, spin_velocity):
         """Checked velocities of one collision (named errors, lists as arrays)."""
-        self._check_values()
         check_arrays(c_n=c_n, c_t=c_t, spin_velocity=spin_velocity, mu=self.mu, e_w=self.e_w)
         return jnp.asarray(c_n), jnp.asarray(c_t), jnp.asarray(spin_velocity)
 
@@ -217,9 +194,9 @@ class RigidBody(CollisionLaw):
     ------
     ValueError
         For a concrete `mu < 0` or `e_w` outside `[0, 1]`, or non-numeric or complex `mu`
-        or `e_w` (also when JAX rebuilds the pytree, e.g. in `tree_map`). Traced
-        out-of-range entries become NaN instead. A `mu` or `e_w` left `None` is refused,
-        naming it, when the law is evaluated (see :class:`CollisionLaw`).
+        or `e_w`, or `None` (naming the field). Traced out-of-range entries become NaN
+        instead. Only the constructor checks: JAX rebuilds the pytree (`tree_map`, `vmap`,
+        `jit`) without it.
     """
 
     kind: ClassVar[str] = "rigid"
@@ -271,14 +248,14 @@ class WuEtAl(CollisionLaw):
     """
 
     kind: ClassVar[str] = "wu"
-    _value_fields: ClassVar[tuple[str, ...]] = ("mu", "e_w", "nu")
     mu: jax.Array
     e_w: jax.Array
     nu: jax.Array = 0.3
 
     def __post_init__(self):
         super().__post_init__()
-        object.__setattr__(self, "nu", check_range("nu", self.nu, 0.0, 1.0, hi_open=True))
+        nu = check_range("nu", self.nu, 0.0, 1.0, hi_open=True, required=True)
+        object.__setattr__(self, "nu", nu)
 
     @property
     def psi_crit(self):
@@ -332,15 +309,14 @@ def resolve_law(law: str | CollisionLaw) -> CollisionLaw:
     Raises
     ------
     ValueError
-        For an unknown name or an object that is not a collision law; a law instance with
-        `mu`, `e_w` (or `nu`) left `None`, naming the field.
+        For an unknown name or an object that is not a collision law.
     """
     if isinstance(law, str):
         if law not in _BY_NAME:
             raise ValueError(f"unknown law {law!r}; choose one of: 'rigid', 'wu'.")
         return _BY_NAME[law](1.0, 1.0)
     if isinstance(law, CollisionLaw):
-        return law._check_values()
+        return law
     if callable(getattr(law, "g", None)) and hasattr(law, "mu") and hasattr(law, "e_w"):
         return law
     raise ValueError(

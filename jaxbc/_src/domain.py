@@ -53,17 +53,13 @@ def _describe(lo, hi, lo_open, hi_open) -> str:
     return f"{left}{lo:g}, {hi_s}{right}"
 
 
-def _is_placeholder(x) -> bool:
-    """True for objects JAX puts in a pytree's leaves that are not values (`None`,
-    `ShapeDtypeStruct`, sentinels): they pass through the checks unchanged."""
-    if x is None or isinstance(x, (str, bytes, jax.Array, np.ndarray, np.generic)):
-        return x is None
-    return not isinstance(x, (int, float, complex, list, tuple))
-
-
 def is_value(x) -> bool:
-    """True for a number or array (traced or not); False for placeholders JAX unflattens with."""
-    return x is not None and not _is_placeholder(x)
+    """True for anything but `None` (an optional argument left out).
+
+    Kept for callers written when pytrees were rebuilt through their constructors with JAX's
+    placeholders; the pytrees of `jaxbc._src.pytree` no longer are, so no check meets one.
+    """
+    return x is not None
 
 
 _REAL = "a real number or an array of real numbers"
@@ -72,9 +68,8 @@ _REAL = "a real number or an array of real numbers"
 def _dtype_kind(name: str, x) -> str:
     """NumPy dtype kind of `x` (a tracer's too); `ValueError` naming `name` for ragged or
     otherwise unconvertible input."""
-    dtype = getattr(x, "dtype", None)
-    if dtype is not None and not isinstance(x, (list, tuple)):
-        return np.dtype(dtype).kind
+    if isinstance(x, (jax.Array, jax.core.Tracer, np.ndarray, np.generic)):
+        return np.dtype(x.dtype).kind  # not any object with a dtype (`ShapeDtypeStruct`)
     try:
         return np.asarray(x).dtype.kind
     except (ValueError, TypeError) as err:  # ragged lists, objects NumPy cannot convert
@@ -94,13 +89,12 @@ def check_number(name: str, x, *, required: bool = False):
     name : str
         The parameter's name, for the message.
     x : object
-        The value. `None` and the placeholders JAX unflattens pytrees with pass unchanged
-        (an optional argument left out, a pytree rebuilt by `tree_map`), unless
-        `required`.
+        The value. `None` (an optional argument left out) passes unchanged, unless
+        `required`; any other non-numeric object is refused.
     required : bool
-        Refuse `None` and placeholders too (an argument that must carry a value).
+        Refuse `None` too (an argument that must carry a value).
     """
-    if x is None or _is_placeholder(x):
+    if x is None:
         if required:
             raise ValueError(f"{name} must be {_REAL}; got {x!r}.")
         return x
@@ -124,7 +118,7 @@ def _short(x) -> str:
 def check_broadcast(**named):
     """Raise `ValueError` naming two parameters and their shapes if they do not broadcast.
 
-    `None` and placeholder values are skipped. Returns the broadcast shape. JAX's own error
+    `None` values are skipped. Returns the broadcast shape. JAX's own error
     names neither parameter.
     """
     shapes = {n: tuple(np.shape(v)) for n, v in named.items() if is_value(v)}
@@ -149,8 +143,7 @@ def check_broadcast(**named):
 
 def check_arrays(*, optional: tuple[str, ...] = (), **named) -> None:
     """Check the array arguments of a public function: each a real number or array
-    (:func:`check_number`; `None` only for the names in `optional`, other placeholders
-    never), all broadcasting
+    (:func:`check_number`; `None` only for the names in `optional`), all broadcasting
     together (:func:`check_broadcast`).
 
     Raises
@@ -162,7 +155,7 @@ def check_arrays(*, optional: tuple[str, ...] = (), **named) -> None:
     for name, x in named.items():
         if x is None and name in optional:
             continue
-        check_number(name, x, required=True)  # a placeholder is no function argument
+        check_number(name, x, required=True)
     check_broadcast(**named)
 
 
@@ -180,15 +173,15 @@ def check_range(
     """Check `lo <= x <= hi` (open ends as flagged); return `x` with NaN where it fails.
 
     `hint` is appended to the error message (e.g. which method to use instead). `None`
-    (and placeholders) pass unchanged unless `required` (see :func:`check_number`). NaN
-    entries pass (they propagate).
+    passes unchanged unless `required` (see :func:`check_number`). NaN entries pass (they
+    propagate).
 
     Raises
     ------
     ValueError
         If `x` is not numeric, or is concrete and any entry lies outside the range.
     """
-    if x is None or _is_placeholder(x):
+    if x is None:
         return check_number(name, x, required=required)
     check_number(name, x)
     x = _as_array_like(x)
