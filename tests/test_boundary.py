@@ -110,3 +110,40 @@ def test_stress_ratio_limits():
 def test_bad_input(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32], ids=["f64", "f32"])
+def test_wall_terms_nan_under_jit_at_tiny_alpha_max(dtype):
+    """Regression: under `jit`, `S`, `D` and the energy flux were NaN at `alpha = 0` for
+    `alpha_max < 1e-19` (float32) / `1e-154` (float64): XLA rewrote the contact factor
+    `(alpha/alpha_max) / ((alpha_max - alpha)/alpha_max / s)` as a product with `alpha_max^2`,
+    which underflows (`0/0`).
+
+    Reference, Eq. 29-30 on paper: the contact factor `alpha g0/alpha_max` is 0 at `alpha = 0`,
+    so `S = D = 0` for every `u_slip`, `Theta` (with `u_slip = Theta = 0`, `r = 0/0` but
+    `phi'` is bounded, so `S = 0` too); at `alpha = alpha_max/8`, `g0 = 1/(1 - 1/2) = 2` and the
+    factor is `1/4` for any `alpha_max`.
+    """
+    kw = dict(rho_p=dtype(2500.0), e_w=dtype(0.5))
+    mu = dtype(0.3)
+
+    @jax.jit
+    def terms(u, th, a, am):
+        s = jaxbc.collisional_wall_stress(u, th, a, alpha_max=am, mu=mu, **kw)
+        d = jaxbc.wall_dissipation(th, a, alpha_max=am, **kw)
+        q = jaxbc.granular_energy_flux(u, th, a, alpha_max=am, mu=mu, **kw)
+        return s, d, q, jaxbc.bagnold_g0(a, am)
+
+    for am in (float(np.finfo(dtype).tiny), 1e-30, 1e-20, 0.6):
+        for u, th in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (-2.0, 0.5)):
+            args = (dtype(u), dtype(th), dtype(0.0), dtype(am))
+            s, d, q, g0 = (float(t) for t in terms(*args))
+            assert (s, d, q, g0) == (0.0, 0.0, 0.0, 1.0), (am, u, th)
+        if am / 8 < float(np.finfo(dtype).tiny):  # alpha subnormal: XLA flushes it to 0
+            continue
+        th = dtype(0.01)
+        a = dtype(am / 8)
+        _, d, _, g0 = (float(t) for t in terms(dtype(0.0), th, a, dtype(am)))
+        np.testing.assert_allclose(g0, 2.0, rtol=1e-6)
+        expected = math.pi * math.sqrt(3) / 4 * 2500.0 * 0.25 * (1 - 0.25) * float(th) ** 1.5
+        np.testing.assert_allclose(d, expected, rtol=1e-5)

@@ -128,3 +128,44 @@ def test_nan_velocity_gives_a_plausible_impulse_ratio(law):
             assert np.isnan(float(f(*args)))
         assert not bool(law.slides(*args))  # a boolean: NaN is not "slides"
     assert np.isnan(float(law.g(np.nan)))
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32], ids=["f64", "f32"])
+@pytest.mark.parametrize("law_cls", [RigidBody, WuEtAl])
+def test_tangential_impulse_gradient_nan_at_tiny_normal_impulse(law_cls, dtype):
+    """Regression: `d M_t/d mu` was NaN where `k c_n` is tiny but nonzero (`psi = 7|c~_t|/(k
+    c_n)` overflowed, or its derivative `-psi/(k c_n)` did: `0 * inf`).
+
+    Reference, on paper. Sliding (`psi` beyond `psi_crit`): `M_t = mu (1+e_w) c_n sign(c~_t)`,
+    so `dM_t/dmu = (1+e_w) c_n sign`, `dM_t/dc_n = mu (1+e_w) sign`, `dM_t/dc_t = 0`. Rigid
+    body without sliding (`psi < 7`): `M_t = (2/7) c~_t`, `dM_t/dc_t = 2/7`, `dM_t/dmu = 0`.
+    """
+    tiny = float(np.finfo(dtype).tiny)
+    big = float(np.finfo(dtype).max) ** 0.25
+    e_w = 0.5
+
+    def m_t(c_n, c_t, mu):
+        return law_cls(mu, dtype(e_w)).tangential_impulse(c_n, c_t, dtype(0.0))
+
+    grad = jax.jit(jax.grad(m_t, argnums=(0, 1, 2)))
+    sliding = [(1e10 * tiny, 5.0, 1e-8), (big, -1e-3 * big, 1e-3 / big), (1.0, 7.0, 100 * tiny)]
+    for c_n, c_t, mu in sliding:
+        args = [dtype(c_n), dtype(c_t), dtype(mu)]
+        sign = np.sign(c_t)
+        d_cn, d_ct, d_mu = (float(g) for g in grad(*args))
+        value = float(m_t(*args))
+        np.testing.assert_allclose(value, mu * (1 + e_w) * c_n * sign, rtol=1e-5)
+        np.testing.assert_allclose(d_mu, (1 + e_w) * float(args[0]) * sign, rtol=1e-5)
+        np.testing.assert_allclose(d_cn, float(args[2]) * (1 + e_w) * sign, rtol=1e-5)
+        assert d_ct == 0.0
+    if law_cls is RigidBody:
+        # no sliding at tiny scales: k c_n = 3.5 * 0.3 * 1.5 * c_n, |c~_t| = 0.1 c_n
+        for c_n in (1e3 * tiny, 1e-10, 1.0):
+            args = [dtype(c_n), dtype(0.1 * c_n), dtype(0.3)]
+            d_cn, d_ct, d_mu = (float(g) for g in grad(*args))
+            np.testing.assert_allclose(float(m_t(*args)), 2 / 7 * float(args[1]), rtol=1e-5)
+            np.testing.assert_allclose(d_ct, 2 / 7, rtol=1e-5)
+            # 0 on paper; rounding of psi = 7|c~_t|/(k c_n) leaves ~eps of the natural scales
+            # M_t/c_n and M_t/mu
+            eps = float(np.finfo(dtype).eps)
+            assert abs(d_cn) <= 100 * eps * 0.1 and abs(d_mu) <= 100 * eps * 0.1 * c_n / 0.3

@@ -59,6 +59,10 @@ def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:
     return 3.5 * mu * (1.0 + e_w)
 
 
+#: `|psi|` standing for `psi = inf` (every collision slides); `1e15**2` stays finite in float32.
+_PSI_INF = 1e15
+
+
 class CollisionLaw:
     """Derived single-collision quantities shared by every law (Eq. 12–14, 20, 24–26, 33–34).
 
@@ -122,18 +126,27 @@ class CollisionLaw:
         return 7.0 * (c_t - spin_velocity) / (self.k * c_n)
 
     def _abs_psi(self, c_n, c_t, spin_velocity):
-        """`(|psi|, k c_n, slip)`, with `|psi|` finite where `k c_n = 0`.
+        """`(|psi|, k c_n, slip)`, with `|psi|` and its derivatives finite for finite input.
 
-        `k c_n = 0` (a frictionless wall, or a grazing particle with no normal impulse) gives
-        `psi = +-inf` or `0/0`; there every collision slides (`g(inf)`), taken at a large
-        finite `psi` (double `where`), so values and gradients stay finite.
+        `psi = 7 |c~_t| / (k c_n)` is formed from both terms scaled by their larger one, so
+        that neither the ratio nor its derivative (`-7 |c~_t| / (k c_n)^2`) overflows when
+        `k c_n` is tiny. Beyond `|psi| = 1e15` (`k c_n = 0` included: a frictionless wall,
+        a grazing particle) every collision slides, and `|psi|` is taken as 1e15 there
+        (double `where`: `g` is 1, its derivative 0), the limit `psi -> inf` of Eq. 15, 22.
         """
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         slip = c_t - spin_velocity
         q = self.k * c_n
-        ok = (q > 0) | jnp.isnan(q)  # NaN stays NaN
-        a = 7.0 * jnp.abs(slip) / jnp.where(ok, q, jnp.ones_like(q))
-        return jnp.where(ok, a, jnp.full_like(a, 1e30)), q, slip
+        s7 = 7.0 * jnp.abs(slip)
+        # the scale carries no derivative: psi = (s7/m)/(q/m) for any m > 0
+        m = jax.lax.stop_gradient(jnp.maximum(s7, q))
+        m = jnp.where(m > 0, m, jnp.ones_like(m))
+        sn, qn = s7 / m, q / m  # in [0, 1], one of them 1
+        big = _PSI_INF
+        nan = jnp.isnan(sn) | jnp.isnan(qn)  # NaN stays NaN
+        ok = ((qn > 0) & (sn <= big * qn)) | nan
+        a = sn / jnp.where(ok, qn, jnp.ones_like(qn))
+        return jnp.where(ok, a, jnp.full_like(a, big)), q, slip
 
     def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
         """`f = |J_t|/|J_n| = mu g(|psi|)` (Eq. 14, 21); `mu g(inf)` where `k c_n = 0`."""
