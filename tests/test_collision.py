@@ -169,3 +169,26 @@ def test_tangential_impulse_gradient_nan_at_tiny_normal_impulse(law_cls, dtype):
             # M_t/c_n and M_t/mu
             eps = float(np.finfo(dtype).eps)
             assert abs(d_cn) <= 100 * eps * 0.1 and abs(d_mu) <= 100 * eps * 0.1 * c_n / 0.3
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32], ids=["f64", "f32"])
+def test_tangential_restitution_nan_at_zero_tangential_velocity(dtype):
+    """Regression: `e_t = 1 - M_t/c_t` was `0/0 = NaN` at `c_t = 0` without spin.
+
+    Reference, on paper: as `c_t -> 0`, `psi -> 0` and `M_t = (2k/7) c_n g(psi) -> 2 g'(0) c_t`,
+    so `e_t -> 1 - 2 g'(0)`: 5/7 for the rigid body (Eq. 20, no sliding), `1 - 2 c1` for Wu
+    et al. (Eq. 24, `c1 = 0.094`); 1 on a frictionless wall (`k = 0`).
+    """
+    cases = [
+        (RigidBody(dtype(0.3), dtype(0.9)), 5 / 7),
+        (WuEtAl(dtype(0.3), dtype(0.9)), 1 - 2 * 0.094),
+        (RigidBody(dtype(0.0), dtype(0.9)), 1.0),
+    ]
+    for law, limit in cases:
+        f = jax.jit(law.tangential_restitution)
+        for c_n in (1e-30, 1.0, 1e30):
+            out = float(f(dtype(c_n), dtype(0.0), dtype(0.0)))
+            np.testing.assert_allclose(out, limit, rtol=1e-6)
+        # the limit agrees with e_t at a small nonzero c_t
+        near = float(f(dtype(1.0), dtype(1e-6), dtype(0.0)))
+        np.testing.assert_allclose(near, limit, rtol=1e-5)

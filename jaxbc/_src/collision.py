@@ -175,9 +175,22 @@ class CollisionLaw:
         return -self.e_w * c_n, c_t + jt, spin_velocity - 2.5 * jt
 
     def tangential_restitution(self, c_n, c_t, spin_velocity=0.0):
-        """`e_t = c_t,r / c_t,i` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.)."""
+        """`e_t = c_t,r / c_t,i` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.).
+
+        At `c_t = 0` without spin (`0/0`) the limit `c_t -> 0`: `M_t -> 2 g'(0) c_t` (`psi ->
+        0`), so `e_t = 1 - 2 g'(0)` (5/7 for the rigid body, `1 - 2 c1 = 0.812` for Wu et al.),
+        and 1 where `k c_n = 0` (no tangential impulse). With spin, `c_t = 0` gives `+-inf`
+        (`c_t,r / 0`).
+        """
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
-        return 1.0 - self.tangential_impulse(c_n, c_t, spin_velocity) / c_t
+        m_t = self.tangential_impulse(c_n, c_t, spin_velocity)
+        at_rest = (c_t == 0) & (spin_velocity == 0)
+        e_t = 1.0 - m_t / jnp.where(at_rest, jnp.ones_like(c_t), c_t)
+        # g'(0+) as g(p)/p at a tiny p: exact for a law linear near 0 (no cancellation)
+        p = jnp.asarray(1e-20, e_t.dtype)
+        q = self.k * c_n
+        limit = jnp.where(q > 0, 1.0 - 2.0 * self.g(p) / p, jnp.where(jnp.isnan(q), q, 1.0))
+        return jnp.where(at_rest, limit, e_t)
 
     def rebound_patch_velocity(self, psi):
         """`Psi_cr = psi - 7 sign(psi) g(|psi|)` (Eq. 25–26)."""
