@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.domain import check_arrays, check_range, is_value
+from jaxbc._src.domain import check_arrays, check_range
 from jaxbc._src.pytree import pytree
 
 __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
@@ -59,6 +59,10 @@ def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:
     return 3.5 * mu * (1.0 + e_w)
 
 
+#: `|psi|` standing for `psi = inf` (every collision slides); `1e15**2` stays finite in float32.
+_PSI_INF = 1e15
+
+
 class CollisionLaw:
     """Derived single-collision quantities shared by every law (Eq. 12–14, 20, 24–26, 33–34).
 
@@ -74,14 +78,11 @@ class CollisionLaw:
     Raises
     ------
     ValueError
-        From `__post_init__` (run by a dataclass subclass's constructor, and again whenever
-        JAX rebuilds the pytree, e.g. in `jax.tree_util.tree_map`): a concrete `mu < 0`,
-        `e_w` outside `[0, 1]`, or a non-numeric or complex `mu` or `e_w`. Traced
-        out-of-range entries (under `jit`/`vmap`/`grad`) become NaN instead. `None` (and
-        JAX's placeholders) are let through, since JAX rebuilds pytrees with them, but a law
-        holding one raises `ValueError` naming the field when it is evaluated (:attr:`k`,
-        the velocity methods, :func:`jaxbc.effective_specularity` and everything using a
-        law). The velocity methods raise `ValueError` for non-numeric, complex or `None`
+        From `__post_init__` (run by a dataclass subclass's constructor, and only there: JAX
+        rebuilds the pytree without it, see `jaxbc._src.pytree`): a concrete `mu < 0`, `e_w`
+        outside `[0, 1]`, or a `mu` or `e_w` that is `None`, non-numeric or complex, naming
+        the field. Traced out-of-range entries (under `jit`/`vmap`/`grad`) become NaN
+        instead. The velocity methods raise `ValueError` for non-numeric, complex or `None`
         velocities and for shapes that do not broadcast, naming them.
     NotImplementedError
         From :meth:`g` (and so every derived quantity) if a subclass does not override it.
@@ -102,37 +103,17 @@ class CollisionLaw:
         return None
 
     def __post_init__(self):
-        object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0))
-        object.__setattr__(self, "e_w", check_range("e_w", self.e_w, 0.0, 1.0))
-
-    def _check_values(self):
-        """Raise `ValueError` naming a field left `None` or a placeholder.
-
-        The constructor lets those through, since JAX rebuilds pytrees with them
-        (`tree_map(lambda x: None, law)`, the sentinels of its own unflattening): only a law
-        that is evaluated must carry numbers.
-        """
-        for name in self._value_fields:
-            value = getattr(self, name)
-            if not is_value(value):
-                raise ValueError(
-                    f"{type(self).__name__}.{name} is {value!r}: a law that is evaluated needs "
-                    f"{name} a real number or an array of real numbers (None and placeholders "
-                    "are for tree_map and JAX's own unflattening only)."
-                )
-        return self
-
-    _value_fields: ClassVar[tuple[str, ...]] = ("mu", "e_w")
+        # required: None is refused here; JAX's own rebuilding never calls the constructor
+        object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0, required=True))
+        object.__setattr__(self, "e_w", check_range("e_w", self.e_w, 0.0, 1.0, required=True))
 
     @property
     def k(self):
         """`k = (7/2) mu (1 + e_w)`."""
-        self._check_values()
         return k_parameter(self.mu, self.e_w)
 
     def _kinematics(self, c_n, c_t, spin_velocity):
         """Checked velocities of one collision (named errors, lists as arrays)."""
-        self._check_values()
         check_arrays(c_n=c_n, c_t=c_t, spin_velocity=spin_velocity, mu=self.mu, e_w=self.e_w)
         return jnp.asarray(c_n), jnp.asarray(c_t), jnp.asarray(spin_velocity)
 
@@ -145,18 +126,27 @@ class CollisionLaw:
         return 7.0 * (c_t - spin_velocity) / (self.k * c_n)
 
     def _abs_psi(self, c_n, c_t, spin_velocity):
-        """`(|psi|, k c_n, slip)`, with `|psi|` finite where `k c_n = 0`.
+        """`(|psi|, k c_n, slip)`, with `|psi|` and its derivatives finite for finite input.
 
-        `k c_n = 0` (a frictionless wall, or a grazing particle with no normal impulse) gives
-        `psi = +-inf` or `0/0`; there every collision slides (`g(inf)`), taken at a large
-        finite `psi` (double `where`), so values and gradients stay finite.
+        `psi = 7 |c~_t| / (k c_n)` is formed from both terms scaled by their larger one, so
+        that neither the ratio nor its derivative (`-7 |c~_t| / (k c_n)^2`) overflows when
+        `k c_n` is tiny. Beyond `|psi| = 1e15` (`k c_n = 0` included: a frictionless wall,
+        a grazing particle) every collision slides, and `|psi|` is taken as 1e15 there
+        (double `where`: `g` is 1, its derivative 0), the limit `psi -> inf` of Eq. 15, 22.
         """
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
         slip = c_t - spin_velocity
         q = self.k * c_n
-        ok = (q > 0) | jnp.isnan(q)  # NaN stays NaN
-        a = 7.0 * jnp.abs(slip) / jnp.where(ok, q, jnp.ones_like(q))
-        return jnp.where(ok, a, jnp.full_like(a, 1e30)), q, slip
+        s7 = 7.0 * jnp.abs(slip)
+        # the scale carries no derivative: psi = (s7/m)/(q/m) for any m > 0
+        m = jax.lax.stop_gradient(jnp.maximum(s7, q))
+        m = jnp.where(m > 0, m, jnp.ones_like(m))
+        sn, qn = s7 / m, q / m  # in [0, 1], one of them 1
+        big = _PSI_INF
+        nan = jnp.isnan(sn) | jnp.isnan(qn)  # NaN stays NaN
+        ok = ((qn > 0) & (sn <= big * qn)) | nan
+        a = sn / jnp.where(ok, qn, jnp.ones_like(qn))
+        return jnp.where(ok, a, jnp.full_like(a, big)), q, slip
 
     def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
         """`f = |J_t|/|J_n| = mu g(|psi|)` (Eq. 14, 21); `mu g(inf)` where `k c_n = 0`."""
@@ -185,9 +175,22 @@ class CollisionLaw:
         return -self.e_w * c_n, c_t + jt, spin_velocity - 2.5 * jt
 
     def tangential_restitution(self, c_n, c_t, spin_velocity=0.0):
-        """`e_t = c_t,r / c_t,i` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.)."""
+        """`e_t = c_t,r / c_t,i` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.).
+
+        At `c_t = 0` without spin (`0/0`) the limit `c_t -> 0`: `M_t -> 2 g'(0) c_t` (`psi ->
+        0`), so `e_t = 1 - 2 g'(0)` (5/7 for the rigid body, `1 - 2 c1 = 0.812` for Wu et al.),
+        and 1 where `k c_n = 0` (no tangential impulse). With spin, `c_t = 0` gives `+-inf`
+        (`c_t,r / 0`).
+        """
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
-        return 1.0 - self.tangential_impulse(c_n, c_t, spin_velocity) / c_t
+        m_t = self.tangential_impulse(c_n, c_t, spin_velocity)
+        at_rest = (c_t == 0) & (spin_velocity == 0)
+        e_t = 1.0 - m_t / jnp.where(at_rest, jnp.ones_like(c_t), c_t)
+        # g'(0+) as g(p)/p at a tiny p: exact for a law linear near 0 (no cancellation)
+        p = jnp.asarray(1e-20, e_t.dtype)
+        q = self.k * c_n
+        limit = jnp.where(q > 0, 1.0 - 2.0 * self.g(p) / p, jnp.where(jnp.isnan(q), q, 1.0))
+        return jnp.where(at_rest, limit, e_t)
 
     def rebound_patch_velocity(self, psi):
         """`Psi_cr = psi - 7 sign(psi) g(|psi|)` (Eq. 25–26)."""
@@ -217,9 +220,9 @@ class RigidBody(CollisionLaw):
     ------
     ValueError
         For a concrete `mu < 0` or `e_w` outside `[0, 1]`, or non-numeric or complex `mu`
-        or `e_w` (also when JAX rebuilds the pytree, e.g. in `tree_map`). Traced
-        out-of-range entries become NaN instead. A `mu` or `e_w` left `None` is refused,
-        naming it, when the law is evaluated (see :class:`CollisionLaw`).
+        or `e_w`, or `None` (naming the field). Traced out-of-range entries become NaN
+        instead. Only the constructor checks: JAX rebuilds the pytree (`tree_map`, `vmap`,
+        `jit`) without it.
     """
 
     kind: ClassVar[str] = "rigid"
@@ -271,14 +274,14 @@ class WuEtAl(CollisionLaw):
     """
 
     kind: ClassVar[str] = "wu"
-    _value_fields: ClassVar[tuple[str, ...]] = ("mu", "e_w", "nu")
     mu: jax.Array
     e_w: jax.Array
     nu: jax.Array = 0.3
 
     def __post_init__(self):
         super().__post_init__()
-        object.__setattr__(self, "nu", check_range("nu", self.nu, 0.0, 1.0, hi_open=True))
+        nu = check_range("nu", self.nu, 0.0, 1.0, hi_open=True, required=True)
+        object.__setattr__(self, "nu", nu)
 
     @property
     def psi_crit(self):
@@ -332,15 +335,14 @@ def resolve_law(law: str | CollisionLaw) -> CollisionLaw:
     Raises
     ------
     ValueError
-        For an unknown name or an object that is not a collision law; a law instance with
-        `mu`, `e_w` (or `nu`) left `None`, naming the field.
+        For an unknown name or an object that is not a collision law.
     """
     if isinstance(law, str):
         if law not in _BY_NAME:
             raise ValueError(f"unknown law {law!r}; choose one of: 'rigid', 'wu'.")
         return _BY_NAME[law](1.0, 1.0)
     if isinstance(law, CollisionLaw):
-        return law._check_values()
+        return law
     if callable(getattr(law, "g", None)) and hasattr(law, "mu") and hasattr(law, "e_w"):
         return law
     raise ValueError(
