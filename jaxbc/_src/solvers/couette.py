@@ -82,6 +82,7 @@ from jaxbc._src.solvers.closures import (
 from jaxbc._src.solvers.compile import implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
+    flag_nonfinite,
     implicit_root,
     newton_solve,
     raise_on_failure,
@@ -417,25 +418,30 @@ def _dimensional(sol, flow, material, bottom, top):
     (s_b, s_t), _ = _walls(x, mat, bottom, top, du_b, du_t)
     U, H = flow.wall_speed, flow.gap
     stress = material.rho_p * U**2
-    converged = sol.result == RESULTS.successful
-    bad = lambda a: jnp.where(converged, a, jnp.nan)  # never a quiet wrong answer
     h = 1.0 / n
     y = (jnp.arange(n, dtype=u.dtype) + 0.5) * h * H
+    out = dict(
+        u=u[1:-1] * U,
+        theta=th[1:-1] * U**2,
+        alpha=al[1:-1],
+        u_wall=jnp.stack([u[0], u[-1]]) * U,
+        theta_wall=jnp.stack([th[0], th[-1]]) * U**2,
+        alpha_wall=jnp.stack([al[0], al[-1]]),
+        slip=jnp.stack([u[0], u[-1] - 1.0]) * U,
+        wall_shear_stress=jnp.stack([s_b, -s_t]) * stress,
+        pressure=jnp.exp(logp) * stress,
+    )
+    # a converged solve whose SI outputs overflow (wall_speed ~ 1e300) is `nonfinite`
+    result = flag_nonfinite(sol.result, (sol.value, out))
+    converged = result == RESULTS.successful
+    bad = lambda a: jnp.where(converged, a, jnp.nan)  # never a quiet wrong answer
     return CouetteSolution(
         y=y,
-        u=bad(u[1:-1] * U),
-        theta=bad(th[1:-1] * U**2),
-        alpha=bad(al[1:-1]),
-        u_wall=bad(jnp.stack([u[0], u[-1]]) * U),
-        theta_wall=bad(jnp.stack([th[0], th[-1]]) * U**2),
-        alpha_wall=bad(jnp.stack([al[0], al[-1]])),
-        slip=bad(jnp.stack([u[0], u[-1] - 1.0]) * U),
-        wall_shear_stress=bad(jnp.stack([s_b, -s_t]) * stress),
-        pressure=bad(jnp.exp(logp) * stress),
+        **{k: bad(v) for k, v in out.items()},
         converged=converged,
         iterations=sol.iterations,
         residual=sol.residual,
-        result=sol.result,
+        result=result,
     )
 
 

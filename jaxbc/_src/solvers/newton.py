@@ -80,7 +80,9 @@ class RESULTS(enum.IntEnum):
     #: pseudo-time damping (a local minimum of `|F|` or a singular Jacobian).
     line_search_failed = 2
     #: `F` is not finite at the initial guess (NaN or infinite inputs, a guess outside the
-    #: domain of `F`; the solvers also start at NaN for traced inputs out of their domain).
+    #: domain of `F`; the solvers also start at NaN for traced inputs out of their domain),
+    #: or a converged solve's unknowns or outputs are not finite (inputs so large that the
+    #: profiles in SI units overflow: :func:`flag_nonfinite`).
     nonfinite = 3
 
 
@@ -89,7 +91,8 @@ _MESSAGES = {
     RESULTS.max_steps_reached: "the iteration limit was reached before the tolerance",
     RESULTS.line_search_failed: "the line search failed repeatedly (no decrease of the residual"
     " even with strong pseudo-time damping)",
-    RESULTS.nonfinite: "the residual is not finite at the initial guess",
+    RESULTS.nonfinite: "the residual is not finite at the initial guess, or the solution"
+    " overflows (an input so large that a profile or wall value is not finite)",
 }
 
 
@@ -113,6 +116,31 @@ def result_message(code: Any) -> str:
     """
     result = RESULTS(int(code))
     return f"{result.name} ({_MESSAGES[result]})"
+
+
+def flag_nonfinite(result: jax.Array, values: Any) -> jax.Array:
+    """`result`, with `successful` turned into `nonfinite` where `values` are not all finite.
+
+    A converged solution has finite profiles: a solve whose unknowns converged but whose
+    outputs overflow (a `wall_speed` of `1e300` squared in `theta`) is not a success.
+
+    Parameters
+    ----------
+    result : jax.Array
+        A :class:`RESULTS` code (any integer or floating dtype, shape `()`).
+    values : pytree of jax.Array
+        The solve's unknowns and every output computed from them.
+
+    Returns
+    -------
+    jax.Array
+        The code, same dtype as `result`.
+    """
+    finite = jnp.all(
+        jnp.stack([jnp.all(jnp.isfinite(v)) for v in jax.tree_util.tree_leaves(values)])
+    )
+    flagged = (result == RESULTS.successful) & ~finite
+    return jnp.where(flagged, RESULTS.nonfinite, result).astype(result.dtype)
 
 
 def raise_on_failure(solution: Any, tol: Any, error: type[Exception], what: str) -> None:

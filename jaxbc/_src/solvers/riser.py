@@ -111,6 +111,7 @@ from jaxbc._src.solvers.closures import (
 from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS, implicit_solver
 from jaxbc._src.solvers.newton import (
     RESULTS,
+    flag_nonfinite,
     implicit_root,
     newton_solve,
     raise_on_failure,
@@ -716,30 +717,35 @@ def _dimensional(sol, flow, gas, material, wall):
     else:
         dpdz = jnp.asarray(flow.pressure_gradient, x.dtype)
     ws, wg = _fluxes_mean(f, ug)
-    converged = sol.result == RESULTS.successful
-    bad = lambda a: jnp.where(converged, a, jnp.nan)
     vg, vs, th, al = f["vg"], f["vs"], f["th"], f["al"]
+    out = dict(
+        gas_velocity=vg[c] * U,
+        solids_velocity=vs[c] * U,
+        theta=th[c] * U**2,
+        alpha=al[c],
+        solids_flux_profile=material.rho_p * al[c] * vs[c] * U,
+        axis=jnp.stack([vg[0] * U, vs[0] * U, th[0] * U**2, al[0]]),
+        slip=vs[-1] * U,
+        theta_wall=th[-1] * U**2,
+        alpha_wall=al[-1],
+        gas_wall_shear_stress=-f["tau_g"][-1] * stress,
+        solids_wall_shear_stress=s * stress,
+        pressure_gradient=dpdz,
+        solids_pressure=jnp.exp(p[0]) * stress,
+        gas_flux=wg * material.rho_p * U,
+        solids_flux=ws * material.rho_p * U,
+    )
+    # a converged solve whose SI outputs overflow (huge fluxes) is `nonfinite`
+    result = flag_nonfinite(sol.result, (sol.value, out))
+    converged = result == RESULTS.successful
+    bad = lambda a: jnp.where(converged, a, jnp.nan)  # never a quiet wrong answer
     return RiserSolution(
         r=f["rc"] * flow.radius,
-        gas_velocity=bad(vg[c] * U),
-        solids_velocity=bad(vs[c] * U),
-        theta=bad(th[c] * U**2),
-        alpha=bad(al[c]),
-        solids_flux_profile=bad(material.rho_p * al[c] * vs[c] * U),
-        axis=bad(jnp.stack([vg[0] * U, vs[0] * U, th[0] * U**2, al[0]])),
-        slip=bad(vs[-1] * U),
-        theta_wall=bad(th[-1] * U**2),
-        alpha_wall=bad(al[-1]),
-        gas_wall_shear_stress=bad(-f["tau_g"][-1] * stress),
-        solids_wall_shear_stress=bad(s * stress),
-        pressure_gradient=bad(dpdz),
-        solids_pressure=bad(jnp.exp(p[0]) * stress),
-        gas_flux=bad(wg * material.rho_p * U),
-        solids_flux=bad(ws * material.rho_p * U),
+        **{k: bad(v) for k, v in out.items()},
         converged=converged,
         iterations=sol.iterations,
         residual=sol.residual,
-        result=sol.result,
+        result=result,
     )
 
 
