@@ -220,6 +220,42 @@ def test_traced_bad_input_is_flagged_nonfinite_riser():
     assert np.all(np.isnan(np.asarray(s.pressure_gradient)[1:]))
 
 
+def test_overflowing_wall_speed_reported_success_couette():
+    # Defect: wall_speed=1e300 converged (the problem is solved in units of U and H) but
+    # theta = theta' U^2 overflowed: converged=True, result=0, theta=inf. Without gas the
+    # Couette problem is homogeneous in U (stresses rho_p U^2, theta U^2, slip U): theta/U^2
+    # and slip/U at U = 1e150 equal those at U = 1 (a scaling law, independent of the code);
+    # at U = 1e160 (U^2 = 1e320 > the largest double) the solve is nonfinite with NaN
+    # profiles, eagerly and under jit, and throw=True raises naming `nonfinite`.
+    def solve(u, **kw):
+        return solve_couette(_replace(C_FLOW, wall_speed=u), C_MAT, C_WALL, n_cells=16, **kw)
+
+    one, big = solve(1.0), solve(1e150)
+    np.testing.assert_allclose(np.asarray(big.theta) / 1e300, one.theta, rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(big.slip) / 1e150, one.slip, rtol=1e-9)
+    for s in (solve(1e160, throw=False), jax.jit(lambda u: solve(u, throw=False))(1e300)):
+        assert not bool(s.converged) and int(s.result) == RESULTS.nonfinite
+        for name in ("u", "theta", "alpha", "pressure", "wall_shear_stress", "slip"):
+            assert np.all(np.isnan(np.asarray(getattr(s, name)))), name
+    with pytest.raises(couette.CouetteConvergenceError, match="nonfinite"):
+        solve(1e300)
+
+
+def test_overflowing_fluxes_reported_success_riser():
+    # The riser's fluxes at 1e300 (velocities W/rho_p, theta ~ U^2 overflow): never success.
+    for field in ("solids_flux", "gas_flux"):
+        flow = _replace(R_FLOW, **{field: 1e300})
+        s = solve_riser(flow, GAS, R_MAT, R_WALL, n_cells=16, throw=False)
+        assert not bool(s.converged), field
+        assert np.all(np.isnan(np.asarray(s.theta))) and np.isnan(float(s.pressure_gradient))
+
+
+def test_alpha_mean_message_names_alpha_max():
+    # a tiny alpha_max refuses alpha_mean (its upper end): the message names both
+    with pytest.raises(ValueError, match=r"^alpha_mean must lie in .*alpha_max"):
+        solve_couette(C_FLOW, _replace(C_MAT, alpha_max=1e-300), C_WALL, n_cells=16)
+
+
 # ----------------------------------------------------------------------------------------------
 # Edges inside the domain
 

@@ -451,7 +451,15 @@ def _specs(flow, material, bottom, top):
         Spec("wall_speed", flow.wall_speed, 0.0, lo_open=True),
         Spec("gap", flow.gap, 0.0, lo_open=True),
         *material_specs(material),
-        Spec("alpha_mean", flow.alpha_mean, 0.0, material.alpha_max, lo_open=True, hi_open=True),
+        Spec(
+            "alpha_mean",
+            flow.alpha_mean,
+            0.0,
+            material.alpha_max,
+            lo_open=True,
+            hi_open=True,
+            hint="(the upper end is the material's alpha_max)",
+        ),
         Spec("d_p / gap", lambda: ratio(material.d_p, flow.gap), 0.0, 0.5),
     ]
 

@@ -257,7 +257,8 @@ def control_specs(tol, max_iter) -> list[Spec]:
 def ratio(a, b):
     """`a / b` in NumPy when both are concrete (no JAX operation), else in JAX."""
     if is_concrete(a) and is_concrete(b):
-        return np.asarray(a) / np.asarray(b)
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # inf: refused
+            return np.asarray(a) / np.asarray(b)
     return jnp.asarray(a) / jnp.asarray(b)
 
 
