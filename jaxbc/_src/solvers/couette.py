@@ -90,6 +90,7 @@ from jaxbc._src.solvers.newton import (
 from jaxbc._src.solvers.walls import (
     Spec,
     Wall,
+    cast_leaves,
     check_specs,
     check_wall,
     control_specs,
@@ -570,7 +571,7 @@ def _cast(flow, material, bottom, top, tol, max_iter):
     """Every leaf in the floating dtype of the inputs; `top=None` is the bottom wall."""
     top = bottom if top is None else top
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
-    cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)  # noqa: E731
+    cast = lambda t: cast_leaves(t, dtype)  # noqa: E731
     flow, material, bottom, top = map(cast, (flow, material, bottom, top))
     return flow, material, bottom, top, jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
 

@@ -119,6 +119,7 @@ from jaxbc._src.solvers.newton import (
 from jaxbc._src.solvers.walls import (
     Spec,
     Wall,
+    cast_leaves,
     check_specs,
     check_wall,
     control_specs,
@@ -943,7 +944,7 @@ def _probe_gas_flux(flow, gas, material):
 
 def _cast(flow, gas, material, wall, tol, max_iter, initial):
     dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
-    cast = lambda t: jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), t)  # noqa: E731
+    cast = lambda t: cast_leaves(t, dtype)  # noqa: E731
     flow, gas, material, wall = map(cast, (flow, gas, material, wall))
     tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
     return flow, gas, material, wall, tol, max_iter, None if initial is None else cast(initial)

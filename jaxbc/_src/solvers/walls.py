@@ -141,12 +141,34 @@ class Wall:
             kinematics = resolve_kinematics(method, self.kinematics)
             method = as_method(method, kind, kinematics)
             if is_value(self.mu) and is_value(self.e_w):  # not when JAX unflattens placeholders
-                method.check_wall(law, k_parameter(self.mu, self.e_w), True)
+                method.check_wall(law, _k_now(self.mu, self.e_w), True)
             object.__setattr__(self, "kinematics", kinematics)
         object.__setattr__(self, "method", method)
 
 
 _CONSTANT = ("auto", "constant")
+
+
+def _k_now(mu, e_w):
+    """`k` (Eq. 15) for the wall's check: in NumPy when both are concrete (an eager JAX
+    product compiles a small program the first time); `inf` for a huge `mu` is checked."""
+    if is_concrete(mu) and is_concrete(e_w) and not isinstance(mu, list | tuple):
+        with np.errstate(over="ignore", invalid="ignore"):
+            return k_parameter(np.asarray(mu), np.asarray(e_w))
+    return k_parameter(mu, e_w)
+
+
+def cast_leaves(tree: Any, dtype: Any) -> Any:
+    """Every leaf of `tree` a JAX array of `dtype`: the solvers' inputs share one compiled
+    program whether given as Python floats or arrays. Concrete leaves are converted in NumPy
+    (a JAX conversion of a weakly typed array compiles a small program the first time)."""
+
+    def one(a):
+        if is_concrete(a):
+            return jnp.asarray(np.asarray(a, dtype))
+        return jnp.asarray(a, dtype)
+
+    return jax.tree_util.tree_map(one, tree)
 
 
 class Spec(NamedTuple):
