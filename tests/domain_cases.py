@@ -134,15 +134,19 @@ def sliding_limit(r, k, kinematics: str):
     for every law with `g = 1` beyond a finite `psi_sat` (rigid: 7, Wu: 5.79)."""
     r = np.abs(np.asarray(r, np.float64))
     k = np.asarray(k, np.float64)
-    v = math.sqrt(3.0) * r
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        v = math.sqrt(3.0) * r  # inf for |r| > max/sqrt3: only m(v) = 1 is taken from it
+        # k/v as (k/|r|)/sqrt3: at r = -1.8e308, k = 1e30 the quotient 5.6e-279 is normal where
+        # 1/v is not (v overflows, and 1/|r| is subnormal, losing k's digits)
+        k_over_v = np.where(r > 0, k / np.where(r > 0, r, 1.0), 0.0) / math.sqrt(3.0)
         if kinematics == "planar":
-            m_over_v = np.where(v < 1e-8, math.sqrt(2.0 / math.pi), sp.erf(v / math.sqrt(2)) / v)
+            m = sp.erf(v / math.sqrt(2))
+            tiny_v = math.sqrt(2.0 / math.pi) * k
         else:
-            m_over_v = np.where(
-                v < 1e-8, math.sqrt(math.pi / 8.0), full_mean_cosine(v) / np.where(v > 0, v, 1.0)
-            )
-        return 2.0 * k / (7.0 * SQRT_2PI) * m_over_v
+            m = full_mean_cosine(v)
+            tiny_v = math.sqrt(math.pi / 8.0) * k
+        m_k_over_v = np.where(v < 1e-8, tiny_v, m * k_over_v)
+        return 2.0 / (7.0 * SQRT_2PI) * m_k_over_v
 
 
 #: `phi'(r, inf)`, every finite `r` (no collision slides): `g'(0)`, i.e. 1/7 for the rigid law
@@ -178,4 +182,19 @@ def owens_t(h, a):
         ah = h * a_big
         reflected = 0.5 * (sp.ndtr(h) * sp.ndtr(-ah) + sp.ndtr(ah) * sp.ndtr(-h))
         reflected = reflected - sp.owens_t(ah, 1.0 / a_big)
-    return np.where(big, reflected, sp.owens_t(h, a_small))
+    # SciPy's T(h, a) is wrong for tiny a (T(5.02, 1.44e-192): 1.56e-200, where the expansion
+    # below gives 7.61e-199, as mpmath's quadrature of the definition does) and loses digits
+    # up to a ~ 1e-4 (6.6e-13 relative at T(5, 2e-5)). There, integrating the Taylor series of
+    # `e^(-h^2 (1+x^2)/2)/(1+x^2)` in `x`:
+    # `T = e^(-h^2/2) (a - c2 a^3/3 + c4 a^5/5) / (2 pi)`, `c2 = 1 + h^2/2`,
+    # `c4 = 1 + h^2/2 + h^4/8`; the next term is `c6 a^7/7`, `c6 < 1 + h^6/48`: below 1e-17
+    # relative for `a < 1e-3`, `h <= 5`, and where `h > 5` T is below 1e-6 of `phi'`.
+    small = a < 1e-3
+    a_t = np.where(small, a, 0.0)
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        h2 = h * h
+        c2, c4 = 1.0 + 0.5 * h2, 1.0 + 0.5 * h2 + 0.125 * h2 * h2
+        a2 = a_t * a_t
+        expansion = np.exp(-0.5 * h2) * a_t * (1.0 - a2 * (c2 / 3.0 - a2 * c4 / 5.0))
+        expansion = expansion / (2.0 * math.pi)
+    return np.where(big, reflected, np.where(small, expansion, sp.owens_t(h, a_small)))

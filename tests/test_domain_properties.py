@@ -90,6 +90,13 @@ STATED_F32 = {
     ("fit", "rigid", "planar"): 8.5e-6,
     ("series", "rigid", "planar"): 4.7e-7,
 }
+#: Eager, `jit` and `vmap` evaluate the same formula but round differently: under `jit` XLA
+#: fuses the elementwise operations (contracting `a*b + c` to FMAs, other vectorised `exp`/`log`)
+#: and may reorder the reductions. A quadrature sums about 2 x 24 positive terms; reordering a
+#: sum of `n` positive terms moves it by at most `(n - 1) eps` relative, and each term may move
+#: by a few ulps: 64 ulps of the result's dtype bounds both (measured: 27 ulps, Wu et al.
+#: planar quadrature, float64, r = 0.00248, k = 0.997). Bitwise equality is not promised.
+MODE_ULPS = 64
 #: Our float32 target for the limits (no stated figure): 2e-5, or the float64 error if larger.
 LIMIT_TOL_F32 = 2e-5
 
@@ -190,7 +197,7 @@ def test_phi_prime_finite_bounded_even_in_every_mode(combo, dtype):
         for mode in ("vmap", "eager"):
             out = np.asarray(outs[mode], np.float64)
             check(
-                np.abs(out - ref) <= 16 * EPS[dtype] * np.abs(ref),
+                np.abs(out - ref) <= MODE_ULPS * EPS[dtype] * np.abs(ref),
                 f"{mode} differs from jit",
                 r=r2,
                 k=k2,
@@ -418,6 +425,13 @@ def test_phi_prime_within_stated_error_of_exact(combo):
     prop()
 
 
+def _ncdf_any(x):
+    """mpmath's normal CDF for every real `x`: exact 0 or 1 beyond `|x| = 1e100`."""
+    if abs(x) > 1e100:
+        return mpmath.mpf(1 if x > 0 else 0)
+    return mpmath.ncdf(x)
+
+
 def test_exact_within_rounding_of_mpmath():
     """Row "accuracy" of `exact`: at hard points (`r` from 0 to 1e300, `k` from 1e-300 to
     1e300) the closed form is within 1e-13 of 30-digit mpmath (tests/reference/rigid_planar.py)."""
@@ -433,7 +447,12 @@ def test_exact_within_rounding_of_mpmath():
             # M(v, a) cancels to a part in max(v, 1)/min(a, 1): carry that many more digits
             v, a = math.sqrt(3) * r, k
             extra = max(0, math.log10(max(v, 1.0))) + max(0, -math.log10(min(a, 1.0)))
-            ref = float(rigid_planar.phi_prime(r, k, dps=40 + int(extra))[0])
+            with pytest.MonkeyPatch.context() as patch:
+                # mpmath's erfc overflows converting int(x)**2 to float for |x| > ~1e154
+                # ("int too large to convert to float", r = 1e8, k = 1.7e187); there P(x) is 0
+                # or 1 to far more than 40 + extra digits (Q(x) < e^(-x^2/2) < 10^(-1e307))
+                patch.setattr(rigid_planar, "_P", _ncdf_any)
+                ref = float(rigid_planar.phi_prime(r, k, dps=40 + int(extra))[0])
         out = float(fj(np.float64(r), np.float64(k)))
         assert abs(out - ref) <= STATED[COMBOS[0]][0] * ref, (r, k, out, ref)
 
@@ -1169,7 +1188,8 @@ def test_couette_rejects_bad_inputs_before_solving(field, bad):
     from jaxbc.couette import CouetteFlow, Material, Wall, solve_couette
 
     count("couette_bad", 1)
-    parts = {"flow": {}, "material": {}, "wall": {}}
+    # a wall's physics is required (no default wall): mu = 0.3, e_w = 0.9, then the bad field
+    parts = {"flow": {}, "material": {}, "wall": {"mu": 0.3, "e_w": 0.9}}
     parts[_FLOW_FIELDS[field]][field] = bad
     try:
         sol = solve_couette(
