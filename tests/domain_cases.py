@@ -8,6 +8,7 @@ library's code.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -33,13 +34,59 @@ DOMAIN_SETTINGS = settings(
 #: For the costlier properties (full kinematics, gradients of the quadrature, solvers).
 FEW_SETTINGS = settings(DOMAIN_SETTINGS, max_examples=4)
 
-#: Inputs tried, per property (test id -> count); the last test of the suite checks the total.
+#: Inputs tried in this process, per property (test id -> count).
 TRIED: dict[str, int] = {}
 
 
 def count(test_id: str, n: int) -> None:
     """Record `n` more inputs tried by the property `test_id`."""
     TRIED[test_id] = TRIED.get(test_id, 0) + int(n)
+
+
+def plan(per_example: int, examples=DOMAIN_SETTINGS):
+    """Declare the inputs one run of a property test tries: `per_example` per example, times
+    the examples of `examples` (a hypothesis `settings`, an `int`, or a function of the test's
+    parameters returning either). The test then asserts it tried at least that many itself
+    (independent of test order and process, so of xdist), and `planned_total` sums the plans
+    over every parametrisation of a module."""
+
+    def examples_of(params) -> int:
+        fixed = isinstance(examples, int | settings)  # a settings object is callable too
+        ex = examples if fixed else examples(**params)
+        return int(getattr(ex, "max_examples", ex))
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def wrapper(**params):
+            before = sum(TRIED.values())
+            fn(**params)
+            want = examples_of(params) * per_example
+            tried = sum(TRIED.values()) - before
+            assert tried >= want, f"{fn.__name__} tried {tried} inputs, planned {want}"
+
+        wrapper.planned = lambda params: examples_of(params) * per_example
+        return wrapper
+
+    return deco
+
+
+def planned_total(namespace: dict) -> int:
+    """The inputs planned by the `plan`-decorated tests in `namespace` (a module's globals),
+    summed over the product of their `pytest.mark.parametrize` argument lists."""
+    total = 0
+    for fn in namespace.values():
+        if not callable(getattr(fn, "planned", None)):
+            continue
+        grids = [{}]
+        for mark in getattr(fn, "pytestmark", []):
+            if mark.name != "parametrize":
+                continue
+            names, values = mark.args[0], mark.args[1]
+            names = [n.strip() for n in names.split(",")] if isinstance(names, str) else names
+            rows = [dict(zip(names, v if len(names) > 1 else (v,), strict=True)) for v in values]
+            grids = [{**g, **row} for g in grids for row in rows]
+        total += sum(fn.planned(g) for g in grids)
+    return total
 
 
 def edges(dtype) -> list[float]:

@@ -4,8 +4,8 @@ Each hypothesis example draws arrays of `N` values (edge values mixed with log-u
 over the whole range of the dtype) and evaluates them in one vectorised call, compiled once per
 function, dtype and mode (eager, `jit`, `vmap`, `grad`). References are limits derived on paper
 (tests/domain_cases.py), SciPy's Owen's T, mpmath, or another method within the stated errors
-(README.md's methods table, docs/methods.md). The last test checks that at least 10,000 inputs
-were tried.
+(README.md's methods table, docs/methods.md). Each property asserts it tried its planned
+number of inputs, and the last test that the plans add up to at least 10,000.
 """
 
 from __future__ import annotations
@@ -29,20 +29,20 @@ from tests.domain_cases import (
     DOMAIN_SETTINGS,
     FEW_SETTINGS,
     NO_SLIDING_LIMIT,
-    TRIED,
     N,
     bad_mask,
     count,
     hard_array,
     magnitudes,
+    plan,
+    planned_total,
     rigid_planar_d_rphi_dr,
     sliding_limit,
 )
 from tests.reference import rigid_planar
 
-# the compiled functions are shared between the tests of this file: one worker under xdist
+# no xdist_group: the tests share no state but a cache of compiled functions (per process)
 pytestmark = [
-    pytest.mark.xdist_group("domain_properties"),
     pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning"),
     pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning"),
 ]
@@ -159,6 +159,7 @@ def valid_rk(combo, dtype, *, k_finite=True):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
+@plan(6 * N)
 def test_phi_prime_finite_bounded_even_in_every_mode(combo, dtype):
     """Rows "r", "k", "output" of docs/domain.md: for every real `r` (+-inf included) and every
     finite `k` in the method's range, `phi'` is finite, in `[0, bound]`, even in `r`, 0 at
@@ -210,6 +211,7 @@ def test_phi_prime_finite_bounded_even_in_every_mode(combo, dtype):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
+@plan(3 * N)
 def test_phi_prime_limits(combo, dtype):
     """Row "limits" of docs/domain.md, against limits derived on paper: the all-sliding limit
     (`k -> 0` at any `r`, and `r -> inf` at fixed `k`) and the no-sliding limit
@@ -291,6 +293,7 @@ def test_phi_prime_limits(combo, dtype):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("combo", [c for c in COMBOS if math.isinf(k_range(c)[1])], ids=str)
+@plan(2 * N, FEW_SETTINGS)
 def test_phi_prime_at_k_inf_is_the_limit_or_refused(combo, dtype):
     """Row "k = inf" of docs/domain.md: the no-sliding limit, or refused (ValueError eagerly,
     NaN under `jit`), never another number; the same for every `r`."""
@@ -321,6 +324,7 @@ def test_phi_prime_at_k_inf_is_the_limit_or_refused(combo, dtype):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
+@plan(2 * N)
 def test_phi_prime_bad_inputs_give_nan_or_error(combo, dtype):
     """Rows "NaN", "outside" and "complex" of docs/domain.md: NaN in `r` or `k` gives NaN
     (both modes) at that entry only; `k` outside the method's range raises `ValueError` naming
@@ -391,6 +395,7 @@ RIGID_PLANAR_APPROX = [c for c in COMBOS if c[1:] == ("rigid", "planar") and c[0
 
 
 @pytest.mark.parametrize("combo", RIGID_PLANAR_APPROX, ids="-".join)
+@plan(N)
 def test_phi_prime_within_stated_error_of_exact(combo):
     """Row "accuracy" of docs/domain.md, float64: every method for the rigid law with the planar
     step within its stated error (plus the exact form's) of the exact closed form, on the `k`
@@ -432,6 +437,7 @@ def _ncdf_any(x):
     return mpmath.ncdf(x)
 
 
+@plan(1, FEW_SETTINGS)
 def test_exact_within_rounding_of_mpmath():
     """Row "accuracy" of `exact`: at hard points (`r` from 0 to 1e300, `k` from 1e-300 to
     1e300) the closed form is within 1e-13 of 30-digit mpmath (tests/reference/rigid_planar.py)."""
@@ -460,6 +466,7 @@ def test_exact_within_rounding_of_mpmath():
 
 
 @pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
+@plan(N)
 def test_phi_prime_float32_within_stated_error_of_float64(combo):
     """Row "float32" of docs/domain.md: float32 within the stated float32 error
     (docs/methods.md) of the same method in float64 at the same inputs, on the documented grid
@@ -500,8 +507,13 @@ def test_phi_prime_float32_within_stated_error_of_float64(combo):
     prop()
 
 
+def _gradient_settings(combo, dtype):
+    return FEW_SETTINGS if combo[2] == "full" else DOMAIN_SETTINGS
+
+
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
+@plan(2 * N, _gradient_settings)
 def test_phi_prime_gradients(combo, dtype):
     """Row "derivatives" of docs/domain.md: `d/dr` and `d/dk` finite for every finite `r`
     (`r = +-inf` included: 0) and `k` in range (`k = 0` included), `d/dr` odd in `r`,
@@ -514,7 +526,7 @@ def test_phi_prime_gradients(combo, dtype):
         lambda: jax.jit(jax.vmap(jax.value_and_grad(lambda r, k: f(r, k), argnums=(0, 1)))),
     )
     tid = f"gradients[{combo}, {dtype.__name__}]"
-    settings_ = FEW_SETTINGS if kin == "full" else DOMAIN_SETTINGS
+    settings_ = _gradient_settings(combo, dtype)
 
     @settings_
     @given(valid_rk(combo, dtype))
@@ -575,6 +587,7 @@ def _wall(law, kin, dtype, mu=0.3, e_w=0.9):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("case", WALL_CASES, ids=["-".join(c) for c in WALL_CASES])
+@plan(8 * N, FEW_SETTINGS)
 def test_wall_model_domain(case, dtype):
     """Rows of `wall_model` in docs/domain.md: for every real `r`, finite, in `[0, bound]`,
     even, 0 at `r = +-inf`, NaN for NaN, `d/dr` finite, and within its `rtol` plus the
@@ -631,6 +644,7 @@ def test_wall_model_domain(case, dtype):
 
 @pytest.mark.parametrize("k", [0.0, 1e-4, 1.0, 100.0, 1e4], ids=str)
 @pytest.mark.parametrize("case", WALL_CASES, ids=["-".join(c) for c in WALL_CASES])
+@plan(1, 1)
 def test_wall_model_builds_for_every_wall(case, k):
     """Row "law" of `wall_model`: every valid wall, `k` from 0 to 1e4, builds at the default
     `rtol = 1e-10` and certifies it (issue 15, item 12)."""
@@ -659,6 +673,7 @@ def _cap(dtype) -> float:
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("law,method", SPIN_METHODS, ids=["rigid", "wu"])
+@plan(4 * N, FEW_SETTINGS)
 def test_specularity_times_slip_finite_with_and_without_spin(law, method, dtype):
     """Rows of `specularity_times_slip` / `specularity` / `normalised_slip`: for finite
     `u_slip` (0 included), `theta >= 0` (0 included), `mu >= 0`, `e_w in [0, 1]`, `d_p > 0` and
@@ -765,6 +780,7 @@ def _alpha_pairs(dtype):
 
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@plan(6 * N, FEW_SETTINGS)
 def test_wall_terms_finite_signed_and_differentiable(dtype):
     """Rows of `bagnold_g0`, `collisional_wall_stress`, `wall_dissipation`,
     `granular_energy_flux`: for `0 <= alpha < alpha_max` (`alpha = 0` and the float just below
@@ -823,6 +839,7 @@ def test_wall_terms_finite_signed_and_differentiable(dtype):
 
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@plan(2 * N)
 def test_wall_terms_bad_alpha(dtype):
     """Row "outside" of the wall terms: `alpha >= alpha_max`, `alpha < 0`, `alpha_max` outside
     `(0, 1]` or NaN: `ValueError` eagerly, NaN under `jit`."""
@@ -867,6 +884,7 @@ def test_wall_terms_bad_alpha(dtype):
 
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@plan(2 * N)
 def test_stress_ratios_finite_even_bounded(dtype):
     """Rows of `jenkins_sliding_ratio`, `jenkins_no_sliding_ratio`, `stress_ratio`,
     `normalised_stress_ratio`: finite for finite `r`, `>= 0`, even in `r`; with
@@ -914,6 +932,7 @@ def test_stress_ratios_finite_even_bounded(dtype):
 
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@plan(3 * N)
 def test_erf_over_x_everywhere(dtype):
     """Row `erf_over_x`: every real `x` (+-inf: 0), even, in `[0, 2/sqrt(pi)]`, SciPy's
     `erf(x)/x` to a few ulps, derivative finite (0 at `x = 0`); NaN gives NaN."""
@@ -954,6 +973,7 @@ def test_erf_over_x_everywhere(dtype):
 
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@plan(N)
 def test_erfc_pieces_in_range(dtype):
     """Row `erfc_pieces`: on `[1, 6.5]`, `exp(-w^2)` and `erfc(w)` to the stated 1e-16
     (float64) / 1e-8 (float32) plus rounding."""
@@ -973,6 +993,7 @@ def test_erfc_pieces_in_range(dtype):
 
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@plan(3 * N)
 def test_correlations_raw_functions(dtype):
     """Rows of `phi0_eq44`, `phi_prime_fit`, `phi_prime_series`: on their meaningful ranges
     (`0 <= k <= 10`, `k < 1` for the series) finite, even in `r`, in `[0, 1/7]`."""
@@ -1015,6 +1036,7 @@ def test_correlations_raw_functions(dtype):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("law", ["rigid", "wu"])
+@plan(2 * N)
 def test_collision_law_impulse_ratio(law, dtype):
     """Rows of `RigidBody`, `WuEtAl`: `g(psi)` in `[0, 1]`, even, finite for every real `psi`
     (+-inf: 1), NaN gives NaN; `k_parameter` the plain product."""
@@ -1038,6 +1060,7 @@ def test_collision_law_impulse_ratio(law, dtype):
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("law", ["rigid", "wu"])
+@plan(3 * N)
 def test_single_collision_finite_and_coulomb_bounded(law, dtype):
     """Rows of the single-collision methods: for `c_n > 0`, finite `c_t` and spin, `mu >= 0`
     (`mu = 0` included) and `e_w` in `[0, 1]`, the tangential momentum `M_t` (Eq. 33-34) is
@@ -1081,6 +1104,7 @@ def test_single_collision_finite_and_coulomb_bounded(law, dtype):
     prop()
 
 
+@plan(3, 1)
 def test_k_parameter_is_the_plain_product():
     """Row `k_parameter`: `3.5 mu (1 + e_w)` for any numbers, no check."""
     count("k_parameter", 3)
@@ -1119,6 +1143,7 @@ def test_collision_law_rejects_bad_parameters(law, field, bad):
 # ---------------------------------------------------------------------------------------------
 
 
+@plan(N, FEW_SETTINGS)
 def test_montecarlo_within_its_error_bar():
     """Row `effective_specularity_mc`: for hard `r` and `k` (rigid, planar), the estimate is
     finite, its standard error finite and >= 0, and the exact value lies within 6 standard
@@ -1180,6 +1205,7 @@ _FLOW_FIELDS = {
     "bad", [math.nan, math.inf, -math.inf, -1.0, 0.0, 1e300, -1e-300, None], ids=repr
 )
 @pytest.mark.parametrize("field", sorted(_FLOW_FIELDS))
+@plan(1, 1)
 def test_couette_rejects_bad_inputs_before_solving(field, bad):
     """Row `solve_couette`: a non-finite, negative, zero, out-of-range or `None` field raises
     `ValueError` naming it, before any Newton step (issue 15, item 1). A bad value that is valid
@@ -1210,9 +1236,10 @@ def test_couette_rejects_bad_inputs_before_solving(field, bad):
 # ---------------------------------------------------------------------------------------------
 
 
-def test_at_least_10000_hard_inputs_tried():
-    """The suite above tried at least 10,000 generated hard or bad inputs (run the whole file:
-    the count is what the tests before this one tried in this process)."""
-    total = sum(TRIED.values())
-    print(f"inputs tried: {total} in {len(TRIED)} properties")
-    assert total >= 10_000, f"only {total} inputs tried: {TRIED}"
+def test_at_least_10000_hard_inputs_planned():
+    """The properties of this file plan at least 10,000 generated hard or bad inputs in all
+    (examples x inputs per example, over every parametrisation); each test asserts that it
+    tried its own planned count, so the total holds whatever runs where (xdist)."""
+    total = planned_total(globals())
+    print(f"inputs planned: {total}")
+    assert total >= 10_000, f"only {total} inputs planned"
