@@ -1131,9 +1131,18 @@ def test_k_parameter_is_the_plain_product():
     ids=repr,
 )
 def test_collision_law_rejects_bad_parameters(law, field, bad):
-    """Row "outside" of the laws: `mu < 0`, `e_w` outside `[0, 1]`, `None`, complex, strings:
-    `ValueError` naming the parameter (issue 15, items 10-11)."""
+    """Row "outside" of the laws: `mu < 0`, `e_w` outside `[0, 1]`, complex, strings:
+    `ValueError` naming the parameter (issue 15, items 10-11); `None`: the same when the law
+    is evaluated."""
     kw = {"mu": 0.3, "e_w": 0.9, field: bad}
+    if bad is None:
+        # `None` is accepted when a law is built (`tree_map` and JAX's unflattening build laws
+        # with placeholders, docs/model.md Section 10) and refused, naming the field, when the
+        # law is evaluated
+        obj = _LAWS[law](kw["mu"], kw["e_w"])
+        with pytest.raises(ValueError, match=field):
+            obj.tangential_impulse(1.0, 0.5, 0.0)
+        return
     with pytest.raises(ValueError, match=field):
         _LAWS[law](kw["mu"], kw["e_w"])
 
