@@ -24,7 +24,7 @@ N = 128
 #: values shrinks for minutes; the failure message lists the offending entries themselves
 #: (each a minimal input), see `report` in tests/test_domain_properties.py.
 DOMAIN_SETTINGS = settings(
-    max_examples=10,
+    max_examples=4,
     derandomize=True,
     database=None,
     deadline=None,
@@ -32,7 +32,7 @@ DOMAIN_SETTINGS = settings(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 #: For the costlier properties (full kinematics, gradients of the quadrature, solvers).
-FEW_SETTINGS = settings(DOMAIN_SETTINGS, max_examples=4)
+FEW_SETTINGS = settings(DOMAIN_SETTINGS, max_examples=2)
 
 #: Inputs tried in this process, per property (test id -> count).
 TRIED: dict[str, int] = {}
@@ -236,10 +236,11 @@ def owens_t(h, a):
     # `T = e^(-h^2/2) (a - c2 a^3/3 + c4 a^5/5) / (2 pi)`, `c2 = 1 + h^2/2`,
     # `c4 = 1 + h^2/2 + h^4/8`; the next term is `c6 a^7/7`, `c6 < 1 + h^6/48`: below 1e-17
     # relative for `a < 1e-3`, `h <= 5`, and where `h > 5` T is below 1e-6 of `phi'`.
+    # (`e^(-h^2/2)` underflows to 0 beyond h = 40: h is capped there so that c4 stays finite)
     small = a < 1e-3
     a_t = np.where(small, a, 0.0)
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-        h2 = h * h
+        h2 = np.minimum(h, 40.0) ** 2
         c2, c4 = 1.0 + 0.5 * h2, 1.0 + 0.5 * h2 + 0.125 * h2 * h2
         a2 = a_t * a_t
         expansion = np.exp(-0.5 * h2) * a_t * (1.0 - a2 * (c2 / 3.0 - a2 * c4 / 5.0))

@@ -294,9 +294,9 @@ def test_phi_prime_limits(combo, dtype):
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
 @pytest.mark.parametrize("combo", [c for c in COMBOS if math.isinf(k_range(c)[1])], ids=str)
 @plan(2 * N, FEW_SETTINGS)
-def test_phi_prime_at_k_inf_is_the_limit_or_refused(combo, dtype):
-    """Row "k = inf" of docs/domain.md: the no-sliding limit, or refused (ValueError eagerly,
-    NaN under `jit`), never another number; the same for every `r`."""
+def test_phi_prime_at_k_inf_is_the_no_sliding_limit(combo, dtype):
+    """Row "k = inf" of docs/domain.md: the no-sliding limit `g'(0)` at every finite `r`, the
+    same eagerly and under `jit`; `r = +-inf` with `k = inf` has no joint limit: NaN."""
     f = phi(combo)
     fj = compiled((combo, dtype, "jit"), lambda: jax.jit(f))
     lim = NO_SLIDING_LIMIT[combo[1]]
@@ -304,20 +304,17 @@ def test_phi_prime_at_k_inf_is_the_limit_or_refused(combo, dtype):
     tid = f"k_inf[{combo}, {dtype.__name__}]"
 
     @FEW_SETTINGS
-    @given(hard_array(dtype, signed=True, inf=False))
+    @given(hard_array(dtype, signed=True, inf=True))
     def prop(r):
         k = np.full(N, np.inf, dtype)
         count(tid, 2 * N)
+        fin = np.isfinite(r)
         out = np.asarray(fj(r, k), np.float64)
-        ok = np.isnan(out) | (np.abs(out - lim) <= rel * lim)
-        check(ok, f"jit: k=inf neither NaN nor the limit {lim}", r=r, phi=out)
-        try:
-            eager = np.asarray(f(r, k), np.float64)
-        except ValueError as err:
-            assert "k" in str(err)
-        else:
-            ok = np.abs(eager - lim) <= rel * lim
-            check(ok, f"eager: k=inf accepted but not the limit {lim}", r=r, phi=eager)
+        check(np.abs(out[fin] - lim) <= rel * lim, f"jit: k=inf not the limit {lim}", r=r[fin])
+        check(np.isnan(out[~fin]), "jit: r=inf, k=inf not NaN", r=r[~fin], phi=out[~fin])
+        r_fin = np.where(fin, r, dtype(0))
+        eager = np.asarray(f(r_fin, k), np.float64)
+        check(np.abs(eager - lim) <= rel * lim, f"eager: k=inf not the limit {lim}", r=r_fin)
 
     prop()
 
