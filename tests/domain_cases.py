@@ -64,7 +64,7 @@ def plan(per_example: int, examples=DOMAIN_SETTINGS):
             tried = sum(TRIED.values()) - before
             assert tried >= want, f"{fn.__name__} tried {tried} inputs, planned {want}"
 
-        wrapper.planned = lambda params: examples_of(params) * per_example
+        wrapper._domain_plan = lambda params: examples_of(params) * per_example
         return wrapper
 
     return deco
@@ -75,7 +75,7 @@ def planned_total(namespace: dict) -> int:
     summed over the product of their `pytest.mark.parametrize` argument lists."""
     total = 0
     for fn in namespace.values():
-        if not callable(getattr(fn, "planned", None)):
+        if not callable(getattr(fn, "_domain_plan", None)):
             continue
         grids = [{}]
         for mark in getattr(fn, "pytestmark", []):
@@ -85,7 +85,7 @@ def planned_total(namespace: dict) -> int:
             names = [n.strip() for n in names.split(",")] if isinstance(names, str) else names
             rows = [dict(zip(names, v if len(names) > 1 else (v,), strict=True)) for v in values]
             grids = [{**g, **row} for g in grids for row in rows]
-        total += sum(fn.planned(g) for g in grids)
+        total += sum(fn._domain_plan(g) for g in grids)
     return total
 
 
