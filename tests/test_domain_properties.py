@@ -378,7 +378,10 @@ def test_phi_prime_bad_inputs_give_nan_or_error(combo, dtype):
 
 
 @pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
-@pytest.mark.parametrize("bad", [None, object(), "0.5", [0.1, "a"]], ids=repr)
+# ids by hand: repr(object()) holds an address, different in every xdist worker
+@pytest.mark.parametrize(
+    "bad", [None, object(), "0.5", [0.1, "a"]], ids=["None", "object", "str", "list"]
+)
 def test_phi_prime_non_numbers_rejected_by_name(combo, bad):
     """Row "non-numbers": `None`, objects, strings raise `ValueError` naming the parameter."""
     f = phi(combo)
