@@ -508,7 +508,9 @@ def test_phi_prime_float32_within_stated_error_of_float64(combo):
 
 
 def _gradient_settings(combo, dtype):
-    return FEW_SETTINGS if combo[2] == "full" else DOMAIN_SETTINGS
+    # the costliest gradients (full kinematics, the Wu et al. law: 20-35 s each under -n 2 on
+    # the loaded machine at 4 examples) take 2 examples of 256 values each
+    return FEW_SETTINGS if combo[2] == "full" or combo[1] == "wu" else DOMAIN_SETTINGS
 
 
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
