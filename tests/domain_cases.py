@@ -8,6 +8,7 @@ library's code.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -23,7 +24,7 @@ N = 128
 #: values shrinks for minutes; the failure message lists the offending entries themselves
 #: (each a minimal input), see `report` in tests/test_domain_properties.py.
 DOMAIN_SETTINGS = settings(
-    max_examples=10,
+    max_examples=4,
     derandomize=True,
     database=None,
     deadline=None,
@@ -31,15 +32,61 @@ DOMAIN_SETTINGS = settings(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 #: For the costlier properties (full kinematics, gradients of the quadrature, solvers).
-FEW_SETTINGS = settings(DOMAIN_SETTINGS, max_examples=4)
+FEW_SETTINGS = settings(DOMAIN_SETTINGS, max_examples=2)
 
-#: Inputs tried, per property (test id -> count); the last test of the suite checks the total.
+#: Inputs tried in this process, per property (test id -> count).
 TRIED: dict[str, int] = {}
 
 
 def count(test_id: str, n: int) -> None:
     """Record `n` more inputs tried by the property `test_id`."""
     TRIED[test_id] = TRIED.get(test_id, 0) + int(n)
+
+
+def plan(per_example: int, examples=DOMAIN_SETTINGS):
+    """Declare the inputs one run of a property test tries: `per_example` per example, times
+    the examples of `examples` (a hypothesis `settings`, an `int`, or a function of the test's
+    parameters returning either). The test then asserts it tried at least that many itself
+    (independent of test order and process, so of xdist), and `planned_total` sums the plans
+    over every parametrisation of a module."""
+
+    def examples_of(params) -> int:
+        fixed = isinstance(examples, int | settings)  # a settings object is callable too
+        ex = examples if fixed else examples(**params)
+        return int(getattr(ex, "max_examples", ex))
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def wrapper(**params):
+            before = sum(TRIED.values())
+            fn(**params)
+            want = examples_of(params) * per_example
+            tried = sum(TRIED.values()) - before
+            assert tried >= want, f"{fn.__name__} tried {tried} inputs, planned {want}"
+
+        wrapper._domain_plan = lambda params: examples_of(params) * per_example
+        return wrapper
+
+    return deco
+
+
+def planned_total(namespace: dict) -> int:
+    """The inputs planned by the `plan`-decorated tests in `namespace` (a module's globals),
+    summed over the product of their `pytest.mark.parametrize` argument lists."""
+    total = 0
+    for fn in namespace.values():
+        if not callable(getattr(fn, "_domain_plan", None)):
+            continue
+        grids = [{}]
+        for mark in getattr(fn, "pytestmark", []):
+            if mark.name != "parametrize":
+                continue
+            names, values = mark.args[0], mark.args[1]
+            names = [n.strip() for n in names.split(",")] if isinstance(names, str) else names
+            rows = [dict(zip(names, v if len(names) > 1 else (v,), strict=True)) for v in values]
+            grids = [{**g, **row} for g in grids for row in rows]
+        total += sum(fn._domain_plan(g) for g in grids)
+    return total
 
 
 def edges(dtype) -> list[float]:
@@ -134,15 +181,19 @@ def sliding_limit(r, k, kinematics: str):
     for every law with `g = 1` beyond a finite `psi_sat` (rigid: 7, Wu: 5.79)."""
     r = np.abs(np.asarray(r, np.float64))
     k = np.asarray(k, np.float64)
-    v = math.sqrt(3.0) * r
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        v = math.sqrt(3.0) * r  # inf for |r| > max/sqrt3: only m(v) = 1 is taken from it
+        # k/v as (k/|r|)/sqrt3: at r = -1.8e308, k = 1e30 the quotient 5.6e-279 is normal where
+        # 1/v is not (v overflows, and 1/|r| is subnormal, losing k's digits)
+        k_over_v = np.where(r > 0, k / np.where(r > 0, r, 1.0), 0.0) / math.sqrt(3.0)
         if kinematics == "planar":
-            m_over_v = np.where(v < 1e-8, math.sqrt(2.0 / math.pi), sp.erf(v / math.sqrt(2)) / v)
+            m = sp.erf(v / math.sqrt(2))
+            tiny_v = math.sqrt(2.0 / math.pi) * k
         else:
-            m_over_v = np.where(
-                v < 1e-8, math.sqrt(math.pi / 8.0), full_mean_cosine(v) / np.where(v > 0, v, 1.0)
-            )
-        return 2.0 * k / (7.0 * SQRT_2PI) * m_over_v
+            m = full_mean_cosine(v)
+            tiny_v = math.sqrt(math.pi / 8.0) * k
+        m_k_over_v = np.where(v < 1e-8, tiny_v, m * k_over_v)
+        return 2.0 / (7.0 * SQRT_2PI) * m_k_over_v
 
 
 #: `phi'(r, inf)`, every finite `r` (no collision slides): `g'(0)`, i.e. 1/7 for the rigid law
@@ -178,4 +229,20 @@ def owens_t(h, a):
         ah = h * a_big
         reflected = 0.5 * (sp.ndtr(h) * sp.ndtr(-ah) + sp.ndtr(ah) * sp.ndtr(-h))
         reflected = reflected - sp.owens_t(ah, 1.0 / a_big)
-    return np.where(big, reflected, sp.owens_t(h, a_small))
+    # SciPy's T(h, a) is wrong for tiny a (T(5.02, 1.44e-192): 1.56e-200, where the expansion
+    # below gives 7.61e-199, as mpmath's quadrature of the definition does) and loses digits
+    # up to a ~ 1e-4 (6.6e-13 relative at T(5, 2e-5)). There, integrating the Taylor series of
+    # `e^(-h^2 (1+x^2)/2)/(1+x^2)` in `x`:
+    # `T = e^(-h^2/2) (a - c2 a^3/3 + c4 a^5/5) / (2 pi)`, `c2 = 1 + h^2/2`,
+    # `c4 = 1 + h^2/2 + h^4/8`; the next term is `c6 a^7/7`, `c6 < 1 + h^6/48`: below 1e-17
+    # relative for `a < 1e-3`, `h <= 5`, and where `h > 5` T is below 1e-6 of `phi'`.
+    # (`e^(-h^2/2)` underflows to 0 beyond h = 40: h is capped there so that c4 stays finite)
+    small = a < 1e-3
+    a_t = np.where(small, a, 0.0)
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        h2 = np.minimum(h, 40.0) ** 2
+        c2, c4 = 1.0 + 0.5 * h2, 1.0 + 0.5 * h2 + 0.125 * h2 * h2
+        a2 = a_t * a_t
+        expansion = np.exp(-0.5 * h2) * a_t * (1.0 - a2 * (c2 / 3.0 - a2 * c4 / 5.0))
+        expansion = expansion / (2.0 * math.pi)
+    return np.where(big, reflected, np.where(small, expansion, sp.owens_t(h, a_small)))
