@@ -447,11 +447,23 @@ def test_exact_within_rounding_of_mpmath():
     @given(magnitudes(np.float64, 0.0, 1e300), magnitudes(np.float64, 1e-300, 1e300))
     def prop(r, k):
         count("accuracy_exact_mpmath", 1)
-        if r == 0:  # phi'(0, k) = 2 arctan(k) / (7 pi) (docs/model.md)
+        v, c = math.sqrt(3) * r, 1 / math.sqrt(1 + k * k) if k < 1e150 else 1 / k
+        # where the integral cancels beyond what 40 + a few hundred digits carry, limits
+        # derived on paper (docs/model.md) are exact to double precision:
+        if v < 1e-8:  # phi'(0, k) = 2 arctan(k) / (7 pi); relative O(v^2) (0.32 v^2, mpmath)
             ref = float(2 * mpmath.atan(mpmath.mpf(k)) / (7 * mpmath.pi))
+        elif c * v > 40:  # all sliding: T(cv, k) and N(cv) terms below e^(-800) of the rest
+            ref = float(2 * (mpmath.mpf(k) / v) / (7 * mpmath.sqrt(2 * mpmath.pi)))
+        elif k < 1e-9:  # k -> 0: (2k / (7 sqrt(2 pi))) erf(v/sqrt2)/v, relative O(k^2)
+            ref = float(
+                2
+                * mpmath.mpf(k)
+                * mpmath.erf(v / mpmath.sqrt(2))
+                / (7 * mpmath.sqrt(2 * mpmath.pi) * v)
+            )
         else:
             # M(v, a) cancels to a part in max(v, 1)/min(a, 1): carry that many more digits
-            v, a = math.sqrt(3) * r, k
+            a = k
             extra = max(0, math.log10(max(v, 1.0))) + max(0, -math.log10(min(a, 1.0)))
             with pytest.MonkeyPatch.context() as patch:
                 # mpmath's erfc overflows converting int(x)**2 to float for |x| > ~1e154
