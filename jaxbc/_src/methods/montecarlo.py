@@ -15,9 +15,12 @@ divided by `m u`, is averaged as in docs/model.md:
 the half-range average that is *not* renormalised (`int_0^inf N = 1/2`). The normal speeds are
 drawn from the flux-weighted (Rayleigh) density `t exp(-t^2/2)` of the particles that reach the
 wall, so each collision carries the weight `1/(sqrt(2 pi) c_n)`: the estimator per particle,
-`(2k/7) g(|psi|) (e_t . e_u) / (sqrt(2 pi) u)`, is bounded. Antithetic pairs `C_y -> -C_y`
-keep its variance bounded as `u -> 0`; at `r = 0` the limit `d/du` (score function
-`E[M_t C_y]`) is estimated.
+`(2k/7) g(|psi|) (e_t . e_u) / (sqrt(2 pi) u)`, is bounded. For `u >= 1` antithetic pairs
+`C_y -> -C_y` are averaged; for `u < 1` the shift `u` is moved into a likelihood-ratio weight,
+`E[f(u + C_y)] = E[f(C_y) exp(u C_y - u^2/2)]`, which with the same pairing gives
+`f(C) exp(-u^2/2) sinh(u C_y)/u`: regular as `u -> 0` (the score-function limit `E[f C_y]`,
+Stein's identity) where the antithetic difference `f(u + C_y) + f(u - C_y)` is lost to
+rounding.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from jaxbc._src.methods.coefficient import law_and_k
 __all__ = ["effective_specularity_mc"]
 
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
+_LR_BELOW = 1.0  # u below which the likelihood-ratio estimator is used
 
 
 def _impulse_per_cn(law, k, c_n, slip):
@@ -107,23 +111,36 @@ def effective_specularity_mc(
     k_inf = jnp.isinf(k)
     ks = jnp.where((k > 0) & ~k_inf, k, 1.0)
 
-    def along_u(cy):
-        """Component along the slip of the impulse of a particle with `C_y = cy`."""
-        wy = u + cy
+    def along_u(du, cy):
+        """Component along the slip of the impulse of a particle with `C_y = du + cy`."""
+        wy = du + cy
         if kinematics == "planar":
             return _impulse_per_cn(law, ks, c_n, wy) * jnp.sign(wy)
         speed = jnp.hypot(wy, c_z)
         cos = jnp.where(speed > 0, wy / jnp.where(speed > 0, speed, 1.0), 0.0)
         return _impulse_per_cn(law, ks, c_n, speed) * cos
 
-    plus, minus = along_u(c_y), along_u(-c_y)
-    upos = u > 0
-    us = jnp.where(upos, u, 1.0)
-    # antithetic pair / u; at u = 0 the score-function estimate of d/du (E[M C_y])
-    per_pair = jnp.where(upos, 0.5 * (plus + minus) / us, 0.5 * (plus - minus) * c_y)
+    # Small u: likelihood ratio. E[f(u + C)] = E[f(C) exp(u C - u^2/2)], and with the pair
+    # C -> -C (f odd in C_y) the estimator f(C) exp(-u^2/2) sinh(u C)/u is regular at u -> 0
+    # (f(C) C there, Stein's identity); the antithetic difference f(u + C) + f(u - C) below
+    # cancels to rounding noise once u << 1 (biased, with a vanishing error bar).
+    # Large u: the weights exp(u C) have variance exp(u^2), the antithetic pair does not.
+    small = u < _LR_BELOW
+    ul = jnp.where(small, u, 0.0)
+    x = ul * c_y
+    xs = jnp.where(jnp.abs(x) < 1e-4, 1.0, x)
+    sinhc = jnp.where(jnp.abs(x) < 1e-4, 1.0 + x * x / 6.0, jnp.sinh(xs) / xs)
+    lr = along_u(0.0, c_y) * c_y * sinhc * jnp.exp(-0.5 * ul * ul)
+    ua = jnp.where(small, 1.0, u)
+    anti = 0.5 * (along_u(ua, c_y) + along_u(ua, -c_y)) / ua
+    per_pair = jnp.where(small, lr, anti)
     per_pair = _INV_SQRT_2PI * per_pair  # the flux weight 1/(sqrt(2 pi) c_n) times c_n
-    est = jnp.mean(per_pair)
-    err = jnp.std(per_pair) / math.sqrt(n_pairs)
+    # scaled moments: at k ~ 1e-300 the squares in the variance underflow to a zero error bar
+    scale = jnp.max(jnp.abs(per_pair))
+    scale = jnp.where((scale > 0) & jnp.isfinite(scale), scale, 1.0)
+    scaled = per_pair / scale
+    est = jnp.mean(scaled) * scale
+    err = jnp.std(scaled) * scale / math.sqrt(n_pairs)
     nan = jnp.isnan(r) | jnp.isnan(k)
     est = jnp.where(nan, jnp.nan, jnp.where(k > 0, est, 0.0))
     err = jnp.where(nan, jnp.nan, jnp.where(k > 0, err, 0.0))

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import partial
 from importlib import resources
 from typing import NamedTuple
 
@@ -239,6 +240,26 @@ def _exp1(x):
     for n in range(30, 0, -1):
         f = xl + (2 * n - 1) - (n * n) / f
     return jnp.where(small, series, jnp.exp(-xl) / f)
+
+
+@partial(jax.custom_jvp, nondiff_argnums=(2,))
+def _k_at_v_max(k, ra, ra_max):
+    """`k ra_max / ra`: the `k` that gives at `r = ra_max` the `phi'` of `(ra, k)`, `v > v_max`.
+
+    Not `ra / ra_max` or `1 / ra` (v overflows at 1e308); the derivative is written as
+    `(out / ra) dra`: autodiff's `k ra_max ra^-2` passes through values below the smallest
+    normal float32 (flushed to 0: `d phi'/dr = 0` at `r = 1.4e15`, `k = 0.003`).
+    """
+    return k * (ra_max / ra)
+
+
+@_k_at_v_max.defjvp
+def _k_at_v_max_jvp(ra_max, primals, tangents):
+    k, ra = primals
+    dk, dra = tangents
+    ratio = ra_max / ra
+    out = k * ratio
+    return out, ratio * dk - (out / ra) * dra
 
 
 def _safe_div(x, y):
@@ -563,8 +584,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     # (docs/model.md, Section 10), so (v, k) -> (v_max, k v_max/v). The old clamp v = v_max kept
     # k: phi' stuck at its value for r = v_max/sqrt3 (1.7x too large at r = 1e150).
     big_v = ra > v_max / _SQRT3
-    ratio = (v_max / _SQRT3) / jnp.where(big_v, ra, 1.0)  # not v_max / v: v overflows at 1e308
-    k = jnp.where(big_v, k * ratio, k)
+    k = jnp.where(big_v, _k_at_v_max(k, jnp.where(big_v, ra, 1.0), v_max / _SQRT3), k)
     v = jnp.where(big_v, v_max, v)
     # Large k: phi' = its k -> inf limit + O(v/k) (Section 4.4), below rounding beyond k_max
     # once v <= v_max; the clamp keeps k^2 in the tail finite (NaN gradients at k = 1e308)
