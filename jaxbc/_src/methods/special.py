@@ -53,8 +53,10 @@ _ERFCX_F32 = (
 def erfc_pieces(w: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Return (exp(-w**2), erfc(w)) for 1 <= w <= 6.5.
 
-    Relative error of erfc below 1e-16 (float64) or 1e-8 (float32) in that range;
-    outside it the result is not accurate (callers keep w inside).
+    Measured relative error (against SciPy on 2e6 points of the range): erfc 1.3e-15 and
+    `exp(-w**2)` 3.3e-16 (float64); erfc 3.9e-7 and `exp(-w**2)` 1.2e-7 (float32: the fit is
+    good to 1e-8, the rest is float32 rounding of the recurrence). Outside the range the
+    result is not accurate (callers keep w inside).
 
     Parameters
     ----------
@@ -82,7 +84,17 @@ def erfc_pieces(w: jax.Array) -> tuple[jax.Array, jax.Array]:
     g = jnp.full_like(w, coeffs[0])
     for c in coeffs[1:]:
         g = g * t + c
-    gauss = jnp.exp(-w * w)
+    if jnp.finfo(w.dtype).bits >= 64:
+        gauss = jnp.exp(-w * w)  # measured 3.3e-16 relative; the split below gives 3.9e-15
+    else:
+        # w*w rounds to a relative eps, so exp(-w^2) to ~eps w^2 (1.8e-6 at w = 5.9): w = hi +
+        # lo with hi on a grid of 2^-8, so hi^2 is exact and only 2 hi lo + lo^2 rounds. hi
+        # carries no derivative, lo = w - hi all of it. expm1, not exp: XLA rewrites
+        # exp(a) * exp(b) as exp(a + b), which would undo the split.
+        hi = jax.lax.stop_gradient(jnp.round(w * 256.0) / 256.0)
+        lo = w - hi
+        e_hi = jnp.exp(-hi * hi)
+        gauss = e_hi + e_hi * jnp.expm1(-(2.0 * hi + lo) * lo)
     return gauss, gauss * g * ((w + _L) * d)
 
 
