@@ -190,7 +190,7 @@ class Exact(Method):
 class Series(Method):
     """The paper's series Eq. 42 (= Eq. A5), rigid body, planar step; valid for `k < 1`.
 
-    Its error grows like `k^6` (1e-6 at `k = 0.1`, 1.5% at `k = 0.5`, 42% at `k = 0.9`);
+    Its error grows like `k^6` (1.2e-6 at `k = 0.1`, 1.5% at `k = 0.5`, 42% at `k = 0.9`);
     beyond `k = 1` it diverges, so `k >= 1` is refused. Takes no parameters.
 
     Raises
@@ -312,7 +312,8 @@ class Surrogate(Method):
     Rigid body: exact as `r -> inf`, within 1e-4 of `2 atan(k)/(7 pi)` at `r = 0` for
     `k <= 10` (a fitted polynomial; 1e-3 beyond), clamped to `1/7`, valid for all `k >= 0` (5.3e-4
     for `0.01 <= k <= 10`, 2.9e-3 up to `k = 100`, 3.3e-3 up to `k = 1000`). Wu et al.:
-    fitted on `k <= 10` only (9.9e-4 there, 9.7e-2 at `k = 100`), so `k > 10` is
+    fitted on `k <= 10` only (9.9e-4 for `0.01 <= k <= 10`, 1.02e-3 as `k -> 0`, 9.7e-2 at
+    `k = 100`), so `k > 10` is
     refused. Takes no parameters: the
     coefficients are the shipped ones (:func:`jaxbc.surrogate.load_surrogate`).
 
@@ -350,7 +351,8 @@ def auto_method(law_kind: str, kinematics: str) -> Method:
     """The method `method="auto"` picks: the most accurate one for the law and kinematics.
 
     `Exact()` for the rigid body with the planar step (exact to rounding); `Quadrature()`
-    otherwise (1e-10 or better at its default nodes).
+    otherwise (at its default nodes 6.8e-12 rigid planar, 3.2e-12 Wu planar, 2.5e-10 full
+    kinematics).
 
     Parameters
     ----------

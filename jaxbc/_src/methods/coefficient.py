@@ -93,10 +93,11 @@ def effective_specularity(
         * `"exact"` / :class:`~jaxbc.methods.Exact`: closed form, rigid law, planar step,
           all `k >= 0`; exact to rounding.
         * `"quadrature"` / :class:`~jaxbc.methods.Quadrature`: any law, both kinematics,
-          all `k >= 0`; 1e-10 or better at the default nodes.
+          all `k >= 0`; at the default nodes 6.8e-12 (rigid planar), 3.2e-12 (Wu
+          planar), 2.5e-10 (full kinematics).
         * `"surrogate"` / :class:`~jaxbc.methods.Surrogate`: smooth fitted expression,
           planar, rigid (all `k`; 5.3e-4 for `0.01 <= k <= 10`, 3.3e-3 to `k = 1000`)
-          or Wu et al. (`k <= 10`; 9.9e-4).
+          or Wu et al. (`k <= 10`; 9.9e-4 for `0.01 <= k <= 10`, 1.02e-3 as `k -> 0`).
         * `"fit"` / :class:`~jaxbc.methods.Fit`: Eq. 43 with Eq. 44 (`k <= 10`) or a
           given `phi0`, rigid, planar; MFiX's `PHIP_JJ`; 7e-2.
         * `"series"` / :class:`~jaxbc.methods.Series`: Eq. 42/A5, rigid, planar, `k < 1`.

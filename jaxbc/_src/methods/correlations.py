@@ -3,7 +3,7 @@
 These are approximations of the exact rigid-body, planar `phi'` (:mod:`jaxbc.exact`):
 
 * Eq. 42/A5 is a truncated series in `k`; usable for `k < 1` only (its error grows with
-  `k` like `k^6`: 1e-6 at `k = 0.1`, 1.5% at `k = 0.5`, 42% at `k = 0.9`).
+  `k` like `k^6`: 1.2e-6 at `k = 0.1`, 1.5% at `k = 0.5`, 42% at `k = 0.9`).
 * Eq. 43 is a linear/hyperbolic blend joined with equal slope (a jump in curvature), fed by
   `phi'_0` from the polynomial fit Eq. 44 (valid for `0 < k < 10`) or supplied by the user
   (MFiX's keyword `PHIP0`). MFiX's `PHIP_JJ` replaces Eq. 44 by `2k/(7 pi)` for `k <= 0.2`.

@@ -26,7 +26,8 @@ one reciprocal square root and two divisions (no transcendental functions).
 Coefficients are fitted with :func:`jaxbc.fit.fit` (`scripts/make_surrogates.py`,
 :func:`fit_surrogate`) and shipped in `jaxbc/data/surrogate_<law>.json` with their measured
 errors: rigid body (against the exact `phi'`; 5.3e-4 for `0.01 <= k <= 10`, 2.9e-3 up to
-`k = 100`) and Wu et al. (against `method="quadrature"`; 9.9e-4 for `0.01 <= k <= 10`;
+`k = 100`) and Wu et al. (against `method="quadrature"`; 9.9e-4 for `0.01 <= k <= 10`,
+1.02e-3 as `k -> 0`;
 fitted there only, about 10% at `k = 100`, where Wu's `phi'` falls towards 0.094).
 """
 
