@@ -363,3 +363,53 @@ def test_quadrature_gradients_at_huge_r_and_tiny_k(law, kin):
         slope = (_slide_limit(r + h, 1.0, kin) - _slide_limit(r - h, 1.0, kin)) / (2 * h)
         assert dk == pytest.approx(_slide_limit(r, 1.0, kin), rel=1e-13)
         assert dr == pytest.approx(1e-12 * slope, rel=1e-8)
+
+
+@pytest.mark.parametrize("law,kin", QUAD_COMBOS)
+def test_quadrature_float32_d_dr_not_flushed_to_zero_at_huge_r(law, kin):
+    # issue 15 property run: at r = 1.4e15, k = 0.003 (float32) d phi'/dr was 0, the chain rule
+    # of the large-v rescaling k -> k v_max/v passing a subnormal. All collisions slide there:
+    # phi' = 2k/(7 sqrt(6 pi) r) (docs/model.md, Section 4.4), so d phi'/dr = -phi'/r.
+    g = jax.jit(
+        jax.grad(
+            lambda a, b: effective_specularity(a, b, law=law, kinematics=kin, method="quadrature"),
+            argnums=(0, 1),
+        )
+    )
+    for r, k in ((1.4377128e15, 0.0030521099), (7.0357126e8, 1e-15), (1e6, 1.0)):
+        r32, k32 = np.float32(r), np.float32(k)
+        ref = 2.0 * float(k32) / (7.0 * math.sqrt(6 * math.pi) * float(r32))
+        dr, dk = (float(x) for x in g(r32, k32))
+        assert dr == pytest.approx(-ref / float(r32), rel=1e-5)
+        assert dk == pytest.approx(ref / float(k32), rel=1e-5)
+
+
+@pytest.mark.parametrize("law,kin", QUAD_COMBOS)
+def test_monte_carlo_tiny_r_is_not_zero_plus_minus_zero(law, kin):
+    # issue 15 property run: at r = 2.6e-79 (and 5e-17, k = 10) the antithetic pair cancelled to
+    # rounding, giving 0 +- 0 (12 standard errors off at r = 5e-17). Reference: r -> 0 of the
+    # quadrature (the k -> inf limit g'(0) at k = 1e38, docs/model.md, Section 4.4).
+    from jaxbc import effective_specularity_mc
+
+    for i, (r, k) in enumerate(((2.57e-79, 1.0), (5e-17, 10.0), (1e-150, 1e38), (1e-300, 1e-300))):
+        est, se = effective_specularity_mc(
+            jax.random.key(i), r, k, law=law, kinematics=kin, n_samples=20_000
+        )
+        est, se = float(est), float(se)
+        ref = float(_es(0.0, k, law=law, kinematics=kin, method="quadrature"))
+        assert se > 0.0
+        assert abs(est - ref) <= 6.0 * se
+
+
+def test_erfc_pieces_float32_exp_of_w_squared_not_rounded():
+    # issue 15 property run: float32 w*w rounding gave erfc 1.8e-6 off at w = 5.9 (relative
+    # error ~eps w^2). Reference: SciPy's erfc and exp in float64 at the same float32 w.
+    from scipy.special import erfc
+
+    from jaxbc._src.methods.special import erfc_pieces
+
+    w = np.array([4.161806, 5.909, 5.9548454, 6.5, 1.0, 2.5], np.float32)
+    gauss, e = (np.asarray(a, np.float64) for a in jax.jit(erfc_pieces)(jnp.asarray(w)))
+    wd = w.astype(np.float64)
+    np.testing.assert_allclose(gauss, np.exp(-wd * wd), rtol=2e-7)
+    np.testing.assert_allclose(e, erfc(wd), rtol=5e-7)
