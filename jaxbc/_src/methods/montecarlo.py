@@ -44,7 +44,9 @@ _LR_BELOW = 1.0  # u below which the likelihood-ratio estimator is used
 
 def _impulse_per_cn(law, k, c_n, slip):
     """`|M_t| / (m c_n) = (2k/7) g(7 |c~_t| / (k c_n))` (Eq. 21, 34) for one collision."""
-    return (2.0 / 7.0) * k * law.g(7.0 * jnp.abs(slip) / (k * c_n))
+    # (|slip| / k) (7 / c_n), not 7 |slip| / (k c_n): k c_n overflows for k near the largest
+    # float (inf / inf = NaN at r = 3.4e37, k = 3.4e38 in float32)
+    return (2.0 / 7.0) * k * law.g((jnp.abs(slip) / k) * (7.0 / c_n))
 
 
 def effective_specularity_mc(
@@ -150,4 +152,8 @@ def effective_specularity_mc(
     limit = jnp.where(r_inf, jnp.nan, no_sliding_limit(law_kind(law)))
     est = jnp.where(k_inf, limit, est)
     err = jnp.where(k_inf, jnp.where(r_inf, jnp.nan, 0.0), err)
+    # r = +-inf, finite k: the limit 0 of every method (the full kinematics gave inf/inf there)
+    fin_k = r_inf & ~k_inf & ~jnp.isnan(k)
+    est = jnp.where(fin_k, 0.0, est)
+    err = jnp.where(fin_k, 0.0, err)
     return est, err
