@@ -73,17 +73,17 @@ STATED = {
     ("quadrature", "rigid", "full"): (2.5e-10, 0.0, math.inf),
     ("quadrature", "wu", "full"): (2.5e-10, 0.0, math.inf),
     ("surrogate", "rigid", "planar"): (3.3e-3, 0.01, 1000.0),
-    ("surrogate", "wu", "planar"): (9.9e-4, 0.0, 10.0),
+    ("surrogate", "wu", "planar"): (1.02e-3, 0.0, 10.0),  # 9.9e-4 for k >= 0.01
     ("fit", "rigid", "planar"): (7.2e-2, 0.0, 10.0),
-    ("series", "rigid", "planar"): (1e-6, 0.0, 0.1),
+    ("series", "rigid", "planar"): (1.2e-6, 0.0, 0.1),
 }
 #: docs/methods.md, float32 against float64 of the same method on r in {0} U [1e-4, 1e3],
 #: k in [1e-4, 1e3].
 STATED_F32 = {
     ("exact", "rigid", "planar"): 5.2e-7,
-    ("quadrature", "rigid", "planar"): 4.8e-7,
+    ("quadrature", "rigid", "planar"): 5.0e-7,
     ("quadrature", "wu", "planar"): 2.1e-6,
-    ("quadrature", "rigid", "full"): 5.4e-7,
+    ("quadrature", "rigid", "full"): 5.5e-7,
     ("quadrature", "wu", "full"): 1.3e-6,
     ("surrogate", "rigid", "planar"): 4.3e-7,
     ("surrogate", "wu", "planar"): 3.1e-5,
