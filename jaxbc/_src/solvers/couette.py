@@ -91,6 +91,7 @@ from jaxbc._src.solvers.walls import (
     Spec,
     Wall,
     cast_leaves,
+    check_arguments,
     check_specs,
     check_wall,
     control_specs,
@@ -467,19 +468,11 @@ def _specs(flow, material, bottom, top):
 
 def _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter):
     """Concrete inputs: `ValueError` naming a bad one. Traced: the mask of valid inputs."""
-    if (
-        not isinstance(n_cells, int | np.integer)
-        or isinstance(n_cells, bool)
-        or n_cells < 4
-        or n_cells % 2
-    ):
-        raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
-    for name, value, cls in (("flow", flow, CouetteFlow), ("material", material, Material)):
-        if not isinstance(value, cls):
-            raise ValueError(f"{name} must be a {cls.__name__}; got {value!r}.")
-    for name, wall in (("bottom", bottom), ("top", top)):
-        if not isinstance(wall, Wall):
-            raise ValueError(f"{name} must be a Wall; got {wall!r}.")
+    check_arguments(
+        n_cells,
+        [("flow", flow, CouetteFlow), ("material", material, Material),
+         ("bottom", bottom, Wall), ("top", top, Wall)],
+    )  # fmt: skip
     ok = check_specs(_specs(flow, material, bottom, top) + control_specs(tol, max_iter))
     return ok & check_wall("bottom", bottom) & check_wall("top", top)
 

@@ -120,6 +120,7 @@ from jaxbc._src.solvers.walls import (
     Spec,
     Wall,
     cast_leaves,
+    check_arguments,
     check_specs,
     check_wall,
     control_specs,
@@ -773,17 +774,11 @@ def _specs(flow, gas, material):
 
 def _check_inputs(flow, gas, material, wall, n_cells, tol, max_iter):
     """Concrete inputs: `ValueError` naming a bad one. Traced: the mask of valid inputs."""
-    if (
-        not isinstance(n_cells, int | np.integer)
-        or isinstance(n_cells, bool)
-        or n_cells < 4
-        or n_cells % 2
-    ):
-        raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
-    for name, value, cls in (("flow", flow, RiserFlow), ("gas", gas, Gas),
-                             ("material", material, Material), ("wall", wall, Wall)):  # fmt: skip
-        if not isinstance(value, cls):
-            raise ValueError(f"{name} must be a {cls.__name__}; got {value!r}.")
+    check_arguments(
+        n_cells,
+        [("flow", flow, RiserFlow), ("gas", gas, Gas), ("material", material, Material),
+         ("wall", wall, Wall)],
+    )  # fmt: skip
     if (flow.pressure_gradient is None) == (flow.gas_flux is None):
         raise ValueError(
             "RiserFlow: give exactly one of pressure_gradient (mode a: dp/dz and the solids "

@@ -28,6 +28,7 @@ from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.closures import Material, contact_factor
 
 __all__ = [
+    "check_arguments",
     "REQUIRED",
     "Spec",
     "Wall",
@@ -207,6 +208,21 @@ def _describe(spec: Spec) -> str:
     left = "(" if spec.lo_open or lo == -np.inf else "["
     right = ")" if spec.hi_open or hi == np.inf else "]"
     return f"a finite real number in {left}{lo:g}, {hi:g}{right}"
+
+
+def check_arguments(n_cells, typed: Sequence[tuple[str, Any, type]]) -> None:
+    """Raise `ValueError` unless `n_cells` is an even integer >= 4 and each `(name, value, cls)`
+    of `typed` holds an instance of `cls` (the solvers' argument structure, before any value)."""
+    if (
+        not isinstance(n_cells, int | np.integer)
+        or isinstance(n_cells, bool)
+        or n_cells < 4
+        or n_cells % 2
+    ):
+        raise ValueError(f"n_cells must be an even integer >= 4; got {n_cells!r}.")
+    for name, value, cls in typed:
+        if not isinstance(value, cls):
+            raise ValueError(f"{name} must be a {cls.__name__}; got {value!r}.")
 
 
 def check_specs(specs: Sequence[Spec]) -> Any:
