@@ -842,12 +842,21 @@ def test_wall_terms_finite_signed_and_differentiable(dtype):
             check(t * np.sign(u) >= 0, f"{name} against u_slip", **inputs, out=t)
         check(np.isfinite(d) & (d >= 0), "D not finite >= 0", **inputs, out=d)
         check(np.isfinite(q), "energy flux not finite", **inputs, out=q)
-        th_pos = np.where(th > 0, th, dtype(1))
+        # d/dTheta is checked for Theta > 0; a subnormal Theta is 0 in compiled code (domain.md)
+        th_pos = np.where(th >= np.finfo(dtype).tiny, th, dtype(1))
+        # the derivatives scale as rho_p (1 + |u|) (1 + Theta)^1.5 / alpha_max (e.g. dD/dalpha at
+        # alpha = 0 is (pi sqrt3 / 4) rho_p (1 - e_w^2) Theta^1.5 / alpha_max): where that is not
+        # a float (alpha_max near the smallest normal) the true derivative is +-inf, never NaN
+        scale = 2500.0 * (1 + np.abs(u.astype(np.float64))) * (1 + th_pos.astype(np.float64)) ** 1.5
+        # and near packing as g0^2: where the scale is not a float, intermediate infinities can
+        # meet a zero factor (u_slip = 0) and give NaN; docs/domain.md states this corner
+        scale = scale * np.minimum(g0, np.finfo(np.float64).max ** 0.25) ** 2
+        fits = scale < 1e-3 * np.finfo(dtype).max * am.astype(np.float64)
         for name, gr in zip(
             ["u_slip", "theta", "alpha", "mu"], gj(u, th_pos, a, am, mu, e), strict=True
         ):
             gr = np.asarray(gr, np.float64)
-            check(np.isfinite(gr), f"d/d{name} not finite", **inputs, grad=gr)
+            check(np.isfinite(gr) | ~fits, f"d/d{name} not finite", **inputs, grad=gr)
 
     prop()
 

@@ -90,33 +90,36 @@ def _alpha_fraction(alpha, alpha_max):
 
 
 def _cbrt_and_gap(alpha, alpha_max):
-    """`x = alpha/alpha_max`, `c = x^(1/3)`, `s = 1 + c + c^2` and `d = alpha_max - alpha`.
+    """`x = alpha/alpha_max`, `c = x^(1/3)`, `s = 1 + c + c^2`, and `a`, `m`, `d = m - a`: `alpha`
+    and `alpha_max` scaled by the same power of two so that `m` lies in `[0.5, 1)`.
 
-    `1 - c = (1 - x)/s = d/(alpha_max s)`: the subtraction `d` is exact near packing
-    (Sterbenz), where `1 - cbrt(x)` loses every digit (and, `cbrt` rounding up, turned
-    negative: `g0 = -4.5e15` one ulp below packing). Callers form `g0 = alpha_max s/d` and
-    `alpha g0/alpha_max = alpha s/d` with one division each: XLA rewrites nested divisions
-    `(a/b)/(c/b)` as `(a b)/(b c)`, and `b^2` underflows for a tiny `alpha_max` (`0/0 = NaN`
-    under `jit` for `alpha_max < 1e-19` in float32, `1e-154` in float64).
+    `1 - c = (1 - x)/s = d/(m s)`: the subtraction `d` is exact near packing (Sterbenz), where
+    `1 - cbrt(x)` loses every digit (and, `cbrt` rounding up, turned negative: `g0 = -4.5e15`
+    one ulp below packing). The scaling keeps `d` a normal number for any `alpha_max`: unscaled,
+    `alpha_max - alpha` is subnormal near packing for `alpha_max < 1e-292` and the CPU flushes it
+    to 0 (`g0 = inf`). Callers form `g0 = s m/d` and `alpha g0/alpha_max = s a/d` with one
+    division each (XLA rewrites nested divisions `(a/b)/(c/b)` as `(a b)/(b c)`).
     """
     x = alpha / alpha_max
     c = jnp.cbrt(x)
-    return x, c, 1.0 + c + c * c, alpha_max - alpha
+    e = jnp.frexp(alpha_max)[1]
+    a, m = jnp.ldexp(alpha, -e), jnp.ldexp(alpha_max, -e)
+    return x, c, 1.0 + c + c * c, a, m, m - a
 
 
 @jax.custom_jvp
 def _g0(alpha, alpha_max):
     """Bagnold's `g0`, unchecked; `custom_jvp`: autodiff through `cbrt` gives `inf * 0`."""
-    _, _, s, d = _cbrt_and_gap(alpha, alpha_max)
-    return s * (alpha_max / d)
+    _, _, s, _, m, d = _cbrt_and_gap(alpha, alpha_max)
+    return s * (m / d)
 
 
 @_g0.defjvp
 def _g0_jvp(primals, tangents):
     alpha, alpha_max = primals
     d_alpha, d_alpha_max = tangents
-    _, c, s, d = _cbrt_and_gap(alpha, alpha_max)
-    g0 = s * (alpha_max / d)
+    _, c, s, _, m, d = _cbrt_and_gap(alpha, alpha_max)
+    g0 = s * (m / d)
     # dg0/dx = g0^2 / (3 x^(2/3)): +inf at x = 0 (the true one-sided derivative, as JAX gives
     # for sqrt at 0); dg0/dalpha_max = -x dg0/dx / alpha_max = -g0^2 c / (3 alpha_max) is
     # written without x / c^2, so it is 0, not inf * 0, at alpha = 0
@@ -127,19 +130,21 @@ def _g0_jvp(primals, tangents):
 @jax.custom_jvp
 def _contact_bagnold(alpha, alpha_max):
     """`alpha g0 / alpha_max` with Bagnold's `g0`, unchecked; finite derivatives at 0."""
-    _, _, s, d = _cbrt_and_gap(alpha, alpha_max)
-    return s * (alpha / d)
+    _, _, s, a, _, d = _cbrt_and_gap(alpha, alpha_max)
+    return s * (a / d)
 
 
 @_contact_bagnold.defjvp
 def _contact_bagnold_jvp(primals, tangents):
     alpha, alpha_max = primals
     d_alpha, d_alpha_max = tangents
-    x, c, s, d = _cbrt_and_gap(alpha, alpha_max)
-    g0 = s * (alpha_max / d)
+    x, c, s, a, m, d = _cbrt_and_gap(alpha, alpha_max)
+    g0 = s * (m / d)
     # d(x g0)/dx = g0 + x g0' = g0 + g0^2 c / 3: 1 at x = 0 (autodiff gives 0 * inf = NaN)
     slope = (g0 + g0 * g0 * c / 3.0) / alpha_max
-    return s * (alpha / d), slope * d_alpha - slope * x * d_alpha_max
+    # one product: where the slope overflows (alpha_max near the smallest normal, alpha near
+    # packing) a zero tangent of alpha_max gives inf, not inf - inf * 0 = NaN
+    return s * (a / d), slope * (d_alpha - x * d_alpha_max)
 
 
 def bagnold_g0(alpha: ArrayLike, alpha_max: ArrayLike) -> jax.Array:
