@@ -251,7 +251,8 @@ def test_phi_prime_limits(combo, dtype):
         )
         # all sliding: sqrt3 |r| >= 50 (1 + k), where the limit is exact to rounding
         r_big = np.where(
-            math.sqrt(3) * np.abs(r.astype(np.float64)) >= 50 * (1 + k_any.astype(np.float64)),
+            # sqrt3 |r| overflows at the largest float: compare |r| with (50/sqrt3)(1 + k)
+            np.abs(r.astype(np.float64)) >= 50 / math.sqrt(3) * (1 + k_any.astype(np.float64)),
             r,
             dtype(0),
         )
@@ -1155,17 +1156,9 @@ def test_k_parameter_is_the_plain_product():
 )
 def test_collision_law_rejects_bad_parameters(law, field, bad):
     """Row "outside" of the laws: `mu < 0`, `e_w` outside `[0, 1]`, complex, strings:
-    `ValueError` naming the parameter (issue 15, items 10-11); `None`: the same when the law
-    is evaluated."""
+    `ValueError` naming the parameter (issue 15, items 10-11), `None` included: pytrees are
+    validated once, at construction, and rebuilt by JAX without it."""
     kw = {"mu": 0.3, "e_w": 0.9, field: bad}
-    if bad is None:
-        # `None` is accepted when a law is built (`tree_map` and JAX's unflattening build laws
-        # with placeholders, docs/model.md Section 10) and refused, naming the field, when the
-        # law is evaluated
-        obj = _LAWS[law](kw["mu"], kw["e_w"])
-        with pytest.raises(ValueError, match=field):
-            obj.tangential_impulse(1.0, 0.5, 0.0)
-        return
     with pytest.raises(ValueError, match=field):
         _LAWS[law](kw["mu"], kw["e_w"])
 
