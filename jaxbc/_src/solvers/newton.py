@@ -30,6 +30,7 @@ never an exception: a caller decides whether to raise (eagerly) or to flag (unde
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from collections.abc import Callable
 from typing import Any, Protocol
@@ -48,6 +49,7 @@ __all__ = [
     "factor_at",
     "implicit_root",
     "jvp_at",
+    "newton_iterate",
     "newton_solve",
     "raise_on_failure",
     "result_message",
@@ -373,6 +375,49 @@ def _implicit_root(residual, consts, x, linear_solver, factors=None):
     return root(tuple(consts), stop(x), None if factors is None else stop(factors))
 
 
+def newton_iterate(
+    fun: Callable[[Any], Any],
+    x0: Any,
+    linear_solver: LinearSolver,
+    *,
+    tol: Any,
+    max_steps: Any = 60,
+    max_step: float = 2.0,
+    step_size: Callable[[Any], jax.Array] | None = None,
+    max_halvings: int = 12,
+    max_rejections: int = 10,
+    noise: Callable[[Any], Any] | None = None,
+) -> NewtonSolution:
+    """:func:`newton_solve` without derivatives: the root, its code and the last Jacobian.
+
+    The program a solver runs forward; the derivatives come separately, from
+    :func:`implicit_root` with the factors of `solution.jacobian` (as
+    :mod:`jaxbc._src.solvers.compile` attaches them), so the forward program holds no
+    factorisation or implicit root it does not use. Arguments as :func:`newton_solve`;
+    `value` carries no derivatives.
+    """
+    step_size = _default_step_size if step_size is None else step_size
+    # the loop is not differentiated: it sees the parameters without their tangents
+    converted, consts = jax.closure_convert(fun, x0)
+    residual = jax.jit(converted)  # traced once; each use binds the cached jaxpr
+    frozen = [jax.lax.stop_gradient(c) for c in consts]
+    if noise is not None:
+        noise_of, noise_consts = jax.closure_convert(noise, x0)
+        frozen_noise = [jax.lax.stop_gradient(c) for c in noise_consts]
+        noise = lambda x: noise_of(x, *frozen_noise)  # noqa: E731
+    x, (it, res, result, jac) = _iterate(
+        lambda x: residual(x, *frozen), jax.lax.stop_gradient(x0), linear_solver, tol,
+        max_steps, max_step, step_size, max_halvings, max_rejections, noise,
+    )  # fmt: skip
+    return NewtonSolution(
+        value=x,
+        result=result.astype(jnp.int32),
+        iterations=it.astype(jnp.int32),
+        residual=res,
+        jacobian=jac,
+    )
+
+
 def newton_solve(
     fun: Callable[[Any], Any],
     x0: Any,
@@ -426,27 +471,11 @@ def newton_solve(
         The last accepted iterate, a :class:`RESULTS` code, the iteration count, `max |F|`
         and the Jacobian there. Failures are reported in `result`, never raised.
     """
-    step_size = _default_step_size if step_size is None else step_size
-    # The loop is not differentiated: it sees the parameters without their tangents, and
-    # implicit_root attaches the derivatives to its result.
-    converted, consts = jax.closure_convert(fun, x0)
-    residual = jax.jit(converted)  # traced once; each use binds the cached jaxpr
-    frozen = [jax.lax.stop_gradient(c) for c in consts]
-    if noise is not None:
-        noise_of, noise_consts = jax.closure_convert(noise, x0)
-        frozen_noise = [jax.lax.stop_gradient(c) for c in noise_consts]
-        noise = lambda x: noise_of(x, *frozen_noise)  # noqa: E731
-    x, (it, res, result, jac) = _iterate(
-        lambda x: residual(x, *frozen), jax.lax.stop_gradient(x0), linear_solver, tol,
-        max_steps, max_step, step_size, max_halvings, max_rejections, noise,
+    sol = newton_iterate(
+        fun, x0, linear_solver, tol=tol, max_steps=max_steps, max_step=max_step,
+        step_size=step_size, max_halvings=max_halvings, max_rejections=max_rejections,
+        noise=noise,
     )  # fmt: skip
     # the loop's last Jacobian serves the derivatives (unused, XLA drops the factorisation)
-    factors = linear_solver.factor(jac, jnp.zeros((), res.dtype))
-    x = _implicit_root(residual, consts, x, linear_solver, factors)
-    return NewtonSolution(
-        value=x,
-        result=result.astype(jnp.int32),
-        iterations=it.astype(jnp.int32),
-        residual=res,
-        jacobian=jac,
-    )
+    factors = linear_solver.factor(sol.jacobian, jnp.zeros((), sol.residual.dtype))
+    return dataclasses.replace(sol, value=implicit_root(fun, sol.value, linear_solver, factors))

@@ -113,7 +113,7 @@ from jaxbc._src.solvers.newton import (
     RESULTS,
     flag_nonfinite,
     implicit_root,
-    newton_solve,
+    newton_iterate,
     raise_on_failure,
 )
 from jaxbc._src.solvers.walls import (
@@ -964,7 +964,7 @@ def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
         x0 = jax.tree_util.tree_map(lambda a, b: jnp.where(finite, a, b), x1, x0)
     # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
     x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
-    sol = newton_solve(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
+    sol = newton_iterate(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
                        noise=noise)  # fmt: skip
     return _dimensional(sol, flow, gas, material, wall), sol
 
