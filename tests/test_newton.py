@@ -26,13 +26,11 @@ class DenseSolver:
         flat, self.unravel = ravel_pytree(x0)
         self.eye = np.eye(flat.shape[0])
 
-    def assemble(self, jvp):
-        def column(e):  # F and J e_j
-            f, t = jvp(self.unravel(e))
-            return f, ravel_pytree(t)[0]
+    def assemble(self, lin):
+        def column(e):  # J e_j
+            return ravel_pytree(lin(self.unravel(e)))[0]
 
-        f, cols = jax.vmap(column, out_axes=(None, 0))(jnp.asarray(self.eye, jnp.float64))
-        return f, cols.T
+        return jax.vmap(column)(jnp.asarray(self.eye, jnp.float64)).T
 
     def factor(self, jac, sigma):
         return jax.scipy.linalg.lu_factor(jac - sigma * jnp.diag(jnp.abs(jnp.diag(jac))))

@@ -45,9 +45,11 @@ __all__ = [
     "block_tridiagonal_factor",
     "block_tridiagonal_solve",
     "block_tridiagonal_substitute",
+    "block_tridiagonal_substitute_transpose",
     "bordered_factor",
     "bordered_solve",
     "bordered_substitute",
+    "bordered_substitute_transpose",
     "shift_diagonal",
 ]
 
@@ -67,12 +69,15 @@ class BlockTridiagonal:
 
 @pytree
 class BlockTridiagonalLU:
-    """Block-Thomas factors: `lower` blocks, inverses of the eliminated diagonal blocks
-    `S_K = D_K - L_K U'_{K-1}` and reduced upper blocks `U'_K = S_K^{-1} U_K`."""
+    """Block-Thomas factors `A = L U`: `lower` blocks `L_K`, the eliminated diagonal blocks
+    `S_K = D_K - L_K U'_{K-1}` (`eliminated`), their `inverse` and the reduced upper blocks
+    `U'_K = S_K^{-1} U_K` (`upper`). `L` is block lower bidiagonal (`S_K` on the diagonal,
+    `L_K` below), `U` unit block upper bidiagonal (`U'_K` above)."""
 
     lower: jax.Array
     inverse: jax.Array
     upper: jax.Array
+    eliminated: jax.Array
 
 
 @pytree
@@ -122,33 +127,39 @@ def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
 
     def forward(c_prev, blocks):
         lo, di, up = blocks
-        lu, _, perm = jax.lax.linalg.lu(di - lo @ c_prev)
+        s = di - lo @ c_prev
+        lu, _, perm = jax.lax.linalg.lu(s)
         x = jax.lax.linalg.triangular_solve(
             lu, eye[perm], left_side=True, lower=True, unit_diagonal=True
         )
         inv = jax.lax.linalg.triangular_solve(lu, x, left_side=True, lower=False)
         c_new = inv @ up
-        return c_new, (inv, c_new)
+        return c_new, (inv, c_new, s)
 
-    _, (invs, cs) = jax.lax.scan(forward, jnp.zeros((k, k), diag.dtype), (lower, diag, upper))
-    return BlockTridiagonalLU(lower=lower, inverse=invs, upper=cs)
+    zero = jnp.zeros((k, k), diag.dtype)
+    _, (invs, cs, ss) = jax.lax.scan(forward, zero, (lower, diag, upper))
+    return BlockTridiagonalLU(lower=lower, inverse=invs, upper=cs, eliminated=ss)
 
 
-def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) -> jax.Array:
-    """Solve with :func:`block_tridiagonal_factor`'s output; linear (transposable) in `rhs`.
+def _mul(a: jax.Array, v: jax.Array) -> jax.Array:
+    """Blocks `(M, k, k)` times block vectors `(M, k)` or `(M, k, p)`."""
+    return jnp.einsum("mij,mj...->mi...", a, v)
 
-    Parameters
-    ----------
-    factors : BlockTridiagonalLU
-        Factors of `A`.
-    rhs : jax.Array
-        Right-hand side(s), shape `(M, k)` or `(M, k, p)` for `p` of them at once.
 
-    Returns
-    -------
-    jax.Array
-        `A^{-1} rhs`, the shape of `rhs`.
-    """
+def _tmul(a: jax.Array, v: jax.Array) -> jax.Array:
+    """Transposed blocks `(M, k, k)` times block vectors `(M, k)` or `(M, k, p)`."""
+    return jnp.einsum("mji,mj...->mi...", a, v)
+
+
+def _bt_apply(factors: BlockTridiagonalLU, x: jax.Array) -> jax.Array:
+    """`A x = L (U x)` from the factors (no scan: two block products)."""
+    zero = jnp.zeros_like(x[:1])
+    y = x + _mul(factors.upper, jnp.concatenate([x[1:], zero]))
+    return _mul(factors.eliminated, y) + _mul(factors.lower, jnp.concatenate([zero, y[:-1]]))
+
+
+def _bt_solve(factors: BlockTridiagonalLU, rhs: jax.Array) -> jax.Array:
+    """`A^{-1} rhs`: `L r' = rhs` forward, `U x = r'` backward."""
     carry0 = jnp.zeros(rhs.shape[1:], rhs.dtype)
 
     def forward(r_prev, blocks):
@@ -165,6 +176,89 @@ def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) ->
 
     _, xs = jax.lax.scan(backward, carry0, (factors.upper, rs), reverse=True)
     return xs
+
+
+def _bt_solve_transpose(factors: BlockTridiagonalLU, rhs: jax.Array) -> jax.Array:
+    """`A^{-T} rhs = L^{-T} U^{-T} rhs`: `U^T z = rhs` forward (`z_K = rhs_K - U'_{K-1}^T
+    z_{K-1}`), `L^T y = z` backward (`y_K = S_K^{-T} (z_K - L_{K+1}^T y_{K+1})`)."""
+    carry0 = jnp.zeros(rhs.shape[1:], rhs.dtype)
+    tr = lambda a: jnp.swapaxes(a, -1, -2)  # noqa: E731
+
+    def forward(carry, blocks):  # carry: U'_{K-1}^T z_{K-1}
+        up, c = blocks
+        z = c - carry
+        return tr(up) @ z, z
+
+    _, zs = jax.lax.scan(forward, carry0, (factors.upper, rhs))
+
+    def backward(carry, blocks):  # carry: L_{K+1}^T y_{K+1}
+        lo, inv, z = blocks
+        y = tr(inv) @ (z - carry)
+        return tr(lo) @ y, y
+
+    _, ys = jax.lax.scan(backward, carry0, (factors.lower, factors.inverse, zs), reverse=True)
+    return ys
+
+
+def block_tridiagonal_substitute(factors: BlockTridiagonalLU, rhs: jax.Array) -> jax.Array:
+    """Solve with :func:`block_tridiagonal_factor`'s output; linear in `rhs`, with an
+    explicit transpose.
+
+    A :func:`jax.lax.custom_linear_solve`: its transpose (reverse-mode derivatives) is
+    :func:`block_tridiagonal_substitute_transpose` with the same factors, not JAX's
+    transpose of the substitution scans; derivatives with respect to the factors come
+    from `A` rebuilt from them (`L U`).
+
+    Parameters
+    ----------
+    factors : BlockTridiagonalLU
+        Factors of `A`.
+    rhs : jax.Array
+        Right-hand side(s), shape `(M, k)` or `(M, k, p)` for `p` of them at once.
+
+    Returns
+    -------
+    jax.Array
+        `A^{-1} rhs`, the shape of `rhs`.
+    """
+    return jax.lax.custom_linear_solve(
+        lambda x: _bt_apply(factors, x),
+        rhs,
+        lambda _, b: _bt_solve(factors, b),
+        lambda _, b: _bt_solve_transpose(factors, b),
+    )
+
+
+def block_tridiagonal_substitute_transpose(
+    factors: BlockTridiagonalLU, rhs: jax.Array
+) -> jax.Array:
+    """`A^{-T} rhs` with the factors of `A` (a transposed block-tridiagonal sweep).
+
+    Parameters
+    ----------
+    factors : BlockTridiagonalLU
+        Factors of `A` (:func:`block_tridiagonal_factor`).
+    rhs : jax.Array
+        Right-hand side(s), shape `(M, k)` or `(M, k, p)`.
+
+    Returns
+    -------
+    jax.Array
+        `y` with `A^T y = rhs`, the shape of `rhs`.
+    """
+    return jax.lax.custom_linear_solve(
+        lambda x: _bt_apply_transpose(factors, x),
+        rhs,
+        lambda _, b: _bt_solve_transpose(factors, b),
+        lambda _, b: _bt_solve(factors, b),
+    )
+
+
+def _bt_apply_transpose(factors: BlockTridiagonalLU, y: jax.Array) -> jax.Array:
+    """`A^T y = U^T (L^T y)` from the factors."""
+    zero = jnp.zeros_like(y[:1])
+    z = _tmul(factors.eliminated, y) + jnp.concatenate([_tmul(factors.lower[1:], y[1:]), zero])
+    return z + jnp.concatenate([zero, _tmul(factors.upper[:-1], z[:-1])])
 
 
 def block_tridiagonal_solve(matrix: BlockTridiagonal, rhs: jax.Array) -> jax.Array:
@@ -204,8 +298,78 @@ def bordered_factor(system: Bordered) -> BorderedLU:
     return BorderedLU(factors=factors, z=z, c=system.c, schur=schur)
 
 
+def _schur_solve(schur: jax.Array, rhs: jax.Array) -> jax.Array:
+    if schur.shape == (1, 1):  # one border unknown (a pressure level): a division
+        return rhs / schur[0]
+    return jnp.linalg.solve(schur, rhs)
+
+
+def _bordered_split(factors: BorderedLU, b: jax.Array):
+    m, k, _ = factors.z.shape
+    return b[: m * k].reshape(m, k), b[m * k :]
+
+
+def _bordered_apply(factors: BorderedLU, b: jax.Array) -> jax.Array:
+    """`[A B; C^T D] [x; p]` from the factors: `u = x + Z p`, `(A u, C^T u + S p)`."""
+    x, p = _bordered_split(factors, b)
+    u = x + factors.z @ p
+    s = jnp.einsum("mkq,mk->q", factors.c, u) + factors.schur @ p
+    return jnp.concatenate([_bt_apply(factors.factors, u).ravel(), s])
+
+
+def _bordered_apply_transpose(factors: BorderedLU, b: jax.Array) -> jax.Array:
+    """`[A B; C^T D]^T [y; t] = (v, Z^T v + S^T t)`, `v = A^T y + C t`, from the factors
+    (`B = A Z`, `D = S + C^T Z`)."""
+    y, t = _bordered_split(factors, b)
+    v = _bt_apply_transpose(factors.factors, y) + factors.c @ t
+    s = jnp.einsum("mkq,mk->q", factors.z, v) + factors.schur.T @ t
+    return jnp.concatenate([v.ravel(), s])
+
+
+def _bordered_solve(factors: BorderedLU, b: jax.Array) -> jax.Array:
+    """The Schur solve: `y = A^{-1} r`, `p = S^{-1} (s - C^T y)`, `x = y - Z p`."""
+    r, s = _bordered_split(factors, b)
+    y = _bt_solve(factors.factors, r)
+    p = _schur_solve(factors.schur, s - jnp.einsum("mkq,mk->q", factors.c, y))
+    return jnp.concatenate([(y - factors.z @ p).ravel(), p])
+
+
+def _bordered_solve_transpose(factors: BorderedLU, b: jax.Array) -> jax.Array:
+    """The transposed Schur solve: `p = S^{-T} (s - Z^T r)`, `x = A^{-T} (r - C p)`
+    (`[A^T C; B^T D^T]` has the Schur complement `S^T`, and `B^T A^{-T} = Z^T`)."""
+    r, s = _bordered_split(factors, b)
+    p = _schur_solve(factors.schur.T, s - jnp.einsum("mkq,mk->q", factors.z, r))
+    x = _bt_solve_transpose(factors.factors, r - factors.c @ p)
+    return jnp.concatenate([x.ravel(), p])
+
+
+def _bordered_linear_solve(factors: BorderedLU, r, s, transpose: bool):
+    apply, solve = _bordered_apply, _bordered_solve
+    apply_t, solve_t = _bordered_apply_transpose, _bordered_solve_transpose
+    if transpose:
+        apply, solve, apply_t, solve_t = apply_t, solve_t, apply, solve
+    # one flat right-hand side: a transpose needs every part of it linear (a part that
+    # is a constant zero in a tangent, e.g. a border row independent of a parameter, is
+    # no longer a separate input)
+    b = jnp.concatenate([r.ravel(), s])
+    out = jax.lax.custom_linear_solve(
+        lambda v: apply(factors, v),
+        b,
+        lambda _, v: solve(factors, v),
+        lambda _, v: solve_t(factors, v),
+    )
+    n = r.size
+    return out[:n].reshape(r.shape), out[n:]
+
+
 def bordered_substitute(factors: BorderedLU, r: jax.Array, s: jax.Array):
-    """Solve with :func:`bordered_factor`'s output; linear (transposable) in `(r, s)`.
+    """Solve with :func:`bordered_factor`'s output; linear in `(r, s)`, with an explicit
+    transpose.
+
+    A :func:`jax.lax.custom_linear_solve`: its transpose (reverse-mode derivatives) is
+    :func:`bordered_substitute_transpose` with the same factors (a transposed
+    block-tridiagonal sweep and the transposed Schur border), not JAX's transpose of the
+    substitution scans.
 
     Parameters
     ----------
@@ -221,15 +385,32 @@ def bordered_substitute(factors: BorderedLU, r: jax.Array, s: jax.Array):
     tuple of jax.Array
         `(x, p)`: `x` the shape of `r`, `p` the shape of `s`.
     """
-    m, k, _ = factors.z.shape
-    y = block_tridiagonal_substitute(factors.factors, r.reshape(m, k))
-    rhs = s - jnp.einsum("mkq,mk->q", factors.c, y)
-    if factors.schur.shape == (1, 1):  # one border unknown (a pressure level): a division
-        p = rhs / factors.schur[0]
-    else:
-        p = jnp.linalg.solve(factors.schur, rhs)
-    x = y - factors.z @ p
-    return x.reshape(r.shape), p
+    return _bordered_linear_solve(factors, r, s, transpose=False)
+
+
+def bordered_substitute_transpose(factors: BorderedLU, r: jax.Array, s: jax.Array):
+    """Solve `[A B; C^T D]^T [x; p] = [r; s]` with the factors of `[A B; C^T D]`.
+
+    `p = S^{-T} (s - Z^T r)`, then `x = A^{-T} (r - C p)`: one transposed block-tridiagonal
+    sweep (:func:`block_tridiagonal_substitute_transpose`), `S = D - C^T Z` the Schur
+    complement and `Z = A^{-1} B` as factored. The transpose of
+    :func:`bordered_substitute` (and its own transpose is that).
+
+    Parameters
+    ----------
+    factors : BorderedLU
+        Factors of the bordered matrix (:func:`bordered_factor`).
+    r : jax.Array
+        Banded part, `M k` entries in any shape (node-major).
+    s : jax.Array
+        Border part, shape `(q,)`.
+
+    Returns
+    -------
+    tuple of jax.Array
+        `(x, p)`: `x` the shape of `r`, `p` the shape of `s`.
+    """
+    return _bordered_linear_solve(factors, r, s, transpose=True)
 
 
 def bordered_solve(system: Bordered, r: jax.Array, s: jax.Array):
@@ -436,15 +617,14 @@ class BorderedNewtonSolver:
     dtype: Any
     scalar_border: bool = False
 
-    def assemble(self, jvp: Callable) -> tuple[Any, Bordered]:
-        """`(F, J)` from `jvp(t) = (F, J t)` at one point, `t = (dx, p)`."""
+    def assemble(self, lin: Callable) -> Bordered:
+        """`J` from the linear map `lin(t) = J t` at one point, `t = (dx, p)`."""
 
-        def jvp_bordered(dx, dp):
-            f, (dr, ds) = jvp((dx, dp[0] if self.scalar_border else dp))
-            return f, (dr, ds[None] if self.scalar_border else ds)
+        def bordered(dx, dp):
+            dr, ds = lin((dx, dp[0] if self.scalar_border else dp))
+            return dr, (ds[None] if self.scalar_border else ds)
 
-        return assemble_bordered(jvp_bordered, self.shape, self.n_border, self.bandwidth,
-                                 self.dtype, with_value=True)  # fmt: skip
+        return assemble_bordered(bordered, self.shape, self.n_border, self.bandwidth, self.dtype)
 
     def factor(self, system: Bordered, sigma) -> BorderedLU:
         """Factor `J - sigma D`."""

@@ -171,15 +171,18 @@ def raise_on_failure(solution: Any, tol: Any, error: type[Exception], what: str)
 class LinearSolver(Protocol):
     """How :func:`newton_solve` solves `(J - sigma D) dx = rhs` (see the module).
 
-    `assemble(jvp) -> (F, system)`: `jvp(t) = (F(x), J t)` at one `x` (pytrees shaped
-    like the unknowns and the residual); `system` is `J` in whatever form `factor` takes.
+    `assemble(lin) -> system`: `lin(t) = J t` is the Jacobian of `F` at one point as a
+    linear map (a :func:`jax.linearize` result: `t` and `J t` are pytrees shaped like the
+    unknowns and the residual); it may be applied under `vmap` and transposed with
+    :func:`jax.linear_transpose`, and `F` is not evaluated again by either. `system` is `J`
+    in whatever form `factor` takes. The loop calls it at accepted points only.
     `factor(system, sigma) -> factors` for a scalar `sigma >= 0`; `sigma = 0` must be
     `J` itself (it gives the implicit derivatives). `substitute(factors, rhs) -> dx` must
     be linear in `rhs` (transposable) for reverse-mode derivatives. A solver without
     pseudo-time may ignore `sigma`; a rejected step then only shortens the line search.
     """
 
-    def assemble(self, jvp: Callable[[Any], tuple[Any, Any]]) -> tuple[Any, Any]: ...
+    def assemble(self, lin: Callable[[Any], Any]) -> Any: ...
 
     def factor(self, system: Any, sigma: jax.Array) -> Any: ...
 
@@ -231,68 +234,71 @@ def _iterate(
 ):  # fmt: skip
     """The globalised Newton loop (not differentiated). Returns `x, aux`.
 
-    One `while_loop`; each pass evaluates `F` and `J` at a trial point `y = x + lam dx`
-    (one site of the residual in the program). Accepted, `y` becomes `x` and the next
-    step is solved there; refused, `lam` is halved; after `max_halvings` refusals the step
-    is rejected: `sigma` rises and `x` is evaluated again (`lam = 0`, a "fresh" pass, as
-    the first pass evaluates `x0`).
+    One `while_loop`; each pass evaluates a trial point `y = x + lam dx` by one
+    :func:`jax.linearize` of `F` (one site of the residual in the program: its value and the
+    linear map `J` share the primal). Accepted, `y` becomes `x`: `J` is materialised from the
+    linear map (`linear_solver.assemble`, inside a `cond`, so a refused point costs `F`
+    alone) and the next step is solved there. Refused, `lam` is halved; after
+    `max_halvings` refusals the step is rejected: `sigma` rises and the next step is
+    solved at `x` again from the `J` and `F` kept there (the first pass evaluates `x0`).
     """
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(x0))
     inf = jnp.asarray(jnp.inf, dtype)
     zero = jnp.asarray(0, jnp.int32)
     where = lambda c, a, b: jax.tree_util.tree_map(lambda u, v: jnp.where(c, u, v), a, b)  # noqa: E731
 
-    def evaluate(y):
-        return linear_solver.assemble(lambda t: jax.jvp(fun, (y,), (t,)))
-
     def body(state):
-        x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, fresh, nonfinite = state
+        x, fx, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, first, nonfinite = state
         y = _axpy(lam, dx, x)
-        fy, system = evaluate(y)
+        fy, lin = jax.linearize(fun, y)
         # the convergence test: every entry within tol of its own rounding error
         e = _maxnorm(fy) if noise is None else _excess(fy, noise(y))
         m = _sqnorm(fy)
         m = jnp.where(jnp.isfinite(m), m, jnp.inf)
-        accept = fresh | (m <= (1.0 - 1e-4 * lam) * f0)  # Armijo; a fresh pass is taken
-        step = ~fresh & accept  # a step ends accepted ...
+        accept = first | (m <= (1.0 - 1e-4 * lam) * f0)  # Armijo; the first pass is taken
+        step = ~first & accept  # a step ends accepted ...
         give_up = ~accept & (halvings + 1 >= max_halvings)  # ... or rejected
         sigma = jnp.where(step, sigma * jnp.clip(jnp.sqrt(m / f0), 0.01, 1.0), sigma)
         sigma = jnp.where(give_up, 10.0 * sigma + _SIGMA_MIN, sigma)
         x = where(accept, y, x)
-        jac = where(accept, system, jac)
+        fx = where(accept, fy, fx)
         f0 = jnp.where(accept, m, f0)
         res = jnp.where(accept, _maxnorm(fy), res)
         err = jnp.where(accept, e, err)
-        nonfinite = nonfinite | (fresh & ~jnp.isfinite(m))
+        nonfinite = nonfinite | (first & ~jnp.isfinite(m))
         it = it + (step | give_up).astype(jnp.int32)
         rejected = jnp.where(step, 0, rejected + give_up.astype(jnp.int32))
+        # J only where it is used: at an accepted point (a refused one is never a base)
+        jac = jax.lax.cond(accept, lambda _: linear_solver.assemble(lin), lambda _: jac, None)
 
         def new_step(_):
-            factors = linear_solver.factor(system, sigma)
-            d = linear_solver.substitute(factors, jax.tree_util.tree_map(jnp.negative, fy))
+            factors = linear_solver.factor(jac, sigma)
+            d = linear_solver.substitute(factors, jax.tree_util.tree_map(jnp.negative, fx))
             big = step_size(d)
             return d, jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
 
-        # no new step once converged; a rejected step evaluates x again (lam = 0)
-        dx, lam = jax.lax.cond(accept & (err > tol), new_step, lambda _: (dx, 0.5 * lam), None)
-        dx = where(give_up, jax.tree_util.tree_map(jnp.zeros_like, dx), dx)
-        lam = jnp.where(give_up, 0.0, lam)
+        # a new step from x (accepted, or kept with a higher sigma), none once converged
+        dx, lam = jax.lax.cond(
+            (accept | give_up) & (err > tol), new_step, lambda _: (dx, 0.5 * lam), None
+        )
         halvings = jnp.where(accept | give_up, 0, halvings + 1)
-        return x, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, give_up, nonfinite
+        done = jnp.asarray(False)  # not the first pass
+        return x, fx, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, done, nonfinite
 
     def cond(state):
         *_, it, _, rejected, _, err, _, nonfinite = state
         return (err > tol) & (it < max_steps) & (rejected < max_rejections) & ~nonfinite
 
-    dx0 = jax.tree_util.tree_map(jnp.zeros_like, x0)
+    zeros = jax.tree_util.tree_map(jnp.zeros_like, x0)
+    f_zeros = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), jax.eval_shape(fun, x0))
     scalar = lambda v: jnp.asarray(v, dtype)  # noqa: E731
     # the system's structure depends on the unknowns only: that of the identity map's is
     # found without tracing F
-    shapes = jax.eval_shape(lambda y: linear_solver.assemble(lambda t: (y, t))[1], x0)
+    shapes = jax.eval_shape(lambda: linear_solver.assemble(lambda t: t))
     jac0 = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
-    init = (x0, jac0, inf, dx0, scalar(0.0), scalar(0.0), zero, zero, zero, inf, inf,
+    init = (x0, f_zeros, jac0, inf, zeros, scalar(0.0), scalar(0.0), zero, zero, zero, inf, inf,
             jnp.asarray(True), jnp.asarray(False))  # fmt: skip
-    x, jac, *_, it, _, rejected, res, err, _, nonfinite = jax.lax.while_loop(cond, body, init)
+    x, _, jac, *_, it, _, rejected, res, err, _, nonfinite = jax.lax.while_loop(cond, body, init)
     result = jnp.select(
         [err <= tol, nonfinite, rejected >= max_rejections],
         [RESULTS.successful, RESULTS.nonfinite, RESULTS.line_search_failed],
@@ -352,7 +358,10 @@ def jvp_at(fun: Callable[[Any], Any], x: Any) -> Callable[[Any], tuple[Any, Any]
 
 def factor_at(fun: Callable[[Any], Any], x: Any, linear_solver: LinearSolver) -> Any:
     """`linear_solver`'s factors of the Jacobian of `fun` at `x` (`sigma = 0`)."""
-    _, system = linear_solver.assemble(jvp_at(fun, x))
+    converted, consts = jax.closure_convert(fun, x)
+    residual = jax.jit(converted)
+    _, lin = jax.linearize(lambda y: residual(y, *consts), x)
+    system = linear_solver.assemble(lin)
     dtype = jnp.result_type(*jax.tree_util.tree_leaves(x))
     return linear_solver.factor(system, jnp.zeros((), dtype))
 
