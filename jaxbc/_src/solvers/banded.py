@@ -293,7 +293,7 @@ def bordered_factor(system: Bordered) -> BorderedLU:
         Factors for :func:`bordered_substitute`.
     """
     factors = block_tridiagonal_factor(system.matrix)
-    z = block_tridiagonal_substitute(factors, system.b)
+    z = _bt_solve(factors, system.b)
     schur = system.d - jnp.einsum("mkq,mkr->qr", system.c, z)
     return BorderedLU(factors=factors, z=z, c=system.c, schur=schur)
 
