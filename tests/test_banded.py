@@ -151,3 +151,104 @@ def test_layout_errors():
         banded.assemble_block_tridiagonal(lin, (8, 2), -1, jnp.float64)
     with pytest.raises(ValueError, match="n_border must be >= 1"):
         banded.assemble_bordered(lambda dx, dp: (dx, dp), (8, 2), 0, 2, jnp.float64)
+
+
+def _transposed_scans(jaxpr) -> int:
+    """Scans at the top level of a jaxpr (not inside a `custom_linear_solve`)."""
+    return sum(eqn.primitive.name == "scan" for eqn in jaxpr.eqns)
+
+
+@pytest.mark.parametrize("m, k, q", [(1, 3, 1), (7, 6, 1), (9, 2, 3)])
+def test_transposed_substitution_matches_the_dense_transpose(m, k, q):
+    # J^T y = c with the factors of J: a transposed sweep and the transposed Schur border
+    rng = np.random.default_rng(7 * m + k + q)
+    system, dense = random_system(rng, m, k, q)
+    factors = banded.bordered_factor(system)
+    r, s = rng.standard_normal((m, k)), rng.standard_normal(q)
+    x, p = jax.jit(banded.bordered_substitute_transpose)(factors, jnp.asarray(r), jnp.asarray(s))
+    ref = np.linalg.solve(dense.T, np.concatenate([r.ravel(), s]))
+    np.testing.assert_allclose(np.concatenate([np.ravel(x), p]), ref, rtol=0, atol=1e-12)
+    # the banded part alone, one and several right-hand sides
+    a = dense[: m * k, : m * k]
+    for rhs in (rng.standard_normal((m, k)), rng.standard_normal((m, k, 3))):
+        y = banded.block_tridiagonal_substitute_transpose(factors.factors, jnp.asarray(rhs))
+        ref = np.linalg.solve(a.T, rhs.reshape(m * k, -1))
+        np.testing.assert_allclose(np.asarray(y).reshape(m * k, -1), ref, rtol=0, atol=1e-12)
+
+
+def test_reverse_mode_uses_the_explicit_transpose():
+    # the transpose of the substitution is the hand-written sweep (inside one
+    # custom_linear_solve), not JAX's transpose of the substitution scans; it and its own
+    # transpose agree with the dense J^-T and J^-1
+    rng = np.random.default_rng(4)
+    m, k, q = 8, 4, 2
+    system, dense = random_system(rng, m, k, q)
+    factors = banded.bordered_factor(system)
+    zeros = jnp.zeros((m, k)), jnp.zeros(q)
+    sub = lambda r, s: banded.bordered_substitute(factors, r, s)  # noqa: E731
+    transpose = jax.linear_transpose(sub, *zeros)
+    jaxpr = jax.make_jaxpr(transpose)(zeros).jaxpr
+    assert _transposed_scans(jaxpr) == 0
+    assert [e.primitive.name for e in jaxpr.eqns].count("custom_linear_solve") == 1
+    gx, gp = rng.standard_normal((m, k)), rng.standard_normal(q)
+    tr, ts = transpose((jnp.asarray(gx), jnp.asarray(gp)))
+    ref = np.linalg.solve(dense.T, np.concatenate([gx.ravel(), gp]))
+    np.testing.assert_allclose(np.concatenate([np.ravel(tr), ts]), ref, rtol=0, atol=1e-12)
+    back = jax.linear_transpose(transpose, zeros)
+    (bx, bp), = back((jnp.asarray(gx), jnp.asarray(gp)))
+    ref = np.linalg.solve(dense, np.concatenate([gx.ravel(), gp]))
+    np.testing.assert_allclose(np.concatenate([np.ravel(bx), bp]), ref, rtol=0, atol=1e-12)
+
+
+def test_substitutions_under_vmap():
+    rng = np.random.default_rng(5)
+    m, k, q, batch = 5, 3, 2, 4
+    system, dense = random_system(rng, m, k, q)
+    factors = banded.bordered_factor(system)
+    r, s = rng.standard_normal((batch, m, k)), rng.standard_normal((batch, q))
+    for fun, mat in ((banded.bordered_substitute, dense),
+                     (banded.bordered_substitute_transpose, dense.T)):  # fmt: skip
+        x, p = jax.vmap(fun, in_axes=(None, 0, 0))(factors, jnp.asarray(r), jnp.asarray(s))
+        ref = np.linalg.solve(mat, np.concatenate([r.reshape(batch, -1), s], axis=1).T).T
+        np.testing.assert_allclose(np.concatenate([np.asarray(x).reshape(batch, -1), p], 1),
+                                   ref, rtol=0, atol=1e-12)  # fmt: skip
+    # and a transpose under vmap: the cotangent of a batch of solves
+    vjp = jax.vmap(lambda g: jax.vjp(lambda b: banded.bordered_substitute(
+        factors, b[: m * k].reshape(m, k), b[m * k :]), jnp.zeros(m * k + q))[1](
+        (g[: m * k].reshape(m, k), g[m * k :]))[0])  # fmt: skip
+    g = rng.standard_normal((batch, m * k + q))
+    np.testing.assert_allclose(vjp(jnp.asarray(g)), np.linalg.solve(dense.T, g.T).T,
+                               rtol=0, atol=1e-12)  # fmt: skip
+
+
+def test_derivatives_with_respect_to_the_matrix():
+    # d(M^-1 b) = -M^-1 dM M^-1 b, forward and reverse (through the factors: the map M is
+    # rebuilt from them), against the dense closed form
+    rng = np.random.default_rng(6)
+    m, k, q = 6, 3, 2
+    system, dense = random_system(rng, m, k, q)
+    dsystem, ddense = random_system(np.random.default_rng(60), m, k, q)
+    ddense = ddense - 4.0 * k * np.eye(m * k + q) * (np.arange(m * k + q) < m * k)
+    dsystem = dataclasses_replace_diag(dsystem, -4.0 * k)
+    r, s = rng.standard_normal((m, k)), rng.standard_normal(q)
+    b = np.concatenate([r.ravel(), s])
+
+    def solve(t):
+        sys_t = jax.tree_util.tree_map(lambda a, da: a + t * da, system, dsystem)
+        x, p = banded.bordered_solve(sys_t, jnp.asarray(r), jnp.asarray(s))
+        return jnp.concatenate([x.ravel(), p])
+
+    x = np.linalg.solve(dense, b)
+    ref = -np.linalg.solve(dense, ddense @ x)
+    _, tangent = jax.jvp(solve, (0.0,), (1.0,))
+    np.testing.assert_allclose(tangent, ref, rtol=0, atol=1e-11)
+    g = rng.standard_normal(m * k + q)
+    np.testing.assert_allclose(jax.grad(lambda t: solve(t) @ g)(0.0), ref @ g, rtol=1e-11)
+
+
+def dataclasses_replace_diag(system, shift):
+    """`system` with `shift` added to the diagonal of every diagonal block."""
+    a = system.matrix
+    eye = np.eye(a.diag.shape[-1])
+    return banded.Bordered(banded.BlockTridiagonal(a.lower, a.diag + shift * eye, a.upper),
+                           system.b, system.c, system.d)  # fmt: skip

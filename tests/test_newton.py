@@ -164,3 +164,88 @@ def test_a_root_as_initial_guess_takes_no_step():
     sol = newton_solve(lambda x: pytree_residual(x, a), x0, DenseSolver(x0), tol=1e-13)
     assert int(sol.result) == RESULTS.successful and int(sol.iterations) == 0
     np.testing.assert_array_equal([sol.value["y"], sol.value["z"]], [2.0, 3.0])
+
+
+def reference_newton(fun, jac, x0, *, tol, max_steps, max_step, max_halvings, max_rejections):
+    """The documented globalisation in plain NumPy (module docstring of ``newton``): a
+    step ``(J - sigma |diag J|) dx = -F`` capped at ``max_step``, halved until Armijo's
+    test holds, rejected after ``max_halvings`` refusals (``sigma <- 10 sigma + 1e-3``),
+    ``sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)`` after an accepted one. Returns the
+    root, the iteration count, the residual evaluations and the Jacobians formed."""
+    x = np.asarray(x0, float)
+    f, jx = fun(x), jac(x)
+    evaluations, jacobians = 1, 1
+    m, sigma, it, rejected = f @ f, 0.0, 0, 0
+    while np.max(np.abs(f)) > tol and it < max_steps and rejected < max_rejections:
+        d = np.linalg.solve(jx - sigma * np.diag(np.abs(np.diag(jx))), -f)
+        lam = min(1.0, max_step / np.max(np.abs(d)))
+        halvings = 0
+        while True:
+            y = x + lam * d
+            fy = fun(y)
+            evaluations += 1
+            my = fy @ fy if np.all(np.isfinite(fy)) else np.inf
+            if my <= (1.0 - 1e-4 * lam) * m:
+                sigma *= np.clip(np.sqrt(my / m), 0.01, 1.0)
+                x, f, m = y, fy, my
+                jx = jac(y)
+                jacobians += 1
+                it, rejected = it + 1, 0
+                break
+            halvings += 1
+            if halvings >= max_halvings:
+                sigma = 10.0 * sigma + 1e-3
+                it, rejected = it + 1, rejected + 1
+                break
+            lam *= 0.5
+    return x, it, evaluations, jacobians
+
+
+class CountingSolver(DenseSolver):
+    """:class:`DenseSolver` that counts the Jacobians it materialises (at run time)."""
+
+    def __init__(self, x0, log):
+        super().__init__(x0)
+        self.log = log
+
+    def assemble(self, lin):
+        jax.debug.callback(lambda: self.log.append("J"))
+        return super().assemble(lin)
+
+
+ATAN_ROOT = np.array([0.3, -0.2, 0.5])
+
+
+def atan_residual(x):
+    # J = -diag(1 / (1 + (x - root)^2)) < 0: sigma damps the step (pseudo-time); a full
+    # Newton step from |x - root| > 1.39 overshoots, so the line search halves and, with
+    # few halvings, rejects steps
+    return -jnp.arctan(x - ATAN_ROOT)
+
+
+@pytest.mark.parametrize("max_halvings", [12, 2, 1])
+def test_one_residual_evaluation_per_trial_and_a_jacobian_per_accepted_point(max_halvings):
+    x0 = np.array([6.0, -4.0, 0.7])
+    log = []
+
+    def fun(x):
+        jax.debug.callback(lambda: log.append("F"))
+        return atan_residual(x)
+
+    kwargs = dict(tol=1e-12, max_steps=60, max_step=50.0, max_halvings=max_halvings,
+                  max_rejections=10)  # fmt: skip
+    solve = jax.jit(lambda x: newton_solve(fun, x, CountingSolver(x0, log), **kwargs))
+    sol = jax.block_until_ready(solve(jnp.asarray(x0)))
+    jac = lambda x: np.diag(-1.0 / (1.0 + (x - ATAN_ROOT) ** 2))  # noqa: E731
+    ref, it, evaluations, jacobians = reference_newton(
+        lambda x: np.asarray(atan_residual(x)), jac, x0, **kwargs
+    )
+    assert int(sol.result) == RESULTS.successful
+    assert int(sol.iterations) == it
+    assert jacobians < evaluations  # some trial points were refused
+    if max_halvings < 12:
+        assert it > jacobians - 1  # and some steps rejected
+    assert log.count("F") == evaluations  # F once per trial point (one linearisation)
+    assert log.count("J") == jacobians  # J at accepted points only
+    np.testing.assert_allclose(sol.value, ref, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(sol.value, ATAN_ROOT, rtol=0, atol=2e-12)  # |x - root| ~ |F|
