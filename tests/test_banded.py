@@ -195,7 +195,7 @@ def test_reverse_mode_uses_the_explicit_transpose():
     ref = np.linalg.solve(dense.T, np.concatenate([gx.ravel(), gp]))
     np.testing.assert_allclose(np.concatenate([np.ravel(tr), ts]), ref, rtol=0, atol=1e-12)
     back = jax.linear_transpose(transpose, zeros)
-    (bx, bp), = back((jnp.asarray(gx), jnp.asarray(gp)))
+    ((bx, bp),) = back((jnp.asarray(gx), jnp.asarray(gp)))
     ref = np.linalg.solve(dense, np.concatenate([gx.ravel(), gp]))
     np.testing.assert_allclose(np.concatenate([np.ravel(bx), bp]), ref, rtol=0, atol=1e-12)
 
@@ -229,7 +229,7 @@ def test_derivatives_with_respect_to_the_matrix():
     system, dense = random_system(rng, m, k, q)
     dsystem, ddense = random_system(np.random.default_rng(60), m, k, q)
     ddense = ddense - 4.0 * k * np.eye(m * k + q) * (np.arange(m * k + q) < m * k)
-    dsystem = dataclasses_replace_diag(dsystem, -4.0 * k)
+    dsystem = shifted_blocks(dsystem, -4.0 * k)
     r, s = rng.standard_normal((m, k)), rng.standard_normal(q)
     b = np.concatenate([r.ravel(), s])
 
@@ -246,7 +246,7 @@ def test_derivatives_with_respect_to_the_matrix():
     np.testing.assert_allclose(jax.grad(lambda t: solve(t) @ g)(0.0), ref @ g, rtol=1e-11)
 
 
-def dataclasses_replace_diag(system, shift):
+def shifted_blocks(system, shift):
     """`system` with `shift` added to the diagonal of every diagonal block."""
     a = system.matrix
     eye = np.eye(a.diag.shape[-1])

@@ -249,3 +249,39 @@ def test_one_residual_evaluation_per_trial_and_a_jacobian_per_accepted_point(max
     assert log.count("J") == jacobians  # J at accepted points only
     np.testing.assert_allclose(sol.value, ref, rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(sol.value, ATAN_ROOT, rtol=0, atol=2e-12)  # |x - root| ~ |F|
+
+
+def _couette_slip(p):
+    from jaxbc import couette
+
+    flow = couette.CouetteFlow(wall_speed=p[2])
+    wall = couette.Wall(mu=p[0], e_w=p[1], method="exact")
+    sol = couette.solve_couette(flow, couette.Material(), wall, n_cells=32)
+    return sol.slip[0] + 0.1 * sol.pressure / 1e3
+
+
+def _riser_dpdz(p):
+    from jaxbc import riser
+
+    flow = riser.RiserFlow(radius=0.015, solids_flux=p[2], gas_flux=6.0)
+    sol = riser.solve_riser(flow, riser.Gas(rho=1.2, mu=1.8e-5),
+                            riser.Material(e=0.9, d_p=1.5e-4, rho_p=1500.0),
+                            riser.Wall(mu=p[0], e_w=p[1]), n_cells=32)  # fmt: skip
+    return sol.pressure_gradient
+
+
+@pytest.mark.parametrize(
+    "fun, p", [(_couette_slip, [0.3, 0.9, 1.0]), (_riser_dpdz, [0.3, 0.9, 20.0])]
+)
+def test_solver_reverse_mode_matches_forward_mode_and_finite_differences(fun, p):
+    # reverse mode transposes the substitution by hand (banded.bordered_substitute_transpose),
+    # forward mode applies it: they must agree to rounding, and both with central differences
+    p = jnp.asarray(p)
+    grad = np.asarray(jax.grad(fun)(p))
+    eye = np.eye(p.shape[0])
+    forward = np.array([float(jax.jvp(fun, (p,), (jnp.asarray(e),))[1]) for e in eye])
+    np.testing.assert_allclose(grad, forward, rtol=1e-10, atol=1e-10 * np.max(np.abs(grad)))
+    h = 1e-4 * np.asarray(p)
+    central = np.array([(float(fun(p + hi * e)) - float(fun(p - hi * e))) / (2 * hi)
+                        for hi, e in zip(h, eye, strict=True)])  # fmt: skip
+    np.testing.assert_allclose(grad, central, rtol=1e-6, atol=1e-8 * np.max(np.abs(grad)))

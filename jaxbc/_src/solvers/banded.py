@@ -10,16 +10,22 @@ many global equations border it::
     [ A    B ] [x]   [r]        A: block tridiagonal (M blocks of k x k)
     [ C^T  D ] [p] = [s]        B, C: (M, k, q);  D: (q, q)
 
-:func:`bordered_solve` eliminates `x` by the Schur complement `D - C^T A^{-1} B` in
+:func:`bordered_solve` eliminates `x` by the Schur complement `S = D - C^T A^{-1} B` in
 `O(M k^3 + M k^2 q)`. The factorisation depends only on the matrix and the substitution is
 linear in the right-hand side, so a solve is transposable in `(r, s)`: what an implicit
-tangent solve needs for reverse-mode derivatives. :class:`BorderedNewtonSolver` packages the
-assembly, a pseudo-time shift and the solve as the linear solver of a Newton step.
+tangent solve needs for reverse-mode derivatives. The transpose is written out, not left to
+JAX's transpose of the substitution scans: solving `J^T y = c` with the factors of `J` is a
+transposed block-tridiagonal sweep (`A^T = U^T L^T`) and the transposed Schur border
+(:func:`bordered_substitute_transpose`), and :func:`bordered_substitute` is a
+:func:`jax.lax.custom_linear_solve` whose transpose is that sweep (its matrix-vector
+product, rebuilt from the factors, gives the derivatives in the matrix).
+:class:`BorderedNewtonSolver` packages the assembly, a pseudo-time shift and the solve as
+the linear solver of a Newton step.
 
 :func:`assemble_bordered` materialises such a matrix from a linear map (a `jax.linearize`
-result) with `(2 bandwidth + 1) nvar + q` JVPs (columns `j` and `j + 2 bandwidth + 1`
-never meet in one equation, so they share a seed) and `q` transposes of the border rows for
-the dense rows `C^T`.
+result: the residual is not evaluated again) with `(2 bandwidth + 1) nvar + q` JVPs
+(columns `j` and `j + 2 bandwidth + 1` never meet in one equation, so they share a seed)
+and `q` transposes of the border rows for the dense rows `C^T`.
 """
 
 from __future__ import annotations
@@ -603,7 +609,7 @@ class BorderedNewtonSolver:
     `x` has shape `shape = (rows, nvar)`; `p` has `n_border` entries, or is a scalar
     with `scalar_border` (one global unknown). The :class:`~jaxbc._src.solvers.newton.
     LinearSolver` of :func:`~jaxbc._src.solvers.newton.newton_solve`: `assemble` builds
-    `J` from coloured JVPs (and returns `F`, computed once with them), `factor` factors
+    `J` from the coloured JVPs of a linear map (a :func:`jax.linearize` result), `factor` factors
     `J - sigma D`, `D = |J_ii|` where `transient` (a `(rows, nvar)` 0/1 mask) is 1 (a
     backward-Euler step of `dx/dt = F` on those rows: pseudo-transient continuation;
     `sigma = 0` is Newton), and `substitute` solves with the factors, so one

@@ -3,17 +3,20 @@ r"""Globalised Newton's method with implicit differentiation, for any residual p
 :func:`newton_solve` finds `x` with `F(x) = 0` for a residual `F` mapping a pytree to a
 pytree of the same structure. The caller supplies the linear algebra (:class:`LinearSolver`),
 as lineax supplies it to optimistix, in three parts: `assemble` materialises `J` from the
-JVP of `F` at a point (and returns `F` there, computed once with it), `factor` factors
+linear map `t -> J t` that :func:`jax.linearize` gives at a point, `factor` factors
 `J - sigma D` for a damping `sigma`, `D` a non-negative diagonal the caller chooses (the
 "transient" unknowns of a pseudo-time continuation, scaled by `|J_ii|`), and `substitute`
 solves with the factors.
 
 Globalisation: the Newton step `(J - sigma D) dx = -F` is capped at `max_step` (in the
 norm `step_size`) and halved until `|F|^2` decreases by Armijo's rule. Every trial point
-is evaluated with its JVPs (an accepted one starts the next step), so the residual appears in
-the compiled loop once, not again in a separate line search: that compiles faster. If
-`max_halvings` halvings do not do, the step is rejected and `sigma` raised tenfold (a
-shorter pseudo-time step); after an accepted step `sigma` follows the residual (switched
+is evaluated by one :func:`jax.linearize` of `F` (as optimistix's Newton does): its value
+for the Armijo test and the linear map, which an accepted point alone turns into `J`
+(coloured JVPs and transposes of that map, in a `cond`), so the residual appears in the
+compiled loop once, not again for the Jacobian or in a separate line search, and a refused
+point costs one evaluation of `F`. If `max_halvings` halvings do not do, the step is
+rejected and `sigma` raised tenfold (a shorter pseudo-time step; the next step is solved
+from the `J` and `F` kept at `x`); after an accepted step `sigma` follows the residual (switched
 evolution relaxation,
 `sigma <- sigma clip(|F_new|/|F_old|, 0.01, 1)`), so the iteration ends as Newton,
 quadratically. `sigma = 0` is plain Newton, where it starts.
@@ -22,7 +25,8 @@ Derivatives come from the implicit function theorem (:func:`implicit_root`, a
 :func:`jax.custom_jvp` rule as :func:`jax.lax.custom_root` gives, but traced only when
 differentiating): the tangent of the solution solves `J dx = -dF/dtheta dtheta` with the
 same linear solver at `sigma = 0`, never by differentiating the iterations; reverse mode
-transposes that linear solve.
+transposes that linear solve (the banded solver's substitution carries its own transpose,
+:func:`~jaxbc._src.solvers.banded.bordered_substitute_transpose`).
 
 The outcome is an integer :class:`RESULTS` code (as diffrax and optimistix report theirs),
 never an exception: a caller decides whether to raise (eagerly) or to flag (under `jit`).
