@@ -349,7 +349,7 @@ def _bordered_solve_transpose(factors: BorderedLU, b: jax.Array) -> jax.Array:
     return jnp.concatenate([x.ravel(), p])
 
 
-def _bordered_linear_solve(factors: BorderedLU, r, s, transpose: bool):
+def _bordered_linear_solve(factors: BorderedLU, r, s, transpose: bool, transposable: bool):
     apply, solve = _bordered_apply, _bordered_solve
     apply_t, solve_t = _bordered_apply_transpose, _bordered_solve_transpose
     if transpose:
@@ -358,24 +358,30 @@ def _bordered_linear_solve(factors: BorderedLU, r, s, transpose: bool):
     # is a constant zero in a tangent, e.g. a border row independent of a parameter, is
     # no longer a separate input)
     b = jnp.concatenate([r.ravel(), s])
-    out = jax.lax.custom_linear_solve(
-        lambda v: apply(factors, v),
-        b,
-        lambda _, v: solve(factors, v),
-        lambda _, v: solve_t(factors, v),
-    )
+    if transposable:
+        out = jax.lax.custom_linear_solve(
+            lambda v: apply(factors, v),
+            b,
+            lambda _, v: solve(factors, v),
+            lambda _, v: solve_t(factors, v),
+        )
+    else:  # the sweeps alone: nothing else is traced
+        out = solve(factors, b)
     n = r.size
     return out[:n].reshape(r.shape), out[n:]
 
 
-def bordered_substitute(factors: BorderedLU, r: jax.Array, s: jax.Array):
+def bordered_substitute(
+    factors: BorderedLU, r: jax.Array, s: jax.Array, *, transposable: bool = True
+):
     """Solve with :func:`bordered_factor`'s output; linear in `(r, s)`, with an explicit
     transpose.
 
     A :func:`jax.lax.custom_linear_solve`: its transpose (reverse-mode derivatives) is
     :func:`bordered_substitute_transpose` with the same factors (a transposed
     block-tridiagonal sweep and the transposed Schur border), not JAX's transpose of the
-    substitution scans.
+    substitution scans. With `transposable=False`, the sweeps alone (what a solve that is
+    never transposed, a Newton step, needs: less to trace).
 
     Parameters
     ----------
@@ -385,13 +391,15 @@ def bordered_substitute(factors: BorderedLU, r: jax.Array, s: jax.Array):
         Banded part of the right-hand side, `M k` entries in any shape (node-major).
     s : jax.Array
         Border part, shape `(q,)`.
+    transposable : bool
+        Bind the explicit transpose (default); `False` for a solve never transposed.
 
     Returns
     -------
     tuple of jax.Array
         `(x, p)`: `x` the shape of `r`, `p` the shape of `s`.
     """
-    return _bordered_linear_solve(factors, r, s, transpose=False)
+    return _bordered_linear_solve(factors, r, s, transpose=False, transposable=transposable)
 
 
 def bordered_substitute_transpose(factors: BorderedLU, r: jax.Array, s: jax.Array):
@@ -416,7 +424,7 @@ def bordered_substitute_transpose(factors: BorderedLU, r: jax.Array, s: jax.Arra
     tuple of jax.Array
         `(x, p)`: `x` the shape of `r`, `p` the shape of `s`.
     """
-    return _bordered_linear_solve(factors, r, s, transpose=True)
+    return _bordered_linear_solve(factors, r, s, transpose=True, transposable=True)
 
 
 def bordered_solve(system: Bordered, r: jax.Array, s: jax.Array):
@@ -639,8 +647,14 @@ class BorderedNewtonSolver:
         d = d * jnp.asarray(self.transient, a.diag.dtype).reshape(d.shape)
         return bordered_factor(dataclasses.replace(system, matrix=shift_diagonal(a, sigma * d)))
 
-    def substitute(self, factors: BorderedLU, rhs):
-        """Solve with `factor`'s output; linear (transposable) in `rhs = (r, s)`."""
+    def substitute(self, factors: BorderedLU, rhs, *, transposable: bool = True):
+        """Solve with `factor`'s output; linear in `rhs = (r, s)`, with an explicit
+        transpose (:func:`bordered_substitute`)."""
         r, s = rhs
-        dx, dp = bordered_substitute(factors, r, s[None] if self.scalar_border else s)
+        s = s[None] if self.scalar_border else s
+        dx, dp = bordered_substitute(factors, r, s, transposable=transposable)
         return dx, (dp[0] if self.scalar_border else dp)
+
+    def substitute_step(self, factors: BorderedLU, rhs):
+        """`substitute` for a Newton step, which is never transposed: the sweeps alone."""
+        return self.substitute(factors, rhs, transposable=False)

@@ -182,8 +182,11 @@ class LinearSolver(Protocol):
     in whatever form `factor` takes. The loop calls it at accepted points only.
     `factor(system, sigma) -> factors` for a scalar `sigma >= 0`; `sigma = 0` must be
     `J` itself (it gives the implicit derivatives). `substitute(factors, rhs) -> dx` must
-    be linear in `rhs` (transposable) for reverse-mode derivatives. A solver without
-    pseudo-time may ignore `sigma`; a rejected step then only shortens the line search.
+    be linear in `rhs` (transposable) for reverse-mode derivatives. Optionally
+    `substitute_step(factors, rhs)`: the same solve for the loop's Newton steps, which are
+    never differentiated (e.g. without the machinery of a custom transpose, which only
+    costs tracing there); default `substitute`. A solver without pseudo-time may ignore
+    `sigma`; a rejected step then only shortens the line search.
     """
 
     def assemble(self, lin: Callable[[Any], Any]) -> Any: ...
@@ -250,6 +253,7 @@ def _iterate(
     inf = jnp.asarray(jnp.inf, dtype)
     zero = jnp.asarray(0, jnp.int32)
     where = lambda c, a, b: jax.tree_util.tree_map(lambda u, v: jnp.where(c, u, v), a, b)  # noqa: E731
+    substitute = getattr(linear_solver, "substitute_step", linear_solver.substitute)
 
     def body(state):
         x, fx, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, first, nonfinite = state
@@ -277,7 +281,7 @@ def _iterate(
 
         def new_step(_):
             factors = linear_solver.factor(jac, sigma)
-            d = linear_solver.substitute(factors, jax.tree_util.tree_map(jnp.negative, fx))
+            d = substitute(factors, jax.tree_util.tree_map(jnp.negative, fx))
             big = step_size(d)
             return d, jnp.minimum(1.0, max_step / jnp.where(big > 0, big, 1.0))
 
