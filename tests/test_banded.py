@@ -1,7 +1,9 @@
 """Block-banded linear algebra against dense references (``jnp.linalg.solve``, dense matrices).
 
 Random well-conditioned block-tridiagonal bordered systems, several block sizes and border
-widths; the coloured-JVP assembly of a banded linear map against the dense matrix it applies.
+widths; the coloured-JVP assembly of a banded linear map against the dense matrix it applies;
+the hand-written transposed substitution against the dense ``J^T`` (also under ``vmap`` and as
+the transpose JAX uses in reverse mode), and derivatives in the matrix against the closed form.
 """
 
 import jax

@@ -2,7 +2,10 @@
 
 The discretised Bratu problem against its analytic solution (second-order convergence), a
 pytree system with a closed-form root and closed-form derivatives, derivatives through
-``custom_root`` against finite differences, and every result code.
+``custom_root`` against finite differences, and every result code; the loop against a NumPy
+reference of its globalisation (one residual evaluation per trial point, a Jacobian per
+accepted point only), and both solvers' reverse-mode derivatives against forward mode and
+central differences.
 """
 
 import math
