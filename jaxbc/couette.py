@@ -2,7 +2,8 @@
 
 Public namespace; the implementation is in `jaxbc._src.solvers`: `couette` (discretisation
 and API), `closures` (Lun et al. 1984), `walls` (:class:`Wall` and its terms), `newton`
-(the solver and its result codes), `banded` and `compile`.
+(Newton's method), `driver` (the one solve of every scene, its solution base `Solution` and
+the error class `ConvergenceError`), `results` (the result codes), `banded` and `compile`.
 """
 
 from jaxbc._src.solvers.closures import (
@@ -21,14 +22,17 @@ from jaxbc._src.solvers.couette import (
     energy_budget,
     solve_couette,
 )
-from jaxbc._src.solvers.newton import RESULTS
+from jaxbc._src.solvers.driver import ConvergenceError, Solution
+from jaxbc._src.solvers.results import RESULTS
 
 __all__ = [
     "RESULTS",
+    "ConvergenceError",
     "CouetteConvergenceError",
     "CouetteFlow",
     "CouetteSolution",
     "Material",
+    "Solution",
     "Wall",
     "conductivity",
     "dissipation_rate",

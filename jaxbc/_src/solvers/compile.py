@@ -9,13 +9,18 @@ own `jit`, `vmap` or `grad` are compiled by that transformation with XLA's defau
 way to get the fastest runs for many solves). On other backends, or a jaxlib that lacks the
 options, nothing changes.
 
-Each compilation of a top-level call prints one line on stderr first: it takes seconds.
+Each compilation of a top-level call is announced first, as one INFO record of the logger
+`jaxbc.solvers` (it takes seconds). The library logs through `logging.getLogger("jaxbc")`
+with a `logging.NullHandler`, so nothing is shown unless the application configures logging:
+`logging.basicConfig(level=logging.INFO)` shows the notes on stderr, or
+`logging.getLogger("jaxbc.solvers").setLevel(logging.WARNING)` silences them under a
+configured root logger.
 """
 
 from __future__ import annotations
 
 import functools
-import sys
+import logging
 from collections.abc import Callable
 
 import jax
@@ -26,6 +31,11 @@ from jax.custom_derivatives import SymbolicZero
 from jaxbc._src.domain import is_concrete
 
 __all__ = ["FAST_COMPILE_OPTIONS", "FUSION_OFF_OPTIONS", "implicit_solver"]
+
+#: The library's logger; silent by default (a `NullHandler`: the application decides).
+logging.getLogger("jaxbc").addHandler(logging.NullHandler())
+#: Compile notes (INFO): one record before each program a top-level call compiles.
+logger = logging.getLogger("jaxbc.solvers")
 
 #: XLA:CPU options for the solvers' top-level calls (see the module).
 FAST_COMPILE_OPTIONS = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
@@ -59,8 +69,8 @@ def _aval(leaf):
 
 class _Program:
     """One of a solver's programs: compiled ahead of time, per configuration, for top-level
-    calls on a CPU (with :data:`FAST_COMPILE_OPTIONS`, announced on stderr), else a plain
-    `jax.jit`. The ahead-of-time cache lets a call from a `custom_jvp` rule under an eager
+    calls on a CPU (with :data:`FAST_COMPILE_OPTIONS`, announced on the `jaxbc.solvers`
+    logger), else a plain `jax.jit`. The ahead-of-time cache lets a call from a `custom_jvp` rule under an eager
     `jax.grad` reuse the program a plain call compiled (`jax.jit`'s own cache keys on the
     transformation context too, and would compile it again)."""
 
@@ -80,10 +90,11 @@ class _Program:
         program = self.compiled.get(key)
         if program is None:
             n_cells = static[0] if isinstance(static, tuple) else static
-            print(
-                f"jaxbc.{self.label} for n_cells={n_cells} (first call with this configuration: "
-                "a few seconds on a CPU; later calls take milliseconds)",
-                file=sys.stderr,
+            logger.info(
+                "jaxbc.%s for n_cells=%s (first call with this configuration: a few seconds "
+                "on a CPU; later calls take milliseconds)",
+                self.label,
+                n_cells,
             )
             program = self.compiled[key] = self.fast.lower(*args).compile()
         return program(*dynamic)
@@ -113,7 +124,7 @@ def implicit_solver(
     applies that linear map in a third, small one.
     Top-level calls, also those of an eager `jax.grad` (whose primal values are concrete),
     compile the first two with `options` (a subset of :data:`FAST_COMPILE_OPTIONS`) on a
-    CPU. `name` labels the note on stderr.
+    CPU. `name` labels the compile note (logged at INFO on `jaxbc.solvers`).
     """
 
     def insert(static, others):

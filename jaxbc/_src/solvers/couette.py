@@ -53,12 +53,17 @@ Bad input: every field is checked before anything is compiled (`ValueError` nami
 a non-finite or out-of-range entry starts Newton at NaN, so the result is `nonfinite` with
 NaN profiles (:func:`~jaxbc._src.solvers.walls.check_specs`).
 
-Failures: the Newton solve ends with a :class:`~jaxbc._src.solvers.newton.RESULTS` code,
-stored in :attr:`CouetteSolution.result`. Called eagerly with `throw=True` (the default),
-:func:`solve_couette` raises :class:`CouetteConvergenceError` naming it. Under `jit`/`vmap`
-nothing can be raised (the outcome is a traced value), so `throw` has no effect there: a
-failed solve returns `converged = False`, its `result` code and NaN profiles, never a quiet
-wrong answer. `throw=False` gives the same eagerly.
+Failures: the Newton solve ends with a :class:`~jaxbc._src.solvers.results.RESULTS` code,
+stored in :attr:`CouetteSolution.result`. With `throw=True` (the default)
+:func:`solve_couette` raises :class:`CouetteConvergenceError` (a
+:class:`~jaxbc._src.solvers.results.ConvergenceError`) naming it: eagerly, and under
+`jit`/`vmap`/`grad` from a runtime check inside the compiled program (JAX reports it as a
+`JaxRuntimeError` carrying the message). With `throw=False` a failed solve returns
+`converged = False`, its `result` code and NaN profiles, never a quiet wrong answer.
+
+The scene is a :class:`~jaxbc._src.solvers.driver.Problem` (`_Couette`): the driver
+(:func:`~jaxbc._src.solvers.driver.solve`) checks and casts the inputs, compiles and runs
+the solve and raises; this module holds the physics.
 """
 
 from __future__ import annotations
@@ -79,18 +84,10 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.compile import implicit_solver
-from jaxbc._src.solvers.newton import (
-    RESULTS,
-    flag_nonfinite,
-    implicit_root,
-    newton_iterate,
-    raise_on_failure,
-)
+from jaxbc._src.solvers.driver import ConvergenceError, Problem, Solution, solve
 from jaxbc._src.solvers.walls import (
     Spec,
     Wall,
-    cast_leaves,
     check_arguments,
     check_specs,
     check_wall,
@@ -142,7 +139,7 @@ class CouetteFlow:
 
 
 @pytree
-class CouetteSolution:
+class CouetteSolution(Solution):
     """Converged Couette profiles (SI units).
 
     `y, u, theta, alpha`: cell centres and cell values, shape `(N,)`. `u_wall`,
@@ -155,8 +152,9 @@ class CouetteSolution:
     converged every profile and wall value is NaN.
 
     Built by :func:`solve_couette` (a frozen dataclass registered as a JAX pytree, every field
-    a leaf); the fields are its constructor's parameters. The shapes below are those of one
-    solve: a solve under `vmap` adds the batch axes in front. Floating fields have the
+    a leaf); the fields are its constructor's parameters, the last four (the Newton outcome,
+    from :class:`~jaxbc._src.solvers.driver.Solution`) keyword-only. The shapes below are
+    those of one solve: a solve under `vmap` adds the batch axes in front. Floating fields have the
     floating dtype of the inputs (`float64` only with `jax_enable_x64`).
 
     Parameters
@@ -207,27 +205,31 @@ class CouetteSolution:
     slip: jax.Array
     wall_shear_stress: jax.Array
     pressure: jax.Array
-    converged: jax.Array
-    iterations: jax.Array
-    residual: jax.Array
-    result: jax.Array
 
 
-class CouetteConvergenceError(RuntimeError):
-    """Raised eagerly (`throw=True`) when the Newton solve fails.
+class CouetteConvergenceError(ConvergenceError):
+    """Raised with `throw=True` when the Couette solve fails: a :class:`ConvergenceError`.
+
+    Catch :class:`ConvergenceError` for any scene. Under `jit`/`vmap` JAX reports it as a
+    `jax.errors.JaxRuntimeError` carrying its message (see
+    :class:`~jaxbc._src.solvers.results.ConvergenceError`).
+
+    Parameters
+    ----------
+    message : str
+        The scene, the result code and its explanation.
+    result : RESULTS
+        Why (the first failing code of a batch).
+    solution : CouetteSolution or None
+        The flagged, NaN-filled solution (`None` when raised inside a compiled program).
 
     Attributes
     ----------
     result : RESULTS
-        Why (the first failing code of a batch).
-    solution : CouetteSolution
-        The flagged, NaN-filled solution.
+        As given.
+    solution : CouetteSolution or None
+        As given.
     """
-
-    def __init__(self, message: str, result: RESULTS, solution: CouetteSolution):
-        super().__init__(message)
-        self.result = result
-        self.solution = solution
 
 
 # ----------------------------------------------------------------------------------------------
@@ -401,52 +403,6 @@ def _initial_guess(n, mat: Material, alpha_mean):
     return (x, logp), mu1 * jnp.sqrt(theta0)
 
 
-def _equations(flow, material, bottom, top, n):
-    """The residual and its linear solver, in units (see the module)."""
-    mat = _unit_material(material, flow)
-
-    def fun(xp):
-        return _residual(xp, mat, bottom, top, flow.alpha_mean)
-
-    return fun, _linear_solver(n + 2, jnp.result_type(flow.alpha_mean)), mat
-
-
-def _dimensional(sol, flow, material, bottom, top):
-    x, logp = sol.value
-    n = x.shape[0] - 2
-    mat = _unit_material(material, flow)
-    u, th, al = _state(x, mat)
-    tau, _, _, (du_b, du_t) = _fluxes(x, mat)
-    (s_b, s_t), _ = _walls(x, mat, bottom, top, du_b, du_t)
-    U, H = flow.wall_speed, flow.gap
-    stress = material.rho_p * U**2
-    h = 1.0 / n
-    y = (jnp.arange(n, dtype=u.dtype) + 0.5) * h * H
-    out = dict(
-        u=u[1:-1] * U,
-        theta=th[1:-1] * U**2,
-        alpha=al[1:-1],
-        u_wall=jnp.stack([u[0], u[-1]]) * U,
-        theta_wall=jnp.stack([th[0], th[-1]]) * U**2,
-        alpha_wall=jnp.stack([al[0], al[-1]]),
-        slip=jnp.stack([u[0], u[-1] - 1.0]) * U,
-        wall_shear_stress=jnp.stack([s_b, -s_t]) * stress,
-        pressure=jnp.exp(logp) * stress,
-    )
-    # a converged solve whose SI outputs overflow (wall_speed ~ 1e300) is `nonfinite`
-    result = flag_nonfinite(sol.result, (sol.value, out))
-    converged = result == RESULTS.successful
-    bad = lambda a: jnp.where(converged, a, jnp.nan)  # never a quiet wrong answer
-    return CouetteSolution(
-        y=y,
-        **{k: bad(v) for k, v in out.items()},
-        converged=converged,
-        iterations=sol.iterations,
-        residual=sol.residual,
-        result=result,
-    )
-
-
 def _specs(flow, material, bottom, top):
     """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
     return [
@@ -475,10 +431,6 @@ def _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter):
     )  # fmt: skip
     ok = check_specs(_specs(flow, material, bottom, top) + control_specs(tol, max_iter))
     return ok & check_wall("bottom", bottom) & check_wall("top", top)
-
-
-def _default_tol(dtype) -> float:
-    return 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
 
 
 def solve_couette(
@@ -521,16 +473,17 @@ def solve_couette(
     max_iter : int
         Newton iteration limit, accepted and rejected steps together (may be traced).
     throw : bool
-        Raise :class:`CouetteConvergenceError` when the solve fails (eagerly only: under
-        `jit` or `vmap` a failure cannot raise and is flagged as with `throw=False`).
+        Raise :class:`CouetteConvergenceError` when the solve fails: eagerly, and under
+        `jit`, `vmap` or `grad` from a runtime check in the compiled program (JAX reports
+        it as a `jax.errors.JaxRuntimeError` whose text names the result code). With
+        `throw=False` a failure is flagged instead.
 
     Returns
     -------
     CouetteSolution
         Profiles and wall values in SI units; `result` is the Newton solve's
-        :class:`~jaxbc._src.solvers.newton.RESULTS` code. A failed solve (returned with
-        `throw=False`, or under `jit`/`vmap`) has `converged = False`, its code and
-        NaN profiles.
+        :class:`~jaxbc._src.solvers.results.RESULTS` code. A failed solve (returned with
+        `throw=False`) has `converged = False`, its code and NaN profiles.
 
     Raises
     ------
@@ -542,60 +495,80 @@ def solve_couette(
         Traced (under `jit`, `vmap`, `grad`) such an entry gives `result = nonfinite` and NaN
         profiles instead, never `successful`.
     CouetteConvergenceError
-        Eagerly with `throw=True`, when the Newton solve fails; the message names the result
-        (`max_steps_reached`, `line_search_failed`, `nonfinite`).
+        With `throw=True`, when the Newton solve fails; the message names the result
+        (`max_steps_reached`, `line_search_failed`, `nonfinite`). Under `jit`/`vmap` it is
+        raised when the program runs, as a `jax.errors.JaxRuntimeError` carrying its
+        message.
     """
-    top = bottom if top is None else top
-    _check_inputs(flow, material, bottom, top, n_cells, 1.0 if tol is None else tol, max_iter)
-    dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
-    if tol is None:
-        tol = _default_tol(dtype)
-    same = top is bottom
-    # every leaf an array of one dtype: Python floats and arrays then share a compiled solve
-    flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
+    top = None if top is None or top is bottom else top
     # top=None inside: one wall object for both walls lets the wall terms run once for both
-    sol = _solve_jit(flow, material, bottom, None if same else top, int(n_cells), tol, max_iter)
-    if throw:
-        raise_on_failure(sol, tol, CouetteConvergenceError, "Couette solve")
-    return sol
+    return solve(_Couette, (flow, material, bottom, top), n_cells=n_cells, tol=tol,
+                 max_iter=max_iter, throw=throw)  # fmt: skip
 
 
-def _cast(flow, material, bottom, top, tol, max_iter):
-    """Every leaf in the floating dtype of the inputs; `top=None` is the bottom wall."""
-    top = bottom if top is None else top
-    dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, material, bottom, top)), float)
-    cast = lambda t: cast_leaves(t, dtype)  # noqa: E731
-    flow, material, bottom, top = map(cast, (flow, material, bottom, top))
-    return flow, material, bottom, top, jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
+class _Couette(Problem):
+    """The Couette scene for the driver: inputs `(flow, material, bottom, top)`, `top` None
+    for the bottom wall; everything in units of `H`, `U_w` and `rho_p` (see the module)."""
+
+    name = "couette"
+    title = "Couette"
+    solution = CouetteSolution
+    error = CouetteConvergenceError
+    grid_fields = ("y",)
+
+    def __init__(self, inputs, n_cells):
+        super().__init__(inputs, n_cells)
+        self.flow, self.material, self.bottom, top = inputs
+        self.top = self.bottom if top is None else top
+        self.mat = _unit_material(self.material, self.flow)
+
+    @classmethod
+    def check(cls, inputs, n_cells, tol, max_iter):
+        flow, material, bottom, top = inputs
+        top = bottom if top is None else top
+        return _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter)
+
+    def initial(self):
+        return _initial_guess(self.n_cells, self.mat, self.flow.alpha_mean)[0]
+
+    def residual(self, xp):
+        return _residual(xp, self.mat, self.bottom, self.top, self.flow.alpha_mean)
+
+    def noise(self, xp):
+        return _noise(xp, self.mat)
+
+    def linear_solver(self):
+        return _linear_solver(self.n_cells + 2, jnp.result_type(self.flow.alpha_mean))
+
+    def step_size(self, dxp):
+        return _step_size(dxp)
+
+    def outputs(self, xp):
+        return _dimensional(xp, self.flow, self.material, self.mat, self.bottom, self.top)
 
 
-def _forward(flow, material, bottom, top, n, tol, max_iter):
-    flow, material, bottom, top, tol, max_iter = _cast(flow, material, bottom, top, tol, max_iter)
-    ok = _check_inputs(flow, material, bottom, top, n, tol, max_iter)  # traced: a mask
-    fun, linear_solver, mat = _equations(flow, material, bottom, top, n)
-    noise = lambda xp: _noise(xp, mat)  # noqa: E731
-    x0, _ = _initial_guess(n, mat, flow.alpha_mean)
-    # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
-    x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
-    sol = newton_iterate(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
-                       noise=noise)  # fmt: skip
-    return _dimensional(sol, flow, material, bottom, top), sol
-
-
-def _factor(sol, flow, material, bottom, top, n, tol, max_iter):
-    flow, material, bottom, top, *_ = _cast(flow, material, bottom, top, tol, max_iter)
-    _, linear_solver, _ = _equations(flow, material, bottom, top, n)
-    return linear_solver.factor(sol.jacobian, jnp.zeros((), sol.residual.dtype))
-
-
-def _finish(sol, factors, flow, material, bottom, top, n, tol, max_iter):
-    flow, material, bottom, top, *_ = _cast(flow, material, bottom, top, tol, max_iter)
-    fun, linear_solver, _ = _equations(flow, material, bottom, top, n)
-    x = implicit_root(fun, sol.value, linear_solver, factors)
-    return _dimensional(dataclasses.replace(sol, value=x), flow, material, bottom, top)
-
-
-_solve_jit = implicit_solver(_forward, _factor, _finish, static_argnum=4, name="couette")
+def _dimensional(xp, flow, material, mat, bottom, top):
+    """The SI fields of :class:`CouetteSolution` from the unknowns."""
+    x, logp = xp
+    n = x.shape[0] - 2
+    u, th, al = _state(x, mat)
+    tau, _, _, (du_b, du_t) = _fluxes(x, mat)
+    (s_b, s_t), _ = _walls(x, mat, bottom, top, du_b, du_t)
+    U, H = flow.wall_speed, flow.gap
+    stress = material.rho_p * U**2
+    h = 1.0 / n
+    return dict(
+        y=(jnp.arange(n, dtype=u.dtype) + 0.5) * h * H,
+        u=u[1:-1] * U,
+        theta=th[1:-1] * U**2,
+        alpha=al[1:-1],
+        u_wall=jnp.stack([u[0], u[-1]]) * U,
+        theta_wall=jnp.stack([th[0], th[-1]]) * U**2,
+        alpha_wall=jnp.stack([al[0], al[-1]]),
+        slip=jnp.stack([u[0], u[-1] - 1.0]) * U,
+        wall_shear_stress=jnp.stack([s_b, -s_t]) * stress,
+        pressure=jnp.exp(logp) * stress,
+    )
 
 
 def energy_budget(

@@ -25,28 +25,34 @@ same linear solver at `sigma = 0`, never by differentiating the iterations; reve
 transposes that linear solve.
 
 The outcome is an integer :class:`RESULTS` code (as diffrax and optimistix report theirs),
-never an exception: a caller decides whether to raise (eagerly) or to flag (under `jit`).
+never an exception: the driver (:mod:`jaxbc._src.solvers.driver`) raises or flags it. The
+codes, their messages, :func:`flag_nonfinite` and :func:`raise_on_failure` live in
+:mod:`jaxbc._src.solvers.results` and are re-exported here.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import enum
 from collections.abc import Callable
 from typing import Any, Protocol
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
-from jaxbc._src.domain import is_concrete
 from jaxbc._src.pytree import pytree
+from jaxbc._src.solvers.results import (  # re-exported: the codes live with the driver
+    RESULTS,
+    flag_nonfinite,
+    raise_on_failure,
+    result_message,
+)
 
 __all__ = [
     "RESULTS",
     "LinearSolver",
     "NewtonSolution",
     "factor_at",
+    "flag_nonfinite",
     "implicit_root",
     "jvp_at",
     "newton_iterate",
@@ -54,118 +60,6 @@ __all__ = [
     "raise_on_failure",
     "result_message",
 ]
-
-
-class RESULTS(enum.IntEnum):
-    """Outcome of :func:`newton_solve` (stored as an `int32` array).
-
-    An :class:`enum.IntEnum`: `RESULTS(code)` looks a stored code up, e.g.
-    `RESULTS(int(solution.result))`; :func:`result_message` explains it.
-
-    Parameters
-    ----------
-    value : int
-        A code: 0 `successful`, 1 `max_steps_reached`, 2 `line_search_failed`,
-        3 `nonfinite`.
-
-    Raises
-    ------
-    ValueError
-        If `value` is not one of the codes.
-    """
-
-    #: `max |F| <= tol` (with a rounding-error bound: every `|F_i| <= tol + noise_i`).
-    successful = 0
-    #: `max_steps` iterations (accepted or rejected steps) without reaching `tol`.
-    max_steps_reached = 1
-    #: `max_rejections` consecutive steps rejected: no decrease of `|F|` even with strong
-    #: pseudo-time damping (a local minimum of `|F|` or a singular Jacobian).
-    line_search_failed = 2
-    #: `F` is not finite at the initial guess (NaN or infinite inputs, a guess outside the
-    #: domain of `F`; the solvers also start at NaN for traced inputs out of their domain),
-    #: or a converged solve's unknowns or outputs are not finite (inputs so large that the
-    #: profiles in SI units overflow: :func:`flag_nonfinite`).
-    nonfinite = 3
-
-
-_MESSAGES = {
-    RESULTS.successful: "converged",
-    RESULTS.max_steps_reached: "the iteration limit was reached before the tolerance",
-    RESULTS.line_search_failed: "the line search failed repeatedly (no decrease of the residual"
-    " even with strong pseudo-time damping)",
-    RESULTS.nonfinite: "the residual is not finite at the initial guess, or the solution"
-    " overflows (an input so large that a profile or wall value is not finite)",
-}
-
-
-def result_message(code: Any) -> str:
-    """`"name (explanation)"` for a result code (an int or a concrete scalar array).
-
-    Parameters
-    ----------
-    code : int or array_like
-        A :class:`RESULTS` value.
-
-    Returns
-    -------
-    str
-        Its name and a one-line explanation.
-
-    Raises
-    ------
-    ValueError
-        If `code` is not a :class:`RESULTS` value.
-    """
-    result = RESULTS(int(code))
-    return f"{result.name} ({_MESSAGES[result]})"
-
-
-def flag_nonfinite(result: jax.Array, values: Any) -> jax.Array:
-    """`result`, with `successful` turned into `nonfinite` where `values` are not all finite.
-
-    A converged solution has finite profiles: a solve whose unknowns converged but whose
-    outputs overflow (a `wall_speed` of `1e300` squared in `theta`) is not a success.
-
-    Parameters
-    ----------
-    result : jax.Array
-        A :class:`RESULTS` code (any integer or floating dtype, shape `()`).
-    values : pytree of jax.Array
-        The solve's unknowns and every output computed from them.
-
-    Returns
-    -------
-    jax.Array
-        The code, same dtype as `result`.
-    """
-    finite = jnp.all(
-        jnp.stack([jnp.all(jnp.isfinite(v)) for v in jax.tree_util.tree_leaves(values)])
-    )
-    flagged = (result == RESULTS.successful) & ~finite
-    return jnp.where(flagged, RESULTS.nonfinite, result).astype(result.dtype)
-
-
-def raise_on_failure(solution: Any, tol: Any, error: type[Exception], what: str) -> None:
-    """Raise `error(message, code, solution)` if a concrete `solution.result` (any entry
-    of a batch) is not `successful`; traced results pass (they are flagged, not raised).
-
-    `solution` has `result`, `iterations` and `residual` (a solver's solution);
-    `what` names the solve in the message ("riser solve").
-    """
-    if not is_concrete(solution.result):
-        return
-    codes = np.asarray(solution.result)
-    failed = codes != RESULTS.successful
-    if np.any(failed):
-        code = RESULTS(int(codes[failed].flat[0]))
-        raise error(
-            f"{what} did not converge: {result_message(code)}; "
-            f"{int(np.max(solution.iterations))} Newton iterations, max scaled residual "
-            f"{np.max(np.asarray(solution.residual)):.3e} (tol {float(tol):g}). Pass "
-            "throw=False to get the flagged solution instead.",
-            code,
-            solution,
-        )
 
 
 class LinearSolver(Protocol):

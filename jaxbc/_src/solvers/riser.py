@@ -84,8 +84,13 @@ flat profile errs by `eps c (|f_{i+1}| + |f_i|)/h`; relative to the flux diverge
 grows as `N^2`).
 
 Failures: as :func:`~jaxbc._src.solvers.couette.solve_couette`: a
-:class:`~jaxbc._src.solvers.newton.RESULTS` code in :attr:`RiserSolution.result`, NaN
-profiles when not converged, :class:`RiserConvergenceError` eagerly with `throw=True`.
+:class:`~jaxbc._src.solvers.results.RESULTS` code in :attr:`RiserSolution.result`, NaN
+profiles when not converged, :class:`RiserConvergenceError` (a
+:class:`~jaxbc._src.solvers.results.ConvergenceError`) with `throw=True`, eagerly and under
+`jit`/`vmap` (a runtime check in the compiled program).
+
+The scene is a :class:`~jaxbc._src.solvers.driver.Problem` (`_Riser`, whose `prepare` hook
+makes the grid-sequenced start) solved by :func:`~jaxbc._src.solvers.driver.solve`.
 """
 
 from __future__ import annotations
@@ -108,18 +113,11 @@ from jaxbc._src.solvers.closures import (
     shear_viscosity,
     solids_pressure,
 )
-from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS, implicit_solver
-from jaxbc._src.solvers.newton import (
-    RESULTS,
-    flag_nonfinite,
-    implicit_root,
-    newton_iterate,
-    raise_on_failure,
-)
+from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS
+from jaxbc._src.solvers.driver import ConvergenceError, Problem, Solution, solve
 from jaxbc._src.solvers.walls import (
     Spec,
     Wall,
-    cast_leaves,
     check_arguments,
     check_specs,
     check_wall,
@@ -214,7 +212,7 @@ class RiserFlow:
 
 
 @pytree
-class RiserSolution:
+class RiserSolution(Solution):
     """Converged riser profiles (SI units).
 
     `r, gas_velocity, solids_velocity, theta, alpha`: cell centres and cell values, shape
@@ -228,7 +226,8 @@ class RiserSolution:
     not converged every profile and value is NaN.
 
     Built by :func:`solve_riser` (a frozen dataclass registered as a JAX pytree, every field a
-    leaf); the fields are its constructor's parameters. The shapes below are those of one
+    leaf); the fields are its constructor's parameters, the last four (the Newton outcome, from
+    :class:`~jaxbc._src.solvers.driver.Solution`) keyword-only. The shapes below are those of one
     solve: a solve under `vmap` adds the batch axes in front. Floating fields have the
     floating dtype of the inputs (`float64` only with `jax_enable_x64`).
 
@@ -299,19 +298,31 @@ class RiserSolution:
     solids_pressure: jax.Array
     gas_flux: jax.Array
     solids_flux: jax.Array
-    converged: jax.Array
-    iterations: jax.Array
-    residual: jax.Array
-    result: jax.Array
 
 
-class RiserConvergenceError(RuntimeError):
-    """Raised eagerly (`throw=True`) when the Newton solve fails (`result`, `solution`)."""
+class RiserConvergenceError(ConvergenceError):
+    """Raised with `throw=True` when the riser solve fails: a :class:`ConvergenceError`.
 
-    def __init__(self, message: str, result: RESULTS, solution: RiserSolution):
-        super().__init__(message)
-        self.result = result
-        self.solution = solution
+    Catch :class:`ConvergenceError` for any scene. Under `jit`/`vmap` JAX reports it as a
+    `jax.errors.JaxRuntimeError` carrying its message (see
+    :class:`~jaxbc._src.solvers.results.ConvergenceError`).
+
+    Parameters
+    ----------
+    message : str
+        The scene, the result code and its explanation.
+    result : RESULTS
+        Why (the first failing code of a batch).
+    solution : RiserSolution or None
+        The flagged, NaN-filled solution (`None` when raised inside a compiled program).
+
+    Attributes
+    ----------
+    result : RESULTS
+        As given.
+    solution : RiserSolution or None
+        As given.
+    """
 
 
 # ----------------------------------------------------------------------------------------------
@@ -708,8 +719,9 @@ def _equations(flow, gas, material, wall, n):
     return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise)
 
 
-def _dimensional(sol, flow, gas, material, wall):
-    x, p = sol.value
+def _dimensional(xp, flow, gas, material, wall):
+    """The SI fields of :class:`RiserSolution` from the unknowns."""
+    x, p = xp
     mat, ug, U, stress = _units(flow, gas, material)
     f = _fields(x, mat, ug)
     s, _ = _wall_terms(f, mat, wall)
@@ -737,18 +749,7 @@ def _dimensional(sol, flow, gas, material, wall):
         gas_flux=wg * material.rho_p * U,
         solids_flux=ws * material.rho_p * U,
     )
-    # a converged solve whose SI outputs overflow (huge fluxes) is `nonfinite`
-    result = flag_nonfinite(sol.result, (sol.value, out))
-    converged = result == RESULTS.successful
-    bad = lambda a: jnp.where(converged, a, jnp.nan)  # never a quiet wrong answer
-    return RiserSolution(
-        r=f["rc"] * flow.radius,
-        **{k: bad(v) for k, v in out.items()},
-        converged=converged,
-        iterations=sol.iterations,
-        residual=sol.residual,
-        result=result,
-    )
+    return dict(r=f["rc"] * flow.radius, **out)
 
 
 def _specs(flow, gas, material):
@@ -827,7 +828,9 @@ def solve_riser(
     max_iter : int
         Newton iteration limit (accepted and rejected steps).
     throw : bool
-        Raise :class:`RiserConvergenceError` eagerly when the solve fails.
+        Raise :class:`RiserConvergenceError` when the solve fails: eagerly, and under
+        `jit`, `vmap` or `grad` from a runtime check in the compiled program (a
+        `jax.errors.JaxRuntimeError` carrying its message).
     initial : RiserSolution, optional
         Start Newton from this solution (continuation, or the choice of a branch), on the same
         or another grid (interpolated). Default: the homogeneous guess in mode (b) up to 128
@@ -847,24 +850,78 @@ def solve_riser(
         For concrete out-of-range parameters (naming the parameter and its range), a flow
         with both or neither of `pressure_gradient` and `gas_flux`, a bad `n_cells`.
     RiserConvergenceError
-        Eagerly with `throw=True` when the Newton solve fails.
+        With `throw=True` when the Newton solve fails (under `jit`/`vmap` when the program
+        runs, as a `jax.errors.JaxRuntimeError` carrying its message).
     """
-    _check_inputs(flow, gas, material, wall, n_cells, 1.0 if tol is None else tol, max_iter)
-    dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
-    if tol is None:
-        tol = 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
-    if initial is not None and not isinstance(initial, RiserSolution):
-        raise ValueError(f"initial must be a RiserSolution or None; got {initial!r}.")
-    if initial is None:
-        initial = _sequence(flow, gas, material, wall, n_cells, max_iter)
-    # every leaf an array of one dtype: Python floats and arrays then share a compiled solve
-    flow, gas, material, wall, tol, max_iter, initial = _cast(
-        flow, gas, material, wall, tol, max_iter, initial
-    )
-    sol = _solve_jit(flow, gas, material, wall, int(n_cells), tol, max_iter, initial)
-    if throw:
-        raise_on_failure(sol, tol, RiserConvergenceError, "riser solve")
-    return sol
+    return solve(_Riser, (flow, gas, material, wall, initial), n_cells=n_cells, tol=tol,
+                 max_iter=max_iter, throw=throw)  # fmt: skip
+
+
+class _Riser(Problem):
+    """The riser scene for the driver: inputs `(flow, gas, material, wall, initial)`, in
+    units of `R`, `rho_p` and `U = sqrt(g R)` (see the module); `initial` (a solution or
+    `None`) is the start, from :func:`_sequence` by default (:meth:`prepare`)."""
+
+    name = "riser"
+    solution = RiserSolution
+    error = RiserConvergenceError
+    grid_fields = ("r",)
+    compile_options = FUSION_OFF_OPTIONS
+
+    def __init__(self, inputs, n_cells):
+        super().__init__(inputs, n_cells)
+        self.flow, self.gas, self.material, self.wall, self.start = inputs
+        self.fun, self.solver, consts = _equations(self.flow, self.gas, self.material,
+                                                   self.wall, n_cells)  # fmt: skip
+        self.mat, self.ug, self.U, self.stress, self.ws, self.wg, self.dpdz, self.bound = consts
+
+    @classmethod
+    def check(cls, inputs, n_cells, tol, max_iter):
+        flow, gas, material, wall, _ = inputs
+        return _check_inputs(flow, gas, material, wall, n_cells, tol, max_iter)
+
+    @classmethod
+    def dtype(cls, inputs):
+        # the start does not set the dtype (it is cast to that of the parameters)
+        return jnp.result_type(*jax.tree_util.tree_leaves(inputs[:4]), float)
+
+    @classmethod
+    def prepare(cls, inputs, n_cells, max_iter):
+        flow, gas, material, wall, initial = inputs
+        if initial is not None and not isinstance(initial, RiserSolution):
+            raise ValueError(f"initial must be a RiserSolution or None; got {initial!r}.")
+        if initial is None:
+            initial = _sequence(flow, gas, material, wall, n_cells, max_iter)
+        return flow, gas, material, wall, initial
+
+    def initial(self):
+        n, mode = self.n_cells, self.flow.mode
+        x0 = _initial_guess(n, self.mat, self.ug, self.ws, self.wg, self.dpdz, mode)
+        if self.start is not None:
+            # a failed (NaN) previous solve, e.g. a coarse level of the grid sequence, falls
+            # back on the default guess
+            x1 = _from_solution(self.start, self.flow, self.material, self.U, self.stress,
+                                mode, n)  # fmt: skip
+            finite = jnp.all(
+                jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree_util.tree_leaves(x1)])
+            )
+            x0 = jax.tree_util.tree_map(lambda a, b: jnp.where(finite, a, b), x1, x0)
+        return x0
+
+    def residual(self, xp):
+        return self.fun(xp)
+
+    def noise(self, xp):
+        return self.bound(xp)
+
+    def linear_solver(self):
+        return self.solver
+
+    def step_size(self, dxp):
+        return _step_size(dxp)
+
+    def outputs(self, xp):
+        return _dimensional(xp, self.flow, self.gas, self.material, self.wall)
 
 
 _COARSE = 16  # the grid every default start begins on (Newton converges there from the guess)
@@ -935,56 +992,6 @@ def _probe_gas_flux(flow, gas, material):
     dv0 = _bisect(lambda dv: drag(a0, dv) - buoy(a0), jnp.zeros((), dtype), big)
     u_hom = (1.0 - a0) * (ws / a0 + dv0)
     return jnp.maximum(u_hom, 5.0 * v_t) * ug.rho * material.rho_p * U
-
-
-def _cast(flow, gas, material, wall, tol, max_iter, initial):
-    dtype = jnp.result_type(*jax.tree_util.tree_leaves((flow, gas, material, wall)), float)
-    cast = lambda t: cast_leaves(t, dtype)  # noqa: E731
-    flow, gas, material, wall = map(cast, (flow, gas, material, wall))
-    tol, max_iter = jnp.asarray(tol, dtype), jnp.asarray(max_iter, jnp.int32)
-    return flow, gas, material, wall, tol, max_iter, None if initial is None else cast(initial)
-
-
-def _forward(flow, gas, material, wall, n, tol, max_iter, initial=None):
-    flow, gas, material, wall, tol, max_iter, initial = _cast(
-        flow, gas, material, wall, tol, max_iter, initial
-    )
-    fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise) = _equations(
-        flow, gas, material, wall, n
-    )
-    ok = _check_inputs(flow, gas, material, wall, n, tol, max_iter)  # traced: a mask
-    x0 = _initial_guess(n, mat, ug, ws, wg, dpdz, flow.mode)
-    if initial is not None:
-        # a failed (NaN) previous solve, e.g. a coarse level of the grid sequence, falls back
-        # on the default guess
-        x1 = _from_solution(initial, flow, material, U, stress, flow.mode, n)
-        finite = jnp.all(
-            jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree_util.tree_leaves(x1)])
-        )
-        x0 = jax.tree_util.tree_map(lambda a, b: jnp.where(finite, a, b), x1, x0)
-    # a non-finite or out-of-range input starts Newton at NaN: result nonfinite, NaN profiles
-    x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
-    sol = newton_iterate(fun, x0, linear_solver, tol=tol, max_steps=max_iter, step_size=_step_size,
-                       noise=noise)  # fmt: skip
-    return _dimensional(sol, flow, gas, material, wall), sol
-
-
-def _factor(sol, flow, gas, material, wall, n, tol, max_iter, initial=None):
-    flow, gas, material, wall, *_ = _cast(flow, gas, material, wall, tol, max_iter, None)
-    _, linear_solver, _ = _equations(flow, gas, material, wall, n)
-    return linear_solver.factor(sol.jacobian, jnp.zeros((), sol.residual.dtype))
-
-
-def _finish(sol, factors, flow, gas, material, wall, n, tol, max_iter, initial=None):
-    flow, gas, material, wall, *_ = _cast(flow, gas, material, wall, tol, max_iter, None)
-    fun, linear_solver, _ = _equations(flow, gas, material, wall, n)
-    x = implicit_root(fun, sol.value, linear_solver, factors)
-    return _dimensional(dataclasses.replace(sol, value=x), flow, gas, material, wall)
-
-
-_solve_jit = implicit_solver(
-    _forward, _factor, _finish, static_argnum=4, name="riser", options=FUSION_OFF_OPTIONS
-)
 
 
 def riser_budgets(
