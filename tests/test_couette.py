@@ -202,8 +202,8 @@ def test_closures_dilute_limits():
 def test_under_jit_flag_and_carnahan_starling_constant_phi():
     mat = Material(radial="carnahan_starling")
     wall = Wall(e_w=0.9, phi=0.3, method="constant")
-    solve = jax.jit(lambda it: solve_couette(FLOW, mat, wall, n_cells=16, max_iter=it))
-    s = solve(1)  # too few iterations: flagged, and no plausible numbers (throw cannot raise)
+    solve = jax.jit(lambda it: solve_couette(FLOW, mat, wall, n_cells=16, max_iter=it, throw=False))
+    s = solve(1)  # too few iterations: flagged, and no plausible numbers
     assert not bool(s.converged)
     assert int(s.result) == RESULTS.max_steps_reached
     assert np.all(np.isnan(np.asarray(s.u))) and np.isnan(float(s.pressure))
@@ -226,10 +226,10 @@ def test_result_max_steps_reached():
 
 
 def test_result_nonfinite():
-    # a traced NaN input cannot raise: the solve stops at once and says why (eagerly it is a
-    # ValueError, tests/test_hard_solvers.py)
+    # a traced NaN input is not a ValueError (eagerly it is, tests/test_hard_solvers.py): with
+    # throw=False the solve stops at once and says why
     solve = jax.jit(lambda a: solve_couette(CouetteFlow(1.5, 0.02, a), MAT, BOTTOM, TOP,
-                                            n_cells=32))  # fmt: skip
+                                            n_cells=32, throw=False))  # fmt: skip
     s = solve(float("nan"))
     assert int(s.result) == RESULTS.nonfinite and int(s.iterations) == 0  # no step taken
     assert not bool(s.converged) and np.all(np.isnan(np.asarray(s.theta)))

@@ -186,10 +186,11 @@ def _batch(p0, out):
 
 
 def test_traced_bad_input_is_flagged_nonfinite_couette():
-    # under jit and vmap nothing can raise: every bad entry gives RESULTS.nonfinite, no step,
-    # NaN profiles; the good one (row 0) converges in the same batch
+    # under jit and vmap, with throw=False (throw=True raises from the program: test_driver.py),
+    # every bad entry gives RESULTS.nonfinite, no step, NaN profiles; the good one (row 0)
+    # converges in the same batch
     batch = _batch(C_P0, C_OUT)
-    solve = jax.jit(jax.vmap(lambda p: solve_couette(*_couette_params(p), n_cells=16)))
+    solve = jax.jit(jax.vmap(lambda p: solve_couette(*_couette_params(p), n_cells=16, throw=False)))
     s = solve(batch)
     codes = np.asarray(s.result)
     assert codes[0] == RESULTS.successful
@@ -212,7 +213,7 @@ R_OUT = [[0, 1e-3], [0, -1], [0, -1], [0], [0, 2000.0], [0], [0, 1.1], [0, 0.002
 
 def test_traced_bad_input_is_flagged_nonfinite_riser():
     batch = _batch(R_P0, R_OUT)
-    solve = jax.jit(jax.vmap(lambda p: solve_riser(*_riser_params(p), n_cells=16)))
+    solve = jax.jit(jax.vmap(lambda p: solve_riser(*_riser_params(p), n_cells=16, throw=False)))
     s = solve(batch)
     codes = np.asarray(s.result)
     assert codes[0] == RESULTS.successful

@@ -205,17 +205,19 @@ def test_result_max_steps_reached():
 
 
 def test_result_nonfinite():
-    # traced, a NaN input cannot raise: flagged nonfinite, NaN profiles (eagerly: ValueError,
-    # tests/test_hard_solvers.py)
+    # traced, a NaN input is no ValueError (eagerly it is, tests/test_hard_solvers.py): with
+    # throw=False flagged nonfinite, NaN profiles
     solve = jax.jit(lambda w: solve_riser(RiserFlow(radius=0.015, solids_flux=w, gas_flux=6.0),
-                                          GAS, MAT, WALL, n_cells=N))  # fmt: skip
+                                          GAS, MAT, WALL, n_cells=N, throw=False))  # fmt: skip
     s = solve(float("nan"))
     assert int(s.result) == RESULTS.nonfinite and np.all(np.isnan(np.asarray(s.alpha)))
     assert not bool(s.converged) and int(s.iterations) == 0
 
 
 def test_under_jit_flags_failure():
-    solve = jax.jit(lambda it: solve_riser(FLOW, GAS, MAT, WALL, n_cells=N, max_iter=it))
+    solve = jax.jit(
+        lambda it: solve_riser(FLOW, GAS, MAT, WALL, n_cells=N, max_iter=it, throw=False)
+    )
     s = solve(1)
     assert not bool(s.converged) and np.all(np.isnan(np.asarray(s.theta)))
     assert bool(solve(100).converged)
