@@ -70,9 +70,9 @@ def _aval(leaf):
 class _Program:
     """One of a solver's programs: compiled ahead of time, per configuration, for top-level
     calls on a CPU (with :data:`FAST_COMPILE_OPTIONS`, announced on the `jaxbc.solvers`
-    logger), else a plain `jax.jit`. The ahead-of-time cache lets a call from a `custom_jvp` rule under an eager
-    `jax.grad` reuse the program a plain call compiled (`jax.jit`'s own cache keys on the
-    transformation context too, and would compile it again)."""
+    logger), else a plain `jax.jit`. The ahead-of-time cache lets a call from a `custom_jvp`
+    rule under an eager `jax.grad` reuse the program a plain call compiled (`jax.jit`'s own
+    cache keys on the transformation context too, and would compile it again)."""
 
     def __init__(self, fun: Callable, static_argnum: int, label: str, options: dict):
         self.static_argnum, self.label = static_argnum, label

@@ -263,6 +263,7 @@ def _programs(problem: type[Problem]) -> Callable:
             )  # fmt: skip
         return programs[key](*inputs, n, tol, max_iter)
 
+    run.forward = forward  # the solve's program, for profiling (benchmarks, tests)
     return run
 
 
