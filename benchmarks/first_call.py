@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -75,14 +76,17 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--json", metavar="PATH")
     args = ap.parse_args(argv)
+    load_before = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     rows = {name: statistics.median(run(code) for _ in range(args.repeats))
             for name, code in CASES.items()}  # fmt: skip
     later = subprocess.run(
         [sys.executable, "-c", SETUP + LATER], capture_output=True, text=True, check=True
     ).stdout.split()
     rows["couette: later solve"], rows["riser: later solve"] = map(float, later)
+    load = (os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan"), load_before)
     print(f"First calls, fresh processes, median of {args.repeats}; {platform.machine()}, "
-          f"{__import__('os').cpu_count()} cores")  # fmt: skip
+          f"{os.cpu_count()} cores, load average {load[1]:.2f} before, {load[0]:.2f} after "
+          "(timings are comparable only at a similar load)")  # fmt: skip
     for name, t in rows.items():
         unit = f"{1e3 * t:8.1f} ms" if "later" in name else f"{t:8.2f} s "
         print(f"  {name:<52s} {unit}")
@@ -91,7 +95,9 @@ def main(argv=None):
         print(f"  {solver}: baseline / first solve = {base / rows[f'{solver}: first solve']:.2f}")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"repeats": args.repeats, "seconds": rows}, f, indent=2)
+            averages = {"before": load[1], "after": load[0]}
+            doc = {"repeats": args.repeats, "seconds": rows, "load_average": averages}
+            json.dump(doc, f, indent=2)
 
 
 if __name__ == "__main__":
