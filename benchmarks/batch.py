@@ -1,15 +1,17 @@
 """Batched solves against single ones: ``jax.jit(jax.vmap(solve))`` over many walls (issue 16).
 
 Usage: ``python benchmarks/batch.py [--batch 256] [--cells 200] [--riser-cells 100]
-[--options default|fast] [--quick] [--json PATH]``.
+[--options default|fast] [--chunk K] [--scenes couette,riser] [--quick] [--json PATH]``.
 
 Each measurement runs in a fresh Python process (imports excluded), float64, CPU:
 
 - **single**: the first top-level call of the solver (tracing, compilation with the solvers'
   own options, one solve) and a later solve (median of 7, 3 with `--quick`);
 - **batch**: `jax.jit(jax.vmap(solve))` over `--batch` walls, `mu` from 0.1 to 0.6
-  (`Wall(mu, e_w=0.9, method="exact")` on both Couette walls; the riser's wall), its first
-  call split into tracing, lowering, XLA compilation and the first run, then later runs
+  (`Wall(mu, e_w=0.9, method="exact")` on both Couette walls; the riser's wall; with
+  `--chunk K`, `jax.lax.map(solve, mus, batch_size=K)` instead: a scan over chunks of `K`
+  walls, each a `vmap`: a chunk's Newton loop waits only for its own slowest wall), its
+  first call split into tracing, lowering, XLA compilation and the first run, then later runs
   (median of 3, 2 with `--quick`) per solve. `--options fast` compiles the batch with the
   solvers' `FAST_COMPILE_OPTIONS` (`jax.jit(..., compiler_options=...)`), `default` with
   XLA's defaults (what a user's own `jit` gets).
@@ -72,7 +74,12 @@ print(json.dumps(dict(first_call=first, later_solve=later, converged=bool(s.conv
 BATCH = """
 mus = jnp.linspace(0.1, 0.6, {batch})
 options = dict(default=None, fast=FAST_COMPILE_OPTIONS)[{options!r}]
-f = jax.jit(jax.vmap(lambda mu: SOLVE(mu)), compiler_options=options)
+chunk = {chunk}
+if chunk:  # a scan over chunks of `chunk` walls, each chunk a vmap
+    batched = lambda m: jax.lax.map(SOLVE, m, batch_size=chunk if chunk > 1 else None)
+else:
+    batched = jax.vmap(lambda mu: SOLVE(mu))
+f = jax.jit(batched, compiler_options=options)
 t0 = time.perf_counter()
 traced = f.trace(mus)
 t1 = time.perf_counter()
@@ -105,7 +112,7 @@ def child(code: str, **fmt) -> dict:
 
 def measure(scene: str, args) -> dict:
     fmt = dict(scene=scene, cells=args.cells, riser_cells=args.riser_cells,
-               batch=args.batch, options=args.options)  # fmt: skip
+               batch=args.batch, options=args.options, chunk=args.chunk)  # fmt: skip
     single = child(SINGLE, repeats=3 if args.quick else 7, **fmt)
     batch = child(BATCH, repeats=2 if args.quick else 3, **fmt)
     # the batch's middle entry against the same wall solved alone (top-level, other options)
@@ -131,6 +138,9 @@ def main(argv=None):
     ap.add_argument("--riser-cells", type=int, default=100, help="riser cells (100)")
     ap.add_argument("--options", choices=("default", "fast"), default="default",
                     help="XLA options of the batch's jit (default: XLA's)")  # fmt: skip
+    ap.add_argument("--chunk", type=int, default=0,
+                    help="0: jax.vmap over the batch (default); K >= 1: jax.lax.map, "
+                    "batch_size=K (a scan over chunks of K walls; 1: one by one)")  # fmt: skip
     ap.add_argument("--scenes", default="couette,riser", help="comma-separated")
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     ap.add_argument("--json", metavar="PATH", help="write the results as JSON ('-': stdout)")
@@ -141,7 +151,7 @@ def main(argv=None):
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"Batched solves, fresh processes, float64, {platform.machine()}, "
           f"{os.cpu_count()} cores, load {load:.2f}; batch {args.batch}, "
-          f"batch options {args.options}", file=out)  # fmt: skip
+          f"batch options {args.options}, chunk {args.chunk}", file=out)  # fmt: skip
     for scene, r in results.items():
         s, b, q = r["single"], r["batch"], r["ratios"]
         cells = args.cells if scene == "couette" else args.riser_cells
@@ -162,7 +172,8 @@ def main(argv=None):
     if args.json:
         doc = dict(
             batch=args.batch, cells=args.cells, riser_cells=args.riser_cells,
-            options=args.options, quick=args.quick, load=load, targets=TARGETS,
+            options=args.options, chunk=args.chunk, quick=args.quick, load=load,
+            targets=TARGETS,
             scenes=results,
         )  # fmt: skip
         if args.json == "-":
