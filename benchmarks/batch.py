@@ -96,6 +96,7 @@ print(json.dumps(dict(
     compile_and_first_run=t4 - t0, later_run=later, later_per_solve=later / {batch},
     stablehlo_lines=len(lowered.as_text().splitlines()),
     all_converged=bool(np.all(np.asarray(s.converged))),
+    failed_mu=[float(m) for m in np.asarray(mus)[~np.asarray(s.converged)]],
     iterations=dict(min=int(it.min()), median=float(np.median(it)), max=int(it.max())),
     middle_output=float(OUTPUT(jax.tree_util.tree_map(lambda a: a[{batch} // 2], s))),
 )))
@@ -164,6 +165,9 @@ def main(argv=None):
               f"run {b['first_run']:.2f}); {size}", file=out)  # fmt: skip
         print(f"            later run {b['later_run']:.2f} s = {1e3 * b['later_per_solve']:.2f} "
               f"ms per solve; iterations {b['iterations']}", file=out)  # fmt: skip
+        if not b["all_converged"]:
+            print(f"    not converged: {len(b['failed_mu'])} walls, mu = {b['failed_mu'][:8]}: "
+                  "the batched loop ran to their iteration limit", file=out)  # fmt: skip
         print(f"    batch vs single solve, middle entry: rel. difference "
               f"{r['rel_diff_vs_single']:.1e}", file=out)  # fmt: skip
         for name, target in TARGETS.items():

@@ -26,7 +26,7 @@ def test_batch_benchmark_quick_json():
     assert set(doc["scenes"]) == {"couette"}
     r = doc["scenes"]["couette"]
     single, batch, ratios = r["single"], r["batch"], r["ratios"]
-    assert single["converged"] and batch["all_converged"]
+    assert single["converged"] and batch["all_converged"] and batch["failed_mu"] == []
     assert 0 < batch["iterations"]["min"] <= batch["iterations"]["median"]
     assert batch["iterations"]["median"] <= batch["iterations"]["max"]
     parts = sum(batch[k] for k in ("trace", "lower", "compile", "first_run"))
