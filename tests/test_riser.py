@@ -249,3 +249,19 @@ def test_drag_laws():
     # Stokes limit of Wen–Yu: beta -> 18 mu alpha eps^-2.65 / d_p^2 as Re -> 0
     st = drag_coefficient(1e-6, 1e-9, GAS, MAT)
     np.testing.assert_allclose(st, 18 * GAS.mu * 1e-6 / MAT.d_p**2, rtol=1e-5)
+
+
+def test_direct_start_that_stalls_is_retried_from_the_coarse_grid():
+    # 100 cells, mu = 0.2: Newton stalled from the homogeneous guess (max_steps_reached at a
+    # residual of 0.33); the eager solve now restarts from the 16-cell solution. Checked by
+    # the global balances (independent of the start) and against the 128-cell solution,
+    # which converges directly, to the discretisation error.
+    wall = Wall(mu=0.2, e_w=0.9, method="exact")
+    sol = solve_riser(FLOW, GAS, MAT, wall, n_cells=100)
+    assert bool(sol.converged)
+    b = riser_budgets(sol, FLOW, GAS, MAT, wall)
+    assert abs(float(b["momentum_imbalance"])) <= 1e-10 * float(b["pressure_force"])
+    fine = solve_riser(FLOW, GAS, MAT, wall, n_cells=128)
+    for name in ("pressure_gradient", "slip"):
+        a, c = float(getattr(sol, name)), float(getattr(fine, name))
+        assert abs(a - c) <= 1e-2 * abs(c), name
