@@ -31,6 +31,7 @@ __all__ = [
     "Surrogate",
     "as_method",
     "auto_method",
+    "forward_partials",
     "no_sliding_limit",
     "phi_prime_bound",
     "resolve_kinematics",
@@ -102,6 +103,26 @@ def phi_prime_bound(law_kind: str) -> float:
     return math.inf
 
 
+def forward_partials(f, r, k, with_r: bool, with_k: bool):
+    """`(f(r, k), df/dr, df/dk)` of an elementwise `f` by forward mode, `None` for a derivative
+    not asked for; with both, the two directions are one batched tangent (`vmap` over the
+    tangents), so the value and every shared subexpression are traced once."""
+    import jax
+
+    if not (with_r or with_k):
+        return f(r, k), None, None
+    one, zero = jnp.ones_like(r), jnp.zeros_like(r)
+    if not with_k:
+        phi, dr = jax.jvp(lambda r_: f(r_, k), (r,), (one,))
+        return phi, dr, None
+    if not with_r:
+        phi, dk = jax.jvp(lambda k_: f(r, k_), (k,), (one,))
+        return phi, None, dk
+    basis = (jnp.stack([one, zero]), jnp.stack([zero, one]))
+    phi, d = jax.vmap(lambda tr, tk: jax.jvp(f, (r, k), (tr, tk)), out_axes=(None, 0))(*basis)
+    return phi, d[0], d[1]
+
+
 class Method:
     """A way of computing `phi'(r, k)`: what it supports and where it is valid.
 
@@ -142,6 +163,27 @@ class Method:
     def evaluate(self, r, k, law, kinematics: str):
         """`phi'(r, k)` for arrays of one floating dtype, already checked; override."""
         raise NotImplementedError
+
+    def partials(self, r, k, law, kinematics: str, with_r: bool = True, with_k: bool = False):
+        """`(phi', d phi'/dr, d phi'/dk)` at finite `r`, `k` in one pass, `None` for a
+        derivative not asked for: what the solvers' wall evaluates and differentiates
+        (:func:`jaxbc._src.methods.coefficient.phi_prime_in_range`).
+
+        The default is :meth:`evaluate` and its forward-mode derivatives
+        (:func:`forward_partials`); methods override it where their own expression gives the
+        partials in a smaller program.
+        """
+        return forward_partials(
+            lambda r_, k_: self.evaluate(r_, k_, law, kinematics), r, k, with_r, with_k
+        )
+
+    def mask_k(self, k, law):
+        """`k` with NaN where it is outside :meth:`k_range` for `law` (traced inputs)."""
+        lo, hi = self.k_range(law_kind(law))
+        bad = k < lo
+        if math.isfinite(hi):
+            bad = bad | ((k >= hi) if self.k_hi_open else (k > hi))
+        return jnp.where(bad, jnp.nan, k)
 
     def k_inf_limit(self, law, kinematics: str, dtype):
         """`phi'` at `k = inf` and finite `r` (:func:`no_sliding_limit`); override where
@@ -184,6 +226,11 @@ class Exact(Method):
         from jaxbc._src.methods.exact import phi_prime_exact_unchecked
 
         return phi_prime_exact_unchecked(r, k)
+
+    def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
+        from jaxbc._src.methods.exact import partials_finite
+
+        return partials_finite(r, k, with_r, with_k)
 
 
 @pytree
@@ -303,6 +350,14 @@ class Quadrature(Method):
         from jaxbc._src.methods.quadrature import quadrature_phi_prime
 
         return quadrature_phi_prime(r, k, law, kinematics, self.nodes)
+
+    def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
+        from jaxbc._src.methods.quadrature import quadrature_phi_prime
+
+        def f(r_, k_):
+            return quadrature_phi_prime(r_, k_, law, kinematics, self.nodes, rolled=True)
+
+        return forward_partials(f, r, k, with_r, with_k)
 
 
 @pytree

@@ -180,13 +180,74 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
 
 def phi_prime_in_range(method: Method, r, k, law, kinematics):
     """`phi'` without the argument checks (a solver's wall, validated once): NaN where `k`
-    is outside the method's range, as :func:`effective_specularity` gives under `jit`."""
-    lo, hi = method.k_range(law_kind(law))
-    above = (k >= hi) if method.k_hi_open else (k > hi)
-    k = jnp.where((k < lo) | above, jnp.nan, k)
+    is outside the method's range, as :func:`effective_specularity` gives under `jit`.
+
+    Differentiated by one rule for every method (`custom_jvp`): the value and `d phi'/dr`
+    (and `d phi'/dk` only where `k` carries a tangent) in one pass of the method's
+    :meth:`~jaxbc.methods.Method.partials`, with the limits at `r = +-inf` and `k = inf` set
+    once. Where the method's own array parameters carry a tangent (`Fit.phi0`, a wall model's
+    coefficients) the rule differentiates the plain evaluation instead.
+    """
+    k = method.mask_k(k, law)
     if law_kind(law) == "user":
         return _evaluate_impl(method, r, k, law, kinematics)
-    return _evaluate(method, r, k, law, kinematics)  # traced once per solve, not per use
+    r, k = jnp.broadcast_arrays(r, k)
+    law = jax.tree_util.tree_map(lambda a: jnp.asarray(a, r.dtype), law)
+    return _in_solver(kinematics, (method, law), r, k)
+
+
+def _limits(method: Method, r, k, law, kinematics, with_r: bool, with_k: bool):
+    """`(phi', d phi'/dr, d phi'/dk)` (`None` where not asked for) with `r = +-inf` (0),
+    `k = inf` (the method's limit) and NaN input (NaN value) set here, once; the
+    derivatives are 0 at those points, as differentiating :func:`_evaluate_impl` gives."""
+    r_inf = jnp.isinf(r)
+    k_inf = jnp.isinf(k)
+    nan_in = jnp.isnan(r) | jnp.isnan(k)
+    phi, dr, dk = method.partials(
+        jnp.where(r_inf, 0.0, r), jnp.where(k_inf, 1.0, k), law, kinematics, with_r, with_k
+    )
+    k_lim = jnp.where(r_inf, jnp.nan, method.k_inf_limit(law, kinematics, phi.dtype))
+    phi = jnp.where(k_inf, k_lim, jnp.where(r_inf, 0.0, phi))
+    phi = jnp.where(nan_in, jnp.nan, phi)
+    special = r_inf | k_inf | nan_in
+    dr, dk = (None if d is None else jnp.where(special, 0.0, d) for d in (dr, dk))
+    return phi, dr, dk
+
+
+def _is_zero(t) -> bool:
+    return type(t) is jax.custom_derivatives.SymbolicZero
+
+
+def _in_solver_value(kinematics, params, r, k):
+    method, law = params
+    return _limits(method, r, k, law, kinematics, False, False)[0]
+
+
+_in_solver = jax.custom_jvp(_in_solver_value, nondiff_argnums=(0,))
+
+
+def _in_solver_jvp(kinematics, primals, tangents):
+    params, r, k = primals
+    dparams, dr, dk = tangents
+    method, law = params
+    if not all(_is_zero(t) for t in jax.tree_util.tree_leaves(dparams)):
+        # the method's (or law's) own parameters move: differentiate the evaluation itself
+        def inst(t, x):
+            return jnp.zeros_like(x) if _is_zero(t) else t
+
+        ts = jax.tree_util.tree_map(inst, tangents, primals, is_leaf=_is_zero)
+        plain = lambda p, r_, k_: _evaluate_impl(p[0], r_, k_, p[1], kinematics)  # noqa: E731
+        return jax.jvp(plain, primals, ts)
+    phi, pr, pk = _limits(method, r, k, law, kinematics, not _is_zero(dr), not _is_zero(dk))
+    out = jnp.zeros_like(phi)
+    if pr is not None:
+        out = out + pr * dr
+    if pk is not None:
+        out = out + pk * dk
+    return phi, out
+
+
+_in_solver.defjvp(_in_solver_jvp, symbolic_zeros=True)
 
 
 # Compiled once per method, law type, shape and dtype: eagerly, the few hundred operations of a

@@ -56,7 +56,7 @@ def _settings(dtype):
     return 11, 12, 4.0
 
 
-def _integral(ra, k, derivative=True):
+def _integral(ra, k, derivative=True, rolled=False):
     """`I`, `dI/dz` at fixed `U`, with `x = sqrt(3/2) |r|`, `z = x c`; `k >= 0`."""
     dtype = ra.dtype
     n_series, n_gl, X = _settings(dtype)
@@ -79,21 +79,34 @@ def _integral(ra, k, derivative=True):
     K = jnp.where(all_small, jnp.arctan(k), jnp.arctan2(sq1, z_safe))  # J_0 = gd(ua)
     z2 = z_safe * z_safe
     p2 = p * p
-    s = K
-    ds = jnp.zeros_like(x)  # d/dz of the series, divided by nothing: uses K_n / z directly
-    Kz = jnp.zeros_like(x)  # K_n / z
+    # n = 1: K_1 / z = z sinh(ua); the terms n >= 2 by the recursion, unrolled (one fused
+    # loop per point for large arrays) or, `rolled`, as a scan (a small program: a solver's
+    # wall, a few points)
+    coefs = [(-1.0) ** n / (math.factorial(n) * (2 * n + 1)) for n in range(1, n_series)]
+    Kz = zs  # K_n / z
+    s = K + coefs[0] * (Kz * z_safe)
+    ds = (coefs[0] * 2) * Kz  # d/dz of the series, divided by nothing: uses K_n / z directly
     p_pow = jnp.ones_like(x)  # p^(2n-2)
-    fact = 1.0
-    for n in range(1, n_series):
-        if n == 1:
-            Kz = zs
-        else:
-            p_pow = p_pow * p2
-            Kz = (p_pow * zs + (2 * n - 2) * z2 * Kz) / (2 * n - 1)
-        fact *= n
-        coef = (-1.0) ** n / (fact * (2 * n + 1))
-        s = s + coef * (Kz * z_safe)
-        ds = ds + (coef * 2 * n) * Kz
+    steps = [
+        (float(2 * n - 2), float(2 * n - 1), coefs[n - 1], coefs[n - 1] * 2 * n)
+        for n in range(2, n_series)
+    ]
+
+    def term(carry, step):
+        s, ds, Kz, p_pow = carry
+        a_n, b_n, c_n, d_n = step
+        p_pow = p_pow * p2
+        Kz = (p_pow * zs + a_n * z2 * Kz) / b_n
+        return (s + c_n * (Kz * z_safe), ds + d_n * Kz, Kz, p_pow), None
+
+    carry = (s, ds, Kz, p_pow)
+    if rolled:
+        table = jnp.asarray(np.array(steps).T, dtype)
+        carry, _ = jax.lax.scan(term, carry, tuple(table))
+    else:
+        for step in steps:
+            carry, _ = term(carry, step)
+    s, ds = carry[0], carry[1]
     I1 = jnp.where(has1, _TWO_OVER_SQRT_PI * s, 0.0)
     dI1 = jnp.where(has1, _TWO_OVER_SQRT_PI * ds, 0.0)
 
@@ -165,6 +178,21 @@ def _value_and_partials(r, k, derivative=True):
     dphi_dr = jnp.where(k_inf, 0.0, norm * math.sqrt(1.5) * s * c * dIdz)
     dphi_dk = jnp.where(k_inf, 0.0, norm * c * (c * erf_over_x(x) - (k * c) * z_dIdz))
     return phi, dphi_dr, dphi_dk
+
+
+def partials_finite(r, k, with_r: bool = True, with_k: bool = False):
+    """`(phi', d phi'/dr, d phi'/dk)` (`None` where not asked for) for finite `r` and
+    `k >= 0`, in one pass of the integral with its series as a scan: the small program of a
+    solver's wall (the caller sets the limits at infinity and NaN)."""
+    ra = jnp.abs(r)
+    I, dIdz, z_dIdz, c = _integral(ra, k, derivative=with_r or with_k, rolled=True)
+    norm = 1.0 / (7.0 * _SQRT_PI)
+    dr = dk = None
+    if with_r:
+        dr = (norm * math.sqrt(1.5)) * jnp.sign(r) * c * dIdz
+    if with_k:
+        dk = norm * c * (c * erf_over_x(math.sqrt(1.5) * ra) - (k * c) * z_dIdz)
+    return norm * I, dr, dk
 
 
 _CHUNK = 2048

@@ -221,24 +221,36 @@ def _Q(x):
     return 0.5 * erfc(x / _SQRT2)
 
 
-def _exp1(x):
+def _exp1(x, rolled=False):
     """Exponential integral `E_1(x)`, `x > 0`, to ~1e-13 relative (small, fast program).
 
     Series `-gamma - ln x - sum (-x)^n / (n n!)` for `x < 3`; continued fraction
-    `e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))` (30 levels) above.
+    `e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))` (30 levels) above. `rolled`: both loops
+    as scans (the same operations; a small program for a solver's wall).
     """
     small = x < 3.0
     xs = jnp.where(small, x, 1.0)
-    term = jnp.ones_like(x)
-    acc = jnp.zeros_like(x)
-    for n in range(1, 36):
-        term = term * (-xs) / n
-        acc = acc + term / n
-    series = -0.5772156649015329 - jnp.log(xs) - acc
     xl = jnp.where(small, 3.0, x)
+
+    def series_term(carry, n):
+        term, acc = carry
+        term = term * (-xs) / n
+        return (term, acc + term / n), None
+
+    def fraction_level(f, n):
+        return xl + (2.0 * n - 1.0) - (n * n) / f, None
+
+    carry = (jnp.ones_like(x), jnp.zeros_like(x))
     f = xl + 61.0
-    for n in range(30, 0, -1):
-        f = xl + (2 * n - 1) - (n * n) / f
+    if rolled:
+        carry, _ = jax.lax.scan(series_term, carry, jnp.arange(1.0, 36.0, dtype=x.dtype))
+        f, _ = jax.lax.scan(fraction_level, f, jnp.arange(30.0, 0.0, -1.0, dtype=x.dtype))
+    else:
+        for n in range(1, 36):
+            carry, _ = series_term(carry, float(n))
+        for n in range(30, 0, -1):
+            f, _ = fraction_level(f, float(n))
+    series = -0.5772156649015329 - jnp.log(xs) - carry[1]
     return jnp.where(small, series, jnp.exp(-xl) / f)
 
 
@@ -546,7 +558,7 @@ def _mean_abs_full(v):
     return jnp.where(big, asym, bessel)
 
 
-def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
+def _tail_rigid_wu(v, k, T, law: _Law, kinematics, rolled=False):
     """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`."""
     qt = _Q(T)
     if law.kind == "rigid":
@@ -561,7 +573,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
         m2 = _mean_abs_full(v) + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
         m3 = v * v + 4.0
     Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
-    inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts)  # int_T^inf N/t
+    inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts, rolled)  # int_T^inf N/t
     inv_t2 = _N(Ts) / Ts - _Q(Ts)  # int_T^inf N/t^2
     return 7.0 * c1 * qt + 49.0 * c2 * m2 * inv_t / k + 343.0 * c3 * m3 * inv_t2 / (k * k)
 
@@ -570,7 +582,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
 # The integrator
 
 
-def _phi_prime(r, k, law: _Law, kinematics, n):
+def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     dtype = r.dtype
     st = _settings(dtype)
     L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
@@ -627,7 +639,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     half = 0.5 * (t_hi - t_lo)
     analytic_tail = law.kind in ("rigid", "wu")
     if analytic_tail:
-        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics))
+        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics, rolled))
     else:
         tail = jnp.zeros_like(v)
     gh_start = t_lo if law.psi_sat is not None else jnp.zeros_like(t_lo)
@@ -673,12 +685,13 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     return phi
 
 
-def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None):
-    """`phi'` by quadrature for checked float arrays `r`, `k` and a resolved law."""
+def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None, rolled=False):
+    """`phi'` by quadrature for checked float arrays `r`, `k` and a resolved law (`rolled`:
+    the series loops as scans, a smaller program for a few points)."""
     r, k = jnp.broadcast_arrays(r, k)
     info = _law_info(law, r.dtype)
     n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else check_nodes(nodes)
-    return _phi_prime(r, k, info, kinematics, n)
+    return _phi_prime(r, k, info, kinematics, n, rolled)
 
 
 def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):

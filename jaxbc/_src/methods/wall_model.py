@@ -337,6 +337,44 @@ def _value_and_derivative(coef, a, s_top, r, pieces):
     return phi, d_ra * jnp.sign(r)
 
 
+def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
+    """`(phi', d phi'/dr)` in one pass for a solver's wall (a few points): one piece lookup,
+    one gather of the piece's value and derivative coefficients, and both series as
+    `sum_j c_j cos(j theta)`, `theta = arccos x` (rounding `~N^2 eps`, against `N eps` for
+    Clenshaw: far below the `rtol` a model is built for). The program is a few dozen
+    operations whatever `N` and `P`; for many points the module's evaluator (Clenshaw, fused)
+    is the faster one."""
+    P = pieces
+    ra = jnp.abs(r)
+    ends, g, h = _piece_ends(s_top, P)
+    idx = jnp.sum((ra[..., None] >= ends).astype(jnp.int32), axis=-1)  # NaN: 0, x is NaN
+    first = idx == 0
+    inner = idx < P
+    one = jnp.ones((1,), ra.dtype)
+    gp = _pick(jnp.concatenate([one, g, one]), idx)
+    hp = _pick(jnp.concatenate([one, h, one]), idx)
+    rm = jnp.where(inner & ~first, ra, 0.0)
+    den = 1.0 / (rm + gp)
+    u = jnp.where(first, ra, 0.0) / ends[0]
+    q = 1.0 / (1.0 + ra / a)  # 0 at r = inf
+    x = jnp.where(inner, hp * (rm - gp) * den, 1.0 - q * (2.0 / Q_TAIL))
+    x = jnp.where(first, 2.0 * u * u - 1.0, x)
+    n = coef.shape[-1]
+    cos = jnp.cos(jnp.arccos(jnp.clip(x, -1.0, 1.0))[..., None] * jnp.arange(n, dtype=ra.dtype))
+    if not slope:
+        S = jnp.sum(jnp.take(coef, idx, axis=0, mode="clip") * cos, axis=-1)
+        return jnp.where(inner, S, S * q), None
+    table = jnp.stack([coef, _derivative_coef(coef, P)], axis=1)  # (P + 1, 2, N)
+    S = jnp.sum(jnp.take(table, idx, axis=0, mode="clip") * cos[..., None, :], axis=-1)
+    S, Sd = S[..., 0], S[..., 1]
+    # dx/d|r|: 4 |r| / r_1^2 in the first piece, 2 h g / (|r| + g)^2 in the others; the tail
+    # d phi'/d rho = q^2 Sd, rho = |r|/a
+    dx = jnp.where(first, 4.0 * u / ends[0], 2.0 * hp * gp * den * den)
+    phi = jnp.where(inner, S, S * q)
+    d_ra = jnp.where(inner, Sd * dx, Sd * (q * q) / a)
+    return phi, d_ra * jnp.sign(r)
+
+
 # --------------------------------------------------------------------------------------------
 # The model
 
@@ -463,6 +501,18 @@ class WallModel(Method):
         """`self(r)`; NaN where `k` is not this wall's (a traced law cannot be compared)."""
         k_self = jnp.asarray(_k(self.law), r.dtype)
         return jnp.where(k == k_self, self(r), jnp.nan)
+
+    def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
+        """`(phi', d phi'/dr, d phi'/dk)` in one pass (:func:`_solver_value_and_slope`); NaN
+        where `k` is not this wall's, as :meth:`evaluate`. `phi'` does not depend on `k`
+        otherwise (a model is built for one wall): `d phi'/dk = 0`."""
+        dt = r.dtype
+        phi, dr = _solver_value_and_slope(
+            self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces,
+            with_r,
+        )  # fmt: skip
+        phi = jnp.where(k == jnp.asarray(_k(self.law), dt), phi, jnp.nan)
+        return phi, dr, (jnp.zeros_like(phi) if with_k else None)
 
     def value_and_derivative(self, r):
         """`(phi', d phi'/dr)` in one pass."""

@@ -354,16 +354,47 @@ def stack_walls(walls: Sequence[Wall]) -> Wall | None:
     return dataclasses.replace(first, mu=stack("mu"), e_w=stack("e_w"), phi=stack("phi"))
 
 
+def _stack(walls: Sequence[Wall]) -> tuple[Wall | None, bool]:
+    """`(stacked wall, whether its method's leaves are stacked too)`, or `(None, False)`.
+
+    As :func:`stack_walls`, and also for walls whose methods share their structure but not
+    their array parameters (one wall model on both walls, cast separately by the solver; two
+    `Fit(phi0=...)`): then the method's leaves are stacked along the same first axis and its
+    `phi'` is evaluated under `vmap` over the walls (one traced copy, not one per wall)."""
+    first = walls[0]
+    if len(walls) == 1:
+        return first, False
+    plain = stack_walls(walls)
+    if plain is not None:
+        return plain, False
+    tree = jax.tree_util.tree_structure(first)
+    if any(jax.tree_util.tree_structure(w) != tree for w in walls[1:]):
+        return None, False
+    # every leaf stacked; JAX rebuilds the Wall (and its method) without validating again
+    return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(x) for x in a]), *walls), True
+
+
+def _phi_u(wall: Wall, u_slip, theta, dudn, mat: Material, batched: bool = False):
+    """`phi u` (the product Eq. 30 needs, Eq. 41, 45–46) on the wall's faces."""
+    if wall.phi is not None:
+        return wall.phi * u_slip
+    u = u_slip - 0.25 * mat.d_p * dudn if wall.spin else u_slip  # Eq. 45-46
+    r = slip_over_root(u, theta)
+    k = k_parameter(wall.mu, wall.e_w)
+    law = resolve_law(wall.law)
+
+    def phi(method, r, k):
+        return phi_prime_in_range(method, r, k, law, wall.kinematics)
+
+    if batched:  # the method's leaves have a leading wall axis, as r and k
+        return jax.vmap(phi)(wall.method, r, k) * u
+    return phi(wall.method, r, k) * u
+
+
 def _stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
     """`S` (Eq. 30) without the public functions' checks: the solver validated its inputs
     once, and `alpha`, `Theta` come from unknowns that keep them in range."""
-    if wall.phi is not None:
-        phi_u = wall.phi * u_slip
-    else:
-        u = u_slip - 0.25 * mat.d_p * dudn if wall.spin else u_slip  # Eq. 45-46
-        r = slip_over_root(u, theta)
-        k = k_parameter(wall.mu, wall.e_w)
-        phi_u = phi_prime_in_range(wall.method, r, k, resolve_law(wall.law), wall.kinematics) * u
+    phi_u = _phi_u(wall, u_slip, theta, dudn, mat)
     return stress_kernel(phi_u, theta, contact_factor(alpha, mat), mat.rho_p)
 
 
@@ -375,17 +406,23 @@ def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material)
     """`(S, D)` on each wall (Eq. 30, 29): arrays of shape `(len(walls),)`.
 
     `u_slip`, `theta`, `alpha` are the wall-face values and `dudn` the slip gradient
-    into the flow (used only by the spin correction), one entry per wall.
+    into the flow (used only by the spin correction), one entry per wall. The contact factor
+    `alpha g0 / alpha_max` is computed once for all walls and both terms.
     """
-    stacked = stack_walls(walls)
+    contact = contact_factor(alpha, mat)
+    stacked, batched = _stack(walls)
     if stacked is not None:
-        return (
-            _stress(stacked, u_slip, theta, alpha, dudn, mat),
-            _dissipation(stacked, theta, alpha, mat),
+        phi_u = _phi_u(stacked, u_slip, theta, dudn, mat, batched)
+        e_w = stacked.e_w
+    else:
+        phi_u = jnp.stack(
+            [_phi_u(w, u_slip[i], theta[i], dudn[i], mat) for i, w in enumerate(walls)]
         )
-    s = [_stress(w, u_slip[i], theta[i], alpha[i], dudn[i], mat) for i, w in enumerate(walls)]
-    d = [_dissipation(w, theta[i], alpha[i], mat) for i, w in enumerate(walls)]
-    return jnp.stack(s), jnp.stack(d)
+        e_w = jnp.stack([jnp.asarray(w.e_w, phi_u.dtype) for w in walls])
+    return (
+        stress_kernel(phi_u, theta, contact, mat.rho_p),
+        dissipation_kernel(theta, contact, mat.rho_p, e_w),
+    )
 
 
 def wall_dissipations(walls: Sequence[Wall], theta, alpha, mat: Material):
