@@ -102,6 +102,31 @@ class CollisionLaw:
         """`psi` beyond which every collision slides (`g = 1`); `None` if unknown."""
         return None
 
+    @property
+    def polynomial(self) -> tuple[float, float, float] | None:
+        """`(c1, c2, c3)` with `g = c1 psi + c2 psi^2 + c3 psi^3` below :attr:`psi_sat`, or
+        `None` (not a known polynomial: the quadrature then integrates `g` by nodes). The
+        quadrature takes its closed-form kernels from it (linear: the clipped Gaussian mean;
+        cubic: truncated Gaussian moments, docs/methods.md)."""
+        return None
+
+    @property
+    def no_sliding_limit(self) -> float:
+        """`phi'` as `k -> inf` at finite `r`: `g'(0)` (docs/model.md, (D)); NaN if not known."""
+        poly = self.polynomial
+        return float("nan") if poly is None else poly[0]
+
+    @property
+    def phi_prime_bound(self) -> float:
+        """Upper bound of `phi'(r, k)` over all `r`, `k`: `sup_psi g(psi)/psi` (`inf` if not
+        known; see :func:`jaxbc.methods.phi_prime_bound`)."""
+        poly = self.polynomial
+        if poly is None:
+            return float("inf")
+        c1, c2, c3 = poly
+        # g/psi = c1 + c2 psi + c3 psi^2, a parabola: its vertex when it opens downwards
+        return c1 - c2 * c2 / (4.0 * c3) if c3 < 0 and c2 > 0 else max(c1, 0.0)
+
     def __post_init__(self):
         # required: None is refused here; JAX's own rebuilding never calls the constructor
         object.__setattr__(self, "mu", check_range("mu", self.mu, 0.0, required=True))
@@ -239,6 +264,11 @@ class RigidBody(CollisionLaw):
         """7: every collision slides beyond (Eq. 15)."""
         return 7.0
 
+    @property
+    def polynomial(self):
+        """`(1/7, 0, 0)`: `g = psi/7` below 7 (Eq. 15)."""
+        return (1.0 / 7.0, 0.0, 0.0)
+
     def g(self, psi):
         """Impulse ratio `f/mu = min(|psi|/7, 1)`."""
         return jnp.minimum(jnp.abs(psi) / 7.0, 1.0)
@@ -298,6 +328,11 @@ class WuEtAl(CollisionLaw):
     def psi_sat(self):
         """`psi_crit` (Eq. 22)."""
         return self.psi_crit
+
+    @property
+    def polynomial(self):
+        """:data:`WU_POLYNOMIAL`, Eq. 21 (fitted for `nu = 0.3`)."""
+        return WU_POLYNOMIAL
 
     def g(self, psi):
         """Impulse ratio `f/mu` of Eq. 21, even in `psi`."""

@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
-from jaxbc._src.collision import WU_POLYNOMIAL, law_kind
+from jaxbc._src.collision import law_kind
 from jaxbc._src.domain import check_range
 from jaxbc._src.pytree import pytree
 
@@ -41,18 +41,28 @@ KINEMATICS = ("planar", "full")
 _INF = math.inf
 
 
-def no_sliding_limit(law_kind: str) -> float:
+def _law_of(law) -> Any:
+    """A law for a law or a kind name (`"rigid"`, `"wu"`; anything else: `None`, a user law)."""
+    if isinstance(law, str):
+        from jaxbc._src.collision import resolve_law
+
+        return resolve_law(law) if law in ("rigid", "wu") else None
+    return law
+
+
+def no_sliding_limit(law) -> float:
     r"""`phi'(r, k)` as `k -> inf` at finite `r`: the wall on which no collision slides.
 
     Every impact angle `psi = 7|w|/(k t)` tends to 0, so `a g(7|w|/a) -> 7 g'(0) |w|` and
     (D) of docs/model.md gives `phi' -> g'(0)` for both kinematics and every `r`: `1/7`
     for the rigid body (`g = psi/7`), `0.094` (the linear coefficient of Eq. 21) for Wu
-    et al. A user law does not state `g'(0)`: NaN.
+    et al. A user law does not state `g'(0)`: NaN. The law's own
+    :attr:`~jaxbc.collision.CollisionLaw.no_sliding_limit`.
 
     Parameters
     ----------
-    law_kind : str
-        `"rigid"`, `"wu"` or `"user"`.
+    law : str or collision law
+        A law, or its kind `"rigid"`, `"wu"` or `"user"`.
 
     Returns
     -------
@@ -63,14 +73,10 @@ def no_sliding_limit(law_kind: str) -> float:
     ------
     Nothing: an unknown kind is treated as a user law.
     """
-    if law_kind == "rigid":
-        return 1.0 / 7.0
-    if law_kind == "wu":
-        return WU_POLYNOMIAL[0]
-    return math.nan
+    return float(getattr(_law_of(law), "no_sliding_limit", math.nan))
 
 
-def phi_prime_bound(law_kind: str) -> float:
+def phi_prime_bound(law) -> float:
     r"""Upper bound of `phi'(r, k)` over all `r` and `k`: `sup_psi g(psi)/psi`.
 
     With `h(x) = a g(7x/a)` and `h(x) <= L x` (`L = 7 sup g(psi)/psi`), the inner mean of
@@ -79,12 +85,13 @@ def phi_prime_bound(law_kind: str) -> float:
     `1/7`, attained as `k -> inf`. Wu et al.: the maximum of
     `0.094 + 0.0563 psi - 0.0074 psi^2` (at `psi = 3.80`, below `psi_crit` for
     `0 <= nu <= 0.5`), 0.2011: compliant contacts give more than the no-sliding limit 0.094
-    at finite `k` (`phi'(0, 5) = 0.148`). User laws: `inf` (not known).
+    at finite `k` (`phi'(0, 5) = 0.148`). User laws: `inf` (not known). The law's own
+    :attr:`~jaxbc.collision.CollisionLaw.phi_prime_bound`.
 
     Parameters
     ----------
-    law_kind : str
-        `"rigid"`, `"wu"` or `"user"`.
+    law : str or collision law
+        A law, or its kind `"rigid"`, `"wu"` or `"user"`.
 
     Returns
     -------
@@ -95,12 +102,7 @@ def phi_prime_bound(law_kind: str) -> float:
     ------
     Nothing: an unknown kind is treated as a user law.
     """
-    if law_kind == "rigid":
-        return 1.0 / 7.0
-    if law_kind == "wu":
-        c1, c2, c3 = WU_POLYNOMIAL
-        return c1 - c2 * c2 / (4.0 * c3)
-    return math.inf
+    return float(getattr(_law_of(law), "phi_prime_bound", math.inf))
 
 
 def forward_partials(f, r, k, with_r: bool, with_k: bool):
@@ -131,7 +133,10 @@ class Method:
     interval of `k` on which the method is stated valid for a law kind.
 
     Calling an instance, `method(r, k, law=..., kinematics=...)`, is
-    :func:`jaxbc.effective_specularity` with `method=` that instance.
+    :func:`jaxbc.effective_specularity` with `method=` that instance: one signature for every
+    method, the wall model (:class:`jaxbc.WallModel`, whose default law is its own) included.
+    Inside the solvers :meth:`partials` gives the value and its derivatives in one pass, and
+    :meth:`check_k` / :meth:`mask_k` hold the one rule for the range of `k`.
 
     Raises
     ------
@@ -177,8 +182,30 @@ class Method:
             lambda r_, k_: self.evaluate(r_, k_, law, kinematics), r, k, with_r, with_k
         )
 
+    def check_k(self, k, law, name: str = "k"):
+        """`k` checked against :meth:`k_range` for `law` (a law or its kind): the one rule and
+        message of every entry point (:func:`jaxbc.effective_specularity`, the solvers'
+        walls).
+
+        Raises
+        ------
+        ValueError
+            For a concrete `k` outside the range, naming `name`, the range, the method and
+            (for a finite upper end) what to use instead. Traced entries outside become NaN.
+        """
+        kind = law if isinstance(law, str) else law_kind(law)
+        lo, hi = self.k_range(kind)
+        hint = ""
+        if math.isfinite(hi):
+            hint = (
+                f"That is the stated range of method {self.name!r} for law {kind!r}; "
+                f"outside it use {self.instead}."
+            )
+        return check_range(name, k, lo, hi, hi_open=self.k_hi_open, hint=hint)
+
     def mask_k(self, k, law):
-        """`k` with NaN where it is outside :meth:`k_range` for `law` (traced inputs)."""
+        """`k` with NaN where it is outside :meth:`k_range` for `law`, without raising (a
+        solver's wall, checked once by :meth:`check_k`)."""
         lo, hi = self.k_range(law_kind(law))
         bad = k < lo
         if math.isfinite(hi):
@@ -188,7 +215,7 @@ class Method:
     def k_inf_limit(self, law, kinematics: str, dtype):
         """`phi'` at `k = inf` and finite `r` (:func:`no_sliding_limit`); override where
         the method's own expression has another limit."""
-        return jnp.asarray(no_sliding_limit(law_kind(law)), dtype)
+        return jnp.asarray(no_sliding_limit(law), dtype)
 
     def own_kinematics(self) -> str | None:
         """The kinematics this method is tied to (a wall model's), or `None`."""
@@ -197,10 +224,16 @@ class Method:
     def check_wall(self, law, k, by_name: bool) -> None:
         """Raise `ValueError` if this method cannot serve `law` (a wall model's own wall)."""
 
-    def __call__(self, r, k=None, *, law="rigid", kinematics: str = "planar"):
-        """`jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)`."""
+    def default_law(self):
+        """The law a call without `law=` uses: `"rigid"` (a wall model: its own law)."""
+        return "rigid"
+
+    def __call__(self, r, k=None, *, law=None, kinematics: str | None = None):
+        """`jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)`,
+        the one call signature of every method; `law=None` is :meth:`default_law`."""
         from jaxbc._src.methods.coefficient import effective_specularity
 
+        law = self.default_law() if law is None else law
         return effective_specularity(r, k, law=law, kinematics=kinematics, method=self)
 
 
@@ -392,7 +425,7 @@ class Surrogate(Method):
 
         phi = surrogate_phi_prime(r, k, load_surrogate(law.kind)["params"])
         # the fitted phi'(0, k) overshoots the bound by up to 9e-4 for k >~ 600 (rigid)
-        return jnp.minimum(phi, phi_prime_bound(law.kind))
+        return jnp.minimum(phi, law.phi_prime_bound)
 
 
 _ALIASES: dict[str, type[Method]] = {

@@ -7,8 +7,6 @@ method (:func:`jaxbc.methods.as_method`: a method object, or a name; `"auto"` is
 
 from __future__ import annotations
 
-import math
-
 import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
@@ -139,20 +137,7 @@ def effective_specularity(
     m = as_method(method, kind, kinematics, nodes=nodes, phi0=phi0)
     m.check_wall(law_obj, k, isinstance(law, str))
     check_number("r", r)
-    lo, hi = m.k_range(kind)
-    k = check_range(
-        "k",
-        k,
-        lo,
-        hi,
-        hi_open=m.k_hi_open,
-        hint=(
-            f"That is the stated range of method {m.name!r} for law {kind!r}; "
-            f"outside it use {m.instead}."
-            if math.isfinite(hi)
-            else ""
-        ),
-    )
+    k = m.check_k(k, law_obj)
     r, k = as_float(r, k)
     if kind == "user":
         # not compiled here: a user law's checks (g finite, >= 0) raise in eager mode

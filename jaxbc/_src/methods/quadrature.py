@@ -64,7 +64,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.scipy.special import erf, erfc, i0e, i1e
 
-from jaxbc._src.collision import WU_POLYNOMIAL, law_kind
+from jaxbc._src.collision import law_kind
 from jaxbc._src.domain import is_concrete
 from jaxbc._src.methods.special import erf_over_x
 
@@ -285,23 +285,31 @@ def _safe_div(x, y):
 
 
 class _Law:
-    """What the integrator needs to know about a law.
+    """What the integrator needs to know about a law, from the law's own attributes.
 
     g: impulse ratio f/mu; breaks: psi where g is not smooth (ascending); psi_sat: psi beyond
-    which g == 1 (or None); kind: "rigid", "wu" or "user".
+    which g == 1 (or None); poly: `(c1, c2, c3)` of g below psi_sat (or None); kernel: the
+    closed forms it allows, `"clipped"` (`g = min(psi/7, 1)`: the clipped Gaussian mean),
+    `"cubic"` (a cubic below `psi_sat`, 1 beyond: truncated moments and the analytic tail) or
+    `None` (g by nodes); kind: `"rigid"`, `"wu"` or `"user"` (the default node count only).
     """
 
-    def __init__(self, kind, g, breaks, psi_sat, poly=None):
+    def __init__(self, kind, g, breaks, psi_sat, poly=None, kernel=None):
         self.kind, self.g, self.breaks, self.psi_sat, self.poly = kind, g, breaks, psi_sat, poly
+        self.kernel = kernel
 
 
 def _law_info(law, dtype) -> _Law:
     """What the integrator needs of a resolved law (:func:`jaxbc.collision.resolve_law`)."""
-    kind = law_kind(law)
     breaks = tuple(jnp.asarray(b, dtype) for b in (getattr(law, "psi_breaks", ()) or ()))
-    psi_sat = getattr(law, "psi_sat", None)
-    psi_sat = None if psi_sat is None else jnp.asarray(psi_sat, dtype)
-    return _Law(kind, law.g, breaks, psi_sat, poly=WU_POLYNOMIAL if kind == "wu" else None)
+    sat = getattr(law, "psi_sat", None)
+    psi_sat = None if sat is None else jnp.asarray(sat, dtype)
+    poly = getattr(law, "polynomial", None) if sat is not None else None
+    kernel = None
+    if poly is not None:
+        clipped = tuple(poly) == (1.0 / 7.0, 0.0, 0.0) and isinstance(sat, float) and sat == 7.0
+        kernel = "clipped" if clipped else "cubic"
+    return _Law(law_kind(law), law.g, breaks, psi_sat, poly=poly, kernel=kernel)
 
 
 # --------------------------------------------------------------------------------------------
@@ -561,7 +569,7 @@ def _mean_abs_full(v):
 def _tail_rigid_wu(v, k, T, law: _Law, kinematics, rolled=False):
     """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`."""
     qt = _Q(T)
-    if law.kind == "rigid":
+    if law.kernel == "clipped":
         return qt
     c1, c2, c3 = law.poly
     erf_over = erf_over_x(v / _SQRT2) / _SQRT2
@@ -612,10 +620,10 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     sf = _slide_factor(v, kinematics)
     small = v < v0
 
-    if law.kind == "rigid" and kinematics == "planar":
+    if law.kernel == "clipped" and kinematics == "planar":
         a_coef = _rigid_a_coefficients(v, st.a_series) if st.a_series else None
         mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
-    elif law.kind == "wu" and kinematics == "planar":
+    elif law.kernel == "cubic" and kinematics == "planar":
         mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
     else:
         mean = lambda vv, a: _inner_quadrature(vv, a, law, kinematics, _inner_nodes(n), L)  # noqa: E731
@@ -637,7 +645,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     th, wh = halfrange_gauss_hermite(n)
     wh = wh * np.exp(0.5 * th * th)  # weights for the integrand N(t) f(t) itself
     half = 0.5 * (t_hi - t_lo)
-    analytic_tail = law.kind in ("rigid", "wu")
+    analytic_tail = law.kernel is not None
     if analytic_tail:
         tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics, rolled))
     else:
@@ -675,7 +683,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     linear = (2.0 / 7.0) * _INV_SQRT_2PI * sf * k if law.psi_sat is not None else 0.0
     phi = jnp.where(kz, phi, linear)
     phi = jnp.where(r_inf, 0.0, phi)
-    if law.kind == "user":
+    if law.kernel is None:  # g evaluated at the nodes: it must be finite and >= 0 there
         if is_concrete(bad) and bool(np.any(np.asarray(bad))):
             raise ValueError(
                 "the law's impulse ratio g(psi) is not finite or is negative at some "

@@ -66,7 +66,7 @@ import numpy as np
 
 from jaxbc._src.collision import k_parameter, law_kind
 from jaxbc._src.domain import check_choice, is_concrete
-from jaxbc._src.methods.base import Method
+from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
 
@@ -113,11 +113,11 @@ _FLOOR_FLOAT32 = 2e-6
 
 
 def _kind(law, kinematics):
-    """`"exact"`, `"known"` (rigid/Wu by quadrature) or `"user"`."""
-    kind = law_kind(law)
-    if kind == "rigid" and kinematics == "planar":
+    """`"exact"` (the accurate method is :class:`~jaxbc.methods.Exact`), `"known"` (by
+    quadrature, the law's `g` a known polynomial: closed-form kernels) or `"user"`."""
+    if isinstance(auto_method(law_kind(law), kinematics), Exact):
         return "exact"
-    return "user" if kind == "user" else "known"
+    return "user" if getattr(law, "polynomial", None) is None else "known"
 
 
 def _law_name(law):
@@ -395,18 +395,20 @@ def _float_r(r):
 class WallModel(Method):
     """`phi'(r)` of one wall (fixed law and kinematics), a piecewise Chebyshev series.
 
-    Build with `wall_model`. Calling `model(r)` evaluates `phi'`
+    Build with `wall_model`. Calling `model(r)` (or `model.phi(r)`) evaluates `phi'`
     elementwise (broadcasting, even in `r`, `r = +-inf` gives 0, NaN propagates) in the floating
     dtype of `r`; it is jit-able, vmap-able and differentiable: in `r` by a `custom_jvp` (the
     derivative series, finite for every `r` including 0, the largest float and `+-inf`), and
     in the coefficients, hence in the law's parameters (`mu`, `e_w`, `nu`, ...) through a
     traced build (`jax.grad(lambda mu: wall_model(RigidBody(mu, e))(r))`).
 
-    A wall model is also a method (`Method`) for its own wall:
-    `effective_specularity(r, law=model.law, method=model)`, `specularity(u, theta,
-    law=model.law, method=model)` and `couette.Wall(mu, e_w, law=..., method=model)` use it;
-    a different law, `k` or kinematics raises `ValueError` (NaN under `jit` for a different
-    `k`).
+    A wall model is also a method (`Method`) for its own wall, with the call signature of
+    every method: `model(r, k, law=..., kinematics=...)` is
+    `effective_specularity(r, k, law=..., method=model)` (the law defaults to the model's
+    own), and `specularity(u, theta, law=model.law, method=model)` and
+    `couette.Wall(mu, e_w, law=..., method=model)` use it; a different law, `k` or
+    kinematics raises `ValueError` (NaN under `jit` for a different `k`). `model(r)` alone
+    is :meth:`phi`, the model's own fast evaluation.
 
     Parameters
     ----------
@@ -455,12 +457,26 @@ class WallModel(Method):
     rtol: float
     method: str
 
-    def __call__(self, r):
+    def phi(self, r):
+        """`phi'(r)` of this wall: the model's own evaluation (no argument checks), elementwise
+        in the floating dtype of `r`; differentiable in `r` and in the coefficients."""
         r = _float_r(r)
         dt = r.dtype
         return _apply_jit(
             self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces
         )
+
+    def default_law(self):
+        """The law the model was built for."""
+        return self.law
+
+    def __call__(self, r, k=None, *, law=None, kinematics=None):
+        """`model(r)` is :meth:`phi`; with `k`, `law` or `kinematics` it is the method's call
+        of every method, `effective_specularity(r, k, law=..., method=model)` (a law or `k`
+        not the model's own wall raises `ValueError`)."""
+        if k is None and law is None and kinematics in (None, self.kinematics):
+            return self.phi(r)
+        return Method.__call__(self, r, k, law=law, kinematics=kinematics)
 
     def supports(self, law_kind_: str, kinematics: str) -> bool:
         """Only its own law kind and kinematics."""
@@ -500,7 +516,7 @@ class WallModel(Method):
     def evaluate(self, r, k, law, kinematics):
         """`self(r)`; NaN where `k` is not this wall's (a traced law cannot be compared)."""
         k_self = jnp.asarray(_k(self.law), r.dtype)
-        return jnp.where(k == k_self, self(r), jnp.nan)
+        return jnp.where(k == k_self, self.phi(r), jnp.nan)
 
     def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
         """`(phi', d phi'/dr, d phi'/dk)` in one pass (:func:`_solver_value_and_slope`); NaN

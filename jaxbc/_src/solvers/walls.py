@@ -21,7 +21,7 @@ import numpy as np
 from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import _describe as _range
-from jaxbc._src.domain import check_range, is_concrete, is_value
+from jaxbc._src.domain import is_concrete, is_value
 from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
 from jaxbc._src.pytree import pytree
@@ -318,15 +318,9 @@ def check_wall(name: str, wall: Wall) -> Any:
     ok = check_specs(wall_specs(name, wall))
     if wall.phi is not None or not (is_concrete(wall.mu) and is_concrete(wall.e_w)):
         return ok
-    kind = law_kind(resolve_law(wall.law))
-    lo, hi = wall.method.k_range(kind)
     # k (Eq. 15) in NumPy: no JAX operation (and no compilation) before the solve
-    check_range(
-        f"{name}: k = 3.5 mu (1 + e_w)", 3.5 * float(wall.mu) * (1.0 + float(wall.e_w)), lo, hi,
-        hi_open=wall.method.k_hi_open,
-        hint=f"That is the range of method {wall.method.name!r} for law {kind!r}; outside it "
-        f"use {wall.method.instead}.",
-    )  # fmt: skip
+    k = 3.5 * float(wall.mu) * (1.0 + float(wall.e_w))
+    wall.method.check_k(k, resolve_law(wall.law), name=f"{name}: k = 3.5 mu (1 + e_w)")
     return ok
 
 
