@@ -66,10 +66,13 @@ _PSI_INF = 1e15
 class CollisionLaw:
     """Derived single-collision quantities shared by every law (Eq. 12–14, 20, 24–26, 33–34).
 
-    What the quadrature of `phi'` needs to know about a law is carried by the law:
-    :attr:`kind` (`"rigid"`, `"wu"` or `"user"`), :attr:`psi_breaks` (ascending `psi`
-    where `g` is not smooth) and :attr:`psi_sat` (`g = 1` beyond it, or `None`). A user
-    law may override the last two; both sharpen and speed up the quadrature.
+    What the methods for `phi'` need to know about a law is carried by the law:
+    :attr:`kind` (`"rigid"`, `"wu"` or `"user"`: which methods support it),
+    :attr:`psi_breaks` (ascending `psi` where `g` is not smooth), :attr:`psi_sat` (`g = 1`
+    beyond it, or `None`), :attr:`polynomial` (`g` below `psi_sat` as a cubic, or `None`: the
+    quadrature's closed-form kernels follow from it), :attr:`no_sliding_limit` (`g'(0)`, the
+    value at `k = inf`) and :attr:`phi_prime_bound` (`sup g(psi)/psi`). A user law may
+    override them; `psi_breaks` and `psi_sat` sharpen and speed up the quadrature.
 
     A subclass declares the fields `mu` and `e_w` (a frozen dataclass registered as a JAX
     pytree, as :class:`RigidBody` is) and implements `g(psi)`, the impulse ratio `f/mu`

@@ -3,7 +3,11 @@
 Each method is a frozen dataclass registered as a JAX pytree, so it can be passed through
 `jit` and differentiated in its array fields (`Fit.phi0`); its other fields (`nodes`) are
 static. A method states which collision laws and kinematics it supports and on which range of
-`k` it is valid; :func:`jaxbc.effective_specularity` enforces both. Strings (`"exact"`,
+`k` it is valid; :func:`jaxbc.effective_specularity` enforces both (the range by
+:meth:`Method.check_k`, the one rule and message). Every method, a wall model included, is
+called as `method(r, k, law=..., kinematics=...)`; inside the solvers :meth:`Method.partials`
+gives the value and its derivatives in one pass. What a method needs of a law it asks the law
+(`polynomial`, `no_sliding_limit`, `phi_prime_bound`, `psi_sat`, `psi_breaks`). Strings (`"exact"`,
 `"quadrature"`, ...) are aliases of the default instances; `"auto"` is :func:`auto_method`.
 Nothing here is registered at import: the methods are the classes below.
 """

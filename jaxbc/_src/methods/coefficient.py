@@ -2,7 +2,10 @@
 
 :func:`effective_specularity` resolves the law (:func:`jaxbc.collision.resolve_law`) and the
 method (:func:`jaxbc.methods.as_method`: a method object, or a name; `"auto"` is
-:func:`jaxbc.methods.auto_method`), enforces the method's range of `k` and evaluates it.
+:func:`jaxbc.methods.auto_method`), enforces the method's range of `k`
+(:meth:`jaxbc.methods.Method.check_k`) and evaluates it. :func:`phi_prime_in_range` is the
+solvers' entry: no checks, and one derivative rule for every method (value and partials in one
+pass, :meth:`jaxbc.methods.Method.partials`).
 """
 
 from __future__ import annotations

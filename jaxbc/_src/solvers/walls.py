@@ -4,8 +4,12 @@ r"""The Johnson–Jackson wall of the solvers: its parameters and its terms in o
 or any jaxbc method or wall model, Eq. 41–46); :func:`wall_terms` evaluates the collisional
 stress `S` (Eq. 30) and the dissipation `D` (Eq. 29) on several walls at once. Walls that
 differ only in `mu`, `e_w` and `phi` (the common case: the same method on both Couette
-walls) are evaluated in one vectorised call, so the specularity code is traced and compiled
-once per solve, not once per wall. Every solver (Couette, riser) uses these and nothing else.
+walls) are evaluated in one vectorised call, and walls whose methods differ only in their array
+parameters (a wall model on both walls, cast separately; two `Fit(phi0=...)`) in one call under
+`vmap`, so the specularity code is traced and compiled once per solve, not once per wall;
+`phi'` and its derivative come from one pass of the method
+(:func:`jaxbc._src.methods.coefficient.phi_prime_in_range`), and the contact factor is computed
+once for `S` and `D`. Every solver (Couette, riser) uses these and nothing else.
 """
 
 from __future__ import annotations
@@ -328,7 +332,8 @@ def stack_walls(walls: Sequence[Wall]) -> Wall | None:
     """One :class:`Wall` with `mu`, `e_w`, `phi` stacked along a first axis, or `None`.
 
     Possible when the walls share their static fields and their method (the same object, or
-    one without array parameters): then one evaluation serves them all.
+    one without array parameters): then one evaluation serves them all. (:func:`wall_terms`
+    also batches walls whose methods differ only in their array parameters, under `vmap`.)
     """
     first = walls[0]
     if len(walls) == 1:
