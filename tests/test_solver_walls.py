@@ -206,3 +206,19 @@ def test_separately_cast_walls_are_one_traced_copy():
         return _equations(jax.make_jaxpr(lambda *p: jax.jvp(f, p, p))(*args).jaxpr)
 
     assert size((w, w2)) <= 1.1 * size((w, w))
+
+
+def test_wall_model_solver_path_float32():
+    # float32: the cos(j theta) sums stay within the float32 floor of a wall model (2e-6) of
+    # the float64 evaluation, as the Clenshaw evaluator does
+    from jaxbc._src.methods.wall_model import _solver_value_and_slope
+
+    for mu in (0.3, 300.0):
+        model = jaxbc.wall_model(jaxbc.RigidBody(np.float32(mu), np.float32(0.9)), rtol=1e-5)
+        r = np.concatenate([-np.logspace(-6, 12, 601), [0.0], np.linspace(-40, 40, 801)])
+        f32 = [jnp.asarray(a).astype(jnp.float32) for a in (model.coef, model.scale, model.s_top)]
+        v, d = _solver_value_and_slope(*f32, jnp.asarray(r, jnp.float32), model.pieces)
+        v64, d64 = model.value_and_derivative(jnp.asarray(r, jnp.float64))
+        v64, d64 = np.asarray(v64), np.asarray(d64)
+        np.testing.assert_allclose(np.asarray(v, float), v64, rtol=2e-6, atol=0)
+        np.testing.assert_allclose(np.asarray(d, float), d64, rtol=0, atol=2e-6 * np.abs(d64).max())
