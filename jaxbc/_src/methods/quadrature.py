@@ -64,7 +64,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.scipy.special import erf, erfc, i0e, i1e
 
-from jaxbc._src.collision import WU_POLYNOMIAL, law_kind
+from jaxbc._src.collision import law_kind
 from jaxbc._src.domain import is_concrete
 from jaxbc._src.methods.special import erf_over_x
 
@@ -221,24 +221,36 @@ def _Q(x):
     return 0.5 * erfc(x / _SQRT2)
 
 
-def _exp1(x):
+def _exp1(x, rolled=False):
     """Exponential integral `E_1(x)`, `x > 0`, to ~1e-13 relative (small, fast program).
 
     Series `-gamma - ln x - sum (-x)^n / (n n!)` for `x < 3`; continued fraction
-    `e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))` (30 levels) above.
+    `e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))` (30 levels) above. `rolled`: both loops
+    as scans (the same operations; a small program for a solver's wall).
     """
     small = x < 3.0
     xs = jnp.where(small, x, 1.0)
-    term = jnp.ones_like(x)
-    acc = jnp.zeros_like(x)
-    for n in range(1, 36):
-        term = term * (-xs) / n
-        acc = acc + term / n
-    series = -0.5772156649015329 - jnp.log(xs) - acc
     xl = jnp.where(small, 3.0, x)
+
+    def series_term(carry, n):
+        term, acc = carry
+        term = term * (-xs) / n
+        return (term, acc + term / n), None
+
+    def fraction_level(f, n):
+        return xl + (2.0 * n - 1.0) - (n * n) / f, None
+
+    carry = (jnp.ones_like(x), jnp.zeros_like(x))
     f = xl + 61.0
-    for n in range(30, 0, -1):
-        f = xl + (2 * n - 1) - (n * n) / f
+    if rolled:
+        carry, _ = jax.lax.scan(series_term, carry, jnp.arange(1.0, 36.0, dtype=x.dtype))
+        f, _ = jax.lax.scan(fraction_level, f, jnp.arange(30.0, 0.0, -1.0, dtype=x.dtype))
+    else:
+        for n in range(1, 36):
+            carry, _ = series_term(carry, float(n))
+        for n in range(30, 0, -1):
+            f, _ = fraction_level(f, float(n))
+    series = -0.5772156649015329 - jnp.log(xs) - carry[1]
     return jnp.where(small, series, jnp.exp(-xl) / f)
 
 
@@ -273,23 +285,31 @@ def _safe_div(x, y):
 
 
 class _Law:
-    """What the integrator needs to know about a law.
+    """What the integrator needs to know about a law, from the law's own attributes.
 
     g: impulse ratio f/mu; breaks: psi where g is not smooth (ascending); psi_sat: psi beyond
-    which g == 1 (or None); kind: "rigid", "wu" or "user".
+    which g == 1 (or None); poly: `(c1, c2, c3)` of g below psi_sat (or None); kernel: the
+    closed forms it allows, `"clipped"` (`g = min(psi/7, 1)`: the clipped Gaussian mean),
+    `"cubic"` (a cubic below `psi_sat`, 1 beyond: truncated moments and the analytic tail) or
+    `None` (g by nodes); kind: `"rigid"`, `"wu"` or `"user"` (the default node count only).
     """
 
-    def __init__(self, kind, g, breaks, psi_sat, poly=None):
+    def __init__(self, kind, g, breaks, psi_sat, poly=None, kernel=None):
         self.kind, self.g, self.breaks, self.psi_sat, self.poly = kind, g, breaks, psi_sat, poly
+        self.kernel = kernel
 
 
 def _law_info(law, dtype) -> _Law:
     """What the integrator needs of a resolved law (:func:`jaxbc.collision.resolve_law`)."""
-    kind = law_kind(law)
     breaks = tuple(jnp.asarray(b, dtype) for b in (getattr(law, "psi_breaks", ()) or ()))
-    psi_sat = getattr(law, "psi_sat", None)
-    psi_sat = None if psi_sat is None else jnp.asarray(psi_sat, dtype)
-    return _Law(kind, law.g, breaks, psi_sat, poly=WU_POLYNOMIAL if kind == "wu" else None)
+    sat = getattr(law, "psi_sat", None)
+    psi_sat = None if sat is None else jnp.asarray(sat, dtype)
+    poly = getattr(law, "polynomial", None) if sat is not None else None
+    kernel = None
+    if poly is not None:
+        clipped = tuple(poly) == (1.0 / 7.0, 0.0, 0.0) and isinstance(sat, float) and sat == 7.0
+        kernel = "clipped" if clipped else "cubic"
+    return _Law(law_kind(law), law.g, breaks, psi_sat, poly=poly, kernel=kernel)
 
 
 # --------------------------------------------------------------------------------------------
@@ -546,10 +566,10 @@ def _mean_abs_full(v):
     return jnp.where(big, asym, bessel)
 
 
-def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
+def _tail_rigid_wu(v, k, T, law: _Law, kinematics, rolled=False):
     """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`."""
     qt = _Q(T)
-    if law.kind == "rigid":
+    if law.kernel == "clipped":
         return qt
     c1, c2, c3 = law.poly
     erf_over = erf_over_x(v / _SQRT2) / _SQRT2
@@ -561,7 +581,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
         m2 = _mean_abs_full(v) + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
         m3 = v * v + 4.0
     Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
-    inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts)  # int_T^inf N/t
+    inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts, rolled)  # int_T^inf N/t
     inv_t2 = _N(Ts) / Ts - _Q(Ts)  # int_T^inf N/t^2
     return 7.0 * c1 * qt + 49.0 * c2 * m2 * inv_t / k + 343.0 * c3 * m3 * inv_t2 / (k * k)
 
@@ -570,7 +590,7 @@ def _tail_rigid_wu(v, k, T, law: _Law, kinematics):
 # The integrator
 
 
-def _phi_prime(r, k, law: _Law, kinematics, n):
+def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     dtype = r.dtype
     st = _settings(dtype)
     L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
@@ -600,10 +620,10 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     sf = _slide_factor(v, kinematics)
     small = v < v0
 
-    if law.kind == "rigid" and kinematics == "planar":
+    if law.kernel == "clipped" and kinematics == "planar":
         a_coef = _rigid_a_coefficients(v, st.a_series) if st.a_series else None
         mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
-    elif law.kind == "wu" and kinematics == "planar":
+    elif law.kernel == "cubic" and kinematics == "planar":
         mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
     else:
         mean = lambda vv, a: _inner_quadrature(vv, a, law, kinematics, _inner_nodes(n), L)  # noqa: E731
@@ -625,9 +645,9 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     th, wh = halfrange_gauss_hermite(n)
     wh = wh * np.exp(0.5 * th * th)  # weights for the integrand N(t) f(t) itself
     half = 0.5 * (t_hi - t_lo)
-    analytic_tail = law.kind in ("rigid", "wu")
+    analytic_tail = law.kernel is not None
     if analytic_tail:
-        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics))
+        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics, rolled))
     else:
         tail = jnp.zeros_like(v)
     gh_start = t_lo if law.psi_sat is not None else jnp.zeros_like(t_lo)
@@ -663,7 +683,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     linear = (2.0 / 7.0) * _INV_SQRT_2PI * sf * k if law.psi_sat is not None else 0.0
     phi = jnp.where(kz, phi, linear)
     phi = jnp.where(r_inf, 0.0, phi)
-    if law.kind == "user":
+    if law.kernel is None:  # g evaluated at the nodes: it must be finite and >= 0 there
         if is_concrete(bad) and bool(np.any(np.asarray(bad))):
             raise ValueError(
                 "the law's impulse ratio g(psi) is not finite or is negative at some "
@@ -673,12 +693,13 @@ def _phi_prime(r, k, law: _Law, kinematics, n):
     return phi
 
 
-def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None):
-    """`phi'` by quadrature for checked float arrays `r`, `k` and a resolved law."""
+def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None, rolled=False):
+    """`phi'` by quadrature for checked float arrays `r`, `k` and a resolved law (`rolled`:
+    the series loops as scans, a smaller program for a few points)."""
     r, k = jnp.broadcast_arrays(r, k)
     info = _law_info(law, r.dtype)
     n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else check_nodes(nodes)
-    return _phi_prime(r, k, info, kinematics, n)
+    return _phi_prime(r, k, info, kinematics, n, rolled)
 
 
 def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
