@@ -844,7 +844,8 @@ def solve_riser(
         or another grid (interpolated). Default: the homogeneous guess in mode (b) up to 128
         cells, else grid sequencing from 16 cells, refining by at most 8 per level, each level
         started from the previous one; mode (a) begins with a mode-(b) solve (see the
-        module). A non-finite `initial` falls back on the homogeneous guess.
+        module). A non-finite `initial` falls back on the homogeneous guess. A direct start
+        that fails in an eager call is retried once from the 16-cell solution.
 
     Returns
     -------
