@@ -524,7 +524,7 @@ BAD = [
     ([*_phi(), "--method", "no"], "--method: invalid choice"),
     ([*_phi(), "--law", "wu", "--method", "exact"], "--method exact"),
     ([*_phi(), "--kinematics", "full", "--method", "fit"], "--method fit"),
-    (_phi(mu="3", method="fit"), "k = 3.5 mu (1 + e_w) in [0, 10]"),
+    (_phi(mu="3", method="fit"), "k = 3.5 mu (1 + e_w) must lie in [0, 10]"),
     (_phi(method="series"), "--method series"),  # k = 1.995 >= 1
     ([*_phi(), "--bogus"], "unrecognized arguments: --bogus"),
     (["phi", "--slip", "0.5"], "required"),

@@ -468,13 +468,10 @@ def _check_phi(args):
         m = as_method(args.method, args.law, args.kinematics)
     except ValueError as e:
         raise UsageError(f"--method {args.method}: {e}") from None
-    lo, hi = m.k_range(args.law)
-    if args.k < lo or args.k > hi or (m.k_hi_open and args.k == hi):
-        raise UsageError(
-            f"--method {args.method} takes k = 3.5 mu (1 + e_w) in "
-            f"{_interval(lo, hi, False, m.k_hi_open)} for law {args.law!r}; this wall has "
-            f"k = {args.k:g}. Use {m.instead}."
-        )
+    try:  # the library's one k-range rule and message
+        m.check_k(args.k, args.law, name=f"--method {args.method}: k = 3.5 mu (1 + e_w)")
+    except ValueError as e:
+        raise UsageError(str(e)) from None
 
 
 def _run_phi(args):
