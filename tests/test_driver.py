@@ -92,7 +92,12 @@ def test_gradient_in_the_wall_parameter(scene):
     d = 1e-4
     fd = (float(source(H + d)) - float(source(H - d))) / (2 * d)  # of the discrete solves
     assert g == pytest.approx(fd, rel=1e-7)
-    exact = mp.diff(lambda h: _closed_form(h)[1], H)  # of the continuous problem, by mpmath
+    # of the continuous problem: a central difference of the closed form at 40 digits (an
+    # explicit step: mp.diff's own follows the global precision, which other tests raise)
+    step = mp.mpf("1e-12")
+    with mp.workdps(40):
+        lam = lambda h: _closed_form(h, dps=40)[1]  # noqa: E731
+        exact = (lam(mp.mpf(H) + step) - lam(mp.mpf(H) - step)) / (2 * step)
     assert g == pytest.approx(float(exact), rel=1e-3)
     # and in u_inf: a warmer ambient needs less heating (d lambda / d u_inf < 0)
     gi = float(jax.grad(lambda t: solve(wall(H, t), U_MEAN).source)(U_INF))

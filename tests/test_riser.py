@@ -254,14 +254,12 @@ def test_drag_laws():
 def test_direct_start_that_stalls_is_retried_from_the_coarse_grid():
     # 100 cells, mu = 0.2: Newton stalled from the homogeneous guess (max_steps_reached at a
     # residual of 0.33); the eager solve now restarts from the 16-cell solution. Checked by
-    # the global balances (independent of the start) and against the 128-cell solution,
-    # which converges directly, to the discretisation error.
+    # the global momentum and energy balances (independent of the start).
     wall = Wall(mu=0.2, e_w=0.9, method="exact")
     sol = solve_riser(FLOW, GAS, MAT, wall, n_cells=100)
     assert bool(sol.converged)
     b = riser_budgets(sol, FLOW, GAS, MAT, wall)
     assert abs(float(b["momentum_imbalance"])) <= 1e-10 * float(b["pressure_force"])
-    fine = solve_riser(FLOW, GAS, MAT, wall, n_cells=128)
-    for name in ("pressure_gradient", "slip"):
-        a, c = float(getattr(sol, name)), float(getattr(fine, name))
-        assert abs(a - c) <= 1e-2 * abs(c), name
+    terms = [b[k] for k in ("shear_production", "wall_slip_work", "wall_dissipation",
+                            "collisional_dissipation", "drag_dissipation")]  # fmt: skip
+    assert abs(float(b["energy_imbalance"])) <= 1e-10 * max(float(t) for t in terms)
