@@ -28,6 +28,7 @@ import math
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.custom_derivatives import SymbolicZero
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, resolve_law
@@ -114,17 +115,31 @@ def _g0(alpha, alpha_max):
     return s * (m / d)
 
 
-@_g0.defjvp
-def _g0_jvp(primals, tangents):
-    alpha, alpha_max = primals
-    d_alpha, d_alpha_max = tangents
-    _, c, s, _, m, d = _cbrt_and_gap(alpha, alpha_max)
+def _linear(pairs, like):
+    """`sum(coef * t)` over the pairs whose tangent `t` is not a symbolic zero: a constant
+    `alpha` (zero tangent) at 0 then adds nothing, not `inf * 0 = NaN` (forward mode)."""
+    terms = [c * t for c, t in pairs if not isinstance(t, SymbolicZero)]
+    return sum(terms[1:], terms[0]) if terms else jnp.zeros_like(like)
+
+
+def _g0_slopes(alpha, alpha_max):
+    """`g0`, `dg0/dalpha` and `dg0/dalpha_max` (and the cube-root terms)."""
+    x, c, s, a, m, d = _cbrt_and_gap(alpha, alpha_max)
     g0 = s * (m / d)
     # dg0/dx = g0^2 / (3 x^(2/3)): +inf at x = 0 (the true one-sided derivative, as JAX gives
     # for sqrt at 0); dg0/dalpha_max = -x dg0/dx / alpha_max = -g0^2 c / (3 alpha_max) is
     # written without x / c^2, so it is 0, not inf * 0, at alpha = 0
     g0_sq_3 = g0 * g0 / 3.0
-    return g0, g0_sq_3 / (c * c * alpha_max) * d_alpha - g0_sq_3 * c / alpha_max * d_alpha_max
+    return g0, g0_sq_3 / (c * c * alpha_max), -g0_sq_3 * c / alpha_max, (x, c, s, a, d)
+
+
+def _g0_jvp(primals, tangents):
+    alpha, alpha_max = primals
+    g0, d_da, d_dm, _ = _g0_slopes(alpha, alpha_max)
+    return g0, _linear(zip((d_da, d_dm), tangents, strict=True), g0)
+
+
+_g0.defjvp(_g0_jvp, symbolic_zeros=True)
 
 
 @jax.custom_jvp
@@ -145,6 +160,29 @@ def _contact_bagnold_jvp(primals, tangents):
     # one product: where the slope overflows (alpha_max near the smallest normal, alpha near
     # packing) a zero tangent of alpha_max gives inf, not inf - inf * 0 = NaN
     return s * (a / d), slope * (d_alpha - x * d_alpha_max)
+
+
+@jax.custom_jvp
+def bagnold_terms(alpha, alpha_max):
+    """`(alpha g0 / alpha_max, 1/g0)` with Bagnold's `g0`, unchecked: the two factors the
+    solvers' closures and wall terms need, from one cube root (one `custom_jvp`: the
+    derivative of `alpha g0` is finite at `alpha = 0`, that of `1/g0` is `-inf`, its true
+    value). For inputs the solver keeps in `0 <= alpha < alpha_max`."""
+    _, _, s, a, m, d = _cbrt_and_gap(alpha, alpha_max)
+    return s * (a / d), 1.0 / (s * (m / d))
+
+
+def _bagnold_terms_jvp(primals, tangents):
+    alpha, alpha_max = primals
+    g0, dg_da, dg_dm, (x, c, s, a, d) = _g0_slopes(alpha, alpha_max)
+    slope = (g0 + g0 * g0 * c / 3.0) / alpha_max  # one product, as _contact_bagnold_jvp
+    d_contact = slope * _linear(zip((1.0, -x), tangents, strict=True), x)
+    inv = 1.0 / g0
+    d_inv = -(inv * inv) * _linear(zip((dg_da, dg_dm), tangents, strict=True), x)  # -dg0/g0^2
+    return (s * (a / d), inv), (d_contact, d_inv)
+
+
+bagnold_terms.defjvp(_bagnold_terms_jvp, symbolic_zeros=True)
 
 
 def bagnold_g0(alpha: ArrayLike, alpha_max: ArrayLike) -> jax.Array:

@@ -28,21 +28,23 @@ Carnahan–Starling, and for Bagnold at every `alpha > 0`; XLA flushes subnormal
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
-from jaxbc._src.boundary import bagnold_contact, bagnold_g0
+from jaxbc._src.boundary import bagnold_contact, bagnold_g0, bagnold_terms
 from jaxbc._src.domain import as_float, check_arrays, check_choice
 from jaxbc._src.pytree import pytree
 
 __all__ = [
     "RADIAL",
+    "LunClosures",
     "Material",
     "conductivity",
     "dissipation_rate",
+    "lun_closures",
     "radial_distribution",
     "shear_viscosity",
     "solids_pressure",
@@ -202,9 +204,7 @@ def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
     -----
     `dP/dalpha = rho_p Theta` at `alpha = 0`, finite with either `g0` (written in `alpha g0`).
     """
-    eta = 0.5 * (1.0 + material.e)
-    alpha, theta, ag, _ = _g0_terms(alpha, theta, material)
-    return material.rho_p * alpha * theta * (1.0 + 4.0 * eta * ag)
+    return _pressure(*_g0_terms(alpha, theta, material), material)
 
 
 def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
@@ -247,18 +247,7 @@ def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
     carries `1/g0 = 1 - (alpha/alpha_max)^(1/3)`); finite for `alpha > 0` and for
     Carnahan–Starling. `d mu_s/d Theta = +inf` at `Theta = 0` (`mu_s ~ sqrt(Theta)`).
     """
-    eta = 0.5 * (1.0 + material.e)
-    alpha, theta, ag, inv_g0 = _g0_terms(alpha, theta, material)
-    mu_star = (5.0 / 96.0) * material.rho_p * material.d_p * jnp.sqrt(math.pi * theta)
-    mu_b = 256.0 / (5.0 * math.pi) * mu_star * alpha * ag
-    kinetic = (
-        mu_star
-        * inv_g0
-        / (eta * (2.0 - eta))
-        * (1.0 + 1.6 * eta * ag)
-        * (1.0 + 1.6 * eta * (3.0 * eta - 2.0) * ag)
-    )
-    return (2.0 + material.lun_alpha) / 3.0 * (kinetic + 0.6 * eta * mu_b)
+    return _viscosity(*_g0_terms(alpha, theta, material), material)
 
 
 def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
@@ -300,19 +289,7 @@ def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.
     carries `1/g0`); finite for `alpha > 0` and for Carnahan–Starling. `d kappa/d Theta =
     +inf` at `Theta = 0` (`kappa ~ sqrt(Theta)`).
     """
-    eta = 0.5 * (1.0 + material.e)
-    alpha, theta, ag, inv_g0 = _g0_terms(alpha, theta, material)
-    k_star = (
-        75.0
-        * material.rho_p
-        * material.d_p
-        * jnp.sqrt(math.pi * theta)
-        / (48.0 * eta * (41.0 - 33.0 * eta))
-    )
-    bracket = (inv_g0 + 2.4 * eta * alpha) * (
-        1.0 + 2.4 * eta**2 * (4.0 * eta - 3.0) * ag
-    ) + 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * eta**2 * alpha * ag
-    return k_star * bracket
+    return _conductivity(*_g0_terms(alpha, theta, material), material)
 
 
 def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.Array:
@@ -351,7 +328,48 @@ def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> 
     -----
     `d gamma/d alpha = 0` and `d gamma/d Theta = 0` at 0 (`gamma ~ alpha (alpha g0) Theta^1.5`).
     """
-    alpha, theta, ag, _ = _g0_terms(alpha, theta, material)
+    return _dissipation(*_g0_terms(alpha, theta, material), material)
+
+
+# The closures' formulas in `(alpha, theta, alpha g0, 1/g0)`: shared by the checked public
+# functions and by :func:`lun_closures` (one g0 for all four).
+
+
+def _pressure(alpha, theta, ag, inv_g0, material):
+    eta = 0.5 * (1.0 + material.e)
+    return material.rho_p * alpha * theta * (1.0 + 4.0 * eta * ag)
+
+
+def _viscosity(alpha, theta, ag, inv_g0, material):
+    eta = 0.5 * (1.0 + material.e)
+    mu_star = (5.0 / 96.0) * material.rho_p * material.d_p * jnp.sqrt(math.pi * theta)
+    mu_b = 256.0 / (5.0 * math.pi) * mu_star * alpha * ag
+    kinetic = (
+        mu_star
+        * inv_g0
+        / (eta * (2.0 - eta))
+        * (1.0 + 1.6 * eta * ag)
+        * (1.0 + 1.6 * eta * (3.0 * eta - 2.0) * ag)
+    )
+    return (2.0 + material.lun_alpha) / 3.0 * (kinetic + 0.6 * eta * mu_b)
+
+
+def _conductivity(alpha, theta, ag, inv_g0, material):
+    eta = 0.5 * (1.0 + material.e)
+    k_star = (
+        75.0
+        * material.rho_p
+        * material.d_p
+        * jnp.sqrt(math.pi * theta)
+        / (48.0 * eta * (41.0 - 33.0 * eta))
+    )
+    bracket = (inv_g0 + 2.4 * eta * alpha) * (
+        1.0 + 2.4 * eta**2 * (4.0 * eta - 3.0) * ag
+    ) + 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * eta**2 * alpha * ag
+    return k_star * bracket
+
+
+def _dissipation(alpha, theta, ag, inv_g0, material):
     return (
         12.0
         * (1.0 - material.e**2)
@@ -361,3 +379,38 @@ def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> 
         * theta**1.5
         / (_SQRT_PI * material.d_p)
     )
+
+
+class LunClosures(NamedTuple):
+    """`P`, `mu_s`, `kappa`, `gamma` at the same `(alpha, Theta)`, and the wall terms'
+    contact factor `alpha g0 / alpha_max` there (:func:`lun_closures`)."""
+
+    pressure: jax.Array
+    viscosity: jax.Array
+    conductivity: jax.Array
+    dissipation: jax.Array
+    contact: jax.Array
+
+
+def lun_closures(alpha, theta, material: Material) -> LunClosures:
+    """The four closures from one evaluation of `g0`, for the solvers' residuals.
+
+    :func:`solids_pressure`, :func:`shear_viscosity`, :func:`conductivity` and
+    :func:`dissipation_rate` share `alpha g0` and `1/g0` (with Bagnold's `g0`, one cube root
+    and one `custom_jvp`: :func:`jaxbc._src.boundary.bagnold_terms`), so a residual that
+    needs them all traces `g0` once. Nothing is checked: the solvers validated the material
+    and keep `alpha` in `[0, alpha_max)` through their unknowns (an `alpha` at or above
+    `alpha_max` gives NaN, as the checked closures under `jit`).
+    """
+    alpha, theta = as_float(alpha, theta)
+    if material.radial == "bagnold":
+        alpha_max = jnp.asarray(material.alpha_max, alpha.dtype)
+        contact, inv_g0 = bagnold_terms(jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max)
+        ag = alpha_max * contact
+    else:
+        g0 = (1.0 - 0.5 * alpha) / (1.0 - alpha) ** 3
+        ag, inv_g0 = alpha * g0, 1.0 / g0
+        contact = ag / jnp.asarray(material.alpha_max, ag.dtype)
+    terms = (alpha, theta, ag, inv_g0, material)
+    return LunClosures(_pressure(*terms), _viscosity(*terms), _conductivity(*terms),
+                       _dissipation(*terms), contact)  # fmt: skip

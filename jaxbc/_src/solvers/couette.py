@@ -69,7 +69,7 @@ the solve and raises; this module holds the physics.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -77,13 +77,7 @@ import numpy as np
 
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
-from jaxbc._src.solvers.closures import (
-    Material,
-    conductivity,
-    dissipation_rate,
-    shear_viscosity,
-    solids_pressure,
-)
+from jaxbc._src.solvers.closures import Material, dissipation_rate, lun_closures
 from jaxbc._src.solvers.driver import ConvergenceError, Problem, Solution, solve
 from jaxbc._src.solvers.walls import (
     Spec,
@@ -245,16 +239,29 @@ def _state(x, mat: Material):
     return x[:, 0], jnp.exp(x[:, 1]), mat.alpha_max * jax.nn.sigmoid(x[:, 2])
 
 
-def _fluxes(x, mat: Material, wall_speed=1.0):
-    """Face shear stresses `tau`, conductive fluxes `q` (+y) and wall gradients, `N+1` faces.
+class _Discrete(NamedTuple):
+    """The discrete state at the unknowns `x` (`N + 2` rows: bottom wall face, `N` cells, top
+    wall face): `u`, `Theta`, `alpha` and the closures on every row, the `N + 1` face shear
+    stresses `tau`, conductive fluxes `q` (+y) and face velocities, the wall gradients."""
 
-    `x` has `N + 2` rows: bottom wall face, `N` cells, top wall face.
-    """
+    u: jax.Array
+    th: jax.Array
+    al: jax.Array
+    bulk: Any  # closures.LunClosures on every row
+    tau: jax.Array
+    q: jax.Array
+    u_face: jax.Array
+    du_b: jax.Array
+    du_t: jax.Array
+
+
+def _discrete(x, mat: Material) -> _Discrete:
+    """:class:`_Discrete` at `x`: the closures evaluated once, on every row."""
     n = x.shape[0] - 2
     h = 1.0 / n
     u, th, al = _state(x, mat)
-    mu = shear_viscosity(al, th, mat)
-    ka = conductivity(al, th, mat)
+    bulk = lun_closures(al, th, mat)
+    mu, ka = bulk.viscosity, bulk.conductivity
 
     def wall_grad(f, w, c0, c1):  # second order, wall face at distance 0, cells at h/2, 3h/2
         return (9.0 * f[c0] - f[c1] - 8.0 * f[w]) / (3.0 * h)
@@ -270,15 +277,19 @@ def _fluxes(x, mat: Material, wall_speed=1.0):
     tau = jnp.concatenate([(mu[0] * du_b)[None], tau_in, (mu[-1] * du_t)[None]])
     q = jnp.concatenate([(-ka[0] * dt_b)[None], q_in, (-ka[-1] * dt_t)[None]])
     u_face = jnp.concatenate([u[:1], 0.5 * (u_c[1:] + u_c[:-1]), u[-1:]])
-    return tau, q, u_face, (du_b, du_t)
+    return _Discrete(u, th, al, bulk, tau, q, u_face, du_b, du_t)
 
 
-def _walls(x, mat: Material, bottom: Wall, top: Wall, du_b, du_t):
+_WALLS = np.array([0, -1])  # the wall rows of x
+
+
+def _walls(d: _Discrete, mat: Material, bottom: Wall, top: Wall):
     """`(S, D)` at `[bottom, top]`: S along the slip (the wall exerts -S); the top slip
     gradient into the flow is `-du/dy`."""
-    u, th, al = _state(x[np.array([0, -1])], mat)
+    u, th, al = d.u[_WALLS], d.th[_WALLS], d.al[_WALLS]
     slip = u - jnp.array([0.0, 1.0], u.dtype)
-    return wall_terms((bottom, top), slip, th, al, jnp.stack([du_b, -du_t]), mat)
+    dudn = jnp.stack([d.du_b, -d.du_t])
+    return wall_terms((bottom, top), slip, th, al, dudn, mat, contact=d.bulk.contact[_WALLS])
 
 
 def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None):
@@ -290,17 +301,17 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
     x, logp = xp
     n = x.shape[0] - 2
     h = 1.0 / n
-    u, th, al = _state(x, mat)
-    tau, q, u_face, (du_b, du_t) = _fluxes(x, mat)
+    d = _discrete(x, mat)
+    u, tau, q, u_face = d.u, d.tau, d.q, d.u_face
     cells = slice(1, n + 1)
-    u_c, th_c, al_c = u[cells], th[cells], al[cells]
+    u_c, al_c = u[cells], d.al[cells]
 
     mom = tau[1:] - tau[:-1]
     heating = tau[1:] * (u_face[1:] - u_c) + tau[:-1] * (u_c - u_face[:-1])
-    energy = -(q[1:] - q[:-1]) + heating - h * dissipation_rate(al_c, th_c, mat)
-    log_p = jnp.log(solids_pressure(al, th, mat)) - logp
+    energy = -(q[1:] - q[:-1]) + heating - h * d.bulk.dissipation[cells]
+    log_p = jnp.log(d.bulk.pressure) - logp
 
-    (s_b, s_t), (d_b, d_t) = _walls(x, mat, bottom, top, du_b, du_t)
+    (s_b, s_t), (d_b, d_t) = _walls(d, mat, bottom, top)
     slip_b = tau[0] - s_b
     slip_t = tau[-1] + s_t
     flux_b = q[0] - (u[0] * s_b - d_b)  # flux into the flow at y = 0 is +q
@@ -309,7 +320,7 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
     if scale is None:
         # Flux rows relative to the current viscous stress scale: with a fixed scale the
         # collapsed state Theta -> 0 (where every flux vanishes) would attract the line search.
-        scale = jax.lax.stop_gradient(jnp.mean(shear_viscosity(al_c, th_c, mat)))
+        scale = jax.lax.stop_gradient(jnp.mean(d.bulk.viscosity[cells]))
     wall_b = jnp.stack([slip_b, flux_b, log_p[0] * scale])
     wall_t = jnp.stack([slip_t, flux_t, log_p[-1] * scale])
     cell = jnp.stack([mom, energy, log_p[cells] * scale], axis=1)
@@ -333,11 +344,11 @@ def _noise(xp, mat: Material):
     n = x.shape[0] - 2
     h = 1.0 / n
     eps = jnp.finfo(x.dtype).eps
-    u, th, al = _state(x, mat)
-    tau, q, u_face, _ = _fluxes(x, mat)
-    mu, ka = shear_viscosity(al, th, mat), conductivity(al, th, mat)
+    d = _discrete(x, mat)
+    tau, q, u_face = d.tau, d.q, d.u_face
+    mu, ka = d.bulk.viscosity, d.bulk.conductivity
     cells = slice(1, n + 1)
-    au, at = jnp.abs(u), th
+    au, at = jnp.abs(d.u), d.th
 
     def spread(coef, a):  # rounding magnitude of coef df/dy on the N + 1 faces
         c, ac = coef[cells], a[cells]
@@ -351,12 +362,12 @@ def _noise(xp, mat: Material):
     e_heat = jnp.abs(tau[1:]) * (jnp.abs(u_face[1:]) + ac) + jnp.abs(tau[:-1]) * (
         ac + jnp.abs(u_face[:-1])
     )
-    gamma = h * dissipation_rate(al[cells], th[cells], mat)
+    gamma = h * d.bulk.dissipation[cells]
     scale = jax.lax.stop_gradient(jnp.mean(mu[cells]))  # as _residual scales its rows
     # the wall terms S, D by what balances them at the root (|tau|, |q|): evaluating them
     # again would trace the specularity a second time into the Newton loop
     s_b, s_t, d_b, d_t = jnp.abs(tau[0]), jnp.abs(tau[-1]), jnp.abs(q[0]), jnp.abs(q[-1])
-    logp = (jnp.abs(jnp.log(solids_pressure(al, th, mat))) + 1.0) * scale
+    logp = (jnp.abs(jnp.log(d.bulk.pressure)) + 1.0) * scale
     mom = e_tau[1:] + e_tau[:-1] + jnp.abs(tau[1:]) + jnp.abs(tau[:-1])
     energy = e_q[1:] + e_q[:-1] + e_heat + jnp.abs(q[1:]) + jnp.abs(q[:-1]) + gamma
     wall_b = jnp.stack([e_tau[0] + s_b, e_q[0] + au[0] * s_b + d_b, logp[0]])
@@ -390,8 +401,8 @@ def _step_size(dxp):
 def _initial_guess(n, mat: Material, alpha_mean):
     """Uniform `alpha = alpha_mean` and `Theta` (homogeneous simple shear), linear `u`."""
     one = jnp.ones((), jnp.result_type(alpha_mean, float))
-    mu1 = shear_viscosity(alpha_mean, one, mat)  # ~ sqrt(Theta)
-    gam1 = dissipation_rate(alpha_mean, one, mat)  # ~ Theta^1.5
+    bulk1 = lun_closures(alpha_mean, one, mat)
+    mu1, gam1 = bulk1.viscosity, bulk1.dissipation  # ~ sqrt(Theta), ~ Theta^1.5
     theta0 = jnp.clip(mu1 / jnp.maximum(gam1, 1e-30 * mu1), 1e-6, 0.05)
     z0 = jnp.log(alpha_mean / (mat.alpha_max - alpha_mean))
     row = jnp.stack([0.5 * one, jnp.log(theta0), z0])
@@ -399,7 +410,8 @@ def _initial_guess(n, mat: Material, alpha_mean):
     # simple shear without slip: a uniform u would start both walls at full slip
     y = jnp.concatenate([jnp.zeros(1), (jnp.arange(n) + 0.5) / n, jnp.ones(1)]).astype(one.dtype)
     x = x.at[:, 0].set(y)
-    logp = jnp.log(solids_pressure(alpha_mean, theta0, mat))
+    # P is linear in Theta at a fixed alpha
+    logp = jnp.log(bulk1.pressure * theta0)
     return (x, logp), mu1 * jnp.sqrt(theta0)
 
 
@@ -551,9 +563,9 @@ def _dimensional(xp, flow, material, mat, bottom, top):
     """The SI fields of :class:`CouetteSolution` from the unknowns."""
     x, logp = xp
     n = x.shape[0] - 2
-    u, th, al = _state(x, mat)
-    tau, _, _, (du_b, du_t) = _fluxes(x, mat)
-    (s_b, s_t), _ = _walls(x, mat, bottom, top, du_b, du_t)
+    d = _discrete(x, mat)
+    u, th, al = d.u, d.th, d.al
+    (s_b, s_t), _ = _walls(d, mat, bottom, top)
     U, H = flow.wall_speed, flow.gap
     stress = material.rho_p * U**2
     h = 1.0 / n

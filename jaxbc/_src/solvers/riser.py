@@ -108,10 +108,9 @@ from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
     Material,
-    conductivity,
     dissipation_rate,
+    lun_closures,
     shear_viscosity,
-    solids_pressure,
 )
 from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS
 from jaxbc._src.solvers.driver import (
@@ -429,8 +428,8 @@ def _fields(x, mat: Material, ug: Gas):
     h, rc, rf, vol = _geometry(n, x.dtype)
     vg, vs, th, al = _state(x, mat)
     cells = slice(1, n + 1)
-    mu_s = shear_viscosity(al, th, mat)
-    ka = conductivity(al, th, mat)
+    bulk = lun_closures(al, th, mat)  # every closure from one g0, on every row
+    mu_s, ka = bulk.viscosity, bulk.conductivity
     mu_g = (1.0 - al) * ug.mu
 
     def wall_grad(f):  # d/dr at r = R, wall face at 0, cells at h/2, 3h/2 inward
@@ -448,13 +447,14 @@ def _fields(x, mat: Material, ug: Gas):
     vs_face = jnp.concatenate([vs[1:2], 0.5 * (vs[2 : n + 1] + vs[1:n]), vs[-1:]])
     return dict(
         h=h, rc=rc, rf=rf, vol=vol, vg=vg, vs=vs, th=th, al=al, tau_g=tau_g, tau_s=tau_s, q=q,
-        vs_face=vs_face, dvs_wall=wall_grad(vs), cells=cells,
+        vs_face=vs_face, dvs_wall=wall_grad(vs), cells=cells, bulk=bulk, mu_g=mu_g,
     )  # fmt: skip
 
 
 def _wall_terms(f, mat, wall):
     at = lambda a: a[-1:]  # noqa: E731
-    s, d = wall_terms((wall,), at(f["vs"]), at(f["th"]), at(f["al"]), -f["dvs_wall"][None], mat)
+    s, d = wall_terms((wall,), at(f["vs"]), at(f["th"]), at(f["al"]), -f["dvs_wall"][None], mat,
+                      contact=at(f["bulk"].contact))  # fmt: skip
     return s[0], d[0]
 
 
@@ -467,7 +467,7 @@ def _cell_sources(f, mat, ug, dpdz):
     drag = beta * (vg - vs)
     src_g = -eps * dpdz - drag - eps * ug.rho
     src_s = -al * dpdz + drag - al
-    sink = dissipation_rate(al, th, mat)
+    sink = f["bulk"].dissipation[c]
     damp = 3.0 * beta * th if ug.damping else jnp.zeros_like(th)
     return src_g, src_s, sink, damp, beta
 
@@ -508,7 +508,7 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
     mom_s = ((rts[1:] - rts[:-1]) / vol + src_s) / (m_s + drag)
     energy = -(rq[1:] - rq[:-1]) + prod - vol * (sink + damp)
     e_cell = jnp.abs(rq[1:]) + jnp.abs(rq[:-1]) + jnp.abs(prod) + vol * (sink + damp)
-    log_p = jnp.log(solids_pressure(f["al"], f["th"], mat)) - logp
+    log_p = jnp.log(f["bulk"].pressure) - logp
 
     s, d = _wall_terms(f, mat, wall)
     wall_row = jnp.stack(
@@ -548,8 +548,7 @@ def _noise(xp, mat, ug, wall, targets, dpdz_given, n_border):
     f = _fields(x, mat, ug)
     c, rf, vol, h = f["cells"], f["rf"], f["vol"], f["h"]
     al, th = f["al"], f["th"]
-    mu_s = shear_viscosity(al, th, mat)
-    coefs = dict(g=(1.0 - al) * ug.mu, s=mu_s, q=conductivity(al, th, mat))
+    coefs = dict(g=f["mu_g"], s=f["bulk"].viscosity, q=f["bulk"].conductivity)
 
     def spread(coef, v):  # rf * (rounding magnitude of coef df/dr) on the N + 1 faces
         cc, a = coef[c], jnp.abs(v)
@@ -573,7 +572,7 @@ def _noise(xp, mat, ug, wall, targets, dpdz_given, n_border):
         f["tau_s"][:-1]
     ) * (jnp.abs(vs) + jnp.abs(vf[:-1]))
     e_cell = jnp.abs(rq[1:]) + jnp.abs(rq[:-1]) + jnp.abs(prod) + vol * (sink + damp)
-    logp = jnp.abs(jnp.log(solids_pressure(al, th, mat))) + 1.0
+    logp = jnp.abs(jnp.log(f["bulk"].pressure)) + 1.0
     cell = jnp.stack(
         [
             (e_g[1:] + e_g[:-1]) / (vol * m_g) + 1.0,
@@ -678,7 +677,7 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     vg = (vs + dv0) * jnp.tanh((1.0 - r) / delta)
     z0 = jnp.log(a0 / (amax - a0))
     x = jnp.stack([vg, vs, jnp.full_like(r, jnp.log(theta0)), jnp.full_like(r, z0)], axis=1)
-    logp = jnp.log(solids_pressure(a0, theta0, mat))
+    logp = jnp.log(lun_closures(a0, theta0, mat).pressure)
     p = jnp.stack([logp, dpdz0]) if mode == "fluxes" else logp[None]
     return x, p
 

@@ -401,14 +401,15 @@ def _dissipation(wall: Wall, theta, alpha, mat: Material):
     return dissipation_kernel(theta, contact_factor(alpha, mat), mat.rho_p, wall.e_w)
 
 
-def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material):
+def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material, contact=None):
     """`(S, D)` on each wall (Eq. 30, 29): arrays of shape `(len(walls),)`.
 
     `u_slip`, `theta`, `alpha` are the wall-face values and `dudn` the slip gradient
     into the flow (used only by the spin correction), one entry per wall. The contact factor
-    `alpha g0 / alpha_max` is computed once for all walls and both terms.
+    `alpha g0 / alpha_max` is computed once for all walls and both terms, or given
+    (`contact`: a solver's :func:`~jaxbc._src.solvers.closures.lun_closures` at the walls).
     """
-    contact = contact_factor(alpha, mat)
+    contact = contact_factor(alpha, mat) if contact is None else contact
     stacked, batched = _stack(walls)
     if stacked is not None:
         phi_u = _phi_u(stacked, u_slip, theta, dudn, mat, batched)
