@@ -221,6 +221,37 @@ def test_traced_bad_input_is_flagged_nonfinite_riser():
     assert np.all(np.isnan(np.asarray(s.pressure_gradient)[1:]))
 
 
+@pytest.mark.parametrize("j", range(len(C_P0)))
+def test_eager_grad_checks_values_as_an_eager_call_couette(j):
+    # under an eager jax.grad the inputs are tracers with known values: a bad one raises the
+    # eager call's ValueError (naming the parameter) before anything is compiled, as without
+    # grad, never a NaN gradient
+    bad = C_OUT[j][-1]
+
+    def slip(v):
+        p = [jnp.asarray(x) for x in C_P0]
+        p[j] = v
+        return solve_couette(*_couette_params(p), n_cells=16).slip[0]
+
+    with pytest.raises(ValueError, match="must"):
+        jax.grad(slip)(jnp.asarray(float(bad)))
+    with count_compilations() as c, pytest.raises(ValueError, match="must"):
+        jax.grad(slip)(jnp.asarray(float(bad)))
+    assert c.count == 0
+
+
+def test_eager_grad_checks_values_as_an_eager_call_riser():
+    def dpdz(v, j):
+        p = [jnp.asarray(x) for x in R_P0]
+        p[j] = v
+        return solve_riser(*_riser_params(p), n_cells=16).pressure_gradient
+
+    for j, values in enumerate(R_OUT):
+        with count_compilations() as c, pytest.raises(ValueError, match="must"):
+            jax.grad(dpdz)(jnp.asarray(float(values[-1])), j)
+        assert c.count == 0, j
+
+
 def test_overflowing_wall_speed_reported_success_couette():
     # Defect: wall_speed=1e300 converged (the problem is solved in units of U and H) but
     # theta = theta' U^2 overflowed: converged=True, result=0, theta=inf. Without gas the

@@ -19,7 +19,9 @@ __all__ = [
     "check_choice",
     "check_number",
     "check_range",
+    "UNKNOWN",
     "is_concrete",
+    "value_now",
     "is_value",
 ]
 
@@ -27,6 +29,24 @@ __all__ = [
 def is_concrete(x) -> bool:
     """True when `x` holds values that can be inspected now (not a JAX tracer)."""
     return not isinstance(x, jax.core.Tracer)
+
+
+#: :func:`value_now` of a tracer whose value is not known while tracing (under `jit`, `vmap`)
+UNKNOWN = object()
+
+
+def value_now(x):
+    """`x` when concrete; a tracer's value when JAX knows it now, else :data:`UNKNOWN`.
+
+    Under an eager `jax.grad` or `jax.jvp` the inputs are tracers whose primal values are
+    concrete (`Tracer.to_concrete_value`): the checks can then run in NumPy, raise for a bad
+    value as an eager call does, and compile nothing (a JAX comparison on a tracer dispatches
+    and compiles a small program the first time)."""
+    if not isinstance(x, jax.core.Tracer):
+        return x
+    get = getattr(x, "to_concrete_value", None)
+    v = None if get is None else get()
+    return UNKNOWN if v is None or isinstance(v, jax.core.Tracer) else v
 
 
 def _as_array_like(x):

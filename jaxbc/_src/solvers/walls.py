@@ -24,8 +24,8 @@ import numpy as np
 
 from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
+from jaxbc._src.domain import UNKNOWN, is_concrete, is_value, value_now
 from jaxbc._src.domain import _describe as _range
-from jaxbc._src.domain import is_concrete, is_value
 from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
 from jaxbc._src.pytree import pytree
@@ -155,11 +155,13 @@ _CONSTANT = ("auto", "constant")
 
 
 def _k_now(mu, e_w):
-    """`k` (Eq. 15) for the wall's check: in NumPy when both are concrete (an eager JAX
-    product compiles a small program the first time); `inf` for a huge `mu` is checked."""
-    if is_concrete(mu) and is_concrete(e_w) and not isinstance(mu, list | tuple):
+    """`k` (Eq. 15) for the wall's check: in NumPy when both values are known now (concrete,
+    or under an eager `grad`; an eager JAX product compiles a small program the first time);
+    `inf` for a huge `mu` is checked."""
+    mu_now, e_w_now = value_now(mu), value_now(e_w)
+    if mu_now is not UNKNOWN and e_w_now is not UNKNOWN and not isinstance(mu, list | tuple):
         with np.errstate(over="ignore", invalid="ignore"):
-            return k_parameter(np.asarray(mu), np.asarray(e_w))
+            return k_parameter(np.asarray(mu_now), np.asarray(e_w_now))
     return k_parameter(mu, e_w)
 
 
@@ -243,8 +245,10 @@ def check_specs(specs: Sequence[Spec]) -> Any:
     ok = True
     for spec in specs:
         x = spec.value() if callable(spec.value) else spec.value
-        bounds = (spec.lo, spec.hi)
-        if all(is_concrete(v) for v in (x, *bounds)):
+        # values known now (an eager grad's tracers too) are checked in NumPy, and raise
+        now = [value_now(v) for v in (x, spec.lo, spec.hi)]
+        if all(v is not UNKNOWN for v in now):
+            x, spec = now[0], spec._replace(lo=now[1], hi=now[2])
             what = _describe(spec)
             if x is None or not is_value(x):
                 raise ValueError(f"{spec.name} must be {what}; got {x!r}.")
@@ -297,10 +301,12 @@ def control_specs(tol, max_iter) -> list[Spec]:
 
 
 def ratio(a, b):
-    """`a / b` in NumPy when both are concrete (no JAX operation), else in JAX."""
-    if is_concrete(a) and is_concrete(b):
+    """`a / b` in NumPy when both values are known now (no JAX operation), else in JAX (for
+    the checks only: the result carries no derivative)."""
+    a_now, b_now = value_now(a), value_now(b)
+    if a_now is not UNKNOWN and b_now is not UNKNOWN:
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # inf: refused
-            return np.asarray(a) / np.asarray(b)
+            return np.asarray(a_now) / np.asarray(b_now)
     return jnp.asarray(a) / jnp.asarray(b)
 
 
@@ -320,10 +326,11 @@ def check_wall(name: str, wall: Wall) -> Any:
     Returns the mask of :func:`check_specs`.
     """
     ok = check_specs(wall_specs(name, wall))
-    if wall.phi is not None or not (is_concrete(wall.mu) and is_concrete(wall.e_w)):
+    mu, e_w = value_now(wall.mu), value_now(wall.e_w)
+    if wall.phi is not None or mu is UNKNOWN or e_w is UNKNOWN:
         return ok
     # k (Eq. 15) in NumPy: no JAX operation (and no compilation) before the solve
-    k = 3.5 * float(wall.mu) * (1.0 + float(wall.e_w))
+    k = 3.5 * float(mu) * (1.0 + float(e_w))
     wall.method.check_k(k, resolve_law(wall.law), name=f"{name}: k = 3.5 mu (1 + e_w)")
     return ok
 
