@@ -252,6 +252,39 @@ def test_eager_grad_checks_values_as_an_eager_call_riser():
         assert c.count == 0, j
 
 
+def test_two_frictionless_walls_are_refused_couette():
+    # both walls frictionless (mu = 0, phi = 0, any method: phi' = 0 at k = 0): no stress
+    # reaches the flow, every uniform u is a steady state. It reported "successful" with an
+    # arbitrary slip (-0.12 eagerly, 0.81 under vmap) and a meaningless gradient (2e8).
+    free = [Wall(mu=0.0, e_w=0.9), Wall(phi=0.0, e_w=0.9), Wall(mu=0.0, e_w=0.5, method="fit")]
+    for b in free:
+        for t in free:
+            with pytest.raises(ValueError, match="larger mu or phi .* frictionless"):
+                solve_couette(C_FLOW, C_MAT, b, t, n_cells=16)
+
+    def solve(mu, **kw):
+        return solve_couette(C_FLOW, C_MAT, Wall(mu=mu, e_w=0.9), n_cells=16, **kw)
+
+    with pytest.raises(ValueError, match="frictionless"):
+        jax.grad(lambda m: solve(m).slip[0])(0.0)  # an eager grad checks values too
+    s = jax.jit(jax.vmap(lambda m: solve(m, throw=False)))(jnp.array([0.0, 0.3]))
+    assert list(np.asarray(s.result)) == [RESULTS.nonfinite, RESULTS.successful]
+    assert np.all(np.isnan(np.asarray(s.slip)[0])) and np.all(np.isfinite(np.asarray(s.slip)[1]))
+    g = jax.jit(jax.grad(lambda m: solve(m, throw=False).slip[0]))(0.0)
+    assert np.isnan(float(g))
+
+
+def test_one_frictionless_wall_gives_the_unsheared_limit_couette():
+    # a frictionless bottom wall carries no stress, so tau = 0 across the gap (momentum):
+    # no shear, u = U_w everywhere (slip U_w at the bottom, 0 at the top), and without shear
+    # heating the granular temperature decays to 0 (a limit on paper)
+    s = solve_couette(C_FLOW, C_MAT, Wall(mu=0.0, e_w=0.9), Wall(mu=0.3, e_w=0.9), n_cells=16)
+    u_w = C_FLOW.wall_speed
+    np.testing.assert_allclose(np.asarray(s.slip), [u_w, 0.0], atol=1e-9 * u_w)
+    np.testing.assert_allclose(np.asarray(s.u), u_w, rtol=1e-9)
+    assert float(np.max(s.theta)) < 1e-10 * u_w**2
+
+
 def test_overflowing_wall_speed_reported_success_couette():
     # Defect: wall_speed=1e300 converged (the problem is solved in units of U and H) but
     # theta = theta' U^2 overflowed: converged=True, result=0, theta=inf. Without gas the
@@ -293,18 +326,13 @@ def test_alpha_mean_message_names_alpha_max():
 
 
 def test_frictionless_and_specular_walls_couette():
-    # mu = 0 (phi' = 0: a frictionless wall) and phi = 0 (specular) transmit no shear, so the
-    # problem is degenerate: the velocity level is arbitrary (a singular Jacobian) and nothing
-    # feeds the granular temperature. Whether Newton lands on a root then depends on rounding
-    # (it did before the rounding-error test, it does not after); what must hold is that a
-    # reported root has no wall stress, and a failure is reported with NaN, never a number.
+    # mu = 0 (phi' = 0: a frictionless wall) and phi = 0 (specular) on both walls transmit no
+    # shear, so the problem is degenerate: the velocity level is arbitrary (a singular
+    # Jacobian) and nothing feeds the granular temperature. It is refused, never answered
+    # (test_two_frictionless_walls_are_refused_couette: under jit, nonfinite with NaN).
     for wall in (Wall(mu=0.0, e_w=0.9), Wall(phi=0.0, e_w=0.9)):
-        s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16, throw=False)
-        if bool(s.converged):
-            assert float(jnp.max(jnp.abs(s.wall_shear_stress))) <= 1e-12 * float(s.pressure)
-        else:
-            assert int(s.result) in (RESULTS.max_steps_reached, RESULTS.line_search_failed)
-            assert np.all(np.isnan(np.asarray(s.wall_shear_stress)))
+        with pytest.raises(ValueError, match="frictionless"):
+            solve_couette(C_FLOW, C_MAT, wall, n_cells=16, throw=False)
     # phi = 1 and the extreme restitutions e_w = 0, 1: converged, energy balance closed
     for wall in (Wall(phi=1.0, e_w=0.9), Wall(mu=0.3, e_w=0.0), Wall(mu=0.3, e_w=1.0)):
         s = solve_couette(C_FLOW, C_MAT, wall, n_cells=16)

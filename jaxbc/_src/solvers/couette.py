@@ -75,6 +75,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxbc._src.domain import UNKNOWN, value_now
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import Material, dissipation_rate, lun_closures
@@ -442,7 +443,29 @@ def _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter):
          ("bottom", bottom, Wall), ("top", top, Wall)],
     )  # fmt: skip
     ok = check_specs(_specs(flow, material, bottom, top) + control_specs(tol, max_iter))
-    return ok & check_wall("bottom", bottom) & check_wall("top", top)
+    ok = ok & check_wall("bottom", bottom) & check_wall("top", top)
+    return ok & check_specs([_driven(bottom, top)])
+
+
+def _driven(bottom: Wall, top: Wall) -> Spec:
+    """The walls' larger friction (`phi`, or `mu`: every method gives `phi' = 0` at `mu = 0`)
+    must be positive: between two frictionless walls no stress reaches the flow, and every
+    uniform velocity is a steady state (a singular Newton system, an arbitrary answer)."""
+
+    def friction(w):
+        return w.phi if w.phi is not None else w.mu
+
+    def larger():
+        a, b = value_now(friction(bottom)), value_now(friction(top))
+        if a is not UNKNOWN and b is not UNKNOWN:
+            return np.maximum(np.asarray(a, float), np.asarray(b, float))
+        return jnp.maximum(friction(bottom), friction(top))
+
+    hint = (
+        "Both walls are frictionless (mu = 0 or phi = 0): no stress reaches the flow, so the "
+        "velocity is not unique. Give one wall mu > 0 or phi > 0."
+    )
+    return Spec("the walls' larger mu or phi", larger, 0.0, lo_open=True, hint=hint)
 
 
 def solve_couette(
@@ -503,9 +526,11 @@ def solve_couette(
         Before anything is compiled, for a concrete field of `flow`, `material` or a wall that
         is `None`, not a real number (a string, complex, a list), not finite, or out of range
         (naming the field and what it takes), a bad `n_cells`, `tol` or `max_iter`, a wall
-        with `method="constant"` but no `phi`, or a `method`/`law` the wall terms reject.
-        Traced (under `jit`, `vmap`, `grad`) such an entry gives `result = nonfinite` and NaN
-        profiles instead, never `successful`.
+        with `method="constant"` but no `phi`, or a `method`/`law` the wall terms reject,
+        and for two frictionless walls (each `mu = 0` or `phi = 0`: no stress reaches the
+        flow and its velocity is not unique). Values JAX knows while tracing (an eager
+        `jax.grad` or `jax.jvp`) are checked the same way. Traced (under `jit`, `vmap`) such
+        an entry gives `result = nonfinite` and NaN profiles instead, never `successful`.
     CouetteConvergenceError
         With `throw=True`, when the Newton solve fails; the message names the result
         (`max_steps_reached`, `line_search_failed`, `nonfinite`). Under `jit`/`vmap` it is
