@@ -294,7 +294,8 @@ def _walls(d: _Discrete, mat: Material, bottom: Wall, top: Wall):
 
 
 def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None):
-    """Scaled residuals, same structure as the unknowns `(x, log P)`.
+    """Scaled residuals, same structure as the unknowns `(x, log P)`, and the
+    :class:`_Discrete` state they come from (for :func:`_noise`).
 
     Row 0 / `N+1` (walls): slip (Eq. 31), energy flux (Eq. 28), pressure. Cell rows:
     x momentum, fluctuation energy, pressure. Scalar: mean volume fraction.
@@ -327,14 +328,15 @@ def _residual(xp, mat: Material, bottom: Wall, top: Wall, alpha_mean, scale=None
     cell = jnp.stack([mom, energy, log_p[cells] * scale], axis=1)
     r = jnp.concatenate([wall_b[None], cell, wall_t[None]]) / scale
     mean = h * jnp.sum(al_c) / alpha_mean - 1.0
-    return r, mean
+    return (r, mean), d
 
 
 _ROUNDING = 4.0  # safety factor on the first-order rounding-error bound of the residual
 
 
-def _noise(xp, mat: Material):
-    """A bound on the rounding error of each entry of :func:`_residual` (same structure).
+def _noise(xp, d: _Discrete):
+    """A bound on the rounding error of each entry of :func:`_residual` (same structure), from
+    the discrete state `d` the residual computed at `xp`.
 
     Machine epsilon times the magnitudes each entry cancels from: a face flux `c (f_{i+1} -
     f_i)/h` errs by `eps c (|f_{i+1}| + |f_i|)/h`, the shear heating `tau (u_f - u_i)` by
@@ -345,7 +347,6 @@ def _noise(xp, mat: Material):
     n = x.shape[0] - 2
     h = 1.0 / n
     eps = jnp.finfo(x.dtype).eps
-    d = _discrete(x, mat)
     tau, q, u_face = d.tau, d.q, d.u_face
     mu, ka = d.bulk.viscosity, d.bulk.conductivity
     cells = slice(1, n + 1)
@@ -569,10 +570,13 @@ class _Couette(Problem):
         return _initial_guess(self.n_cells, self.mat, self.flow.alpha_mean)[0]
 
     def residual(self, xp):
+        return self.residual_with_aux(xp)[0]
+
+    def residual_with_aux(self, xp):
         return _residual(xp, self.mat, self.bottom, self.top, self.flow.alpha_mean)
 
-    def noise(self, xp):
-        return _noise(xp, self.mat)
+    def noise(self, xp, d):
+        return _noise(xp, d)
 
     def linear_solver(self):
         return _linear_solver(self.n_cells + 2, jnp.result_type(self.flow.alpha_mean))

@@ -141,6 +141,11 @@ class Problem:
     noise(x)
         Optional: a bound on the rounding error of each entry of `residual(x)`; `None`
         (the default) for a plain `max |F| <= tol`.
+    residual_with_aux(x)
+        Optional: `(residual(x), aux)`, `aux` any pytree of the residual's intermediate
+        values (fluxes, closures). Defined, the Newton loop calls it instead of `residual`
+        and the bound is `noise(x, aux)`: the loop then does not compute those values a
+        second time for the bound (`residual` is still required: the derivatives use it).
     step_size(dx)
         Optional: the size of a Newton step for the cap (default: `max |dx|`).
     dtype(inputs)
@@ -174,6 +179,9 @@ class Problem:
 
     def residual(self, x: Any) -> Any:
         raise NotImplementedError
+
+    def residual_with_aux(self, x: Any) -> tuple[Any, Any]:
+        raise NotImplementedError  # optional: see the class docstring
 
     def linear_solver(self) -> Any:
         raise NotImplementedError
@@ -233,8 +241,10 @@ def _programs(problem: type[Problem]) -> Callable:
         p = problem(inputs, n)
         # a non-finite or out-of-range input starts Newton at NaN: nonfinite, NaN fields
         x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), p.initial())
-        sol = newton_iterate(p.residual, x0, p.linear_solver(), tol=tol, max_steps=max_iter,
-                             step_size=p.step_size, noise=p.noise)  # fmt: skip
+        aux = type(p).residual_with_aux is not Problem.residual_with_aux
+        sol = newton_iterate(p.residual_with_aux if aux else p.residual, x0, p.linear_solver(),
+                             tol=tol, max_steps=max_iter, step_size=p.step_size, noise=p.noise,
+                             has_aux=aux)  # fmt: skip
         return _solution(p, sol), sol
 
     def factor(sol, *args):

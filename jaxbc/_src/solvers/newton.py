@@ -131,7 +131,7 @@ def _excess(f, noise) -> jax.Array:
 
 def _iterate(
     fun, x0, linear_solver, tol, max_steps, max_step, step_size, max_halvings, max_rejections,
-    noise=None,
+    noise=None, has_aux=False,
 ):  # fmt: skip
     """The globalised Newton loop (not differentiated). Returns `x, aux`.
 
@@ -152,9 +152,14 @@ def _iterate(
     def body(state):
         x, fx, jac, f0, dx, lam, sigma, it, halvings, rejected, res, err, first, nonfinite = state
         y = _axpy(lam, dx, x)
-        fy, lin = jax.linearize(fun, y)
+        if has_aux:  # the noise bound from the residual's own intermediate values
+            fy, lin, aux = jax.linearize(fun, y, has_aux=True)
+            bound = None if noise is None else noise(y, aux)
+        else:
+            fy, lin = jax.linearize(fun, y)
+            bound = None if noise is None else noise(y)
         # the convergence test: every entry within tol of its own rounding error
-        e = _maxnorm(fy) if noise is None else _excess(fy, noise(y))
+        e = _maxnorm(fy) if bound is None else _excess(fy, bound)
         m = _sqnorm(fy)
         m = jnp.where(jnp.isfinite(m), m, jnp.inf)
         accept = first | (m <= (1.0 - 1e-4 * lam) * f0)  # Armijo; the first pass is taken
@@ -192,7 +197,9 @@ def _iterate(
         return (err > tol) & (it < max_steps) & (rejected < max_rejections) & ~nonfinite
 
     zeros = jax.tree_util.tree_map(jnp.zeros_like, x0)
-    f_zeros = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), jax.eval_shape(fun, x0))
+    f_shape = jax.eval_shape(fun, x0)
+    f_shape = f_shape[0] if has_aux else f_shape
+    f_zeros = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), f_shape)
     scalar = lambda v: jnp.asarray(v, dtype)  # noqa: E731
     # the system's structure depends on the unknowns only: that of the identity map's is
     # found without tracing F
@@ -297,7 +304,8 @@ def newton_iterate(
     step_size: Callable[[Any], jax.Array] | None = None,
     max_halvings: int = 12,
     max_rejections: int = 10,
-    noise: Callable[[Any], Any] | None = None,
+    noise: Callable[..., Any] | None = None,
+    has_aux: bool = False,
 ) -> NewtonSolution:
     """:func:`newton_solve` without derivatives: the root, its code and the last Jacobian.
 
@@ -305,7 +313,9 @@ def newton_iterate(
     :func:`implicit_root` with the factors of `solution.jacobian` (as
     :mod:`jaxbc._src.solvers.compile` attaches them), so the forward program holds no
     factorisation or implicit root it does not use. Arguments as :func:`newton_solve`;
-    `value` carries no derivatives.
+    `value` carries no derivatives. With `has_aux`, `fun(x)` returns `(F, aux)` and the
+    bound is `noise(x, aux)`: it can use the residual's intermediate values (fluxes,
+    closures) instead of computing them a second time in the loop.
     """
     step_size = _default_step_size if step_size is None else step_size
     # the loop is not differentiated: it sees the parameters without their tangents
@@ -313,12 +323,13 @@ def newton_iterate(
     residual = jax.jit(converted)  # traced once; each use binds the cached jaxpr
     frozen = [jax.lax.stop_gradient(c) for c in consts]
     if noise is not None:
-        noise_of, noise_consts = jax.closure_convert(noise, x0)
+        example = (x0, jax.eval_shape(fun, x0)[1]) if has_aux else (x0,)
+        noise_of, noise_consts = jax.closure_convert(noise, *example)
         frozen_noise = [jax.lax.stop_gradient(c) for c in noise_consts]
-        noise = lambda x: noise_of(x, *frozen_noise)  # noqa: E731
+        noise = lambda *a: noise_of(*a, *frozen_noise)  # noqa: E731
     x, (it, res, result, jac) = _iterate(
         lambda x: residual(x, *frozen), jax.lax.stop_gradient(x0), linear_solver, tol,
-        max_steps, max_step, step_size, max_halvings, max_rejections, noise,
+        max_steps, max_step, step_size, max_halvings, max_rejections, noise, has_aux,
     )  # fmt: skip
     return NewtonSolution(
         value=x,

@@ -487,7 +487,8 @@ def _fluxes_mean(f, ug):
 
 
 def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
-    """Scaled residuals shaped like the unknowns `(x, p)`, `p = [log P(, dp/dz)]`."""
+    """Scaled residuals shaped like the unknowns `(x, p)`, `p = [log P(, dp/dz)]`, and the
+    fields they come from (:func:`_fields`, for :func:`_noise`)."""
     x, p = xp
     logp = p[0]
     dpdz = p[1] if n_border == 2 else dpdz_given
@@ -528,14 +529,16 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
     border = [ws / targets[0] - 1.0]
     if n_border == 2:
         border.append(wg / targets[1] - 1.0)
-    return r, jnp.stack(border)
+    arrays = {k: v for k, v in f.items() if k not in ("cells", "h")}  # aux holds arrays only
+    return (r, jnp.stack(border)), arrays
 
 
 _ROUNDING = 4.0  # safety factor on the first-order rounding-error bound of the residual
 
 
-def _noise(xp, mat, ug, wall, targets, dpdz_given, n_border):
-    """A bound on the rounding error of each residual entry (shaped like :func:`_residual`).
+def _noise(xp, f, mat, ug, targets, dpdz_given, n_border):
+    """A bound on the rounding error of each residual entry (shaped like :func:`_residual`),
+    from the fields `f` the residual computed at `xp`.
 
     Machine epsilon times the magnitudes the entry cancels from: a centred flux `c (f_{i+1}
     - f_i)/h` errs by `eps c (|f_{i+1}| + |f_i|)/h`, large where a profile is flat (near the
@@ -545,7 +548,8 @@ def _noise(xp, mat, ug, wall, targets, dpdz_given, n_border):
     x, p = xp
     dpdz = p[1] if n_border == 2 else dpdz_given
     eps = jnp.finfo(x.dtype).eps
-    f = _fields(x, mat, ug)
+    n = x.shape[0] - 2
+    f = dict(f, cells=slice(1, n + 1), h=1.0 / n)
     c, rf, vol, h = f["cells"], f["rf"], f["vol"], f["h"]
     al, th = f["al"], f["th"]
     coefs = dict(g=f["mu_g"], s=f["bulk"].viscosity, q=f["bulk"].conductivity)
@@ -716,11 +720,11 @@ def _equations(flow, gas, material, wall, n):
         targets, n_border = ws[None], 1
         dpdz = flow.pressure_gradient / (material.rho_p * flow.gravity)
 
-    def fun(xp):
+    def fun(xp):  # (residual, the fields it comes from)
         return _residual(xp, mat, ug, wall, targets, dpdz, n_border)
 
-    def noise(xp):
-        return _noise(xp, mat, ug, wall, targets, dpdz, n_border)
+    def noise(xp, f):
+        return _noise(xp, f, mat, ug, targets, dpdz, n_border)
 
     linear_solver = _linear_solver(n + 2, n_border, jnp.result_type(ws))
     return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise)
@@ -933,10 +937,13 @@ class _Riser(Problem):
         return x0
 
     def residual(self, xp):
+        return self.fun(xp)[0]
+
+    def residual_with_aux(self, xp):
         return self.fun(xp)
 
-    def noise(self, xp):
-        return self.bound(xp)
+    def noise(self, xp, f):
+        return self.bound(xp, f)
 
     def linear_solver(self):
         return self.solver
