@@ -504,9 +504,9 @@ BAD = [
     (_phi(mu="-0.3"), "--mu"),
     (_phi(mu="-5e1"), "--mu: must lie in [0, inf)"),
     (_phi(e_w="1.5"), "--e-w"),
-    (_phi(slip="nan"), "--slip"),
+    (_phi(slip="nan"), "--slip: must be a finite number; got 'nan'"),
     (_phi(slip="-inf"), "--slip"),
-    (_phi(theta="inf"), "--theta"),
+    (_phi(theta="inf"), "--theta: must be a finite number in [0, inf); got 'inf'"),
     (_phi(mu="1e309"), "--mu"),  # overflows to inf as it is read
     (_phi(mu="1e308"), "overflow"),  # k = 3.5 mu (1 + e_w) overflows
     (_phi(slip="x"), "not a number"),

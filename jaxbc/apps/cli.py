@@ -96,7 +96,9 @@ def _interval(lo, hi, lo_open, hi_open) -> str:
 
 def _real(lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False):
     """argparse type: a finite float in an interval (the message states the interval)."""
+    bounded = lo > -math.inf or hi < math.inf
     where = _interval(lo, hi, lo_open, hi_open)
+    finite = f"a finite number in {where}" if bounded else "a finite number"
 
     def convert(text):
         try:
@@ -104,7 +106,7 @@ def _real(lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False):
         except ValueError:
             raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
         if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"must be a finite number in {where}; got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be {finite}; got {text!r}")
         if value < lo or value > hi or (lo_open and value == lo) or (hi_open and value == hi):
             raise argparse.ArgumentTypeError(f"must lie in {where}; got {text}")
         return value
