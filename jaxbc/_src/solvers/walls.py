@@ -145,7 +145,7 @@ class Wall:
         elif method is not None:
             kinematics = resolve_kinematics(method, self.kinematics)
             method = as_method(method, kind, kinematics)
-            if is_value(self.mu) and is_value(self.e_w):  # not when JAX unflattens placeholders
+            if is_value(self.mu) and is_value(self.e_w):  # mu=None is refused above
                 method.check_wall(law, _k_now(self.mu, self.e_w), True)
             object.__setattr__(self, "kinematics", kinematics)
         object.__setattr__(self, "method", method)
