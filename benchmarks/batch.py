@@ -36,7 +36,7 @@ import json, time, statistics, jax, numpy as np
 jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp
 from jaxbc import couette, riser
-from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS
+from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS, FUSION_OFF_OPTIONS
 N_CELLS = {cells}
 RISER_CELLS = {riser_cells}
 RF = riser.RiserFlow(radius=0.015, solids_flux=20.0, gas_flux=6.0)
@@ -73,7 +73,7 @@ print(json.dumps(dict(first_call=first, later_solve=later, converged=bool(s.conv
 
 BATCH = """
 mus = jnp.linspace(0.1, 0.6, {batch})
-options = dict(default=None, fast=FAST_COMPILE_OPTIONS)[{options!r}]
+options = dict(default=None, fast=FAST_COMPILE_OPTIONS, fusion_off=FUSION_OFF_OPTIONS)[{options!r}]
 chunk = {chunk}
 if chunk:  # a scan over chunks of `chunk` walls, each chunk a vmap
     batched = lambda m: jax.lax.map(SOLVE, m, batch_size=chunk if chunk > 1 else None)
@@ -137,7 +137,7 @@ def main(argv=None):
     ap.add_argument("--batch", type=int, default=256, help="walls in the batch (256)")
     ap.add_argument("--cells", type=int, default=200, help="Couette cells (200)")
     ap.add_argument("--riser-cells", type=int, default=100, help="riser cells (100)")
-    ap.add_argument("--options", choices=("default", "fast"), default="default",
+    ap.add_argument("--options", choices=("default", "fast", "fusion_off"), default="default",
                     help="XLA options of the batch's jit (default: XLA's)")  # fmt: skip
     ap.add_argument("--chunk", type=int, default=0,
                     help="0: jax.vmap over the batch (default); K >= 1: jax.lax.map, "
