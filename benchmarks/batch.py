@@ -20,6 +20,9 @@ Printed: the times, the StableHLO size of the batch program, the Newton iteratio
 batch (a batched `while_loop` runs until its slowest entry converges) and the two ratios of
 the targets: batch time per solve / single later solve (target <= 0.2) and batch compile and
 first run / single first call (target <= 1.5). Couette: 200 cells; riser: 100 cells, mode (b).
+
+Every child compiles: `JAX_COMPILATION_CACHE_DIR` is dropped from the children's environment,
+so no persistent compilation cache (the test suite's, or one set by the caller) is read.
 """
 
 from __future__ import annotations
@@ -103,9 +106,16 @@ print(json.dumps(dict(
 """
 
 
+def child_env() -> dict:
+    """This process's environment without `JAX_COMPILATION_CACHE_DIR`: a first call compiles."""
+    return {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+
+
 def child(code: str, **fmt) -> dict:
     script = SETUP.format(**fmt) + code.format(**fmt)
-    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=child_env()
+    )
     if res.returncode:
         raise RuntimeError(f"benchmark child failed:\n{res.stderr[-4000:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])

@@ -7,6 +7,9 @@ included), ``--repeats`` times; the median is reported. The baseline is the same
 inside the caller's own ``jax.jit``, which compiles with XLA's default options: the ratio
 says what the solvers' own compilation settings (``jaxbc._src.solvers.compile``) buy, measured
 in the same run. "later solve" is the median of 7 solves after compilation. Float64, CPU.
+
+Every child compiles: `JAX_COMPILATION_CACHE_DIR` is dropped from the children's environment,
+so no persistent compilation cache (the test suite's, or one set by the caller) is read.
 """
 
 from __future__ import annotations
@@ -63,10 +66,15 @@ print(later(couette_solve), later(riser_solve))
 """
 
 
+def child_env() -> dict:
+    """This process's environment without `JAX_COMPILATION_CACHE_DIR`: a first call compiles."""
+    return {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+
+
 def run(code: str) -> float:
     script = SETUP + f"t0 = time.perf_counter()\n{code}\nprint(time.perf_counter() - t0)\n"
     out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, env=child_env()
     ).stdout
     return float(out.split()[-1])
 
@@ -80,7 +88,11 @@ def main(argv=None):
     rows = {name: statistics.median(run(code) for _ in range(args.repeats))
             for name, code in CASES.items()}  # fmt: skip
     later = subprocess.run(
-        [sys.executable, "-c", SETUP + LATER], capture_output=True, text=True, check=True
+        [sys.executable, "-c", SETUP + LATER],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=child_env(),
     ).stdout.split()
     rows["couette: later solve"], rows["riser: later solve"] = map(float, later)
     load = (os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan"), load_before)

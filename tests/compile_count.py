@@ -1,13 +1,17 @@
 """Count what JAX compiles inside a block, from JAX's own monitoring events.
 
 Independent of the order of the tests (a count of events, not of notes on stderr) and of wall
-clock time.
+clock time. A program loaded from the run's persistent compilation cache (tests/conftest.py)
+counts as one compilation: JAX emits the compile event around the cache lookup
+(`tests/test_compile_cache.py` checks it), so "nothing compiles" means no new program, cached
+or not.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 
 import jax
 
@@ -38,3 +42,13 @@ def count_compilations():
         yield c
     finally:
         jax.monitoring.unregister_event_duration_listener(listen)
+
+
+def without_compilation_cache(env=None) -> dict:
+    """`env` (default: this process's environment) without `JAX_COMPILATION_CACHE_DIR`.
+
+    For a subprocess that times its own compilation (a benchmark): it reads no persistent cache.
+    """
+    env = dict(os.environ if env is None else env)
+    env.pop("JAX_COMPILATION_CACHE_DIR", None)
+    return env

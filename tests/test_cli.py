@@ -23,6 +23,7 @@ from jaxbc import effective_specularity, specularity
 from jaxbc.apps.cli import main
 from jaxbc.export import eq44_c, eq44_fortran, mfix_phip0, surrogate_c, surrogate_fortran
 from jaxbc.surrogate import load_surrogate
+from tests.compile_count import without_compilation_cache
 
 ROOT = Path(__file__).parents[1]
 LAW_REF = json.loads((ROOT / "jaxbc" / "data" / "law_reference.json").read_text())
@@ -41,6 +42,8 @@ BLOCKED = (
 def run_cli(*args, blocked=(), pythonpath=ROOT, expect_root="-", cwd=ROOT, timeout=300):
     """``python -m jaxbc ARGS`` in a new process, as a user runs it."""
     env = {**os.environ, "PYTHONPATH": str(pythonpath), "JAX_PLATFORMS": "cpu"}
+    if args[:1] == ("bench",):  # it times compilation: no persistent cache (tests/conftest.py)
+        env = without_compilation_cache(env)
     cmd = [sys.executable, "-c", BLOCKED, ",".join(blocked), str(expect_root), *map(str, args)]
     return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=env, timeout=timeout)
 

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.compile_count import without_compilation_cache
 from tests.reference.rigid_planar import phi_prime as reference_phi_prime
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -214,5 +215,6 @@ def test_cli_refit(installed):
 
 def test_cli_bench_quick_json(installed):
     py, work, env = installed
+    env = without_compilation_cache(env)  # it times compilation: no persistent cache
     p = _run([py, "-m", "jaxbc", "bench", "--quick", "--json"], cwd=work, env=env, timeout=600)
     json.loads(p.stdout)
