@@ -471,7 +471,7 @@ def test_exact_within_rounding_of_mpmath():
                 # ("int too large to convert to float", r = 1e8, k = 1.7e187); there P(x) is 0
                 # or 1 to far more than 40 + extra digits (Q(x) < e^(-x^2/2) < 10^(-1e307))
                 patch.setattr(rigid_planar, "_P", _ncdf_any)
-                ref = float(rigid_planar.phi_prime(r, k, dps=40 + int(extra))[0])
+                ref = float(rigid_planar.phi_prime(r, k, dps=40 + int(extra), derivatives=False)[0])
         out = float(fj(np.float64(r), np.float64(k)))
         assert abs(out - ref) <= STATED[COMBOS[0]][0] * ref, (r, k, out, ref)
 

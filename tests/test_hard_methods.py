@@ -195,7 +195,7 @@ def test_quadrature_small_k_rigid_planar_vs_mpmath():
     # between the all-sliding limit and k ~ 1: the integral definition in 40-digit mpmath
     for r in (0.0, 0.3, 1.0, 3.0):
         for k in (1e-8, 1e-6, 1e-4, 1e-2):
-            ref = float(mp_rigid_planar(r, k)[0])
+            ref = float(mp_rigid_planar(r, k, derivatives=False)[0])
             assert _es(r, k, method="quadrature") == pytest.approx(ref, rel=1e-13), (r, k)
 
 

@@ -44,7 +44,9 @@ def test_rigid_planar_against_mpmath(rigid):
     cert = float(rigid.max_rel_error)
     assert 0.0 < cert <= 1e-13
     r = np.array([0.0, 0.3, 2.0, 8.0, 1e3])
-    ref = np.array([float(mp_rigid_planar(x, float(rigid.law.k), dps=20)[0]) for x in r])
+    ref = np.array(
+        [float(mp_rigid_planar(x, float(rigid.law.k), dps=20, derivatives=False)[0]) for x in r]
+    )
     err = np.max(np.abs(np.asarray(rigid(r)) / ref - 1.0))
     assert err <= cert + FLOORS["exact"]
     # and the far tail is 2k/(7 sqrt(6 pi) r)
@@ -219,7 +221,7 @@ def test_defect_12_every_k_builds_rigid_planar(rtol):
         assert 0.0 <= cert <= rtol, (k, cert)
         if k in (100.0, 1e4) and rtol == 1e-13:
             r = np.array([0.7, 0.35 * k, 3.0 * k])
-            ref = np.array([float(mp_rigid_planar(x, k, dps=20)[0]) for x in r])
+            ref = np.array([float(mp_rigid_planar(x, k, dps=20, derivatives=False)[0]) for x in r])
             err = np.max(np.abs(np.asarray(m(r)) / ref - 1.0))
             assert err <= cert + FLOORS["exact"], (k, err, cert)
 

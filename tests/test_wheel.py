@@ -201,7 +201,7 @@ def test_cli_phi_json(installed):
     assert out["k"] == pytest.approx(k, rel=1e-15)
     assert out["r"] == pytest.approx(slip / math.sqrt(0.3), rel=1e-15)
     # the integral definition (Eq. 39-41) in mpmath, not the closed form the CLI evaluates
-    ref = float(reference_phi_prime(out["r"], k, dps=30)[0])
+    ref = float(reference_phi_prime(out["r"], k, dps=30, derivatives=False)[0])
     assert out["phi_prime"] == pytest.approx(ref, rel=1e-13)
     assert out["phi"] == pytest.approx(ref, rel=1e-13)  # no spin: phi = phi'
 

@@ -43,8 +43,12 @@ def _breaks(v, k):
     return sorted(pts)
 
 
-def phi_prime(r, k, dps=DPS):
-    """Return (phi', d phi'/dr, d phi'/dk) as mpmath numbers."""
+def phi_prime(r, k, dps=DPS, derivatives=True):
+    """Return (phi', d phi'/dr, d phi'/dk) as mpmath numbers.
+
+    With `derivatives=False`, (phi', None, None): the same phi' (the same quadrature, to the
+    last digit), without the two quadratures of the derivatives (a third of the time).
+    """
     with mp.workdps(dps):
         r = abs(mp.mpf(r))
         k = mp.mpf(k)
@@ -52,13 +56,17 @@ def phi_prime(r, k, dps=DPS):
         pts = _breaks(v, k)
         if r == 0:
             val = 2 * mp.quad(lambda t: _N(t) * mp.erf(k * t / mp.sqrt(2)), pts) / 7
+            if not derivatives:
+                return val, None, None
             dk = 2 * mp.quad(lambda t: _N(t) * t * 2 * _N(k * t), pts) / 7
             return val, mp.mpf(0), dk
         quad = lambda f: mp.quad(f, pts, maxdegree=10)  # noqa: E731
         mean = quad(lambda t: _N(t) * _M(v, k * t))
+        val = 2 * mean / (7 * v)
+        if not derivatives:
+            return val, None, None
         dmean_dv = quad(lambda t: _N(t) * (_P(v + k * t) - _P(v - k * t)))
         dmean_dk = quad(lambda t: _N(t) * t * (_P(v - k * t) + _P(v + k * t) - 1))
-        val = 2 * mean / (7 * v)
         dv = 2 * dmean_dv / (7 * v) - val / v
         dk = 2 * dmean_dk / (7 * v)
         return val, dv * mp.sqrt(3), dk
