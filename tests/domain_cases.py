@@ -211,7 +211,7 @@ def rigid_planar_d_rphi_dr(r, k):
     rigid law with the planar step, by SciPy's Owen's T (independent of the library)."""
     r = np.asarray(r, np.float64)
     k = np.asarray(k, np.float64)
-    with np.errstate(over="ignore"):
+    with np.errstate(over="ignore", divide="ignore"):  # the branch not taken (k = 0)
         c = np.where(k < 1e150, 1.0 / np.sqrt(1.0 + k * k), 1.0 / k)
     return (4.0 / 7.0) * owens_t(c * math.sqrt(3.0) * np.abs(r), k)
 
