@@ -408,7 +408,7 @@ def lun_closures(alpha, theta, material: Material) -> LunClosures:
         contact, inv_g0 = bagnold_terms(jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max)
         ag = alpha_max * contact
     else:
-        g0 = (1.0 - 0.5 * alpha) / (1.0 - alpha) ** 3
+        g0 = radial_distribution(alpha, material)  # Carnahan–Starling: no cube root to share
         ag, inv_g0 = alpha * g0, 1.0 / g0
         contact = ag / jnp.asarray(material.alpha_max, ag.dtype)
     terms = (alpha, theta, ag, inv_g0, material)

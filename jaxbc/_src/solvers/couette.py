@@ -75,7 +75,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import UNKNOWN, value_now
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import Material, dissipation_rate, lun_closures
@@ -86,6 +85,7 @@ from jaxbc._src.solvers.walls import (
     check_arguments,
     check_specs,
     check_wall,
+    checked_pair,
     control_specs,
     material_specs,
     ratio,
@@ -457,10 +457,7 @@ def _driven(bottom: Wall, top: Wall) -> Spec:
         return w.phi if w.phi is not None else w.mu
 
     def larger():
-        a, b = value_now(friction(bottom)), value_now(friction(top))
-        if a is not UNKNOWN and b is not UNKNOWN:
-            return np.maximum(np.asarray(a, float), np.asarray(b, float))
-        return jnp.maximum(friction(bottom), friction(top))
+        return checked_pair(np.maximum, jnp.maximum, friction(bottom), friction(top))
 
     hint = (
         "Both walls are frictionless (mu = 0 or phi = 0): no stress reaches the flow, so the "

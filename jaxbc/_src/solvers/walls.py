@@ -300,14 +300,20 @@ def control_specs(tol, max_iter) -> list[Spec]:
     return [Spec("tol", tol, 0.0, lo_open=True), Spec("max_iter", max_iter, 1.0)]
 
 
-def ratio(a, b):
-    """`a / b` in NumPy when both values are known now (no JAX operation), else in JAX (for
-    the checks only: the result carries no derivative)."""
+def checked_pair(np_op, jnp_op, a, b):
+    """`op(a, b)` for a check: `np_op` in NumPy when both values are known now
+    (concrete, or an eager `grad`'s tracers: no JAX operation, nothing compiled), else
+    `jnp_op` in JAX; the result carries no derivative."""
     a_now, b_now = value_now(a), value_now(b)
     if a_now is not UNKNOWN and b_now is not UNKNOWN:
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # inf: refused
-            return np.asarray(a_now) / np.asarray(b_now)
-    return jnp.asarray(a) / jnp.asarray(b)
+            return np_op(np.asarray(a_now), np.asarray(b_now))
+    return jnp_op(jnp.asarray(a), jnp.asarray(b))
+
+
+def ratio(a, b):
+    """`a / b` for a check (:func:`checked_pair`)."""
+    return checked_pair(np.divide, jnp.divide, a, b)
 
 
 def wall_specs(name: str, wall: Wall) -> list[Spec]:
