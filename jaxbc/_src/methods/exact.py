@@ -41,7 +41,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.domain import as_float, check_number, check_range
-from jaxbc._src.methods.special import erf_over_x, erfc_pieces
+from jaxbc._src.methods.special import erf_over_x, erfc_pieces, sqrt_pos
 
 __all__ = ["phi_prime_exact", "phi_prime_exact_and_partials"]
 
@@ -56,9 +56,15 @@ def _settings(dtype):
     return 11, 12, 4.0
 
 
-def _integral(ra, k, derivative=True, rolled=False):
-    """`I`, `dI/dz` at fixed `U`, with `x = sqrt(3/2) |r|`, `z = x c`; `k >= 0`."""
-    dtype = ra.dtype
+def _integral(r, k, derivative=True, rolled=False):
+    """`I`, `dI/dz` at fixed `U` (odd in `r`), `z dI/dz` and `c`, with `x = sqrt(3/2) |r|`,
+    `z = x c`; `k >= 0`.
+
+    Where the whole range lies in region 1 (`x <= 1`, `r = 0` included) the series runs on
+    the signed `z`: `dI/dz` is then an odd polynomial in `r`, so its derivatives at `r = 0` are
+    right (through `|r|` and `sign(r)` the curvature there would be 0)."""
+    dtype = r.dtype
+    ra = jnp.abs(r)
     n_series, n_gl, X = _settings(dtype)
     one = jnp.ones((), dtype)
     hyp = jnp.hypot(one, k)
@@ -70,12 +76,13 @@ def _integral(ra, k, derivative=True, rolled=False):
     # Region 1: w = z cosh u <= 1, i.e. u in [0, ua].
     all_small = x <= 1.0  # z cosh U = x, so the whole range is in region 1
     has1 = all_small | (z < 1.0)
-    z_safe = jnp.where(has1, z, 0.5)
+    z_signed = math.sqrt(1.5) * (r / hyp)
+    z_safe = jnp.where(all_small, z_signed, jnp.where(has1, z, 0.5))
     # The split points enter both neighbouring pieces: each is computed once, without
     # cancellation ((1-z)(1+z), not 1-z^2), so the pieces meet consistently to rounding.
-    sq1 = jnp.sqrt(jnp.maximum((1.0 - z_safe) * (1.0 + z_safe), 0.0))  # z sinh(ua), ua = acosh(1/z)
+    sq1 = sqrt_pos((1.0 - z_safe) * (1.0 + z_safe))  # z sinh(ua), ua = acosh(1/z)
     p = jnp.where(all_small, x, one)  # z cosh(ua)
-    zs = jnp.where(all_small, x * (k * c), sq1)  # z sinh(ua)
+    zs = jnp.where(all_small, z_signed * k, sq1)  # z sinh(ua)
     K = jnp.where(all_small, jnp.arctan(k), jnp.arctan2(sq1, z_safe))  # J_0 = gd(ua)
     z2 = z_safe * z_safe
     p2 = p * p
@@ -113,12 +120,13 @@ def _integral(ra, k, derivative=True, rolled=False):
     # Region 2: 1 <= w <= X. With y = u + log z, w = (e^y + z^2 e^-y)/2 and sech u = z/w,
     # so nothing overflows however small z is.
     zp = jnp.where(z > 0, z, one)
-    sqX = jnp.sqrt(jnp.maximum((X - zp) * (X + zp), 0.0))  # z sinh(ub), ub = acosh(X/z)
+    sqX = sqrt_pos((X - zp) * (X + zp))  # z sinh(ub), ub = acosh(X/z)
     # y at u = U. For k < 1 from z itself, U + log z: region 2 then has z < 1 < x only for
     # x < 1/c, so |log z| < 0.35 and the end is exact to ~eps U (log(x (1 + k c)) has an
     # absolute error ~eps, from rounding its argument and from z != x c in the last bit,
     # i.e. a relative error ~eps/U = eps/k of I: 5e-6 in float32 at r = 0.82, k = 0.044).
-    y_top = jnp.where(k < 1.0, U + jnp.log(zp), jnp.log(x * (1.0 + k * c)))
+    xp = jnp.where(x > 0, x, one)
+    y_top = jnp.where(k < 1.0, U + jnp.log(zp), jnp.log(xp * (1.0 + k * c)))
     ya = jnp.where(z < 1.0, jnp.log1p(sq1), jnp.log(zp))
     yb = jnp.where(x <= X, y_top, jnp.where(z < X, jnp.log(X + sqX), jnp.log(zp)))
     # Widths that start at u = 0 are computed directly (U, or asinh(sinh ub)), not as
@@ -159,7 +167,9 @@ def _integral(ra, k, derivative=True, rolled=False):
     dI3 = -I3 / jnp.where(x > X, zp, one)
 
     dIdz = dI1 + dI2 + dI3
-    z_dIdz = jnp.where(z >= X, -I3, z * dIdz)  # regions 1-2 are empty there; z may be inf
+    # regions 1-2 are empty where z >= X; z may be inf
+    z_dIdz = jnp.where(z >= X, -I3, jnp.where(all_small, z_signed, z) * dIdz)
+    dIdz = jnp.where(all_small, dIdz, jnp.sign(r) * dIdz)
     return I1 + I2 + I3, dIdz, z_dIdz, c
 
 
@@ -169,14 +179,13 @@ def _value_and_partials(r, k, derivative=True):
     # k = inf has no limit (phi' depends on r/k there, docs/model.md): NaN.
     k_inf = jnp.isinf(k)
     k = jnp.where(k_inf, 1.0, k)
-    s = jnp.sign(r)
-    x = math.sqrt(1.5) * jnp.abs(r)
-    I, dIdz, z_dIdz, c = _integral(jnp.abs(r), k, derivative)
+    I, dIdz, z_dIdz, c = _integral(r, k, derivative)
     norm = 1.0 / (7.0 * _SQRT_PI)
     phi = jnp.where(k_inf, jnp.where(jnp.isinf(r), jnp.nan, 1.0 / 7.0), norm * I)
     phi = jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
-    dphi_dr = jnp.where(k_inf, 0.0, norm * math.sqrt(1.5) * s * c * dIdz)
-    dphi_dk = jnp.where(k_inf, 0.0, norm * c * (c * erf_over_x(x) - (k * c) * z_dIdz))
+    dphi_dr = jnp.where(k_inf, 0.0, norm * math.sqrt(1.5) * c * dIdz)
+    e_x = erf_over_x(math.sqrt(1.5) * r)  # even: smooth through r = 0
+    dphi_dk = jnp.where(k_inf, 0.0, norm * c * (c * e_x - (k * c) * z_dIdz))
     return phi, dphi_dr, dphi_dk
 
 
@@ -184,14 +193,13 @@ def partials_finite(r, k, with_r: bool = True, with_k: bool = False):
     """`(phi', d phi'/dr, d phi'/dk)` (`None` where not asked for) for finite `r` and
     `k >= 0`, in one pass of the integral with its series as a scan: the small program of a
     solver's wall (the caller sets the limits at infinity and NaN)."""
-    ra = jnp.abs(r)
-    I, dIdz, z_dIdz, c = _integral(ra, k, derivative=with_r or with_k, rolled=True)
+    I, dIdz, z_dIdz, c = _integral(r, k, derivative=with_r or with_k, rolled=True)
     norm = 1.0 / (7.0 * _SQRT_PI)
     dr = dk = None
     if with_r:
-        dr = (norm * math.sqrt(1.5)) * jnp.sign(r) * c * dIdz
+        dr = (norm * math.sqrt(1.5)) * c * dIdz
     if with_k:
-        dk = norm * c * (c * erf_over_x(math.sqrt(1.5) * ra) - (k * c) * z_dIdz)
+        dk = norm * c * (c * erf_over_x(math.sqrt(1.5) * r) - (k * c) * z_dIdz)
     return norm * I, dr, dk
 
 

@@ -510,18 +510,43 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     g = jnp.where(jnp.isfinite(g), g, 0.0)
     if kinematics == "planar":
         # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
-        # below v_cut the series 2x(1 - x v): the quotient's derivative is 0/0 at tiny v
-        vpos = vn > _v_cut(dtype)
-        vs = jnp.where(vpos, vn, 1.0)
-        dens = _N(ds) * jnp.where(vpos, -jnp.expm1(-2.0 * xs * vs) / vs, 2.0 * xs * (1.0 - xs * vn))
+        # (1 - e^-y)/y, y = 2 x v, by its series below y = 1/4: the quotient's derivatives
+        # cancel there (eps/y^2 relative: 3e-5 of the curvature at r = 1e-6)
+        y = 2.0 * xs * vn
+        dens = _N(ds) * (2.0 * xs) * _series_or(y, 0.25, _expm1_quotient_series, _expm1_quotient)
     else:
-        z = xs * vn
-        zpos = z > _v_cut(dtype)
-        zs = jnp.where(zpos, z, 1.0)
-        i1_over = jnp.where(zpos, i1e(zs) / zs, 0.5 - 0.5 * z)  # I1e(z)/z
+        # I1e(z)/z by its series below z = 1/2 (the quotient's derivatives cancel there)
+        i1_over = _series_or(xs * vn, 0.5, _i1e_over_series, lambda z: i1e(z) / z)
         dens = xs * xs * jnp.exp(-0.5 * ds * ds) * i1_over
     total = jnp.sum(wt * an * g * dens, axis=-1)
     return total, bad
+
+
+def _series_or(y, y_series, series, direct):
+    """`series(y)` for `y < y_series`, else `direct(y)`, each branch at safe arguments."""
+    small = y < y_series
+    return jnp.where(small, series(jnp.where(small, y, 0.0)), direct(jnp.where(small, 1.0, y)))
+
+
+def _expm1_quotient(y):
+    return -jnp.expm1(-y) / y
+
+
+def _expm1_quotient_series(y):
+    """`(1 - e^-y)/y = sum (-y)^j/(j+1)!`, to rounding in float64 for `y < 1/4`."""
+    acc = jnp.full_like(y, 1.0 / math.factorial(13))
+    for j in range(11, -1, -1):
+        acc = 1.0 / math.factorial(j + 1) - y * acc
+    return acc
+
+
+def _i1e_over_series(z):
+    """`e^-z I_1(z)/z = e^-z sum (z^2/4)^j / (2 j! (j+1)!)`, to rounding for `z < 1/2`."""
+    q = 0.25 * z * z
+    acc = jnp.full_like(z, 1.0 / (2 * math.factorial(7) * math.factorial(8)))
+    for j in range(6, -1, -1):
+        acc = 1.0 / (2 * math.factorial(j) * math.factorial(j + 1)) + q * acc
+    return jnp.exp(-z) * acc
 
 
 # --------------------------------------------------------------------------------------------
@@ -596,10 +621,11 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
-    pos = r != 0
-    # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
-    ra = jnp.abs(jnp.where(pos, r, 1.0))
-    v = jnp.where(pos, _SQRT3 * ra, 0.0)
+    # |r| as r times a sign that is never 0: d|r|/dr = 1 at r = 0, so that the curvature of the
+    # even phi'(|r|) there is phi''(0), not 0 (the first derivative phi'(0) * 1 is 0). Not
+    # sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients).
+    ra = r * jnp.where(r < 0, -1.0, 1.0)
+    v = _SQRT3 * ra
     # Large v: the spread of w (1) is negligible against v, and phi' is a function of v/k alone
     # (docs/model.md, Section 10), so (v, k) -> (v_max, k v_max/v). The old clamp v = v_max kept
     # k: phi' stuck at its value for r = v_max/sqrt3 (1.7x too large at r = 1e150).
@@ -632,7 +658,9 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     ref = law.psi_sat if law.psi_sat is not None else (law.breaks[-1] if law.breaks else 7.0)
     scale = 7.0 / ref
     t_lo = jnp.minimum(scale * jnp.maximum(v - L, 0.0) / ks, T_max)
-    t_hi_raw = scale * (v + L + extra) / ks
+    # the window's end moves with sqrt(1 + v^2) >= v, not v: even and smooth in r at r = 0
+    # (with v, the rule's end has a kink there and its curvature in r is off by up to 4e-5)
+    t_hi_raw = scale * (jnp.sqrt(1.0 + v * v) + L + extra) / ks
     t_hi = jnp.minimum(t_hi_raw, T_max)
     if law.psi_sat is not None:  # every collision slides below t_lo: closed form
         # N(0) - N(t_lo) = N(0) (1 - exp(-t_lo^2/2)), without cancellation at small t_lo

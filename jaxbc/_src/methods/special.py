@@ -15,7 +15,7 @@ import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
-__all__ = ["erfc_pieces", "erf_over_x", "ERFC_PIECES_RANGE"]
+__all__ = ["erfc_pieces", "erf_over_x", "sqrt_pos", "ERFC_PIECES_RANGE"]
 
 ERFC_PIECES_RANGE = (1.0, 6.5)
 _L = 2.5
@@ -127,3 +127,13 @@ def erf_over_x(x: ArrayLike) -> jax.Array:
     x2 = xq * xq
     series = (2.0 / math.sqrt(math.pi)) * (1.0 - x2 / 3.0 + x2 * x2 / 10.0)
     return jnp.where(small, series, jax.scipy.special.erf(xs) / xs)
+
+
+def sqrt_pos(a: jax.Array) -> jax.Array:
+    """`sqrt(max(a, 0))` with derivatives of every order finite: 0 where `a <= 0`.
+
+    `jnp.sqrt(jnp.maximum(a, 0))` has the derivative `inf * 0 = NaN` where `a < 0`, which
+    poisons the gradient of a branch that `jnp.where` discards (the double-`where` trick).
+    """
+    pos = a > 0
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, a, 1.0)), 0.0)
