@@ -4,6 +4,7 @@ Public namespace; the implementation is in `jaxbc._src.collision`.
 """
 
 from jaxbc._src.collision import (
+    WU_NU_RANGE,
     WU_POLYNOMIAL,
     CollisionLaw,
     RigidBody,
@@ -15,6 +16,7 @@ from jaxbc._src.collision import (
 __all__ = [
     "CollisionLaw",
     "RigidBody",
+    "WU_NU_RANGE",
     "WU_POLYNOMIAL",
     "WuEtAl",
     "k_parameter",

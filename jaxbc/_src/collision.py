@@ -22,10 +22,10 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.domain import check_arrays, check_range
+from jaxbc._src.domain import UNKNOWN, check_arrays, check_range, value_now
 from jaxbc._src.pytree import pytree
 
-__all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
+__all__ = ["WU_NU_RANGE", "WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
 
 
 def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:
@@ -280,6 +280,26 @@ class RigidBody(CollisionLaw):
 #: Eq. 21's `f/mu = c1 psi + c2 psi^2 + c3 psi^3`, `(c1, c2, c3)`, fitted for `nu = 0.3`.
 WU_POLYNOMIAL = (0.094, 0.0563, -0.0074)
 
+#: The closed range of the Poisson ratio `nu` on which :class:`WuEtAl` is stated (Eq. 22–23):
+#: isotropic elastic solids with `nu >= 0` (`kappa` in `[2/3, 1]`, `psi_crit` in `[5.5, 6]`).
+WU_NU_RANGE = (0.0, 0.5)
+
+_NU_HINT = (
+    "Eq. 23's kappa is the contact stiffness ratio of isotropic elastic solids (nu <= 1/2); "
+    "beyond, psi_crit (Eq. 22) falls to 0 at nu = 12/13 and the cubic of Eq. 21 (fitted for "
+    "nu = 0.3) no longer reaches 1 there."
+)
+
+
+def _check_nu(nu):
+    """`nu` checked against :data:`WU_NU_RANGE`: `ValueError` for a value known now (concrete,
+    or an eager `grad`'s tracer), NaN for a traced entry outside."""
+    lo, hi = WU_NU_RANGE
+    now = value_now(nu)
+    if now is not nu and now is not UNKNOWN:  # an eager grad: its value is known, so raise
+        check_range("nu", now, lo, hi, hint=_NU_HINT, required=True)
+    return check_range("nu", nu, lo, hi, hint=_NU_HINT, required=True)
+
 
 @pytree
 class WuEtAl(CollisionLaw):
@@ -290,20 +310,37 @@ class WuEtAl(CollisionLaw):
     polynomial was fitted for `nu = 0.3` (`psi_crit = 81/14 = 5.786`, where it reaches
     0.99528: `g` jumps by 0.47%).
 
+    The domain `0 <= nu <= 1/2` (:data:`WU_NU_RANGE`): `kappa` of Eq. 23 is Mindlin's ratio of
+    the initial tangential to normal contact stiffness of isotropic elastic solids, whose
+    Poisson ratio cannot exceed 1/2. There `kappa` lies in `[2/3, 1]` and `psi_crit` in
+    `[5.5, 6]`; the cubic stays in `[0, 0.9953]` (it is positive up to `psi = 9.02`), so `g`
+    jumps to 1 at `psi_crit` by 0.76% (`nu = 0`) to 1.11% (`nu = 1/2`). The cubic increases
+    up to its maximum 0.99530 at `psi = 5.802` (`psi_crit` for `nu = 0.284`); for smaller
+    `nu` it falls by at most 2.9e-3 (to 0.9924 at `psi_crit = 6`, `nu = 0`) before the
+    jump. :attr:`phi_prime_bound` (0.2011, the vertex of `g/psi` at `psi = 3.80`) holds:
+    beyond `psi_crit`, `g/psi = 1/psi <= 1/5.5`. Above 1/2, Eq. 22–23 still give a number
+    but describe no material: `psi_crit` falls to 0 at `nu = 12/13` (negative beyond, where
+    Eq. 21 would be all sliding), and the cubic's value at `psi_crit` with it (0.243 at
+    `nu = 0.9`: a jump of 76% to 1), so the law is refused there. Negative (auxetic) `nu`
+    is refused too: the cubic was fitted for `nu = 0.3` and is not stated beyond `[0, 1/2]`.
+
     Parameters
     ----------
     mu, e_w : array_like
         As for :class:`RigidBody`.
     nu : array_like
-        Poisson ratio, `0 <= nu < 1` (default 0.3, the value Eq. 21 was fitted for); stored
-        as a `jax.Array`. It moves `psi_crit` (Eq. 22–23) only: the polynomial of Eq. 21
-        stays the one fitted for `nu = 0.3`.
+        Poisson ratio, `0 <= nu <= 1/2` (default 0.3, the value Eq. 21 was fitted for);
+        stored as a `jax.Array`. It moves `psi_crit` (Eq. 22–23) only: the polynomial of
+        Eq. 21 stays the one fitted for `nu = 0.3`.
 
     Raises
     ------
     ValueError
-        As for :class:`RigidBody`, and for a concrete `nu` outside `[0, 1)` or a
-        non-numeric or complex `nu`. Traced out-of-range entries become NaN instead.
+        As for :class:`RigidBody`, and for a `nu` outside `[0, 1/2]` whose value is known
+        (concrete, or a tracer of an eager `jax.grad`), or a non-numeric or complex `nu`,
+        naming `nu` and its range. Under `jit`/`vmap` out-of-range entries become NaN instead,
+        and so do :attr:`psi_crit` and `g` for a pytree rebuilt with such a `nu` (JAX rebuilds
+        without the constructor): every `phi'` of that law is then NaN.
     """
 
     kind: ClassVar[str] = "wu"
@@ -313,14 +350,16 @@ class WuEtAl(CollisionLaw):
 
     def __post_init__(self):
         super().__post_init__()
-        nu = check_range("nu", self.nu, 0.0, 1.0, hi_open=True, required=True)
-        object.__setattr__(self, "nu", nu)
+        object.__setattr__(self, "nu", _check_nu(self.nu))
 
     @property
     def psi_crit(self):
-        """`psi_crit = (7 kappa - 1)/kappa`, `kappa = 2(1-nu)/(2-nu)` (Eq. 22–23)."""
-        kappa = 2.0 * (1.0 - self.nu) / (2.0 - self.nu)
-        return (7.0 * kappa - 1.0) / kappa
+        """`psi_crit = (7 kappa - 1)/kappa`, `kappa = 2(1-nu)/(2-nu)` (Eq. 22–23); NaN for `nu`
+        outside :data:`WU_NU_RANGE`."""
+        nu = jnp.asarray(self.nu)
+        kappa = 2.0 * (1.0 - nu) / (2.0 - nu)
+        lo, hi = WU_NU_RANGE
+        return jnp.where((nu >= lo) & (nu <= hi), (7.0 * kappa - 1.0) / kappa, jnp.nan)
 
     @property
     def psi_breaks(self) -> tuple:
@@ -338,14 +377,16 @@ class WuEtAl(CollisionLaw):
         return WU_POLYNOMIAL
 
     def g(self, psi):
-        """Impulse ratio `f/mu` of Eq. 21, even in `psi`."""
+        """Impulse ratio `f/mu` of Eq. 21, even in `psi`; NaN where `psi` or `psi_crit` is."""
         a = jnp.abs(psi)
+        pc = self.psi_crit
         c1, c2, c3 = WU_POLYNOMIAL
         # the cubic evaluated at most at psi_crit: at huge psi it overflows and its zero
         # gradient in the discarded branch would be inf * 0 = NaN
-        b = jnp.minimum(a, self.psi_crit)
+        b = jnp.minimum(a, pc)
         poly = ((c3 * b + c2) * b + c1) * b
-        return jnp.where(a < self.psi_crit, poly, jnp.where(jnp.isnan(a), jnp.nan, 1.0))
+        nan = jnp.isnan(a) | jnp.isnan(pc)
+        return jnp.where(a < pc, poly, jnp.where(nan, jnp.nan, 1.0))
 
 
 _BY_NAME = {"rigid": RigidBody, "wu": WuEtAl}

@@ -18,10 +18,11 @@ import math
 from typing import Any, ClassVar
 
 import jax.numpy as jnp
+import numpy as np
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import law_kind
-from jaxbc._src.domain import check_range
+from jaxbc._src.domain import UNKNOWN, check_range, value_now
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -424,12 +425,41 @@ class Surrogate(Method):
     def k_range(self, law_kind):
         return (0.0, 10.0) if law_kind == "wu" else (0.0, _INF)
 
+    def check_wall(self, law, k, by_name):
+        """Raise `ValueError` for a Wu et al. law whose `nu` is known now and is not 0.3."""
+        if law_kind(law) != "wu":
+            return
+        nu = value_now(law.nu)
+        if nu is UNKNOWN:
+            return  # traced: evaluate gives NaN
+        bad = ~_fitted_nu(np.asarray(nu)) & ~np.isnan(nu)
+        if np.any(bad):
+            got = np.ravel(np.asarray(nu)[bad] if np.ndim(nu) else nu)[0].item()
+            raise ValueError(
+                f"nu must be {_SURROGATE_NU} for method 'surrogate' (its Wu et al. "
+                f"coefficients were fitted there only); got {got!r}. For another nu use "
+                "method='quadrature' or jaxbc.wall_model(law)."
+            )
+
     def evaluate(self, r, k, law, kinematics):
         from jaxbc._src.methods.surrogate import load_surrogate, surrogate_phi_prime
 
         phi = surrogate_phi_prime(r, k, load_surrogate(law.kind)["params"])
         # the fitted phi'(0, k) overshoots the bound by up to 9e-4 for k >~ 600 (rigid)
-        return jnp.minimum(phi, law.phi_prime_bound)
+        phi = jnp.minimum(phi, law.phi_prime_bound)
+        if law_kind(law) == "wu":  # fitted at nu = 0.3 only: NaN elsewhere (under jit)
+            phi = jnp.where(_fitted_nu(jnp.asarray(law.nu)), phi, jnp.nan)
+        return phi
+
+
+#: The Poisson ratio the Wu et al. surrogate was fitted for (that of Eq. 21).
+_SURROGATE_NU = 0.3
+
+
+def _fitted_nu(nu):
+    """`nu == 0.3` to float32 rounding (a float32 law cast to float64 stays accepted)."""
+    xp = jnp if isinstance(nu, jnp.ndarray) else np
+    return nu.astype(np.float32) == xp.float32(_SURROGATE_NU)
 
 
 _ALIASES: dict[str, type[Method]] = {
