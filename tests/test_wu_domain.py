@@ -267,3 +267,16 @@ def test_3_surrogate_keeps_nu_point_three():
         lambda n: jaxbc.effective_specularity(0.5, law=WuEtAl(0.3, 0.9, nu=n), method="surrogate")
     )
     assert float(jitted(0.3)) == pytest.approx(ref, rel=9.9e-4)
+
+
+@pytest.mark.parametrize("nu", [NU_LO, NU_HI])
+def test_3_wu_float32_at_the_ends(nu):
+    """float32 in, float32 out, within 1e-5 of the mpmath definition at both ends."""
+    r, mu = np.float32(0.5), np.float32(0.3)
+    law = WuEtAl(mu, np.float32(0.9), nu=np.float32(nu))
+    got = jaxbc.effective_specularity(r, law=law)
+    assert got.dtype == jnp.float32
+    ref = wu_planar_mpmath(
+        0.5, 3.5 * float(mu) * (1 + float(np.float32(0.9))), float(np.float32(nu))
+    )
+    assert float(got) == pytest.approx(ref, rel=1e-5)

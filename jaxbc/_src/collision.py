@@ -25,7 +25,15 @@ from jax.typing import ArrayLike
 from jaxbc._src.domain import UNKNOWN, check_arrays, check_range, value_now
 from jaxbc._src.pytree import pytree
 
-__all__ = ["WU_NU_RANGE", "WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
+__all__ = [
+    "WU_NU_RANGE",
+    "WU_POLYNOMIAL",
+    "CollisionLaw",
+    "RigidBody",
+    "WuEtAl",
+    "k_parameter",
+    "resolve_law",
+]
 
 
 def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:

@@ -406,16 +406,19 @@ class Surrogate(Method):
     `k <= 10` (a fitted polynomial; 1e-3 beyond), clamped to `1/7`, valid for all `k >= 0` (5.3e-4
     for `0.01 <= k <= 10`, 2.9e-3 up to `k = 100`, 3.3e-3 up to `k = 1000`). Wu et al.:
     fitted on `k <= 10` only (9.9e-4 for `0.01 <= k <= 10`, 1.02e-3 as `k -> 0`, 9.7e-2 at
-    `k = 100`), so `k > 10` is
-    refused. Takes no parameters: the
-    coefficients are the shipped ones (:func:`jaxbc.surrogate.load_surrogate`).
+    `k = 100`), so `k > 10` is refused, and at `nu = 0.3` only (Eq. 21's `nu`; its
+    coefficients do not depend on `nu`), so a :class:`~jaxbc.WuEtAl` with another `nu` is
+    refused (`nu` compared in float32). Takes no parameters: the coefficients are the shipped
+    ones (:func:`jaxbc.surrogate.load_surrogate`).
 
     Raises
     ------
     ValueError
         Construction raises nothing. Calling it raises as :func:`jaxbc.effective_specularity`
         does, in particular for concrete `k < 0`, or `k > 10` with the Wu et al. law (NaN
-        under `jit`), and for a user law or `kinematics="full"`.
+        under `jit`), a Wu et al. law whose `nu` is known (concrete, or an eager `grad`'s
+        tracer) and not 0.3, naming `nu` and the quadrature or a wall model to use instead
+        (NaN under `jit`), and for a user law or `kinematics="full"`.
     """
 
     name: ClassVar[str] = "surrogate"

@@ -98,7 +98,8 @@ def effective_specularity(
           planar), 2.5e-10 (full kinematics).
         * `"surrogate"` / :class:`~jaxbc.methods.Surrogate`: smooth fitted expression,
           planar, rigid (all `k`; 5.3e-4 for `0.01 <= k <= 10`, 3.3e-3 to `k = 1000`)
-          or Wu et al. (`k <= 10`; 9.9e-4 for `0.01 <= k <= 10`, 1.02e-3 as `k -> 0`).
+          or Wu et al. (`k <= 10`, `nu = 0.3`; 9.9e-4 for `0.01 <= k <= 10`, 1.02e-3 as
+          `k -> 0`).
         * `"fit"` / :class:`~jaxbc.methods.Fit`: Eq. 43 with Eq. 44 (`k <= 10`) or a
           given `phi0`, rigid, planar; MFiX's `PHIP_JJ`; 7e-2.
         * `"series"` / :class:`~jaxbc.methods.Series`: Eq. 42/A5, rigid, planar, `k < 1`.
@@ -123,15 +124,17 @@ def effective_specularity(
     ValueError
         For a non-numeric `r` or `k`; concrete `k` outside the method's range (`k < 0`
         for every method; `k > 10` for `"fit"` without `phi0` and the Wu surrogate;
-        `k >= 1` for `"series"`), naming the method to use instead; `k` given together
+        `k >= 1` for `"series"`), naming the method to use instead; a Wu et al. law with
+        `nu != 0.3` for `"surrogate"` (fitted there only); `k` given together
         with a law instance, or omitted with a law name; an unknown law, kinematics or method;
         a method that does not support the law or kinematics; an option (`nodes`, `phi0`)
         the method does not take, `nodes` not a shipped rule size, a concrete `phi0`
         outside `[0, 1/7]`; in eager mode, a user law whose `g` is not finite or is
         negative at the quadrature points. Under `jit`, entries with `k` outside the
-        range, or where a user law's `g` is invalid, give NaN (a traced `phi0` outside
-        `[0, 1/7]` becomes NaN in the :class:`~jaxbc.methods.Fit`, but Eq. 43 then takes
-        its sliding branch: the result is finite).
+        range, a surrogate's Wu law with `nu != 0.3`, or where a user law's `g` is invalid,
+        give NaN (a traced `phi0` outside `[0, 1/7]` becomes NaN in the
+        :class:`~jaxbc.methods.Fit`, but Eq. 43 then takes its sliding branch: the result
+        is finite).
     """
     check_arrays(r=r, k=k, phi0=phi0, optional=("k", "phi0"))
     law_obj, k = law_and_k(law, k)
