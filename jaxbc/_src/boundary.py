@@ -37,6 +37,7 @@ from jaxbc._src.domain import (
     check_broadcast,
     check_number,
     check_range,
+    in_float32,
     is_concrete,
 )
 from jaxbc._src.methods.base import Method
@@ -185,6 +186,7 @@ def _bagnold_terms_jvp(primals, tangents):
 bagnold_terms.defjvp(_bagnold_terms_jvp, symbolic_zeros=True)
 
 
+@in_float32
 def bagnold_g0(alpha: ArrayLike, alpha_max: ArrayLike) -> jax.Array:
     """Bagnold's radial distribution `1 / (1 - (alpha/alpha_max)^(1/3))` (Eq. 27's factor).
 
@@ -239,6 +241,7 @@ def _contact(alpha, alpha_max, g0):
     return alpha * g0 / alpha_max
 
 
+@in_float32
 def collisional_wall_stress(
     u_slip: ArrayLike,
     theta: ArrayLike,
@@ -417,6 +420,7 @@ def _cold_wall_slope(u, mu, e_w, law):
     return mu * (1.0 + e_w) * g_inf * jnp.sign(u) / math.sqrt(2.0 * math.pi)
 
 
+@in_float32
 def slip_residual(
     traction: ArrayLike,
     u_slip: ArrayLike,
@@ -474,6 +478,7 @@ def slip_residual(
     return jnp.asarray(traction, s.dtype) + s + friction
 
 
+@in_float32
 def wall_dissipation(
     theta: ArrayLike,
     alpha: ArrayLike,
@@ -531,6 +536,7 @@ def wall_dissipation(
     return dissipation_kernel(theta, contact, rho_p, e_w)
 
 
+@in_float32
 def granular_energy_flux(
     u_slip: ArrayLike,
     theta: ArrayLike,
@@ -594,6 +600,7 @@ def granular_energy_flux(
     return jnp.asarray(u_slip, s.dtype) * s - d
 
 
+@in_float32
 def energy_flux_residual(
     conductive_flux_into_flow: ArrayLike,
     u_slip: ArrayLike,
@@ -637,6 +644,7 @@ def energy_flux_residual(
     return jnp.asarray(conductive_flux_into_flow, net.dtype) - net
 
 
+@in_float32
 def jenkins_sliding_ratio(mu: ArrayLike) -> jax.Array:
     """All-sliding limit of the wall stress ratio, `S/N = mu` (Eq. 47).
 
@@ -658,6 +666,7 @@ def jenkins_sliding_ratio(mu: ArrayLike) -> jax.Array:
     return jnp.asarray(check_range("mu", mu, 0.0, required=True))
 
 
+@in_float32
 def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0) -> jax.Array:
     """No-sliding limit `S/N = (3/7) (1 + beta_0)/(1 + e_w) r` (Eq. 48).
 
@@ -688,6 +697,7 @@ def jenkins_no_sliding_ratio(r: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.
     return (3.0 / 7.0) * (1.0 + beta0) / (1.0 + e_w) * jnp.abs(jnp.asarray(r))
 
 
+@in_float32
 def stress_ratio(r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike) -> jax.Array:
     r"""Wall stress ratio of this model, `S/N = sqrt(6 pi) r phi' / (1 + e_w)` (docs/model.md).
 
@@ -720,6 +730,7 @@ def stress_ratio(r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike) -> jax.Arra
     return math.sqrt(6.0 * math.pi) * jnp.abs(jnp.asarray(r)) * phi_prime / (1.0 + e_w)
 
 
+@in_float32
 def normalised_stress_ratio(
     r: ArrayLike, phi_prime: ArrayLike, e_w: ArrayLike, beta0: ArrayLike = 0.0
 ) -> jax.Array:

@@ -22,12 +22,13 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.domain import check_arrays, check_range
+from jaxbc._src.domain import check_arrays, check_range, in_float32
 from jaxbc._src.pytree import pytree
 
 __all__ = ["WU_POLYNOMIAL", "CollisionLaw", "RigidBody", "WuEtAl", "k_parameter", "resolve_law"]
 
 
+@in_float32
 def k_parameter(mu: ArrayLike, e_w: ArrayLike) -> jax.Array:
     """`k = (7/2) mu (1 + e_w)` (Eq. 15), the no-sliding bound on `|c~_t| / c_n`.
 
@@ -148,6 +149,7 @@ class CollisionLaw:
     def g(self, psi):  # pragma: no cover - overridden
         raise NotImplementedError
 
+    @in_float32
     def psi(self, c_n, c_t, spin_velocity=0.0):
         """Normalised contact-patch angle `psi = 2 tan(theta_ci) / ((1+e_w) mu)` (Eq. 21)."""
         c_n, c_t, spin_velocity = self._kinematics(c_n, c_t, spin_velocity)
@@ -176,10 +178,12 @@ class CollisionLaw:
         a = sn / jnp.where(ok, qn, jnp.ones_like(qn))
         return jnp.where(ok, a, jnp.full_like(a, big)), q, slip
 
+    @in_float32
     def impulse_ratio(self, c_n, c_t, spin_velocity=0.0):
         """`f = |J_t|/|J_n| = mu g(|psi|)` (Eq. 14, 21); `mu g(inf)` where `k c_n = 0`."""
         return self.mu * self.g(self._abs_psi(c_n, c_t, spin_velocity)[0])
 
+    @in_float32
     def tangential_impulse(self, c_n, c_t, spin_velocity=0.0):
         """Tangential momentum the particle gives the wall, per unit mass (Eq. 33–34).
 
@@ -191,6 +195,7 @@ class CollisionLaw:
         a, q, slip = self._abs_psi(c_n, c_t, spin_velocity)
         return (2.0 / 7.0) * q * self.g(a) * jnp.sign(slip)
 
+    @in_float32
     def rebound(self, c_n, c_t, spin_velocity=0.0):
         """Rebound `(c_n,r, c_t,r, R omega_r)` of one collision (Eq. 9–11, 16–19).
 
@@ -202,6 +207,7 @@ class CollisionLaw:
         # Eq. 11 with I = 2mR^2/5: R d(omega) = -(5/2) J_t / m, so R omega_r = R omega_i - (5/2) J_t
         return -self.e_w * c_n, c_t + jt, spin_velocity - 2.5 * jt
 
+    @in_float32
     def tangential_restitution(self, c_n, c_t, spin_velocity=0.0):
         """`e_t = c_t,r / c_t,i` (Eq. 13; Eq. 20 for the rigid body, Eq. 24 for Wu et al.).
 
@@ -220,10 +226,12 @@ class CollisionLaw:
         limit = jnp.where(q > 0, 1.0 - 2.0 * self.g(p) / p, jnp.where(jnp.isnan(q), q, 1.0))
         return jnp.where(at_rest, limit, e_t)
 
+    @in_float32
     def rebound_patch_velocity(self, psi):
         """`Psi_cr = psi - 7 sign(psi) g(|psi|)` (Eq. 25–26)."""
         return psi - 7.0 * jnp.sign(psi) * self.g(jnp.abs(psi))
 
+    @in_float32
     def slides(self, c_n, c_t, spin_velocity=0.0):
         """True where the contact slides throughout (`g = 1`; Eq. 15 / `psi >= psi_crit`)."""
         return self.g(self._abs_psi(c_n, c_t, spin_velocity)[0]) >= 1.0
@@ -272,6 +280,7 @@ class RigidBody(CollisionLaw):
         """`(1/7, 0, 0)`: `g = psi/7` below 7 (Eq. 15)."""
         return (1.0 / 7.0, 0.0, 0.0)
 
+    @in_float32
     def g(self, psi):
         """Impulse ratio `f/mu = min(|psi|/7, 1)`."""
         return jnp.minimum(jnp.abs(psi) / 7.0, 1.0)
@@ -337,6 +346,7 @@ class WuEtAl(CollisionLaw):
         """:data:`WU_POLYNOMIAL`, Eq. 21 (fitted for `nu = 0.3`)."""
         return WU_POLYNOMIAL
 
+    @in_float32
     def g(self, psi):
         """Impulse ratio `f/mu` of Eq. 21, even in `psi`."""
         a = jnp.abs(psi)

@@ -8,6 +8,9 @@ NaN inputs propagate silently in both modes.
 
 from __future__ import annotations
 
+import functools
+import inspect
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -19,6 +22,8 @@ __all__ = [
     "check_choice",
     "check_number",
     "check_range",
+    "in_float32",
+    "is_narrow",
     "UNKNOWN",
     "is_concrete",
     "value_now",
@@ -66,6 +71,65 @@ def as_float(*xs):
     return tuple(jnp.asarray(x, dtype) for x in xs)
 
 
+_ARRAYS = (jax.Array, jax.core.Tracer, np.ndarray, np.generic)
+
+
+def _is_float_array(x) -> bool:
+    return isinstance(x, _ARRAYS) and jnp.issubdtype(x.dtype, jnp.floating)
+
+
+def is_narrow(dtype) -> bool:
+    """True for a floating dtype narrower than float32 (float16, bfloat16, the float8s)."""
+    return jnp.issubdtype(dtype, jnp.floating) and jnp.finfo(dtype).bits < 32
+
+
+def in_float32(fn=None, *, follow: tuple[str, ...] | None = None):
+    """Evaluate a public function in float32 where its floating inputs are narrower (float16,
+    bfloat16), and cast its floating results back to the inputs' dtype.
+
+    The methods lose every digit in half precision (float16's quadrature gave NaN at
+    `r = 0`; `2**-8` resolves no Owen's-T term of bfloat16), so such inputs are widened
+    (exactly) on entry, every check and formula runs in float32, and the floating results, and
+    through the casts the gradients, come back in the narrow dtype: within its rounding of the
+    float32 value. Values beyond the narrow dtype's range overflow to `inf` there. Inputs of
+    float32 or wider pass unchanged, at the cost of one look at the arguments' leaves.
+
+    Parameters
+    ----------
+    fn : callable
+        The public function (or method: `self`'s leaves, a law's parameters, count).
+    follow : tuple of str, optional
+        The arguments whose dtype the result follows (default: every argument, as
+        :func:`as_float` promotes them); a wall model's value follows `r` alone, and `()`
+        keeps the float32 result (a wall model built from a float16 law).
+    """
+
+    def wrap(f):
+        sig = None if follow is None else inspect.signature(f)
+
+        @functools.wraps(f)
+        def inner(*args, **kwargs):
+            floats = [x for x in jax.tree_util.tree_leaves((args, kwargs)) if _is_float_array(x)]
+            if not any(is_narrow(x.dtype) for x in floats):
+                return f(*args, **kwargs)
+            if sig is not None:
+                given = sig.bind(*args, **kwargs).arguments
+                lead = jax.tree_util.tree_leaves([given.get(n) for n in follow])
+                floats = [x for x in lead if _is_float_array(x)]
+            target = jnp.result_type(*floats) if floats else None
+            wide = lambda x: x.astype(np.float32) if _is_float_array(x) and is_narrow(x.dtype) else x  # noqa: E731
+            args, kwargs = jax.tree_util.tree_map(wide, (args, kwargs))
+            out = f(*args, **kwargs)
+            if target is None or not is_narrow(target):
+                return out
+            back = lambda y: y.astype(target) if _is_float_array(y) else y  # noqa: E731
+            return jax.tree_util.tree_map(back, out)
+
+        return inner
+
+    return wrap if fn is None else wrap(fn)
+
+
 def _describe(lo, hi, lo_open, hi_open) -> str:
     left = "(" if lo_open else "["
     right = ")" if (hi_open or hi == np.inf) else "]"
@@ -88,12 +152,17 @@ _REAL = "a real number or an array of real numbers"
 def _dtype_kind(name: str, x) -> str:
     """NumPy dtype kind of `x` (a tracer's too); `ValueError` naming `name` for ragged or
     otherwise unconvertible input."""
-    if isinstance(x, (jax.Array, jax.core.Tracer, np.ndarray, np.generic)):
-        return np.dtype(x.dtype).kind  # not any object with a dtype (`ShapeDtypeStruct`)
+    if isinstance(x, _ARRAYS):  # not any object with a dtype (`ShapeDtypeStruct`)
+        return _kind_of(np.dtype(x.dtype))
     try:
-        return np.asarray(x).dtype.kind
+        return _kind_of(np.asarray(x).dtype)
     except (ValueError, TypeError) as err:  # ragged lists, objects NumPy cannot convert
         raise ValueError(f"{name} must be {_REAL}; got {x!r} ({err}).") from None
+
+
+def _kind_of(dtype) -> str:
+    """NumPy's kind, with `"f"` for ml_dtypes' floats (bfloat16, float8: NumPy's kind `"V"`)."""
+    return "f" if jnp.issubdtype(dtype, jnp.floating) else dtype.kind
 
 
 def check_number(name: str, x, *, required: bool = False):
@@ -101,7 +170,8 @@ def check_number(name: str, x, *, required: bool = False):
 
     Returns `x` unchanged. A string such as `"0.5"` would otherwise fail deep in NumPy;
     complex numbers and complex arrays (NumPy or JAX, traced included: the dtype is known
-    under `jit`) are refused, since every quantity of the model is real. Lists and tuples of
+    under `jit`) are refused, since every quantity of the model is real. Every floating dtype
+    is real, ml_dtypes' bfloat16 (NumPy kind `"V"`) included. Lists and tuples of
     numbers are accepted, as NumPy accepts them; ragged ones are refused.
 
     Parameters
@@ -216,7 +286,7 @@ def check_range(
                 f"{name} must lie in {_describe(lo, hi, lo_open, hi_open)}; got {first!r}."
                 + (f" {hint}" if hint else "")
             )
-        if a.dtype.kind == "f":  # in range: no NaN to insert (and no op to compile)
+        if _kind_of(a.dtype) == "f":  # in range: no NaN to insert (and no op to compile)
             return jnp.asarray(x)
     x = jnp.asarray(x)
     return jnp.where(bad_lo(x) | bad_hi(x), jnp.nan, x)

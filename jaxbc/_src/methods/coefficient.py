@@ -15,7 +15,7 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, k_parameter, law_kind, resolve_law
-from jaxbc._src.domain import as_float, check_arrays, check_number, check_range
+from jaxbc._src.domain import as_float, check_arrays, check_number, check_range, in_float32
 from jaxbc._src.methods.base import Method, as_method, resolve_kinematics
 
 __all__ = [
@@ -55,6 +55,7 @@ def law_and_k(law, k: ArrayLike | None):
     return law_obj, k_parameter(law_obj.mu, law_obj.e_w)
 
 
+@in_float32
 def effective_specularity(
     r: ArrayLike,
     k: ArrayLike | None = None,
@@ -266,6 +267,7 @@ def _contact_slip(u_slip, theta, d_p, dudn):
     return u, theta
 
 
+@in_float32
 def normalised_slip(
     u_slip: ArrayLike,
     theta: ArrayLike,
@@ -347,6 +349,7 @@ def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinemati
     return u, effective_specularity(r, k, law=law, method=method, kinematics=kinematics)
 
 
+@in_float32
 def specularity_times_slip(
     u_slip: ArrayLike,
     theta: ArrayLike,
@@ -385,6 +388,7 @@ def specularity_times_slip(
     return phi_p * u
 
 
+@in_float32
 def specularity(
     u_slip: ArrayLike,
     theta: ArrayLike,

@@ -17,6 +17,7 @@ import jax
 import jax.numpy as jnp
 from jax.typing import ArrayLike
 
+from jaxbc._src.domain import in_float32
 from jaxbc._src.methods.special import erf_over_x
 
 __all__ = [
@@ -42,6 +43,7 @@ MFIX_LINEAR_SLOPE = 0.09094568176225006
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
 
 
+@in_float32
 def phi0_eq44(
     k: ArrayLike, coefficients=EQ44_COEFFICIENTS, *, small_k_linear: bool = True
 ) -> jax.Array:
@@ -81,6 +83,7 @@ def phi0_eq44(
     return poly
 
 
+@in_float32
 def phi_prime_fit(r: ArrayLike, k: ArrayLike, phi0: ArrayLike | None = None) -> jax.Array:
     """`phi'` by the working expression Eq. 43, as MFiX's `PHIP_JJ` evaluates it.
 
@@ -145,6 +148,7 @@ def _ratio_jvp(primals, tangents):
     return q, (dx - q * dy) / y
 
 
+@in_float32
 def phi_prime_series(r: ArrayLike, k: ArrayLike) -> jax.Array:
     """`phi'` by the paper's analytic approximation Eq. 42 (= Eq. A5), as printed.
 

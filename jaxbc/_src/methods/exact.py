@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import as_float, check_number, check_range
+from jaxbc._src.domain import as_float, check_number, check_range, in_float32
 from jaxbc._src.methods.special import erf_over_x, erfc_pieces
 
 __all__ = ["phi_prime_exact", "phi_prime_exact_and_partials"]
@@ -256,6 +256,7 @@ def _checked(r, k):
     return jnp.broadcast_arrays(*as_float(r, k))
 
 
+@in_float32
 def phi_prime_exact(r, k):
     r"""Exact effective specularity coefficient `phi'(r, k)`, rigid body, planar step.
 
@@ -286,6 +287,7 @@ def phi_prime_exact(r, k):
     return _phi_compiled(r, k)
 
 
+@in_float32
 def phi_prime_exact_and_partials(r, k):
     """`(phi', d phi'/dr, d phi'/dk)` in one pass, elementwise (what the JVP rule uses).
 

@@ -32,7 +32,7 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, law_kind
-from jaxbc._src.domain import as_float, check_choice, check_number, check_range
+from jaxbc._src.domain import as_float, check_choice, check_number, check_range, in_float32
 from jaxbc._src.methods.base import no_sliding_limit
 from jaxbc._src.methods.coefficient import law_and_k
 
@@ -49,6 +49,7 @@ def _impulse_per_cn(law, k, c_n, slip):
     return (2.0 / 7.0) * k * law.g((jnp.abs(slip) / k) * (7.0 / c_n))
 
 
+@in_float32
 def effective_specularity_mc(
     key: jax.Array,
     r: ArrayLike,

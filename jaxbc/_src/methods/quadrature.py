@@ -65,7 +65,7 @@ import numpy as np
 from jax.scipy.special import erf, erfc, i0e, i1e
 
 from jaxbc._src.collision import law_kind
-from jaxbc._src.domain import is_concrete
+from jaxbc._src.domain import in_float32, is_concrete
 from jaxbc._src.methods.special import erf_over_x
 
 __all__ = [
@@ -702,6 +702,7 @@ def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None, r
     return _phi_prime(r, k, info, kinematics, n, rolled)
 
 
+@in_float32
 def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
     r"""Effective specularity coefficient `phi'(r, k)` by quadrature (Eq. 39–41, docs/model.md).
 

@@ -65,7 +65,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.collision import k_parameter, law_kind
-from jaxbc._src.domain import check_choice, is_concrete
+from jaxbc._src.domain import check_choice, in_float32, is_concrete
 from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
@@ -457,6 +457,7 @@ class WallModel(Method):
     rtol: float
     method: str
 
+    @in_float32(follow=("r",))
     def phi(self, r):
         """`phi'(r)` of this wall: the model's own evaluation (no argument checks), elementwise
         in the floating dtype of `r`; differentiable in `r` and in the coefficients."""
@@ -530,6 +531,7 @@ class WallModel(Method):
         phi = jnp.where(k == jnp.asarray(_k(self.law), dt), phi, jnp.nan)
         return phi, dr, (jnp.zeros_like(phi) if with_k else None)
 
+    @in_float32(follow=("r",))
     def value_and_derivative(self, r):
         """`(phi', d phi'/dr)` in one pass."""
         r = _float_r(r)
@@ -660,6 +662,7 @@ def _check_k(law):
             )
 
 
+@in_float32(follow=())
 def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallModel:
     """Build the wall model `phi'(r)` of one wall: `law` and `kinematics` fixed.
 
