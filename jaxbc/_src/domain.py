@@ -83,6 +83,10 @@ def is_narrow(dtype) -> bool:
     return jnp.issubdtype(dtype, jnp.floating) and jnp.finfo(dtype).bits < 32
 
 
+def _widen(x):
+    return x.astype(np.float32) if _is_float_array(x) and is_narrow(x.dtype) else x
+
+
 def in_float32(fn=None, *, follow: tuple[str, ...] | None = None):
     """Evaluate a public function in float32 where its floating inputs are narrower (float16,
     bfloat16), and cast its floating results back to the inputs' dtype.
@@ -117,8 +121,7 @@ def in_float32(fn=None, *, follow: tuple[str, ...] | None = None):
                 lead = jax.tree_util.tree_leaves([given.get(n) for n in follow])
                 floats = [x for x in lead if _is_float_array(x)]
             target = jnp.result_type(*floats) if floats else None
-            wide = lambda x: x.astype(np.float32) if _is_float_array(x) and is_narrow(x.dtype) else x  # noqa: E731
-            args, kwargs = jax.tree_util.tree_map(wide, (args, kwargs))
+            args, kwargs = jax.tree_util.tree_map(_widen, (args, kwargs))
             out = f(*args, **kwargs)
             if target is None or not is_narrow(target):
                 return out
