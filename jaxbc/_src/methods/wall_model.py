@@ -69,6 +69,7 @@ from jaxbc._src.domain import check_choice, in_float32, is_concrete
 from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
+from jaxbc._src.pytree import pytree
 
 __all__ = ["FLOORS", "K_MAX", "SIZES", "WallModel", "wall_model"]
 
@@ -379,12 +380,6 @@ def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
 # The model
 
 
-def _pytree(cls, data, meta):
-    cls = dataclasses.dataclass(frozen=True, eq=False)(cls)  # hashable by identity (jax.jit)
-    jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)
-    return cls
-
-
 def _float_r(r):
     r = jnp.asarray(r)
     if not jnp.issubdtype(r.dtype, jnp.floating):
@@ -392,6 +387,7 @@ def _float_r(r):
     return r
 
 
+@pytree(meta=("pieces", "terms", "kinematics", "rtol", "method"))
 class WallModel(Method):
     """`phi'(r)` of one wall (fixed law and kinematics), a piecewise Chebyshev series.
 
@@ -409,6 +405,11 @@ class WallModel(Method):
     `couette.Wall(mu, e_w, law=..., method=model)` use it; a different law, `k` or
     kinematics raises `ValueError` (NaN under `jit` for a different `k`). `model(r)` alone
     is :meth:`phi`, the model's own fast evaluation.
+
+    Wall models compare and hash by value (`jaxbc._src.pytree.value_key`): equal when their
+    law, kinematics, `rtol`, sizes, coefficients and certified error are (bit for bit), so a
+    pickled model equals its original and a concrete model can be a static argument of
+    `jax.jit`. A model with traced leaves raises `TypeError` when compared or hashed.
 
     Parameters
     ----------
@@ -539,13 +540,6 @@ class WallModel(Method):
         return _value_and_derivative(
             self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces
         )
-
-
-WallModel = _pytree(
-    WallModel,
-    data=["coef", "scale", "s_top", "max_rel_error", "law"],
-    meta=["pieces", "terms", "kinematics", "rtol", "method"],
-)
 
 
 def _cheb_nodes(n):
