@@ -49,6 +49,20 @@ FIGURE_NAMES = (
     "kinematics",
     "fig9",
 )
+#: `jaxbc._src.fitting.openfoam.OPENFOAM_FILES`, the files of `export --openfoam DIR` relative to
+#: `DIR`, written out for the same reason (kept equal by a test): every one is checked first
+OPENFOAM_FILES = (
+    "jaxbc_wall.c",
+    "jaxbcSpecularity.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.H",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C",
+    "Make/files",
+    "Make/options",
+    "build.sh",
+    "README.md",
+)
 NOTEBOOKS_EXTRA = "pip install 'jaxbc[notebooks]'"
 
 
@@ -165,34 +179,87 @@ def check_writable(option: str, path) -> None:
         path.unlink(missing_ok=True)
 
 
-def check_outputs(outputs) -> None:
-    """Check `(option, path)` pairs (`None` paths skipped): each writable, no path twice.
+def check_outputs(outputs, directories=()) -> None:
+    """Check every path a command writes, before it writes any: each file writable, no path
+    twice, no file where another output needs a directory.
+
+    All of it is inspected first (nothing is created while a check can still fail); then the
+    `directories` are created and probed (:func:`check_output_directory`) and each file
+    whose directory exists is probed (:func:`check_writable`).
 
     Parameters
     ----------
     outputs : iterable of (str, path-like or None)
-        Every output of one command, as `(option, path)`.
+        Every file of one command, as `(option, path)`; the files a directory option writes
+        (`--openfoam DIR`: `DIR/Make/files`, ...) are listed under that option.
+    directories : iterable of (str, path-like)
+        The directories the command creates (with parents) and writes in, as `(option,
+        path)`; a file inside one may lie in a subdirectory that does not exist yet.
 
     Raises
     ------
     UsageError
-        If two options name the same file (after resolving links and `..`), or one cannot be
-        written (:func:`check_writable`).
+        If two options name the same file (after resolving links and `..`), a file is needed
+        as a directory by another output (or is itself an output directory), an existing file
+        stands where a directory must be created, an existing directory where a file is to be
+        written, a file's directory does not exist (and no output directory creates it), or a
+        path cannot be written.
     """
+    files = [(option, Path(path)) for option, path in outputs if path is not None]
+    dirs = [(option, Path(path)) for option, path in directories]
+    _check_paths(files, dirs)
+    for option, path in dirs:
+        check_output_directory(option, path)
+    for option, path in files:
+        if path.parent.is_dir():
+            check_writable(option, path)
+
+
+def _check_paths(files, dirs) -> None:
+    """The inspections of :func:`check_outputs` (nothing is created)."""
+    key = os.path.realpath
     seen = {}
-    for option, path in outputs:
-        if path is None:
-            continue
-        key = os.path.realpath(path)
-        if key in seen:
+    for option, path in files:
+        if key(path) in seen:
             raise UsageError(
-                f"{seen[key]} and {option} name the same file {path}: the second would "
+                f"{seen[key(path)]} and {option} name the same file {path}: the second would "
                 "overwrite the first; give two paths."
             )
-        seen[key] = option
-    for option, path in outputs:
-        if path is not None:
-            check_writable(option, path)
+        seen[key(path)] = option
+    roots = [(option, Path(key(d))) for option, d in dirs]
+    needed = {}  # realpath of a directory an output needs -> (option, the output)
+    for option, path in [*files, *dirs]:
+        for parent in Path(key(path)).parents:
+            needed.setdefault(str(parent), (option, path))
+    for option, d in roots:
+        needed.setdefault(str(d), (option, d))
+    for option, path in files:
+        if key(path) in needed:
+            other, out = needed[key(path)]
+            raise UsageError(
+                f"{option} {path}: {other} needs it as a directory (for {out}); give another path."
+            )
+    for option, d in dirs:
+        if d.exists() and not d.is_dir():
+            raise UsageError(f"{option} {d}: exists and is not a directory.")
+    for option, path in files:
+        if path.is_dir():
+            raise UsageError(f"{option} {path}: is a directory, not a file.")
+        real = Path(key(path))
+        root = next((r for _, r in roots if r in real.parents), None)
+        if root is None:
+            if not real.parent.is_dir():
+                raise UsageError(f"{option} {path}: the directory {path.parent} does not exist.")
+            continue
+        for i, parent in enumerate(real.parents):  # the directories below the output one, it
+            if parent != root and root not in parent.parents:
+                break
+            if parent.exists() and not parent.is_dir():
+                shown = path.parents[i] if i < len(path.parents) else parent  # as given
+                raise UsageError(
+                    f"{option} {path}: {shown} exists and is not a directory; move it, or "
+                    "give another directory."
+                )
 
 
 def check_output_directory(option: str, path) -> None:
@@ -737,8 +804,12 @@ def _run_scene(args):
 
 
 def _export_outputs(args):
-    """`(option, path)` of every file `export` writes (`None`: not asked for)."""
-    return [("--fortran", args.fortran), ("--c", args.c)]
+    """`(option, path)` of every file `export` writes (`None`: not asked for), the files of
+    `--openfoam DIR` (:data:`OPENFOAM_FILES`) included."""
+    outputs = [("--fortran", args.fortran), ("--c", args.c)]
+    if args.openfoam is not None:
+        outputs += [("--openfoam", args.openfoam / rel) for rel in OPENFOAM_FILES]
+    return outputs
 
 
 def _check_export(args):
@@ -748,9 +819,8 @@ def _check_export(args):
         raise UsageError(
             "give " + ", ".join(f"{o} FILE" for o, _ in outputs) + " and/or --openfoam DIR."
         )
-    check_outputs(outputs)
-    if args.openfoam is not None:
-        check_output_directory("--openfoam", args.openfoam)
+    dirs = [] if args.openfoam is None else [("--openfoam", args.openfoam)]
+    check_outputs(outputs, dirs)
 
 
 def _run_export(args):

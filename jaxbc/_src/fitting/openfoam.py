@@ -18,6 +18,7 @@ jaxbc is BSD-3-Clause.
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from pathlib import Path
@@ -27,7 +28,7 @@ import numpy as np
 from jaxbc._src.fitting.wall_export import wall_c
 from jaxbc._src.methods import wall_model as _wm
 
-__all__ = ["SOLVERS", "openfoam_sources", "write_openfoam"]
+__all__ = ["OPENFOAM_FILES", "SOLVERS", "openfoam_sources", "write_openfoam"]
 
 #: the solvers a library is built for (one library each: each solver has its own `twoPhaseSystem`)
 SOLVERS = ("twoPhaseEulerFoam", "reactingTwoPhaseEulerFoam")
@@ -1138,6 +1139,21 @@ def _model_info(model) -> list[str]:
     ]
 
 
+#: The files of the OpenFOAM library, relative to its directory (:func:`openfoam_sources`).
+OPENFOAM_FILES = (
+    "jaxbc_wall.c",
+    "jaxbcSpecularity.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.H",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C",
+    "Make/files",
+    "Make/options",
+    "build.sh",
+    "README.md",
+)
+
+
 def openfoam_sources(model) -> dict[str, str]:
     """The files of the OpenFOAM library for one wall, as a mapping relative path -> text.
 
@@ -1172,18 +1188,33 @@ def openfoam_sources(model) -> dict[str, str]:
             .replace("@E_W@", _literal(np.asarray(law.e_w)))
         )
 
-    return {
-        "jaxbc_wall.c": c_src,
-        "jaxbcSpecularity.H": fill(_SPEC_H),
-        "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.H": fill(_SLIP_H),
-        "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C": fill(_SLIP_C),
-        "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.H": fill(_THETA_H),
-        "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C": fill(_THETA_C),
-        "Make/files": _MAKE_FILES,
-        "Make/options": _MAKE_OPTIONS,
-        "build.sh": _BUILD_SH,
-        "README.md": _README.replace("@INFO@", "\n".join("- " + s for s in info)),
-    }
+    texts = (
+        c_src,
+        fill(_SPEC_H),
+        fill(_SLIP_H),
+        fill(_SLIP_C),
+        fill(_THETA_H),
+        fill(_THETA_C),
+        _MAKE_FILES,
+        _MAKE_OPTIONS,
+        _BUILD_SH,
+        _README.replace("@INFO@", "\n".join("- " + s for s in info)),
+    )
+    return dict(zip(OPENFOAM_FILES, texts, strict=True))
+
+
+def _check_tree(root: Path, rels) -> None:
+    """Raise `OSError` naming the path if a file stands where one of the library's directories
+    must be, or a directory where one of its files must be: before any file is written."""
+    for rel in rels:
+        path = root / rel
+        for parent in path.parents[: len(Path(rel).parts)]:  # its directories, root included
+            if parent.exists() and not parent.is_dir():
+                raise NotADirectoryError(
+                    errno.ENOTDIR, f"exists and is not a directory (needed for {rel})", str(parent)
+                )
+        if path.is_dir():
+            raise IsADirectoryError(errno.EISDIR, "is a directory, not a file", str(path))
 
 
 def write_openfoam(model, directory: str | os.PathLike) -> list[Path]:
@@ -1202,6 +1233,7 @@ def write_openfoam(model, directory: str | os.PathLike) -> list[Path]:
         As for `openfoam_sources`.
     directory : str or os.PathLike
         Created if missing (with parents); files of the same names are overwritten.
+        Every path is checked before any file is written.
 
     Returns
     -------
@@ -1213,10 +1245,14 @@ def write_openfoam(model, directory: str | os.PathLike) -> list[Path]:
     ValueError, TypeError, AttributeError
         As for `openfoam_sources`; then nothing is written.
     OSError
-        If `directory` cannot be created or written.
+        If `directory` cannot be created or written; `NotADirectoryError` if a file stands
+        where one of its directories must be (`directory/Make` a file),
+        `IsADirectoryError` if a directory stands where one of its files must be (then
+        nothing is written).
     """
     files = openfoam_sources(model)
     root = Path(directory)
+    _check_tree(root, files)
     written = []
     for rel, text in files.items():
         path = root / rel
