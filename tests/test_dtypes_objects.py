@@ -309,3 +309,17 @@ def test_pickled_wall_model_as_jit_static_argument():
     a = jf(jnp.asarray(R), model)
     b = jf(jnp.asarray(R), pickle.loads(pickle.dumps(model)))
     assert count[0] == 1 and np.array_equal(np.asarray(a), np.asarray(b))
+
+
+@pytest.mark.parametrize("half", list(HALF))
+def test_dtypes_half_precision_montecarlo(half):
+    # Monte Carlo against the exact phi'(0, k) = 2 atan(k)/(7 pi), within its error bar
+    dtype = HALF[half]
+    key = jax.random.PRNGKey(0)
+    mean, err = jaxbc.effective_specularity_mc(
+        key, jnp.asarray(0.0, dtype), jnp.asarray(K, dtype), n_samples=200_000
+    )
+    assert mean.dtype == dtype and err.dtype == dtype
+    ref = 2 * math.atan(K) / (7 * math.pi)
+    assert 0 < float(err) < 1e-3
+    assert abs(float(mean) - ref) <= 5 * float(err) + float(jnp.finfo(dtype).eps) * ref

@@ -91,12 +91,12 @@ def in_float32(fn=None, *, follow: tuple[str, ...] | None = None):
     """Evaluate a public function in float32 where its floating inputs are narrower (float16,
     bfloat16), and cast its floating results back to the inputs' dtype.
 
-    The methods lose every digit in half precision (float16's quadrature gave NaN at
-    `r = 0`; `2**-8` resolves no Owen's-T term of bfloat16), so such inputs are widened
-    (exactly) on entry, every check and formula runs in float32, and the floating results, and
-    through the casts the gradients, come back in the narrow dtype: within its rounding of the
-    float32 value. Values beyond the narrow dtype's range overflow to `inf` there. Inputs of
-    float32 or wider pass unchanged, at the cost of one look at the arguments' leaves.
+    The methods are written for float32's rounding and wider (evaluated in float16, the
+    quadrature gave NaN at `r = 0`), so such inputs are widened (exactly) on entry, every
+    check and formula runs in float32, and the floating results, and through the casts the
+    gradients, come back in the narrow dtype: the float32 value rounded once. Values beyond
+    the narrow dtype's range overflow to `inf` there. Inputs of float32 or wider pass
+    unchanged, at the cost of one look at the arguments' leaves.
 
     Parameters
     ----------
