@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import as_float, check_number, check_range
+from jaxbc._src.domain import as_float, check_number, check_range, in_float32
 from jaxbc._src.methods.special import erf_over_x, erfc_pieces, sqrt_pos
 
 __all__ = ["phi_prime_exact", "phi_prime_exact_and_partials"]
@@ -264,6 +264,7 @@ def _checked(r, k):
     return jnp.broadcast_arrays(*as_float(r, k))
 
 
+@in_float32
 def phi_prime_exact(r, k):
     r"""Exact effective specularity coefficient `phi'(r, k)`, rigid body, planar step.
 
@@ -294,6 +295,7 @@ def phi_prime_exact(r, k):
     return _phi_compiled(r, k)
 
 
+@in_float32
 def phi_prime_exact_and_partials(r, k):
     """`(phi', d phi'/dr, d phi'/dk)` in one pass, elementwise (what the JVP rule uses).
 
