@@ -35,7 +35,7 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 from jaxbc._src.boundary import bagnold_contact, bagnold_g0, bagnold_terms
-from jaxbc._src.domain import as_float, check_arrays, check_choice
+from jaxbc._src.domain import as_float, check_arrays, check_choice, check_range
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -122,8 +122,8 @@ def radial_distribution(alpha: ArrayLike, material: Material) -> jax.Array:
     ValueError
         Bagnold only (:func:`jaxbc.bagnold_g0`'s checks): concrete non-numeric `alpha` or
         `alpha_max`, `alpha < 0`, `alpha >= alpha_max` or `alpha_max` outside
-        `(0, 1]`; traced out-of-range entries give NaN instead. Carnahan–Starling checks
-        nothing: `alpha = 1` gives `inf`, `alpha > 1` a negative `g0`.
+        `(0, 1]`; Carnahan–Starling: concrete `alpha` outside `[0, 1)` (its pole at 1).
+        Traced out-of-range entries give NaN instead.
     TypeError
         Never for `alpha` (checked for both): a non-numeric, complex or `None` `alpha` raises
         `ValueError` naming it.
@@ -135,7 +135,18 @@ def radial_distribution(alpha: ArrayLike, material: Material) -> jax.Array:
     check_arrays(alpha=alpha)
     if material.radial == "bagnold":
         return bagnold_g0(alpha, material.alpha_max)
+    # the pole at alpha = 1 (and g0 < 0 beyond it, alpha < 0 unphysical): refused, as
+    # Bagnold's g0 refuses alpha >= alpha_max
+    alpha = check_range("alpha", alpha, 0.0, 1.0, hi_open=True, hint=_CS_HINT)
     (alpha,) = as_float(alpha)
+    return _carnahan_starling(alpha)
+
+
+_CS_HINT = "(Carnahan-Starling g0 = (1 - alpha/2)/(1 - alpha)^3 has its pole at alpha = 1)"
+
+
+def _carnahan_starling(alpha):
+    """Carnahan–Starling `g0`, unchecked (for the solvers, whose `alpha < alpha_max`)."""
     return (1.0 - 0.5 * alpha) / (1.0 - alpha) ** 3
 
 
@@ -147,6 +158,8 @@ def _g0_terms(alpha, theta, material):
     `0 * inf = NaN` where the true derivative of `alpha g0` is 1 (:func:`jaxbc.bagnold_g0`).
     """
     check_arrays(alpha=alpha, theta=theta)
+    # every closure refuses a negative Theta (P would be negative, mu_s, kappa, gamma NaN)
+    theta = check_range("theta", theta, 0.0)
     if material.radial == "bagnold":
         alpha_max = material.alpha_max
         alpha_g0 = jnp.asarray(alpha_max) * bagnold_contact(alpha, alpha_max)
@@ -177,10 +190,10 @@ def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (Bagnold) or `0 <= alpha < 1`
+        (Carnahan–Starling); see :func:`radial_distribution`.
     theta : array_like
-        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
-        gives a negative `P`).
+        Granular temperature `Theta >= 0`, m^2/s^2 (checked, as in every closure).
     material : Material
         Particle properties (`e`, `d_p`, `rho_p`; `radial` and `alpha_max` for
         `g0`); not checked here.
@@ -194,9 +207,11 @@ def solids_pressure(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
-        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
-        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
+        For a concrete `theta < 0`, and as for :func:`radial_distribution` (Bagnold:
+        concrete `alpha` outside `[0, alpha_max)` or `alpha_max` outside `(0, 1]`;
+        Carnahan–Starling: `alpha` outside `[0, 1)`); traced out-of-range entries give NaN
+        (eagerly and under `jit` alike, every closure the same); a non-numeric, complex or
+        `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
         For a non-numeric `material` field.
 
@@ -218,10 +233,10 @@ def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (Bagnold) or `0 <= alpha < 1`
+        (Carnahan–Starling); see :func:`radial_distribution`.
     theta : array_like
-        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
-        gives NaN).
+        Granular temperature `Theta >= 0`, m^2/s^2 (checked, as in every closure).
     material : Material
         Particle properties (`e`, `d_p`, `rho_p`, `lun_alpha`; `radial` and
         `alpha_max` for `g0`); not checked here.
@@ -235,16 +250,20 @@ def shear_viscosity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> j
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
-        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
-        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
+        For a concrete `theta < 0`, and as for :func:`radial_distribution` (Bagnold:
+        concrete `alpha` outside `[0, alpha_max)` or `alpha_max` outside `(0, 1]`;
+        Carnahan–Starling: `alpha` outside `[0, 1)`); traced out-of-range entries give NaN
+        (eagerly and under `jit` alike, every closure the same); a non-numeric, complex or
+        `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
         For a non-numeric `material` field.
 
     Notes
     -----
-    With Bagnold's `g0`, `d mu_s/d alpha = -inf` at `alpha = 0` (the true derivative: `mu_s`
-    carries `1/g0 = 1 - (alpha/alpha_max)^(1/3)`); finite for `alpha > 0` and for
+    With Bagnold's `g0`, `d mu_s/d alpha = -inf` at `alpha = 0` (the true derivative, a genuine
+    singularity, not a rounding artefact: `mu_s` carries `1/g0 = 1 - (alpha/alpha_max)^(1/3)`,
+    so for `Theta > 0`, `d mu_s/d alpha = -((2 + a)/3) mu* / (3 eta (2 - eta) alpha_max^(1/3)
+    alpha^(2/3)) + O(1)` as `alpha -> 0+`); finite for `alpha > 0` and for
     Carnahan–Starling. `d mu_s/d Theta = +inf` at `Theta = 0` (`mu_s ~ sqrt(Theta)`).
     """
     return _viscosity(*_g0_terms(alpha, theta, material), material)
@@ -260,10 +279,10 @@ def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (Bagnold) or `0 <= alpha < 1`
+        (Carnahan–Starling); see :func:`radial_distribution`.
     theta : array_like
-        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
-        gives NaN).
+        Granular temperature `Theta >= 0`, m^2/s^2 (checked, as in every closure).
     material : Material
         Particle properties (`e`, `d_p`, `rho_p`; `radial` and `alpha_max` for
         `g0`); not checked here.
@@ -277,16 +296,18 @@ def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
-        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
-        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
+        For a concrete `theta < 0`, and as for :func:`radial_distribution` (Bagnold:
+        concrete `alpha` outside `[0, alpha_max)` or `alpha_max` outside `(0, 1]`;
+        Carnahan–Starling: `alpha` outside `[0, 1)`); traced out-of-range entries give NaN
+        (eagerly and under `jit` alike, every closure the same); a non-numeric, complex or
+        `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
         For a non-numeric `material` field.
 
     Notes
     -----
     With Bagnold's `g0`, `d kappa/d alpha = -inf` at `alpha = 0` (the true derivative: `kappa`
-    carries `1/g0`); finite for `alpha > 0` and for Carnahan–Starling. `d kappa/d Theta =
+    carries `1/g0`, `d kappa/d alpha = -kappa* / (3 alpha_max^(1/3) alpha^(2/3)) + O(1)`); finite for `alpha > 0` and for Carnahan–Starling. `d kappa/d Theta =
     +inf` at `Theta = 0` (`kappa ~ sqrt(Theta)`).
     """
     return _conductivity(*_g0_terms(alpha, theta, material), material)
@@ -301,10 +322,10 @@ def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> 
     Parameters
     ----------
     alpha : array_like
-        Solids volume fraction, `0 <= alpha < alpha_max` (see :func:`radial_distribution`).
+        Solids volume fraction, `0 <= alpha < alpha_max` (Bagnold) or `0 <= alpha < 1`
+        (Carnahan–Starling); see :func:`radial_distribution`.
     theta : array_like
-        Granular temperature `Theta >= 0`, m^2/s^2 (not checked: a negative `Theta`
-        gives NaN).
+        Granular temperature `Theta >= 0`, m^2/s^2 (checked, as in every closure).
     material : Material
         Particle properties (`e`, `d_p`, `rho_p`; `radial` and `alpha_max` for
         `g0`); not checked here.
@@ -318,9 +339,11 @@ def dissipation_rate(alpha: ArrayLike, theta: ArrayLike, material: Material) -> 
     Raises
     ------
     ValueError
-        As for :func:`radial_distribution` (Bagnold: concrete `alpha` outside
-        `[0, alpha_max)` or `alpha_max` outside `(0, 1]`; traced: NaN); a non-numeric,
-        complex or `None` `alpha` or `theta`, or shapes of them that do not broadcast.
+        For a concrete `theta < 0`, and as for :func:`radial_distribution` (Bagnold:
+        concrete `alpha` outside `[0, alpha_max)` or `alpha_max` outside `(0, 1]`;
+        Carnahan–Starling: `alpha` outside `[0, 1)`); traced out-of-range entries give NaN
+        (eagerly and under `jit` alike, every closure the same); a non-numeric, complex or
+        `None` `alpha` or `theta`, or shapes of them that do not broadcast.
     TypeError
         For a non-numeric `material` field.
 
@@ -408,7 +431,7 @@ def lun_closures(alpha, theta, material: Material) -> LunClosures:
         contact, inv_g0 = bagnold_terms(jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max)
         ag = alpha_max * contact
     else:
-        g0 = radial_distribution(alpha, material)  # Carnahan–Starling: no cube root to share
+        g0 = _carnahan_starling(alpha)  # unchecked, as Bagnold's here: no cube root to share
         ag, inv_g0 = alpha * g0, 1.0 / g0
         contact = ag / jnp.asarray(material.alpha_max, ag.dtype)
     terms = (alpha, theta, ag, inv_g0, material)

@@ -59,7 +59,14 @@ def _top_level(args) -> bool:
 
 
 def _use_fast(args) -> bool:
-    return _top_level(args) and jax.default_backend() == "cpu" and _options_supported()
+    # under `jax.disable_jit()` an ahead-of-time program cannot run (JAX refuses it): the
+    # plain `jax.jit` then evaluates the solve op by op, the same answer, slower
+    return (
+        _top_level(args)
+        and not jax.config.jax_disable_jit
+        and jax.default_backend() == "cpu"
+        and _options_supported()
+    )
 
 
 def _aval(leaf):

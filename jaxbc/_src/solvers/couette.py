@@ -417,6 +417,34 @@ def _initial_guess(n, mat: Material, alpha_mean):
     return (x, logp), mu1 * jnp.sqrt(theta0)
 
 
+#: Continuation stages of the default start (driver `Problem.path`) when Newton fails from the
+#: homogeneous guess; the reference end of the path, inside the range where it converges
+_STAGES = 8
+_ALPHA_REF = 0.03  # alpha_mean / alpha_max at least this (0.0195 for alpha_max = 0.65)
+_E_REF = 0.5  # restitution at least this
+_RATIO_REF = 0.4  # d_p / gap at most this
+
+
+def _path(t, flow: CouetteFlow, material: Material, bottom: Wall, top):
+    """The inputs at `t` along the continuation path: from the reference flow (`t = 0`:
+    `alpha_mean >= 0.03 alpha_max`, `e >= 0.5`, `d_p/gap <= 0.4`, where Newton converges from
+    the homogeneous guess) to the target (`t = 1`, exactly). `alpha_mean` and `e` move
+    geometrically (they span decades), `d_p/gap` linearly, through `gap`; the walls stay."""
+
+    def geometric(target, ref):
+        return jnp.where(t == 1, target, ref * (target / ref) ** t)
+
+    a, e = flow.alpha_mean, material.e
+    ratio = material.d_p / flow.gap
+    ratio_ref = jnp.minimum(ratio, _RATIO_REF)
+    gap = jnp.where(t == 1, flow.gap, material.d_p / (ratio_ref + t * (ratio - ratio_ref)))
+    flow_t = dataclasses.replace(
+        flow, alpha_mean=geometric(a, jnp.maximum(a, _ALPHA_REF * material.alpha_max)), gap=gap
+    )
+    material_t = dataclasses.replace(material, e=geometric(e, jnp.maximum(e, _E_REF)))
+    return flow_t, material_t, bottom, top
+
+
 def _specs(flow, material, bottom, top):
     """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
     return [
@@ -563,8 +591,13 @@ class _Couette(Problem):
         top = bottom if top is None else top
         return _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter)
 
+    stages = _STAGES
+
     def initial(self):
         return _initial_guess(self.n_cells, self.mat, self.flow.alpha_mean)[0]
+
+    def path(self, t):
+        return _path(t, self.flow, self.material, self.bottom, self.inputs[3])
 
     def residual(self, xp):
         return self.residual_with_aux(xp)[0]

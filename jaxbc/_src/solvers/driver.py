@@ -37,7 +37,7 @@ import jax.numpy as jnp
 
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS, implicit_solver
-from jaxbc._src.solvers.newton import implicit_root, newton_iterate
+from jaxbc._src.solvers.newton import NewtonSolution, implicit_root, newton_iterate
 from jaxbc._src.solvers.results import (
     RESULTS,
     ConvergenceError,
@@ -148,6 +148,12 @@ class Problem:
         second time for the bound (`residual` is still required: the derivatives use it).
     step_size(dx)
         Optional: the size of a Newton step for the cap (default: `max |dx|`).
+    path(t)
+        Optional, with the class attribute `stages > 0`: the scene's inputs along a
+        continuation path, `t` (traced, the solve's dtype) from 0 (inputs from which the
+        default start converges) to 1, where it must return `self.inputs` exactly. When
+        Newton fails from the default start, the solve follows the path in `stages` steps,
+        each started from the previous root (eagerly and under `jit`/`vmap` alike).
     dtype(inputs)
         Optional (classmethod): the floating dtype of the solve (default: that of every
         leaf of `inputs`).
@@ -165,6 +171,8 @@ class Problem:
     compile_options: ClassVar[dict] = FAST_COMPILE_OPTIONS
     #: `noise(x)`, or `None`: override with a method to give the rounding-noise bound
     noise: ClassVar[Callable[[Any], Any] | None] = None
+    #: stages of the continuation along :meth:`path` when the default start fails (0: none)
+    stages: ClassVar[int] = 0
 
     def __init__(self, inputs: tuple, n_cells: int):
         self.inputs = inputs
@@ -192,6 +200,9 @@ class Problem:
     def step_size(self, dx: Any) -> jax.Array:
         return jnp.max(jnp.stack([jnp.max(jnp.abs(a)) for a in jax.tree_util.tree_leaves(dx)]))
 
+    def path(self, t: jax.Array) -> tuple:
+        raise NotImplementedError  # optional, with `stages > 0`: see the class docstring
+
     @classmethod
     def dtype(cls, inputs: tuple) -> Any:
         return jnp.result_type(*jax.tree_util.tree_leaves(inputs), float)
@@ -218,7 +229,10 @@ def _solution(p: Problem, sol) -> Solution:
     # a converged solve whose SI outputs overflow (wall_speed ~ 1e300) is `nonfinite`
     result = flag_nonfinite(sol.result, (sol.value, out))
     converged = result == RESULTS.successful
-    bad = lambda a: jnp.where(converged, a, jnp.nan)  # noqa: E731  never a quiet wrong answer
+    # never a quiet wrong answer: NaN fields, and NaN tangents too (a product, not a `where`,
+    # whose tangent would be 0: the gradient of a failed member of a `vmap` was 0.0)
+    nan_unless = jnp.where(converged, 1.0, jnp.nan)
+    bad = lambda a: a * nan_unless.astype(a.dtype)  # noqa: E731
     return p.solution(
         **grid,
         **{k: bad(v) for k, v in out.items()},
@@ -227,6 +241,63 @@ def _solution(p: Problem, sol) -> Solution:
         residual=sol.residual,
         result=result,
     )
+
+
+def _masked(ok, x0):
+    """A non-finite or out-of-range input starts Newton at NaN: `nonfinite`, NaN fields."""
+    return jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
+
+
+def _newton(p: Problem, x0, tol, max_iter):
+    aux = type(p).residual_with_aux is not Problem.residual_with_aux
+    return newton_iterate(p.residual_with_aux if aux else p.residual, x0, p.linear_solver(),
+                          tol=tol, max_steps=max_iter, step_size=p.step_size, noise=p.noise,
+                          has_aux=aux)  # fmt: skip
+
+
+def _continued(problem: type[Problem], p: Problem, ok, n, tol, max_iter):
+    """The start strategy of a scene with a :meth:`Problem.path`: Newton from the default
+    start; if that fails, continuation along the path, `t = 0, 1/K, ..., 1` (`K =
+    problem.stages`), the first stage from its own default start and each later one from the
+    previous root, stopping at the first failed stage (reported: its code, NaN fields).
+
+    One `while_loop` over the stages with the Newton solve as its body, so the residual is
+    traced into the program once (stage 0 is the plain solve, `t = 1`); a solve that
+    converges from the default start runs one pass (under `vmap`, the loop runs while any
+    member continues). The last stage solves the target inputs themselves (the path must
+    return them at `t = 1`): its root and Jacobian are the target's, for the derivatives.
+    `iterations` counts the Newton steps of every stage.
+    """
+    stages = problem.stages
+    x_init = p.initial()
+    dtype = jnp.result_type(*jax.tree_util.tree_leaves(x_init))
+
+    def stage(k, x_prev):
+        t = jnp.where(k == 0, 1.0, (k - 1) / stages).astype(dtype)
+        q = problem(p.path(t), n)
+        x0 = jax.tree_util.tree_map(lambda g, a: jnp.where(k <= 1, g, a), q.initial(), x_prev)
+        return _newton(q, _masked(ok, x0), tol, max_iter)
+
+    def body(carry):
+        k, _, total, _ = carry
+        sol = stage(k, carry[1].value)
+        failed = sol.result != RESULTS.successful
+        # after stage 0 go on only if it failed (and the inputs are valid); after a stage of
+        # the path only if it converged and was not the last (t = 1)
+        go = jnp.where(k == 0, failed & ok, ~failed & (k <= stages))
+        return k + 1, sol, total + sol.iterations, go
+
+    zeros = lambda a: jnp.zeros(a.shape, a.dtype)  # noqa: E731
+    shapes = jax.eval_shape(lambda: p.linear_solver().assemble(lambda t: t))
+    start = NewtonSolution(
+        value=x_init, result=jnp.zeros((), jnp.int32), iterations=jnp.zeros((), jnp.int32),
+        residual=jnp.zeros((), dtype), jacobian=jax.tree_util.tree_map(zeros, shapes),
+    )  # fmt: skip
+    zero = jnp.zeros((), jnp.int32)
+    _, sol, total, _ = jax.lax.while_loop(
+        lambda c: c[3], body, (zero, start, zero, jnp.asarray(True))
+    )
+    return dataclasses.replace(sol, iterations=total)
 
 
 def _programs(problem: type[Problem]) -> Callable:
@@ -239,12 +310,10 @@ def _programs(problem: type[Problem]) -> Callable:
         inputs, tol, max_iter = _cast(problem, inputs, tol, max_iter)
         ok = problem.check(inputs, n, tol, max_iter)  # traced: a mask
         p = problem(inputs, n)
-        # a non-finite or out-of-range input starts Newton at NaN: nonfinite, NaN fields
-        x0 = jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), p.initial())
-        aux = type(p).residual_with_aux is not Problem.residual_with_aux
-        sol = newton_iterate(p.residual_with_aux if aux else p.residual, x0, p.linear_solver(),
-                             tol=tol, max_steps=max_iter, step_size=p.step_size, noise=p.noise,
-                             has_aux=aux)  # fmt: skip
+        if problem.stages:
+            sol = _continued(problem, p, ok, n, tol, max_iter)
+        else:
+            sol = _newton(p, _masked(ok, p.initial()), tol, max_iter)
         return _solution(p, sol), sol
 
     def factor(sol, *args):
