@@ -369,7 +369,11 @@ def _noise(xp, d: _Discrete):
     # the wall terms S, D by what balances them at the root (|tau|, |q|): evaluating them
     # again would trace the specularity a second time into the Newton loop
     s_b, s_t, d_b, d_t = jnp.abs(tau[0]), jnp.abs(tau[-1]), jnp.abs(q[0]), jnp.abs(q[-1])
-    logp = (jnp.abs(jnp.log(d.bulk.pressure)) + 1.0) * scale
+    # log P errs by eps g0 more near packing: alpha = alpha_max sigmoid(z) rounds `1 -
+    # alpha/alpha_max` to eps absolute, and g0 ~ 3/(1 - alpha/alpha_max) (a core near packing
+    # at small e stalled at a residual of 5e-12 on 64 cells, a bound of 9e-15)
+    g0 = d.bulk.contact / jax.nn.sigmoid(x[:, 2])
+    logp = (jnp.abs(jnp.log(d.bulk.pressure)) + 1.0 + g0) * scale
     mom = e_tau[1:] + e_tau[:-1] + jnp.abs(tau[1:]) + jnp.abs(tau[:-1])
     energy = e_q[1:] + e_q[:-1] + e_heat + jnp.abs(q[1:]) + jnp.abs(q[:-1]) + gamma
     wall_b = jnp.stack([e_tau[0] + s_b, e_q[0] + au[0] * s_b + d_b, logp[0]])

@@ -171,6 +171,8 @@ class Problem:
     compile_options: ClassVar[dict] = FAST_COMPILE_OPTIONS
     #: `noise(x)`, or `None`: override with a method to give the rounding-noise bound
     noise: ClassVar[Callable[[Any], Any] | None] = None
+    #: appended to the failure message: the scene's documented range that converges
+    failure_hint: ClassVar[str] = ""
     #: stages of the continuation along :meth:`path` when the default start fails (0: none)
     stages: ClassVar[int] = 0
 
@@ -410,5 +412,6 @@ def solve(
         run = _PROGRAMS[problem] = _programs(problem)
     sol = run(tuple(inputs), int(n_cells), tol, max_iter)
     if throw:
-        raise_on_failure(sol, tol, problem.error, f"{problem.title or problem.name} solve")
+        what = f"{problem.title or problem.name} solve"
+        raise_on_failure(sol, tol, problem.error, what, problem.failure_hint)
     return sol

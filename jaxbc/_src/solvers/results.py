@@ -153,7 +153,7 @@ class ConvergenceError(RuntimeError):
         self.solution = solution
 
 
-def _failure_message(what, codes, iterations, residual, tol) -> tuple[str, RESULTS] | None:
+def _failure_message(what, codes, iterations, residual, tol, hint="") -> tuple[str, RESULTS] | None:
     codes = np.asarray(codes)
     failed = codes != RESULTS.successful
     if not np.any(failed):
@@ -163,13 +163,17 @@ def _failure_message(what, codes, iterations, residual, tol) -> tuple[str, RESUL
         f"{what} did not converge: {result_message(code)}; "
         f"{int(np.max(iterations))} Newton iterations, max scaled residual "
         f"{np.max(np.asarray(residual)):.3e} (tol {float(np.max(tol)):g}). Pass "
-        "throw=False to get the flagged solution instead.",
+        "throw=False to get the flagged solution instead." + (f" {hint}" if hint else ""),
         code,
     )
 
 
 def raise_on_failure(
-    solution: Any, tol: Any, error: type[Exception] = ConvergenceError, what: str = "solve"
+    solution: Any,
+    tol: Any,
+    error: type[Exception] = ConvergenceError,
+    what: str = "solve",
+    hint: str = "",
 ) -> None:
     """Raise `error(message, code, solution)` if any entry of `solution.result` failed.
 
@@ -187,6 +191,8 @@ def raise_on_failure(
         The exception class, :class:`ConvergenceError` or a subclass.
     what : str
         Names the solve in the message ("riser solve").
+    hint : str
+        Appended to the message (the scene's documented range that converges).
 
     Raises
     ------
@@ -195,13 +201,13 @@ def raise_on_failure(
     """
     fields = (solution.result, solution.iterations, solution.residual, tol)
     if all(map(is_concrete, fields)):
-        failed = _failure_message(what, *fields)
+        failed = _failure_message(what, *fields, hint)
         if failed is not None:
             raise error(*failed, solution)
         return
 
     def check(*values):
-        failed = _failure_message(what, *values)
+        failed = _failure_message(what, *values, hint)
         if failed is not None:
             raise error(*failed)
 

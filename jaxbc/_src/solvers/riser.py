@@ -881,8 +881,20 @@ def solve_riser(
         sol = solve(_Riser, (flow, gas, material, wall, start), throw=False, **args)
     if throw:
         tol_used = default_tol(_Riser.dtype((flow, gas, material, wall))) if tol is None else tol
-        raise_on_failure(sol, tol_used, _Riser.error, "riser solve")
+        raise_on_failure(sol, tol_used, _Riser.error, "riser solve", _Riser.failure_hint)
     return sol
+
+
+#: The documented range that converges from the default start (docs/riser.md, measured on the
+#: case R = 15 mm, d_p = 150 um, W_s = 20, W_g = 6, phi = 0.1, 16 and 100 cells), for the
+#: failure message; beyond it, continue with `initial=` from a converged solution
+_RANGE = (
+    "From the default start the riser converges, one parameter at a time about the documented "
+    "case (R = 15 mm, W_s = 20, W_g = 6 kg/m^2/s), for 4 <= W_g <= 6 kg/m^2/s, "
+    "0.5 <= W_s <= 20 kg/m^2/s and radius <= 0.03 m; beyond, start from a converged "
+    "solution with initial= and continue in steps (W_g = 3 was reached from 4 in steps of "
+    "10%)."
+)
 
 
 class _Riser(Problem):
@@ -895,6 +907,7 @@ class _Riser(Problem):
     error = RiserConvergenceError
     grid_fields = ("r",)
     compile_options = FUSION_OFF_OPTIONS
+    failure_hint = _RANGE
 
     def __init__(self, inputs, n_cells):
         super().__init__(inputs, n_cells)
