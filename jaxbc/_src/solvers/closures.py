@@ -307,8 +307,9 @@ def conductivity(alpha: ArrayLike, theta: ArrayLike, material: Material) -> jax.
     Notes
     -----
     With Bagnold's `g0`, `d kappa/d alpha = -inf` at `alpha = 0` (the true derivative: `kappa`
-    carries `1/g0`, `d kappa/d alpha = -kappa* / (3 alpha_max^(1/3) alpha^(2/3)) + O(1)`); finite for `alpha > 0` and for Carnahan–Starling. `d kappa/d Theta =
-    +inf` at `Theta = 0` (`kappa ~ sqrt(Theta)`).
+    carries `1/g0`, `d kappa/d alpha = -kappa* / (3 alpha_max^(1/3) alpha^(2/3)) + O(1)`);
+    finite for `alpha > 0` and for Carnahan–Starling. `d kappa/d Theta = +inf` at
+    `Theta = 0` (`kappa ~ sqrt(Theta)`).
     """
     return _conductivity(*_g0_terms(alpha, theta, material), material)
 

@@ -47,7 +47,10 @@ balance `mu_s (U_w/H)^2 = gamma`), linear `u` without slip. From it Newton conve
 `0.5 <= e <= 1`, `0.5 <= e_w <= 1`, `0.05 <= mu_w <= 1` (to 2 with "exact"; "fit" is
 Eq. 44's range `k < 10`), constant `0.05 <= phi <= 0.8`. Beyond, the core approaches random
 close packing (`alpha -> alpha_max`, `Theta -> 0`: a plug that needs frictional stresses,
-not modelled) or `phi -> 0` removes the shear; non-convergence is then reported.
+not modelled) or `phi -> 0` removes the shear; non-convergence is then reported. When the
+guess fails, the solve continues along :func:`_path` from a reference flow inside that range
+(the driver's `Problem.path`, in the compiled program): `gap = 2 d_p`, `alpha_mean = 1e-3`
+and `e = 1e-3` converge so.
 
 Bad input: every field is checked before anything is compiled (`ValueError` naming it); traced,
 a non-finite or out-of-range entry starts Newton at NaN, so the result is `nonfinite` with
