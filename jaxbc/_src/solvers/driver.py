@@ -268,7 +268,8 @@ def _continued(problem: type[Problem], p: Problem, ok, n, tol, max_iter):
     converges from the default start runs one pass (under `vmap`, the loop runs while any
     member continues). The last stage solves the target inputs themselves (the path must
     return them at `t = 1`): its root and Jacobian are the target's, for the derivatives.
-    `iterations` counts the Newton steps of every stage.
+    `max_iter` bounds each stage; `iterations` are those of the last stage (as the riser's
+    grid sequence reports its last level's).
     """
     stages = problem.stages
     x_init = p.initial()
@@ -281,13 +282,13 @@ def _continued(problem: type[Problem], p: Problem, ok, n, tol, max_iter):
         return _newton(q, _masked(ok, x0), tol, max_iter)
 
     def body(carry):
-        k, _, total, _ = carry
-        sol = stage(k, carry[1].value)
+        k, prev, _ = carry
+        sol = stage(k, prev.value)
         failed = sol.result != RESULTS.successful
         # after stage 0 go on only if it failed (and the inputs are valid); after a stage of
         # the path only if it converged and was not the last (t = 1)
         go = jnp.where(k == 0, failed & ok, ~failed & (k <= stages))
-        return k + 1, sol, total + sol.iterations, go
+        return k + 1, sol, go
 
     zeros = lambda a: jnp.zeros(a.shape, a.dtype)  # noqa: E731
     shapes = jax.eval_shape(lambda: p.linear_solver().assemble(lambda t: t))
@@ -296,10 +297,8 @@ def _continued(problem: type[Problem], p: Problem, ok, n, tol, max_iter):
         residual=jnp.zeros((), dtype), jacobian=jax.tree_util.tree_map(zeros, shapes),
     )  # fmt: skip
     zero = jnp.zeros((), jnp.int32)
-    _, sol, total, _ = jax.lax.while_loop(
-        lambda c: c[3], body, (zero, start, zero, jnp.asarray(True))
-    )
-    return dataclasses.replace(sol, iterations=total)
+    _, sol, _ = jax.lax.while_loop(lambda c: c[2], body, (zero, start, jnp.asarray(True)))
+    return sol
 
 
 def _programs(problem: type[Problem]) -> Callable:
