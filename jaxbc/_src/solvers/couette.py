@@ -47,7 +47,10 @@ balance `mu_s (U_w/H)^2 = gamma`), linear `u` without slip. From it Newton conve
 `0.5 <= e <= 1`, `0.5 <= e_w <= 1`, `0.05 <= mu_w <= 1` (to 2 with "exact"; "fit" is
 Eq. 44's range `k < 10`), constant `0.05 <= phi <= 0.8`. Beyond, the core approaches random
 close packing (`alpha -> alpha_max`, `Theta -> 0`: a plug that needs frictional stresses,
-not modelled) or `phi -> 0` removes the shear; non-convergence is then reported.
+not modelled) or `phi -> 0` removes the shear; non-convergence is then reported. When the
+guess fails, the solve continues along :func:`_path` from a reference flow inside that range
+(the driver's `Problem.path`, in the compiled program): `gap = 2 d_p`, `alpha_mean = 1e-3`
+and `e = 1e-3` converge so.
 
 Bad input: every field is checked before anything is compiled (`ValueError` naming it); traced,
 a non-finite or out-of-range entry starts Newton at NaN, so the result is `nonfinite` with
@@ -369,7 +372,11 @@ def _noise(xp, d: _Discrete):
     # the wall terms S, D by what balances them at the root (|tau|, |q|): evaluating them
     # again would trace the specularity a second time into the Newton loop
     s_b, s_t, d_b, d_t = jnp.abs(tau[0]), jnp.abs(tau[-1]), jnp.abs(q[0]), jnp.abs(q[-1])
-    logp = (jnp.abs(jnp.log(d.bulk.pressure)) + 1.0) * scale
+    # log P errs by eps g0 more near packing: alpha = alpha_max sigmoid(z) rounds `1 -
+    # alpha/alpha_max` to eps absolute, and g0 ~ 3/(1 - alpha/alpha_max) (a core near packing
+    # at small e stalled at a residual of 5e-12 on 64 cells, a bound of 9e-15)
+    g0 = d.bulk.contact / jax.nn.sigmoid(x[:, 2])
+    logp = (jnp.abs(jnp.log(d.bulk.pressure)) + 1.0 + g0) * scale
     mom = e_tau[1:] + e_tau[:-1] + jnp.abs(tau[1:]) + jnp.abs(tau[:-1])
     energy = e_q[1:] + e_q[:-1] + e_heat + jnp.abs(q[1:]) + jnp.abs(q[:-1]) + gamma
     wall_b = jnp.stack([e_tau[0] + s_b, e_q[0] + au[0] * s_b + d_b, logp[0]])
@@ -415,6 +422,34 @@ def _initial_guess(n, mat: Material, alpha_mean):
     # P is linear in Theta at a fixed alpha
     logp = jnp.log(bulk1.pressure * theta0)
     return (x, logp), mu1 * jnp.sqrt(theta0)
+
+
+#: Continuation stages of the default start (driver `Problem.path`) when Newton fails from the
+#: homogeneous guess; the reference end of the path, inside the range where it converges
+_STAGES = 8
+_ALPHA_REF = 0.03  # alpha_mean / alpha_max at least this (0.0195 for alpha_max = 0.65)
+_E_REF = 0.5  # restitution at least this
+_RATIO_REF = 0.4  # d_p / gap at most this
+
+
+def _path(t, flow: CouetteFlow, material: Material, bottom: Wall, top):
+    """The inputs at `t` along the continuation path: from the reference flow (`t = 0`:
+    `alpha_mean >= 0.03 alpha_max`, `e >= 0.5`, `d_p/gap <= 0.4`, where Newton converges from
+    the homogeneous guess) to the target (`t = 1`, exactly). `alpha_mean` and `e` move
+    geometrically (they span decades), `d_p/gap` linearly, through `gap`; the walls stay."""
+
+    def geometric(target, ref):
+        return jnp.where(t == 1, target, ref * (target / ref) ** t)
+
+    a, e = flow.alpha_mean, material.e
+    ratio = material.d_p / flow.gap
+    ratio_ref = jnp.minimum(ratio, _RATIO_REF)
+    gap = jnp.where(t == 1, flow.gap, material.d_p / (ratio_ref + t * (ratio - ratio_ref)))
+    flow_t = dataclasses.replace(
+        flow, alpha_mean=geometric(a, jnp.maximum(a, _ALPHA_REF * material.alpha_max)), gap=gap
+    )
+    material_t = dataclasses.replace(material, e=geometric(e, jnp.maximum(e, _E_REF)))
+    return flow_t, material_t, bottom, top
 
 
 def _specs(flow, material, bottom, top):
@@ -563,8 +598,13 @@ class _Couette(Problem):
         top = bottom if top is None else top
         return _check_inputs(flow, material, bottom, top, n_cells, tol, max_iter)
 
+    stages = _STAGES
+
     def initial(self):
         return _initial_guess(self.n_cells, self.mat, self.flow.alpha_mean)[0]
+
+    def path(self, t):
+        return _path(t, self.flow, self.material, self.bottom, self.inputs[3])
 
     def residual(self, xp):
         return self.residual_with_aux(xp)[0]
