@@ -111,7 +111,7 @@ def calibrate():
                 errs = []
                 for k in ks:
                     law = make_law(name, k / 6.65, 0.9)
-                    c, a, s, rc, ref = wm._build(law, kin, pieces, n, True)
+                    c, _, a, s, rc, ref = wm._build(law, kin, pieces, n, True)
                     errs.append(float(wm._certify(c, a, s, rc, ref, pieces)))
                 worst = int(np.argmax(errs))
                 print(

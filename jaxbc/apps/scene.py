@@ -3,9 +3,13 @@
 `python -m jaxbc scene` lists, for one wall (law, kinematics, `mu`, `e_w`), every
 candidate way of computing `phi'(r)`: Eq. 43 (`fit`), the surrogate, a wall model
 (`jaxbc.wall_model`) built for the tolerance, the exact closed form and quadrature. Each
-gets its max relative error over `r` in `[0, inf)` against the accurate method (exact for
-the rigid body with the planar step, quadrature with 32 nodes otherwise), its throughput
-measured on the spot, and whether it meets the tolerance; the cheapest that does is chosen. A
+gets a bound on its max relative error over `r` in `[0, inf)` against the true `phi'`: its
+deviation from the reference (exact for the rigid body with the planar step, quadrature with
+32 nodes otherwise) plus the reference's own error bound, measured against mpmath
+(`jaxbc._src.methods.wall_model.REFERENCE_ERRORS`); its throughput measured on the spot, and
+whether it meets the tolerance; the cheapest that does is chosen. No method can promise less
+than that bound, the measured floor: a tolerance below it is met by none, and the output says
+so (exit status 0: the listing is still the answer). A
 candidate that does not apply to this wall is listed with the reason. For a frictionless wall
 (`k = 0`) `phi'` is exactly 0 for every `r` (Eq. 39): an error there is the absolute value a
 method returns.
@@ -87,11 +91,12 @@ def scene(
     -------
     dict
         `{"chosen": name or None, "reference": name, "law", "kinematics", "mu", "e_w", "k",
-        "rtol", "error", "candidates": [{"method", "max_rel_error", "values_per_s", "meets",
-        "reason", "note", "certified_max_rel_error"}, ...]}`; a candidate that does not apply
-        has `max_rel_error` and `values_per_s` `None` and a `reason`. The wall model's error
-        is the larger of the one measured here and the one certified on its own check grid
-        (what `export` reports).
+        "rtol", "error", "floor", "below_floor", "candidates": [{"method", "max_rel_error",
+        "values_per_s", "meets", "reason", "note", "certified_max_rel_error"}, ...]}`; a candidate that does not apply
+        has `max_rel_error` and `values_per_s` `None` and a `reason`. Every `max_rel_error`
+        is the deviation measured here plus `floor`, the reference's own error bound (0 for
+        `k = 0`, where the reference is the exact zero); `below_floor` is `rtol < floor`.
+        The wall model's is the larger of that and its certificate (what `export` reports).
 
     Raises
     ------
@@ -102,6 +107,7 @@ def scene(
     import jax.numpy as jnp
 
     import jaxbc
+    from jaxbc._src.methods.wall_model import reference_error
     from jaxbc.methods import Exact, Fit, Quadrature, Surrogate
 
     if law not in LAWS:
@@ -124,12 +130,16 @@ def scene(
     if not np.all(np.isfinite(reference)):
         raise RuntimeError(f"the reference {ref_name} is not finite for this wall (k = {k:g})")
     zero = reference == 0  # only where phi' vanishes: the frictionless wall, k = 0
+    # the reference's own error, measured against mpmath: no method is known more closely
+    kind = "exact" if exact_here else "known"
+    floor = 0.0 if k == 0 else reference_error(kind, kinematics, float)
 
     def error(approx):
-        """Max relative error; where `phi'` is exactly 0 the absolute value (0 if exact)."""
+        """Bound on the max relative error against the true `phi'`: the deviation from the
+        reference plus its own bound; where `phi'` is exactly 0 the absolute value."""
         rel = np.abs(approx / np.where(zero, 1.0, reference) - 1.0)
         err = np.where(zero, np.abs(approx), rel)
-        return float(np.max(err)) if np.all(np.isfinite(approx)) else math.inf
+        return float(np.max(err)) + floor if np.all(np.isfinite(approx)) else math.inf
 
     def measure(name, fn, certified=None, note=None):
         err = error(np.asarray(fn(r)))
@@ -184,7 +194,7 @@ def scene(
             measure(
                 "exact",
                 lambda x: jaxbc.effective_specularity(x, law=wall, method=Exact()),
-                note="the reference itself",
+                note=f"the reference itself, within {floor:.2g} of the true phi'",
             )
         )
     else:
@@ -209,6 +219,8 @@ def scene(
         "k": k,
         "rtol": float(rtol),
         "error": "absolute (phi' = 0 for k = 0)" if k == 0 else "relative",
+        "floor": floor,
+        "below_floor": bool(rtol < floor),
         "candidates": candidates,
     }
 
@@ -218,7 +230,8 @@ def render(out: dict) -> str:
     lines = [
         f"wall: law {out['law']}, {out['kinematics']} kinematics, mu = {out['mu']:g}, "
         f"e_w = {out['e_w']:g} (k = {out['k']:.6g}); rtol = {out['rtol']:g}; errors against "
-        f"{out['reference']} over r in [0, inf)"
+        f"the true phi' over r in [0, inf) (the deviation from {out['reference']} plus its own "
+        f"error bound {out['floor']:.2g})"
     ]
     if out["k"] == 0:
         lines.append("a frictionless wall: phi' = 0 for every r; the errors are absolute")
@@ -234,6 +247,12 @@ def render(out: dict) -> str:
                 f"{mark} {c['method']:<40} {c['max_rel_error']:14.2e} "
                 f"{c['values_per_s']:10.3g}  {'yes' if c['meets'] else 'no'}{note}"
             )
+    if out["below_floor"]:
+        lines.append(
+            f"rtol = {out['rtol']:g} is below the measured floor {out['floor']:.2g}: the "
+            f"reference ({out['reference']}) is itself only known to within {out['floor']:.2g} "
+            "of the true phi' (measured against mpmath), so no method can promise a smaller error"
+        )
     lines.append(f"chosen (*): {out['chosen'] or 'none meets rtol'}")
     return "\n".join(lines)
 
@@ -271,5 +290,9 @@ def execute_export(args) -> int:
     else:
         for path in written:
             print(path)
-        print(f"certified max relative error: {err:.3g} (rtol {args.rtol:g})", file=sys.stderr)
+        print(
+            f"certified max relative error: {err:.3g} (rtol {args.rtol:g}; a bound on the error "
+            "against the true phi', the accurate method's own error included)",
+            file=sys.stderr,
+        )
     return 0

@@ -1133,8 +1133,8 @@ def _model_info(model) -> list[str]:
         f"law: {_wm._law_name(law)}; kinematics: {model.kinematics}",
         f"mu = {float(np.asarray(law.mu))!r}, e_w = {float(np.asarray(law.e_w))!r}, "
         f"k = {float(np.asarray(_wm._k(law)))!r}",
-        f"rtol = {model.rtol:g}; certified max relative error = "
-        f"{float(np.asarray(model.max_rel_error)):.3g} (against {model.method})",
+        f"rtol = {model.rtol:g}",
+        *_wm.certificate_lines(model),
     ]
 
 

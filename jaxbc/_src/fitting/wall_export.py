@@ -38,13 +38,16 @@ def _info(model):
         f"law: {_wm._law_name(law)}{extra}; kinematics: {model.kinematics}",
         f"mu = {float(np.asarray(law.mu))!r}, e_w = {float(np.asarray(_e_w(law)))!r}, "
         f"k = {float(np.asarray(_wm._k(law)))!r}",
-        f"tolerance rtol = {model.rtol:g}; certified max relative error = "
-        f"{float(np.asarray(model.max_rel_error)):.3g} (against {model.method})",
+        f"tolerance rtol = {model.rtol:g}",
+        *_wm.certificate_lines(model),
         f"representation: {model.pieces} + 1 pieces x {model.terms} Chebyshev terms",
         "phip = phi'(r), r = uslip / sqrt(3 g_theta); g_theta = 0 gives 0 (phi'(0) if uslip = 0),",
         "g_theta < 0 or NaN input gives NaN.",
     ]
-    return coef, _geometry(model), lines
+    gain = float(np.asarray(model.gain))
+    if gain != 1.0:  # k < K_LINEAR: the series of k = K_LINEAR, times k / K_LINEAR
+        lines.insert(6, f"gain = {gain!r}: phip = gain * series (phi' is linear in k here)")
+    return coef, gain, _geometry(model), lines
 
 
 def _geometry(model):
@@ -87,7 +90,7 @@ def wall_fortran(model) -> str:
     model : WallModel
         One wall's model from :func:`jaxbc.wall_model`, built for a single law (coefficients of
         shape `(pieces + 1, terms)`) and with concrete fields (not inside `jit`/`vmap`).
-        Its coefficients and `scale` are written as double-precision literals; a model built
+        Its coefficients, `scale` and `gain` are written as double-precision literals; a model built
         in float32 keeps its float32 values (and its certified error, in the header).
 
     Returns
@@ -108,7 +111,7 @@ def wall_fortran(model) -> str:
     AttributeError
         If `model` is not a :class:`~jaxbc.WallModel` (no `law`, `coef`, ...).
     """
-    coef, (a, ends, g, h), lines = _info(model)
+    coef, gain, (a, ends, g, h), lines = _info(model)
     P, n = model.pieces, model.terms
     vals = [_fd(c) for c in coef.ravel()]  # row by row: column-major (nterm, 0:npiece)
     body = _f_list(vals)
@@ -119,7 +122,7 @@ def wall_fortran(model) -> str:
         "  private",
         "  public :: jaxbc_phip",
         f"  integer, parameter :: npiece = {P}, nterm = {n}",
-        f"  double precision, parameter :: scale = {_fd(a)}",
+        f"  double precision, parameter :: scale = {_fd(a)}, gain = {_fd(gain)}",
         f"  double precision, parameter :: q_tail = {_fd(_wm.Q_TAIL)}",
         "  ! ends of the pieces (r_1..r_npiece) and Moebius map of pieces 1..npiece-1",
         "  double precision, parameter :: ends(npiece) = (/ &",
@@ -174,7 +177,7 @@ def wall_fortran(model) -> str:
         "      b2 = b1",
         "      b1 = b0",
         "    end do",
-        "    jaxbc_phip = (coef(1, ip) + x * b1 - b2) * q",
+        "    jaxbc_phip = gain * ((coef(1, ip) + x * b1 - b2) * q)",
         "  end function jaxbc_phip",
         "end module jaxbc_wall",
         "",
@@ -193,7 +196,7 @@ def wall_c(model) -> str:
     model : WallModel
         One wall's model from :func:`jaxbc.wall_model`, built for a single law (coefficients of
         shape `(pieces + 1, terms)`) and with concrete fields (not inside `jit`/`vmap`).
-        Its coefficients and `scale` are written as double-precision literals; a model built
+        Its coefficients, `scale` and `gain` are written as double-precision literals; a model built
         in float32 keeps its float32 values (and its certified error, in the header).
 
     Returns
@@ -214,7 +217,7 @@ def wall_c(model) -> str:
     AttributeError
         If `model` is not a :class:`~jaxbc.WallModel` (no `law`, `coef`, ...).
     """
-    coef, (a, ends, g, h), lines = _info(model)
+    coef, gain, (a, ends, g, h), lines = _info(model)
     P, n = model.pieces, model.terms
     rows = []
     for p in range(P + 1):
@@ -236,7 +239,7 @@ def wall_c(model) -> str:
         "double jaxbc_phip(double uslip, double g_theta)",
         "{",
         f"    const int npiece = {P}, nterm = {n};",
-        f"    const double scale = {a!r}, q_tail = {_wm.Q_TAIL!r};",
+        f"    const double scale = {a!r}, q_tail = {_wm.Q_TAIL!r}, gain = {gain!r};",
         "    double ra, u, g, q = 1.0, x, b0, b1 = 0.0, b2 = 0.0;",
         "    const double *c;",
         "    int ip, j;",
@@ -266,7 +269,7 @@ def wall_c(model) -> str:
         "        b2 = b1;",
         "        b1 = b0;",
         "    }",
-        "    return (c[0] + x * b1 - b2) * q;",
+        "    return gain * ((c[0] + x * b1 - b2) * q);",
         "}",
         "",
     ]

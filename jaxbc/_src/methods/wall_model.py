@@ -48,9 +48,11 @@ per piece equally spaced in the Chebyshev angle `theta = arccos x`, plus `q = q_
 far tail (`|r|` up to `~4e12 a`; `4e4 a` for user laws) and `r = 0`. The interpolation error is,
 to leading order, a multiple of `cos(N theta)`; each point lies within half a step of a check
 point, so the sampled maximum is at least `cos(pi N/(2 (4 N - 1)))` (0.92) of the true one and
-`max_rel_error` is the sampled maximum divided by that factor. It is the one certified figure of
-a wall model (the exporters print it). A concrete build whose figure exceeds `rtol` raises
-`ValueError`.
+the sampled maximum divided by that factor bounds the model's deviation from the accurate
+method. `max_rel_error` adds the accurate method's own error bound (`REFERENCE_ERRORS`,
+measured against mpmath): it bounds the error against the true `phi'`, and it is the one
+certified figure of a wall model (the exporters print it). A concrete build whose figure
+exceeds `rtol` raises `ValueError`.
 """
 
 from __future__ import annotations
@@ -70,7 +72,18 @@ from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
 
-__all__ = ["FLOORS", "K_MAX", "SIZES", "WallModel", "wall_model"]
+__all__ = [
+    "DEFAULT_RTOL",
+    "FLOORS",
+    "K_LINEAR",
+    "K_MAX",
+    "REFERENCE_ERRORS",
+    "SIZES",
+    "WallModel",
+    "default_rtol",
+    "reference_error",
+    "wall_model",
+]
 
 #: Tail scale `a = ALPHA sqrt(1 + k_s^2)` and tail start `R_T = R_TAIL sqrt(1 + k_s^2)`.
 ALPHA = 1.5
@@ -107,9 +120,44 @@ _TAIL_DECADES = {"exact": 12, "known": 12, "user": 4}
 #: kinematics, against jaxbc/data/law_reference.json; 24 are 2.5e-10 off there).
 METHOD_NODES = {"planar": 24, "full": 32}
 
-#: Smallest `rtol` the accurate method can certify (its own error, with a margin), float64.
+#: Smallest `rtol` a wall model can certify, float64: the accurate method's own error
+#: (`REFERENCE_ERRORS`) plus the interpolation error the largest sizes reach, with a margin.
 FLOORS = {"exact": 1e-13, "known": 1e-11, "user": 1e-10}
-_FLOOR_FLOAT32 = 2e-6
+#: The same in float32 (the float32 accurate methods are 3.8e-7 to 5.1e-7 from mpmath, the
+#: models' sampled errors up to 1.6e-6, Wu planar).
+_FLOOR_FLOAT32 = 5e-6
+#: `rtol` when none is given (`rtol=None`), by the law's floating dtype.
+DEFAULT_RTOL = {"float64": 1e-10, "float32": 1e-5}
+
+#: Bound on the accurate method's own relative error, `(kind, kinematics)`, float64: the
+#: largest error measured against mpmath with a margin of 1.5-3x (tests/test_wall_model_edges.py
+#: checks each against the shipped mpmath tables). Exact: 4.4e-16 (`k` from 1e-300 to 1e4);
+#: quadrature, 24 nodes planar: 3.2e-12 (Wu, `r = 5`, `k = 5`; 32 nodes: 2.7e-12); 32 nodes
+#: full: 6.7e-14. A user law's quadrature is not measured in general: its bound is stated, half
+#: its floor. A wall model's certificate is its sampled error plus this bound (issue 24).
+REFERENCE_ERRORS = {
+    ("exact", "planar"): 1e-15,
+    ("known", "planar"): 5e-12,
+    ("known", "full"): 2e-13,
+    ("user", "planar"): 5e-11,
+    ("user", "full"): 5e-11,
+}
+_REFERENCE_ERROR_FLOAT32 = 1e-6
+
+#: Below this `k` a wall is linear in `k` to rounding (`phi'(r, k) = k F(r) (1 + O(k^2))`,
+#: docs/model.md): its model is that of `k = K_LINEAR` times the gain `k / K_LINEAR`, so
+#: that no coefficient falls below the normal range (at `k = 1e-300` they did, and were
+#: flushed to zero: 1.2e-7, issue 23). The linearisation's relative error is below
+#: `K_LINEAR^2 = 1e-20`.
+K_LINEAR = 1e-10
+
+
+def reference_error(kind, kinematics, dtype) -> float:
+    """Bound on the relative error of the accurate method (`REFERENCE_ERRORS`; float32:
+    1e-6) for a law of `kind` (`"exact"`, `"known"`, `"user"`) and `kinematics`."""
+    if jnp.finfo(dtype).bits < 64:
+        return _REFERENCE_ERROR_FLOAT32
+    return REFERENCE_ERRORS[(kind, kinematics)]
 
 
 def _kind(law, kinematics):
@@ -118,6 +166,18 @@ def _kind(law, kinematics):
     if isinstance(auto_method(law_kind(law), kinematics), Exact):
         return "exact"
     return "user" if getattr(law, "polynomial", None) is None else "known"
+
+
+def certificate_lines(model) -> list[str]:
+    """The certificate of `model` and what it bounds, in two short lines, as the exporters
+    print it (one wording for every written report of a model's certificate)."""
+    err = float(np.asarray(model.max_rel_error))
+    kind = _kind(model.law, model.kinematics)
+    ref = reference_error(kind, model.kinematics, np.asarray(model.coef).dtype)
+    return [
+        f"certified max relative error = {err:.3g}: a bound on the error against the true phi'",
+        f"(sampled against {model.method}, plus that method's own error bound {ref:.2g})",
+    ]
 
 
 def _law_name(law):
@@ -140,14 +200,21 @@ def _psi_ref(law):
     return ps
 
 
-def _accurate(law, kinematics, r):
-    """The accurate method for this law: exact (rigid, planar) or quadrature."""
-    k = _k(law)
+def _accurate(law, kinematics, r, k):
+    """The accurate method for this law's shape at `k`: exact (rigid, planar) or quadrature."""
+    k = jnp.asarray(k, r.dtype)
     if _kind(law, kinematics) == "exact":
-        return phi_prime_exact(r, jnp.asarray(k, r.dtype))
-    return quadrature_phi_prime(
-        r, jnp.asarray(k, r.dtype), law, kinematics, METHOD_NODES[kinematics]
-    )
+        return phi_prime_exact(r, k)
+    return quadrature_phi_prime(r, k, law, kinematics, METHOD_NODES[kinematics])
+
+
+def _built_k(law, dtype):
+    """`(k_b, gain)`: the model is `gain` times the series of `phi'(r, k_b)`,
+    `k_b = max(k, K_LINEAR)` and `gain = k / k_b` (exactly 1 for `k >= K_LINEAR`, 0 for
+    `k = 0`: the frictionless wall's exact zero)."""
+    k = jnp.asarray(_k(law), dtype)
+    k_b = jnp.maximum(k, K_LINEAR)
+    return k_b, k / k_b
 
 
 def _geometry(law, dtype):
@@ -326,7 +393,12 @@ def _apply_jvp(pieces, primals, tangents):
 _apply.defjvp(_apply_jvp, symbolic_zeros=True)
 # One compiled program per shape and dtype (eagerly, the ~300 operations would be dispatched one
 # by one); inside a user's jit it is inlined.
-_apply_jit = jax.jit(_apply, static_argnums=(4,))
+def _apply_gain(coef, gain, a, s_top, r, pieces):
+    """`gain` times the series (one program with it: the same rounding under a user's `jit`)."""
+    return gain * _apply(coef, a, s_top, r, pieces)
+
+
+_apply_jit = jax.jit(_apply_gain, static_argnums=(5,))
 
 
 @functools.partial(jax.jit, static_argnums=(4,))
@@ -415,15 +487,21 @@ class WallModel(Method):
     coef : jax.Array
         `(pieces + 1, terms)` Chebyshev coefficients: of `phi'` on each of the `pieces` pieces
         of `[0, sinh(s_top)]` (equal in `asinh |r|`; in the local variable of the module
-        notes), and (last row) of `phi'/q` in the tail.
+        notes), and (last row) of `phi'/q` in the tail; for `k < K_LINEAR` those of the wall
+        at `k = K_LINEAR`.
+    gain : jax.Array
+        The model is `gain` times the series: `k / max(k, K_LINEAR)`, 1 for every wall with
+        `k >= K_LINEAR = 1e-10` (`phi'` is linear in `k` below, docs/model.md).
     scale : jax.Array
         `a`: `q = 1/(1 + |r|/a)` in the tail.
     s_top : jax.Array
         `asinh(R_T)`, where the tail begins; the pieces' ends are `sinh(p s_top / pieces)`.
     max_rel_error : jax.Array
-        Largest relative deviation from the accurate method found when built (see the module
-        notes on certification): the certified error of this wall model. NaN when built under
-        a transformation, where it cannot be certified.
+        The certified error of this wall model, a bound on its relative error against the true
+        `phi'`: the largest deviation from the accurate method found when built (see the
+        module notes on certification) plus the accurate method's own error bound
+        (`REFERENCE_ERRORS`). NaN when built under a transformation, where it cannot be
+        certified.
     law : pytree
         The collision law the model was built for (its leaves are leaves of the model).
     pieces, terms : int
@@ -447,6 +525,7 @@ class WallModel(Method):
     instead: ClassVar[str] = "a wall model built for this wall"
 
     coef: jax.Array
+    gain: jax.Array
     scale: jax.Array
     s_top: jax.Array
     max_rel_error: jax.Array
@@ -463,7 +542,12 @@ class WallModel(Method):
         r = _float_r(r)
         dt = r.dtype
         return _apply_jit(
-            self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces
+            self.coef.astype(dt),
+            self.gain.astype(dt),
+            self.scale.astype(dt),
+            self.s_top.astype(dt),
+            r,
+            self.pieces,
         )
 
     def default_law(self):
@@ -527,21 +611,25 @@ class WallModel(Method):
             self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces,
             with_r,
         )  # fmt: skip
-        phi = jnp.where(k == jnp.asarray(_k(self.law), dt), phi, jnp.nan)
+        gain = self.gain.astype(dt)
+        phi = jnp.where(k == jnp.asarray(_k(self.law), dt), gain * phi, jnp.nan)
+        dr = None if dr is None else gain * dr
         return phi, dr, (jnp.zeros_like(phi) if with_k else None)
 
     def value_and_derivative(self, r):
         """`(phi', d phi'/dr)` in one pass."""
         r = _float_r(r)
         dt = r.dtype
-        return _value_and_derivative(
+        gain = self.gain.astype(dt)
+        phi, d = _value_and_derivative(
             self.coef.astype(dt), self.scale.astype(dt), self.s_top.astype(dt), r, self.pieces
         )
+        return gain * phi, gain * d
 
 
 WallModel = _pytree(
     WallModel,
-    data=["coef", "scale", "s_top", "max_rel_error", "law"],
+    data=["coef", "gain", "scale", "s_top", "max_rel_error", "law"],
     meta=["pieces", "terms", "kinematics", "rtol", "method"],
 )
 
@@ -603,22 +691,24 @@ def _build_impl(law, kinematics, pieces, n, certify):
         r_all = jnp.concatenate([r_nodes.ravel(), r_check])
     else:
         r_all = r_nodes.ravel()
-    vals = _accurate(law, kinematics, r_all)
+    k_b, gain = _built_k(law, dtype)
+    vals = _accurate(law, kinematics, r_all, k_b)
     g = vals[: r_nodes.size].reshape(r_nodes.shape)
     g = g.at[pieces].divide(q_nodes)
     coef = g @ jnp.asarray(_dct_matrix(n).T, dtype)
     k = jnp.asarray(_k(law), dtype)
     coef = jnp.where((k >= 0) & (k <= K_MAX), coef, jnp.nan)  # outside: NaN, never plausible
     if certify:
-        return coef, a, s_top, r_check, vals[r_nodes.size :]
-    return coef, a, s_top, None, None
+        return coef, gain, a, s_top, r_check, vals[r_nodes.size :]
+    return coef, gain, a, s_top, None, None
 
 
 def _certify(coef, a, s_top, r_check, ref, pieces):
-    """Largest relative deviation of the model, evaluated as a user evaluates it (the compiled
-    evaluator), from the accurate method's values `ref` at `r_check`. `phi' = 0` exactly for
-    `k = 0` (a frictionless wall): the model is then exactly 0 too, and the error 0."""
-    got = _apply_jit(coef, a, s_top, r_check, pieces)
+    """Largest relative deviation of the series, evaluated as a user evaluates it (the compiled
+    evaluator; the gain is one exact or correctly rounded product), from the accurate method's
+    values `ref` at `r_check`, times the sampling margin. The accurate method's own error is
+    added by the caller. `k = 0` is built as `k = K_LINEAR` with the gain 0: exactly 0."""
+    got = _apply_jit(coef, jnp.ones((), coef.dtype), a, s_top, r_check, pieces)
     margin = _sampling_margin(coef.shape[-1])
     if all(is_concrete(v) for v in (got, ref)):  # NumPy: no eager JAX operations to compile
         got, ref = np.asarray(got), np.asarray(ref)
@@ -638,6 +728,11 @@ def _floor(law, kinematics, dtype):
     if jnp.finfo(dtype).bits < 64:
         return _FLOOR_FLOAT32
     return FLOORS[_kind(law, kinematics)]
+
+
+def default_rtol(dtype) -> float:
+    """`DEFAULT_RTOL` for a law of floating `dtype`: 1e-10 in float64, 1e-5 in float32."""
+    return DEFAULT_RTOL["float32" if jnp.finfo(dtype).bits < 64 else "float64"]
 
 
 def _sizes(rtol):
@@ -660,7 +755,7 @@ def _check_k(law):
             )
 
 
-def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallModel:
+def wall_model(law, *, kinematics="planar", rtol=None, certify=None) -> WallModel:
     """Build the wall model `phi'(r)` of one wall: `law` and `kinematics` fixed.
 
     Parameters
@@ -673,14 +768,19 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
         them.
     kinematics : {"planar", "full"}
         As for `effective_specularity`.
-    rtol : float
-        Relative tolerance (static), down to the floor of the accurate method
-        (`FLOORS`; 2e-6 for a float32 law). The sizes
+    rtol : float, optional
+        Relative tolerance (static), down to the floor a model can certify
+        (`FLOORS`; 5e-6 for a float32 law). Default (`None`): `DEFAULT_RTOL` for the law's
+        floating dtype (its leaves' result type with JAX's default float: float32 unless x64
+        is enabled), 1e-10 in float64 and 1e-5 in float32. The sizes
         come from `rtol` alone (`SIZES`): every wall
         built for one `rtol` (and law type, kinematics, dtype) shares one compiled build and
         one compiled evaluator.
     certify : bool, optional
-        Compare with the accurate method on the check grid (`max_rel_error`). Default: when
+        Compare with the accurate method on the check grid; `max_rel_error` is the sampled
+        error (with its sampling margin) plus the accurate method's own error bound
+        (`REFERENCE_ERRORS`, measured against mpmath): a bound on the error against the true
+        `phi'`, not against the accurate method alone. Default: when
         the law's parameters are concrete. Under a transformation the check costs ten times
         the build and cannot act on its result; `max_rel_error` is then NaN.
 
@@ -697,31 +797,37 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
         exceeds `rtol`.
     """
     check_choice("kinematics", kinematics, ("planar", "full"))
+    if not callable(getattr(law, "g", None)) or getattr(law, "mu", None) is None:
+        raise ValueError(f"law {law!r} is not a collision law (needs mu, e_w and g(psi)).")
+    leaves = jax.tree_util.tree_leaves(law)
+    dtype = jnp.result_type(*leaves, float)
+    if rtol is None:
+        rtol = default_rtol(dtype)
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float, np.floating, np.integer)):
         raise ValueError(f"rtol must be a positive number (static); got {rtol!r}.")
     rtol = float(rtol)
     if not rtol > 0.0:
         raise ValueError(f"rtol must be > 0; got {rtol!r}.")
-    if not callable(getattr(law, "g", None)) or getattr(law, "mu", None) is None:
-        raise ValueError(f"law {law!r} is not a collision law (needs mu, e_w and g(psi)).")
-    leaves = jax.tree_util.tree_leaves(law)
-    dtype = jnp.result_type(*leaves, float)
     floor = _floor(law, kinematics, dtype)
     kind = _kind(law, kinematics)
     method = "exact" if kind == "exact" else f"quadrature(nodes={METHOD_NODES[kinematics]})"
     if rtol < floor:
         raise ValueError(
-            f"rtol={rtol:g} is below the floor {floor:g} that the accurate method ({method}) "
-            f"can certify for law {_law_name(law)!r} with {kinematics!r} kinematics."
+            f"rtol={rtol:g} is below the floor {floor:g} that a wall model can certify "
+            f"against the accurate method ({method}) for {jnp.dtype(dtype).name} law "
+            f"{_law_name(law)!r} with {kinematics!r} kinematics."
         )
     _check_k(law)
     concrete = all(is_concrete(x) for x in leaves)
     if certify is None:
         certify = concrete
     pieces, n = _sizes(rtol)
-    coef, a, s_top, r_check, ref = _build(law, kinematics, pieces, n, bool(certify))
+    coef, gain, a, s_top, r_check, ref = _build(law, kinematics, pieces, n, bool(certify))
     if certify:
-        err = _certify(coef, a, s_top, r_check, ref, pieces)
+        # a bound on the true error: the sampled one plus the accurate method's own (issue 24)
+        ref_err = reference_error(kind, kinematics, coef.dtype)
+        err = _certify(coef, a, s_top, r_check, ref, pieces) + ref_err
+        err = jnp.where(gain == 0, 0.0, err)  # k = 0: the exact zero, the true phi'
     else:
         err = jnp.asarray(jnp.nan, coef.dtype)
     if certify and concrete:
@@ -730,10 +836,12 @@ def wall_model(law, *, kinematics="planar", rtol=1e-10, certify=None) -> WallMod
             raise ValueError(
                 f"the wall model for law {_law_name(law)!r} ({kinematics!r} kinematics, "
                 f"k = {float(_k(law)):.6g}) reaches only {e:.3g} relative error with {pieces} "
-                f"pieces of {n} terms against {method}; rtol={rtol:g}."
+                f"pieces of {n} terms against the truth ({method}, itself within "
+                f"{ref_err:.2g}); rtol={rtol:g}."
             )
     return WallModel(
         coef=coef,
+        gain=gain,
         scale=a,
         s_top=s_top,
         max_rel_error=jnp.asarray(err),
