@@ -79,16 +79,20 @@ def _integral(ra, k, derivative=True, rolled=False):
     K = jnp.where(all_small, jnp.arctan(k), jnp.arctan2(sq1, z_safe))  # J_0 = gd(ua)
     z2 = z_safe * z_safe
     p2 = p * p
+    # The series is computed scaled by `2^-e`, `K = m 2^e` (`frexp`): exact, so the same
+    # numbers as unscaled wherever those are normal, while its terms, of order `k x^(2n)`, fall
+    # below the normal range at `k ~ 1e-300` and were flushed to zero on CPU (`phi'` flat at
+    # `phi'(0, k)`, 2e-9 off at `r = 6.3e-5`, issue 23).
+    e = jnp.maximum(jnp.frexp(K)[1], jnp.finfo(dtype).minexp + 2)  # K = 0 or subnormal: bounded
+    down, up = jnp.ldexp(one, -e), jnp.ldexp(one, e)  # powers of two
+    zs_d = zs * down
     # n = 1: K_1 / z = z sinh(ua); the terms n >= 2 by the recursion, unrolled (one fused
     # loop per point for large arrays) or, `rolled`, as a scan (a small program: a solver's
-    # wall, a few points). The recursion carries `R_n = K_n / (z zs)`, of order 1, and the
-    # series is `K (1 + (zs/K) sum c_n z R_n)`: the terms `K_n` themselves are of order
-    # `k x^(2n)`, below the normal range at `k ~ 1e-300` (and flushed to zero on CPU, which lost
-    # the `x^2` term: `phi'` flat at `phi'(0, k)`, 2e-9 off at `r = 6.3e-5`, issue 23).
+    # wall, a few points)
     coefs = [(-1.0) ** n / (math.factorial(n) * (2 * n + 1)) for n in range(1, n_series)]
-    R = jnp.ones_like(x)  # K_n / (z zs)
-    s = coefs[0] * (R * z_safe)  # sum c_n z R_n
-    ds = jnp.full_like(x, coefs[0] * 2)  # sum d_n R_n: d/dz of the series, over zs
+    Kz = zs_d  # K_n / z, times 2^-e
+    s = K * down + coefs[0] * (Kz * z_safe)
+    ds = (coefs[0] * 2) * Kz  # d/dz of the series, divided by nothing: uses K_n / z directly
     p_pow = jnp.ones_like(x)  # p^(2n-2)
     steps = [
         (float(2 * n - 2), float(2 * n - 1), coefs[n - 1], coefs[n - 1] * 2 * n)
@@ -96,22 +100,20 @@ def _integral(ra, k, derivative=True, rolled=False):
     ]
 
     def term(carry, step):
-        s, ds, R, p_pow = carry
+        s, ds, Kz, p_pow = carry
         a_n, b_n, c_n, d_n = step
         p_pow = p_pow * p2
-        R = (p_pow + a_n * z2 * R) / b_n
-        return (s + c_n * (R * z_safe), ds + d_n * R, R, p_pow), None
+        Kz = (p_pow * zs_d + a_n * z2 * Kz) / b_n
+        return (s + c_n * (Kz * z_safe), ds + d_n * Kz, Kz, p_pow), None
 
-    carry = (s, ds, R, p_pow)
+    carry = (s, ds, Kz, p_pow)
     if rolled:
         table = jnp.asarray(np.array(steps).T, dtype)
         carry, _ = jax.lax.scan(term, carry, tuple(table))
     else:
         for step in steps:
             carry, _ = term(carry, step)
-    K_safe = jnp.where(K > 0, K, one)  # K = 0 only with zs = 0 (k = 0, or z = 1)
-    s = K + K * ((zs / K_safe) * carry[0])
-    ds = zs * carry[1]
+    s, ds = carry[0] * up, carry[1] * up
     I1 = jnp.where(has1, _TWO_OVER_SQRT_PI * s, 0.0)
     dI1 = jnp.where(has1, _TWO_OVER_SQRT_PI * ds, 0.0)
 
