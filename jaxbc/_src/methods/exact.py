@@ -86,12 +86,19 @@ def _integral(r, k, derivative=True, rolled=False):
     K = jnp.where(all_small, jnp.arctan(k), jnp.arctan2(sq1, z_safe))  # J_0 = gd(ua)
     z2 = z_safe * z_safe
     p2 = p * p
+    # The series is computed scaled by `2^-e`, `K = m 2^e` (`frexp`): exact, so the same
+    # numbers as unscaled wherever those are normal, while its terms, of order `k x^(2n)`, fall
+    # below the normal range at `k ~ 1e-300` and were flushed to zero on CPU (`phi'` flat at
+    # `phi'(0, k)`, 2e-9 off at `r = 6.3e-5`, issue 23).
+    e = jnp.maximum(jnp.frexp(K)[1], jnp.finfo(dtype).minexp + 2)  # K = 0 or subnormal: bounded
+    down, up = jnp.ldexp(one, -e), jnp.ldexp(one, e)  # powers of two
+    zs_d = zs * down
     # n = 1: K_1 / z = z sinh(ua); the terms n >= 2 by the recursion, unrolled (one fused
     # loop per point for large arrays) or, `rolled`, as a scan (a small program: a solver's
     # wall, a few points)
     coefs = [(-1.0) ** n / (math.factorial(n) * (2 * n + 1)) for n in range(1, n_series)]
-    Kz = zs  # K_n / z
-    s = K + coefs[0] * (Kz * z_safe)
+    Kz = zs_d  # K_n / z, times 2^-e
+    s = K * down + coefs[0] * (Kz * z_safe)
     ds = (coefs[0] * 2) * Kz  # d/dz of the series, divided by nothing: uses K_n / z directly
     p_pow = jnp.ones_like(x)  # p^(2n-2)
     steps = [
@@ -103,7 +110,7 @@ def _integral(r, k, derivative=True, rolled=False):
         s, ds, Kz, p_pow = carry
         a_n, b_n, c_n, d_n = step
         p_pow = p_pow * p2
-        Kz = (p_pow * zs + a_n * z2 * Kz) / b_n
+        Kz = (p_pow * zs_d + a_n * z2 * Kz) / b_n
         return (s + c_n * (Kz * z_safe), ds + d_n * Kz, Kz, p_pow), None
 
     carry = (s, ds, Kz, p_pow)
@@ -113,7 +120,7 @@ def _integral(r, k, derivative=True, rolled=False):
     else:
         for step in steps:
             carry, _ = term(carry, step)
-    s, ds = carry[0], carry[1]
+    s, ds = carry[0] * up, carry[1] * up
     I1 = jnp.where(has1, _TWO_OVER_SQRT_PI * s, 0.0)
     dI1 = jnp.where(has1, _TWO_OVER_SQRT_PI * ds, 0.0)
 
