@@ -224,7 +224,7 @@ def test_default_rtol_follows_dtype_float32_without_x64():
         # the float32 law's k is 2.5 to rounding; (k/phi') dphi'/dk <= 1 bounds the shift
         shift = abs(k32 / k - 1.0)
         err = max(_rel(g, x) for g, x in zip(got, ref, strict=True))
-        assert err <= cert + shift + 2 ** -24, (law_name, kin, err, cert)
+        assert err <= cert + shift + 2**-24, (law_name, kin, err, cert)
 
 
 def test_default_rtol_follows_dtype_float64():

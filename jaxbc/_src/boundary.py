@@ -33,12 +33,14 @@ from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, resolve_law
 from jaxbc._src.domain import (
+    UNKNOWN,
     as_float,
     check_broadcast,
     check_number,
     check_range,
     in_float32,
-    is_concrete,
+    nan_where,
+    value_now,
 )
 from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.coefficient import specularity_times_slip
@@ -78,8 +80,9 @@ def _alpha_fraction(alpha, alpha_max):
     check_broadcast(alpha=alpha, alpha_max=alpha_max)
     alpha_max = check_range("alpha_max", alpha_max, 0.0, 1.0, lo_open=True)
     alpha = check_range("alpha", alpha, 0.0)
-    if is_concrete(alpha) and is_concrete(alpha_max):
-        a, a_max = np.broadcast_arrays(np.asarray(alpha), np.asarray(alpha_max))
+    a, a_max = value_now(alpha), value_now(alpha_max)
+    if a is not UNKNOWN and a_max is not UNKNOWN:
+        a, a_max = np.broadcast_arrays(np.asarray(a), np.asarray(a_max))
         at_packing = a >= a_max  # compared directly: the ratio can round to 1 below packing
         if np.any(at_packing):
             first = (a[at_packing] / a_max[at_packing]).ravel()[0].item()
@@ -88,7 +91,7 @@ def _alpha_fraction(alpha, alpha_max):
                 "the wall must stay below the packing limit alpha_max."
             )
     alpha, alpha_max = as_float(alpha, alpha_max)
-    return jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max
+    return nan_where(~(alpha < alpha_max), alpha), alpha_max
 
 
 def _cbrt_and_gap(alpha, alpha_max):

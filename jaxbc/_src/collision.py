@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.domain import UNKNOWN, check_arrays, check_range, in_float32, value_now
+from jaxbc._src.domain import UNKNOWN, check_arrays, check_range, in_float32, nan_where, value_now
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -376,7 +376,7 @@ class WuEtAl(CollisionLaw):
         nu = jnp.asarray(self.nu)
         kappa = 2.0 * (1.0 - nu) / (2.0 - nu)
         lo, hi = WU_NU_RANGE
-        return jnp.where((nu >= lo) & (nu <= hi), (7.0 * kappa - 1.0) / kappa, jnp.nan)
+        return nan_where(~((nu >= lo) & (nu <= hi)), (7.0 * kappa - 1.0) / kappa)
 
     @property
     def psi_breaks(self) -> tuple:
@@ -404,7 +404,7 @@ class WuEtAl(CollisionLaw):
         b = jnp.minimum(a, pc)
         poly = ((c3 * b + c2) * b + c1) * b
         nan = jnp.isnan(a) | jnp.isnan(pc)
-        return jnp.where(a < pc, poly, jnp.where(nan, jnp.nan, 1.0))
+        return jnp.where(a < pc, poly, nan_where(nan, 1.0))
 
 
 _BY_NAME = {"rigid": RigidBody, "wu": WuEtAl}

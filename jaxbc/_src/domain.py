@@ -26,6 +26,7 @@ __all__ = [
     "is_narrow",
     "UNKNOWN",
     "is_concrete",
+    "nan_where",
     "value_now",
     "is_value",
 ]
@@ -280,8 +281,9 @@ def check_range(
     x = _as_array_like(x)
     bad_lo = (lambda a: a <= lo) if lo_open else (lambda a: a < lo)
     bad_hi = (lambda a: a >= hi) if hi_open else (lambda a: a > hi)
-    if is_concrete(x):
-        a = np.asarray(x)
+    known = value_now(x)
+    if known is not UNKNOWN:  # concrete, or an eager grad's tracer: checked in NumPy
+        a = np.asarray(known)
         bad = bad_lo(a) | bad_hi(a)
         if np.any(bad):
             first = np.ravel(a[bad] if a.ndim else a)[0].item()
@@ -290,9 +292,19 @@ def check_range(
                 + (f" {hint}" if hint else "")
             )
         if _kind_of(a.dtype) == "f":  # in range: no NaN to insert (and no op to compile)
-            return jnp.asarray(x)
+            return x if isinstance(x, jax.core.Tracer) else jnp.asarray(x)
     x = jnp.asarray(x)
-    return jnp.where(bad_lo(x) | bad_hi(x), jnp.nan, x)
+    return nan_where(bad_lo(x) | bad_hi(x), x)
+
+
+def nan_where(bad, x):
+    """`x` with NaN where `bad`, and NaN derivatives there (of every order).
+
+    Not `jnp.where(bad, nan, x)`: its derivative is 0 where `bad` (a fit that leaves the domain
+    would stall with no signal), and its NaN constant is created even where nothing is bad
+    (`jax_debug_nans` stops there). `x * sqrt(-1)` makes a NaN only where `bad`.
+    """
+    return x * jnp.sqrt(jnp.where(bad, -1.0, 1.0))  # weakly typed: x's dtype is kept
 
 
 def check_choice(name: str, value, choices):

@@ -22,7 +22,7 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import law_kind
-from jaxbc._src.domain import UNKNOWN, check_range, value_now
+from jaxbc._src.domain import UNKNOWN, check_range, nan_where, value_now
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -215,7 +215,7 @@ class Method:
         bad = k < lo
         if math.isfinite(hi):
             bad = bad | ((k >= hi) if self.k_hi_open else (k > hi))
-        return jnp.where(bad, jnp.nan, k)
+        return nan_where(bad, k)
 
     def k_inf_limit(self, law, kinematics: str, dtype):
         """`phi'` at `k = inf` and finite `r` (:func:`no_sliding_limit`); override where
@@ -349,7 +349,7 @@ class Fit(Method):
             return phi_prime_fit(r, k)
         phi0 = jnp.asarray(self.phi0, r.dtype)
         # an out-of-range phi0 became NaN; Eq. 43's branch test would hide it
-        return jnp.where(jnp.isnan(phi0), jnp.nan, phi_prime_fit(r, k, phi0))
+        return nan_where(jnp.isnan(phi0), phi_prime_fit(r, k, phi0))
 
 
 @pytree(meta=("nodes",))
@@ -451,7 +451,7 @@ class Surrogate(Method):
         # the fitted phi'(0, k) overshoots the bound by up to 9e-4 for k >~ 600 (rigid)
         phi = jnp.minimum(phi, law.phi_prime_bound)
         if law_kind(law) == "wu":  # fitted at nu = 0.3 only: NaN elsewhere (under jit)
-            phi = jnp.where(_fitted_nu(jnp.asarray(law.nu)), phi, jnp.nan)
+            phi = nan_where(~_fitted_nu(jnp.asarray(law.nu)), phi)
         return phi
 
 

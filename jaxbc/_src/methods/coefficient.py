@@ -15,7 +15,14 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, k_parameter, law_kind, resolve_law
-from jaxbc._src.domain import as_float, check_arrays, check_number, check_range, in_float32
+from jaxbc._src.domain import (
+    as_float,
+    check_arrays,
+    check_number,
+    check_range,
+    in_float32,
+    nan_where,
+)
 from jaxbc._src.methods.base import Method, as_method, resolve_kinematics
 
 __all__ = [
@@ -164,10 +171,10 @@ def _evaluate_impl(method: Method, r, k, law, kinematics):
     k_inf = jnp.isinf(k)
     phi = method.evaluate(jnp.where(r_inf, 0.0, r), jnp.where(k_inf, 1.0, k), law, kinematics)
     phi = jnp.where(r_inf, 0.0, phi)
-    k_lim = jnp.where(r_inf, jnp.nan, method.k_inf_limit(law, kinematics, phi.dtype))
+    k_lim = nan_where(r_inf, method.k_inf_limit(law, kinematics, phi.dtype))
     phi = jnp.where(k_inf, k_lim, phi)
     # out-of-range k became NaN: it must stay NaN whatever guards a method has at k = 0
-    return jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
+    return nan_where(jnp.isnan(r) | jnp.isnan(k), phi)
 
 
 def phi_prime_in_range(method: Method, r, k, law, kinematics):
@@ -198,9 +205,9 @@ def _limits(method: Method, r, k, law, kinematics, with_r: bool, with_k: bool):
     phi, dr, dk = method.partials(
         jnp.where(r_inf, 0.0, r), jnp.where(k_inf, 1.0, k), law, kinematics, with_r, with_k
     )
-    k_lim = jnp.where(r_inf, jnp.nan, method.k_inf_limit(law, kinematics, phi.dtype))
+    k_lim = nan_where(r_inf, method.k_inf_limit(law, kinematics, phi.dtype))
     phi = jnp.where(k_inf, k_lim, jnp.where(r_inf, 0.0, phi))
-    phi = jnp.where(nan_in, jnp.nan, phi)
+    phi = nan_where(nan_in, phi)
     special = r_inf | k_inf | nan_in
     dr, dk = (None if d is None else jnp.where(special, 0.0, d) for d in (dr, dk))
     return phi, dr, dk
@@ -251,8 +258,9 @@ def slip_over_root(u, theta):
     """`u / sqrt(3 Theta)`, with `Theta = 0` giving `+-inf` (0 when `u = 0`)."""
     pos = theta > 0
     root = jnp.sqrt(3.0 * jnp.where(pos, theta, 1.0))
-    at_zero = jnp.where(u == 0, 0.0, jnp.sign(u) * jnp.inf)
-    return jnp.where(pos, u / root, jnp.where(theta == 0, at_zero, jnp.nan))  # NaN stays NaN
+    at_zero = jnp.where(u == 0, 0.0, jnp.copysign(jnp.inf, u))  # not sign(u) inf: 0 inf = NaN
+    r = jnp.where(pos, u / root, at_zero)
+    return nan_where(jnp.isnan(u) | ~(theta >= 0), r)  # NaN stays NaN
 
 
 def _contact_slip(u_slip, theta, d_p, dudn):

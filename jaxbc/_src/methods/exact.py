@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import as_float, check_number, check_range, in_float32
+from jaxbc._src.domain import as_float, check_number, check_range, in_float32, nan_where
 from jaxbc._src.methods.special import erf_over_x, erfc_pieces, sqrt_pos
 
 __all__ = ["phi_prime_exact", "phi_prime_exact_and_partials"]
@@ -188,8 +188,8 @@ def _value_and_partials(r, k, derivative=True):
     k = jnp.where(k_inf, 1.0, k)
     I, dIdz, z_dIdz, c = _integral(r, k, derivative)
     norm = 1.0 / (7.0 * _SQRT_PI)
-    phi = jnp.where(k_inf, jnp.where(jnp.isinf(r), jnp.nan, 1.0 / 7.0), norm * I)
-    phi = jnp.where(jnp.isnan(r) | jnp.isnan(k), jnp.nan, phi)
+    phi = jnp.where(k_inf, nan_where(jnp.isinf(r), 1.0 / 7.0), norm * I)
+    phi = nan_where(jnp.isnan(r) | jnp.isnan(k), phi)
     dphi_dr = jnp.where(k_inf, 0.0, norm * math.sqrt(1.5) * c * dIdz)
     e_x = erf_over_x(math.sqrt(1.5) * r)  # even: smooth through r = 0
     dphi_dk = jnp.where(k_inf, 0.0, norm * c * (c * e_x - (k * c) * z_dIdz))

@@ -32,7 +32,14 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, law_kind
-from jaxbc._src.domain import as_float, check_choice, check_number, check_range, in_float32
+from jaxbc._src.domain import (
+    as_float,
+    check_choice,
+    check_number,
+    check_range,
+    in_float32,
+    nan_where,
+)
 from jaxbc._src.methods.base import no_sliding_limit
 from jaxbc._src.methods.coefficient import law_and_k
 
@@ -145,14 +152,14 @@ def effective_specularity_mc(
     est = jnp.mean(scaled) * scale
     err = jnp.std(scaled) * scale / math.sqrt(n_pairs)
     nan = jnp.isnan(r) | jnp.isnan(k)
-    est = jnp.where(nan, jnp.nan, jnp.where(k > 0, est, 0.0))
-    err = jnp.where(nan, jnp.nan, jnp.where(k > 0, err, 0.0))
+    est = nan_where(nan, jnp.where(k > 0, est, 0.0))
+    err = nan_where(nan, jnp.where(k > 0, err, 0.0))
     # k = inf: no collision slides, the limit g'(0) of every method (exact: the antithetic pair
     # of a linear impulse has no variance); with r = inf there is no limit (NaN)
     r_inf = jnp.isinf(r)
-    limit = jnp.where(r_inf, jnp.nan, no_sliding_limit(law_kind(law)))
+    limit = nan_where(r_inf, no_sliding_limit(law_kind(law)))
     est = jnp.where(k_inf, limit, est)
-    err = jnp.where(k_inf, jnp.where(r_inf, jnp.nan, 0.0), err)
+    err = jnp.where(k_inf, nan_where(r_inf, 0.0), err)
     # r = +-inf, finite k: the limit 0 of every method (the full kinematics gave inf/inf there)
     fin_k = r_inf & ~k_inf & ~jnp.isnan(k)
     est = jnp.where(fin_k, 0.0, est)

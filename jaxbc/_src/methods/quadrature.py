@@ -65,7 +65,7 @@ import numpy as np
 from jax.scipy.special import erf, erfc, i0e, i1e
 
 from jaxbc._src.collision import law_kind
-from jaxbc._src.domain import in_float32, is_concrete
+from jaxbc._src.domain import in_float32, is_concrete, nan_where
 from jaxbc._src.methods.special import erf_over_x
 
 __all__ = [
@@ -717,7 +717,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
                 "the law's impulse ratio g(psi) is not finite or is negative at some "
                 "quadrature points; g must map psi >= 0 to finite values >= 0."
             )
-        phi = jnp.where(bad, jnp.nan, phi)
+        phi = nan_where(bad, phi)
     return phi
 
 

@@ -67,7 +67,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.collision import k_parameter, law_kind
-from jaxbc._src.domain import check_choice, in_float32, is_concrete
+from jaxbc._src.domain import check_choice, in_float32, is_concrete, nan_where
 from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
@@ -392,6 +392,8 @@ def _apply_jvp(pieces, primals, tangents):
 
 
 _apply.defjvp(_apply_jvp, symbolic_zeros=True)
+
+
 # One compiled program per shape and dtype (eagerly, the ~300 operations would be dispatched one
 # by one); inside a user's jit it is inlined.
 def _apply_gain(coef, gain, a, s_top, r, pieces):
@@ -602,7 +604,7 @@ class WallModel(Method):
     def evaluate(self, r, k, law, kinematics):
         """`self(r)`; NaN where `k` is not this wall's (a traced law cannot be compared)."""
         k_self = jnp.asarray(_k(self.law), r.dtype)
-        return jnp.where(k == k_self, self.phi(r), jnp.nan)
+        return nan_where(k != k_self, self.phi(r))
 
     def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
         """`(phi', d phi'/dr, d phi'/dk)` in one pass (:func:`_solver_value_and_slope`); NaN
@@ -614,7 +616,7 @@ class WallModel(Method):
             with_r,
         )  # fmt: skip
         gain = self.gain.astype(dt)
-        phi = jnp.where(k == jnp.asarray(_k(self.law), dt), gain * phi, jnp.nan)
+        phi = nan_where(k != jnp.asarray(_k(self.law), dt), gain * phi)
         dr = None if dr is None else gain * dr
         return phi, dr, (jnp.zeros_like(phi) if with_k else None)
 
@@ -693,7 +695,7 @@ def _build_impl(law, kinematics, pieces, n, certify):
     g = g.at[pieces].divide(q_nodes)
     coef = g @ jnp.asarray(_dct_matrix(n).T, dtype)
     k = jnp.asarray(_k(law), dtype)
-    coef = jnp.where((k >= 0) & (k <= K_MAX), coef, jnp.nan)  # outside: NaN, never plausible
+    coef = nan_where(~((k >= 0) & (k <= K_MAX)), coef)  # outside: NaN, never plausible
     if certify:
         return coef, gain, a, s_top, r_check, vals[r_nodes.size :]
     return coef, gain, a, s_top, None, None
@@ -714,7 +716,7 @@ def _certify(coef, a, s_top, r_check, ref, pieces):
         return np.max(np.abs(got - ref) / np.maximum(np.abs(ref), tiny)) * margin
     tiny = jnp.finfo(ref.dtype).tiny
     err = jnp.max(jnp.abs(got - ref) / jnp.maximum(jnp.abs(ref), tiny)) * margin
-    return jnp.where(jnp.all(jnp.isfinite(ref)), err, jnp.nan)
+    return nan_where(~jnp.all(jnp.isfinite(ref)), err)
 
 
 _build = jax.jit(_build_impl, static_argnums=(1, 2, 3, 4))

@@ -35,7 +35,7 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 from jaxbc._src.boundary import bagnold_contact, bagnold_g0, bagnold_terms
-from jaxbc._src.domain import as_float, check_arrays, check_choice, check_range
+from jaxbc._src.domain import as_float, check_arrays, check_choice, check_range, nan_where
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -429,7 +429,7 @@ def lun_closures(alpha, theta, material: Material) -> LunClosures:
     alpha, theta = as_float(alpha, theta)
     if material.radial == "bagnold":
         alpha_max = jnp.asarray(material.alpha_max, alpha.dtype)
-        contact, inv_g0 = bagnold_terms(jnp.where(alpha < alpha_max, alpha, jnp.nan), alpha_max)
+        contact, inv_g0 = bagnold_terms(nan_where(~(alpha < alpha_max), alpha), alpha_max)
         ag = alpha_max * contact
     else:
         g0 = _carnahan_starling(alpha)  # unchecked, as Bagnold's here: no cube root to share

@@ -35,6 +35,7 @@ from typing import Any, ClassVar
 import jax
 import jax.numpy as jnp
 
+from jaxbc._src.domain import nan_where
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS, implicit_solver
 from jaxbc._src.solvers.newton import NewtonSolution, implicit_root, newton_iterate
@@ -233,7 +234,7 @@ def _solution(p: Problem, sol) -> Solution:
     converged = result == RESULTS.successful
     # never a quiet wrong answer: NaN fields, and NaN tangents too (a product, not a `where`,
     # whose tangent would be 0: the gradient of a failed member of a `vmap` was 0.0)
-    nan_unless = jnp.where(converged, 1.0, jnp.nan)
+    nan_unless = nan_where(~converged, 1.0)
     bad = lambda a: a * nan_unless.astype(a.dtype)  # noqa: E731
     return p.solution(
         **grid,
@@ -247,7 +248,7 @@ def _solution(p: Problem, sol) -> Solution:
 
 def _masked(ok, x0):
     """A non-finite or out-of-range input starts Newton at NaN: `nonfinite`, NaN fields."""
-    return jax.tree_util.tree_map(lambda a: jnp.where(ok, a, jnp.nan), x0)
+    return jax.tree_util.tree_map(lambda a: nan_where(~ok, a), x0)
 
 
 def _newton(p: Problem, x0, tol, max_iter):

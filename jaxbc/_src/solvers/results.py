@@ -153,9 +153,7 @@ class ConvergenceError(RuntimeError):
         self.solution = solution
 
 
-def _failure_message(
-    what, codes, iterations, residual, tol, hint=""
-) -> tuple[str, RESULTS] | None:
+def _failure_message(what, codes, iterations, residual, tol, hint="") -> tuple[str, RESULTS] | None:
     codes = np.asarray(codes)
     failed = codes != RESULTS.successful
     if not np.any(failed):
