@@ -94,8 +94,9 @@ def scene(
         "rtol", "error", "floor", "below_floor", "candidates": [{"method", "max_rel_error",
         "values_per_s", "meets", "reason", "note", "certified_max_rel_error"}, ...]}`; a
         candidate that does not apply has `max_rel_error` and `values_per_s` `None` and a
-        `reason`. Every `max_rel_error` is the deviation measured here plus `floor`, the reference's own error bound (0 for
-        `k = 0`, where the reference is the exact zero); `below_floor` is `rtol < floor`.
+        `reason`. Every `max_rel_error` is the deviation measured here plus `floor`, the
+        reference's own error bound (0 for `k = 0`, where the reference is the exact zero);
+        `below_floor` is `rtol < floor`.
         The wall model's is the larger of that and its certificate (what `export` reports).
 
     Raises
