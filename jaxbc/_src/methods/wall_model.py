@@ -363,6 +363,13 @@ def _apart(ra):
     return jax.lax.optimization_barrier(ra)
 
 
+def _abs_and_sign(r):
+    """`(|r|, s)` with `|r| = s r` and `s = +-1`, never 0: then `d|r|/dr = 1` at `r = 0`, and
+    the curvature there of the even `phi'(|r|)` is `phi''(0)`, not 0 (`s^2 = 1`)."""
+    s = jnp.where(r < 0, -1.0, 1.0).astype(r.dtype)
+    return r * s, s
+
+
 def _apply_value(coef, a, s_top, r, pieces):
     return _series(coef, jnp.abs(r), a, s_top, pieces)
 
@@ -375,13 +382,13 @@ def _apply_jvp(pieces, primals, tangents):
     # elementwise loop into two loops that would each recompute a shared recurrence).
     coef, a, s_top, r = primals
     dcoef, da, ds_top, dr = tangents
-    ra = jnp.abs(r)
+    ra, sign = _abs_and_sign(r)
     phi = _series(coef, ra, a, s_top, pieces)
     out = jnp.zeros_like(phi)
     if not (_is_zero(da) and _is_zero(ds_top) and _is_zero(dr)):
         d_ra, d_a, d_s = _slopes(coef, _apart(ra), a, s_top, pieces, not _is_zero(ds_top))
         if not _is_zero(dr):
-            out = out + d_ra * jnp.sign(r) * dr
+            out = out + d_ra * sign * dr
         if not _is_zero(da):
             out = out + d_a * da
         if not _is_zero(ds_top):
@@ -406,10 +413,10 @@ _apply_jit = jax.jit(_apply_gain, static_argnums=(5,))
 
 @functools.partial(jax.jit, static_argnums=(4,))
 def _value_and_derivative(coef, a, s_top, r, pieces):
-    ra = jnp.abs(r)
+    ra, sign = _abs_and_sign(r)
     phi = _series(coef, ra, a, s_top, pieces)
     d_ra = _slopes(coef, _apart(ra), a, s_top, pieces, with_s=False)[0]
-    return phi, d_ra * jnp.sign(r)
+    return phi, d_ra * sign
 
 
 def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
@@ -420,7 +427,7 @@ def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
     operations whatever `N` and `P`; for many points the module's evaluator (Clenshaw, fused)
     is the faster one."""
     P = pieces
-    ra = jnp.abs(r)
+    ra, sign = _abs_and_sign(r)
     ends, g, h = _piece_ends(s_top, P)
     idx = jnp.sum((ra[..., None] >= ends).astype(jnp.int32), axis=-1)  # NaN: 0, x is NaN
     first = idx == 0
@@ -447,7 +454,7 @@ def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
     dx = jnp.where(first, 4.0 * u / ends[0], 2.0 * hp * gp * den * den)
     phi = jnp.where(inner, S, S * q)
     d_ra = jnp.where(inner, Sd * dx, Sd * (q * q) / a)
-    return phi, d_ra * jnp.sign(r)
+    return phi, d_ra * sign
 
 
 # --------------------------------------------------------------------------------------------
