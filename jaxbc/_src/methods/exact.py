@@ -140,8 +140,8 @@ def _integral(r, k, derivative=True, rolled=False):
     # differences of logarithms; the piece exists where its width is positive (not yb > ya:
     # for k < eps, U + log z rounds to log z and the whole integral, ~U E(z), was lost).
     width = jnp.where(z >= 1.0, jnp.where(x <= X, U, jnp.arcsinh(sqX / zp)), yb - ya)
-    # width 0 (k = 0) kept: the piece is 0 there but its derivative in k is not
-    has2 = (~all_small) & (z > 0) & (width >= 0)
+    # width 0 at k = 0 (1 <= z < X) kept: the piece is 0 there but its derivative in k is not
+    has2 = (~all_small) & (z > 0) & ((width > 0) | ((width == 0) & (z < X)))
     ya = jnp.where(has2, ya, 0.0)
     half = jnp.where(has2, 0.5 * width, 0.0)
     zz = jnp.where(has2, z, one)
