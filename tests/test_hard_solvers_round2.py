@@ -89,7 +89,9 @@ def test_closures_viscosity_slope_at_alpha_0_is_minus_inf():
     mu_star = 5.0 / 96.0 * m.rho_p * m.d_p * np.sqrt(np.pi * theta)
     lead = (2.0 + m.lun_alpha) / 3.0 * mu_star / (3.0 * eta * (2.0 - eta) * m.alpha_max ** (1 / 3))
     for alpha in (1e-12, 1e-9, 1e-6):
-        ref = float(mpmath.diff(lambda a: _mu_s_mpmath(a, theta, m), mpmath.mpf(alpha)))
+        with mpmath.workdps(50):  # a step relative to alpha: the singularity is at 0
+            x = mpmath.mpf(alpha)
+            ref = float(mpmath.diff(lambda a: _mu_s_mpmath(a, theta, m), x, h=x * 1e-20))
         assert float(grad(alpha)) == pytest.approx(ref, rel=1e-9)
         # the leading term dominates as alpha -> 0 (the O(1) rest relative to alpha^(2/3))
         assert ref * alpha ** (2 / 3) == pytest.approx(-lead, rel=10 * alpha ** (2 / 3))

@@ -68,8 +68,8 @@ def _sliding_limit(r, k, kinematics, dps=50):
         v = mp.sqrt(3) * r
         s2p = mp.sqrt(2 * mp.pi)
         if kinematics == "planar":
-            if v == 0:
-                return 2 * k / (7 * mp.pi)
+            if v == 0:  # the limit of the expression below: 2 atan(k)/(7 pi) to O(k^5)
+                return 2 * k / (7 * mp.pi) * (1 - k * k / 3)
             head = mp.erf(v / mp.sqrt(2)) / (v * s2p)
             return (2 * k / 7) * (head - (2 * k * k / 3) * mp.npdf(v) / s2p)
         if v == 0:

@@ -621,11 +621,10 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
-    # |r| as r times a sign that is never 0: d|r|/dr = 1 at r = 0, so that the curvature of the
-    # even phi'(|r|) there is phi''(0), not 0 (the first derivative phi'(0) * 1 is 0). Not
-    # sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients).
-    ra = r * jnp.where(r < 0, -1.0, 1.0)
-    v = _SQRT3 * ra
+    pos = r != 0
+    # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
+    ra = jnp.abs(jnp.where(pos, r, 1.0))
+    v = jnp.where(pos, _SQRT3 * ra, 0.0)
     # Large v: the spread of w (1) is negligible against v, and phi' is a function of v/k alone
     # (docs/model.md, Section 10), so (v, k) -> (v_max, k v_max/v). The old clamp v = v_max kept
     # k: phi' stuck at its value for r = v_max/sqrt3 (1.7x too large at r = 1e150).

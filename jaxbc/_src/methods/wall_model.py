@@ -614,7 +614,7 @@ class WallModel(Method):
         return nan_where(k != k_self, self.phi(r))
 
     def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
-        """`(phi', d phi'/dr, d phi'/dk)` in one pass (:func:`_solver_value_and_slope`); NaN
+        """`(phi', d phi'/dr, d phi'/dk)` in one pass (one piece lookup, both series); NaN
         where `k` is not this wall's, as :meth:`evaluate`. `phi'` does not depend on `k`
         otherwise (a model is built for one wall): `d phi'/dk = 0`."""
         dt = r.dtype

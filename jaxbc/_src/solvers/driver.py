@@ -234,7 +234,7 @@ def _solution(p: Problem, sol) -> Solution:
     converged = result == RESULTS.successful
     # never a quiet wrong answer: NaN fields, and NaN tangents too (a product, not a `where`,
     # whose tangent would be 0: the gradient of a failed member of a `vmap` was 0.0)
-    nan_unless = nan_where(~converged, 1.0)
+    nan_unless = nan_where(jnp.logical_not(converged), 1.0)
     bad = lambda a: a * nan_unless.astype(a.dtype)  # noqa: E731
     return p.solution(
         **grid,
@@ -248,7 +248,7 @@ def _solution(p: Problem, sol) -> Solution:
 
 def _masked(ok, x0):
     """A non-finite or out-of-range input starts Newton at NaN: `nonfinite`, NaN fields."""
-    return jax.tree_util.tree_map(lambda a: nan_where(~ok, a), x0)
+    return jax.tree_util.tree_map(lambda a: nan_where(jnp.logical_not(ok), a), x0)
 
 
 def _newton(p: Problem, x0, tol, max_iter):
