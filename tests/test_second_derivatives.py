@@ -130,10 +130,7 @@ def test_second_derivatives_match_gradient_differences(name):
     term)."""
     kw = METHODS[name]
     f = lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)  # noqa: E731
-    # quadrature at r = 0 exactly: its curvature in r is still 0 there (through |r|; open,
-    # docs/domain.md), the rule's gradient not being exactly odd to give phi''(0) another way
-    points = [p for p in POINTS if not (kw["method"] == "quadrature" and p[0] == 0.0)]
-    for r, k in points:
+    for r, k in POINTS:
         F, E = _gradient_differences(f, [r, k])
         for H in _both_hessians(f, [r, k]):
             _assert_close(H, F, E, (name, r, k))

@@ -490,63 +490,82 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     # the pieces in offsets d = |w| - v from the centre: the Gaussian factor exp(-d^2/2) is
     # then exact to rounding at large v (|w| - v would cancel, and so would its derivative)
     lo = jnp.maximum(-v, -L)
-    hi = jnp.full_like(v, L + extra)
+    # the window's end |w| = sqrt(1 + v^2) + L + extra (not v + L + extra): even and smooth
+    # in v at 0, so the rule's slope there is exactly 0; as an offset, 1/(sqrt(1 + v^2) + v)
+    hi = 1.0 / (jnp.sqrt(1.0 + v * v) + v) + (L + extra)
     # pieces: the window split at the centre v (halves the length each rule must resolve) and
     # at the law's kinks |w| = a psi_b / 7
-    cuts = [jnp.maximum(0.0, _CUT - v)] + [a * b / 7.0 - v for b in law.breaks]
-    cuts = jnp.sort(jnp.stack(cuts, axis=-1), axis=-1)
-    cuts = jnp.clip(cuts, lo[..., None], hi[..., None])
-    p = jnp.concatenate([lo[..., None], cuts], axis=-1)  # piece starts (..., P)
-    q = jnp.concatenate([cuts, hi[..., None]], axis=-1)  # piece ends
-    h = 0.5 * (q - p)
-    shape = p.shape[:-1] + (p.shape[-1] * m,)
-    ds = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # offset nodes (..., P m)
-    wt = (h[..., None] * w).reshape(shape)
+    kinks = [a * b / 7.0 for b in law.breaks]
+
+    def nodes(lo, cuts, hi):
+        cuts = jnp.sort(jnp.stack(cuts, axis=-1), axis=-1)
+        cuts = jnp.clip(cuts, lo[..., None], hi[..., None])
+        p = jnp.concatenate([lo[..., None], cuts], axis=-1)  # piece starts (..., P)
+        q = jnp.concatenate([cuts, hi[..., None]], axis=-1)  # piece ends
+        h = 0.5 * (q - p)
+        shape = p.shape[:-1] + (p.shape[-1] * m,)
+        at = (p[..., None] + h[..., None] * (x + 1.0)).reshape(shape)  # (..., P m)
+        return at, (h[..., None] * w).reshape(shape)
+
+    ds, wt = nodes(lo, [jnp.maximum(0.0, _CUT - v)] + [c - v for c in kinks], hi)
     an = a[..., None]
     vn = v[..., None]
     xs = jnp.maximum(vn + ds, 0.0)  # |w| nodes
+    # for v < L the window starts at |w| = 0: the nodes in |w| itself, which then do not move
+    # with v (through offsets, their derivatives in v cancel only to rounding, and d phi'/dr
+    # at r = 0 was 1e-18, not 0)
+    near_0 = (v < L)[..., None]
+    zero = jnp.zeros_like(v)
+    xs_0, wt_0 = nodes(zero, [jnp.maximum(v, _CUT)] + kinks, jnp.sqrt(1.0 + v * v) + (L + extra))
+    xs = jnp.where(near_0, xs_0, xs)
+    wt = jnp.where(near_0, wt_0, wt)
+    ds = jnp.where(near_0, xs_0 - vn, ds)
     g = jnp.asarray(law.g(7.0 * xs / an), dtype)
     bad = jnp.any(~jnp.isfinite(g) | (g < 0), axis=-1)
     g = jnp.where(jnp.isfinite(g), g, 0.0)
+    # Below x v = 1/8 (planar) or 1/2 (full) the densities are written even in v, with the
+    # series of sinh(y)/y and I1(z)/z: the quotients' derivatives cancel there (eps/y^2: 3e-5
+    # of the curvature at r = 1e-6), and the curvature at v = 0 is then phi''(0) exactly
+    # (d phi'/dv is exactly 0 there).
+    y = xs * vn
+    even = jnp.exp(-0.5 * (xs * xs + vn * vn))  # N(x - v) e^(-x v) sqrt(2 pi)
     if kinematics == "planar":
-        # [N(x - v) - N(x + v)] / v = N(x - v) (1 - exp(-2 x v)) / v
-        # (1 - e^-y)/y, y = 2 x v, by its series below y = 1/4: the quotient's derivatives
-        # cancel there (eps/y^2 relative: 3e-5 of the curvature at r = 1e-6)
-        y = 2.0 * xs * vn
-        dens = _N(ds) * (2.0 * xs) * _series_or(y, 0.25, _expm1_quotient_series, _expm1_quotient)
+        # [N(x - v) - N(x + v)] / v = 2 N(x) e^(-v^2/2) x sinh(x v)/(x v)
+        #                           = N(x - v) 2x (1 - e^(-2 x v))/(2 x v)
+        small = y < 0.125
+        near = 2.0 * _INV_SQRT_2PI * even * xs * _sinhc_series(jnp.where(small, y, 0.0))
+        far = _N(ds) * (2.0 * xs) * _expm1_quotient(2.0 * jnp.where(small, 1.0, y))
     else:
-        # I1e(z)/z by its series below z = 1/2 (the quotient's derivatives cancel there)
-        i1_over = _series_or(xs * vn, 0.5, _i1e_over_series, lambda z: i1e(z) / z)
-        dens = xs * xs * jnp.exp(-0.5 * ds * ds) * i1_over
+        # x^2 e^(-(x^2 + v^2)/2) I1(x v)/(x v) = x^2 e^(-(x - v)^2/2) I1e(z)/z
+        small = y < 0.5
+        near = xs * xs * even * _i1_over_series(jnp.where(small, y, 0.0))
+        zl = jnp.where(small, 1.0, y)
+        far = xs * xs * jnp.exp(-0.5 * ds * ds) * (i1e(zl) / zl)
+    dens = jnp.where(small, near, far)
     total = jnp.sum(wt * an * g * dens, axis=-1)
     return total, bad
-
-
-def _series_or(y, y_series, series, direct):
-    """`series(y)` for `y < y_series`, else `direct(y)`, each branch at safe arguments."""
-    small = y < y_series
-    return jnp.where(small, series(jnp.where(small, y, 0.0)), direct(jnp.where(small, 1.0, y)))
 
 
 def _expm1_quotient(y):
     return -jnp.expm1(-y) / y
 
 
-def _expm1_quotient_series(y):
-    """`(1 - e^-y)/y = sum (-y)^j/(j+1)!`, to rounding in float64 for `y < 1/4`."""
-    acc = jnp.full_like(y, 1.0 / math.factorial(13))
-    for j in range(11, -1, -1):
-        acc = 1.0 / math.factorial(j + 1) - y * acc
+def _sinhc_series(y):
+    """`sinh(y)/y = sum y^(2j)/(2j+1)!`, to rounding in float64 for `y < 1/8`."""
+    y2 = y * y
+    acc = jnp.full_like(y, 1.0 / math.factorial(11))
+    for j in range(4, -1, -1):
+        acc = 1.0 / math.factorial(2 * j + 1) + y2 * acc
     return acc
 
 
-def _i1e_over_series(z):
-    """`e^-z I_1(z)/z = e^-z sum (z^2/4)^j / (2 j! (j+1)!)`, to rounding for `z < 1/2`."""
+def _i1_over_series(z):
+    """`I_1(z)/z = sum (z^2/4)^j / (2 j! (j+1)!)`, to rounding for `z < 1/2`."""
     q = 0.25 * z * z
     acc = jnp.full_like(z, 1.0 / (2 * math.factorial(7) * math.factorial(8)))
     for j in range(6, -1, -1):
         acc = 1.0 / (2 * math.factorial(j) * math.factorial(j + 1)) + q * acc
-    return jnp.exp(-z) * acc
+    return acc
 
 
 # --------------------------------------------------------------------------------------------
@@ -558,7 +577,8 @@ def _slide_factor(v, kinematics):
     if kinematics == "planar":
         return erf_over_x(v / _SQRT2) / _SQRT2  # series at small v: finite gradients
     x = 0.25 * v * v
-    bessel = math.sqrt(math.pi / 8.0) * (i0e(x) + i1e(x))
+    e0, e1 = _i0e_i1e(x)
+    bessel = math.sqrt(math.pi / 8.0) * (e0 + e1)
     # large v: the asymptotic series (to 2e-18 at v = 200, 2e-10 at v = 20). The Bessel form is
     # right in value but its derivative, through i0e' = i1e - i0e, cancels ~log10(v^2) digits
     # (an error 0.017 of d ln phi'/d ln r at r = 1000 in float32).
@@ -567,6 +587,23 @@ def _slide_factor(v, kinematics):
     u = 1.0 / (vb * vb)
     asym = (1.0 - u * (0.5 + u * (0.375 + u * 0.9375))) / vb
     return jnp.where(big, asym, bessel)
+
+
+def _i0e_i1e(x):
+    """`(e^-x I_0(x), e^-x I_1(x))`, `x >= 0`, by their series below `x = 1/2`: the
+    derivatives of `i0e`, `i1e` at `x = 0` take `sign(0) = 0` (not the limit 1), which put a
+    jump in the curvature of `phi'` at `r = 0` (full kinematics)."""
+    small = x < 0.5
+    xs = jnp.where(small, x, 0.0)
+    q = 0.25 * xs * xs
+    s0 = jnp.full_like(x, 1.0 / math.factorial(8) ** 2)
+    s1 = jnp.full_like(x, 1.0 / (math.factorial(8) * math.factorial(9)))
+    for j in range(7, -1, -1):
+        s0 = 1.0 / math.factorial(j) ** 2 + q * s0
+        s1 = 1.0 / (math.factorial(j) * math.factorial(j + 1)) + q * s1
+    ex = jnp.exp(-xs)
+    xl = jnp.where(small, 1.0, x)
+    return jnp.where(small, ex * s0, i0e(xl)), jnp.where(small, ex * (0.5 * xs) * s1, i1e(xl))
 
 
 def _v_cut(dtype):
@@ -583,7 +620,8 @@ def _mean_abs_full(v):
     """`E|w|`, `w ~ N((v, 0), I_2)` (the Rice mean); asymptotic series at large `v`
     (to 3e-23 at v = 200, 3e-13 at v = 20), whose derivative does not cancel."""
     x = 0.25 * v * v
-    bessel = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * i0e(x) + 2.0 * x * i1e(x))
+    e0, e1 = _i0e_i1e(x)
+    bessel = math.sqrt(math.pi / 2.0) * ((1.0 + 2.0 * x) * e0 + 2.0 * x * e1)
     big = v >= _v_asymptotic(v.dtype)
     vb = jnp.where(big, v, 1e3)
     u = 1.0 / (vb * vb)
@@ -621,10 +659,12 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     L, T_max, v0, v_max = st.L, st.T_max, st.v0, st.v_max
     r_inf = jnp.isinf(r)
     r = jnp.where(r_inf, 1.0, r)  # r = +-inf is the limit 0, set at the end (finite gradients)
-    pos = r != 0
-    # |r|, not sqrt(r^2): r^2 overflows float32 for |r| > 1.8e19 (NaN gradients); grad 0 at r = 0
-    ra = jnp.abs(jnp.where(pos, r, 1.0))
-    v = jnp.where(pos, _SQRT3 * ra, 0.0)
+    # |r| as r times a sign that is never 0: d|r|/dr = 1 at r = 0, so that the curvature of the
+    # even phi'(|r|) there is phi''(0), not 0; its slope phi'(0) * 1 is exactly 0 (every
+    # piece is even in v to the last bit near v = 0). Not sqrt(r^2): r^2 overflows float32
+    # for |r| > 1.8e19 (NaN gradients).
+    ra = r * jnp.where(r < 0, -1.0, 1.0)
+    v = _SQRT3 * ra
     # Large v: the spread of w (1) is negligible against v, and phi' is a function of v/k alone
     # (docs/model.md, Section 10), so (v, k) -> (v_max, k v_max/v). The old clamp v = v_max kept
     # k: phi' stuck at its value for r = v_max/sqrt3 (1.7x too large at r = 1e150).
