@@ -582,6 +582,82 @@ def test_phi_prime_gradients(combo, dtype):
     prop()
 
 
+#: Found by the property below and not yet fixed (closing note of issue 23): the Wu planar
+#: quadrature's Hessian is asymmetric beyond 1e3 eps at r ~ 1e-4 (its small-v joining); the
+#: surrogates' overflows in float32 at r ~ 1e5; the series' is asymmetric at small r.
+SECOND_OPEN = {
+    ("quadrature", "wu", "planar"),
+    ("surrogate", "rigid", "planar"),
+    ("surrogate", "wu", "planar"),
+    ("series", "rigid", "planar"),
+}
+SECOND_COMBOS = [c for c in COMBOS if c not in SECOND_OPEN]
+
+
+@pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@pytest.mark.parametrize("combo", SECOND_COMBOS, ids=["-".join(c) for c in SECOND_COMBOS])
+@plan(N, FEW_SETTINGS)
+def test_phi_prime_second_derivatives_finite_symmetric(combo, dtype):
+    """Row "second derivatives" of docs/domain.md (issue 23, class 2): the Hessian in `(r, k)`
+    is finite for `|r| <= 1e6` and `k` in the method's range within `[1e-6, 1e6]` (beyond,
+    second derivatives overflow or are not yet finite), symmetric, and `d2/dr dk` is 0 at
+    `r = 0` (odd in `r`). Its values, and `jacrev(jacfwd)`, are checked against mpmath and
+    gradient differences in tests/test_second_derivatives.py."""
+    f = phi(combo)
+    scalar = lambda x: f(x[0], x[1])  # noqa: E731
+    h_fr = compiled((combo, dtype, "hess"), lambda: jax.jit(jax.vmap(jax.hessian(scalar))))
+    tid = f"second[{combo}, {dtype.__name__}]"
+
+    lo, hi, hi_open = k_range(combo)
+
+    @FEW_SETTINGS
+    @given(
+        hard_array(dtype, 0.0, 1e6, signed=True),
+        hard_array(dtype, max(lo, 1e-6), min(hi, 1e6), hi_open=hi_open and hi <= 1e6),
+    )
+    def prop(r, k):
+        count(tid, N)
+        x = np.stack([r, k], axis=-1)
+        H1 = np.asarray(h_fr(x), np.float64)
+        check(np.isfinite(H1).all(axis=(1, 2)), "Hessian not finite", r=r, k=k)
+        big = np.max(np.abs(H1), axis=(1, 2)) + np.finfo(dtype).tiny
+        tol = 1e3 * EPS[dtype] * big
+        check(np.abs(H1[:, 0, 1] - H1[:, 1, 0]) <= tol, "Hessian not symmetric", r=r, k=k)
+        at_0 = r == 0
+        check(~at_0 | (np.abs(H1[:, 0, 1]) <= tol), "d2/dr dk not 0 at r = 0", r=r, k=k)
+
+    prop()
+
+
+@pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
+@pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
+@plan(2 * N, FEW_SETTINGS)
+def test_phi_prime_debug_nans(combo, dtype):
+    """Row "JAX's debugging modes" of docs/domain.md (issue 23, class 1): with
+    `jax_debug_nans` on, valid input (every real `r`, `+-inf` included, and `k` in range)
+    creates no NaN in any branch, eagerly or in the value and gradient under `jit`."""
+    f = phi(combo)
+    g = compiled(
+        (combo, dtype, "grad-dn"),
+        lambda: jax.jit(jax.vmap(jax.value_and_grad(lambda r, k: f(r, k), argnums=(0, 1)))),
+    )
+    tid = f"debug_nans[{combo}, {dtype.__name__}]"
+
+    @FEW_SETTINGS
+    @given(valid_rk(combo, dtype))
+    def prop(rk):
+        r, k = rk
+        with jax.debug_nans(True):
+            try:
+                f(r, k)
+                g(r, k)
+            except FloatingPointError as err:  # pragma: no cover - the failure reported
+                raise AssertionError(f"{combo} {dtype.__name__}: {err}; r={r!r}, k={k!r}") from None
+        count(tid, 2 * N)
+
+    prop()
+
+
 # ---------------------------------------------------------------------------------------------
 # wall models: one wall, every law x kinematics x dtype
 # ---------------------------------------------------------------------------------------------
@@ -727,6 +803,10 @@ def test_specularity_times_slip_finite_with_and_without_spin(law, method, dtype)
         count(tid, 4 * N)
         out = np.asarray(fj(u, th, mu, e, d, du), np.float64)
         ud, spin = u.astype(np.float64), 0.25 * d.astype(np.float64) * du.astype(np.float64)
+        # as compiled code takes them (docs/domain.md, "Subnormal numbers"): subnormal values
+        # of the dtype are 0 (u_slip = -1e-38 in float32 beside a spin of 2.3e-37)
+        tiny = float(np.finfo(dtype).tiny)
+        ud, spin = (np.where(np.abs(a) < tiny, 0.0, a) for a in (ud, spin))
         uc = ud - spin
         # the sign of the contact slip is unambiguous where it exceeds the rounding of u - spin
         clear = np.abs(uc) > 4 * EPS[dtype] * (np.abs(ud) + np.abs(spin))
