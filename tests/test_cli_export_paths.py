@@ -73,6 +73,13 @@ def test_cli_export_paths_file_on_an_openfoam_directory(tmp_path, target):
     assert not (tmp_path / "D").exists()
 
 
+def test_cli_export_paths_file_names_agree_with_the_library():
+    # cli.py lists the OpenFOAM files without importing JAX; the library is the one source
+    from jaxbc._src.fitting.openfoam import OPENFOAM_FILES
+
+    assert cli.OPENFOAM_FILES == OPENFOAM_FILES
+
+
 def test_cli_export_paths_beside_the_openfoam_files(tmp_path):
     # a file of one's own inside the directory the export creates is no collision
     res = run_cli(*WALL, "--openfoam", "G", "--c", "G/other.c", cwd=tmp_path)

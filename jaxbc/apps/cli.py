@@ -22,8 +22,6 @@ import time
 from importlib.util import find_spec
 from pathlib import Path
 
-from jaxbc._src.fitting.openfoam_files import OPENFOAM_FILES
-
 __all__ = [
     "UsageError",
     "build_wall_model",
@@ -50,6 +48,20 @@ FIGURE_NAMES = (
     "figA1",
     "kinematics",
     "fig9",
+)
+#: `jaxbc._src.fitting.openfoam.OPENFOAM_FILES`, the files of `export --openfoam DIR` relative to
+#: `DIR`, written out for the same reason (kept equal by a test): every one is checked first
+OPENFOAM_FILES = (
+    "jaxbc_wall.c",
+    "jaxbcSpecularity.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.H",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C",
+    "Make/files",
+    "Make/options",
+    "build.sh",
+    "README.md",
 )
 NOTEBOOKS_EXTRA = "pip install 'jaxbc[notebooks]'"
 

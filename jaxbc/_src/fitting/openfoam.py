@@ -25,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-from jaxbc._src.fitting.openfoam_files import OPENFOAM_FILES
 from jaxbc._src.fitting.wall_export import wall_c
 from jaxbc._src.methods import wall_model as _wm
 
@@ -1138,6 +1137,21 @@ def _model_info(model) -> list[str]:
         f"rtol = {model.rtol:g}",
         *_wm.certificate_lines(model),
     ]
+
+
+#: The files of the OpenFOAM library, relative to its directory (:func:`openfoam_sources`).
+OPENFOAM_FILES = (
+    "jaxbc_wall.c",
+    "jaxbcSpecularity.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.H",
+    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.H",
+    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C",
+    "Make/files",
+    "Make/options",
+    "build.sh",
+    "README.md",
+)
 
 
 def openfoam_sources(model) -> dict[str, str]:
