@@ -94,6 +94,7 @@ _SQRT2 = math.sqrt(2.0)
 _SQRT3 = math.sqrt(3.0)
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 _CUT = 2.5  # the inner window is also split at max(v, _CUT)
+_C_END = 0.25  # the windows end at sqrt(v^2 + _C_END^2) + L (even in v; ~v + L)
 
 
 def check_nodes(n) -> int:
@@ -490,9 +491,10 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     # the pieces in offsets d = |w| - v from the centre: the Gaussian factor exp(-d^2/2) is
     # then exact to rounding at large v (|w| - v would cancel, and so would its derivative)
     lo = jnp.maximum(-v, -L)
-    # the window's end |w| = sqrt(1 + v^2) + L + extra (not v + L + extra): even and smooth
-    # in v at 0, so the rule's slope there is exactly 0; as an offset, 1/(sqrt(1 + v^2) + v)
-    hi = 1.0 / (jnp.sqrt(1.0 + v * v) + v) + (L + extra)
+    # the window's end |w| = sqrt(v^2 + c^2) + L + extra, c = 1/4 (not v + L + extra): even
+    # and smooth in v at 0, so the rule's slope there is exactly 0, and within 1.3e-2 of
+    # v + L + extra beyond v = 2.5 (the rule's accuracy); as an offset, c^2/(sqrt(.) + v)
+    hi = _C_END**2 / (jnp.sqrt(v * v + _C_END**2) + v) + (L + extra)
     # pieces: the window split at the centre v (halves the length each rule must resolve) and
     # at the law's kinks |w| = a psi_b / 7
     kinks = [a * b / 7.0 for b in law.breaks]
@@ -516,7 +518,8 @@ def _inner_quadrature(v, a, law: _Law, kinematics, m, L):
     # at r = 0 was 1e-18, not 0)
     near_0 = (v < L)[..., None]
     zero = jnp.zeros_like(v)
-    xs_0, wt_0 = nodes(zero, [jnp.maximum(v, _CUT)] + kinks, jnp.sqrt(1.0 + v * v) + (L + extra))
+    end = jnp.sqrt(v * v + _C_END**2) + (L + extra)
+    xs_0, wt_0 = nodes(zero, [jnp.maximum(v, _CUT)] + kinks, end)
     xs = jnp.where(near_0, xs_0, xs)
     wt = jnp.where(near_0, wt_0, wt)
     ds = jnp.where(near_0, xs_0 - vn, ds)
@@ -697,9 +700,9 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     ref = law.psi_sat if law.psi_sat is not None else (law.breaks[-1] if law.breaks else 7.0)
     scale = 7.0 / ref
     t_lo = jnp.minimum(scale * jnp.maximum(v - L, 0.0) / ks, T_max)
-    # the window's end moves with sqrt(1 + v^2) >= v, not v: even and smooth in r at r = 0
+    # the window's end moves with sqrt(v^2 + c^2) ~ v, not v: even and smooth in r at r = 0
     # (with v, the rule's end has a kink there and its curvature in r is off by up to 4e-5)
-    t_hi_raw = scale * (jnp.sqrt(1.0 + v * v) + L + extra) / ks
+    t_hi_raw = scale * (jnp.sqrt(v * v + _C_END**2) + L + extra) / ks
     t_hi = jnp.minimum(t_hi_raw, T_max)
     if law.psi_sat is not None:  # every collision slides below t_lo: closed form
         # N(0) - N(t_lo) = N(0) (1 - exp(-t_lo^2/2)), without cancellation at small t_lo
