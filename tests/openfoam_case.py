@@ -129,6 +129,65 @@ def run(case: Path, solver: str = SOLVER) -> str:
     return _tool(case, solver)
 
 
+# the L-bend's cells in blockMesh's order: the vertical leg (16 x 60, x fastest), then the
+# horizontal leg (180 x 16)
+_LEG = (16, 60)
+_FOOT = (180, 16)
+
+
+def lbend_halves() -> np.ndarray:
+    """Two ranks for the L-bend, each with wall faces the solids reach in the first steps.
+
+    The vertical leg (where the solids enter) is cut down its middle, the horizontal leg across
+    its middle: rank 0 holds the leg's left half (most of `wall1`) and the foot's far half,
+    rank 1 the leg's right half (`wall_merge`) and the foot's near half; 1920 cells each.
+    """
+    leg = (np.arange(_LEG[0] * _LEG[1]) % _LEG[0] >= _LEG[0] // 2).astype(int)
+    foot = (np.arange(_FOOT[0] * _FOOT[1]) % _FOOT[0] < _FOOT[0] // 2).astype(int)
+    return np.concatenate([leg, foot])
+
+
+def decompose(case: Path, ranks: np.ndarray) -> None:
+    """`decomposePar` with the `manual` method: cell i to processor `ranks[i]`."""
+    n = int(ranks.max()) + 1
+    header = "FoamFile { version 2.0; format ascii; class %s; object %s; }\n"
+    (case / "constant" / "cellDecomposition").write_text(
+        header % ("labelList", "cellDecomposition")
+        + f"{ranks.size}\n(\n"
+        + "\n".join(map(str, ranks))
+        + "\n)\n"
+    )
+    (case / "system" / "decomposeParDict").write_text(
+        header % ("dictionary", "decomposeParDict")
+        + f"numberOfSubdomains {n};\nmethod manual;\n"
+        + 'manualCoeffs { dataFile "cellDecomposition"; }\n'
+    )
+    _tool(case, "decomposePar", "-force")
+
+
+def run_parallel(case: Path, ranks: int, solver: str = SOLVER) -> str:
+    """`mpirun -np ranks solver -parallel` on a decomposed case, then `reconstructPar`.
+
+    Open MPI refuses to start as root and to place more ranks than cores unless told: both are
+    allowed here (CI runs as root, on as few as one core); a waiting rank yields its core
+    rather than spin (the machine may be shared).
+    """
+    e = env()
+    e.update(
+        OMPI_ALLOW_RUN_AS_ROOT="1",
+        OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+        OMPI_MCA_rmaps_base_oversubscribe="1",
+        OMPI_MCA_mpi_yield_when_idle="1",
+    )
+    cmd = ["mpirun", "-np", str(ranks), solver, "-parallel", "-case", str(case)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=e)
+    (case / "log.mpirun").write_text(proc.stdout + proc.stderr)
+    if proc.returncode != 0:
+        raise RuntimeError(f"mpirun failed:\n{proc.stdout[-4000:]}{proc.stderr[-4000:]}")
+    _tool(case, "reconstructPar", "-latestTime")
+    return proc.stdout
+
+
 def prepare_bed(
     case: Path, steps: int, *, lib: Path | None = None, model: str | None = None
 ) -> Path:

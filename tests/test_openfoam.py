@@ -13,8 +13,10 @@ through .ci/openfoam-setup when it is missing (root, apt-get).
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -31,10 +33,9 @@ LAW = jaxbc.RigidBody(MU, oc.TUTORIAL_E_W)  # e_w: the tutorial's restitutionCoe
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def lbend_lib(tmp_path_factory):
     oc.ensure_openfoam()
-    work = tmp_path_factory.mktemp("openfoam")
-    libdir = work / "jaxbc_walls"
+    libdir = tmp_path_factory.mktemp("openfoam_lib") / "jaxbc_walls"
     # the command line a user runs
     subprocess.run(
         [sys.executable, "-m", "jaxbc", "export", "--openfoam", str(libdir), "--law", "rigid",
@@ -43,12 +44,17 @@ def runs(tmp_path_factory):
         check=True,
         cwd=oc.ROOT,
     )  # fmt: skip
-    lib = oc.build(libdir)
+    return oc.build(libdir)
+
+
+@pytest.fixture(scope="module")
+def runs(lbend_lib, tmp_path_factory):
+    work = tmp_path_factory.mktemp("openfoam")
     out = {}
     for name, kw in (
         ("stock", {}),
-        ("constant", {"lib": lib, "model": "constant"}),
-        ("model", {"lib": lib, "model": "jaxbc", "write_phi": True}),
+        ("constant", {"lib": lbend_lib, "model": "constant"}),
+        ("model", {"lib": lbend_lib, "model": "jaxbc", "write_phi": True}),
     ):
         case = oc.prepare(work / name, STEPS, **kw)
         out[name] = (case, oc.run(case))
@@ -117,6 +123,118 @@ def test_wall_model_keeps_continuity_at_constant_phi_level(runs):
     assert np.isfinite(stock) and np.isfinite(model)
     # measured: 1.86e-8 for both (the log's solids inventory, see openfoam_case)
     assert model <= 2 * stock, (model, stock)
+
+
+RANKS = 2
+
+
+@pytest.fixture(scope="module")
+def parallel_runs(lbend_lib, tmp_path_factory):
+    """The stock and the wall-model L-bend of `runs`, decomposed, run on 2 ranks, reconstructed."""
+    work = tmp_path_factory.mktemp("openfoam_parallel")
+    out = {}
+    for name, kw in (
+        ("stock", {}),
+        ("model", {"lib": lbend_lib, "model": "jaxbc", "write_phi": True}),
+    ):
+        case = oc.prepare(work / name, STEPS, **kw)
+        oc.decompose(case, oc.lbend_halves())
+        oc.run_parallel(case, RANKS)
+        out[name] = case
+    return out
+
+
+def test_parallel_wall_model_specularity_per_face_on_each_rank_equals_jaxbc(runs, parallel_runs):
+    case = parallel_runs["model"]
+    procs = sorted(p.name for p in case.glob("processor*"))
+    assert procs == [f"processor{i}" for i in range(RANKS)]
+    serial_sizes = oc.patch_sizes(runs["model"][0])
+    for field in (f"U.{oc.PHASE}", f"Theta.{oc.PHASE}"):
+        faces = dict.fromkeys(("wall1", "wall2", "wall_merge"), 0)
+        for proc in procs:
+            end = oc.last_time(case / proc)
+            assert float(end.name) == pytest.approx(STEPS * 1e-4)
+            walls = oc.wall_specularity(end, field)
+            assert set(walls) == set(faces), (proc, walls.keys())
+            for patch, w in walls.items():
+                ref = np.asarray(
+                    jaxbc.specularity(
+                        w["specularitySlip"], w["specularityTheta"], law=LAW, method="exact"
+                    )
+                )
+                # measured: 2.7e-15
+                np.testing.assert_allclose(
+                    w["specularity"], ref, rtol=1e-10, atol=0, err_msg=f"{proc} {field} {patch}"
+                )
+                faces[patch] += w["specularity"].size
+            # each rank holds walls the solids have reached: phi varies there, not only 0
+            allphi = np.concatenate([w["specularity"] for w in walls.values()])
+            assert np.ptp(allphi) > 1e-3 and np.all(allphi >= 0), (proc, field)
+        # every wall face is on exactly one rank
+        assert faces == {p: serial_sizes[p] for p in faces}, (field, faces)
+
+
+def _serial_parallel_difference(serial, parallel) -> dict[str, float]:
+    """Per field: the largest difference, internal and on every patch, relative to the field's
+    largest magnitude (the fluxes at walls are 0 up to rounding: relative to themselves they
+    would compare rounding)."""
+    a, b = oc.fields(oc.last_time(serial)), oc.fields(oc.last_time(parallel))
+    assert set(a) == set(b) and "U.solids" in a
+    out = {}
+    for name, parts in a.items():
+        assert set(parts) == set(b[name]), name
+        scale = max((float(np.max(np.abs(v))) for v in parts.values() if v.size), default=0.0)
+        diff = max(float(np.max(np.abs(b[name][p] - v), initial=0.0)) for p, v in parts.items())
+        out[name] = diff / max(scale, 1e-300)
+    return out
+
+
+def test_parallel_reconstructed_fields_match_serial_as_openfoam_conditions_do(runs, parallel_runs):
+    """Serial and parallel runs differ by the linear solvers' tolerances (another order of
+    summation, other preconditioners per rank); with the wall model the difference is judged
+    against the one OpenFOAM's own conditions show between their serial and parallel runs."""
+    for name in ("stock", "model"):
+        assert float(oc.last_time(parallel_runs[name]).name) == pytest.approx(STEPS * 1e-4)
+    stock = _serial_parallel_difference(runs["stock"][0], parallel_runs["stock"])
+    model = _serial_parallel_difference(runs["model"][0], parallel_runs["model"])
+    assert set(stock) == set(model)
+    for name, ref in stock.items():
+        # measured: the same to 4% in every field but U.solids (1.1e-8 against 2.8e-9: phi
+        # follows the wall's slip and Theta); the largest, k.gas and epsilon.gas, 1e-3 for both
+        assert model[name] <= 10 * ref + 1e-14, (name, model[name], ref)
+
+
+def test_build_sh_changes_no_package_source_unless_asked(tmp_path):
+    """Without a deb-src entry (apt-get source fails) build.sh prints the command that adds one
+    (`--add-deb-src`) and stops: no apt-get update, nothing written under /etc/apt."""
+    libdir = tmp_path / "walls"
+    jaxbc.export.write_openfoam(jaxbc.wall_model(LAW, kinematics="planar"), libdir)
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "apt-get").write_text(
+        '#!/bin/sh\necho "$*" >> "$APT_LOG"\n'
+        "echo \"E: You must put some 'deb-src' URIs in your sources.list\" >&2\nexit 100\n"
+    )
+    (fake / "apt-get").chmod(0o755)
+    apt_log = tmp_path / "apt.log"
+    sources = sorted(Path("/etc/apt").rglob("*"))
+    env = {
+        **oc.env(),
+        "PATH": f"{fake}:{os.environ['PATH']}",
+        "APT_LOG": str(apt_log),
+        "JAXBC_FOAM_CACHE": str(tmp_path / "cache"),
+    }
+    env.pop("FOAM_SRC_TREE", None)
+    p = subprocess.run(
+        ["bash", str(libdir / "build.sh"), "reactingTwoPhaseEulerFoam"],
+        capture_output=True, text=True, env=env,
+    )  # fmt: skip
+    assert p.returncode == 1, p.stderr
+    assert "deb-src" in p.stderr and "Nothing was changed" in p.stderr
+    assert f"{libdir}/build.sh --add-deb-src reactingTwoPhaseEulerFoam" in p.stderr
+    assert apt_log.read_text().splitlines() == ["source --download-only openfoam"]
+    assert sorted(Path("/etc/apt").rglob("*")) == sources
+    assert not (libdir / "lib").exists()
 
 
 def test_export_openfoam_refuses_a_bad_wall_before_writing(tmp_path):
