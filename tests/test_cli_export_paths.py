@@ -74,10 +74,12 @@ def test_cli_export_paths_file_on_an_openfoam_directory(tmp_path, target):
 
 
 def test_cli_export_paths_file_names_agree_with_the_library():
-    # cli.py lists the OpenFOAM files without importing JAX; the library is the one source
-    from jaxbc._src.fitting.openfoam import OPENFOAM_FILES
+    # cli.py reads the OpenFOAM file list without importing JAX: the files the library writes
+    import jaxbc
+    from jaxbc._src.fitting.openfoam import openfoam_sources
 
-    assert cli.OPENFOAM_FILES == OPENFOAM_FILES
+    model = jaxbc.wall_model(jaxbc.RigidBody(0.3, 0.2), kinematics="planar")
+    assert cli.OPENFOAM_FILES == tuple(openfoam_sources(model))
 
 
 def test_cli_export_paths_beside_the_openfoam_files(tmp_path):

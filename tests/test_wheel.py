@@ -136,6 +136,10 @@ def test_wheel_contents(wheel):
         assert f in names, f
     data = {p.name for p in (ROOT / "jaxbc" / "data").glob("*.json")}
     assert data and all(f"jaxbc/data/{d}" in names for d in data), sorted(names)
+    # the OpenFOAM templates, subdirectories included
+    openfoam = ROOT / "jaxbc" / "data" / "openfoam"
+    templates = {p.relative_to(ROOT).as_posix() for p in openfoam.rglob("*") if p.is_file()}
+    assert "jaxbc/data/openfoam/files.txt" in templates and templates <= names, sorted(names)
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     assert not any(n.startswith(("tests/", "benchmarks/", "scripts/", "notebooks/")) for n in names)
 
@@ -211,6 +215,24 @@ def test_cli_refit(installed):
     p = _run([py, "-m", "jaxbc", "refit", "--no-surrogate", "--quiet"], cwd=work, env=env)
     assert "Eq. 44 coefficients" in p.stdout, p.stdout
     assert not list(work.iterdir()), "refit wrote files without being asked"
+
+
+def test_cli_export_openfoam(installed, tmp_path):
+    """The installed package writes the whole OpenFOAM library from its templates."""
+    from jaxbc._src.fitting.openfoam import OPENFOAM_FILES
+
+    py, _, env = installed  # not in the shared work dir: test_cli_refit checks it stays empty
+    wall = ["--law", "rigid", "--kinematics", "planar", "--mu", "0.3", "--e-w", "0.2"]
+    _run([py, "-m", "jaxbc", "export", "--openfoam", "walls", *wall], cwd=tmp_path, env=env)
+    out = tmp_path / "walls"
+    written = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()}
+    assert written == set(OPENFOAM_FILES)
+    assert "#define JAXBC_WALL_MU 0.3\n" in (out / "jaxbcSpecularity.H").read_text()
+    assert (
+        "class jaxbcParticleThetaFvPatchScalarField\n"
+        in (out / "jaxbcParticleTheta" / "jaxbcParticleThetaFvPatchScalarField.H").read_text()
+    )
+    assert os.access(out / "build.sh", os.X_OK)
 
 
 def test_cli_bench_quick_json(installed):

@@ -49,19 +49,14 @@ FIGURE_NAMES = (
     "kinematics",
     "fig9",
 )
-#: `jaxbc._src.fitting.openfoam.OPENFOAM_FILES`, the files of `export --openfoam DIR` relative to
-#: `DIR`, written out for the same reason (kept equal by a test): every one is checked first
-OPENFOAM_FILES = (
-    "jaxbc_wall.c",
-    "jaxbcSpecularity.H",
-    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.H",
-    "jaxbcParticleSlip/jaxbcParticleSlipFvPatchVectorField.C",
-    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.H",
-    "jaxbcParticleTheta/jaxbcParticleThetaFvPatchScalarField.C",
-    "Make/files",
-    "Make/options",
-    "build.sh",
-    "README.md",
+#: the files of `export --openfoam DIR` relative to `DIR`, every one checked first: the first
+#: column of the library's own list (read as a file, so that parsing needs no JAX)
+OPENFOAM_FILES = tuple(
+    line.split()[0]
+    for line in (Path(__file__).parents[1] / "data" / "openfoam" / "files.txt")
+    .read_text(encoding="utf-8")
+    .splitlines()
+    if line.strip() and not line.startswith("#")
 )
 NOTEBOOKS_EXTRA = "pip install 'jaxbc[notebooks]'"
 
