@@ -3,7 +3,7 @@
 The benchmark lives in the package (:mod:`jaxbc.apps.bench`) so that ``python -m jaxbc bench``
 works from an installed wheel; this script runs the same with the same options::
 
-    python benchmarks/speed_vs_error.py [--quick] [--json] [--write-json PATH] [--png PATH]
+    python benchmarks/speed_vs_error.py [--quick] [--json] [--json-file PATH] [--png PATH]
 
 Its functions are re-exported here for notebooks/speed_vs_error.ipynb.
 """

@@ -142,11 +142,11 @@ def test_refit_eq44_only_writes_files(tmp_path, capsys):
         "refit",
         "--no-surrogate",
         "--quiet",
-        "--write-json",
+        "--json-file",
         str(tmp_path / "c.json"),
-        "--write-c",
+        "--c",
         str(tmp_path / "c.c"),
-        "--write-fortran",
+        "--fortran",
         str(tmp_path / "c.f90"),
         "--mu",
         "0.3",
@@ -168,11 +168,10 @@ def test_refit_eq44_only_writes_files(tmp_path, capsys):
 
 
 def test_refit_wu_end_to_end(tmp_path):
-    files = {opt: tmp_path / name for opt, name in [("json", "w.json"), ("c", "w.c")]}
-    files["fortran"] = tmp_path / "w.f90"
+    files = {"json": tmp_path / "w.json", "c": tmp_path / "w.c", "fortran": tmp_path / "w.f90"}
     args = ["refit", "--law", "wu", "--no-surrogate", "--mu", "0.3", "--e-w", "0.9", "--quiet"]
     for opt, path in files.items():
-        args += [f"--write-{opt}", path]
+        args += [f"--{'json-file' if opt == 'json' else opt}", path]
     res = run_cli(*args)
     assert res.returncode == 0, res.stderr
     # Wu's phi'(0, k) at k = 3.5 * 0.3 * 1.9, not the rigid body's 2 atan(k)/(7 pi) = 0.100599
@@ -198,7 +197,7 @@ def test_refit_wu_end_to_end(tmp_path):
 
 
 def test_refit_bad_output_path_end_to_end():
-    err = one_error_line(run_cli("refit", "--write-c", "/nonexistent/dir/x.c"))
+    err = one_error_line(run_cli("refit", "--c", "/nonexistent/dir/x.c"))
     assert err.startswith("python -m jaxbc refit: error:") and "/nonexistent/dir" in err
 
 
@@ -343,7 +342,7 @@ def test_mfix_phip0():
 
 def test_figures_written_as_png(tmp_path, capsys):
     out = tmp_path / "figs"
-    assert main(["figures", "--out", str(out), "--only", "fig2", "fig3", "fig7", "--json"]) == 0
+    assert main(["figures", "--png", str(out), "--only", "fig2", "fig3", "fig7", "--json"]) == 0
     files = json.loads(capsys.readouterr().out)["figures"]
     assert [Path(f).name for f in files] == ["fig2.png", "fig3.png", "fig7.png"]
     for f in files:
@@ -351,7 +350,7 @@ def test_figures_written_as_png(tmp_path, capsys):
 
 
 def test_figures_unknown_name_status_2(tmp_path, capsys):
-    assert main(["figures", "--out", str(tmp_path), "--only", "fig99"]) == 2
+    assert main(["figures", "--png", str(tmp_path), "--only", "fig99"]) == 2
     assert "fig99" in capsys.readouterr().err
 
 
@@ -439,11 +438,11 @@ def test_every_option_has_help_with_its_choices():
 
 def test_help_end_to_end():
     res = run_cli("refit", "--help")
-    assert res.returncode == 0 and "--write-fortran" in res.stdout and not res.stderr
+    assert res.returncode == 0 and "--fortran" in res.stdout and not res.stderr
 
 
 def test_figures_without_matplotlib_says_which_extra(tmp_path):
-    res = run_cli("figures", "--out", tmp_path / "figs", blocked=["matplotlib"])
+    res = run_cli("figures", "--png", tmp_path / "figs", blocked=["matplotlib"])
     err = one_error_line(res)
     assert "pip install 'jaxbc[notebooks]'" in err and "matplotlib" in err
     assert not (tmp_path / "figs").exists()
@@ -539,12 +538,12 @@ BAD = [
     (["refit", "--mu", "0.3", "--e-w", "1.5"], "--e-w"),
     (["refit", "--mu", "nan", "--e-w", "0.5"], "--mu"),
     (["refit", "--mu", "1e308", "--e-w", "0.5"], "overflow"),
-    (["refit", "--write-c", "/nonexistent/dir/x.c"], "/nonexistent/dir"),
-    (["refit", "--write-fortran", "/nonexistent/dir/x.f90"], "--write-fortran"),
-    (["refit", "--write-json", "."], "directory"),
-    (["refit", "--write-json", "/proc/nope.json"], "cannot be written"),  # root passes access()
-    (["refit", "--write-c", "/proc/x.c"], "cannot be written"),
-    (["refit", "--write-c", "{tmp}/a", "--write-fortran", "{tmp}/a"], "same file"),
+    (["refit", "--c", "/nonexistent/dir/x.c"], "/nonexistent/dir"),
+    (["refit", "--fortran", "/nonexistent/dir/x.f90"], "--fortran"),
+    (["refit", "--json-file", "."], "directory"),
+    (["refit", "--json-file", "/proc/nope.json"], "cannot be written"),  # root passes access()
+    (["refit", "--c", "/proc/x.c"], "cannot be written"),
+    (["refit", "--c", "{tmp}/a", "--fortran", "{tmp}/a"], "same file"),
     # table
     (["table", "--bogus"], "python -m jaxbc table: error: unrecognized arguments"),
     # bench
@@ -555,9 +554,9 @@ BAD = [
     (["bench", "--points", "1e300"], "--points"),
     (["bench", "--repeats", "x"], "--repeats"),
     (["bench", "--json", "out.json"], "unrecognized arguments"),
-    (["bench", "--write-json", "/nonexistent/dir/b.json"], "/nonexistent/dir"),
+    (["bench", "--json-file", "/nonexistent/dir/b.json"], "/nonexistent/dir"),
     (["bench", "--png", "/proc/x.png"], "cannot be written"),
-    (["bench", "--write-json", "{tmp}/b", "--png", "{tmp}/b"], "same file"),
+    (["bench", "--json-file", "{tmp}/b", "--png", "{tmp}/b"], "same file"),
     # scene
     (["scene", "--mu", "-0.3", "--e-w", "0.9"], "--mu"),
     (["scene", "--mu", "0.3", "--e-w", "1.5"], "--e-w"),
@@ -578,10 +577,10 @@ BAD = [
     (["export", *WALL, "--c", "{tmp}/x", "--rtol", "-1e-3"], "--rtol"),
     (["export", "--mu", "inf", "--e-w", "0.9", "--c", "{tmp}/x"], "--mu"),
     # figures
-    (["figures"], "--out"),
-    (["figures", "--out", "/dev/null/figs"], "--out"),
-    (["figures", "--out", "/proc/figs"], "cannot be written"),
-    (["figures", "--out", "{tmp}", "--only", "fig99"], "fig99"),
+    (["figures"], "--png"),
+    (["figures", "--png", "/dev/null/figs"], "--png"),
+    (["figures", "--png", "/proc/figs"], "cannot be written"),
+    (["figures", "--png", "{tmp}", "--only", "fig99"], "fig99"),
     # the program itself
     (["nonsense"], "invalid choice"),
     ([], "give a command"),
@@ -763,11 +762,11 @@ def test_parsing_and_checks_import_no_jax():
     )
     calls = [f"{c} --help" for c in SUBCOMMANDS] + [
         "phi --slip 0.5 --theta -1 --mu 0.3 --e-w 0.9",
-        "refit --write-c /proc/x.c",
+        "refit --c /proc/x.c",
         "bench --points 0",
         "scene --mu 0.3 --e-w 0.9 --rtol 2",
         "export --mu 0.3 --e-w 0.9 --c /proc/x.c",
-        "figures --out /proc/x",
+        "figures --png /proc/x",
     ]
     res = subprocess.run(
         [sys.executable, "-c", code, *calls], capture_output=True, text=True, check=True

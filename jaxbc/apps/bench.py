@@ -1,8 +1,9 @@
 """Speed versus error of the ways to compute phi'(r, k) (Eq. 39-44, docs/model.md).
 
 One row per method and node count: the maximum relative error over a fixed (r, k) set (against
-the exact closed form for the rigid body with the planar step, against the mpmath table
-`law_reference.json` otherwise), the throughput of values and of values with gradients
+the exact closed form for the rigid body with the planar step, itself 4.4e-16 from mpmath;
+against the mpmath tables otherwise: `law_reference.json`, and `rigid_planar_reference.json`
+for the exact closed form's own row), the throughput of values and of values with gradients
 (d/dr, d/dk) on `--points` random points, and the compile time. Throughputs are medians of
 `--repeats` runs, all measured in the same process, so ratios between rows are meaningful.
 
@@ -10,10 +11,11 @@ Peers: scipy.integrate.quad per point (on a subset), the NumPy/SciPy closed form
 scipy.special.owens_t, quadax adaptive Gauss-Kronrod in JAX on the same integrand (on a subset;
 not with `--quick`: its compile alone takes ~15 s), Eq. 43 (method="fit"), and plain
 Gauss-Hermite on the even extension (a baseline, not shipped). A peer that is not installed
-(scipy, quadax: `pip install 'jaxbc[bench]'`), and the Wu/full-kinematics rows where the
-mpmath table is not present (an installed wheel), are left out with a note.
+(scipy, quadax: `pip install 'jaxbc[bench]'`) is left out with a note; the notes follow the
+table (and scipy's `IntegrationWarning`s are counted there, not printed). With its defaults it
+runs about 11 minutes on a 2-core CPU, `--quick` well under one.
 
-Usage: `python -m jaxbc bench [--quick] [--json] [--write-json PATH] [--png PATH]`
+Usage: `python -m jaxbc bench [--quick] [--json] [--json-file PATH] [--png PATH] [--quiet]`
 (`benchmarks/speed_vs_error.py` is the same with the same options).
 """
 
@@ -23,6 +25,7 @@ import json
 import math
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import jax
@@ -37,6 +40,7 @@ from jaxbc.quadrature import phi_prime_quadrature
 __all__ = ["error_set", "jax_row", "law_reference_path", "law_set", "main", "run"]
 
 REFERENCE_NAME = "law_reference.json"
+RIGID_REFERENCE_NAME = "rigid_planar_reference.json"
 SQ2 = math.sqrt(2.0)
 #: the quick sizes: `--quick` finishes in well under a minute on a 2-core CPU
 #: (default nodes only, gradients on the default row only, no quadax row)
@@ -243,54 +247,49 @@ def plain_gh_row(R, K, ref, pts, repeats, n=32):
 WALL = (0.3, 0.9)
 
 
-def wall_model_rows(pts, repeats, grads, quick):
-    """Rows for wall models (:func:`jaxbc.wall_model`) of one wall, every law and kinematics.
+def wall_model_cases(quick):
+    """`(law, kinematics, rtol)` of the wall-model rows."""
+    if quick:
+        return [("rigid", "planar", 1e-10)]
+    return [
+        (law, kin, tol)
+        for law in ("rigid", "wu")
+        for kin in ("planar", "full")
+        for tol in ((1e-6, 1e-10, 1e-13) if (law, kin) == ("rigid", "planar") else (1e-6, 1e-10))
+    ]
+
+
+def wall_model_row(law_name, kin, tol, pts, repeats, grads):
+    """The row of one wall model (:func:`jaxbc.wall_model`) of the wall :data:`WALL`.
 
     The error is over `r` in `{0} U [1e-4, 1e6]` against the accurate method at that wall
     (exact for rigid/planar, 32-node quadrature otherwise); the throughput on the random `r`
-    of `pts`. Each row's name gives the pieces x terms and the certified error.
+    of `pts`. The row's name gives the pieces x terms and the certified error.
     """
     from jaxbc import RigidBody, WuEtAl
     from jaxbc.methods import Exact, Quadrature
 
     r_check = np.concatenate([[0.0], np.geomspace(1e-4, 1e6, 400)])
-    cases = (
-        [("rigid", "planar", 1e-10)]
-        if quick
-        else [
-            (law, kin, tol)
-            for law in ("rigid", "wu")
-            for kin in ("planar", "full")
-            for tol in (
-                (1e-6, 1e-10, 1e-13) if (law, kin) == ("rigid", "planar") else (1e-6, 1e-10)
-            )
-        ]
+    law = {"rigid": RigidBody, "wu": WuEtAl}[law_name](*WALL)
+    accurate = Exact() if (law_name, kin) == ("rigid", "planar") else Quadrature(nodes=32)
+    ref = np.asarray(
+        jaxbc.effective_specularity(jnp.asarray(r_check), law=law, kinematics=kin, method=accurate)
     )
-    out = []
-    for law_name, kin, tol in cases:
-        law = {"rigid": RigidBody, "wu": WuEtAl}[law_name](*WALL)
-        accurate = Exact() if (law_name, kin) == ("rigid", "planar") else Quadrature(nodes=32)
-        ref = np.asarray(
-            jaxbc.effective_specularity(
-                jnp.asarray(r_check), law=law, kinematics=kin, method=accurate
-            )
-        )
-        t0 = time.perf_counter()
-        model = jaxbc.wall_model(law, kinematics=kin, rtol=tol)
-        first = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        jax.block_until_ready(jaxbc.wall_model(law, kinematics=kin, rtol=tol).coef)
-        build = time.perf_counter() - t0
-        name = (
-            f"wall model {law_name} {kin} rtol={tol:g} ({model.pieces + 1}x{model.terms}, "
-            f"certified {float(model.max_rel_error):.1e})"
-        )
-        k = np.full_like(r_check, float(law.k))
-        row = jax_row(name, lambda a, b, m=model: m(a), r_check, k, ref, pts, repeats, grads)
-        row["build_s"] = build
-        row["first_build_s"] = first
-        out.append(row)
-    return out
+    t0 = time.perf_counter()
+    model = jaxbc.wall_model(law, kinematics=kin, rtol=tol)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    jax.block_until_ready(jaxbc.wall_model(law, kinematics=kin, rtol=tol).coef)
+    build = time.perf_counter() - t0
+    name = (
+        f"wall model {law_name} {kin} rtol={tol:g} ({model.pieces + 1}x{model.terms}, "
+        f"certified {float(model.max_rel_error):.1e})"
+    )
+    k = np.full_like(r_check, float(law.k))
+    row = jax_row(name, lambda a, b, m=model: m(a), r_check, k, ref, pts, repeats, grads)
+    row["build_s"] = build
+    row["first_build_s"] = first
+    return row
 
 
 def _missing(name):
@@ -304,12 +303,28 @@ def _missing(name):
     return False
 
 
-def run(quick=False, points=None, repeats=None, progress=None):
-    """Run the benchmark; return `{"rows": [...], "summary": {...}, "notes": [...]}`.
+def rigid_reference_set():
+    """`(r, k, phi')` of the shipped 32-digit mpmath table of the rigid body, planar step
+    (`jaxbc/data/rigid_planar_reference.json`, 182 points): the exact row's reference."""
+    d = json.loads((law_reference_path().parent / RIGID_REFERENCE_NAME).read_text())
+    f = lambda key: np.array([float(x[key]) for x in d["rows"]])  # noqa: E731
+    return f("r"), f("k"), f("phi")
 
-    `progress(text)` receives the header, each row as it is measured, and each note.
-    """
-    say = progress or (lambda text: None)
+
+def _scipy_quad_row_quietly(R, K, ref, n_sub):
+    """:func:`scipy_quad_row` with its `IntegrationWarning`s counted, not printed: the row's
+    error is measured all the same; returns `(row, warned)`."""
+    from scipy.integrate import IntegrationWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", IntegrationWarning)
+        row = scipy_quad_row(R, K, ref, n_sub)
+    return row, sum(issubclass(w.category, IntegrationWarning) for w in caught)
+
+
+def plan(quick=False, points=None, repeats=None):
+    """The rows :func:`run` measures, in order: `(tasks, notes)`, each task `(name, make)` with
+    `make()` returning one row; `notes` say what is left out and why."""
     sizes = QUICK if quick else FULL
     n_pts = points or sizes["points"]
     repeats = repeats or sizes["repeats"]
@@ -317,44 +332,60 @@ def run(quick=False, points=None, repeats=None, progress=None):
     pts = (rng.uniform(0, 10, n_pts), 10 ** rng.uniform(-1, 1, n_pts))
     R, K = error_set()
     ref = np.asarray(phi_prime_exact(jnp.asarray(R), jnp.asarray(K)))
-    rows, notes = [], []
-
-    def add(row):
-        rows.append(row)
-        say(_fmt(row))
-
-    def note(text):
-        notes.append(text)
-        say(f"note: {text}")
-
-    say(_header())
+    tasks, notes = [], []
     grads = not quick
-    add(jax_row("jaxbc exact (closed form)", phi_prime_exact, R, K, ref, pts, repeats, grads))
+
+    def task(name, make):
+        tasks.append((name, make))
+
+    Rm, Km, refm = rigid_reference_set()
+    name = "jaxbc exact (closed form), error vs mpmath"
+    task(name, lambda: jax_row(name, phi_prime_exact, Rm, Km, refm, pts, repeats, grads))
     for n in (24,) if quick else (12, 16, 20, 24, 28, 32):
         f = lambda r, k, n=n: phi_prime_quadrature(r, k, nodes=n)  # noqa: E731
-        add(jax_row(f"quadrature rigid planar n={n}", f, R, K, ref, pts, repeats))
+        name = f"quadrature rigid planar n={n}"
+        task(name, lambda name=name, f=f: jax_row(name, f, R, K, ref, pts, repeats))
     f32 = "quadrature rigid planar n=24 float32"
-    add(jax_row(f32, phi_prime_quadrature, R, K, ref, pts, repeats, grads, dtype=jnp.float32))
+    task(
+        f32,
+        lambda: jax_row(
+            f32, phi_prime_quadrature, R, K, ref, pts, repeats, grads, dtype=jnp.float32
+        ),
+    )
     fit = lambda r, k: jaxbc.effective_specularity(r, k, method="fit")  # noqa: E731
     valid = K <= 10  # Eq. 44 is a fit over 0 < k < 10
-    name = "Eq. 43 fit (method='fit'), error over k <= 10"
-    add(jax_row(name, fit, R[valid], K[valid], ref[valid], pts, repeats, grads))
+    fit_name = "Eq. 43 fit (method='fit'), error over k <= 10"
+    task(
+        fit_name,
+        lambda: jax_row(fit_name, fit, R[valid], K[valid], ref[valid], pts, repeats, grads),
+    )
     sur = lambda r, k: jaxbc.effective_specularity(r, k, method="surrogate")  # noqa: E731
-    add(jax_row("surrogate (method='surrogate')", sur, R, K, ref, pts, repeats, grads))
+    sur_name = "surrogate (method='surrogate')"
+    task(sur_name, lambda: jax_row(sur_name, sur, R, K, ref, pts, repeats, grads))
     scipy_missing = _missing("scipy")
     if scipy_missing:
-        note("scipy not installed (pip install 'jaxbc[bench]'): its rows are left out")
+        notes.append("scipy not installed (pip install 'jaxbc[bench]'): its rows are left out")
     else:
-        add(owens_t_row(R, K, ref, pts, repeats))
-    add(plain_gh_row(R, K, ref, pts, repeats))
+        task("NumPy/SciPy closed form (owens_t)", lambda: owens_t_row(R, K, ref, pts, repeats))
+    task("plain Gauss-Hermite (baseline)", lambda: plain_gh_row(R, K, ref, pts, repeats))
     if quick:
-        note("quadax row left out with --quick (its compile alone takes ~15 s)")
+        notes.append("quadax row left out with --quick (its compile alone takes ~15 s)")
     elif _missing("quadax"):
-        note("quadax not installed (pip install 'jaxbc[bench]'): its row is left out")
+        notes.append("quadax not installed (pip install 'jaxbc[bench]'): its row is left out")
     else:
-        add(quadax_row(R, K, ref, 400, repeats))
+        task("quadax.quadgk (JAX)", lambda: quadax_row(R, K, ref, 400, repeats))
     if not scipy_missing:
-        add(scipy_quad_row(R, K, ref, sizes["scipy_points"]))
+
+        def quad():
+            row, warned = _scipy_quad_row_quietly(R, K, ref, sizes["scipy_points"])
+            if warned:
+                notes.append(
+                    f"scipy.integrate.quad issued {warned} IntegrationWarning(s) (epsrel=1e-13 "
+                    "not reached at some points); its row's error is measured all the same"
+                )
+            return row
+
+        task("scipy.integrate.quad (per point)", quad)
     m = min(n_pts, sizes["law_points"])  # full kinematics is ~100x slower: fewer points
     law_pts = (pts[0][:m], pts[1][:m])
     for law, kin in (("wu", "planar"), ("rigid", "full"), ("wu", "full")):
@@ -364,9 +395,39 @@ def run(quick=False, points=None, repeats=None, progress=None):
                 a, b, law=law, kinematics=kin, nodes=n
             )
             name = f"quadrature {law} {kin} n={n}"
-            add(jax_row(name, f, r, k, lref, law_pts, repeats, grads))
-    for row in wall_model_rows(pts, repeats, grads, quick):
-        add(row)
+            task(
+                name,
+                lambda name=name, f=f, r=r, k=k, lref=lref: jax_row(
+                    name, f, r, k, lref, law_pts, repeats, grads
+                ),
+            )
+    for law, kin, tol in wall_model_cases(quick):
+        task(
+            f"wall model {law} {kin} rtol={tol:g}",
+            lambda c=(law, kin, tol): wall_model_row(*c, pts, repeats, grads),
+        )
+    meta = {"points": n_pts, "repeats": repeats, "quick": bool(quick)}
+    return tasks, notes, meta
+
+
+def run(quick=False, points=None, repeats=None, progress=None, step=None):
+    """Run the benchmark; return `{"rows": [...], "summary": {...}, "notes": [...]}`.
+
+    `progress(text)` receives the header and each row as it is measured; `step(name, done,
+    total)` is called before each row (a progress bar). The notes (what is left out, what a
+    peer warned) are returned, not printed: they follow the table.
+    """
+    say = progress or (lambda text: None)
+    tasks, notes, meta = plan(quick, points, repeats)
+    rows = []
+    say(_header())
+    for i, (name, make) in enumerate(tasks):
+        if step is not None:
+            step(name, i, len(tasks))
+        rows.append(make())
+        say(_fmt(rows[-1]))
+    if step is not None:
+        step("done", len(tasks), len(tasks))
     q = next(x for x in rows if x["method"] == "quadrature rigid planar n=24")
     qa = next((x for x in rows if x["method"].startswith("quadax")), None)
     summary = {
@@ -376,9 +437,7 @@ def run(quick=False, points=None, repeats=None, progress=None):
         "quadax_max_rel_err": qa["max_rel_err"] if qa else None,
         "quadrature_max_rel_err": q["max_rel_err"],
         "devices": str(jax.devices()),
-        "points": n_pts,
-        "repeats": repeats,
-        "quick": bool(quick),
+        **meta,
     }
     return {"rows": rows, "summary": summary, "notes": notes}
 
@@ -410,21 +469,44 @@ def _strict(obj):
 
 
 def execute(args, out=None):
-    """Run with parsed, checked `args`; print the table (or JSON); return the exit status."""
+    """Run with parsed, checked `args`; print the table (or JSON); return the exit status.
+
+    The table goes to stdout (stderr with `--json`), each row as it is measured, then the
+    notes and the summary; a progress bar on stderr (:func:`jaxbc.apps.cli.progress_bar`).
+    """
+    from jaxbc.apps.cli import progress_bar
+
     out = out or sys.stdout
     jax.config.update("jax_enable_x64", True)  # an application, not the library
     stream = sys.stderr if args.json else out
-    result = run(
-        quick=args.quick,
-        points=args.points,
-        repeats=args.repeats,
-        progress=lambda text: print(text, file=stream, flush=True),
-    )
+    table = not (args.json and args.quiet)  # on stderr with --json: progress, which --quiet stops
+    with progress_bar(args.quiet, desc="bench", unit="row") as bar:
+
+        def step(name, done, total):
+            bar.total = total
+            bar.update(done - bar.n)
+            bar.set_description_str(name)
+
+        def show(text):  # above the bar
+            if table:
+                bar.write(text, file=stream)
+                stream.flush()
+
+        result = run(
+            quick=args.quick,
+            points=args.points,
+            repeats=args.repeats,
+            progress=show,
+            step=step,
+        )
     text = json.dumps(_strict(result), indent=1, allow_nan=False) + "\n"
-    if args.write_json is not None:
-        args.write_json.write_text(text)
+    if args.json_file is not None:
+        args.json_file.write_text(text)
     if args.png is not None:
         _plot(result["rows"], args.png)
+    if table:  # the notes follow the table
+        for note in result["notes"]:
+            print(f"note: {note}", file=stream)
     if args.json:
         out.write(text)
     else:

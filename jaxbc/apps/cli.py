@@ -18,7 +18,6 @@ import os
 import re
 import sys
 import tempfile
-import time
 from importlib.util import find_spec
 from pathlib import Path
 
@@ -36,6 +35,40 @@ LAWS = ("rigid", "wu")
 KINEMATICS = ("planar", "full")
 #: `jaxbc.methods.METHOD_NAMES`, written out so that parsing needs no JAX (a test keeps them equal)
 METHODS = ("auto", "exact", "series", "fit", "quadrature", "surrogate")
+#: What `jaxbc.methods` states of each named method, written out for the same reason (a test
+#: compares them with the library's method objects): the law kinds and kinematics it supports
+#: and, per law, the upper end of its range of `k` (the lower end is 0) and whether it is open.
+#: `"auto"` is `exact` for the rigid body with the planar step, `quadrature` otherwise.
+METHOD_RULES = {
+    "exact": {"laws": ("rigid",), "kinematics": ("planar",), "k_max": {}, "k_max_open": False},
+    "series": {
+        "laws": ("rigid",),
+        "kinematics": ("planar",),
+        "k_max": {"rigid": 1.0},
+        "k_max_open": True,
+    },
+    "fit": {
+        "laws": ("rigid",),
+        "kinematics": ("planar",),
+        "k_max": {"rigid": 10.0},
+        "k_max_open": False,
+    },
+    "quadrature": {
+        "laws": ("rigid", "wu"),
+        "kinematics": KINEMATICS,
+        "k_max": {},
+        "k_max_open": False,
+    },
+    "surrogate": {
+        "laws": ("rigid", "wu"),
+        "kinematics": ("planar",),
+        "k_max": {"wu": 10.0},
+        "k_max_open": False,
+    },
+}
+#: `jaxbc._src.methods.wall_model.K_MAX`: a wall model is built for `0 <= k <= 1e4` (kept
+#: equal by a test)
+WALL_MODEL_K_MAX = 1e4
 #: `jaxbc.apps.figures.FIGURES`' names, written out for the same reason (kept equal by a test)
 FIGURE_NAMES = (
     "fig2",
@@ -84,6 +117,19 @@ _NEGATIVE_NUMBER = re.compile(
 )
 
 
+class _Version(argparse.Action):
+    """`--version`: `jaxbc.__version__` (importing `jaxbc` imports no JAX)."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import jaxbc
+
+        print(f"{parser.prog} {jaxbc.__version__}")
+        parser.exit()
+
+
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -93,17 +139,63 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message, prog=self.prog)
 
 
-def _progress(quiet):
-    t0 = time.perf_counter()
+def progress_bar(quiet: bool, total: int | None = None, desc: str = "", unit: str = "step"):
+    """A progress bar on stderr (`tqdm`) for a command that runs longer than a few seconds.
 
-    def say(msg):
-        if not quiet:
-            print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+    Off with `--quiet` and, by tqdm's own rule (`disable=None`), where stderr is not a
+    terminal: a log, a pipe or a test sees no bar; stdout (the results, `--json`) never does.
+    It disappears when closed (`leave=False`). Imported in the work phase only.
 
-    return say
+    Parameters
+    ----------
+    quiet : bool
+        `--quiet`: no bar at all.
+    total : int, optional
+        The number of steps, where known (otherwise a count and the elapsed time).
+    desc : str
+        The text before the bar; `bar.set_description_str(text)` replaces it as the work goes.
+    unit : str
+        What a step is.
+
+    Returns
+    -------
+    tqdm.tqdm
+        Use as a context manager; `bar.write(text)` prints a line above it (to stderr).
+    """
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        file=sys.stderr,
+        disable=True if quiet else None,
+        leave=False,
+        dynamic_ncols=True,
+    )
 
 
-def _interval(lo, hi, lo_open, hi_open) -> str:
+def number(x: float, avoid=()) -> str:
+    """`x` for a message: as typed where it has at most 10 significant digits (`0.3`, `1e-17`),
+    else to 6 (`k = 1.995`, not `1.9949999999999999`); more where 6 would print one of `avoid`
+    (a range's end) that `x` is not, so that a value just outside a range never reads as its end.
+
+    JSON keeps every number at full precision; only text rounds.
+    """
+    x = float(x)
+    if not math.isfinite(x):
+        return str(x)
+    short = f"{x:.10g}"
+    if float(short) == x:
+        return short
+    for digits in range(6, 18):
+        text = f"{x:.{digits}g}"
+        if not any(float(text) == a != x for a in avoid):
+            return text
+    return repr(x)  # pragma: no cover - 17 digits tell every float apart
+
+
+def _interval(lo, hi, lo_open=False, hi_open=False) -> str:
     right = ")" if (hi_open or hi == math.inf) else "]"
     return f"{'(' if lo_open else '['}{lo:g}, {'inf' if hi == math.inf else f'{hi:g}'}{right}"
 
@@ -295,7 +387,7 @@ def _k_of(args) -> float:
     k = 3.5 * args.mu * (1.0 + args.e_w)
     if not math.isfinite(k):
         raise UsageError(
-            f"--mu {args.mu:g} makes k = 3.5 mu (1 + e_w) overflow (the largest float is "
+            f"--mu {number(args.mu)} makes k = 3.5 mu (1 + e_w) overflow (the largest float is "
             f"{sys.float_info.max:.3g})."
         )
     return k
@@ -329,11 +421,19 @@ def _wall_arguments(parser, rtol_help, rtol_default=1e-10):
     )
 
 
+def _quiet_argument(p):
+    """`--quiet`, the same for every command."""
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar or notes on stderr, errors only"
+    )
+
+
 def _bench_arguments(p):
     p.add_argument(
         "--quick",
         action="store_true",
-        help="small sizes, default nodes only, no quadax row (well under a minute)",
+        help="small sizes, default nodes only, no quadax row (well under a minute; without it "
+        "about 11 minutes on a 2-core CPU)",
     )
     p.add_argument(
         "--points", type=_count, help="points for the throughputs (default 1e6; 5e3 with --quick)"
@@ -344,15 +444,22 @@ def _bench_arguments(p):
         action="store_true",
         help="print one JSON object (rows, summary, notes) on stdout; the table goes to stderr",
     )
-    p.add_argument("--write-json", type=Path, metavar="FILE", help="also write the JSON to FILE")
+    p.add_argument("--json-file", type=Path, metavar="FILE", help="also write the JSON to FILE")
     p.add_argument(
         "--png", type=Path, metavar="FILE", help="plot speed against error (needs matplotlib)"
     )
+    _quiet_argument(p)
     return p
 
 
 def _parser() -> _Parser:
-    p = _Parser(prog=PROG, description="Johnson-Jackson wall conditions (jaxbc).")
+    p = _Parser(
+        prog=PROG,
+        description="Johnson-Jackson wall conditions (jaxbc). Every command takes --json "
+        "(results on stdout as JSON) and --quiet; an option that writes a file is named after "
+        "its format (--c, --fortran, --json-file, --png, --openfoam).",
+    )
+    p.add_argument("--version", action=_Version, help="print the version and exit")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
 
     a = sub.add_parser(
@@ -403,6 +510,7 @@ def _parser() -> _Parser:
         "export writes), with its certified error",
     )
     a.add_argument("--json", action="store_true", help="print one JSON object (null for r = +-inf)")
+    _quiet_argument(a)
 
     a = sub.add_parser(
         "refit",
@@ -418,15 +526,15 @@ def _parser() -> _Parser:
         help=f"collision law to fit (choices: {_choices(LAWS)}; default: rigid)",
     )
     a.add_argument("--no-surrogate", action="store_true", help="refit Eq. 44 only (~10 s)")
-    a.add_argument("--write-json", type=Path, metavar="FILE", help="write the results as JSON")
-    a.add_argument("--write-c", type=Path, metavar="FILE", help="write C99 functions")
-    a.add_argument("--write-fortran", type=Path, metavar="FILE", help="write Fortran functions")
+    a.add_argument("--json-file", type=Path, metavar="FILE", help="write the results as JSON")
+    a.add_argument("--c", type=Path, metavar="FILE", help="write C99 functions")
+    a.add_argument("--fortran", type=Path, metavar="FILE", help="write Fortran functions")
     a.add_argument(
         "--mu", type=_real(0), help="friction >= 0; with --e-w: print MFiX's PHIP0 line for the law"
     )
     a.add_argument("--e-w", type=_real(0, 1), help="restitution in [0, 1]; goes with --mu")
     a.add_argument("--json", action="store_true", help="print the results as JSON")
-    a.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    _quiet_argument(a)
 
     a = sub.add_parser(
         "table",
@@ -454,6 +562,7 @@ def _parser() -> _Parser:
     )
     _wall_arguments(a, "relative tolerance on phi' over r in [0, inf), in (0, 1) (default: 1e-10)")
     a.add_argument("--json", action="store_true", help="print one JSON object")
+    _quiet_argument(a)
 
     a = sub.add_parser(
         "export",
@@ -476,13 +585,16 @@ def _parser() -> _Parser:
         help="write an OpenFOAM v1912 library (jaxbcParticleSlip, jaxbcParticleTheta)",
     )
     a.add_argument("--json", action="store_true", help="print what was written as one JSON object")
+    _quiet_argument(a)
 
     a = sub.add_parser(
         "figures",
         help="write the paper's figures as PNG (needs matplotlib)",
         description=f"Write the paper's figures as PNG. Needs matplotlib: {NOTEBOOKS_EXTRA}.",
     )
-    a.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
+    a.add_argument(
+        "--png", type=Path, required=True, metavar="DIR", help="write the figures as DIR/NAME.png"
+    )
     a.add_argument(
         "--only",
         nargs="+",
@@ -491,13 +603,14 @@ def _parser() -> _Parser:
         help=f"figure names (choices: {_choices(FIGURE_NAMES)}; default: all)",
     )
     a.add_argument("--json", action="store_true", help="print the files written as JSON")
-    a.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    _quiet_argument(a)
     return p
 
 
 def table_arguments(p):
     """The options of `python -m jaxbc table` (and of `python -m jaxbc.table`)."""
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    _quiet_argument(p)
     return p
 
 
@@ -529,25 +642,66 @@ def _check_phi(args):
                 "u = u_sl - (d_p/4) du_sl/dn overflow."
             )
     if not math.isfinite(3.0 * args.theta):
-        raise UsageError(f"--theta {args.theta:g} makes 3 Theta overflow.")
-    # the method against the law, kinematics and k: the library's own rules (it imports JAX)
-    from jaxbc.methods import as_method
+        raise UsageError(f"--theta {number(args.theta)} makes 3 Theta overflow.")
+    _check_method(args)
+    if args.rtol is not None:
+        _check_wall_model_k(args, "--rtol asks for a wall model, but ")
 
-    try:
-        m = as_method(args.method, args.law, args.kinematics)
-    except ValueError as e:
-        raise UsageError(f"--method {args.method}: {e}") from None
-    try:  # the library's one k-range rule and message
-        m.check_k(args.k, args.law, name=f"--method {args.method}: k = 3.5 mu (1 + e_w)")
-    except ValueError as e:
-        raise UsageError(str(e)) from None
+
+def _method_used(method: str, law: str, kinematics: str) -> str:
+    """The method `method` names for the law and kinematics (`"auto"`: `jaxbc.methods.
+    auto_method`, the most accurate)."""
+    if method != "auto":
+        return method
+    return "exact" if (law, kinematics) == ("rigid", "planar") else "quadrature"
+
+
+def _check_method(args) -> None:
+    """`--method` against `--law`, `--kinematics` and `k`, by the rules of `jaxbc.methods`
+    (:data:`METHOD_RULES`), as `jaxbc.effective_specularity` would judge them."""
+    name = _method_used(args.method, args.law, args.kinematics)
+    rule = METHOD_RULES[name]
+    if args.law not in rule["laws"] or args.kinematics not in rule["kinematics"]:
+        able = [
+            n
+            for n, r in METHOD_RULES.items()
+            if args.law in r["laws"] and args.kinematics in r["kinematics"]
+        ]
+        raise UsageError(
+            f"--method {args.method}: method {name} does not support --law {args.law} with "
+            f"--kinematics {args.kinematics} (it supports laws {_choices(rule['laws'])} with "
+            f"kinematics {_choices(rule['kinematics'])}); available here: auto, {_choices(able)}."
+        )
+    hi, hi_open = rule["k_max"].get(args.law, math.inf), rule["k_max_open"]
+    if args.k > hi or (hi_open and args.k == hi):
+        raise UsageError(
+            f"--method {args.method}: k = 3.5 mu (1 + e_w) must lie in "
+            f"{_interval(0.0, hi, hi_open=hi_open)} for method {name} with law {args.law}; got "
+            f"{number(args.k, avoid=(hi,))} (--mu {number(args.mu)}, --e-w {number(args.e_w)}). "
+            f"Outside it use --method auto ({_method_used('auto', args.law, args.kinematics)} "
+            "here)."
+        )
+
+
+def _check_wall_model_k(args, asked: str = "") -> None:
+    """A wall model is built for `0 <= k <= WALL_MODEL_K_MAX` (`jaxbc.wall_model`): refuse a
+    wall beyond, naming `--mu` and `--e-w` (not `--rtol`); `asked` says what asked for one."""
+    if args.k > WALL_MODEL_K_MAX:
+        raise UsageError(
+            f"{asked}--mu {number(args.mu)} and --e-w {number(args.e_w)} give k = 3.5 mu "
+            f"(1 + e_w) = {number(args.k, avoid=(WALL_MODEL_K_MAX,))}, outside "
+            f"{_interval(0.0, WALL_MODEL_K_MAX)}, the walls a wall model is built for; for such "
+            "a wall use python -m jaxbc phi (its exact or quadrature method)."
+        )
 
 
 def _run_phi(args):
     import jaxbc
+    from jaxbc.methods import as_method
 
     law = (jaxbc.WuEtAl if args.law == "wu" else jaxbc.RigidBody)(args.mu, args.e_w)
     opts = dict(law=law, kinematics=args.kinematics)
+    used = as_method(args.method, args.law, args.kinematics).name  # "auto": the one it picks
     spin = dict(d_p=args.d_p, dudn=args.dudn)
     # one code path: r (contact slip with spin, Eq. 46), phi' and phi u_sl as the library does
     r = jaxbc.normalised_slip(args.slip, args.theta, **spin)
@@ -570,6 +724,7 @@ def _run_phi(args):
         "law": args.law,
         "kinematics": args.kinematics,
         "method": args.method,
+        "method_used": used,
     }
     if args.rtol is not None:
         model = build_wall_model(law, args.kinematics, args.rtol, f"{PROG} phi")
@@ -586,10 +741,10 @@ def _run_phi(args):
     if args.json:
         print(json.dumps(out, allow_nan=False))
         return 0
-    r_text = f"{float(r):.6g}"
+    method = args.method if used == args.method else f"{args.method} ({used})"
     print(
-        f"r = {r_text}  k = {args.k:.6g}  law = {args.law}  kinematics = {args.kinematics}  "
-        f"method = {args.method}"
+        f"r = {float(r):.6g}  k = {args.k:.6g}  law = {args.law}  kinematics = {args.kinematics}  "
+        f"method = {method}"
     )
     print(f"phi' = {phi_p:.10g}")
     where = f"; u = u_sl - (d_p/4) du_sl/dn = {args.u:.6g} m/s" if spin_on else ""
@@ -660,49 +815,45 @@ def _check_refit(args):
         raise UsageError(f"--mu and --e-w go together (MFiX PHIP0 line): give {missing} too.")
     if args.mu is not None:
         _k_of(args)
-    check_outputs(
-        [
-            ("--write-json", args.write_json),
-            ("--write-c", args.write_c),
-            ("--write-fortran", args.write_fortran),
-        ]
-    )
+    check_outputs([("--json-file", args.json_file), ("--c", args.c), ("--fortran", args.fortran)])
 
 
 def _run_refit(args):
     from jaxbc import export
     from jaxbc.fit import refit_eq44
 
-    say = _progress(args.quiet or args.json)
     reference = "exact" if args.law == "rigid" else "quadrature"
     method = "auto" if args.law == "rigid" else "quadrature"
     fitted_for = {"law": args.law, "kinematics": "planar", "reference": reference}
-    say(f"refitting Eq. 44 to phi'(0,k) of the {args.law} law on 0.2 <= k <= 10 (optax L-BFGS)")
-    eq = refit_eq44(law=args.law, method=method, progress=say)
-    say(f"Eq. 44 refit done ({eq.seconds:.1f} s)")
-    result = {
-        "fitted_for": fitted_for,
-        "eq44": {"paper": list(_paper()), "refit": list(eq.coefficients)},
-    }
-    result["eq44_errors"] = eq.errors
-    sur = None
-    if not args.no_surrogate:
-        from jaxbc.surrogate import fit_surrogate_shipped, surrogate_errors, surrogate_record
+    with progress_bar(args.quiet, desc=f"refit Eq. 44 ({args.law})", unit="stage") as bar:
 
-        say(f"fitting the surrogate to phi'(r,k) of the {args.law} law, 0.01 <= k <= 10")
-        res = fit_surrogate_shipped(args.law, method=method, progress=say)
-        say("measuring the surrogate on a dense grid")
-        errs = surrogate_errors(res["params"], law=args.law, method=method)
-        sur = surrogate_record(res, errs)
-        result["surrogate"] = sur
+        def say(text):  # the fits' own progress lines: the bar's text, one step each
+            bar.set_description_str(" ".join(text.split()))
+            bar.update()
+
+        eq = refit_eq44(law=args.law, method=method, progress=say)
+        result = {
+            "fitted_for": fitted_for,
+            "eq44": {"paper": list(_paper()), "refit": list(eq.coefficients)},
+        }
+        result["eq44_errors"] = eq.errors
+        sur = None
+        if not args.no_surrogate:
+            from jaxbc.surrogate import fit_surrogate_shipped, surrogate_errors, surrogate_record
+
+            res = fit_surrogate_shipped(args.law, method=method, progress=say)
+            say("measuring the surrogate on a dense grid")
+            errs = surrogate_errors(res["params"], law=args.law, method=method)
+            sur = surrogate_record(res, errs)
+            result["surrogate"] = sur
     if args.mu is not None:
         result["mfix"] = export.mfix_phip0(
             args.mu, args.e_w, law=args.law, coefficients=eq.coefficients
         )
     e_ref = eq.errors["refit"]["phi0_max_rel"]
-    if args.write_json:
-        args.write_json.write_text(export.to_json(result))
-    if args.write_c:
+    if args.json_file:
+        args.json_file.write_text(export.to_json(result))
+    if args.c:
         txt = export.eq44_c(eq.coefficients, max_rel_error=e_ref, **fitted_for)
         if sur:
             txt += "\n" + export.surrogate_c(
@@ -710,8 +861,8 @@ def _run_refit(args):
                 max_rel_error=sur["max_rel_error"]["k<=10"]["max_rel"],
                 **fitted_for,
             )
-        args.write_c.write_text("#include <math.h>\n\n" + txt)
-    if args.write_fortran:
+        args.c.write_text("#include <math.h>\n\n" + txt)
+    if args.fortran:
         txt = export.eq44_fortran(eq.coefficients, max_rel_error=e_ref, **fitted_for)
         if sur:
             txt += "\n" + export.surrogate_fortran(
@@ -719,7 +870,7 @@ def _run_refit(args):
                 max_rel_error=sur["max_rel_error"]["k<=10"]["max_rel"],
                 **fitted_for,
             )
-        args.write_fortran.write_text(txt)
+        args.fortran.write_text(txt)
     if args.json:
         print(export.to_json(result), end="")
         return 0
@@ -782,7 +933,7 @@ def _run_table(args):
 
 
 def _check_bench(args):
-    check_outputs([("--write-json", args.write_json), ("--png", args.png)])
+    check_outputs([("--json-file", args.json_file), ("--png", args.png)])
     if args.png is not None:
         _needs_matplotlib("--png")
 
@@ -794,7 +945,7 @@ def _run_bench(args):
 
 
 def _check_scene(args):
-    args.k = _k_of(args)
+    args.k = _k_of(args)  # a wall beyond WALL_MODEL_K_MAX: its wall model is listed as not built
 
 
 def _run_scene(args):
@@ -814,6 +965,7 @@ def _export_outputs(args):
 
 def _check_export(args):
     args.k = _k_of(args)
+    _check_wall_model_k(args)
     outputs = _export_outputs(args)
     if args.openfoam is None and all(path is None for _, path in outputs):
         raise UsageError(
@@ -831,14 +983,19 @@ def _run_export(args):
 
 def _check_figures(args):
     _needs_matplotlib("figures")  # before the directory is created
-    check_output_directory("--out", args.out)
+    check_output_directory("--png", args.png)
 
 
 def _run_figures(args):
     from jaxbc.apps import figures
 
-    say = _progress(args.quiet or args.json)
-    written = figures.write_all(args.out, only=args.only, progress=say)
+    names = args.only or FIGURE_NAMES
+    written = []
+    with progress_bar(args.quiet, total=len(names), desc="figures", unit="figure") as bar:
+        for name in names:
+            bar.set_description_str(f"drawing {name}")
+            written += figures.write_all(args.png, only=[name])
+            bar.update()
     if args.json:
         print(json.dumps({"figures": [str(p) for p in written]}))
     else:
@@ -891,7 +1048,7 @@ def main(argv=None) -> int:
     try:
         try:
             args, extra = parser.parse_known_args(argv)
-        except SystemExit as e:  # --help
+        except SystemExit as e:  # --help, --version
             return int(e.code or 0)
         if args.command is None:
             raise UsageError(
@@ -903,15 +1060,80 @@ def main(argv=None) -> int:
         prog = f"{PROG} {args.command}"
         if extra:  # reported by the subcommand that does not know them
             raise UsageError(f"unrecognized arguments: {' '.join(extra)}", prog=prog)
-        check, work = COMMANDS[args.command]
-        if args.command == "phi":
-            _enable_x64()  # its checks ask the library about the method (before any array)
+    except UsageError as e:
+        return _usage_error(e, prog)
+    return run(args.command, args, prog)
+
+
+def run(command: str, args, prog: str) -> int:
+    """Check the parsed `args` of `command`, then do its work; returns the exit status.
+
+    For a program that parses one command's arguments itself (`python -m jaxbc.table`).
+
+    Parameters
+    ----------
+    command : str
+        One of :data:`COMMANDS`.
+    args : argparse.Namespace
+        Its parsed arguments.
+    prog : str
+        The program's name, for an error line.
+
+    Returns
+    -------
+    int
+        0, or 2 after printing a usage error on one line.
+    """
+    check, work = COMMANDS[command]
+    try:
         check(args)
         _enable_x64()
         # the work raises UsageError only where the CLI itself refuses what the arguments ask
         # for (export: a wall model the library declines to build for this rtol)
         return work(args)
     except UsageError as e:
-        message = " ".join(str(e).split())  # one line
-        print(f"{e.prog or prog}: error: {message}", file=sys.stderr)
-        return 2
+        return _usage_error(e, prog)
+
+
+def main_of(command: str, prog: str, description: str, argv=None) -> int:
+    """`python -m jaxbc COMMAND` as a program of its own named `prog` (`python -m jaxbc.table`):
+    the same options, checks and one-line errors.
+
+    Parameters
+    ----------
+    command : str
+        One of :data:`COMMANDS` whose options take no subcommand (`"table"`).
+    prog, description : str
+        The program's name and its `--help` description.
+    argv : list of str, optional
+        The arguments (default: `sys.argv[1:]`).
+
+    Returns
+    -------
+    int
+        The exit status, as for :func:`main`.
+    """
+    parser = _Parser(prog=prog, description=description)
+    parser.add_argument("--version", action=_Version, help="print the version and exit")
+    {"table": table_arguments}[command](parser)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help, --version
+        return int(e.code or 0)
+    except UsageError as e:
+        return _usage_error(e, prog)
+    return run(command, args, prog)
+
+
+#: the argparse errors after which the options are the answer
+_SEE_HELP = ("unrecognized arguments", "the following arguments are required")
+
+
+def _usage_error(e: UsageError, prog: str) -> int:
+    """Print `e` as one line on stderr; return 2."""
+    prog = e.prog or prog
+    message = " ".join(str(e).split())  # one line
+    if message.startswith(_SEE_HELP):
+        message += f" (see {prog} --help)"
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    return 2

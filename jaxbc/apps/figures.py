@@ -4,7 +4,7 @@ Every `fig*` function computes its curves with the library (collision laws, exac
 `phi'`, Eq. 42–44, the stress ratio) and returns a :class:`matplotlib.figure.Figure` drawn on
 an Agg canvas: no pyplot, no global matplotlib state, and matplotlib is imported only when a
 figure is drawn (`import jaxbc` does not import it). :func:`write_all` writes them as PNG
-(`python -m jaxbc figures --out DIR`).
+(`python -m jaxbc figures --png DIR`).
 
 Curves of the Wu et al. law and of the full kinematics use `method="quadrature"`
 (:mod:`jaxbc.quadrature`); if that module is missing, those curves are left out and the panel

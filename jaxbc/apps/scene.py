@@ -36,6 +36,8 @@ LAWS = ("rigid", "wu")
 KINEMATICS = ("planar", "full")
 #: Check grid: `r = 0` and a geometric grid to `r = 1e6` (all sliding beyond ~10).
 _R_CHECK = np.concatenate([[0.0], np.geomspace(1e-4, 1e6, 500)])
+#: What :func:`scene` reports to `progress`, in order: the reference, then each candidate.
+STEPS = ("reference", "fit", "surrogate", "wall model", "exact", "quadrature")
 
 
 def _law(name, mu, e_w):
@@ -68,6 +70,7 @@ def scene(
     rtol: float = 1e-10,
     n_points: int = 20_000,
     repeats: int = 3,
+    progress=None,
 ) -> dict:
     """Every candidate `phi'` model for one wall, with its error and speed; the cheapest
     that meets `rtol` chosen.
@@ -86,6 +89,9 @@ def scene(
     n_points, repeats : int
         Throughput measured on `n_points` random `r` in `[0, 10]`, median of
         `repeats` (float64, after compilation).
+    progress : callable, optional
+        `progress(name)` as each of the :data:`STEPS` steps (the reference, then each
+        candidate) is done.
 
     Returns
     -------
@@ -109,6 +115,7 @@ def scene(
 
     import jaxbc
     from jaxbc._src.methods.wall_model import reference_error
+    from jaxbc.apps.cli import WALL_MODEL_K_MAX, number
     from jaxbc.methods import Exact, Fit, Quadrature, Surrogate
 
     if law not in LAWS:
@@ -120,7 +127,8 @@ def scene(
     wall = _law(law, mu, e_w)  # checks mu and e_w
     k = float(wall.k)
     if not math.isfinite(k):
-        raise ValueError(f"k = 3.5 mu (1 + e_w) overflows for mu = {mu!r}.")
+        raise ValueError(f"k = 3.5 mu (1 + e_w) overflows for mu = {number(mu)}.")
+    done = progress or (lambda name: None)
     r = jnp.asarray(_R_CHECK)
     exact_here = law == "rigid" and kinematics == "planar"
     reference_method = Exact() if exact_here else Quadrature(nodes=32)
@@ -130,6 +138,7 @@ def scene(
     ref_name = "exact" if exact_here else "quadrature (32 nodes)"
     if not np.all(np.isfinite(reference)):
         raise RuntimeError(f"the reference {ref_name} is not finite for this wall (k = {k:g})")
+    done("reference")
     zero = reference == 0  # only where phi' vanishes: the frictionless wall, k = 0
     # the reference's own error, measured against mpmath: no method is known more closely
     kind = "exact" if exact_here else "known"
@@ -146,10 +155,12 @@ def scene(
         err = error(np.asarray(fn(r)))
         if certified is not None:  # the wall model's own, denser check grid: the larger counts
             err = max(err, certified)
+        speed = _throughput(fn, n_points, repeats)
+        done(name)
         return {
             "method": name,
             "max_rel_error": err,
-            "values_per_s": _throughput(fn, n_points, repeats),
+            "values_per_s": speed,
             "meets": bool(err <= rtol),
             "reason": None,
             "note": note,
@@ -157,6 +168,7 @@ def scene(
         }
 
     def skip(name, reason):
+        done(name)
         return {
             "method": name,
             "max_rel_error": None,
@@ -173,17 +185,23 @@ def scene(
         if not m.supports(law, kinematics):
             candidates.append(skip(name, f"only for laws {list(m.laws)} with the planar step"))
         elif not lo <= k <= hi:
-            candidates.append(skip(name, f"k = {k:.4g} is outside its range [{lo:g}, {hi:g}]"))
+            shown = number(k, avoid=(lo, hi))
+            candidates.append(skip(name, f"k = {shown} is outside its range [{lo:g}, {hi:g}]"))
         else:
             candidates.append(
                 measure(name, lambda x, m=m: jaxbc.effective_specularity(x, law=wall, method=m))
             )
     try:
+        if k > WALL_MODEL_K_MAX:
+            raise ValueError(
+                f"k = {number(k, avoid=(WALL_MODEL_K_MAX,))} is outside [0, "
+                f"{WALL_MODEL_K_MAX:g}], the walls a wall model is built for"
+            )
         model = jaxbc.wall_model(wall, kinematics=kinematics, rtol=rtol)
-    except ValueError as e:  # the library's refusal of this wall or rtol, stated as the reason
+    except ValueError as e:  # the library's refusal of this rtol, stated as the reason
         reason = str(e)
         if "nan" in reason:
-            reason = f"it cannot be built for k = {k:.4g} (its build gives NaN)"
+            reason = f"it cannot be built for k = {number(k)} (its build gives NaN)"
         candidates.append(skip(f"wall model (rtol={rtol:g})", reason))
     else:
         name = f"wall model ({model.pieces + 1} pieces x {model.terms} terms)"
@@ -260,7 +278,22 @@ def render(out: dict) -> str:
 
 def execute(args) -> int:
     """Run `python -m jaxbc scene` with parsed, checked `args`; returns the exit status."""
-    out = scene(args.law, kinematics=args.kinematics, mu=args.mu, e_w=args.e_w, rtol=args.rtol)
+    from jaxbc.apps.cli import progress_bar
+
+    with progress_bar(args.quiet, total=len(STEPS), desc="scene", unit="step") as bar:
+
+        def done(name):
+            bar.set_description_str(f"scene: {name.split(' (')[0]} measured")
+            bar.update()
+
+        out = scene(
+            args.law,
+            kinematics=args.kinematics,
+            mu=args.mu,
+            e_w=args.e_w,
+            rtol=args.rtol,
+            progress=done,
+        )
     print(json.dumps(out, allow_nan=False) if args.json else render(out))
     return 0
 
@@ -291,6 +324,7 @@ def execute_export(args) -> int:
     else:
         for path in written:
             print(path)
+    if not (args.json or args.quiet):
         print(
             f"certified max relative error: {err:.3g} (rtol {args.rtol:g}; a bound on the error "
             "against the true phi', the accurate method's own error included)",

@@ -9,7 +9,6 @@ speed is the throughput on `10^5` points after compilation, median of 3 runs. Us
 
 from __future__ import annotations
 
-import argparse
 import json
 import pathlib
 import sys
@@ -39,10 +38,16 @@ def _throughput(fn, n=100_000, k_max=10.0):
     return n / float(np.median(times))
 
 
-def compute():
-    """Return the table as a dict: grid, values per method, max relative error, throughput."""
+METHODS = ("exact", "quadrature", "surrogate", "fit", "series")
+
+
+def compute(progress=None):
+    """Return the table as a dict: grid, values per method, max relative error, throughput.
+
+    `progress(name)`, if given, is called as each method of :data:`METHODS` is done.
+    """
     import jaxbc
-    from jaxbc.methods import Exact, Fit, Quadrature, Series, Surrogate
+    from jaxbc.methods import as_method
 
     r, k = (a.ravel() for a in np.meshgrid(R_VALUES, K_VALUES, indexing="ij"))
     ref = json.loads((pathlib.Path(jaxbc.__file__).parent / "data" / REFERENCE).read_text())
@@ -51,7 +56,7 @@ def compute():
     phi_ref = np.array([float(row["phi"]) for row in ref["rows"]])
     fitted = (kr >= 0.05) & (kr <= 10)
     out = {"r": r.tolist(), "k": k.tolist(), "methods": {}}
-    for m in (Exact(), Quadrature(), Surrogate(), Fit(), Series()):
+    for m in (as_method(name, "rigid", "planar") for name in METHODS):
         lo, hi = m.k_range("rigid")
 
         def inside(kk, m=m, lo=lo, hi=hi):
@@ -72,6 +77,8 @@ def compute():
             "max_rel_error_fitted_range": float(np.max(rel[ok_fit])) if ok_fit.any() else None,
             "points_per_s": _throughput(fn, k_max=min(hi, 10.0) * (0.99 if m.k_hi_open else 1)),
         }
+        if progress is not None:
+            progress(m.name)
     return out
 
 
@@ -119,18 +126,25 @@ def execute(args) -> int:
     """Compute and print the table for parsed `args`; return the exit status."""
     import jax
 
+    from jaxbc.apps.cli import progress_bar
+
     jax.config.update("jax_enable_x64", True)  # an application, not the library
-    table = compute()
+    with progress_bar(args.quiet, total=len(METHODS), desc="table", unit="method") as bar:
+
+        def done(name):
+            bar.set_description_str(f"table: {name} measured")
+            bar.update()
+
+        table = compute(progress=done)
     print(json.dumps(table) if args.json else render(table))
     return 0
 
 
 def main(argv=None) -> int:
     """`python -m jaxbc.table [--json]`, the same as `python -m jaxbc table [--json]`."""
-    p = argparse.ArgumentParser(
-        prog="python -m jaxbc.table", description=__doc__.splitlines()[0].replace("`", "")
-    )
-    return execute(add_arguments(p).parse_args(argv))
+    from jaxbc.apps.cli import main_of
+
+    return main_of("table", "python -m jaxbc.table", __doc__.splitlines()[0].replace("`", ""), argv)
 
 
 if __name__ == "__main__":
