@@ -7,6 +7,7 @@ gcc/gfortran against jaxbc's own values (that is what they must reproduce).
 """
 
 import functools
+import io
 import json
 import math
 import os
@@ -762,6 +763,15 @@ def test_parsing_and_checks_import_no_jax():
     )
     calls = [f"{c} --help" for c in SUBCOMMANDS] + [
         "phi --slip 0.5 --theta -1 --mu 0.3 --e-w 0.9",
+        # issue 24: these asked the library (JAX, 1.5-2.4 s) about the method before refusing
+        "phi --slip 0.5 --theta 0.01 --mu 0.3 --e-w 0.9 --d-p 1e-3",
+        "phi --slip 0.5 --theta 0.01 --mu 0.3 --e-w 0.9 --method series",
+        "phi --slip 0.5 --theta 0.01 --mu 0.3 --e-w 0.9 --method exact --law wu",
+        "phi --slip 0.5 --theta 0.01 --mu 0.3 --e-w 0.9 --kinematics full --method fit",
+        "phi --slip 0.5 --theta 1e308 --mu 0.3 --e-w 0.9",
+        "phi --slip 0.5 --theta 0.01 --mu 1e308 --e-w 0.9",
+        "phi --slip 0.5 --theta 0.01 --mu 1e300 --e-w 0.9 --rtol 1e-10",
+        "export --mu 1e300 --e-w 0.9 --c /tmp/never-written.c",
         "refit --c /proc/x.c",
         "bench --points 0",
         "scene --mu 0.3 --e-w 0.9 --rtol 2",
@@ -837,3 +847,195 @@ def test_phi_rtol_below_the_floor_is_one_line(capsys):
     err = cap.err.strip()
     assert len(err.splitlines()) == 1 and not cap.out
     assert err.startswith("python -m jaxbc phi: error: --rtol 1e-17") and "floor" in err
+
+
+# ---- issue 24: the command line as a user types it
+
+
+def _checks_only(monkeypatch):
+    """`main` with every command's work replaced by an error: only the checks run."""
+    from jaxbc.apps import cli
+
+    def no_work(args):
+        raise AssertionError("the checks passed")
+
+    for name, (check, _) in cli.COMMANDS.items():
+        monkeypatch.setitem(cli.COMMANDS, name, (check, no_work))
+
+
+def test_cli_method_rules_match_the_library():
+    # phi's checks judge --method by METHOD_RULES, written out so that they need no JAX: the
+    # rules must be the library's (what it supports, its range of k and whether it is open)
+    from jaxbc.apps.cli import KINEMATICS, LAWS, METHOD_RULES, METHODS, _method_used
+    from jaxbc.methods import as_method, auto_method
+
+    assert set(METHOD_RULES) == set(METHODS) - {"auto"}
+    for law in LAWS:
+        for kin in KINEMATICS:
+            assert _method_used("auto", law, kin) == auto_method(law, kin).name
+            for name, rule in METHOD_RULES.items():
+                supported = law in rule["laws"] and kin in rule["kinematics"]
+                if not supported:
+                    with pytest.raises(ValueError, match="does not support"):
+                        as_method(name, law, kin)
+                    continue
+                m = as_method(name, law, kin)
+                assert m.k_range(law) == (0.0, rule["k_max"].get(law, math.inf)), (name, law)
+                assert m.k_hi_open == rule["k_max_open"], name
+
+
+@pytest.mark.parametrize("law", ["rigid", "wu"])
+def test_cli_phi_method_checks_refuse_what_the_library_refuses(law, monkeypatch, capsys):
+    # every method, kinematics and k on both sides of each range end (k = 7 mu with e_w = 1):
+    # the CLI refuses (status 2, before any JAX) exactly the calls for which
+    # jaxbc.effective_specularity raises ValueError
+    import jaxbc
+
+    _checks_only(monkeypatch)
+    for k in (0.0, 0.5, 1.0 - 1e-12, 1.0, 9.99, 10.0, 10.000000001, 11.0, 1e4):
+        mu = k / 7.0
+        k_cli = 3.5 * mu * 2.0  # the k the CLI computes (Eq. 39)
+        for kin in ("planar", "full"):
+            for method in ("auto", "exact", "series", "fit", "quadrature", "surrogate"):
+                argv = _phi(mu=repr(mu), e_w="1", law=law, kinematics=kin, method=method)
+                try:
+                    jaxbc.effective_specularity(0.5, k_cli, law=law, kinematics=kin, method=method)
+                    refused = False
+                except ValueError:
+                    refused = True
+                try:
+                    status = main(argv)
+                except AssertionError:  # the checks passed: the work would start
+                    status = 0
+                err = capsys.readouterr().err
+                assert (status == 2) == refused, (argv, err)
+                if refused:
+                    assert err.startswith(f"python -m jaxbc phi: error: --method {method}:"), err
+
+
+def test_cli_numbers_in_messages_are_rounded(monkeypatch, capsys, tmp_path):
+    # `k = 1.995`, not the `1.9949999999999999` that 3.5 * 0.3 * 1.9 is in binary
+    from jaxbc.apps.cli import number
+
+    assert 3.5 * 0.3 * 1.9 != 1.995 and number(3.5 * 0.3 * 1.9) == "1.995"
+    assert number(0.3) == "0.3" and number(1e-17) == "1e-17" and number(6.65e300) == "6.65e+300"
+    # never rounded onto a range's end it is not
+    assert number(10.000000001, avoid=(10.0,)) == "10.000000001"
+    assert number(10 + 2**-49, avoid=(10.0,)) not in ("10", "10.0")
+    _checks_only(monkeypatch)
+    assert main(_phi(method="series")) == 2
+    err = capsys.readouterr().err
+    assert "got 1.995 " in err and "99999" not in err, err
+    # the exported sources' headers
+    monkeypatch.undo()
+    c, f = tmp_path / "w.c", tmp_path / "w.f90"
+    assert main(["export", *WALL, "--c", str(c), "--fortran", str(f), "--quiet"]) == 0
+    for src in (c.read_text(), f.read_text()):
+        header = src.split("jaxbc_wall_coef")[0].split("double precision")[0]
+        assert "k = 1.995" in header and "99999" not in header, header
+
+
+def test_cli_export_huge_friction_blames_mu_not_rtol(tmp_path):
+    # `export --mu 1e300` blamed --rtol (never passed) and printed the law's Python repr
+    out = tmp_path / "w.c"
+    err = one_error_line(run_cli("export", "--mu", "1e300", "--e-w", "0.9", "--c", out))
+    assert err.startswith("python -m jaxbc export: error: --mu 1e+300 and --e-w 0.9 give k")
+    assert "6.65e+300" in err and "[0, 10000]" in err
+    assert "--rtol" not in err and "RigidBody(" not in err and "Array(" not in err
+    assert not out.exists()
+    # phi asks for a wall model with --rtol: the same wall, the same words
+    err = one_error_line(run_cli(*_phi(mu="1e300"), "--rtol", "1e-10"))
+    assert "--mu 1e+300 and --e-w 0.9 give k" in err and "Array(" not in err
+
+
+def test_cli_wall_model_k_max_is_the_library_s():
+    from jaxbc._src.methods.wall_model import K_MAX
+    from jaxbc.apps.cli import WALL_MODEL_K_MAX
+
+    assert WALL_MODEL_K_MAX == K_MAX
+
+
+def test_cli_one_option_scheme_for_every_command():
+    # refit --write-c against export --c; --quiet in two commands only: one scheme now. Every
+    # command takes --json and --quiet; an option that writes names its format
+    import argparse
+
+    from jaxbc.apps.cli import _parser
+
+    subs = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    outputs = {"--c", "--fortran", "--json-file", "--png", "--openfoam"}
+    for name, sub in subs.choices.items():
+        opts = {o for a in sub._actions for o in a.option_strings}
+        assert {"--json", "--quiet", "--help"} <= opts, name
+        assert not any(o.startswith(("--write", "--out")) for o in opts), (name, opts)
+        for action in sub._actions:
+            if action.metavar in ("FILE", "DIR"):
+                assert action.option_strings[-1] in outputs, (name, action.option_strings)
+
+
+def test_cli_version(tmp_path):
+    import tomllib
+
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    res = run_cli("--version", blocked=["jax"])  # no JAX needed to say it
+    assert res.returncode == 0 and res.stdout == f"python -m jaxbc {version}\n", res
+
+
+def test_cli_table_module_bad_argument_is_one_line():
+    # `python -m jaxbc.table --bogus` printed the whole usage block
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "JAX_PLATFORMS": "cpu"}
+    res = subprocess.run(
+        [sys.executable, "-m", "jaxbc.table", "--bogus"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=ROOT,
+    )
+    err = one_error_line(res)
+    assert err == (
+        "python -m jaxbc.table: error: unrecognized arguments: --bogus "
+        "(see python -m jaxbc.table --help)"
+    )
+    assert not res.stdout
+
+
+def test_cli_phi_auto_says_which_method_it_used(capsys):
+    # docs/methods.md: auto is exact for the rigid body with the planar step, quadrature else
+    for law, kin, used in [("rigid", "planar", "exact"), ("wu", "planar", "quadrature"),
+                           ("rigid", "full", "quadrature")]:  # fmt: skip
+        argv = _phi(law=law, kinematics=kin)
+        assert main([*argv, "--json"]) == 0
+        out = _strict_json(capsys.readouterr().out)
+        assert (out["method"], out["method_used"]) == ("auto", used)
+        assert main(argv) == 0
+        assert f"method = auto ({used})" in capsys.readouterr().out
+    assert main([*_phi(method="quadrature"), "--json"]) == 0
+    assert _strict_json(capsys.readouterr().out)["method_used"] == "quadrature"
+
+
+class _Terminal(io.StringIO):
+    """A stderr that says it is a terminal: tqdm draws its bar there."""
+
+    def isatty(self):
+        return True
+
+
+def test_cli_progress_bar_on_a_terminal_only_and_never_on_stdout(tmp_path, monkeypatch, capsys):
+    # figures (over a few seconds) shows a bar on stderr when it is a terminal; never with
+    # --quiet, never on stdout (the --json output parses), none when stderr is not a terminal
+    argv = ["figures", "--png", str(tmp_path), "--only", "fig2", "fig3", "--json"]
+    for quiet in (False, True):
+        term = _Terminal()
+        monkeypatch.setattr(sys, "stderr", term)
+        assert main([*argv, "--quiet"] if quiet else argv) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert [Path(p).name for p in out["figures"]] == ["fig2.png", "fig3.png"]
+        shown = term.getvalue()
+        if quiet:
+            assert shown == ""
+        else:
+            assert "drawing fig3" in shown and "2/2" in shown and "figure" in shown, shown
+    monkeypatch.undo()
+    assert main(argv) == 0
+    cap = capsys.readouterr()
+    assert cap.err == "" and json.loads(cap.out)
