@@ -178,3 +178,24 @@ def test_export_huge_friction_writes_or_refuses_in_one_line(tmp_path, capsys):
         err = cap.err.strip()
         assert status == 2 and len(err.splitlines()) == 1 and "k = 6.65e+300" in err, err
         assert not out.exists()
+
+
+def test_scene_huge_friction_reason_is_plain_text(capsys):
+    # issue 24: the wall model's reason printed the law's Python repr (RigidBody(mu=Array(...)))
+    out = _scene_in_process(capsys, "--mu", "1e300", "--e-w", "0.9")
+    model = next(c for c in out["candidates"] if c["method"].startswith("wall model"))
+    assert model["reason"] == (
+        "k = 6.65e+300 is outside [0, 10000], the walls a wall model is built for"
+    )
+    assert out["k"] == 3.5 * 1e300 * 1.9  # JSON keeps the number whole
+    text = render(out)
+    assert "Array(" not in text and "RigidBody(" not in text
+
+
+def test_scene_json_numbers_whole_and_text_rounded(capsys):
+    # k = 3.5 * 0.3 * 1.9 is 1.9949999999999999 in binary: a number in JSON, 1.995 in text
+    out = _scene_in_process(capsys, "--mu", "0.3", "--e-w", "0.9", "--rtol", "1e-3")
+    assert out["k"] == 3.5 * 0.3 * 1.9
+    words = [c[key] or "" for c in out["candidates"] for key in ("reason", "note")]
+    assert not any("99999" in w for w in [*words, render(out)]), words
+    assert "(k = 1.995)" in render(out)

@@ -339,8 +339,8 @@ def plan(quick=False, points=None, repeats=None):
         tasks.append((name, make))
 
     Rm, Km, refm = rigid_reference_set()
-    name = "jaxbc exact (closed form), error vs mpmath"
-    task(name, lambda: jax_row(name, phi_prime_exact, Rm, Km, refm, pts, repeats, grads))
+    exact = "jaxbc exact (closed form), error vs mpmath"
+    task(exact, lambda: jax_row(exact, phi_prime_exact, Rm, Km, refm, pts, repeats, grads))
     for n in (24,) if quick else (12, 16, 20, 24, 28, 32):
         f = lambda r, k, n=n: phi_prime_quadrature(r, k, nodes=n)  # noqa: E731
         name = f"quadrature rigid planar n={n}"
@@ -526,14 +526,14 @@ def main(argv=None) -> int:
 
 def _header():
     cols = f"{'max rel err':>11s} {'values/s':>11s} {'val+grad/s':>11s} {'compile s':>9s}"
-    return f"{'method':58s} {cols}"
+    return f"{'method':64s} {cols}"
 
 
 def _fmt(row):
     vg = row.get("values_grads_per_s")
     vg = f"{vg:11.3g}" if vg else f"{'-':>11s}"
     return (
-        f"{row['method']:58s} {row['max_rel_err']:11.2e} {row['values_per_s']:11.3g} {vg} "
+        f"{row['method']:64s} {row['max_rel_err']:11.2e} {row['values_per_s']:11.3g} {vg} "
         f"{row['compile_s']:9.2f}"
     )
 

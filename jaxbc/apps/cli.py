@@ -549,7 +549,9 @@ def _parser() -> _Parser:
         "bench",
         help="speed against error of the ways to compute phi'",
         description="Speed versus error of the ways to compute phi'(r, k) (Eq. 39-44): one row "
-        "per method and node count, with peers (scipy, quadax) where installed.",
+        "per method and node count, with peers (scipy, quadax) where installed. With the "
+        "defaults it runs about 11 minutes on a 2-core CPU (a progress bar on a terminal); "
+        "--quick well under one.",
     )
     _bench_arguments(a)
 
@@ -688,8 +690,8 @@ def _check_wall_model_k(args, asked: str = "") -> None:
     wall beyond, naming `--mu` and `--e-w` (not `--rtol`); `asked` says what asked for one."""
     if args.k > WALL_MODEL_K_MAX:
         raise UsageError(
-            f"{asked}--mu {number(args.mu)} and --e-w {number(args.e_w)} give k = 3.5 mu "
-            f"(1 + e_w) = {number(args.k, avoid=(WALL_MODEL_K_MAX,))}, outside "
+            f"{asked}--mu {number(args.mu)} and --e-w {number(args.e_w)} give k = "
+            f"{number(args.k, avoid=(WALL_MODEL_K_MAX,))} (3.5 mu (1 + e_w)), outside "
             f"{_interval(0.0, WALL_MODEL_K_MAX)}, the walls a wall model is built for; for such "
             "a wall use python -m jaxbc phi (its exact or quadrature method)."
         )
