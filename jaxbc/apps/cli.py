@@ -172,6 +172,8 @@ def progress_bar(quiet: bool, total: int | None = None, desc: str = "", unit: st
         disable=True if quiet else None,
         leave=False,
         dynamic_ncols=True,
+        # no total, no bar: the text, the steps done and the time so far
+        bar_format=None if total is not None else "{desc} ({n_fmt} {unit}s, {elapsed})",
     )
 
 

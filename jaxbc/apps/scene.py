@@ -280,11 +280,11 @@ def execute(args) -> int:
     """Run `python -m jaxbc scene` with parsed, checked `args`; returns the exit status."""
     from jaxbc.apps.cli import progress_bar
 
-    with progress_bar(args.quiet, total=len(STEPS), desc="scene", unit="step") as bar:
+    with progress_bar(args.quiet, total=len(STEPS), desc=f"scene: {STEPS[0]}", unit="step") as bar:
 
-        def done(name):
-            bar.set_description_str(f"scene: {name.split(' (')[0]} measured")
+        def done(name):  # the bar names the step under way
             bar.update()
+            bar.set_description_str(f"scene: {STEPS[min(bar.n, len(STEPS) - 1)]}")
 
         out = scene(
             args.law,

@@ -129,11 +129,13 @@ def execute(args) -> int:
     from jaxbc.apps.cli import progress_bar
 
     jax.config.update("jax_enable_x64", True)  # an application, not the library
-    with progress_bar(args.quiet, total=len(METHODS), desc="table", unit="method") as bar:
+    with progress_bar(
+        args.quiet, total=len(METHODS), desc=f"table: {METHODS[0]}", unit="method"
+    ) as bar:
 
-        def done(name):
-            bar.set_description_str(f"table: {name} measured")
+        def done(name):  # the bar names the method under way
             bar.update()
+            bar.set_description_str(f"table: {METHODS[min(bar.n, len(METHODS) - 1)]}")
 
         table = compute(progress=done)
     print(json.dumps(table) if args.json else render(table))
