@@ -434,8 +434,7 @@ def _bench_arguments(p):
     p.add_argument(
         "--quick",
         action="store_true",
-        help="small sizes, default nodes only, no quadax row (well under a minute; without it "
-        "about 11 minutes on a 2-core CPU)",
+        help="small sizes, default nodes only, no quadax row (well under a minute)",
     )
     p.add_argument(
         "--points", type=_count, help="points for the throughputs (default 1e6; 5e3 with --quick)"
