@@ -49,6 +49,13 @@ def run_cli(*args, blocked=(), pythonpath=ROOT, expect_root="-", cwd=ROOT, timeo
     return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=env, timeout=timeout)
 
 
+def run_table_module(*args):
+    """``python -m jaxbc.table ARGS`` in a new process."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "JAX_PLATFORMS": "cpu"}
+    cmd = [sys.executable, "-m", "jaxbc.table", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
+
+
 def one_error_line(res):
     err = res.stderr.strip()
     assert res.returncode == 2, (res.returncode, res.stdout, res.stderr)
@@ -468,14 +475,7 @@ def test_table_command_and_module_agree():
     assert "max relative error against 32-digit quadrature" in text
     assert all(m in text for m in ("exact", "quadrature", "surrogate", "fit"))
     # python -m jaxbc.table is the same program (both run jaxbc.apps.table.execute)
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "JAX_PLATFORMS": "cpu"}
-    res = subprocess.run(
-        [sys.executable, "-m", "jaxbc.table", "--help"],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=ROOT,
-    )
+    res = run_table_module("--help")
     assert res.returncode == 0 and res.stdout.startswith("usage: python -m jaxbc.table")
     import jaxbc.apps.table
     import jaxbc.table
@@ -983,14 +983,7 @@ def test_cli_version(tmp_path):
 
 def test_cli_table_module_bad_argument_is_one_line():
     # `python -m jaxbc.table --bogus` printed the whole usage block
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "JAX_PLATFORMS": "cpu"}
-    res = subprocess.run(
-        [sys.executable, "-m", "jaxbc.table", "--bogus"],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=ROOT,
-    )
+    res = run_table_module("--bogus")
     err = one_error_line(res)
     assert err == (
         "python -m jaxbc.table: error: unrecognized arguments: --bogus "

@@ -28,6 +28,10 @@ __all__ = [
     "check_outputs",
     "check_writable",
     "main",
+    "main_of",
+    "number",
+    "progress_bar",
+    "run",
 ]
 
 PROG = "python -m jaxbc"
@@ -160,7 +164,12 @@ def progress_bar(quiet: bool, total: int | None = None, desc: str = "", unit: st
     Returns
     -------
     tqdm.tqdm
-        Use as a context manager; `bar.write(text)` prints a line above it (to stderr).
+        Use as a context manager; `bar.write(text, file=...)` prints a line above it.
+
+    Raises
+    ------
+    ImportError
+        If tqdm (a dependency of jaxbc) is not installed.
     """
     from tqdm import tqdm
 
@@ -183,6 +192,23 @@ def number(x: float, avoid=()) -> str:
     (a range's end) that `x` is not, so that a value just outside a range never reads as its end.
 
     JSON keeps every number at full precision; only text rounds.
+
+    Parameters
+    ----------
+    x : float
+        The number.
+    avoid : iterable of float
+        Values the text must not read as unless `x` is one of them.
+
+    Returns
+    -------
+    str
+        The text (`inf`, `nan` as Python writes them).
+
+    Raises
+    ------
+    TypeError, ValueError
+        If `x` is not a number.
     """
     x = float(x)
     if not math.isfinite(x):
