@@ -474,24 +474,28 @@ def execute(args, out=None):
     The table goes to stdout (stderr with `--json`), each row as it is measured, then the
     notes and the summary; a progress bar on stderr (:func:`jaxbc.apps.cli.progress_bar`).
     """
+    from tqdm import tqdm
+
     from jaxbc.apps.cli import progress_bar
 
     out = out or sys.stdout
     jax.config.update("jax_enable_x64", True)  # an application, not the library
     stream = sys.stderr if args.json else out
     table = not (args.json and args.quiet)  # on stderr with --json: progress, which --quiet stops
-    with progress_bar(args.quiet, desc="bench", unit="row") as bar:
+    bars = []  # the bar, made at the first row, when the number of rows is known
 
-        def step(name, done, total):
-            bar.total = total
-            bar.update(done - bar.n)
-            bar.set_description_str(name)
+    def step(name, done, total):
+        if not bars:
+            bars.append(progress_bar(args.quiet, total=total, unit="row"))
+        bars[0].update(done - bars[0].n)
+        bars[0].set_description_str(name)
 
-        def show(text):  # above the bar
-            if table:
-                bar.write(text, file=stream)
-                stream.flush()
+    def show(text):  # above the bar
+        if table:
+            tqdm.write(text, file=stream)
+            stream.flush()
 
+    try:
         result = run(
             quick=args.quick,
             points=args.points,
@@ -499,6 +503,9 @@ def execute(args, out=None):
             progress=show,
             step=step,
         )
+    finally:
+        for bar in bars:
+            bar.close()
     text = json.dumps(_strict(result), indent=1, allow_nan=False) + "\n"
     if args.json_file is not None:
         args.json_file.write_text(text)
