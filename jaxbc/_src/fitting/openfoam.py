@@ -102,7 +102,7 @@ def _model_info(model) -> list[str]:
     return [
         f"law: {_wm._law_name(law)}; kinematics: {model.kinematics}",
         f"mu = {float(np.asarray(law.mu))!r}, e_w = {float(np.asarray(law.e_w))!r}, "
-        f"k = {float(np.asarray(_wm._k(law)))!r}",
+        f"k = {float(np.asarray(_wm._k(law))):.6g}",  # derived: rounded
         f"rtol = {model.rtol:g}",
         *_wm.certificate_lines(model),
     ]
