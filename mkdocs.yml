@@ -28,6 +28,7 @@ nav:
   - The paper's claims: claims.md
   - Domains and edge values: domain.md
   - Notebooks:
+      - The wall conditions in your own solver: notebooks/own_solver.ipynb
       - Collision laws: notebooks/collision_laws.ipynb
       - Effective specularity: notebooks/effective_specularity.ipynb
       - Stress ratio: notebooks/stress_ratio.ipynb

@@ -34,6 +34,7 @@ _spec.loader.exec_module(execute_notebooks)
 
 #: The notebooks this test runs (every one of them must work; none is skipped).
 NAMES = [
+    "own_solver",
     "collision_laws",
     "effective_specularity",
     "stress_ratio",
