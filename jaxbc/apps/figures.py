@@ -46,6 +46,8 @@ _SQRT_6PI = math.sqrt(6.0 * math.pi)
 FIG6_MU = (0.1, 0.2, 0.3, 0.4)
 FIG6_E_N = (0.5, 0.7, 0.9, 1.0)
 _CHUNK = 512
+#: Legend and note text size (points): readable with a two-panel figure shown 1280 px wide.
+_KEY = 9
 
 
 # --------------------------------------------------------------------------------------------
@@ -64,7 +66,19 @@ def _figure(ncols: int = 1, nrows: int = 1, width: float = 5.2, height: float = 
 
 
 def _note(ax, text: str) -> None:
-    ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=7, color="0.35", va="bottom")
+    ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=_KEY, color="0.35", va="bottom")
+
+
+def _style_key(fig, styles) -> None:
+    """What each line style means, as one legend under the panels (never over a curve)."""
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color="k", ls=ls, lw=1.2) for ls, _ in styles]
+    labels = [label for _, label in styles]
+    fig.legend(
+        handles, labels, loc="outside lower center", ncol=len(styles), fontsize=_KEY,
+        frameon=False,
+    )  # fmt: skip
 
 
 def phi_prime_curves(r, k, *, law: str = "rigid", kinematics: str = "planar", method=None):
@@ -258,13 +272,9 @@ def fig4_tangential_restitution(
     for spin, color in zip(spins, _colors(len(spins)), strict=True):
         for law, label, ls in laws:
             e_t = np.asarray(law.tangential_restitution(c_n, c_t, spin))
-            b.plot(
-                theta,
-                e_t,
-                ls,
-                color=color,
-                label=f"{label.split(',')[0]}, R$\\omega$ = {spin:+g} m/s",
-            )
+            # one key entry per spin (colour); the line styles are the figure's key
+            key = f"R$\\omega$ = {spin:+g} m/s" if ls == "-" else None
+            b.plot(theta, e_t, ls, color=color, label=key)
             for th in _transition_angles(law, c_n, spin):
                 b.axvline(th, color=color, lw=0.6, ls=":")
     a.set_title(f"Fig. 4(a): no initial spin ($\\mu$ = {mu}, $e_w$ = {e_w})")
@@ -277,7 +287,8 @@ def fig4_tangential_restitution(
     a.set_ylim(0.0, 1.05)
     b.set_ylim(-1.5, 2.5)
     a.legend(loc="lower right")
-    b.legend(fontsize=6.5, ncol=2, loc="upper right")
+    b.legend(fontsize=_KEY, loc="lower right", title="initial spin", title_fontsize=_KEY)
+    _style_key(fig, [("--", "rigid body, Eq. 20"), ("-", "Wu et al., Eq. 24")])
     return fig
 
 
@@ -375,19 +386,13 @@ def fig6_effective_specularity(n_r: int = 120):
         ax.axhline(1 / 7, color="k", ls="-.", lw=0.9)
         ax.set(xlabel="$r = u/\\sqrt{3\\Theta}$", ylabel="$\\phi'$", ylim=(1e-3, 0.2))
         ax.set_title("Fig. 6(a): $e_w$ = 0.9" if panel == "a" else "Fig. 6(b): $\\mu$ = 0.3")
-        ax.legend(loc="lower left", fontsize=7)
-        _note_lines(ax)
+        ax.legend(loc="lower left", fontsize=_KEY)
+    _style_key(
+        fig,
+        [("-", "rigid body (exact)"), ("--", "Wu et al. (quadrature)"), (":", "all sliding"),
+         ("-.", "no sliding, 1/7")],
+    )  # fmt: skip
     return fig
-
-
-def _note_lines(ax) -> None:
-    text = (
-        "solid: rigid body (exact); dashed: Wu et al. (quadrature)\n"
-        "dotted: all sliding; dash-dot: no sliding 1/7"
-    )
-    ax.text(
-        0.98, 0.62, text, transform=ax.transAxes, fontsize=6.5, ha="right", va="top", color="0.3"
-    )
 
 
 def fig7_phi0_vs_k(r_values: Sequence[float] = (0.01, 0.001, 0.0001), k_max: float = 10.0):
@@ -432,8 +437,8 @@ def _approximation_vs_exact(method, label, title, ks, r, ylim=None):
     b.set(xlabel="r", ylabel=f"{label} / exact $-$ 1")
     b.axhline(0, color="0.8", lw=0.6)
     b.set_title(f"relative error of {label}")
-    a.legend(loc="lower left", fontsize=7)
-    b.legend(loc="best", fontsize=7)
+    a.legend(loc="lower left", fontsize=_KEY)
+    b.legend(loc="best", fontsize=_KEY)
     return fig
 
 
@@ -487,8 +492,8 @@ def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
     b.set(xlabel="r", ylabel="$\\phi'_{planar} / \\phi'_{full} - 1$")
     b.set_title("overstatement by the planar step (dotted: Wu et al.)")
     b.axhline(0, color="0.8", lw=0.6)
-    a.legend(loc="lower left", fontsize=7)
-    b.legend(loc="upper right", fontsize=7)
+    a.legend(loc="lower left", fontsize=_KEY)
+    b.legend(loc="upper right", fontsize=_KEY)
     return fig
 
 
@@ -535,9 +540,11 @@ def fig9_stress_ratio(n_r: int = 120, beta0: float = 0.0):
             if panel == "a"
             else "Fig. 9(b): $\\mu$ = 0.3, $\\beta_0$ = 0"
         )
-        ax.legend(loc="lower right", fontsize=7)
-        text = "solid: rigid body; dashed: Wu et al.; dotted: Jenkins, all sliding (R = k)"
-        ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=6.5, va="top", color="0.3")
+        ax.legend(loc="lower right", fontsize=_KEY)
+    _style_key(
+        fig,
+        [("-", "rigid body"), ("--", "Wu et al."), (":", "Jenkins, all sliding (R = k)")],
+    )
     return fig
 
 
