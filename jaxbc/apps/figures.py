@@ -270,7 +270,7 @@ def fig4_tangential_restitution(
         for th in _transition_angles(law, c_n, 0.0):
             a.axvline(th, color="0.6", lw=0.7, ls=ls)
     for spin, color in zip(spins, _colors(len(spins)), strict=True):
-        for law, label, ls in laws:
+        for law, _, ls in laws:
             e_t = np.asarray(law.tangential_restitution(c_n, c_t, spin))
             # one key entry per spin (colour); the line styles are the figure's key
             key = f"R$\\omega$ = {spin:+g} m/s" if ls == "-" else None
