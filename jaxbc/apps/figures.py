@@ -437,8 +437,7 @@ def _approximation_vs_exact(method, label, title, ks, r, ylim=None):
     b.set(xlabel="r", ylabel=f"{label} / exact $-$ 1")
     b.axhline(0, color="0.8", lw=0.6)
     b.set_title(f"relative error of {label}")
-    a.legend(loc="lower left", fontsize=_KEY)
-    b.legend(loc="best", fontsize=_KEY)
+    b.legend(loc="upper left", fontsize=_KEY)  # keys both panels (in (a) it would cross a curve)
     return fig
 
 
