@@ -195,26 +195,14 @@ BROWSED = [
 ]
 
 
-def _rendered_text(site: Path, page: str, tmp: Path) -> str:
-    """The text a reader sees once the page's scripts ran, from headless Chromium, offline."""
-    # the page's own DOM after MathJax (a script appended to a copy of the page, next to it,
-    # writes `document.body.innerText` into the DOM that --dump-dom prints); no network at all
+def _probe(site: Path, page: str, tmp: Path, script: str, window: str = "") -> str:
+    """What `script` writes into the page's DOM once its scripts ran, from headless Chromium,
+    offline: a copy of the page, next to it, runs `script` on load (it leaves its answer in
+    `<pre id=out>`, which --dump-dom prints); no network at all."""
     src = site / page
     probe = src.with_name("_browser_probe.html")
     probe.write_text(
-        src.read_text(encoding="utf-8").replace(
-            "</body>",
-            "<script>addEventListener('load', () => setTimeout(async () => {"
-            "  await MathJax.startup.promise; await MathJax.typesetPromise();"
-            "  const t = document.body.innerText;"
-            "  const n = document.querySelectorAll('mjx-container').length;"
-            # a TeX error, or an undefined macro (MathJax writes its name in red)
-            "  const e = document.querySelectorAll('mjx-merror, mjx-mtext[style*=red]').length;"
-            "  document.documentElement.innerHTML = '<pre id=out></pre>';"
-            "  document.getElementById('out').textContent ="
-            "    'MJX ' + n + ' ERR ' + e + '\\n' + t;"
-            "}, 500));</script></body>",
-        ),
+        src.read_text(encoding="utf-8").replace("</body>", f"<script>{script}</script></body>"),
         encoding="utf-8",
     )
     cmd = [
@@ -224,6 +212,7 @@ def _rendered_text(site: Path, page: str, tmp: Path) -> str:
         # no network: every host resolves nowhere, and no proxy is tried
         "--host-resolver-rules=MAP * ~NOTFOUND", "--no-proxy-server",
         "--allow-file-access-from-files", "--virtual-time-budget=20000", "--dump-dom",
+        *([f"--window-size={window}"] if window else []),
         probe.as_uri(),
     ]  # fmt: skip
     try:
@@ -234,6 +223,40 @@ def _rendered_text(site: Path, page: str, tmp: Path) -> str:
     out = re.search(r'<pre id="out">(.*?)</pre>', p.stdout, re.S)
     assert out, f"{page}: the page's scripts did not finish:\n{p.stderr[-2000:]}"
     return html.unescape(out.group(1))
+
+
+def _rendered_text(site: Path, page: str, tmp: Path) -> str:
+    """The text a reader sees once the page's scripts ran (MathJax typeset)."""
+    script = (
+        "addEventListener('load', () => setTimeout(async () => {"
+        "  await MathJax.startup.promise; await MathJax.typesetPromise();"
+        "  const t = document.body.innerText;"
+        "  const n = document.querySelectorAll('mjx-container').length;"
+        # a TeX error, or an undefined macro (MathJax writes its name in red)
+        "  const e = document.querySelectorAll('mjx-merror, mjx-mtext[style*=red]').length;"
+        "  document.documentElement.innerHTML = '<pre id=out></pre>';"
+        "  document.getElementById('out').textContent ="
+        "    'MJX ' + n + ' ERR ' + e + '\\n' + t;"
+        "}, 500));"
+    )
+    return _probe(site, page, tmp, script)
+
+
+def test_getting_started_code_fits_a_1280_px_window(site, tmp_path):
+    """The code blocks of the first page need no scrolling at 1280 px (comments were cut off)."""
+    script = (
+        "addEventListener('load', () => setTimeout(() => {"
+        "  const blocks = [...document.querySelectorAll('pre > code')];"
+        "  const wide = blocks.filter(c => c.scrollWidth > c.clientWidth + 1).map(c =>"
+        "    c.textContent.split('\\n').reduce((a, b) => (b.length > a.length ? b : a)));"
+        "  document.documentElement.innerHTML = '<pre id=out></pre>';"
+        "  document.getElementById('out').textContent ="
+        "    'BLOCKS ' + blocks.length + '\\n' + wide.join('\\n');"
+        "}, 500));"
+    )
+    head, _, wide = _probe(site, "index.html", tmp_path, script, window="1280,900").partition("\n")
+    assert int(head.split()[1]) >= 4, head  # the page's code blocks were found
+    assert not wide.strip(), f"code wider than its block at 1280 px (longest line of each):\n{wide}"
 
 
 @pytest.mark.parametrize("page", BROWSED)

@@ -128,6 +128,50 @@ def differences(committed, fresh, timed: bool = False) -> list[str]:
     return found
 
 
+#: What a notebook must not do, since users copy it: reach into the command line's helpers
+#: (`jaxbc.apps`), into private names (`bench._fmt`, `jaxbc._src`), or set XLA's flags.
+_PRIVATE = re.compile(r"jaxbc\.apps|from\s+jaxbc\s+import\s+[^\n]*\bapps\b|\._(?!_)\w|XLA_FLAGS")
+
+
+def private_uses(nb) -> list[str]:
+    """The code lines of `nb` that use `jaxbc.apps`, a private name or `XLA_FLAGS`."""
+    return [
+        f"cell {i}: {line.strip()}"
+        for i, cell in enumerate(nb.cells)
+        if cell.cell_type == "code"
+        for line in cell.source.splitlines()
+        if _PRIVATE.search(line)
+    ]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_notebook_uses_the_public_api_only(name):
+    """No `jaxbc.apps`, no `._private` access, no `XLA_FLAGS`: the computation in public calls."""
+    nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
+    assert not private_uses(nb), private_uses(nb)
+
+
+def test_private_uses_sees_each_kind():
+    """The scan itself: each forbidden use is found, public calls and dunders are not."""
+
+    def nb(*lines):
+        return nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("\n".join(lines))])
+
+    for bad in (
+        "from jaxbc.apps import figures",
+        "from jaxbc import apps",
+        "import jaxbc.apps.bench as bench",
+        "print(bench._fmt(row))",
+        "from jaxbc._src.domain import value_now",
+        'os.environ["XLA_FLAGS"] = "--xla_backend_optimization_level=0"',
+    ):
+        assert private_uses(nb("import jaxbc", bad)) == [f"cell 0: {bad}"], bad
+    good = nb("x = jaxbc.effective_specularity(r, k)", "name = type(x).__name__", "_, y = f(z)")
+    assert private_uses(good) == []
+    md = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("`jaxbc.apps`")])
+    assert private_uses(md) == []  # prose may name them
+
+
 def test_every_notebook_is_listed():
     present = {p.stem for p in NOTEBOOKS.glob("*.ipynb")}
     assert present == set(NAMES)
