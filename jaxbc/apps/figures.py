@@ -491,8 +491,7 @@ def fig_kinematics(ks: Sequence[float] = (0.1, 0.5, 2.0, 10.0), n_r: int = 100):
     b.set(xlabel="r", ylabel="$\\phi'_{planar} / \\phi'_{full} - 1$")
     b.set_title("overstatement by the planar step (dotted: Wu et al.)")
     b.axhline(0, color="0.8", lw=0.6)
-    a.legend(loc="lower left", fontsize=_KEY)
-    b.legend(loc="upper right", fontsize=_KEY)
+    b.legend(loc="upper right", fontsize=_KEY)  # keys both panels (in (a) it would cross a curve)
     return fig
 
 
