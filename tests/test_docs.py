@@ -226,10 +226,12 @@ def _probe(site: Path, page: str, tmp: Path, script: str, window: str = "") -> s
 
 
 def _rendered_text(site: Path, page: str, tmp: Path) -> str:
-    """The text a reader sees once the page's scripts ran (MathJax typeset)."""
+    """The text a reader sees once the page's scripts ran (MathJax typeset), code left out."""
     script = (
         "addEventListener('load', () => setTimeout(async () => {"
         "  await MathJax.startup.promise; await MathJax.typesetPromise();"
+        # code listings are not maths: a notebook's plotting code has TeX in its labels
+        "  document.querySelectorAll('pre, code').forEach(e => e.remove());"
         "  const t = document.body.innerText;"
         "  const n = document.querySelectorAll('mjx-container').length;"
         # a TeX error, or an undefined macro (MathJax writes its name in red)
