@@ -42,7 +42,6 @@ nav:
       - jaxbc.exact: api/exact.md
       - jaxbc.correlations: api/correlations.md
       - jaxbc.quadrature: api/quadrature.md
-      - jaxbc.montecarlo: api/montecarlo.md
       - jaxbc.surrogate: api/surrogate.md
       - jaxbc.special: api/special.md
       - jaxbc.boundary: api/boundary.md

@@ -24,7 +24,6 @@ if TYPE_CHECKING:
         export,
         fit,
         methods,
-        montecarlo,
         quadrature,
         riser,
         special,
@@ -70,14 +69,12 @@ if TYPE_CHECKING:
         Exact,
         Fit,
         Method,
+        MonteCarlo,
         Quadrature,
         Series,
         Surrogate,
         WallModel,
         wall_model,
-    )
-    from .montecarlo import (
-        effective_specularity_mc,
     )
     from .quadrature import (
         phi_prime_quadrature,
@@ -89,6 +86,7 @@ __all__ = [
     "Exact",
     "Fit",
     "Method",
+    "MonteCarlo",
     "Quadrature",
     "Series",
     "Surrogate",
@@ -102,8 +100,6 @@ __all__ = [
     "Material",
     "Wall",
     "couette",
-    "effective_specularity_mc",
-    "montecarlo",
     "phi_prime_quadrature",
     "quadrature",
     "riser",
@@ -147,7 +143,6 @@ _SUBMODULES = frozenset(
         "export",
         "fit",
         "methods",
-        "montecarlo",
         "quadrature",
         "riser",
         "special",
@@ -185,12 +180,12 @@ _ATTRIBUTES = {
     "Exact": "jaxbc.methods",
     "Fit": "jaxbc.methods",
     "Method": "jaxbc.methods",
+    "MonteCarlo": "jaxbc.methods",
     "Quadrature": "jaxbc.methods",
     "Series": "jaxbc.methods",
     "Surrogate": "jaxbc.methods",
     "WallModel": "jaxbc.methods",
     "wall_model": "jaxbc.methods",
-    "effective_specularity_mc": "jaxbc.montecarlo",
     "phi_prime_quadrature": "jaxbc.quadrature",
 }
 

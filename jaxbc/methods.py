@@ -1,7 +1,8 @@
 """Methods for the effective specularity coefficient `phi'(r, k)`, as objects.
 
 Public namespace; the implementation is in `jaxbc._src.methods.base` and
-`jaxbc._src.methods.wall_model` (per-wall models).
+`jaxbc._src.methods.wall_model` (per-wall models) and `jaxbc._src.methods.montecarlo` (the Monte
+Carlo estimate with its standard error).
 """
 
 from jaxbc._src.methods.base import (
@@ -17,14 +18,17 @@ from jaxbc._src.methods.base import (
     auto_method,
     resolve_kinematics,
 )
+from jaxbc._src.methods.montecarlo import Estimate, MonteCarlo
 from jaxbc._src.methods.wall_model import WallModel, wall_model
 
 __all__ = [
     "KINEMATICS",
     "METHOD_NAMES",
+    "Estimate",
     "Exact",
     "Fit",
     "Method",
+    "MonteCarlo",
     "Quadrature",
     "Series",
     "Surrogate",

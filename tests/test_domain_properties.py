@@ -1250,13 +1250,13 @@ def test_collision_law_rejects_bad_parameters(law, field, bad):
 
 @plan(N, FEW_SETTINGS)
 def test_montecarlo_within_its_error_bar():
-    """Row `effective_specularity_mc`: for hard `r` and `k` (rigid, planar), the estimate is
+    """Row `MonteCarlo`: for hard `r` and `k` (rigid, planar), the estimate is
     finite, its standard error finite and >= 0, and the exact value lies within 6 standard
     errors (plus 1e-15 for the all-exact cases, e.g. `k = 0`)."""
     n = 20_000
 
     def one(key, r, k):
-        return jaxbc.effective_specularity_mc(key, r, k, n_samples=n)
+        return jaxbc.MonteCarlo(key, n_samples=n).estimate(r, k)
 
     fm = compiled("mc", lambda: jax.jit(jax.vmap(one)))
     fe = compiled((COMBOS[0], np.float64, "jit"), lambda: jax.jit(phi(COMBOS[0])))

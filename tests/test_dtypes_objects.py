@@ -316,8 +316,8 @@ def test_dtypes_half_precision_montecarlo(half):
     # Monte Carlo against the exact phi'(0, k) = 2 atan(k)/(7 pi), within its error bar
     dtype = HALF[half]
     key = jax.random.PRNGKey(0)
-    mean, err = jaxbc.effective_specularity_mc(
-        key, jnp.asarray(0.0, dtype), jnp.asarray(K, dtype), n_samples=200_000
+    mean, err = jaxbc.MonteCarlo(key, n_samples=200_000).estimate(
+        jnp.asarray(0.0, dtype), jnp.asarray(K, dtype)
     )
     assert mean.dtype == dtype and err.dtype == dtype
     ref = 2 * math.atan(K) / (7 * math.pi)

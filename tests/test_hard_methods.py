@@ -329,16 +329,14 @@ def test_k_zero_slope_is_the_all_sliding_limit(method, law, kin):
 
 
 def test_monte_carlo_k_inf_is_the_no_sliding_limit():
-    from jaxbc import effective_specularity_mc
+    from jaxbc import MonteCarlo
 
-    key = jax.random.PRNGKey(0)
+    mc = MonteCarlo(jax.random.PRNGKey(0), n_samples=1000)
     for law, limit in (("rigid", 1 / 7), ("wu", WU_C[0])):
         for kin in ("planar", "full"):
-            est, err = effective_specularity_mc(
-                key, 0.8, INF, law=law, kinematics=kin, n_samples=1000
-            )
+            est, err = mc.estimate(0.8, INF, law=law, kinematics=kin)
             assert float(est) == pytest.approx(limit, rel=1e-15) and float(err) == 0.0
-    est, err = effective_specularity_mc(key, INF, INF, n_samples=1000)
+    est, err = mc.estimate(INF, INF)
     assert np.isnan(float(est)) and np.isnan(float(err))
 
 
@@ -389,12 +387,11 @@ def test_monte_carlo_tiny_r_is_not_zero_plus_minus_zero(law, kin):
     # issue 15 property run: at r = 2.6e-79 (and 5e-17, k = 10) the antithetic pair cancelled to
     # rounding, giving 0 +- 0 (12 standard errors off at r = 5e-17). Reference: r -> 0 of the
     # quadrature (the k -> inf limit g'(0) at k = 1e38, docs/model.md, Section 4.4).
-    from jaxbc import effective_specularity_mc
+    from jaxbc import MonteCarlo
 
     for i, (r, k) in enumerate(((2.57e-79, 1.0), (5e-17, 10.0), (1e-150, 1e38), (1e-300, 1e-300))):
-        est, se = effective_specularity_mc(
-            jax.random.key(i), r, k, law=law, kinematics=kin, n_samples=20_000
-        )
+        mc = MonteCarlo(jax.random.key(i), n_samples=20_000)
+        est, se = mc.estimate(r, k, law=law, kinematics=kin)
         est, se = float(est), float(se)
         ref = float(_es(0.0, k, law=law, kinematics=kin, method="quadrature"))
         assert se > 0.0

@@ -17,8 +17,7 @@ import pytest
 
 import jaxbc
 from jaxbc import WuEtAl
-from jaxbc.methods import Surrogate
-from jaxbc.montecarlo import effective_specularity_mc
+from jaxbc.methods import MonteCarlo, Surrogate
 
 C1, C2, C3 = 0.094, 0.0563, -0.0074  # Eq. 21
 NU_LO, NU_HI = 0.0, 0.5
@@ -122,7 +121,7 @@ def test_3_wu_quadrature_at_nu_half_vs_monte_carlo():
     """The issue's wall (`mu = 0.3`, `e_w = 0.9`, `r = 0.5`) at the end `nu = 1/2`, within 5
     standard errors of a Monte Carlo estimate of the collisions themselves."""
     law = WuEtAl(0.3, 0.9, nu=NU_HI)
-    est, se = effective_specularity_mc(jax.random.key(23), 0.5, law=law, n_samples=2_000_000)
+    est, se = MonteCarlo(jax.random.key(23), n_samples=2_000_000).estimate(0.5, law=law)
     got = float(jaxbc.effective_specularity(0.5, law=law))
     assert abs(got - float(est)) <= 5 * float(se), (got, float(est), float(se))
 

@@ -31,6 +31,9 @@ def _leaf_key(leaf):
             "compare or hash: pass a concrete one as a static argument, or pass it as an "
             "ordinary (traced) argument."
         )
+    if jax.dtypes.issubdtype(getattr(leaf, "dtype", None), jax.dtypes.prng_key):
+        # a typed random key (`MonteCarlo.key`): its impl and bits
+        return (str(leaf.dtype), leaf.shape, np.asarray(jax.random.key_data(leaf)).tobytes())
     a = np.asarray(leaf)
     if a.dtype == object:
         return ("object", leaf)

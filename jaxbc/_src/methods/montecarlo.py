@@ -26,27 +26,72 @@ rounding.
 from __future__ import annotations
 
 import math
+from typing import Any, ClassVar, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax.typing import ArrayLike
 
-from jaxbc._src.collision import CollisionLaw, law_kind
-from jaxbc._src.domain import (
-    as_float,
-    check_choice,
-    check_number,
-    check_range,
-    in_float32,
-    nan_where,
-)
-from jaxbc._src.methods.base import no_sliding_limit
-from jaxbc._src.methods.coefficient import law_and_k
+from jaxbc._src.collision import CollisionLaw
+from jaxbc._src.domain import check_arrays, in_float32
+from jaxbc._src.methods.base import KINEMATICS, Method, no_sliding_limit
+from jaxbc._src.methods.coefficient import effective_specularity
+from jaxbc._src.pytree import pytree
 
-__all__ = ["effective_specularity_mc"]
+__all__ = ["Estimate", "MonteCarlo"]
 
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 _LR_BELOW = 1.0  # u below which the likelihood-ratio estimator is used
+
+
+class Estimate(NamedTuple):
+    """A Monte Carlo estimate and its standard error (:meth:`MonteCarlo.estimate`).
+
+    A named tuple (a pytree): `value, stderr = MonteCarlo(key).estimate(r, k)` unpacks it.
+
+    Parameters
+    ----------
+    value : jax.Array
+        The estimate of `phi'`, as :class:`MonteCarlo` called gives it.
+    stderr : jax.Array
+        Its standard error (one standard deviation of the estimate), same shape and dtype;
+        0 where the value is a limit (`r = +-inf`, `k = inf`, `k = 0`), NaN where the value
+        is NaN.
+
+    Raises
+    ------
+    Nothing: a plain container.
+    """
+
+    value: jax.Array
+    stderr: jax.Array
+
+
+def _check_n_samples(n) -> int:
+    """`n` as an int if it is an integer `>= 4` (two antithetic pairs: the fewest that give a
+    standard error); `ValueError` naming `n_samples` otherwise (a `bool` is refused)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or int(n) < 4:
+        raise ValueError(
+            f"n_samples must be an integer >= 4 (two antithetic pairs, the fewest that give a "
+            f"standard error); got {n!r}."
+        )
+    return int(n)
+
+
+def _check_key(key):
+    """`key` if it is one `jax.random` key: a typed key (`jax.random.key`, shape `()`) or a
+    raw one (`jax.random.PRNGKey`, unsigned 32-bit integers of shape `(2,)` or the impl's)."""
+    dtype = getattr(key, "dtype", None)
+    shape = getattr(key, "shape", None)
+    typed = dtype is not None and jnp.issubdtype(dtype, jax.dtypes.prng_key)
+    raw = dtype is not None and not typed and np.dtype(dtype) == np.uint32
+    if not ((typed and shape == ()) or (raw and len(shape) == 1)):
+        raise ValueError(
+            "key must be one jax.random key, jax.random.key(seed) or jax.random.PRNGKey(seed) "
+            f"(vmap over MonteCarlo for many); got {key!r}."
+        )
+    return key
 
 
 def _impulse_per_cn(law, k, c_n, slip):
@@ -56,70 +101,23 @@ def _impulse_per_cn(law, k, c_n, slip):
     return (2.0 / 7.0) * k * law.g((jnp.abs(slip) / k) * (7.0 / c_n))
 
 
-@in_float32
-def effective_specularity_mc(
-    key: jax.Array,
-    r: ArrayLike,
-    k: ArrayLike | None = None,
-    *,
-    law: str | CollisionLaw = "rigid",
-    kinematics: str = "planar",
-    n_samples: int = 1_000_000,
-) -> tuple[jax.Array, jax.Array]:
-    r"""Monte Carlo estimate of `phi'(r, k)` with its standard error (Eq. 35–41).
-
-    Samples `n_samples` impacting particles (in antithetic pairs), applies the single
-    collision law to each (Eq. 14–26, 33–34), and averages the tangential momentum given to the
-    wall as in docs/model.md. An independent check of :func:`jaxbc.quadrature.phi_prime_quadrature`.
-
-    Parameters
-    ----------
-    key : jax.Array
-        A `jax.random` key.
-    r : array_like
-        Normalised slip `u / sqrt(3 Theta)` (scalar; `vmap` for many).
-    k : array_like, optional
-        `k = (7/2) mu (1 + e_w)` (Eq. 15), with `law` given by name; a law instance
-        carries its own `k` (then leave `k` out).
-    law : {"rigid", "wu"} or collision law pytree
-        A name, or any object with `mu`, `e_w` and an impulse-ratio method `g(psi)`.
-    kinematics : {"planar", "full"}
-        `"planar"`: the step `|(u + C_y, C_z)| ~ |u + C_y|` of Eq. 40; `"full"`: 3-D
-        velocities, the impulse along the 2-D contact-point velocity.
-    n_samples : int
-        Number of particles, `>= 1` (rounded up to even; 0 gives NaN).
-
-    Returns
-    -------
-    estimate, stderr : jax.Array
-        The estimate of `phi'` and its standard error (one standard deviation), scalars in
-        the floating dtype of `r` and `k`; both 0 for `k = 0`, NaN for NaN input.
-
-    Raises
-    ------
-    ValueError
-        For an unknown law or kinematics, `k` missing with a law name or given with a law
-        instance, non-numeric `r`, concrete `k < 0`. Under `jit`: NaN.
-    TypeError
-        For a non-scalar `r` or `k` whose shape does not broadcast with the samples (use
-        `vmap`).
-    """
-    check_choice("kinematics", kinematics, ("planar", "full"))
-    law, k = law_and_k(law, k)
-    check_number("r", r)
-    k = check_range("k", k, 0.0)
-    r, k = as_float(r, k)
-    dtype = r.dtype
-    n_pairs = (int(n_samples) + 1) // 2
+def _samples(key, n_pairs: int, dtype):
+    """Flux-weighted normal speeds (Rayleigh) and the two tangential fluctuations (standard
+    normal) of `n_pairs` particles."""
     k_n, k_y, k_z = jax.random.split(key, 3)
-    # flux-weighted normal speeds (Rayleigh), tangential fluctuations (standard normal)
     tiny = jnp.finfo(dtype).tiny
     c_n = jnp.sqrt(-2.0 * jnp.log(jax.random.uniform(k_n, (n_pairs,), dtype, tiny, 1.0)))
     c_y = jax.random.normal(k_y, (n_pairs,), dtype)
     c_z = jax.random.normal(k_z, (n_pairs,), dtype)
+    return c_n, c_y, c_z
+
+
+def _one_point(samples, r, k, law, kinematics):
+    """`(estimate, stderr)` at one finite `r` and finite `k >= 0` from the given samples."""
+    c_n, c_y, c_z = samples
+    n_pairs = c_n.shape[0]
     u = math.sqrt(3.0) * jnp.abs(r)
-    k_inf = jnp.isinf(k)
-    ks = jnp.where((k > 0) & ~k_inf, k, 1.0)
+    ks = jnp.where(k > 0, k, 1.0)
 
     def along_u(du, cy):
         """Component along the slip of the impulse of a particle with `C_y = du + cy`."""
@@ -146,22 +144,134 @@ def effective_specularity_mc(
     per_pair = jnp.where(small, lr, anti)
     per_pair = _INV_SQRT_2PI * per_pair  # the flux weight 1/(sqrt(2 pi) c_n) times c_n
     # scaled moments: at k ~ 1e-300 the squares in the variance underflow to a zero error bar
-    scale = jnp.max(jnp.abs(per_pair))
+    scale = jax.lax.stop_gradient(jnp.max(jnp.abs(per_pair)))
     scale = jnp.where((scale > 0) & jnp.isfinite(scale), scale, 1.0)
     scaled = per_pair / scale
     est = jnp.mean(scaled) * scale
-    err = jnp.std(scaled) * scale / math.sqrt(n_pairs)
-    nan = jnp.isnan(r) | jnp.isnan(k)
-    est = nan_where(nan, jnp.where(k > 0, est, 0.0))
-    err = nan_where(nan, jnp.where(k > 0, err, 0.0))
-    # k = inf: no collision slides, the limit g'(0) of every method (exact: the antithetic pair
-    # of a linear impulse has no variance); with r = inf there is no limit (NaN)
-    r_inf = jnp.isinf(r)
-    limit = nan_where(r_inf, no_sliding_limit(law_kind(law)))
-    est = jnp.where(k_inf, limit, est)
-    err = jnp.where(k_inf, nan_where(r_inf, 0.0), err)
-    # r = +-inf, finite k: the limit 0 of every method (the full kinematics gave inf/inf there)
-    fin_k = r_inf & ~k_inf & ~jnp.isnan(k)
-    est = jnp.where(fin_k, 0.0, est)
-    err = jnp.where(fin_k, 0.0, err)
-    return est, err
+    # pairs are independent; the unbiased variance of their mean
+    err = jnp.std(scaled, ddof=1) * scale / math.sqrt(n_pairs)
+    # k = 0: no friction, no tangential impulse (exactly; the samples say 0 +- 0)
+    return jnp.where(k > 0, est, 0.0), jnp.where(k > 0, err, 0.0)
+
+
+def _estimate(mc: MonteCarlo, r, k, law, kinematics):
+    """`(estimate, stderr)` of arrays `r`, `k` of one shape and dtype (finite), every entry
+    from the same samples (one after another: the memory of one entry's samples)."""
+    samples = _samples(mc.key, (mc.n_samples + 1) // 2, r.dtype)
+    one = lambda rk: _one_point(samples, rk[0], rk[1], law, kinematics)  # noqa: E731
+    if r.ndim == 0:
+        return one((r, k))
+    est, err = jax.lax.map(one, (r.ravel(), k.ravel()))
+    return est.reshape(r.shape), err.reshape(r.shape)
+
+
+@pytree(meta=("n_samples",))
+class MonteCarlo(Method):
+    r"""Monte Carlo estimate of `phi'(r, k)`, particle by particle (Eq. 35–41), any law and
+    both kinematics, all `k >= 0`: the independent check of the other methods.
+
+    Draws `n_samples` impacting particles (in antithetic pairs), applies the single collision
+    law to each (Eq. 14–26, 33–34) and averages the tangential momentum given to the wall as in
+    docs/model.md. Called like every method, `MonteCarlo(key)(r, k, law=..., kinematics=...)`
+    gives the estimate; :meth:`estimate` gives it with its standard error.
+
+    Every entry of `r` and `k` is estimated from the same samples (common random numbers): each
+    entry is unbiased with its own standard error, their errors are correlated, and with the key
+    fixed the estimate is a deterministic, piecewise smooth function of `r`, `k` and the law's
+    parameters (a sum of the collisions' impulses), so `jax.grad` gives its derivatives
+    (those of this estimate, which approach those of `phi'` as `n_samples` grows). The
+    estimator switches at `sqrt(3) |r| = 1` (likelihood ratio below, antithetic pairs
+    above): the value jumps there by about a standard error.
+
+    Parameters
+    ----------
+    key : jax.Array
+        One `jax.random` key (`jax.random.key(seed)` or `jax.random.PRNGKey(seed)`); a pytree
+        leaf, so `vmap` over keys gives independent estimates.
+    n_samples : int
+        Number of particles, an integer `>= 4` (two antithetic pairs, the fewest that give a
+        standard error), rounded up to even. Static (part of the pytree structure). The
+        standard error falls like `1/sqrt(n_samples)`: 1e6 gives about 1e-4 of `phi'`.
+
+    Raises
+    ------
+    ValueError
+        At construction, for `key` that is not one key, or `n_samples` that is not an
+        integer `>= 4` (a `bool` is refused). Calling it raises as
+        :func:`jaxbc.effective_specularity` does, in particular for concrete `k < 0` (NaN under
+        `jit`).
+
+    Examples
+    --------
+    >>> import jax, jaxbc
+    >>> mc = jaxbc.methods.MonteCarlo(jax.random.key(0), n_samples=100_000)
+    >>> value, stderr = mc.estimate([0.5, 2.0], 1.0, law="wu")
+    """
+
+    name: ClassVar[str] = "montecarlo"
+    laws: ClassVar[tuple[str, ...]] = ("rigid", "wu", "user")
+    supported_kinematics: ClassVar[tuple[str, ...]] = KINEMATICS
+    key: Any
+    n_samples: int = 1_000_000
+
+    def __post_init__(self):
+        _check_key(self.key)
+        object.__setattr__(self, "n_samples", _check_n_samples(self.n_samples))
+
+    def evaluate(self, r, k, law, kinematics):
+        return _estimate(self, r, k, law, kinematics)[0]
+
+    @in_float32
+    def estimate(
+        self,
+        r: ArrayLike,
+        k: ArrayLike | None = None,
+        *,
+        law: str | CollisionLaw | None = None,
+        kinematics: str | None = None,
+    ) -> Estimate:
+        """The estimate of `phi'(r, k)` and its standard error, in one pass over the samples.
+
+        Parameters
+        ----------
+        r, k, law, kinematics
+            As for :func:`jaxbc.effective_specularity` (`law=None`: `"rigid"`).
+
+        Returns
+        -------
+        Estimate
+            `(value, stderr)`, arrays of the broadcast shape of `r` and `k` in their floating
+            dtype. `value` is what calling the method gives. At the limits `r = +-inf`,
+            `k = inf` and at `k = 0` the value is exact and `stderr` is 0; NaN input gives NaN.
+
+        Raises
+        ------
+        ValueError
+            As :func:`jaxbc.effective_specularity` does.
+        """
+        check_arrays(r=r, k=k, optional=("k",))
+        last = lambda a: None if a is None else jnp.expand_dims(jnp.asarray(a), -1)  # noqa: E731
+        law = self.default_law() if law is None else law
+        both = effective_specularity(
+            last(r), last(k), law=law, kinematics=kinematics, method=_WithStderr(self)
+        )
+        return Estimate(both[..., 0], both[..., 1])
+
+
+@pytree
+class _WithStderr(Method):
+    """:class:`MonteCarlo` giving `(value, stderr)` along a last axis of length 2, from `r`
+    and `k` with a last axis of length 1: :func:`jaxbc.effective_specularity` sets the limits
+    of both (`stderr` 0 where the value is a limit, NaN where it is NaN)."""
+
+    name: ClassVar[str] = MonteCarlo.name
+    laws: ClassVar[tuple[str, ...]] = MonteCarlo.laws
+    supported_kinematics: ClassVar[tuple[str, ...]] = MonteCarlo.supported_kinematics
+    mc: MonteCarlo
+
+    def evaluate(self, r, k, law, kinematics):
+        est, err = _estimate(self.mc, r[..., 0], k[..., 0], law, kinematics)
+        return jnp.stack([est, err], axis=-1)
+
+    def k_inf_limit(self, law, kinematics, dtype):
+        return jnp.asarray([no_sliding_limit(law), 0.0], dtype)
