@@ -58,7 +58,6 @@ __all__ = [
     "factor_at",
     "flag_nonfinite",
     "implicit_root",
-    "jvp_at",
     "newton_iterate",
     "newton_solve",
     "raise_on_failure",
@@ -255,14 +254,6 @@ def implicit_root(
     """
     converted, consts = jax.closure_convert(fun, x)
     return _implicit_root(jax.jit(converted), consts, x, linear_solver, factors)
-
-
-def jvp_at(fun: Callable[[Any], Any], x: Any) -> Callable[[Any], tuple[Any, Any]]:
-    """`t -> (F(x), J t)` at `x` (under `vmap` over `t`, `F(x)` is computed once);
-    `fun` is traced once, however often the map is applied or transformed."""
-    converted, consts = jax.closure_convert(fun, x)
-    residual = jax.jit(converted)
-    return lambda t: jax.jvp(lambda y: residual(y, *consts), (x,), (t,))
 
 
 def factor_at(fun: Callable[[Any], Any], x: Any, linear_solver: LinearSolver) -> Any:

@@ -403,13 +403,6 @@ def _phi_u(wall: Wall, u_slip, theta, dudn, mat: Material, batched: bool = False
     return phi(wall.method, r, k) * u
 
 
-def _stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
-    """`S` (Eq. 30) without the public functions' checks: the solver validated its inputs
-    once, and `alpha`, `Theta` come from unknowns that keep them in range."""
-    phi_u = _phi_u(wall, u_slip, theta, dudn, mat)
-    return stress_kernel(phi_u, theta, contact_factor(alpha, mat), mat.rho_p)
-
-
 def _dissipation(wall: Wall, theta, alpha, mat: Material):
     return dissipation_kernel(theta, contact_factor(alpha, mat), mat.rho_p, wall.e_w)
 
