@@ -147,3 +147,28 @@ def test_eq44_and_surrogate_sources_compile_clean(tmp_path):
         f_src = "module m\n  implicit none\ncontains\n" + surrogate_fortran(p, law=law)
         (tmp_path / "s.f90").write_text(f_src + eq44_fortran() + "end module m\n")
         _compile(["gfortran", "-std=f2003", *WARN, "-c", "s.f90"], tmp_path)
+
+
+def test_to_json_writes_arrays_scalars_and_tuples_and_refuses_other_objects():
+    # read back by the json module: the numbers as written
+    import json
+
+    from jaxbc.export import to_json
+
+    record = {
+        "np": np.array([[1.5, -2.0]]),
+        "jax": jnp.arange(3.0),
+        "scalars": (np.float32(0.25), np.int64(7)),
+        "nested": {"inf": float("inf")},
+    }
+    back = json.loads(to_json(record))
+    assert back == {
+        "np": [[1.5, -2.0]],
+        "jax": [0.0, 1.0, 2.0],
+        "scalars": [0.25, 7],
+        "nested": {"inf": float("inf")},
+    }
+    with pytest.raises(TypeError, match="to_json cannot write a"):
+        to_json({"obj": object()})
+    with pytest.raises(TypeError, match="to_json cannot write a set"):
+        to_json({"set": {1.0}})

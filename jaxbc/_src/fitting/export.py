@@ -77,8 +77,9 @@ def to_json(record: dict[str, Any]) -> str:
     ----------
     record : dict
         A coefficient record, e.g. :func:`jaxbc.surrogate.surrogate_record`'s (or the one the
-        `jaxbc` command line writes): string keys; values JSON types, NumPy arrays (written
-        as nested lists) or NumPy scalars (written as Python numbers), nested freely.
+        `jaxbc` command line writes): string keys; values JSON types, NumPy or JAX arrays
+        (written as nested lists) or NumPy scalars (written as Python numbers), nested
+        freely.
 
     Returns
     -------
@@ -89,22 +90,19 @@ def to_json(record: dict[str, Any]) -> str:
     Raises
     ------
     TypeError
-        For a value of any other type (a JAX array included: convert it with
-        :func:`numpy.asarray` first) or a key that is not a string, number, bool or `None`.
+        For a value of any other type, or a key that is not a string, number, bool or
+        `None`.
     ValueError
         For a circular reference in `record`.
     """
 
+    # json itself writes tuples (as lists) and calls conv only for what it cannot write
     def conv(o):
         if isinstance(o, (np.ndarray, jax.Array)):
             return np.asarray(o).tolist()
-        if isinstance(o, np.ndarray):
-            return o.tolist()
         if isinstance(o, (np.floating, np.integer)):
             return o.item()
-        if isinstance(o, tuple):
-            return list(o)
-        raise TypeError(type(o))
+        raise TypeError(f"to_json cannot write a {type(o).__name__}: {o!r}")
 
     return json.dumps(record, indent=1, default=conv) + "\n"
 
