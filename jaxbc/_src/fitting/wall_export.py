@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from jaxbc._src.fitting.export import _fd
 from jaxbc._src.methods import wall_model as _wm
 
 __all__ = ["wall_c", "wall_fortran", "write_wall_c", "write_wall_fortran"]
@@ -68,12 +69,6 @@ def _c_list(vals) -> str:
     """C initialiser items, three a line."""
     v = [repr(float(x)) for x in vals]
     return ",\n    ".join(", ".join(v[i : i + 3]) for i in range(0, len(v), 3))
-
-
-def _fd(v: float) -> str:
-    """Fortran double-precision literal."""
-    mant, exp = f"{float(v):.17e}".split("e")
-    return f"{mant}d{int(exp)}"
 
 
 def wall_fortran(model) -> str:
