@@ -24,6 +24,7 @@ from jaxbc._src.domain import (
     nan_where,
 )
 from jaxbc._src.methods.base import Method, as_method, resolve_kinematics
+from jaxbc._src.tangents import is_zero as _is_zero
 
 __all__ = [
     "effective_specularity",
@@ -211,10 +212,6 @@ def _limits(method: Method, r, k, law, kinematics, with_r: bool, with_k: bool):
     special = r_inf | k_inf | nan_in
     dr, dk = (None if d is None else jnp.where(special, 0.0, d) for d in (dr, dk))
     return phi, dr, dk
-
-
-def _is_zero(t) -> bool:
-    return type(t) is jax.custom_derivatives.SymbolicZero
 
 
 def _in_solver_value(kinematics, params, r, k):

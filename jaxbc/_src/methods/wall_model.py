@@ -72,6 +72,7 @@ from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
 from jaxbc._src.pytree import pytree
+from jaxbc._src.tangents import is_zero as _is_zero
 
 __all__ = [
     "DEFAULT_RTOL",
@@ -350,10 +351,6 @@ def _slopes(coef, ra, a, s_top, pieces, with_s=True):
     dx_sm = -2.0 * hp * rm * den * den * gd + (rm - gp) * den * hd
     d_s = jnp.where(inner, Sd * jnp.where(first, dx_s0, dx_sm), 0.0)
     return d_ra, d_a, d_s
-
-
-def _is_zero(t):
-    return type(t) is jax.custom_derivatives.SymbolicZero
 
 
 def _apart(ra):

@@ -26,9 +26,9 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax.custom_derivatives import SymbolicZero
 
 from jaxbc._src.domain import is_concrete
+from jaxbc._src.tangents import is_zero as _is_zero
 
 __all__ = ["FAST_COMPILE_OPTIONS", "FUSION_OFF_OPTIONS", "implicit_solver"]
 
@@ -174,10 +174,6 @@ def implicit_solver(
     solve.defjvp(solve_jvp, symbolic_zeros=True)
 
     return solve
-
-
-def _is_zero(t) -> bool:
-    return isinstance(t, SymbolicZero)
 
 
 def _instantiate(t):
