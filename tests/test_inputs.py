@@ -42,6 +42,16 @@ def test_fit_with_phi0_takes_any_k_and_stays_in_bounds():
         Fit(phi0=0.2)
 
 
+def test_fit_phi0_out_of_range_in_a_rebuilt_or_traced_tree_gives_nan():
+    # only the constructor raises; a tree JAX rebuilds (tree_map) or a traced phi0 outside
+    # [0, 1/7] gives NaN, never Eq. 43 with that phi0 (phi'(0) = 0.5 > 1/7, the bound)
+    fit = jax.tree_util.tree_map(lambda p: 0.5, Fit(phi0=0.1))
+    assert np.all(np.isnan(np.asarray(jaxbc.effective_specularity([0.0, 2.0], 1.0, method=fit))))
+    run = jax.jit(lambda p: jaxbc.effective_specularity(0.0, 1.0, method=Fit(phi0=p)))
+    assert np.isnan(float(run(-0.01))) and np.isnan(float(run(0.2)))
+    assert float(run(1 / 7)) == pytest.approx(1 / 7, rel=1e-15)  # Eq. 43 at r = 0: phi0
+
+
 # ---- conflicting inputs
 
 

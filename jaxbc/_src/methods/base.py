@@ -316,9 +316,9 @@ class Fit(Method):
     Raises
     ------
     ValueError
-        At construction (and whenever JAX rebuilds the pytree): a concrete `phi0` outside
-        `[0, 1/7]` or a non-numeric one; traced out-of-range entries become NaN instead
-        (Eq. 43 then takes its sliding branch, so the resulting `phi'` is finite, not NaN).
+        At construction: a concrete `phi0` outside `[0, 1/7]` or a non-numeric one. Traced
+        out-of-range entries, and those of a pytree JAX rebuilt without the constructor
+        (`tree_map`), give NaN `phi'` instead.
         Calling it raises as :func:`jaxbc.effective_specularity` does, in particular for
         concrete `k` outside `[0, 10]` without `phi0` or `k < 0` with it (NaN under
         `jit`), and for a law other than the rigid body or `kinematics="full"`.
@@ -348,8 +348,10 @@ class Fit(Method):
         if self.phi0 is None:
             return phi_prime_fit(r, k)
         phi0 = jnp.asarray(self.phi0, r.dtype)
-        # an out-of-range phi0 became NaN; Eq. 43's branch test would hide it
-        return nan_where(jnp.isnan(phi0), phi_prime_fit(r, k, phi0))
+        # out of range (NaN from the constructor under jit, or any value in a rebuilt tree):
+        # Eq. 43's branch test would hide a NaN, and 0.5 would give phi'(0) = 0.5
+        bad = ~((phi0 >= 0.0) & (phi0 <= 1.0 / 7.0))
+        return nan_where(bad, phi_prime_fit(r, k, phi0))
 
 
 @pytree(meta=("nodes",))

@@ -140,10 +140,8 @@ def effective_specularity(
         the method does not take, `nodes` not a shipped rule size, a concrete `phi0`
         outside `[0, 1/7]`; in eager mode, a user law whose `g` is not finite or is
         negative at the quadrature points. Under `jit`, entries with `k` outside the
-        range, a surrogate's Wu law with `nu != 0.3`, or where a user law's `g` is invalid,
-        give NaN (a traced `phi0` outside `[0, 1/7]` becomes NaN in the
-        :class:`~jaxbc.methods.Fit`, but Eq. 43 then takes its sliding branch: the result
-        is finite).
+        range, a surrogate's Wu law with `nu != 0.3`, where a user law's `g` is invalid, or
+        where a :class:`~jaxbc.methods.Fit`'s `phi0` is outside `[0, 1/7]`, give NaN.
     """
     check_arrays(r=r, k=k, phi0=phi0, optional=("k", "phi0"))
     law_obj, k = law_and_k(law, k)
