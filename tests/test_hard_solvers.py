@@ -82,6 +82,10 @@ def test_bad_wall_fields_name_the_wall(field, value):
         with pytest.raises(ValueError, match="mu .* is required unless a constant phi"):
             Wall(**kw)
         return
+    if value is None:  # mu = None without phi, e_w = None: no wall to build, as when omitted
+        with pytest.raises(ValueError, match=rf"^Wall: {field} .* is required"):
+            Wall(**kw)
+        return
     if isinstance(value, str | complex | list):  # refused by the wall itself, naming the field
         with pytest.raises(ValueError, match=rf"^Wall\.{field} must be a real number"):
             Wall(**kw)
@@ -156,6 +160,11 @@ def test_hidden_physical_defaults_are_gone():
     with pytest.raises(ValueError, match="mu .* is required"):
         Wall(e_w=0.9, method="exact")
     assert Wall(phi=0.1, e_w=0.9).mu is None  # unused with a constant phi
+    assert Wall(None, 0.9, phi=0.1).mu is None
+    with pytest.raises(ValueError, match="mu .* is required unless a constant phi"):
+        Wall(None, 0.9)  # None says no more than omitting it
+    with pytest.raises(ValueError, match="e_w .* is required"):
+        Wall(0.3, None)
     assert Wall(0.3, 0.9).mu == 0.3 and Wall(0.3, 0.9).e_w == 0.9  # positional, as documented
 
 

@@ -28,7 +28,6 @@ __all__ = [
     "is_concrete",
     "nan_where",
     "value_now",
-    "is_value",
 ]
 
 
@@ -141,15 +140,6 @@ def _describe(lo, hi, lo_open, hi_open) -> str:
     return f"{left}{lo:g}, {hi_s}{right}"
 
 
-def is_value(x) -> bool:
-    """True for anything but `None` (an optional argument left out).
-
-    Kept for callers written when pytrees were rebuilt through their constructors with JAX's
-    placeholders; the pytrees of `jaxbc._src.pytree` no longer are, so no check meets one.
-    """
-    return x is not None
-
-
 _REAL = "a real number or an array of real numbers"
 
 
@@ -215,7 +205,7 @@ def check_broadcast(**named):
     `None` values are skipped. Returns the broadcast shape. JAX's own error
     names neither parameter.
     """
-    shapes = {n: tuple(np.shape(v)) for n, v in named.items() if is_value(v)}
+    shapes = {n: tuple(np.shape(v)) for n, v in named.items() if v is not None}
     try:
         return np.broadcast_shapes(*shapes.values())
     except ValueError:

@@ -24,7 +24,7 @@ import numpy as np
 
 from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
-from jaxbc._src.domain import UNKNOWN, is_concrete, is_value, value_now
+from jaxbc._src.domain import UNKNOWN, is_concrete, value_now
 from jaxbc._src.domain import _describe as _range
 from jaxbc._src.methods.base import as_method, resolve_kinematics
 from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
@@ -70,10 +70,10 @@ class Wall:
     ----------
     mu : float
         Particle–wall friction coefficient `mu_w >= 0`, required unless `phi` is given (then
-        unused, and stored as `None` when omitted).
+        unused, and stored as `None` when omitted or `None`).
     e_w : float
-        Particle–wall restitution `0 <= e_w <= 1` (required): wall dissipation (Eq. 29) and
-        `k = 3.5 mu (1 + e_w)`.
+        Particle–wall restitution `0 <= e_w <= 1` (required, not `None`): wall dissipation
+        (Eq. 29) and `k = 3.5 mu (1 + e_w)`.
     phi : float, optional
         Constant specularity coefficient `0 <= phi <= 1` (as MFiX and OpenFOAM take it by
         default). Given, it is used and `mu`, `spin` and `law` are not.
@@ -95,10 +95,11 @@ class Wall:
     Raises
     ------
     ValueError
-        If `e_w` is omitted, or `mu` without `phi`; if `phi` is given together with a method
-        (other than the default `"auto"` or `"constant"`), `"constant"` without `phi`, an
-        unknown method or law, a method that does not support the law or kinematics, or a
-        wall model built for another wall (`k = 3.5 mu (1 + e_w)` or `nu` differs).
+        If `e_w` is omitted or `None`, or `mu` (omitted or `None`) without `phi`; if `phi`
+        is given together with a method (other than the default `"auto"` or `"constant"`),
+        `"constant"` without `phi`, an unknown method or law, a method that does not support
+        the law or kinematics, or a wall model built for another wall (`k = 3.5 mu (1 + e_w)`
+        or `nu` differs).
     """
 
     mu: Any = REQUIRED
@@ -110,20 +111,20 @@ class Wall:
     kinematics: str | None = None
 
     def __post_init__(self):
-        # Also runs when JAX unflattens a Wall: then method is already an object (or None).
+        # Also runs in dataclasses.replace (stack_walls): method is then an object (or None).
         if not isinstance(self.law, str):
             raise ValueError(
                 f"Wall.law must be a law name ('rigid' or 'wu'); got {self.law!r}. The wall's "
                 "mu and e_w are its own fields."
             )
-        if self.e_w is REQUIRED:
+        if self.e_w is REQUIRED or self.e_w is None:
             raise ValueError(
                 "Wall: e_w (the particle–wall restitution coefficient, 0 <= e_w <= 1) is "
                 "required; there is no default wall."
             )
         if self.phi is None and isinstance(self.method, str) and self.method == "constant":
             raise ValueError("Wall: method='constant' needs phi (the constant specularity).")
-        if self.mu is REQUIRED:
+        if self.mu is REQUIRED or self.mu is None:
             if self.phi is None:
                 raise ValueError(
                     "Wall: mu (the particle–wall friction coefficient, mu >= 0) is required "
@@ -145,8 +146,7 @@ class Wall:
         elif method is not None:
             kinematics = resolve_kinematics(method, self.kinematics)
             method = as_method(method, kind, kinematics)
-            if is_value(self.mu) and is_value(self.e_w):  # mu=None is refused above
-                method.check_wall(law, _k_now(self.mu, self.e_w), True)
+            method.check_wall(law, _k_now(self.mu, self.e_w), True)
             object.__setattr__(self, "kinematics", kinematics)
         object.__setattr__(self, "method", method)
 
@@ -197,7 +197,7 @@ class Spec(NamedTuple):
 def _check_real(name: str, x) -> None:
     """Raise `ValueError` for a concrete `x` that is not real numbers (`None` and tracers
     pass: they are checked where the value is needed)."""
-    if x is None or not is_concrete(x) or not is_value(x) and not isinstance(x, str | bytes):
+    if x is None or not is_concrete(x):
         return
     if isinstance(x, list | tuple):
         raise ValueError(f"{name} must be a real number or an array; got {x!r}.")
@@ -250,7 +250,7 @@ def check_specs(specs: Sequence[Spec]) -> Any:
         if all(v is not UNKNOWN for v in now):
             x, spec = now[0], spec._replace(lo=now[1], hi=now[2])
             what = _describe(spec)
-            if x is None or not is_value(x):
+            if x is None:
                 raise ValueError(f"{spec.name} must be {what}; got {x!r}.")
             _check_real(spec.name, x)
             a = np.asarray(x)
@@ -270,7 +270,7 @@ def check_specs(specs: Sequence[Spec]) -> Any:
                 hint = f" {spec.hint}" if spec.hint else ""
                 raise ValueError(f"{spec.name} must lie in {where}; got {a.item()!r}.{hint}")
             continue
-        if x is None or not is_value(x):
+        if x is None:
             raise ValueError(f"{spec.name} must be a real number; got {x!r}.")
         x = jnp.asarray(x)
         if not jnp.issubdtype(x.dtype, jnp.floating) and not jnp.issubdtype(x.dtype, jnp.integer):
@@ -294,7 +294,7 @@ def material_specs(material: Material) -> list[Spec]:
 
 def control_specs(tol, max_iter) -> list[Spec]:
     """The Newton controls: `tol > 0` and an integer `max_iter >= 1` (both may be traced)."""
-    if is_concrete(max_iter) and not isinstance(max_iter, bool) and is_value(max_iter):
+    if is_concrete(max_iter) and not isinstance(max_iter, bool) and max_iter is not None:
         if np.asarray(max_iter).dtype.kind not in "iu":
             raise ValueError(f"max_iter must be an integer >= 1; got {max_iter!r}.")
     return [Spec("tol", tol, 0.0, lo_open=True), Spec("max_iter", max_iter, 1.0)]
