@@ -21,6 +21,11 @@ wall, so each collision carries the weight `1/(sqrt(2 pi) c_n)`: the estimator p
 `f(C) exp(-u^2/2) sinh(u C_y)/u`: regular as `u -> 0` (the score-function limit `E[f C_y]`,
 Stein's identity) where the antithetic difference `f(u + C_y) + f(u - C_y)` is lost to
 rounding.
+
+:class:`MonteCarlo` is the method (called like every other); :meth:`MonteCarlo.estimate` adds
+the standard error by evaluating the value and the error as one method along a last axis, so
+that :func:`jaxbc.effective_specularity` checks the input and sets the limits (`r = +-inf`,
+`k = inf`, NaN) of both, once.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw
-from jaxbc._src.domain import check_arrays, in_float32
+from jaxbc._src.domain import check_arrays
 from jaxbc._src.methods.base import KINEMATICS, Method, no_sliding_limit
 from jaxbc._src.methods.coefficient import effective_specularity
 from jaxbc._src.pytree import pytree
@@ -221,7 +226,6 @@ class MonteCarlo(Method):
     def evaluate(self, r, k, law, kinematics):
         return _estimate(self, r, k, law, kinematics)[0]
 
-    @in_float32
     def estimate(
         self,
         r: ArrayLike,
