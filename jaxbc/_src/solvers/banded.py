@@ -511,6 +511,58 @@ def _band_blocks(jv: jax.Array, shape: tuple[int, int], bandwidth: int) -> Block
     return BlockTridiagonal(lower=blocks[:, 0], diag=blocks[:, 1], upper=blocks[:, 2])
 
 
+def _grid_layout(grid: tuple[int, int], reach: int):
+    """The coloured seeds and sparsity of a flattened two-dimensional grid.
+
+    `grid = (NX, NY)` nodes, node `(i, j)` at flat index `i NY + j`; an equation at a node
+    involves the nodes of the cross `(i + d, j)`, `(i, j + d)`, `|d| <= reach`. Colour
+    `(i mod m) m + (j mod m)`, `m = 2 reach + 1`: two nodes of one colour never lie in
+    one cross (their offsets differ by at most `2 reach` in each index). Returns `(colour
+    of each node, number of colours, rows, cols)`: the flat row and column nodes of every
+    entry of the pattern.
+    """
+    nx, ny = grid
+    m = 2 * reach + 1
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    colour = ((i % m) * m + j % m).ravel()
+    offsets = [(0, 0)] + [(d, 0) for d in range(-reach, reach + 1) if d] + [
+        (0, d) for d in range(-reach, reach + 1) if d
+    ]
+    rows, cols = [], []
+    for di, dj in offsets:
+        ii, jj = i + di, j + dj
+        ok = (ii >= 0) & (ii < nx) & (jj >= 0) & (jj < ny)
+        rows.append((i * ny + j)[ok])
+        cols.append((ii * ny + jj)[ok])
+    return colour, m * m, np.concatenate(rows), np.concatenate(cols)
+
+
+def _grid_seeds(shape, colour, colours, dtype) -> jax.Array:
+    """Seeds `(colours nvar, rows, nvar)`: component `c` of the nodes of one colour."""
+    rows, nvar = shape
+    seeds = np.zeros((colours, nvar, rows, nvar))
+    for comp in range(nvar):
+        seeds[colour, comp, np.arange(rows), comp] = 1.0
+    return jnp.asarray(seeds.reshape(colours * nvar, rows, nvar), dtype)
+
+
+def _grid_blocks(jv, shape, g, colour, colours, rows_idx, cols_idx) -> BlockTridiagonal:
+    """Block-tridiagonal blocks (`g` nodes each) of the pattern's entries only, from the
+    coloured JVPs `jv` `(colours nvar, rows, nvar)` (scattered: the band's other entries
+    are zero, never read from a JVP that carries another column of the same colour)."""
+    rows, nvar = shape
+    m = rows // g
+    big_k, a, b = rows_idx // g, rows_idx % g, cols_idx % g
+    shift = cols_idx // g - big_k + 1
+    if np.any((shift < 0) | (shift > 2)):
+        raise ValueError("the grid's stencil reaches beyond neighbouring blocks.")
+    jvr = jv.reshape(colours, nvar, rows, nvar)  # [colour, column comp, row node, row comp]
+    vals = jnp.swapaxes(jvr[colour[cols_idx], :, rows_idx, :], 1, 2)  # [entry, row, col comp]
+    blocks = jnp.zeros((m, 3, g, nvar, g, nvar), jv.dtype)
+    blocks = blocks.at[big_k, shift, a, :, b, :].set(vals).reshape(m, 3, g * nvar, g * nvar)
+    return BlockTridiagonal(lower=blocks[:, 0], diag=blocks[:, 1], upper=blocks[:, 2])
+
+
 def assemble_block_tridiagonal(
     lin: Callable[[jax.Array], jax.Array], shape: tuple[int, int], bandwidth: int, dtype: Any
 ) -> BlockTridiagonal:
@@ -550,6 +602,7 @@ def assemble_bordered(
     dtype: Any,
     *,
     with_value: bool = False,
+    grid: tuple[int, int] | None = None,
 ) -> Bordered | tuple[Any, Bordered]:
     """Materialise a bordered banded linear map `(dx, dp) -> (dr, ds)` (see the module).
 
@@ -570,6 +623,11 @@ def assemble_bordered(
         Floating dtype of the unknowns.
     with_value : bool
         `lin` is a JVP; return `(F, system)`.
+    grid : tuple of int, optional
+        `(NX, NY)`: the rows are a flattened two-dimensional grid of `NX NY` nodes (node
+        `(i, j)` at `i NY + j`) whose equations reach the cross `|d| <= reach` along each
+        index, `bandwidth = reach NY` (static). `A` then comes from `(2 reach + 1)^2
+        nvar` coloured JVPs (not `(2 bandwidth + 1) nvar`), blocks of `reach` grid lines.
 
     Returns
     -------
@@ -586,7 +644,14 @@ def assemble_bordered(
         raise ValueError(f"n_border must be >= 1; got {n_border!r}.")
     rows, nvar, g, _ = _layout(shape, bandwidth)
     m, k = rows // g, g * nvar
-    band = _seeds(shape, bandwidth, dtype)
+    if grid is not None:
+        reach = bandwidth // grid[1]
+        if grid[0] * grid[1] != rows or reach * grid[1] != bandwidth:
+            raise ValueError(f"grid {grid} does not match rows {rows}, bandwidth {bandwidth}.")
+        layout = _grid_layout(grid, reach)
+        band = _grid_seeds(shape, layout[0], layout[1], dtype)
+    else:
+        band = _seeds(shape, bandwidth, dtype)
     nb = band.shape[0]
     eye = jnp.eye(n_border, dtype=dtype)
     seeds_x = jnp.concatenate([band, jnp.zeros((n_border, rows, nvar), dtype)])
@@ -597,7 +662,10 @@ def assemble_bordered(
     else:
         jv_r, jv_s = jax.vmap(lin)(seeds_x, seeds_p)
         tangent = lin
-    matrix = _band_blocks(jv_r[:nb], shape, bandwidth)
+    if grid is not None:
+        matrix = _grid_blocks(jv_r[:nb], shape, g, *layout)
+    else:
+        matrix = _band_blocks(jv_r[:nb], shape, bandwidth)
     b = jnp.moveaxis(jv_r[nb:], 0, -1).reshape(m, k, n_border)
     d = jv_s[nb:].T  # d[i, j] = d s_i / d p_j
     # Transpose only the border rows of the (already linear) map: jax.vjp would differentiate
@@ -630,6 +698,8 @@ class BorderedNewtonSolver:
     transient: np.ndarray
     dtype: Any
     scalar_border: bool = False
+    #: `(NX, NY)` for a flattened two-dimensional grid (:func:`assemble_bordered`'s `grid`)
+    grid: tuple[int, int] | None = None
 
     def assemble(self, lin: Callable) -> Bordered:
         """`J` from the linear map `lin(t) = J t` at one point, `t = (dx, p)`."""
@@ -638,7 +708,8 @@ class BorderedNewtonSolver:
             dr, ds = lin((dx, dp[0] if self.scalar_border else dp))
             return dr, (ds[None] if self.scalar_border else ds)
 
-        return assemble_bordered(bordered, self.shape, self.n_border, self.bandwidth, self.dtype)
+        return assemble_bordered(bordered, self.shape, self.n_border, self.bandwidth, self.dtype,
+                                 grid=self.grid)  # fmt: skip
 
     def factor(self, system: Bordered, sigma) -> BorderedLU:
         """Factor `J - sigma D`."""

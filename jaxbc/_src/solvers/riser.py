@@ -180,14 +180,15 @@ class Gas:
         check_choice("drag", self.drag, DRAG)
 
 
-@pytree
+@pytree(meta=("geometry",))
 class RiserFlow:
-    """Pipe and operating point; give exactly one of `pressure_gradient` and `gas_flux`.
+    """Pipe (or planar channel) and operating point; give exactly one of
+    `pressure_gradient` and `gas_flux`.
 
     Parameters
     ----------
     radius : float
-        Pipe radius `R`, m.
+        Pipe radius `R`, m (`geometry="pipe"`; unused for a channel).
     solids_flux : float
         Cross-section mean solids mass flux `W_s > 0`, kg/m^2/s (upward).
     pressure_gradient : float, optional
@@ -197,13 +198,20 @@ class RiserFlow:
         gradient is then an unknown.
     gravity : float
         `g > 0`, m/s^2.
+    half_width : float, optional
+        Half-width `a` of a planar channel (slab) between two walls at `x = +-a`, m; required
+        with `geometry="channel"`.
+    geometry : {"pipe", "channel"}
+        `"pipe"` (the default, cylindrical coordinates) or `"channel"` (a slab, planar
+        coordinates; fluxes are means over the gap, budgets per unit depth; static).
 
     Raises
     ------
     ValueError
-        Never on construction (nothing is checked here): :func:`solve_riser` raises it for
-        concrete fields out of range (naming the field and its range) and for both or neither
-        of `pressure_gradient` and `gas_flux`.
+        For an unknown `geometry`. Nothing else is checked here: :func:`solve_riser` raises
+        it for concrete fields out of range (naming the field and its range), for both or
+        neither of `pressure_gradient` and `gas_flux`, and for a channel without
+        `half_width`.
     """
 
     radius: Any = 0.015
@@ -211,6 +219,21 @@ class RiserFlow:
     pressure_gradient: Any = None
     gas_flux: Any = None
     gravity: Any = 9.81
+    half_width: Any = None
+    geometry: str = "pipe"
+
+    def __post_init__(self):
+        check_choice("geometry", self.geometry, ("pipe", "channel"))
+
+    @property
+    def channel(self) -> bool:
+        """A planar channel (slab), not a pipe."""
+        return self.geometry == "channel"
+
+    @property
+    def length(self) -> Any:
+        """The length unit: the pipe radius or the channel half-width."""
+        return self.half_width if self.channel else self.radius
 
     @property
     def mode(self) -> str:
@@ -402,7 +425,11 @@ _SLIP_FLOOR = 1e-12  # |v_g - v_s| floor in units of U (smooth drag at zero slip
 
 def _units(flow: RiserFlow, gas: Gas, material: Material):
     """Unit material and gas, and the scales `(U, stress = rho_p g R)`."""
-    R, g = flow.radius, flow.gravity
+    return _scales(flow.length, flow.gravity, gas, material)
+
+
+def _scales(R, g, gas: Gas, material: Material):
+    """:func:`_units` for a length unit `R` and gravity `g` (every scene of this model)."""
     U = jnp.sqrt(g * R)
     mat = dataclasses.replace(material, rho_p=1.0, d_p=material.d_p / R)
     ug = Gas(rho=gas.rho / material.rho_p, mu=gas.mu / (material.rho_p * U * R), drag=gas.drag,
@@ -415,17 +442,19 @@ def _state(x, mat: Material):
     return x[:, 0], x[:, 1], jnp.exp(x[:, 2]), mat.alpha_max * jax.nn.sigmoid(x[:, 3])
 
 
-def _geometry(n, dtype):
+def _geometry(n, dtype, channel=False):
     h = 1.0 / n
     rc = (jnp.arange(n, dtype=dtype) + 0.5) * h  # cell centres
+    if channel:  # planar: unit face areas, cell volumes h (per unit depth)
+        return h, rc, jnp.ones(n + 1, dtype), jnp.full((n,), h, dtype)
     rf = jnp.arange(n + 1, dtype=dtype) * h  # faces, axis (0) to wall (1)
     return h, rc, rf, rc * h  # cell areas per radian
 
 
-def _fields(x, mat: Material, ug: Gas):
+def _fields(x, mat: Material, ug: Gas, channel=False):
     """Face fluxes (per unit face length, times `r_f`) and cell quantities."""
     n = x.shape[0] - 2
-    h, rc, rf, vol = _geometry(n, x.dtype)
+    h, rc, rf, vol = _geometry(n, x.dtype, channel)
     vg, vs, th, al = _state(x, mat)
     cells = slice(1, n + 1)
     bulk = lun_closures(al, th, mat)  # every closure from one g0, on every row
@@ -479,20 +508,25 @@ def _production(f):
     return rf[1:] * tau[1:] * (vf[1:] - vs) + rf[:-1] * tau[:-1] * (vs - vf[:-1])
 
 
-def _fluxes_mean(f, ug):
+def _section(channel):
+    """The section's area in units (`1/2` per radian of a pipe, `1` for a half channel)."""
+    return 1.0 if channel else 0.5
+
+
+def _fluxes_mean(f, ug, channel=False):
     """Cross-section mean solids and gas mass fluxes (units rho_p U), midpoint rule."""
-    c, vol = f["cells"], f["vol"]
+    c, vol, w = f["cells"], f["vol"], 1.0 / _section(channel)
     al, vs, vg = f["al"][c], f["vs"][c], f["vg"][c]
-    return 2.0 * jnp.sum(vol * al * vs), 2.0 * jnp.sum(vol * ug.rho * (1.0 - al) * vg)
+    return w * jnp.sum(vol * al * vs), w * jnp.sum(vol * ug.rho * (1.0 - al) * vg)
 
 
-def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
+def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border, channel=False):
     """Scaled residuals shaped like the unknowns `(x, p)`, `p = [log P(, dp/dz)]`, and the
     fields they come from (:func:`_fields`, for :func:`_noise`)."""
     x, p = xp
     logp = p[0]
     dpdz = p[1] if n_border == 2 else dpdz_given
-    f = _fields(x, mat, ug)
+    f = _fields(x, mat, ug, channel)
     c, rf, vol = f["cells"], f["rf"], f["vol"]
     src_g, src_s, sink, damp, _ = _cell_sources(f, mat, ug, dpdz)
     prod = _production(f)
@@ -525,7 +559,7 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
     axis_row = xa - (9.0 * x[1] - x[2]) / 8.0
     cell = jnp.stack([mom_g, mom_s, energy / e_cell, log_p[c]], axis=1)
     r = jnp.concatenate([axis_row[None], cell, wall_row[None]])
-    ws, wg = _fluxes_mean(f, ug)
+    ws, wg = _fluxes_mean(f, ug, channel)
     border = [ws / targets[0] - 1.0]
     if n_border == 2:
         border.append(wg / targets[1] - 1.0)
@@ -536,7 +570,7 @@ def _residual(xp, mat, ug, wall, targets, dpdz_given, n_border):
 _ROUNDING = 4.0  # safety factor on the first-order rounding-error bound of the residual
 
 
-def _noise(xp, f, mat, ug, targets, dpdz_given, n_border):
+def _noise(xp, f, mat, ug, targets, dpdz_given, n_border, channel=False):
     """A bound on the rounding error of each residual entry (shaped like :func:`_residual`),
     from the fields `f` the residual computed at `xp`.
 
@@ -595,11 +629,12 @@ def _noise(xp, f, mat, ug, targets, dpdz_given, n_border):
     )
     axis_row = jnp.abs(x[0]) + (9.0 * jnp.abs(x[1]) + jnp.abs(x[2])) / 8.0
     r = jnp.concatenate([axis_row[None], cell, wall_row[None]])
-    ws_terms = 2.0 * jnp.sum(vol * jnp.abs(a_c * vs)) / jnp.abs(targets[0]) + 1.0
+    w = 1.0 / _section(channel)
+    ws_terms = w * jnp.sum(vol * jnp.abs(a_c * vs)) / jnp.abs(targets[0]) + 1.0
     border = [ws_terms]
     if n_border == 2:
         vg = f["vg"][c]
-        border.append(2.0 * jnp.sum(vol * ug.rho * (1.0 - a_c) * jnp.abs(vg)) / targets[1] + 1.0)
+        border.append(w * jnp.sum(vol * ug.rho * (1.0 - a_c) * jnp.abs(vg)) / targets[1] + 1.0)
     return _ROUNDING * eps * r, _ROUNDING * eps * jnp.stack(border)
 
 
@@ -721,10 +756,10 @@ def _equations(flow, gas, material, wall, n):
         dpdz = flow.pressure_gradient / (material.rho_p * flow.gravity)
 
     def fun(xp):  # (residual, the fields it comes from)
-        return _residual(xp, mat, ug, wall, targets, dpdz, n_border)
+        return _residual(xp, mat, ug, wall, targets, dpdz, n_border, flow.channel)
 
     def noise(xp, f):
-        return _noise(xp, f, mat, ug, targets, dpdz, n_border)
+        return _noise(xp, f, mat, ug, targets, dpdz, n_border, flow.channel)
 
     linear_solver = _linear_solver(n + 2, n_border, jnp.result_type(ws))
     return fun, linear_solver, (mat, ug, U, stress, ws, wg, dpdz, noise)
@@ -734,14 +769,14 @@ def _dimensional(xp, flow, gas, material, wall):
     """The SI fields of :class:`RiserSolution` from the unknowns."""
     x, p = xp
     mat, ug, U, stress = _units(flow, gas, material)
-    f = _fields(x, mat, ug)
+    f = _fields(x, mat, ug, flow.channel)
     s, _ = _wall_terms(f, mat, wall)
     c = f["cells"]
     if flow.mode == "fluxes":
         dpdz = p[1] * material.rho_p * flow.gravity
     else:
         dpdz = jnp.asarray(flow.pressure_gradient, x.dtype)
-    ws, wg = _fluxes_mean(f, ug)
+    ws, wg = _fluxes_mean(f, ug, flow.channel)
     vg, vs, th, al = f["vg"], f["vs"], f["th"], f["al"]
     out = dict(
         gas_velocity=vg[c] * U,
@@ -760,13 +795,14 @@ def _dimensional(xp, flow, gas, material, wall):
         gas_flux=wg * material.rho_p * U,
         solids_flux=ws * material.rho_p * U,
     )
-    return dict(r=f["rc"] * flow.radius, **out)
+    return dict(r=f["rc"] * flow.length, **out)
 
 
 def _specs(flow, gas, material):
     """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
+    size = "half_width" if flow.channel else "radius"
     specs = [
-        Spec("radius", flow.radius, 0.0, lo_open=True),
+        Spec(size, flow.length, 0.0, lo_open=True),
         Spec("solids_flux", flow.solids_flux, 0.0, lo_open=True),
         Spec("gravity", flow.gravity, 0.0, lo_open=True),
     ]
@@ -780,7 +816,7 @@ def _specs(flow, gas, material):
         Spec("gas.mu", gas.mu, 0.0, lo_open=True),
         *material_specs(material),
         Spec("gas.rho / rho_p", lambda: ratio(gas.rho, material.rho_p), 0.0, 1.0, hi_open=True),
-        Spec("d_p / radius", lambda: ratio(material.d_p, flow.radius), 0.0, 0.1),
+        Spec(f"d_p / {size}", lambda: ratio(material.d_p, flow.length), 0.0, 0.1),
     ]
 
 
@@ -1053,7 +1089,9 @@ def riser_budgets(
       `collisional_dissipation = sum r_i h gamma_i`, `drag_dissipation = sum r_i h 3 beta
       Theta` and `energy_imbalance = production + wall_flux - collisional - drag`.
 
-    Both imbalances vanish to the solver tolerance (relative to the largest term).
+    Both imbalances vanish to the solver tolerance (relative to the largest term). For a
+    channel (`geometry="channel"`, half-width `a`): per unit depth of one half of the gap,
+    `pressure_force = a (-dp/dz)`, `wall_shear = tau_g,w + S`, `r_f = 1`, volumes `h`.
 
     Parameters
     ----------
@@ -1086,12 +1124,14 @@ def riser_budgets(
         outside `[0, 1]`, `rho_p <= 0`, Bagnold `alpha_max` outside `(0, 1]`), naming
         the parameter; traced: NaN. Nothing else is checked: use the arguments of the solve.
     """
-    R, g, rho_p = flow.radius, flow.gravity, material.rho_p
+    R, g, rho_p = flow.length, flow.gravity, material.rho_p
     n = solution.r.shape[-1]
     h = R / n
     rc = solution.r
-    rf = jnp.arange(n + 1) * h
-    vol = rc * h
+    # a channel per unit depth: unit face areas and a unit length unit in the wall terms
+    rf = jnp.ones(n + 1) if flow.channel else jnp.arange(n + 1) * h
+    vol = h * jnp.ones_like(rc) if flow.channel else rc * h
+    per = 1.0 if flow.channel else R
     eps = 1.0 - solution.alpha
     mu_s = shear_viscosity(solution.alpha, solution.theta, material)
     mu_s_w = shear_viscosity(solution.alpha_wall, solution.theta_wall, material)
@@ -1111,10 +1151,10 @@ def riser_budgets(
     )  # fmt: skip
     gamma = jnp.sum(vol * dissipation_rate(solution.alpha, solution.theta, material))
     damp = jnp.sum(vol * 3.0 * beta * solution.theta) if gas.damping else 0.0 * gamma
-    pressure_force = 0.5 * R**2 * -solution.pressure_gradient
+    pressure_force = (R if flow.channel else 0.5 * R**2) * -solution.pressure_gradient
     weight = jnp.sum(vol * (eps * gas.rho + solution.alpha * rho_p)) * g
-    wall_shear = R * (solution.gas_wall_shear_stress + s)
-    wall_flux = R * (vw * s - d)
+    wall_shear = per * (solution.gas_wall_shear_stress + s)
+    wall_flux = per * (vw * s - d)
     return dict(
         pressure_force=pressure_force,
         weight=weight,
@@ -1122,8 +1162,8 @@ def riser_budgets(
         momentum_imbalance=pressure_force - weight - wall_shear,
         shear_production=prod,
         wall_flux=wall_flux,
-        wall_slip_work=R * vw * s,
-        wall_dissipation=R * d,
+        wall_slip_work=per * vw * s,
+        wall_dissipation=per * d,
         collisional_dissipation=gamma,
         drag_dissipation=damp,
         energy_imbalance=prod + wall_flux - gamma - damp,

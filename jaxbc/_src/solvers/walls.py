@@ -43,6 +43,7 @@ __all__ = [
     "ratio",
     "stack_walls",
     "wall_dissipations",
+    "wall_specularities",
     "wall_terms",
     "wall_specs",
 ]
@@ -386,10 +387,12 @@ def _stack(walls: Sequence[Wall]) -> tuple[Wall | None, bool]:
     return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(x) for x in a]), *walls), True
 
 
-def _phi_u(wall: Wall, u_slip, theta, dudn, mat: Material, batched: bool = False):
-    """`phi u` (the product Eq. 30 needs, Eq. 41, 45–46) on the wall's faces."""
+def _phi(wall: Wall, u_slip, theta, dudn, mat: Material, batched: bool = False):
+    """`(phi, u)` on the wall's faces: the specularity (Eq. 41, 43-44) and the slip it
+    multiplies in Eq. 30 (spin-corrected, Eq. 45-46). The wall's leaves broadcast against
+    the faces (stacked walls: a leading wall axis, as `u_slip`'s)."""
     if wall.phi is not None:
-        return wall.phi * u_slip
+        return jnp.broadcast_to(wall.phi, jnp.shape(u_slip)).astype(u_slip.dtype), u_slip
     u = u_slip - 0.25 * mat.d_p * dudn if wall.spin else u_slip  # Eq. 45-46
     r = slip_over_root(u, theta)
     k = k_parameter(wall.mu, wall.e_w)
@@ -399,41 +402,73 @@ def _phi_u(wall: Wall, u_slip, theta, dudn, mat: Material, batched: bool = False
         return phi_prime_in_range(method, r, k, law, wall.kinematics)
 
     if batched:  # the method's leaves have a leading wall axis, as r and k
-        return jax.vmap(phi)(wall.method, r, k) * u
-    return phi(wall.method, r, k) * u
+        return jax.vmap(phi)(wall.method, r, k), u
+    return phi(wall.method, r, k), u
 
 
 def _stress(wall: Wall, u_slip, theta, alpha, dudn, mat: Material):
     """`S` (Eq. 30) without the public functions' checks: the solver validated its inputs
     once, and `alpha`, `Theta` come from unknowns that keep them in range."""
-    phi_u = _phi_u(wall, u_slip, theta, dudn, mat)
-    return stress_kernel(phi_u, theta, contact_factor(alpha, mat), mat.rho_p)
+    phi, u = _phi(wall, u_slip, theta, dudn, mat)
+    return stress_kernel(phi * u, theta, contact_factor(alpha, mat), mat.rho_p)
 
 
 def _dissipation(wall: Wall, theta, alpha, mat: Material):
     return dissipation_kernel(theta, contact_factor(alpha, mat), mat.rho_p, wall.e_w)
 
 
-def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material, contact=None):
-    """`(S, D)` on each wall (Eq. 30, 29): arrays of shape `(len(walls),)`.
+def _gathered(wall: Wall, faces: np.ndarray, batched: bool) -> Wall:
+    """A stacked wall's leaves taken per face (`faces[i]`: the wall of face `i`): `mu`,
+    `e_w`, `phi`, and the method's leaves too when they are stacked (`batched`)."""
+    take = lambda a: None if a is None else jnp.asarray(a)[faces]  # noqa: E731
+    if batched:
+        return jax.tree_util.tree_map(take, wall)
+    return dataclasses.replace(wall, mu=take(wall.mu), e_w=take(wall.e_w), phi=take(wall.phi))
 
-    `u_slip`, `theta`, `alpha` are the wall-face values and `dudn` the slip gradient
-    into the flow (used only by the spin correction), one entry per wall. The contact factor
-    `alpha g0 / alpha_max` is computed once for all walls and both terms, or given
-    (`contact`: a solver's :func:`~jaxbc._src.solvers.closures.lun_closures` at the walls).
+
+def wall_specularities(walls: Sequence[Wall], u_slip, theta, dudn, mat: Material,
+                       faces: np.ndarray | None = None) -> tuple[jax.Array, jax.Array]:  # fmt: skip
+    """`(phi, u)` on every wall face: the specularity and the (spin-corrected) slip.
+
+    One entry per face: `faces` (static, integers) names the wall of each entry of
+    `u_slip`, `theta`, `dudn` (default: one face per wall, `arange(len(walls))`). Walls
+    that share their method are evaluated in one vectorised call over all their faces
+    (:func:`wall_terms`).
     """
-    contact = contact_factor(alpha, mat) if contact is None else contact
+    if faces is None:
+        faces = np.arange(len(walls))
+    faces = np.asarray(faces)
     stacked, batched = _stack(walls)
     if stacked is not None:
-        phi_u = _phi_u(stacked, u_slip, theta, dudn, mat, batched)
-        e_w = stacked.e_w
-    else:
-        phi_u = jnp.stack(
-            [_phi_u(w, u_slip[i], theta[i], dudn[i], mat) for i, w in enumerate(walls)]
-        )
-        e_w = jnp.stack([jnp.asarray(w.e_w, phi_u.dtype) for w in walls])
+        if len(walls) > 1 and not np.array_equal(faces, np.arange(len(walls))):
+            stacked = _gathered(stacked, faces, batched)  # one wall per face
+        return _phi(stacked, u_slip, theta, dudn, mat, batched)
+    phi, u = jnp.zeros_like(u_slip), jnp.zeros_like(u_slip)
+    for i, w in enumerate(walls):
+        on = np.flatnonzero(faces == i)
+        p, v = _phi(w, u_slip[on], theta[on], dudn[on], mat)
+        phi, u = phi.at[on].set(p), u.at[on].set(v)
+    return phi, u
+
+
+def wall_terms(walls: Sequence[Wall], u_slip, theta, alpha, dudn, mat: Material, contact=None,
+               faces: np.ndarray | None = None):  # fmt: skip
+    """`(S, D)` on each wall face (Eq. 30, 29): arrays shaped like `u_slip`.
+
+    `u_slip`, `theta`, `alpha` are the wall-face values and `dudn` the slip gradient
+    into the flow (used only by the spin correction), one entry per face; `faces` (static)
+    names each face's wall (default: one face per wall, shape `(len(walls),)`). The
+    contact factor `alpha g0 / alpha_max` is computed once for all faces and both terms,
+    or given (`contact`: a solver's :func:`~jaxbc._src.solvers.closures.lun_closures` at
+    the walls).
+    """
+    contact = contact_factor(alpha, mat) if contact is None else contact
+    phi, u = wall_specularities(walls, u_slip, theta, dudn, mat, faces)
+    e_w = jnp.stack([jnp.asarray(w.e_w, phi.dtype) for w in walls])
+    if faces is not None:
+        e_w = e_w[np.asarray(faces)]
     return (
-        stress_kernel(phi_u, theta, contact, mat.rho_p),
+        stress_kernel(phi * u, theta, contact, mat.rho_p),
         dissipation_kernel(theta, contact, mat.rho_p, e_w),
     )
 
