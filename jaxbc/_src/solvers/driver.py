@@ -375,8 +375,9 @@ def solve(
     inputs : tuple
         The scene's inputs, pytrees (`None` allowed); each a separate argument of the
         compiled programs.
-    n_cells : int
-        The grid size (static: one compiled solve per value).
+    n_cells : int or tuple of int
+        The grid size (static: one compiled solve per value), a tuple for a scene on a
+        two-dimensional grid.
     tol : float, optional
         Newton tolerance on the max-norm of the scaled residual (every entry within `tol`
         of its rounding-noise bound when the scene gives one); default :func:`default_tol`
@@ -410,7 +411,9 @@ def solve(
     run = _PROGRAMS.get(problem)
     if run is None:
         run = _PROGRAMS[problem] = _programs(problem)
-    sol = run(tuple(inputs), int(n_cells), tol, max_iter)
+    # the grid is static: an int, or a tuple of ints (a two-dimensional scene)
+    grid = tuple(map(int, n_cells)) if isinstance(n_cells, tuple) else int(n_cells)
+    sol = run(tuple(inputs), grid, tol, max_iter)
     if throw:
         what = f"{problem.title or problem.name} solve"
         raise_on_failure(sol, tol, problem.error, what, problem.failure_hint)

@@ -683,6 +683,21 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     a parabolic `v_s` and a gas velocity with a wall layer of the drag length `sqrt(mu_g /
     beta)`; all in units."""
     dtype = jnp.result_type(ws, float)
+    a0, vs0, dv0, theta0, delta, z0, p = _homogeneous(mat, ug, ws, wg, dpdz, mode)
+    h = 1.0 / n
+    r = jnp.concatenate([jnp.zeros(1), (jnp.arange(n) + 0.5) * h, jnp.ones(1)]).astype(dtype)
+    vs = vs0 * (1.0 + 0.3 * (1.0 - 2.0 * r**2))
+    delta = jnp.clip(delta, 2.0 * h, 0.2)
+    vg = (vs + dv0) * jnp.tanh((1.0 - r) / delta)
+    x = jnp.stack([vg, vs, jnp.full_like(r, jnp.log(theta0)), jnp.full_like(r, z0)], axis=1)
+    return x, p
+
+
+def _homogeneous(mat, ug, ws, wg, dpdz, mode):
+    """The homogeneous flow in which drag carries the solids' weight, in units: `(alpha,
+    v_s, v_g - v_s, Theta, drag length sqrt(mu_g / beta), logit(alpha/alpha_max), border
+    unknowns [log P(, dp/dz)])` (the start of :func:`_initial_guess`)."""
+    dtype = jnp.result_type(ws, float)
     amax = mat.alpha_max
     buoy = lambda a: _buoyant_weight(a, ug)  # noqa: E731
     drag = lambda a, dv: _drag_force(a, dv, ug, mat)  # noqa: E731
@@ -709,16 +724,10 @@ def _initial_guess(n, mat, ug, ws, wg, dpdz, mode):
     # Theta: of the order of the squared velocity scales (from above: a guess far below the
     # root leads Newton to the collapsed state Theta -> 0 when dp/dz is given)
     theta0 = vs0**2 + dv0**2
-    h = 1.0 / n
-    r = jnp.concatenate([jnp.zeros(1), (jnp.arange(n) + 0.5) * h, jnp.ones(1)]).astype(dtype)
-    vs = vs0 * (1.0 + 0.3 * (1.0 - 2.0 * r**2))
-    delta = jnp.clip(jnp.sqrt(ug.mu / beta0), 2.0 * h, 0.2)
-    vg = (vs + dv0) * jnp.tanh((1.0 - r) / delta)
     z0 = jnp.log(a0 / (amax - a0))
-    x = jnp.stack([vg, vs, jnp.full_like(r, jnp.log(theta0)), jnp.full_like(r, z0)], axis=1)
     logp = jnp.log(lun_closures(a0, theta0, mat).pressure)
     p = jnp.stack([logp, dpdz0]) if mode == "fluxes" else logp[None]
-    return x, p
+    return a0, vs0, dv0, theta0, jnp.sqrt(ug.mu / beta0), z0, p
 
 
 def _from_solution(init: RiserSolution, flow, material, U, stress, mode, n):
