@@ -24,6 +24,7 @@ nav:
   - Export to CFD codes: export.md
   - The Couette solver: solvers.md
   - The riser solver: riser.md
+  - The duct solver: duct.md
   - Sharded evaluation: sharding.md
   - The paper's claims: claims.md
   - Domains and edge values: domain.md
@@ -50,6 +51,7 @@ nav:
       - jaxbc.export: api/export.md
       - jaxbc.couette: api/couette.md
       - jaxbc.riser: api/riser.md
+      - jaxbc.duct: api/duct.md
 
 validation:
   omitted_files: warn

@@ -525,9 +525,11 @@ def _grid_layout(grid: tuple[int, int], reach: int):
     m = 2 * reach + 1
     i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
     colour = ((i % m) * m + j % m).ravel()
-    offsets = [(0, 0)] + [(d, 0) for d in range(-reach, reach + 1) if d] + [
-        (0, d) for d in range(-reach, reach + 1) if d
-    ]
+    offsets = (
+        [(0, 0)]
+        + [(d, 0) for d in range(-reach, reach + 1) if d]
+        + [(0, d) for d in range(-reach, reach + 1) if d]
+    )
     rows, cols = [], []
     for di, dj in offsets:
         ii, jj = i + di, j + dj

@@ -68,6 +68,7 @@ from jaxbc._src.solvers.riser import (
     Gas,
     _cell_sources,
     _homogeneous,
+    _probe_gas_flux,
     _scales,
     _state,
     _step_size,
@@ -137,6 +138,11 @@ class DuctFlow:
     def mode(self) -> str:
         """`"pressure"` (`dp/dz` given) or `"fluxes"` (`dp/dz` solved for)."""
         return "fluxes" if self.pressure_gradient is None else "pressure"
+
+    @property
+    def length(self) -> Any:
+        """The length unit, `a`."""
+        return self.half_width_x
 
 
 @pytree
@@ -587,9 +593,13 @@ def _specs(flow: DuctFlow, gas: Gas, material: Material):
 def _check_grid(n_cells) -> tuple[int, int]:
     if isinstance(n_cells, int | np.integer) and not isinstance(n_cells, bool):
         n_cells = (n_cells, n_cells)
-    ok = isinstance(n_cells, tuple) and len(n_cells) == 2 and all(
-        isinstance(n, int | np.integer) and not isinstance(n, bool) and n >= 4 and n % 2 == 0
-        for n in n_cells
+    ok = (
+        isinstance(n_cells, tuple)
+        and len(n_cells) == 2
+        and all(
+            isinstance(n, int | np.integer) and not isinstance(n, bool) and n >= 4 and n % 2 == 0
+            for n in n_cells
+        )
     )
     if not ok:
         raise ValueError(
@@ -599,9 +609,11 @@ def _check_grid(n_cells) -> tuple[int, int]:
 
 
 class _Duct(Problem):
-    """The duct for the driver: inputs `(flow, gas, material, wall_x, wall_y, section)`,
-    `section` a static string carried in a pytree-free tuple slot (see :func:`solve_duct`);
-    the static grid `(n_x, n_y)`."""
+    """The duct for the driver: inputs `(flow, gas, material, wall_x, wall_y, section,
+    start)`, `section` a static string in a pytree without leaves, `start` a solution on
+    the same grid or `None`; the static grid `(n_x, n_y)`. With `dp/dz` given the default
+    start is the solution at the gas flux of :func:`~jaxbc._src.solvers.riser.
+    _probe_gas_flux` (:meth:`prepare`), as the riser's."""
 
     name = "duct"
     title = "duct"
@@ -612,7 +624,7 @@ class _Duct(Problem):
 
     def __init__(self, inputs, n_cells):
         super().__init__(inputs, n_cells)
-        self.flow, self.gas, self.material, self.wall_x, self.wall_y, sec = inputs
+        self.flow, self.gas, self.material, self.wall_x, self.wall_y, sec, self.start = inputs
         self.section = sec.section
         self.ax, self.ay = _axes(self.flow, n_cells, self.section)
         a = self.flow.half_width_x
@@ -633,8 +645,12 @@ class _Duct(Problem):
 
     @classmethod
     def check(cls, inputs, n_cells, tol, max_iter):
-        flow, gas, material, wall_x, wall_y, sec = inputs
-        _check_grid(n_cells)
+        flow, gas, material, wall_x, wall_y, sec, start = inputs
+        grid = _check_grid(n_cells)
+        if start is not None and (
+            not isinstance(start, DuctSolution) or (start.x.shape[-1], start.y.shape[-1]) != grid
+        ):
+            raise ValueError(f"initial must be a DuctSolution on {grid} cells or None.")
         check_choice("section", sec.section, SECTIONS)
         for name, value, kind in [("flow", flow, DuctFlow), ("gas", gas, Gas),
                                   ("material", material, Material), ("wall_x", wall_x, Wall),
@@ -653,10 +669,40 @@ class _Duct(Problem):
     def dtype(cls, inputs):
         return jnp.result_type(*jax.tree_util.tree_leaves(inputs[:5]), float)
 
+    @classmethod
+    def prepare(cls, inputs, n_cells, max_iter):
+        flow, gas, material, wall_x, wall_y, sec, start = inputs
+        full = (sec.section != "quarter", sec.section == "full")
+        quarter = tuple(n // 2 if f else n for n, f in zip(n_cells, full, strict=True))
+        if start is None and any(full) and all(n >= 4 and n % 2 == 0 for n in quarter):
+            # a half or full section starts from the quarter's flow mirrored (the walls are
+            # symmetric): from the homogeneous guess the full 16 x 16 section with
+            # Wall(phi=0.1) on x and Wall(mu=0.3) on y stalled (residual 0.53 after 60 steps)
+            frozen = jax.lax.stop_gradient((flow, gas, material, wall_x, wall_y))
+            q = cls.prepare((*frozen, _Section("quarter"), None), quarter, max_iter)
+            q = solve(cls, q, n_cells=quarter, max_iter=max_iter, throw=False)
+            return flow, gas, material, wall_x, wall_y, sec, _mirrored(q, *full)
+        if start is None and flow.mode == "pressure":
+            # from the homogeneous guess Newton may find no flow with dp/dz given (as the
+            # riser's mode (a)): start from the flow at a gas flux that carries the solids
+            frozen = jax.lax.stop_gradient((flow, gas, material, wall_x, wall_y))
+            probe = DuctFlow(frozen[0].half_width_x, frozen[0].half_width_y,
+                             frozen[0].solids_flux, None, _probe_gas_flux(*frozen[:3]),
+                             frozen[0].gravity)  # fmt: skip
+            start = solve(cls, (probe, *frozen[1:], sec, None), n_cells=n_cells,
+                          max_iter=max_iter, throw=False)  # fmt: skip
+        return flow, gas, material, wall_x, wall_y, sec, start
+
     def initial(self):
         dtype = jnp.result_type(self.ws)
-        return _initial(self.mat, self.ug, self.ws, self.wg, self.dpdz, self.flow.mode,
-                        self.ax, self.ay, dtype)  # fmt: skip
+        x0 = _initial(self.mat, self.ug, self.ws, self.wg, self.dpdz, self.flow.mode,
+                      self.ax, self.ay, dtype)  # fmt: skip
+        if self.start is None:
+            return x0
+        x1 = _from_solution(self, self.start)
+        # a failed (NaN) start falls back on the default guess
+        finite = jnp.all(jnp.isfinite(x1[0])) & jnp.all(jnp.isfinite(x1[1]))
+        return jax.tree_util.tree_map(lambda a, b: jnp.where(finite, a, b), x1, x0)
 
     def residual(self, xp):
         return self.residual_with_aux(xp)[0]
@@ -682,6 +728,63 @@ class _Duct(Problem):
 
     def outputs(self, xp):
         return _dimensional(self, xp)
+
+
+def _mirrored(q: DuctSolution, full_x: bool, full_y: bool) -> DuctSolution:
+    """A quarter's solution mirrored onto a half (`full_x`) or the full section."""
+
+    def cells(v, axis, full):
+        return jnp.concatenate([jnp.flip(v, axis), v], axis) if full else v
+
+    out = {}
+    for field in dataclasses.fields(q):
+        v, name = getattr(q, field.name), field.name
+        if name == "x" or name == "y":
+            full = full_x if name == "x" else full_y
+            v = jnp.concatenate([-jnp.flip(v), v]) if full else v
+        elif name.startswith("x_wall_"):
+            v = cells(jnp.concatenate([v, v]) if full_x else v, 1, full_y)
+        elif name.startswith("y_wall_"):
+            v = cells(jnp.concatenate([v, v]) if full_y else v, 1, full_x)
+        elif jnp.ndim(v) == 2:
+            v = cells(cells(v, 0, full_x), 1, full_y)
+        out[name] = v
+    return DuctSolution(**out)
+
+
+def _from_solution(p: _Duct, sol: DuctSolution):
+    """The unknowns of a solution on the same grid: its cells and wall faces; symmetry faces
+    and corners by their own rows."""
+    U, mat, ax, ay = p.U, p.material, p.ax, p.ay
+    nx, ny = ax.n + 2, ay.n + 2
+    walls_x, walls_y = len(ax.walls), len(ay.walls)
+
+    def nodes(cell, wx, wy):
+        a = jnp.zeros((nx, ny), cell.dtype).at[1:-1, 1:-1].set(cell)
+        for k, side in enumerate(ax.walls):
+            a = a.at[side, 1:-1].set(wx[k])
+        for k, side in enumerate(ay.walls):
+            a = a.at[1:-1, side].set(wy[k])
+        return a
+
+    dtype = sol.gas_velocity.dtype
+    zero_x, zero_y = jnp.zeros((walls_x, ay.n), dtype), jnp.zeros((walls_y, ax.n), dtype)
+    logit = lambda al: jnp.log(al / (mat.alpha_max - al))  # noqa: E731
+    x = jnp.stack([
+        nodes(sol.gas_velocity / U, zero_x, zero_y),
+        nodes(sol.solids_velocity / U, sol.x_wall_slip / U, sol.y_wall_slip / U),
+        nodes(jnp.log(sol.theta / U**2), jnp.log(sol.x_wall_theta / U**2),
+              jnp.log(sol.y_wall_theta / U**2)),
+        nodes(logit(sol.alpha), logit(sol.x_wall_alpha), logit(sol.y_wall_alpha)),
+    ], axis=-1)  # fmt: skip
+    # each row solved for its own node (coefficient 1): the symmetry faces, then the corners
+    for rows in (lambda v: _symmetry_rows(v, ax, ay), _corner_rows):
+        for where, row in rows(x):
+            x = x.at[where].add(-row)
+    logp = jnp.log(sol.solids_pressure / p.stress)
+    dpdz = sol.pressure_gradient / (mat.rho_p * p.flow.gravity)
+    border = jnp.stack([logp, dpdz]) if p.flow.mode == "fluxes" else logp[None]
+    return x.reshape(-1, 4), border
 
 
 def _dimensional(p: _Duct, xp):
@@ -711,12 +814,14 @@ def _dimensional(p: _Duct, xp):
                gas_velocity=f["vg"][c] * U, solids_velocity=f["vs"][c] * U,
                theta=f["th"][c] * U**2, alpha=f["al"][c],
                solids_flux_profile=p.material.rho_p * f["al"][c] * f["vs"][c] * U)  # fmt: skip
-    for name, v, scale in [("slip", at(f["vs"]), U), ("theta", at(f["th"]), U**2),
-                           ("alpha", at(f["al"]), 1.0), ("phi", phi, 1.0),
-                           ("solids_stress", s, stress), ("gas_stress", tau_g, stress)]:  # fmt: skip
+    faces = [("slip", at(f["vs"]), U), ("theta", at(f["th"]), U**2),
+             ("alpha", at(f["al"]), 1.0), ("phi", phi, 1.0), ("solids_stress", s, stress),
+             ("gas_stress", tau_g, stress)]  # fmt: skip
+    for name, v, scale in faces:
         out[f"x_wall_{name}"], out[f"y_wall_{name}"] = split(v, scale)
+    mass = p.material.rho_p * U
     return dict(out, pressure_gradient=dpdz, solids_pressure=jnp.exp(border[0]) * stress,
-                gas_flux=wg * p.material.rho_p * U, solids_flux=ws * p.material.rho_p * U)  # fmt: skip
+                gas_flux=wg * mass, solids_flux=ws * mass)  # fmt: skip
 
 
 @pytree(meta=("section",))
@@ -738,6 +843,7 @@ def solve_duct(
     tol: float | None = None,
     max_iter: int = 60,
     throw: bool = True,
+    initial: DuctSolution | None = None,
 ) -> DuctSolution:
     r"""Solve steady fully developed gas–solid upflow in a rectangular duct.
 
@@ -772,6 +878,10 @@ def solve_duct(
     throw : bool
         Raise :class:`DuctConvergenceError` when the solve fails (eagerly, or from the
         compiled program under `jit`/`vmap`/`grad`).
+    initial : DuctSolution, optional
+        Start Newton from this solution on the same grid and section (continuation).
+        Default: the homogeneous flow; with `dp/dz` given, the solution at a gas flux of
+        five terminal velocities (or the homogeneous flow's) first, as the riser's.
 
     Returns
     -------
@@ -788,7 +898,7 @@ def solve_duct(
     """
     wall_y = wall_x if wall_y is None else wall_y
     grid = _check_grid(n_cells)
-    return solve(_Duct, (flow, gas, material, wall_x, wall_y, _Section(section)),
+    return solve(_Duct, (flow, gas, material, wall_x, wall_y, _Section(section), initial),
                  n_cells=grid, tol=tol, max_iter=max_iter, throw=throw)  # fmt: skip
 
 
@@ -840,8 +950,9 @@ def duct_budgets(solution: DuctSolution, flow: DuctFlow, gas: Gas, material: Mat
     work = hy * jnp.sum(solution.x_wall_slip * solution.x_wall_solids_stress) + hx * jnp.sum(
         solution.y_wall_slip * solution.y_wall_solids_stress
     )
-    beta = drag_coefficient(solution.alpha, solution.gas_velocity - solution.solids_velocity,
-                            gas, material, slip_floor=1e-12 * jnp.sqrt(g * flow.half_width_x))  # fmt: skip
+    floor = 1e-12 * jnp.sqrt(g * flow.half_width_x)  # the solver's
+    dv = solution.gas_velocity - solution.solids_velocity
+    beta = drag_coefficient(solution.alpha, dv, gas, material, slip_floor=floor)
     gamma = vol * jnp.sum(dissipation_rate(solution.alpha, solution.theta, material))
     damp = vol * jnp.sum(3.0 * beta * solution.theta) if gas.damping else 0.0 * gamma
     return dict(
