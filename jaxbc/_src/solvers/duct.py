@@ -70,18 +70,16 @@ from jaxbc._src.solvers.riser import (
     _homogeneous,
     _probe_gas_flux,
     _scales,
+    _specs,
     _state,
     _step_size,
     drag_coefficient,
 )
 from jaxbc._src.solvers.walls import (
-    Spec,
     Wall,
     check_specs,
     check_wall,
     control_specs,
-    material_specs,
-    ratio,
     wall_dissipations,
     wall_specularities,
     wall_terms,
@@ -568,28 +566,6 @@ def _initial(mat, ug, ws, wg, dpdz, mode, ax, ay, dtype):
     return x.reshape(-1, 4).astype(dtype), p.astype(dtype)
 
 
-def _specs(flow: DuctFlow, gas: Gas, material: Material):
-    specs = [
-        Spec("half_width_x", flow.half_width_x, 0.0, lo_open=True),
-        Spec("half_width_y", flow.half_width_y, 0.0, lo_open=True),
-        Spec("solids_flux", flow.solids_flux, 0.0, lo_open=True),
-        Spec("gravity", flow.gravity, 0.0, lo_open=True),
-    ]
-    if flow.gas_flux is not None:
-        specs.append(Spec("gas_flux", flow.gas_flux, 0.0, lo_open=True))
-    if flow.pressure_gradient is not None:
-        specs.append(Spec("pressure_gradient", flow.pressure_gradient, -np.inf, 0.0,
-                          hi_open=True))  # fmt: skip
-    return specs + [
-        Spec("gas.rho", gas.rho, 0.0, lo_open=True),
-        Spec("gas.mu", gas.mu, 0.0, lo_open=True),
-        *material_specs(material),
-        Spec("gas.rho / rho_p", lambda: ratio(gas.rho, material.rho_p), 0.0, 1.0, hi_open=True),
-        Spec("d_p / half_width_x", lambda: ratio(material.d_p, flow.half_width_x), 0.0, 0.1),
-        Spec("d_p / half_width_y", lambda: ratio(material.d_p, flow.half_width_y), 0.0, 0.1),
-    ]
-
-
 def _check_grid(n_cells) -> tuple[int, int]:
     if isinstance(n_cells, int | np.integer) and not isinstance(n_cells, bool):
         n_cells = (n_cells, n_cells)
@@ -662,7 +638,9 @@ class _Duct(Problem):
                 "DuctFlow: give exactly one of pressure_gradient (dp/dz given) and gas_flux "
                 "(both mass fluxes given, dp/dz solved for)."
             )
-        ok = check_specs(_specs(flow, gas, material) + control_specs(tol, max_iter))
+        sizes = [("half_width_x", flow.half_width_x), ("half_width_y", flow.half_width_y)]
+        specs = _specs(flow, gas, material, sizes)
+        ok = check_specs(specs + control_specs(tol, max_iter))
         return ok & check_wall("wall_x", wall_x) & check_wall("wall_y", wall_y)
 
     @classmethod

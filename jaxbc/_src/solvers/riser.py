@@ -807,11 +807,13 @@ def _dimensional(xp, flow, gas, material, wall):
     return dict(r=f["rc"] * flow.length, **out)
 
 
-def _specs(flow, gas, material):
-    """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`)."""
-    size = "half_width" if flow.channel else "radius"
-    specs = [
-        Spec(size, flow.length, 0.0, lo_open=True),
+def _specs(flow, gas, material, sizes=None):
+    """Every scalar input and its domain (:func:`~jaxbc._src.solvers.walls.check_specs`);
+    `sizes`: the `(name, value)` of each length of the section (default the pipe's radius
+    or the channel's half-width), each `>= 10 d_p`."""
+    if sizes is None:
+        sizes = [("half_width" if flow.channel else "radius", flow.length)]
+    specs = [Spec(name, value, 0.0, lo_open=True) for name, value in sizes] + [
         Spec("solids_flux", flow.solids_flux, 0.0, lo_open=True),
         Spec("gravity", flow.gravity, 0.0, lo_open=True),
     ]
@@ -820,12 +822,15 @@ def _specs(flow, gas, material):
     if flow.pressure_gradient is not None:
         specs.append(Spec("pressure_gradient", flow.pressure_gradient, -np.inf, 0.0,
                           hi_open=True))  # fmt: skip
-    return specs + [
+    specs += [
         Spec("gas.rho", gas.rho, 0.0, lo_open=True),
         Spec("gas.mu", gas.mu, 0.0, lo_open=True),
         *material_specs(material),
         Spec("gas.rho / rho_p", lambda: ratio(gas.rho, material.rho_p), 0.0, 1.0, hi_open=True),
-        Spec(f"d_p / {size}", lambda: ratio(material.d_p, flow.length), 0.0, 0.1),
+    ]
+    return specs + [
+        Spec(f"d_p / {name}", lambda v=value: ratio(material.d_p, v), 0.0, 0.1)
+        for name, value in sizes
     ]
 
 
