@@ -122,8 +122,12 @@ def test_quarter_and_full_section_agree(mixed):
 
 def test_wide_duct_matches_planar_channel_at_mid_width():
     a = 0.015
-    flow = DuctFlow(half_width_x=a, half_width_y=50 * a, solids_flux=20.0, gas_flux=6.0)
-    sol = solve_duct(flow, GAS, MAT, WALL, n_cells=(8, 24))
+    # from the default start Newton stalls at b = 50 a (residual 1.0 after 60 steps): the
+    # solution on the same grid of a narrower duct is the start (continuation in b)
+    sol = None
+    for ratio in (1.0, 4.0, 16.0, 50.0):
+        flow = DuctFlow(half_width_x=a, half_width_y=ratio * a, solids_flux=20.0, gas_flux=6.0)
+        sol = solve_duct(flow, GAS, MAT, WALL, n_cells=(8, 24), initial=sol)
     assert bool(sol.converged)
     # far from the y walls the flow is that of a channel with the same dp/dz and the same
     # local fluxes across the gap (the channel: the riser's own 1-D discretisation)
