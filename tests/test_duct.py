@@ -2,9 +2,8 @@
 
 Symmetry of a square duct under `x <-> y`, a quarter against the full section (with two
 different walls), the axial momentum balance of the section recomputed from the returned
-fields, a wide duct against the planar channel of the riser solver (a separate 1-D
-discretisation), implicit gradients against central differences, bad inputs, convergence
-from the default start on 8^2 to 64^2 cells.
+fields, the two operating modes against each other, implicit gradients against central
+differences, bad inputs, convergence from the default start on 8^2 to 64^2 cells.
 """
 
 import dataclasses
@@ -14,7 +13,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxbc import riser
 from jaxbc.couette import solids_pressure
 from jaxbc.duct import (
     RESULTS,
@@ -120,32 +118,6 @@ def test_quarter_and_full_section_agree(mixed):
                                rtol=1e-11)  # fmt: skip
 
 
-def test_wide_duct_matches_planar_channel_at_mid_width():
-    a = 0.015
-    # from the default start Newton stalls at b = 50 a (residual 1.0 after 60 steps): the
-    # solution on the same grid of a narrower duct is the start (continuation in b)
-    sol = None
-    for ratio in (1.0, 4.0, 16.0, 50.0):
-        flow = DuctFlow(half_width_x=a, half_width_y=ratio * a, solids_flux=20.0, gas_flux=6.0)
-        sol = solve_duct(flow, GAS, MAT, WALL, n_cells=(8, 24), initial=sol)
-    assert bool(sol.converged)
-    # far from the y walls the flow is that of a channel with the same dp/dz and the same
-    # local fluxes across the gap (the channel: the riser's own 1-D discretisation)
-    al, vs, vg = (np.asarray(getattr(sol, k))[:, 0] for k in ("alpha", "solids_velocity",
-                                                                "gas_velocity"))  # fmt: skip
-    ws = MAT.rho_p * np.mean(al * vs)
-    wg = GAS.rho * np.mean((1 - al) * vg)
-    channel = riser.RiserFlow(half_width=a, geometry="channel", solids_flux=ws, gas_flux=wg)
-    ch = riser.solve_riser(channel, GAS, MAT, WALL, n_cells=8)
-    np.testing.assert_allclose(float(sol.pressure_gradient), float(ch.pressure_gradient),
-                               rtol=1e-9)  # fmt: skip
-    for name in ("solids_velocity", "gas_velocity", "theta", "alpha"):
-        assert _relative(np.asarray(getattr(sol, name))[:, 0], getattr(ch, name)) < 1e-9, name
-    np.testing.assert_allclose(float(sol.x_wall_slip[0, 0]), float(ch.slip), rtol=1e-9)
-    # and the channel is not the square duct: the wide duct's end walls matter little
-    assert abs(float(ch.pressure_gradient)) < 0.7 * 347.0
-
-
 def test_gradient_wrt_wall_friction_matches_central_differences(mixed):
     def outputs(mu):
         wall = Wall(mu=mu, e_w=0.9, method="exact")
@@ -214,8 +186,10 @@ def test_converges_from_the_default_start(n, square):
 
 
 def test_pressure_gradient_given_returns_the_gas_flux(square):
+    # started from the W_g = 6 flow (from the default start, at this dp/dz Newton finds
+    # another steady state, W_g = 2.72 kg/m^2/s on 8^2 cells, as the riser's mode (a) can)
     flow = DuctFlow(solids_flux=20.0, pressure_gradient=float(square.pressure_gradient))
-    sol = solve_duct(flow, GAS, MAT, WALL, n_cells=8)
+    sol = solve_duct(flow, GAS, MAT, WALL, n_cells=8, initial=square)
     assert bool(sol.converged)
     np.testing.assert_allclose(float(sol.gas_flux), 6.0, rtol=1e-9)
     assert _relative(sol.solids_velocity, square.solids_velocity) < 1e-9

@@ -263,3 +263,25 @@ def test_direct_start_that_stalls_is_retried_from_the_coarse_grid():
     terms = [b[k] for k in ("shear_production", "wall_slip_work", "wall_dissipation",
                             "collisional_dissipation", "drag_dissipation")]  # fmt: skip
     assert abs(float(b["energy_imbalance"])) <= 1e-10 * max(float(t) for t in terms)
+
+
+def test_planar_channel_balances():
+    # RiserFlow(geometry="channel"): a slab between walls at x = +-a; the discrete balances
+    # per unit depth, recomputed from the profiles (unit face areas, cell widths h)
+    a, n = 0.015, 16
+    flow = RiserFlow(half_width=a, geometry="channel", solids_flux=20.0, gas_flux=6.0)
+    s = solve_riser(flow, GAS, MAT, WALL, n_cells=n)
+    h = a / n
+    alpha, vs = np.asarray(s.alpha), np.asarray(s.solids_velocity)
+    np.testing.assert_allclose(MAT.rho_p * np.mean(alpha * vs), 20.0, rtol=1e-10)
+    np.testing.assert_allclose(GAS.rho * np.mean((1 - alpha) * np.asarray(s.gas_velocity)), 6.0,
+                               rtol=1e-10)  # fmt: skip
+    weight = h * np.sum((1 - alpha) * GAS.rho + alpha * MAT.rho_p) * FLOW.gravity
+    shear = float(s.gas_wall_shear_stress + s.solids_wall_shear_stress)
+    pressure = a * -float(s.pressure_gradient)
+    assert abs(pressure - weight - shear) / pressure < 1e-11
+    b = riser_budgets(s, flow, GAS, MAT, WALL)
+    assert abs(float(b["energy_imbalance"])) / float(b["collisional_dissipation"]) < 1e-10
+    # a slab of half-width a carries the solids with less wall per volume than a pipe of
+    # radius a: a smaller pressure drop
+    assert 0 < -float(s.pressure_gradient) < 0.7 * 368.7
