@@ -11,7 +11,6 @@ jit-able, vmap-able and differentiable, and follows the dtype of its inputs.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -196,6 +195,8 @@ _ATTRIBUTES = {
 
 
 def __getattr__(name: str):
+    import importlib
+
     if name in _SUBMODULES:
         value = importlib.import_module(f"{__name__}.{name}")
     elif name in _ATTRIBUTES:
@@ -207,4 +208,8 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    # the public names and the module's own dunders, not the helpers of this file
+    return sorted(set(__all__) | {n for n in globals() if n.startswith("__")})
+
+
+del TYPE_CHECKING, annotations  # typing helpers of this file, not part of the namespace

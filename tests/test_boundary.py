@@ -43,7 +43,7 @@ def test_wall_stress_and_dissipation_match_printed_equations(alpha):
     theta, u, e_w = 0.02, 0.4, 0.9
     s = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=0.25)
     assert float(s) == pytest.approx(eq30_printed(0.25, theta, alpha, u), rel=1e-13)
-    d = jaxbc.wall_dissipation(theta, alpha, rho_p=RHO, alpha_max=A_MAX, e_w=e_w)
+    d = jaxbc.wall_dissipation(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, e_w=e_w)
     assert float(d) == pytest.approx(eq29_printed(theta, alpha, e_w), rel=1e-13)
 
 
@@ -67,14 +67,16 @@ def test_energy_flux_and_residuals():
     d_ref = np.pi * np.sqrt(3.0) / 4.0 * RHO * contact * (1.0 - e_w**2) * theta**1.5
     s = jaxbc.collisional_wall_stress(u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=phi)
     assert float(s) == pytest.approx(s_ref, rel=1e-14)
-    assert float(jaxbc.wall_dissipation(theta, alpha, **kw)) == pytest.approx(d_ref, rel=1e-14)
+    assert float(jaxbc.wall_dissipation(u, theta, alpha, **kw)) == pytest.approx(d_ref, rel=1e-14)
     net = jaxbc.granular_energy_flux(u, theta, alpha, phi=phi, **kw)
     assert float(net) == pytest.approx(u * s_ref - d_ref, rel=1e-13)
     q_in = 1.234
-    res = jaxbc.energy_flux_residual(q_in, u, theta, alpha, phi=phi, **kw)
+    res = jaxbc.energy_flux_residual(u, theta, alpha, conductive_flux_into_flow=q_in, phi=phi, **kw)
     assert float(res) == pytest.approx(q_in - (u * s_ref - d_ref), rel=1e-13)
     traction = -0.75 * s_ref
-    res = jaxbc.slip_residual(traction, u, theta, alpha, rho_p=RHO, alpha_max=A_MAX, phi=phi)
+    res = jaxbc.slip_residual(
+        u, theta, alpha, traction=traction, rho_p=RHO, alpha_max=A_MAX, phi=phi
+    )
     assert float(res) == pytest.approx(0.25 * s_ref, rel=1e-12)
     # u_slip = 0 with spin: finite stress, finite gradient (the product phi*u is used).
     f = lambda v: jaxbc.collisional_wall_stress(  # noqa: E731
@@ -99,8 +101,11 @@ def test_stress_ratio_limits():
 @pytest.mark.parametrize(
     "call,name",
     [
-        (lambda: jaxbc.wall_dissipation(-1.0, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=0.9), "theta"),
-        (lambda: jaxbc.wall_dissipation(0.1, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=1.1), "e_w"),
+        (
+            lambda: jaxbc.wall_dissipation(0.1, -1.0, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=0.9),
+            "theta",
+        ),
+        (lambda: jaxbc.wall_dissipation(0.1, 0.1, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=1.1), "e_w"),
         (lambda: jaxbc.bagnold_g0(-0.1, A_MAX), "alpha"),
         (lambda: jaxbc.bagnold_g0(0.1, 1.5), "alpha_max"),
         (lambda: jaxbc.jenkins_no_sliding_ratio(1.0, 0.9, beta0=2.0), "beta0"),
@@ -130,7 +135,7 @@ def test_wall_terms_nan_under_jit_at_tiny_alpha_max(dtype):
     @jax.jit
     def terms(u, th, a, am):
         s = jaxbc.collisional_wall_stress(u, th, a, alpha_max=am, mu=mu, **kw)
-        d = jaxbc.wall_dissipation(th, a, alpha_max=am, **kw)
+        d = jaxbc.wall_dissipation(u, th, a, alpha_max=am, **kw)
         q = jaxbc.granular_energy_flux(u, th, a, alpha_max=am, mu=mu, **kw)
         return s, d, q, jaxbc.bagnold_g0(a, am)
 

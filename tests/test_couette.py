@@ -105,6 +105,7 @@ def test_global_energy_balance(sol32):
     walls = [
         float(
             jaxbc.wall_dissipation(
+                s.slip[i],
                 s.theta_wall[i],
                 s.alpha_wall[i],
                 rho_p=MAT.rho_p,

@@ -56,7 +56,10 @@ VALID = {
         lambda a: jaxbc.collisional_wall_stress(0.5, 0.01, a, mu=0.3, e_w=0.9, **_MAT),
         [0.0, 0.3],
     ),
-    "wall_dissipation": (lambda e: jaxbc.wall_dissipation(0.01, 0.3, e_w=e, **_MAT), [0.0, 1.0]),
+    "wall_dissipation": (
+        lambda e: jaxbc.wall_dissipation(0.5, 0.01, 0.3, e_w=e, **_MAT),
+        [0.0, 1.0],
+    ),
     "bagnold_g0": (lambda a: jaxbc.bagnold_g0(a, 0.65), [0.0, 0.3]),
     "stress_ratio": (lambda r: jaxbc.stress_ratio(r, 0.05, 0.9), [0.0, 2.0]),
     "k_parameter": (lambda m: jaxbc.k_parameter(m, 0.9), [0.0, 0.3]),
@@ -123,7 +126,7 @@ BAD = [
         0.7,
         "alpha",
     ),
-    ("e_w_diss", lambda e: jaxbc.wall_dissipation(0.01, 0.3, e_w=e, **_MAT), 1.5, "e_w"),
+    ("e_w_diss", lambda e: jaxbc.wall_dissipation(0.5, 0.01, 0.3, e_w=e, **_MAT), 1.5, "e_w"),
     ("nu", lambda n: jaxbc.effective_specularity(0.5, law=jaxbc.WuEtAl(0.3, 0.9, nu=n)), 0.9, "nu"),
     ("g0_alpha", lambda a: jaxbc.bagnold_g0(a, 0.65), -0.1, "alpha"),
 ]

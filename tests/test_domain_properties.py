@@ -890,7 +890,7 @@ def test_wall_terms_finite_signed_and_differentiable(dtype):
         g0 = boundary.bagnold_g0(a, am)
         s = boundary.collisional_wall_stress(u, th, a, mu=mu, e_w=e, **kw)
         s_phi = boundary.collisional_wall_stress(u, th, a, phi=dtype(0.5), **kw)
-        d = boundary.wall_dissipation(th, a, e_w=e, **kw)
+        d = boundary.wall_dissipation(u, th, a, e_w=e, **kw)
         q = boundary.granular_energy_flux(u, th, a, mu=mu, e_w=e, **kw)
         return g0, s, s_phi, d, q
 

@@ -88,19 +88,19 @@ CASES = {
         (U, THETA, ALPHA),
     ),
     "slip_residual": (
-        lambda tr, u, t, a: B.slip_residual(tr, u, t, a, **STRESS),
+        lambda tr, u, t, a: B.slip_residual(u, t, a, traction=tr, **STRESS),
         (1.5, U, THETA, ALPHA),
     ),
     "wall_dissipation": (
-        lambda t, a, e: B.wall_dissipation(t, a, rho_p=RHO, alpha_max=ALPHA_MAX, e_w=e),
-        ([0.125, THETA], ALPHA, E_W),
+        lambda u, t, a, e: B.wall_dissipation(u, t, a, rho_p=RHO, alpha_max=ALPHA_MAX, e_w=e),
+        (0.5, [0.125, THETA], ALPHA, E_W),
     ),
     "granular_energy_flux": (
         lambda u, t, a: B.granular_energy_flux(u, t, a, **STRESS),
         (U, THETA, ALPHA),
     ),
     "energy_flux_residual": (
-        lambda q, u, t, a: B.energy_flux_residual(q, u, t, a, **STRESS),
+        lambda q, u, t, a: B.energy_flux_residual(u, t, a, conductive_flux_into_flow=q, **STRESS),
         (2.0, U, THETA, ALPHA),
     ),
     "jenkins_sliding_ratio": (lambda mu: B.jenkins_sliding_ratio(mu), ([0.125, MU],)),
@@ -201,9 +201,9 @@ def test_dtypes_half_precision_jit_and_domain(half):
     got = jax.jit(lambda x: jaxbc.effective_specularity(x, jnp.asarray(K, dtype)))(r)
     assert got.dtype == dtype
     _close(got, jaxbc.effective_specularity(jnp.asarray(R), K), dtype, "jit")
-    with pytest.raises(ValueError, match=r"theta must lie in \[0, inf\)"):
+    with pytest.raises(ValueError, match=r"theta must lie in \[0, inf\]"):
         jaxbc.normalised_slip(r, jnp.asarray(-1.0, dtype))
-    with pytest.raises(ValueError, match=r"mu must lie in \[0, inf\)"):
+    with pytest.raises(ValueError, match=r"mu must lie in \[0, inf\]"):
         jaxbc.RigidBody(jnp.asarray(-0.5, dtype), 0.5)
     bad = jax.jit(lambda t: jaxbc.normalised_slip(r, t))(jnp.asarray(-1.0, dtype))
     assert bad.dtype == dtype and np.all(np.isnan(np.asarray(bad, np.float64)))

@@ -76,7 +76,7 @@ def _wall_terms(dtype):
     d = dtype
     kw = dict(rho_p=d(RHO), alpha_max=d(A_MAX))
     return {
-        "dissipation": lambda a: jaxbc.wall_dissipation(d(0.01), a, e_w=d(E_W), **kw),
+        "dissipation": lambda a: jaxbc.wall_dissipation(d(0.4), d(0.01), a, e_w=d(E_W), **kw),
         "stress_phi": lambda a: jaxbc.collisional_wall_stress(d(0.4), d(0.01), a, phi=d(0.2), **kw),
         "stress_mu": lambda a: jaxbc.collisional_wall_stress(
             d(0.4), d(0.01), a, mu=d(0.3), e_w=d(E_W), **kw
@@ -88,10 +88,10 @@ def _wall_terms(dtype):
             d(0.4), d(0.01), a, mu=d(0.3), e_w=d(E_W), **kw
         ),
         "slip_residual": lambda a: jaxbc.slip_residual(
-            d(1.0), d(0.4), d(0.01), a, phi=d(0.2), **kw
+            d(0.4), d(0.01), a, traction=d(1.0), phi=d(0.2), **kw
         ),
         "energy_residual": lambda a: jaxbc.energy_flux_residual(
-            d(1.0), d(0.4), d(0.01), a, phi=d(0.2), e_w=d(E_W), **kw
+            d(0.4), d(0.01), a, conductive_flux_into_flow=d(1.0), phi=d(0.2), e_w=d(E_W), **kw
         ),
     }
 
@@ -122,7 +122,7 @@ def test_wall_dissipation_alpha_derivatives_against_mpmath():
         contact = x / (1 - mp.cbrt(x)) if x != 0 else mp.mpf(0)
         return K_D * RHO * contact * (1 - mp.mpf(E_W) ** 2) * mp.mpf(theta) ** 1.5
 
-    f = lambda a, am: jaxbc.wall_dissipation(theta, a, rho_p=RHO, alpha_max=am, e_w=E_W)  # noqa: E731
+    f = lambda a, am: jaxbc.wall_dissipation(0.4, theta, a, rho_p=RHO, alpha_max=am, e_w=E_W)  # noqa: E731
     for a in (1e-9, 1e-3, 0.3, 0.6):
         da, dam = jax.grad(f, argnums=(0, 1))(a, A_MAX)
         ref_a = mp.diff(lambda t: d_mp(t, mp.mpf(A_MAX)), mp.mpf(a))
@@ -312,8 +312,8 @@ def test_wall_terms_float32_edges_follow_dtype():
 @pytest.mark.parametrize(
     "call",
     [
-        lambda x: jaxbc.wall_dissipation(x, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
-        lambda x: jaxbc.wall_dissipation(0.01, x, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
+        lambda x: jaxbc.wall_dissipation(0.4, x, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
+        lambda x: jaxbc.wall_dissipation(0.4, 0.01, x, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
         lambda x: jaxbc.collisional_wall_stress(
             x, 0.01, 0.3, rho_p=RHO, alpha_max=A_MAX, mu=0.3, e_w=E_W
         ),
@@ -326,10 +326,10 @@ def test_wall_terms_float32_edges_follow_dtype():
         lambda x: jaxbc.collisional_wall_stress(0.4, 0.01, 0.3, rho_p=x, alpha_max=A_MAX, phi=0.2),
         lambda x: jaxbc.bagnold_g0(0.3, x),
         lambda x: jaxbc.slip_residual(
-            1.0,
             0.4,
             0.01,
             0.3,
+            traction=1.0,
             rho_p=RHO,
             alpha_max=A_MAX,
             phi=0.2,
@@ -376,7 +376,10 @@ C = jnp.asarray(0.5 + 0.0j)
             ),
             "u_slip",
         ),
-        (lambda: jaxbc.wall_dissipation(0.01, C, rho_p=RHO, alpha_max=A_MAX, e_w=E_W), "alpha"),
+        (
+            lambda: jaxbc.wall_dissipation(0.4, 0.01, C, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
+            "alpha",
+        ),
         (lambda: jaxbc.bagnold_g0(0.3, C), "alpha_max"),
         (lambda: jaxbc.stress_ratio(C, 0.1, E_W), "r"),
         (lambda: closures.solids_pressure(C, 0.01, Material()), "alpha"),
@@ -416,15 +419,15 @@ def test_complex_traced_input_refused_under_jit():
         (lambda: jaxbc.specularity(0.5, None, mu=0.3, e_w=E_W), r"^theta must be a real number"),
         (lambda: jaxbc.normalised_slip(0.5, object()), r"^theta must be a real number"),
         (
-            lambda: jaxbc.wall_dissipation(None, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
+            lambda: jaxbc.wall_dissipation(0.4, None, 0.3, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
             r"^theta must be a real number",
         ),
         (
-            lambda: jaxbc.wall_dissipation(0.01, None, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
+            lambda: jaxbc.wall_dissipation(0.4, 0.01, None, rho_p=RHO, alpha_max=A_MAX, e_w=E_W),
             r"^alpha must be a real number",
         ),
         (
-            lambda: jaxbc.wall_dissipation(0.01, 0.3, rho_p=None, alpha_max=A_MAX, e_w=E_W),
+            lambda: jaxbc.wall_dissipation(0.4, 0.01, 0.3, rho_p=None, alpha_max=A_MAX, e_w=E_W),
             r"^rho_p must be a real number",
         ),
         (
@@ -437,7 +440,9 @@ def test_complex_traced_input_refused_under_jit():
         (lambda: jaxbc.normalised_stress_ratio(1.0, 0.1, None), r"^e_w must be a real number"),
         (lambda: jaxbc.jenkins_sliding_ratio(None), r"^mu must be a real number"),
         (
-            lambda: jaxbc.slip_residual(None, 0.4, 0.01, 0.3, rho_p=RHO, alpha_max=A_MAX, phi=0.2),
+            lambda: jaxbc.slip_residual(
+                0.4, 0.01, 0.3, traction=None, rho_p=RHO, alpha_max=A_MAX, phi=0.2
+            ),
             r"^traction must be a real number",
         ),
         (lambda: closures.solids_pressure(None, 0.01, Material()), r"^alpha must be a real number"),
@@ -497,9 +502,14 @@ def test_lists_work_as_numpy_arrays():
         ),
     )
     np.testing.assert_array_equal(
-        jaxbc.wall_dissipation([0.01], [0.3], rho_p=RHO, alpha_max=A_MAX, e_w=[0.5, 0.9]),
+        jaxbc.wall_dissipation(0.4, [0.01], [0.3], rho_p=RHO, alpha_max=A_MAX, e_w=[0.5, 0.9]),
         jaxbc.wall_dissipation(
-            np.array([0.01]), np.array([0.3]), rho_p=RHO, alpha_max=A_MAX, e_w=np.array([0.5, 0.9])
+            0.4,
+            np.array([0.01]),
+            np.array([0.3]),
+            rho_p=RHO,
+            alpha_max=A_MAX,
+            e_w=np.array([0.5, 0.9]),
         ),
     )
     np.testing.assert_array_equal(
@@ -533,7 +543,7 @@ def test_lists_work_as_numpy_arrays():
         ),
         (
             lambda: jaxbc.wall_dissipation(
-                0.01, jnp.full(3, 0.3), rho_p=RHO, alpha_max=A_MAX, e_w=[0.5, 0.9]
+                0.4, 0.01, jnp.full(3, 0.3), rho_p=RHO, alpha_max=A_MAX, e_w=[0.5, 0.9]
             ),
             "alpha",
             "e_w",

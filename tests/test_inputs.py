@@ -119,20 +119,22 @@ def test_alpha_at_or_above_packing_and_negative_density():
     with pytest.raises(ValueError, match=r"alpha / alpha_max must lie in \[0, 1\); got 1.0"):
         jaxbc.collisional_wall_stress(0.5, 0.1, 0.65, phi=0.2, **WALL)
     with pytest.raises(ValueError, match=r"alpha / alpha_max must lie in \[0, 1\)"):
-        jaxbc.wall_dissipation(0.1, 0.7, e_w=0.9, **WALL)
-    with pytest.raises(ValueError, match=r"rho_p must lie in \(0, inf\); got -2500.0"):
+        jaxbc.wall_dissipation(0.5, 0.1, 0.7, e_w=0.9, **WALL)
+    with pytest.raises(ValueError, match=r"rho_p must lie in \(0, inf\]; got -2500.0"):
         jaxbc.collisional_wall_stress(0.5, 0.1, 0.3, phi=0.2, rho_p=-2500.0, alpha_max=0.65)
     with pytest.raises(ValueError, match=r"phi must lie in \[0, 1\]"):
         jaxbc.collisional_wall_stress(0.5, 0.1, 0.3, phi=1.5, **WALL)
     f = jax.jit(lambda a: jaxbc.collisional_wall_stress(0.5, 0.1, a, phi=0.2, **WALL))
     assert np.isnan(float(f(0.7))) and np.isfinite(float(f(0.3)))
-    g = jax.jit(lambda rho: jaxbc.wall_dissipation(0.1, 0.3, rho_p=rho, alpha_max=0.65, e_w=0.9))
+    g = jax.jit(
+        lambda rho: jaxbc.wall_dissipation(0.5, 0.1, 0.3, rho_p=rho, alpha_max=0.65, e_w=0.9)
+    )
     assert np.isnan(float(g(-1.0)))
 
 
 def test_lower_level_exact_checks_its_domain_too():
     # before: phi_prime_exact(0.5, -1.0) returned -phi'(0.5, 1) silently
-    with pytest.raises(ValueError, match=r"k must lie in \[0, inf\); got -1.0"):
+    with pytest.raises(ValueError, match=r"k must lie in \[0, inf\]; got -1.0"):
         jaxbc.exact.phi_prime_exact(0.5, -1.0)
     assert np.isnan(float(jax.jit(jaxbc.exact.phi_prime_exact)(0.5, -1.0)))
     # integers are promoted: phi'(0, 2) = 2 atan(2)/(7 pi) (docs/model.md)

@@ -44,5 +44,5 @@ def test_mc_full_rigid_limit_and_float32():
 def test_mc_errors():
     with pytest.raises(ValueError, match="k is required"):
         effective_specularity_mc(jax.random.PRNGKey(0), 1.0, law="rigid")
-    with pytest.raises(ValueError, match=r"k must lie in \[0, inf\); got -1.0"):
+    with pytest.raises(ValueError, match=r"k must lie in \[0, inf\]; got -1.0"):
         effective_specularity_mc(jax.random.PRNGKey(0), 1.0, -1.0)

@@ -90,8 +90,8 @@ def test_granular_energy_balance(sol):
     assert abs(float(b["energy_imbalance"])) <= 1e-10 * max(float(t) for t in terms)
     # the wall terms as jaxbc computes them, independently of the solver's helpers
     d = jaxbc.wall_dissipation(
-        sol.theta_wall, sol.alpha_wall, rho_p=MAT.rho_p, alpha_max=MAT.alpha_max, e_w=WALL.e_w,
-        g0=radial_distribution(sol.alpha_wall, MAT),
+        sol.slip, sol.theta_wall, sol.alpha_wall, rho_p=MAT.rho_p, alpha_max=MAT.alpha_max,
+        e_w=WALL.e_w, g0=radial_distribution(sol.alpha_wall, MAT),
     )  # fmt: skip
     np.testing.assert_allclose(float(b["wall_dissipation"]), FLOW.radius * float(d), rtol=1e-12)
 

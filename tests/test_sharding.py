@@ -43,7 +43,7 @@ SCRIPT = textwrap.dedent(
             phi_u_spin=jaxbc.specularity_times_slip(u, theta, mu=mu, e_w=e_w, d_p=1e-3, dudn=dudn),
             stress=jaxbc.collisional_wall_stress(u, theta, alpha, mu=mu, e_w=e_w, **kw),
             stress_phi=jaxbc.collisional_wall_stress(u, theta, alpha, phi=0.3, **kw),
-            dissipation=jaxbc.wall_dissipation(theta, alpha, e_w=e_w, **kw),
+            dissipation=jaxbc.wall_dissipation(u, theta, alpha, e_w=e_w, **kw),
             flux=jaxbc.granular_energy_flux(u, theta, alpha, mu=mu, e_w=e_w, **kw),
         )
 
@@ -69,8 +69,8 @@ SCRIPT = textwrap.dedent(
     for name in ("phi_fit", "stress", "stress_phi", "dissipation", "flux"):
         assert np.array_equal(np.asarray(one[name]), np.asarray(many[name])), name
     # eager (un-jitted) calls on sharded arrays run too
-    eager = jaxbc.wall_dissipation(sharded_args[3], sharded_args[4], rho_p=2500.0,
-                                   alpha_max=0.65, e_w=sharded_args[6])
+    eager = jaxbc.wall_dissipation(sharded_args[2], sharded_args[3], sharded_args[4],
+                                   rho_p=2500.0, alpha_max=0.65, e_w=sharded_args[6])
     np.testing.assert_allclose(np.asarray(eager), np.asarray(one["dissipation"]), rtol=1e-12)
     # shard_map: each device evaluates its own faces, no communication
     f = jax.shard_map(lambda r, k: jaxbc.effective_specularity(r, k, method="exact"),

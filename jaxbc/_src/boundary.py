@@ -15,6 +15,10 @@ Where `phi` is not given it is computed with :func:`jaxbc.specularity_times_slip
 `mu` and `e_w` (and the spin correction if `d_p` and `dudn` are given); the finite
 product `phi u_slip` is used, so `u_slip = 0` with spin is regular.
 
+Every wall term takes the wall cell's state `(u_slip, theta, alpha)` as its three positional
+arguments, in that order (:func:`wall_dissipation` too, though `D` does not depend on the
+slip); everything else, a residual's given traction or flux included, is keyword-only.
+
 Inputs are real numbers or arrays (lists and tuples as NumPy takes them) that broadcast
 together; complex, `None` and non-numeric inputs, and shapes that do not broadcast, raise
 `ValueError` naming the parameter. Every wall term is finite with finite derivatives on its
@@ -43,7 +47,7 @@ from jaxbc._src.domain import (
     value_now,
 )
 from jaxbc._src.methods.base import Method
-from jaxbc._src.methods.coefficient import specularity_times_slip
+from jaxbc._src.methods.coefficient import agreeing, specularity_times_slip, wall_law
 
 __all__ = [
     "bagnold_g0",
@@ -258,7 +262,7 @@ def collisional_wall_stress(
     d_p: ArrayLike | None = None,
     dudn: ArrayLike | None = None,
     g0: ArrayLike | None = None,
-    law: str | CollisionLaw = "rigid",
+    law: str | CollisionLaw | None = None,
     method: str | Method = "auto",
     kinematics: str | None = None,
 ) -> jax.Array:
@@ -340,6 +344,7 @@ def collisional_wall_stress(
         g0=g0,
     )
     if phi is None:
+        law = wall_law(law, method)  # a wall model's own law, unless given
         if isinstance(law, str) and mu is None and e_w is None:
             raise ValueError(
                 "give either phi (a constant specularity coefficient), or mu and e_w (or a law "
@@ -381,7 +386,7 @@ def collisional_wall_stress(
         conflicts = [
             n for n, v in (("mu", mu), ("e_w", e_w), ("d_p", d_p), ("dudn", dudn)) if v is not None
         ]
-        if not isinstance(law, str):
+        if law is not None and not isinstance(law, str):
             conflicts.append("law")
         if not (isinstance(method, str) and method == "auto"):
             conflicts.append("method")
@@ -425,11 +430,11 @@ def _cold_wall_slope(u, mu, e_w, law):
 
 @in_float32
 def slip_residual(
-    traction: ArrayLike,
     u_slip: ArrayLike,
     theta: ArrayLike,
     alpha: ArrayLike,
     *,
+    traction: ArrayLike,
     frictional_normal_stress: ArrayLike = 0.0,
     tan_delta: ArrayLike = 0.0,
     **stress_kwargs,
@@ -441,11 +446,12 @@ def slip_residual(
 
     Parameters
     ----------
+    u_slip, theta, alpha : array_like
+        As for :func:`collisional_wall_stress` (the wall cell's state, the positional
+        arguments of every wall term).
     traction : array_like
         Tangential component `t . (sigma_c + sigma_f) . n` of the particle stress on the wall
         (Pa), `t` along the slip direction convention of `u_slip`.
-    u_slip, theta, alpha : array_like
-        As for :func:`collisional_wall_stress`.
     frictional_normal_stress : array_like
         Frictional normal stress `N_f >= 0` (Pa); 0 gives Eq. 31.
     tan_delta : array_like
@@ -483,6 +489,7 @@ def slip_residual(
 
 @in_float32
 def wall_dissipation(
+    u_slip: ArrayLike,
     theta: ArrayLike,
     alpha: ArrayLike,
     *,
@@ -498,6 +505,10 @@ def wall_dissipation(
 
     Parameters
     ----------
+    u_slip : array_like
+        Slip velocity (m/s): the wall cell's state is the first three arguments of every wall
+        term. `D` does not depend on it (`dD/du_slip = 0`); it sets the result's shape
+        (broadcast) and dtype as in :func:`collisional_wall_stress`, and NaN propagates.
     theta : array_like
         Granular temperature at the wall, `>= 0`.
     alpha : array_like
@@ -514,7 +525,7 @@ def wall_dissipation(
     Returns
     -------
     jax.Array
-        `D >= 0` (W/m^2).
+        `D >= 0` (W/m^2), of the broadcast shape of every argument.
 
     Raises
     ------
@@ -530,13 +541,17 @@ def wall_dissipation(
     factor `alpha g0/alpha_max = x + x^(4/3) + ...`, `x = alpha/alpha_max`) and
     `dD/dalpha_max = 0` there; `dD/dTheta = 0` at `Theta = 0`.
     """
+    check_number("u_slip", u_slip, required=True)
     theta = check_range("theta", theta, 0.0, required=True)
     e_w = check_range("e_w", e_w, 0.0, 1.0, required=True)
     rho_p = check_range("rho_p", rho_p, 0.0, lo_open=True, required=True)
-    check_broadcast(theta=theta, alpha=alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w, g0=g0)
+    shape = check_broadcast(
+        u_slip=u_slip, theta=theta, alpha=alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w, g0=g0
+    )
     contact = _contact(alpha, alpha_max, g0)
-    theta, rho_p, e_w = as_float(theta, rho_p, e_w)
-    return dissipation_kernel(theta, contact, rho_p, e_w)
+    u, theta, rho_p, e_w = as_float(u_slip, theta, rho_p, e_w)
+    d = jnp.broadcast_to(dissipation_kernel(theta, contact, rho_p, e_w), shape)
+    return nan_where(jnp.isnan(u), d)  # independent of u_slip, but NaN input stays NaN
 
 
 @in_float32
@@ -559,8 +574,8 @@ def granular_energy_flux(
         As for :func:`collisional_wall_stress`.
     e_w : array_like, optional
         Particle–wall restitution `0 <= e_w <= 1`, for `D` (Eq. 29) and, unless `phi` is
-        given, for `phi`. Taken from the law when `law` is a law instance (then leave it
-        out).
+        given, for `phi`. Taken from the law when `law` is a law instance (a wall model's
+        own law included): then leave it out or give the law's own value.
     **stress_kwargs
         `phi`, or `mu` with optional `d_p`, `dudn`, `law`, `method`: as for
         :func:`collisional_wall_stress`.
@@ -574,7 +589,7 @@ def granular_energy_flux(
     ------
     ValueError
         As for :func:`collisional_wall_stress` and :func:`wall_dissipation`; `e_w` missing,
-        or given together with a law instance.
+        or given together with a law instance whose own `e_w` differs.
 
     Notes
     -----
@@ -582,14 +597,14 @@ def granular_energy_flux(
     values and derivatives at `alpha = 0`, `Theta = 0` (`phi` computed: slope
     `u_slip dS/dTheta`), `u_slip = 0` with spin.
     """
-    law = stress_kwargs.get("law", "rigid")
+    law = wall_law(stress_kwargs.get("law"), stress_kwargs.get("method", "auto"))
     if not isinstance(law, str):
-        if e_w is not None:
-            raise ValueError(
-                f"e_w conflicts with law={type(law).__name__}(...), which carries its own e_w; "
-                "pass one of them."
-            )
         e_w_d = law.e_w
+        if e_w is not None:  # the law's own e_w (to rounding), else an error
+            e_w = check_range("e_w", e_w, 0.0, 1.0)
+            e_w_d = nan_where(agreeing("e_w", e_w, law.e_w, law, "e_w"), e_w_d)
+            if "phi" not in stress_kwargs:
+                stress_kwargs["e_w"] = e_w
     else:
         if e_w is None:
             raise ValueError("e_w is required (wall dissipation, Eq. 29).")
@@ -599,16 +614,17 @@ def granular_energy_flux(
     s = collisional_wall_stress(
         u_slip, theta, alpha, rho_p=rho_p, alpha_max=alpha_max, g0=g0, **stress_kwargs
     )
-    d = wall_dissipation(theta, alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w_d, g0=g0)
+    d = wall_dissipation(u_slip, theta, alpha, rho_p=rho_p, alpha_max=alpha_max, e_w=e_w_d, g0=g0)
     return jnp.asarray(u_slip, s.dtype) * s - d
 
 
 @in_float32
 def energy_flux_residual(
-    conductive_flux_into_flow: ArrayLike,
     u_slip: ArrayLike,
     theta: ArrayLike,
     alpha: ArrayLike,
+    *,
+    conductive_flux_into_flow: ArrayLike,
     **kwargs,
 ) -> jax.Array:
     r"""Residual of the granular-energy condition Eq. 28.
@@ -619,10 +635,11 @@ def energy_flux_residual(
 
     Parameters
     ----------
+    u_slip, theta, alpha : array_like
+        As for :func:`granular_energy_flux` (the wall cell's state, the positional
+        arguments of every wall term).
     conductive_flux_into_flow : array_like
         `q_in` (W/m^2).
-    u_slip, theta, alpha : array_like
-        As for :func:`granular_energy_flux`.
     **kwargs
         As for :func:`granular_energy_flux`.
 

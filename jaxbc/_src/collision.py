@@ -294,12 +294,16 @@ class RigidBody(CollisionLaw):
         return jnp.minimum(jnp.abs(psi) / 7.0, 1.0)
 
 
-#: Eq. 21's `f/mu = c1 psi + c2 psi^2 + c3 psi^3`, `(c1, c2, c3)`, fitted for `nu = 0.3`.
 WU_POLYNOMIAL = (0.094, 0.0563, -0.0074)
+"""Eq. 21's `f/mu = c1 psi + c2 psi^2 + c3 psi^3`, `(c1, c2, c3)`, fitted for `nu = 0.3`.
 
-#: The closed range of the Poisson ratio `nu` on which :class:`WuEtAl` is stated (Eq. 22–23):
-#: isotropic elastic solids with `nu >= 0` (`kappa` in `[2/3, 1]`, `psi_crit` in `[5.5, 6]`).
+Value: `(0.094, 0.0563, -0.0074)`."""
+
 WU_NU_RANGE = (0.0, 0.5)
+"""The closed range of the Poisson ratio `nu` on which :class:`WuEtAl` is stated (Eq. 22–23):
+isotropic elastic solids with `nu >= 0` (`kappa` in `[2/3, 1]`, `psi_crit` in `[5.5, 6]`).
+
+Value: `(0.0, 0.5)`."""
 
 _NU_HINT = (
     "Eq. 23's kappa is the contact stiffness ratio of isotropic elastic solids (nu <= 1/2); "

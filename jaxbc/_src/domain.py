@@ -22,6 +22,8 @@ __all__ = [
     "check_choice",
     "check_number",
     "check_range",
+    "differs",
+    "disagreement",
     "in_float32",
     "is_narrow",
     "UNKNOWN",
@@ -135,8 +137,10 @@ def in_float32(fn=None, *, follow: tuple[str, ...] | None = None):
 
 
 def _describe(lo, hi, lo_open, hi_open) -> str:
+    """`[lo, hi]` with open ends as flagged: the set :func:`check_range` accepts, so an
+    unbounded range that takes `inf` (`mu = inf`, the no-sliding limit) reads `[0, inf]`."""
     left = "(" if lo_open else "["
-    right = ")" if (hi_open or hi == np.inf) else "]"
+    right = ")" if hi_open else "]"
     hi_s = "inf" if hi == np.inf else f"{hi:g}"
     return f"{left}{lo:g}, {hi_s}{right}"
 
@@ -295,6 +299,42 @@ def check_range(
             return x if isinstance(x, jax.core.Tracer) else jnp.asarray(x)
     x = jnp.asarray(x)
     return nan_where(bad_lo(x) | bad_hi(x), x)
+
+
+#: Units in the last place (of a law parameter's dtype) within which a value given beside a
+#: law instance agrees with the instance's own: `k = 3.5 * 0.3 * 1.9` is 1.9949999999999999.
+AGREE_ULPS = 4
+
+
+def _agree_dtype(own_dtype):
+    return own_dtype if _kind_of(np.dtype(own_dtype)) == "f" else jnp.result_type(float)
+
+
+def differs(given, own):
+    """`True` where `given` differs from `own` (a law instance's parameter, or its `k`) by
+    more than rounding: :data:`AGREE_ULPS` units in the last place of `own`'s floating dtype,
+    `given` cast to that dtype. NaN in `given` does not differ (it propagates). Elementwise,
+    a JAX boolean array (traced under a transformation)."""
+    o = jnp.asarray(own)
+    dt = _agree_dtype(o.dtype)
+    g, o = jnp.asarray(given).astype(dt), o.astype(dt)
+    off = jnp.abs(g - o) > AGREE_ULPS * jnp.finfo(dt).eps * jnp.abs(o)
+    return off & (g != o) & ~jnp.isnan(g)
+
+
+def disagreement(given, own):
+    """:func:`differs`, decided now where both values are known (:func:`value_now`:
+    concrete, or an eager `grad`'s tracers): `True` if any entry differs, else `False`, in
+    NumPy; otherwise the traced mask of :func:`differs`, for :func:`nan_where`."""
+    g, o = value_now(given), value_now(own)
+    if g is UNKNOWN or o is UNKNOWN:
+        return differs(given, own)
+    o = np.asarray(o)
+    dt = np.dtype(_agree_dtype(o.dtype))
+    g, o = np.asarray(g).astype(dt), o.astype(dt)
+    with np.errstate(invalid="ignore"):
+        off = np.abs(g - o) > AGREE_ULPS * np.finfo(dt).eps * np.abs(o)
+    return bool(np.any(off & (g != o) & ~np.isnan(g)))
 
 
 def nan_where(bad, x):

@@ -47,13 +47,16 @@ __all__ = [
     "target_phi_prime",
 ]
 
-#: `(p, steps)` stages: least squares, then growing `p` towards the max norm.
 MINIMAX_SCHEDULE: tuple[tuple[float, int], ...] = (
     (2.0, 300),
     (8.0, 300),
     (32.0, 300),
     (128.0, 300),
 )
+"""`(p, steps)` stages of :func:`refit_eq44`'s minimax loss: least squares, then growing `p`
+towards the max norm.
+
+Value: `((2.0, 300), (8.0, 300), (32.0, 300), (128.0, 300))`."""
 
 
 def require_float64() -> None:

@@ -43,6 +43,10 @@ __all__ = [
 ]
 
 KINEMATICS = ("planar", "full")
+"""The kinematics of the average accepted as `kinematics=`: `"planar"` (the paper's step,
+Eq. 40) and `"full"` (without it).
+
+Value: `('planar', 'full')`."""
 _INF = math.inf
 
 
@@ -149,7 +153,7 @@ class Method:
         Calling an instance raises what :func:`jaxbc.effective_specularity` raises: `k`
         outside :meth:`k_range` (concrete; NaN under `jit`), a law or kinematics the method
         does not support (the base class supports none), `k` missing with a law name or
-        given with a law instance, non-numeric input.
+        given with a law instance whose own `k` differs, non-numeric input.
     NotImplementedError
         From :meth:`evaluate` in a subclass that supports a law but does not override it.
     """
@@ -235,10 +239,10 @@ class Method:
 
     def __call__(self, r, k=None, *, law=None, kinematics: str | None = None):
         """`jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)`,
-        the one call signature of every method; `law=None` is :meth:`default_law`."""
+        the one call signature of every method; `law=None` is :meth:`default_law` (a wall
+        model's own law, whose `k` may then be given or left out)."""
         from jaxbc._src.methods.coefficient import effective_specularity
 
-        law = self.default_law() if law is None else law
         return effective_specularity(r, k, law=law, kinematics=kinematics, method=self)
 
 
@@ -468,8 +472,11 @@ def _fitted_nu(nu):
 _ALIASES: dict[str, type[Method]] = {
     cls.name: cls for cls in (Exact, Series, Fit, Quadrature, Surrogate)
 }
-#: Names accepted for `method=`.
 METHOD_NAMES: tuple[str, ...] = ("auto", *_ALIASES)
+"""Names accepted for `method=`: `"auto"` (:func:`auto_method`) and the name of each method
+class (:class:`Exact`, :class:`Series`, :class:`Fit`, :class:`Quadrature`, :class:`Surrogate`).
+
+Value: `('auto', 'exact', 'series', 'fit', 'quadrature', 'surrogate')`."""
 
 
 def auto_method(law_kind: str, kinematics: str) -> Method:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw, k_parameter, law_kind, resolve_law
@@ -20,8 +21,10 @@ from jaxbc._src.domain import (
     check_arrays,
     check_number,
     check_range,
+    disagreement,
     in_float32,
     nan_where,
+    value_now,
 )
 from jaxbc._src.methods.base import Method, as_method, resolve_kinematics
 
@@ -30,6 +33,7 @@ __all__ = [
     "normalised_slip",
     "specularity",
     "specularity_times_slip",
+    "wall_law",
 ]
 
 
@@ -37,14 +41,50 @@ def _describe_law(law) -> str:
     return law if isinstance(law, str) else type(law).__name__
 
 
-def law_and_k(law, k: ArrayLike | None):
-    """The resolved law and `k`: `k` is given with a law name, taken from a law instance.
+def wall_law(law, method):
+    """`law`, or where it is `None` the method's default (:meth:`Method.default_law`): a wall
+    model's own law, `"rigid"` for every other method."""
+    if law is not None:
+        return law
+    return method.default_law() if isinstance(method, Method) else "rigid"
+
+
+def _first(x) -> float:
+    """The first entry of a value known now, as a Python float (for a message)."""
+    return float(np.ravel(np.asarray(value_now(x)))[0])
+
+
+def agreeing(name, given, own, law, what):
+    """`given` (beside a law instance) checked against the instance's own value `own`: a
+    mask, `True` where it is NaN or (traced) differs, for :func:`nan_where`.
 
     Raises
     ------
     ValueError
-        For `k` missing with a name, `k` given with an instance (it would be ignored), or an
-        unknown law.
+        Where the values are known now and differ beyond rounding (:func:`disagreement`).
+    """
+    bad = disagreement(given, own)
+    if bad is True:
+        raise ValueError(
+            f"{name} conflicts with law={_describe_law(law)}(...): {name} = {_first(given)!r} "
+            f"given, the law's own {what} is {_first(own)!r}. Pass the "
+            f"law instance alone (or with its own {name}), or law='rigid'/'wu' with {name}."
+        )
+    nan = jnp.isnan(jnp.asarray(given))
+    return nan if bad is False else bad | nan
+
+
+def law_and_k(law, k: ArrayLike | None):
+    """The resolved law and `k`: `k` is given with a law name, taken from a law instance.
+
+    A `k` given with a law instance must be the instance's own (to rounding): then the
+    instance's `k` is used, NaN where the given one is NaN (or, traced, differs).
+
+    Raises
+    ------
+    ValueError
+        For `k` missing with a name, `k` given with an instance and known to differ from its
+        own, or an unknown law.
     """
     law_obj = resolve_law(law)
     if isinstance(law, str):
@@ -54,12 +94,12 @@ def law_and_k(law, k: ArrayLike | None):
                 "or a law instance such as RigidBody(mu, e_w), which carries its own k."
             )
         return law_obj, k
-    if k is not None:
-        raise ValueError(
-            f"k conflicts with law={_describe_law(law)}(...): a law instance carries its own "
-            "k = 3.5*mu*(1+e_w). Pass either the instance alone, or law='rigid'/'wu' with k."
-        )
-    return law_obj, k_parameter(law_obj.mu, law_obj.e_w)
+    own = k_parameter(law_obj.mu, law_obj.e_w)
+    if k is None:
+        return law_obj, own
+    check_number("k", k)
+    bad = agreeing("k", k, own, law, "k = 3.5*mu*(1+e_w)")
+    return law_obj, nan_where(bad, jnp.asarray(own, jnp.result_type(own, float)))
 
 
 @in_float32
@@ -67,7 +107,7 @@ def effective_specularity(
     r: ArrayLike,
     k: ArrayLike | None = None,
     *,
-    law: str | CollisionLaw = "rigid",
+    law: str | CollisionLaw | None = None,
     kinematics: str | None = None,
     method: str | Method = "auto",
     nodes: int | None = None,
@@ -86,13 +126,15 @@ def effective_specularity(
         propagates.
     k : array_like, optional
         `k = (7/2) mu (1 + e_w) >= 0`, with `law` given by name. A law instance carries its
-        own `k` (`law.k`): then leave `k` out (passing both is an error). `r` and `k`
-        broadcast. `k = inf` (a wall on which no collision slides) gives the limit `g'(0)` of
-        the law (`1/7` rigid, `0.094` Wu; `phi0` for `Fit(phi0=...)`; NaN for a user law).
-    law : {"rigid", "wu"} or collision law pytree
+        own `k` (`law.k`): then leave `k` out, or give that same `k` (to rounding; another
+        is an error). `r` and `k` broadcast. `k = inf` (a wall on which no collision
+        slides) gives the limit `g'(0)` of the law (`1/7` rigid, `0.094` Wu; `phi0` for
+        `Fit(phi0=...)`; NaN for a user law).
+    law : {"rigid", "wu"} or collision law pytree, optional
         Collision law: :class:`~jaxbc.RigidBody`, :class:`~jaxbc.WuEtAl` or a user law (a
         pytree with `mu`, `e_w` and `g(psi)`). By name, only the law's shape is used
-        (`nu = 0.3` for Wu et al.).
+        (`nu = 0.3` for Wu et al.). Default: the method's own law (a wall model's, which
+        carries its `k`), `"rigid"` for every other method.
     kinematics : {"planar", "full"}, optional
         `"planar"`: the paper's step `|(u + C_y, C_z)| ~ |u + C_y|` (Eq. 40);
         `"full"`: without it. Default: the method's own (a wall model's), else `"planar"`.
@@ -134,8 +176,9 @@ def effective_specularity(
         for every method; `k > 10` for `"fit"` without `phi0` and the Wu surrogate;
         `k >= 1` for `"series"`), naming the method to use instead; a Wu et al. law with
         `nu != 0.3` for `"surrogate"` (fitted there only); `k` given together
-        with a law instance, or omitted with a law name; an unknown law, kinematics or method;
-        a method that does not support the law or kinematics; an option (`nodes`, `phi0`)
+        with a law instance and not its own, or omitted with a law name; an unknown law,
+        kinematics or method; a method that does not support the law or kinematics; an
+        option (`nodes`, `phi0`)
         the method does not take, `nodes` not a shipped rule size, a concrete `phi0`
         outside `[0, 1/7]`; in eager mode, a user law whose `g` is not finite or is
         negative at the quadrature points. Under `jit`, entries with `k` outside the
@@ -145,6 +188,7 @@ def effective_specularity(
         is finite).
     """
     check_arrays(r=r, k=k, phi0=phi0, optional=("k", "phi0"))
+    law = wall_law(law, method)
     law_obj, k = law_and_k(law, k)
     kind = law_kind(law_obj)
     kinematics = resolve_kinematics(method, kinematics)
@@ -317,7 +361,9 @@ def normalised_slip(
 
 
 def _wall_k(mu, e_w, law):
-    """`k` for a wall: from `mu` and `e_w` with a law name, or `None` (the law's own)."""
+    """`k` for a wall: from `mu` and `e_w` with a law name; with a law instance its own `k`
+    where given values agree with its own (NaN where they are NaN or, traced, differ), `None`
+    when none is given."""
     if isinstance(law, str):
         if mu is None or e_w is None:
             raise ValueError(
@@ -327,14 +373,27 @@ def _wall_k(mu, e_w, law):
         mu = check_range("mu", mu, 0.0)
         e_w = check_range("e_w", e_w, 0.0, 1.0)
         return k_parameter(mu, e_w)
-    given = [n for n, v in (("mu", mu), ("e_w", e_w)) if v is not None]
-    if given:
+    given = {"mu": mu, "e_w": e_w}
+    given = {n: v for n, v in given.items() if v is not None}
+    if not given:
+        return None
+    hi = {"mu": np.inf, "e_w": 1.0}
+    given = {n: check_range(n, v, 0.0, hi[n]) for n, v in given.items()}
+    bad = {n: disagreement(v, getattr(law, n)) for n, v in given.items()}
+    known = [n for n, b in bad.items() if b is True]
+    if known:
+        own = ", ".join(f"{n} = {_first(getattr(law, n))!r}" for n in given)
         raise ValueError(
-            f"{' and '.join(given)} conflict with law={_describe_law(law)}(...), which carries "
-            "its own mu and e_w. Pass either the law instance alone, or law='rigid'/'wu' with "
-            "mu and e_w."
+            f"{' and '.join(known)} conflict{'s' if len(known) == 1 else ''} with "
+            f"law={_describe_law(law)}(...), which carries its own mu and e_w ({own}). Pass "
+            "the law instance alone (or with its own values), "
+            "or law='rigid'/'wu' with mu and e_w."
         )
-    return None
+    mask = False
+    for n, v in given.items():
+        b = bad[n]
+        mask = mask | jnp.isnan(jnp.asarray(v)) | (False if b is False else b)
+    return nan_where(mask, k_parameter(law.mu, law.e_w))
 
 
 def _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn):
@@ -352,6 +411,7 @@ def _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn):
 
 def _spin_and_phi_prime(u_slip, theta, mu, e_w, d_p, dudn, law, method, kinematics):
     """Return `(u, phi'(u / sqrt(3 Theta), k))` with `u` the contact-corrected slip."""
+    law = wall_law(law, method)
     k = _wall_k(mu, e_w, law)
     u, theta = _contact_slip(u_slip, theta, d_p, dudn)
     r = slip_over_root(u, theta)
@@ -369,7 +429,7 @@ def specularity_times_slip(
     e_w: ArrayLike | None = None,
     d_p: ArrayLike | None = None,
     dudn: ArrayLike | None = None,
-    law: str | CollisionLaw = "rigid",
+    law: str | CollisionLaw | None = None,
     method: str | Method = "auto",
     kinematics: str | None = None,
 ) -> jax.Array:
@@ -408,7 +468,7 @@ def specularity(
     e_w: ArrayLike | None = None,
     d_p: ArrayLike | None = None,
     dudn: ArrayLike | None = None,
-    law: str | CollisionLaw = "rigid",
+    law: str | CollisionLaw | None = None,
     method: str | Method = "auto",
     kinematics: str | None = None,
 ) -> jax.Array:
@@ -427,17 +487,21 @@ def specularity(
     theta : array_like
         Granular temperature at the wall, `Theta >= 0` (m^2/s^2).
     mu : array_like, optional
-        Particle–wall friction coefficient, `mu >= 0`; required with a law name.
+        Particle–wall friction coefficient, `0 <= mu <= inf` (`mu = inf`: the wall on which
+        no collision slides, `phi' = g'(0)`, 1/7 for the rigid body); required with a law
+        name. With a law instance (a wall model's own law included) leave it out or give the
+        law's own value (to rounding; another is an error).
     e_w : array_like, optional
         Particle–wall normal restitution coefficient, `0 <= e_w <= 1`; required with a law
-        name.
+        name; with a law instance as `mu`.
     d_p : array_like, optional
         Particle diameter `> 0` (m); with `dudn` enables the spin correction.
     dudn : array_like, optional
         Normal gradient of the slip velocity at the wall, `d u_sl / dn` (1/s).
-    law : {"rigid", "wu"} or collision law pytree
-        Collision law for `phi'`. A law instance carries `mu` and `e_w`: then leave them
-        out.
+    law : {"rigid", "wu"} or collision law pytree, optional
+        Collision law for `phi'`. A law instance carries `mu` and `e_w`. Default: the
+        method's own law (a wall model's: `specularity(u, theta, method=model)`), else
+        `"rigid"`.
     method : str or jaxbc.methods.Method
         Method for `phi'` (see :func:`effective_specularity`).
     kinematics : {"planar", "full"}, optional
@@ -453,7 +517,7 @@ def specularity(
     ValueError
         For non-numeric input, concrete values out of range (`theta < 0`, `mu < 0`, `e_w`
         outside `[0, 1]`, `d_p <= 0`), `mu`/`e_w` missing with a law name or given with
-        a law instance, only one of `d_p`/`dudn`, or anything
+        a law instance whose own values differ, only one of `d_p`/`dudn`, or anything
         :func:`effective_specularity` refuses. Under `jit` such entries give NaN.
     """
     _check_wall_arrays(u_slip, theta, mu, e_w, d_p, dudn)

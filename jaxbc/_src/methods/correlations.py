@@ -28,7 +28,6 @@ __all__ = [
     "phi_prime_series",
 ]
 
-#: Eq. 44 coefficients, constant term first, at the full precision MFiX carries.
 EQ44_COEFFICIENTS = (
     -0.0012596340709032689,
     0.10645510095633175,
@@ -38,8 +37,23 @@ EQ44_COEFFICIENTS = (
     0.00008369829630479206,
     -0.000002269550565981776,
 )
-#: MFiX's slope of phi'_0 for k <= 0.2, as MFiX carries it (2/(7 pi) to 5e-11).
+"""Eq. 44's seven coefficients `a_0, ..., a_6` of `phi'_0(k) = sum_j a_j k^j`, constant term
+first, at the full precision MFiX carries.
+
+Value:
+
+    (-0.0012596340709032689,
+     0.10645510095633175,
+     -0.04281476447854031,
+     0.009759402181229842,
+     -0.0012508257938705263,
+     8.369829630479206e-05,
+     -2.269550565981776e-06)
+"""
 MFIX_LINEAR_SLOPE = 0.09094568176225006
+"""MFiX's slope of `phi'_0` for `k <= 0.2`, as MFiX carries it (`2/(7 pi)` to 5e-11).
+
+Value: `0.09094568176225006`."""
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
 
 

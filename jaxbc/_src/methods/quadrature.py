@@ -77,10 +77,10 @@ __all__ = [
 ]
 
 _DATA = json.loads(resources.files("jaxbc").joinpath("data/halfrange_gh.json").read_text())
-#: Node counts of the shipped rules.
 QUADRATURE_SIZES: tuple[int, ...] = tuple(_DATA["sizes"])
-#: Default `nodes` per `(law, kinematics)`: the cheapest shipped count meeting the accuracy
-#: targets (`benchmarks/speed_vs_error.py`).
+"""Node counts of the shipped half-range Gauss–Hermite rules, the values `nodes=` accepts.
+
+Value: `(4, 6, 8, 10, 12, 16, 20, 24, 28, 32, 40, 48, 64)`."""
 DEFAULT_NODES: dict[tuple[str, str], int] = {
     ("rigid", "planar"): 24,
     ("wu", "planar"): 24,
@@ -89,6 +89,18 @@ DEFAULT_NODES: dict[tuple[str, str], int] = {
     ("wu", "full"): 24,
     ("user", "full"): 24,
 }
+"""Default `nodes` per `(law, kinematics)`: the cheapest shipped count meeting the accuracy
+targets (`benchmarks/speed_vs_error.py`).
+
+Value:
+
+    {('rigid', 'planar'): 24,
+     ('wu', 'planar'): 24,
+     ('user', 'planar'): 24,
+     ('rigid', 'full'): 24,
+     ('wu', 'full'): 24,
+     ('user', 'full'): 24}
+"""
 
 _SQRT2 = math.sqrt(2.0)
 _SQRT3 = math.sqrt(3.0)

@@ -18,6 +18,10 @@ from jax.typing import ArrayLike
 __all__ = ["erfc_pieces", "erf_over_x", "sqrt_pos", "ERFC_PIECES_RANGE"]
 
 ERFC_PIECES_RANGE = (1.0, 6.5)
+"""The closed range of `w` on which :func:`erfc_pieces` is accurate (float64 1.3e-15,
+float32 3.9e-7 relative).
+
+Value: `(1.0, 6.5)`."""
 _L = 2.5
 
 _ERFCX_F64 = (

@@ -66,6 +66,9 @@ DA_DEFAULT = 6
 _Z_MAX = 1e6  # beyond, G = 1 to 1e-6 or better; keeps zeta^M finite in float32
 _Y_MAX = 1e9  # r a beyond which phi' ~ 1/r (zeta > Z_MAX, 1/t below float64 rounding)
 SURROGATE_LAWS = ("rigid", "wu")
+"""Law kinds with shipped surrogate coefficients.
+
+Value: `('rigid', 'wu')`."""
 _SQRT_6PI = math.sqrt(6.0 * math.pi)
 
 
@@ -323,9 +326,6 @@ def fit_surrogate(
     }
 
 
-#: Laws whose shipped coefficients come from a chain of warm-started fits (one fit from the fixed
-#: start does not reach 1e-3 for Wu et al.): stages `(dq, da, steps, final_schedule)`, the
-#: polynomial degrees in `x` zero-padded from the previous stage.
 FIT_CHAINS: dict[str, tuple] = {
     "wu": (
         (6, 8, 400, None),  # from the fixed start, with continuation in k_max
@@ -336,6 +336,9 @@ FIT_CHAINS: dict[str, tuple] = {
         (10, 12, 1000, ((64.0, 1000), (256.0, 1000), (1024.0, 1000))),
     )
 }
+"""Laws whose shipped coefficients come from a chain of warm-started fits (one fit from the
+fixed start does not reach 1e-3 for Wu et al.): stages `(dq, da, steps, final_schedule)`,
+the polynomial degrees in `x` zero-padded from the previous stage."""
 
 
 def _pad(params, dq, da):

@@ -67,7 +67,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.collision import k_parameter, law_kind
-from jaxbc._src.domain import check_choice, in_float32, is_concrete, nan_where
+from jaxbc._src.domain import (
+    check_choice,
+    differs,
+    disagreement,
+    in_float32,
+    is_concrete,
+    nan_where,
+)
 from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
@@ -461,6 +468,28 @@ def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
 # The model
 
 
+def _short_repr(law) -> str:
+    """`RigidBody(mu=0.3, e_w=0.9)`: a law with its scalar parameters as numbers (arrays by
+    shape, traced ones as such); a law that is no dataclass by its own `repr`."""
+    if not dataclasses.is_dataclass(law):
+        return repr(law)
+    parts = []
+    for f in dataclasses.fields(law):
+        v = getattr(law, f.name)
+        if not is_concrete(v):
+            s = "traced"
+        elif isinstance(v, (str, bool)) or v is None:
+            s = repr(v)
+        elif np.ndim(v) == 0 and np.asarray(v).dtype.kind in "iuf":
+            s = repr(np.asarray(v).item())
+        elif np.ndim(v):
+            s = f"array{np.shape(v)}"
+        else:
+            s = repr(v)
+        parts.append(f"{f.name}={s}")
+    return f"{type(law).__name__}({', '.join(parts)})"
+
+
 def _float_r(r):
     r = jnp.asarray(r)
     if not jnp.issubdtype(r.dtype, jnp.floating):
@@ -514,8 +543,12 @@ class WallModel(Method):
         certified.
     law : pytree
         The collision law the model was built for (its leaves are leaves of the model).
-    pieces, terms : int
-        Static sizes (from `rtol` alone).
+    pieces : int
+        Pieces of `[0, R_T]` (static, from `rtol` alone, `SIZES`); the tail `|r| >= R_T` is
+        one more series, so the model has `pieces + 1` series (the rows of `coef`): 20 + 1
+        at the default `rtol` of float64.
+    terms : int
+        Chebyshev terms of each series (static, from `rtol` alone).
     kinematics : str
         `"planar"` or `"full"`.
     rtol : float
@@ -545,6 +578,16 @@ class WallModel(Method):
     kinematics: str
     rtol: float
     method: str
+
+    def __repr__(self) -> str:
+        # short: the wall and the model's sizes and certificate, not the coefficient array
+        err = self.max_rel_error
+        err_s = f"{float(np.asarray(err)):.2g}" if is_concrete(err) else "traced"
+        return (
+            f"WallModel(law={_short_repr(self.law)}, kinematics={self.kinematics!r}, "
+            f"rtol={self.rtol:g}, pieces={self.pieces} (+ tail), terms={self.terms}, "
+            f"method={self.method!r}, max_rel_error={err_s})"
+        )
 
     @in_float32(follow=("r",))
     def phi(self, r):
@@ -592,7 +635,7 @@ class WallModel(Method):
             )
         if by_name:
             law = dataclasses.replace(law, mu=self.law.mu, e_w=self.law.e_w)
-            if is_concrete(k) and not np.all(np.asarray(k) == np.asarray(_k(self.law))):
+            if disagreement(k, _k(self.law)) is True:  # equal to rounding: accepted
                 raise ValueError(
                     f"k conflicts with this wall model, built for k = {float(_k(self.law)):.6g} "
                     f"({self.law!r}); build one for that wall with jaxbc.wall_model(...)."
@@ -611,7 +654,7 @@ class WallModel(Method):
     def evaluate(self, r, k, law, kinematics):
         """`self(r)`; NaN where `k` is not this wall's (a traced law cannot be compared)."""
         k_self = jnp.asarray(_k(self.law), r.dtype)
-        return nan_where(k != k_self, self.phi(r))
+        return nan_where(differs(k, k_self), self.phi(r))
 
     def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
         """`(phi', d phi'/dr, d phi'/dk)` in one pass (one piece lookup, both series); NaN
@@ -623,7 +666,7 @@ class WallModel(Method):
             with_r,
         )  # fmt: skip
         gain = self.gain.astype(dt)
-        phi = nan_where(k != jnp.asarray(_k(self.law), dt), gain * phi)
+        phi = nan_where(differs(k, jnp.asarray(_k(self.law), dt)), gain * phi)
         dr = None if dr is None else gain * dr
         return phi, dr, (jnp.zeros_like(phi) if with_k else None)
 

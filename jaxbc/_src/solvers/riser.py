@@ -147,6 +147,9 @@ __all__ = [
 ]
 
 DRAG = ("wen_yu", "gidaspow", "gidaspow_blend")
+"""Gas–solid drag correlations accepted as `drag=`.
+
+Value: `('wen_yu', 'gidaspow', 'gidaspow_blend')`."""
 
 
 @pytree(meta=("drag", "damping"))

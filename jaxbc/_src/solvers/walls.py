@@ -266,7 +266,8 @@ def check_specs(specs: Sequence[Spec]) -> Any:
             below = a <= lo if spec.lo_open else a < lo
             above = a >= hi if spec.hi_open else a > hi
             if below or above:
-                where = _range(lo, hi, spec.lo_open, spec.hi_open)
+                # a solver's inputs are finite (refused above): an unbounded end is open
+                where = _range(lo, hi, spec.lo_open, spec.hi_open or hi == np.inf)
                 hint = f" {spec.hint}" if spec.hint else ""
                 raise ValueError(f"{spec.name} must lie in {where}; got {a.item()!r}.{hint}")
             continue
