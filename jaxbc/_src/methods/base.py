@@ -483,7 +483,7 @@ def auto_method(law_kind: str, kinematics: str) -> Method:
     """The method `method="auto"` picks: the most accurate one for the law and kinematics.
 
     `Exact()` for the rigid body with the planar step (exact to rounding); `Quadrature()`
-    otherwise (at its default nodes 6.8e-12 rigid planar, 3.2e-12 Wu planar, 2.5e-10 full
+    otherwise (at its default nodes 6.9e-12 rigid planar, 3.2e-12 Wu planar, 2.5e-10 full
     kinematics).
 
     Parameters

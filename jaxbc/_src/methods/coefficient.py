@@ -144,7 +144,7 @@ def effective_specularity(
         * `"exact"` / :class:`~jaxbc.methods.Exact`: closed form, rigid law, planar step,
           all `k >= 0`; exact to rounding.
         * `"quadrature"` / :class:`~jaxbc.methods.Quadrature`: any law, both kinematics,
-          all `k >= 0`; at the default nodes 6.8e-12 (rigid planar), 3.2e-12 (Wu
+          all `k >= 0`; at the default nodes 6.9e-12 (rigid planar), 3.2e-12 (Wu
           planar), 2.5e-10 (full kinematics).
         * `"surrogate"` / :class:`~jaxbc.methods.Surrogate`: smooth fitted expression,
           planar, rigid (all `k`; 5.3e-4 for `0.01 <= k <= 10`, 3.3e-3 to `k = 1000`)
