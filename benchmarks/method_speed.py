@@ -47,9 +47,11 @@ def main() -> None:
             x, y, law=law, kinematics=kin, nodes=24
         )
         rows.append(jax_row(f"quadrature {law} {kin} n=24", f, r, k, lref, law_pts, a.repeats))
+    # the exact row is its own reference here (4.4e-16 from mpmath: tests/test_doc_figures.py)
+    err = lambda row: "-" if row is rows[0] else f"{row['max_rel_err']:.2g}"  # noqa: E731
     for row in rows:
         print(
-            f"{row['method']:32s} err {row['max_rel_err']:.2g}  values/s {row['values_per_s']:.2g}"
+            f"{row['method']:32s} err {err(row)}  values/s {row['values_per_s']:.2g}"
             f"  values+partials/s {row['values_grads_per_s']:.2g}"
             f"  ({row['values_per_s'] / rows[0]['values_per_s']:.3g}x exact)",
             flush=True,

@@ -62,7 +62,8 @@ def test_wall_model_given_values_must_be_its_own(wu_model):
     # traced: NaN where the given value differs, the model's value where it agrees
     f = jax.jit(lambda mu: jaxbc.specularity(0.5, 0.01, mu=mu, method=m))
     got = np.asarray(f(jnp.asarray([0.3, 0.4])))
-    assert got[0] == float(jaxbc.specularity(0.5, 0.01, method=m)) and np.isnan(got[1])
+    want = float(jaxbc.specularity(0.5, 0.01, method=m))  # eager: another fusion, an ulp apart
+    assert got[0] == pytest.approx(want, rel=4 * np.finfo(np.float64).eps) and np.isnan(got[1])
 
 
 def test_wall_model_pieces_and_short_repr(wu_model):
@@ -129,3 +130,17 @@ def test_mu_inf_is_in_the_domain_and_the_message_says_so():
         jaxbc.specularity(0.5, 0.01, mu=-1.0, e_w=0.9)
     with pytest.raises(ValueError, match=r"^e_w must lie in \[0, 1\]"):
         jaxbc.specularity(0.5, 0.01, mu=0.3, e_w=1.5)
+
+
+def test_wall_models_page_snippet_runs():
+    # docs/wall_models.md's first example, as a user pastes it (it used an undefined `r`)
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "wall_models.md").read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    ns: dict = {}
+    exec(compile(code, "docs/wall_models.md", "exec"), ns)  # noqa: S102
+    model = ns["model"]
+    np.testing.assert_array_equal(np.asarray(ns["phi_p"]), np.asarray(model.phi(ns["r"])))
+    assert float(ns["phi"]) == float(jaxbc.specularity(0.5, 0.01, law=model.law, method=model))

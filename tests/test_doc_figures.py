@@ -108,7 +108,7 @@ _README_TABLE = [  # the methods table, in the README and in docs/methods.md
 FIGURES = [
     *[("README.md", *f) for f in _README_TABLE],
     *[("docs/methods.md", *f) for f in _README_TABLE],
-    ("README.md", r"itself " + NUM + " from 32-digit mpmath", exact_vs_mpmath, ()),
+    ("README.md", r"itself " + NUM + " from 40-digit mpmath", exact_vs_mpmath, ()),
     ("README.md", r"mpmath \(" + NUM + " exact", reference_bound, ("exact", "planar")),
     ("README.md", r"mpmath \(1e-15 exact, " + NUM + " Wu planar", reference_bound,
      ("known", "planar")),
