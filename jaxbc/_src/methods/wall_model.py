@@ -631,14 +631,16 @@ class WallModel(Method):
         """
         if type(law) is not type(self.law):
             raise ValueError(
-                f"this wall model was built for {self.law!r}; it cannot evaluate {law!r}."
+                f"this wall model was built for {_short_repr(self.law)}; it cannot evaluate "
+                f"{_short_repr(law)}."
             )
         if by_name:
             law = dataclasses.replace(law, mu=self.law.mu, e_w=self.law.e_w)
             if disagreement(k, _k(self.law)) is True:  # equal to rounding: accepted
                 raise ValueError(
-                    f"k conflicts with this wall model, built for k = {float(_k(self.law)):.6g} "
-                    f"({self.law!r}); build one for that wall with jaxbc.wall_model(...)."
+                    f"k conflicts with this wall model, built for k = {float(_k(self.law))!r} "
+                    f"({_short_repr(self.law)}); build one for that wall with "
+                    "jaxbc.wall_model(...)."
                 )
         mine = jax.tree_util.tree_leaves(self.law)
         theirs = jax.tree_util.tree_leaves(law)
@@ -647,8 +649,8 @@ class WallModel(Method):
             np.array_equal(np.asarray(a), np.asarray(b)) for a, b in pairs
         ):
             raise ValueError(
-                f"this wall model was built for {self.law!r}, not {law!r}: build one for that "
-                "wall with jaxbc.wall_model(law, kinematics=...)."
+                f"this wall model was built for {_short_repr(self.law)}, not {_short_repr(law)}: "
+                "build one for that wall with jaxbc.wall_model(law, kinematics=...)."
             )
 
     def evaluate(self, r, k, law, kinematics):
@@ -797,8 +799,8 @@ def _check_k(law):
         kv = np.asarray(k)
         if not (np.all(np.isfinite(kv)) and np.all(kv >= 0) and np.all(kv <= K_MAX)):
             raise ValueError(
-                f"k = (7/2) mu (1 + e_w) = {float(np.ravel(kv)[0])!r} of law {law!r} is outside "
-                f"[0, {K_MAX:g}], the walls a wall model is built for; use "
+                f"k = (7/2) mu (1 + e_w) = {float(np.ravel(kv)[0])!r} of law {_short_repr(law)} is "
+                f"outside [0, {K_MAX:g}], the walls a wall model is built for; use "
                 "effective_specularity with the exact method or quadrature for such a wall."
             )
 
