@@ -55,7 +55,9 @@ def test_wall_model_given_values_must_be_its_own(wu_model):
     m = wu_model
     with pytest.raises(ValueError, match=r"mu conflicts with law=WuEtAl.*mu = 0\.3"):
         jaxbc.specularity(0.5, 0.01, mu=0.4, method=m)
-    with pytest.raises(ValueError, match=r"k conflicts with law=WuEtAl.*k = 2\.0 given"):
+    with pytest.raises(
+        ValueError, match=r"k conflicts with law=WuEtAl.*k = 2 given, the law's own .* is 1\.995"
+    ):
         m(0.5, 2.0)
     with pytest.raises(ValueError, match=r"e_w conflicts with law=WuEtAl"):
         jaxbc.granular_energy_flux(0.5, 0.01, 0.3, rho_p=2500.0, alpha_max=0.65, e_w=0.8, method=m)

@@ -49,9 +49,10 @@ def wall_law(law, method):
     return method.default_law() if isinstance(method, Method) else "rigid"
 
 
-def _first(x) -> float:
-    """The first entry of a value known now, as a Python float (for a message)."""
-    return float(np.ravel(np.asarray(value_now(x)))[0])
+def _first(x) -> str:
+    """The first entry of a value known now, for a message: 6 significant digits
+    (`k = 1.995`, not `1.9949999999999999`)."""
+    return f"{float(np.ravel(np.asarray(value_now(x)))[0]):.6g}"
 
 
 def agreeing(name, given, own, law, what):
@@ -65,9 +66,12 @@ def agreeing(name, given, own, law, what):
     """
     bad = disagreement(given, own)
     if bad is True:
+        g, o = _first(given), _first(own)
+        if g == o:  # equal to 6 digits: show all of them
+            g, o = (repr(float(np.ravel(np.asarray(value_now(x)))[0])) for x in (given, own))
         raise ValueError(
-            f"{name} conflicts with law={_describe_law(law)}(...): {name} = {_first(given)!r} "
-            f"given, the law's own {what} is {_first(own)!r}. Pass the "
+            f"{name} conflicts with law={_describe_law(law)}(...): {name} = {g} "
+            f"given, the law's own {what} is {o}. Pass the "
             f"law instance alone (or with its own {name}), or law='rigid'/'wu' with {name}."
         )
     nan = jnp.isnan(jnp.asarray(given))
@@ -382,7 +386,7 @@ def _wall_k(mu, e_w, law):
     bad = {n: disagreement(v, getattr(law, n)) for n, v in given.items()}
     known = [n for n, b in bad.items() if b is True]
     if known:
-        own = ", ".join(f"{n} = {_first(getattr(law, n))!r}" for n in given)
+        own = ", ".join(f"{n} = {_first(getattr(law, n))}" for n in given)
         raise ValueError(
             f"{' and '.join(known)} conflict{'s' if len(known) == 1 else ''} with "
             f"law={_describe_law(law)}(...), which carries its own mu and e_w ({own}). Pass "

@@ -638,7 +638,7 @@ class WallModel(Method):
             law = dataclasses.replace(law, mu=self.law.mu, e_w=self.law.e_w)
             if disagreement(k, _k(self.law)) is True:  # equal to rounding: accepted
                 raise ValueError(
-                    f"k conflicts with this wall model, built for k = {float(_k(self.law))!r} "
+                    f"k conflicts with this wall model, built for k = {float(_k(self.law)):.6g} "
                     f"({_short_repr(self.law)}); build one for that wall with "
                     "jaxbc.wall_model(...)."
                 )
