@@ -97,7 +97,7 @@ def test_mc_errors():
     key = jax.random.PRNGKey(0)
     with pytest.raises(ValueError, match="k is required"):
         MonteCarlo(key, n_samples=1000)(1.0, law="rigid")
-    with pytest.raises(ValueError, match=r"k must lie in \[0, inf\); got -1.0"):
+    with pytest.raises(ValueError, match=r"k must lie in \[0, inf\]; got -1.0"):
         MonteCarlo(key, n_samples=1000).estimate(1.0, -1.0)
     for bad in (0, -4, 2, 2.5, 1e6, True, "1000"):
         with pytest.raises(ValueError, match=r"n_samples must be an integer >= 4"):
