@@ -134,11 +134,10 @@ def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
     def forward(c_prev, blocks):
         lo, di, up = blocks
         s = di - lo @ c_prev
-        lu, _, perm = jax.lax.linalg.lu(s)
-        x = jax.lax.linalg.triangular_solve(
-            lu, eye[perm], left_side=True, lower=True, unit_diagonal=True
-        )
-        inv = jax.lax.linalg.triangular_solve(lu, x, left_side=True, lower=False)
+        # lu_factor/lu_solve: the same LAPACK factorisation; lax.linalg.lu's permutation
+        # and triangular solves on the identity cost 15x more at k = 144 (a duct's two grid
+        # lines), the same at k <= 8
+        inv = jax.scipy.linalg.lu_solve(jax.scipy.linalg.lu_factor(s), eye)
         c_new = inv @ up
         return c_new, (inv, c_new, s)
 
