@@ -219,24 +219,61 @@ def _built_k(law, dtype):
 
 
 def _geometry(law, dtype):
-    """`(a, s_T)` of this wall: the tail scale and `asinh(R_T)`, held fixed in derivatives
-    (the nodes do not move with the law; its derivative is that of the values at the nodes)."""
+    """`(a, s_T)` of this wall: the tail scale and `s_T = tau(R_T)` (the pieces' variable at
+    the tail start), held fixed in derivatives (the nodes do not move with the law; its
+    derivative is that of the values at the nodes). `a` is taken at the tail start as the
+    pieces' ends place it, so that `q = Q_TAIL` there."""
     k = jnp.asarray(_k(law), dtype)
     ps = _psi_ref(law)
     if ps is not None:
         k = k * jnp.maximum(jnp.asarray(ps, dtype) / 7.0, 1.0)
-    h = jnp.sqrt(1.0 + k * k)
-    h = jax.lax.stop_gradient(h)
-    return ALPHA * h, jnp.arcsinh(R_TAIL * h)
+    h = jax.lax.stop_gradient(jnp.sqrt(1.0 + k * k))
+    s_top = jax.lax.stop_gradient(_tau(R_TAIL * h))
+    return (ALPHA / R_TAIL) * _tau_inverse(s_top, jnp), s_top
 
 
 # --------------------------------------------------------------------------------------------
 # Evaluation
 
 
+#: `L(t) = t (C0 + (1 - C0) t)` on `[0, 1]`: `tau`'s part between powers of two.
+_C0 = 4.0 / 3.0
+
+
+def _tau(ra):
+    """`tau(|r|) = e + L(m - 1)` with `1 + |r| = 2^e m`, `1 <= m < 2` (the float's exponent and
+    mantissa, read from its bits): a cheap stand-in for `log2(1 + |r|)`, continuous and
+    increasing, `tau(0) = 0`, exact at `|r| = 2^e - 1`. `C0 = 4/3` makes
+    `d tau / d log(1 + |r|) = L'(t) m` range over `[4/3, 3/2]` (against `[1, 2]` for the
+    linear `L`), so pieces equal in `tau` are within 6% of equal in `log(1 + |r|)`: as
+    `asinh |r|`, `|r|` near 0 and `log |r|` far away, resolving both scales of every wall.
+    `inf` and NaN give `tau` of order 1000 (the tail). Not differentiable (bits): it only
+    chooses the piece."""
+    y = 1.0 + ra
+    fi = jnp.finfo(y.dtype)
+    nm = fi.nmant
+    ity = jnp.int64 if fi.bits == 64 else jnp.int32
+    bits = jax.lax.bitcast_convert_type(y, ity)
+    bias = fi.maxexp - 1
+    # the exponent as int32 (AVX2 converts int32, not int64, to float in vector registers)
+    e = jax.lax.shift_right_logical(bits, ity(nm)).astype(jnp.int32) - bias
+    m = jax.lax.bitcast_convert_type((bits & ity((1 << nm) - 1)) | ity(bias << nm), y.dtype)
+    t = m - 1.0
+    return e.astype(y.dtype) + t * (_C0 + (1.0 - _C0) * t)
+
+
+def _tau_inverse(s, xp=jnp):
+    """`|r|` with `tau(|r|) = s` (`s >= 0`): `2^e (1 + t) - 1`, `e = floor(s)`, `L(t) = s - e`
+    (the root of a quadratic, in its form without cancellation)."""
+    e = xp.floor(s)
+    f = s - e
+    t = 2.0 * f / (_C0 + xp.sqrt(_C0 * _C0 + 4.0 * (1.0 - _C0) * f))
+    return xp.exp2(e) * (1.0 + t) - 1.0
+
+
 def _piece_ends(s_top, pieces, xp=jnp):
-    """`(r_1, ..., r_P)`, `r_p = sinh(p s_T / P)`: the ends of the pieces (equal in
-    `s = asinh |r|`, `r_P = R_T`), and `(g_p, h_p)`, `p = 1..P-1`, of the Moebius map
+    """`(r_1, ..., r_P)`, `r_p = tau^-1(p s_T / P)`: the ends of the pieces (equal in
+    `tau(|r|)`, `r_P = R_T`), and `(g_p, h_p)`, `p = 1..P-1`, of the Moebius map
     `x = h_p (|r| - g_p)/(|r| + g_p)` of piece `p` onto `[-1, 1]`: `g_p = sqrt(r_p r_{p+1})`,
     `h_p = (sqrt(r_{p+1}) + sqrt(r_p))/(sqrt(r_{p+1}) - sqrt(r_p))`. A function of `log |r|` on
     a piece of ratio `rho = r_{p+1}/r_p` then converges like a series in `x` with its
@@ -245,11 +282,19 @@ def _piece_ends(s_top, pieces, xp=jnp):
     `asinh`.
     `xp`: `jax.numpy`, or `numpy` for the exporters (float64 whatever JAX's x64 setting)."""
     p = xp.arange(1, pieces + 1, dtype=s_top.dtype)
-    ends = xp.sinh(p * (s_top / pieces))
+    ends = _tau_inverse(p * (s_top / pieces), xp)
     sq = xp.sqrt(ends)
     g = sq[:-1] * sq[1:]
     h = (sq[1:] + sq[:-1]) / (sq[1:] - sq[:-1])
     return ends, g, h
+
+
+def _piece_index(ra, s_top, pieces):
+    """The piece of each `ra = |r|`: `floor(tau(|r|) P / s_T)` in `[0, P]` (`P`: the tail), a
+    few operations whatever `P` (the same piece as comparing `|r|` with the ends `r_p`, but
+    for points within rounding of an end, where both pieces' series agree)."""
+    v = (_tau(ra) * (pieces / s_top)).astype(jnp.int32)  # tau >= 0 and finite: a floor
+    return jnp.minimum(v, pieces)
 
 
 def _pick(table, idx):
@@ -258,28 +303,46 @@ def _pick(table, idx):
     return jnp.take(table, idx, mode="clip")
 
 
+def _maps(a, s_top, pieces):
+    """`(D, H, K)`, `(P + 1,)` each: the local variable of row `p` is `x = H_p + K_p d`,
+    `d = 1/(|r| + D_p)`. Pieces `1..P-1`: the Moebius map `h (|r| - g)/(|r| + g)`
+    (`D = g`, `H = h`, `K = -2 h g`); the tail: `x = 1 - 2 q / Q_TAIL` with
+    `q = 1/(1 + |r|/a) = a d` (`D = a`, `H = 1`, `K = -2 a / Q_TAIL`), so one division per
+    point serves both and `r = inf` gives `d = 0`, `x = 1`, `q = 0` without `inf/inf`. Row 0
+    (the first piece, a series in `(r/r_1)^2`) holds finite stand-ins."""
+    _, g, h = _piece_ends(s_top, pieces)
+    one = jnp.ones((1,), g.dtype)
+    D = jnp.concatenate([one, g, a[None]])
+    H = jnp.concatenate([one, h, one])
+    K = jnp.concatenate([0.0 * one, -2.0 * h * g, (-2.0 / Q_TAIL) * a[None]])
+    return D, H, K
+
+
+def _materialise(table):
+    """`table`, computed once: a product with the identity, which XLA does not fuse into the
+    elementwise loop (a table fused into a gather is recomputed at every point: its divisions
+    and square roots made the lookup 10x slower than the series)."""
+    return table @ jnp.eye(table.shape[-1], dtype=table.dtype)
+
+
 def _locate(ra, a, s_top, pieces):
-    """`(x, idx, inner, first, gp, hp, q)` at `ra = |r|`: the local Chebyshev variable of each
-    point's piece, the piece's index (`P` for the tail; from comparisons `|r| >= r_p`, no
-    `asinh`), whether it is an inner piece (`|r| < R_T`) or the first one, the Moebius
-    parameters of its piece and the tail's `q`."""
+    """`(x, idx, inner, first, d, q)` at `ra = |r|`: the local Chebyshev variable of each
+    point's piece, the piece's index (`P` for the tail; by arithmetic, `_piece_index`),
+    whether it is an inner piece (`|r| < R_T`) or the first one, `d = 1/(|r| + D_p)` of its
+    map (`_maps`) and the tail's `q` (1 in the pieces)."""
     P = pieces
-    ends, g, h = _piece_ends(s_top, P)
-    inner = ra < ends[P - 1]  # False for r = inf and for NaN (NaN propagates through x anyway)
-    first = ra < ends[0]
-    idx = sum((ra >= ends[p]).astype(jnp.int32) for p in range(P))  # NaN: 0, x is NaN
-    one = jnp.ones((1,), ra.dtype)
-    # pieces 1..P-1: (g, h) of the piece (piece 0 and the tail: harmless finite stand-ins)
-    gp = _pick(jnp.concatenate([one, g, one]), idx)
-    hp = _pick(jnp.concatenate([one, h, one]), idx)
-    rm = jnp.where(inner & ~first, ra, 0.0)  # finite in every branch (double where)
-    xm = hp * (rm - gp) / (rm + gp)
+    D, H, K = _materialise(jnp.stack(_maps(a, s_top, P)))
+    r1 = _piece_ends(s_top, P)[0][0]
+    idx = _piece_index(ra, s_top, P)  # r = inf and NaN: the tail (NaN propagates through d)
+    inner = idx < P
+    first = idx == 0
+    d = 1.0 / (ra + _pick(D, idx))
+    x = _pick(H, idx) + _pick(K, idx) * d
     # the first piece in (r/r_1)^2: phi' is even in r, so d phi'/dr = 0 at r = 0
-    u = ra / ends[0]
-    x = jnp.where(first, 2.0 * u * u - 1.0, xm)
-    q = 1.0 / (1.0 + ra / a)  # 0 at r = inf
-    x = jnp.where(inner, x, 1.0 - q * (2.0 / Q_TAIL))
-    return x, idx, inner, first, gp, hp, q
+    c = 2.0 / (r1 * r1)
+    x = jnp.where(first, c * (ra * ra) - 1.0, x)
+    q = jnp.where(inner, 1.0, a * d)  # 0 at r = inf
+    return x, idx, inner, first, d, q
 
 
 def _clenshaw(coef, x, idx):
@@ -294,9 +357,8 @@ def _clenshaw(coef, x, idx):
 
 def _series(coef, ra, a, s_top, pieces):
     """`phi'` at `ra = |r|` from the piecewise series `coef` (`(pieces + 1, N)`)."""
-    x, idx, inner, _, _, _, q = _locate(ra, a, s_top, pieces)
-    S = _clenshaw(coef, x, idx)
-    return jnp.where(inner, S, S * q)
+    x, idx, _, _, _, q = _locate(ra, a, s_top, pieces)
+    return _clenshaw(coef, x, idx) * q
 
 
 @functools.cache
@@ -326,25 +388,30 @@ def _derivative_coef(coef, pieces):
 
 def _slopes(coef, ra, a, s_top, pieces, with_s=True):
     """`(d phi'/d|r|, d phi'/da, d phi'/ds_T)` at `ra`, from the derivative series."""
-    x, idx, inner, first, gp, hp, q = _locate(ra, a, s_top, pieces)
+    x, idx, inner, first, d, q = _locate(ra, a, s_top, pieces)
     Sd = _clenshaw(_derivative_coef(coef, pieces), x, idx)
     ends = _piece_ends(s_top, pieces)[0]
     fin = jnp.isfinite(ra)
     ra_f = jnp.where(fin, ra, 0.0)
-    rm = jnp.where(inner & ~first, ra, 0.0)
-    den = 1.0 / (rm + gp)
-    # dx/d|r|: 4 |r| / r_1^2 in the first piece, 2 h g / (|r| + g)^2 in the others
-    dx = jnp.where(first, 4.0 * ra_f / (ends[0] * ends[0]), 2.0 * hp * gp * den * den)
-    # tail: d phi'/d rho = q^2 Sd, rho = |r|/a
-    d_ra = jnp.where(inner, Sd * dx, Sd * (q * q) / a)
+    # dx/d|r|: 4 |r| / r_1^2 in the first piece, -K d^2 in the others (2 h g / (|r| + g)^2)
+    K = _pick(_maps(a, s_top, pieces)[2], idx)
+    dx = jnp.where(first, 4.0 * ra_f / (ends[0] * ends[0]), -K * d * d)
+    # tail: d phi'/d rho = q^2 Sd, rho = |r|/a, q = a d
+    d_ra = jnp.where(inner, Sd * dx, Sd * (a * d * d))
     d_a = jnp.where(inner | ~fin, 0.0, -Sd * (q * q) * (ra_f / a) / a)
     if not with_s:
         return d_ra, d_a, None
     # d x/d s_T through the pieces' ends (x at fixed |r|): r_1 in the first piece, (g, h) after
+    _, g, h = _piece_ends(s_top, pieces)
     dends, dg, dh = jax.jvp(lambda s: _piece_ends(s, pieces), (s_top,), (jnp.ones_like(s_top),))[1]
     zero = jnp.zeros((1,), ra.dtype)
+    one = jnp.ones((1,), ra.dtype)
+    gp = _pick(jnp.concatenate([one, g, one]), idx)
+    hp = _pick(jnp.concatenate([one, h, one]), idx)
     gd = _pick(jnp.concatenate([zero, dg, zero]), idx)
     hd = _pick(jnp.concatenate([zero, dh, zero]), idx)
+    rm = jnp.where(inner & ~first, ra, 0.0)
+    den = 1.0 / (rm + gp)
     u = jnp.where(first, ra, 0.0) / ends[0]
     dx_s0 = -4.0 * u * u * (dends[0] / ends[0])
     dx_sm = -2.0 * hp * rm * den * den * gd + (rm - gp) * den * hd
@@ -428,32 +495,22 @@ def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
     is the faster one."""
     P = pieces
     ra, sign = _abs_and_sign(r)
-    ends, g, h = _piece_ends(s_top, P)
-    idx = jnp.sum((ra[..., None] >= ends).astype(jnp.int32), axis=-1)  # NaN: 0, x is NaN
-    first = idx == 0
-    inner = idx < P
-    one = jnp.ones((1,), ra.dtype)
-    gp = _pick(jnp.concatenate([one, g, one]), idx)
-    hp = _pick(jnp.concatenate([one, h, one]), idx)
-    rm = jnp.where(inner & ~first, ra, 0.0)
-    den = 1.0 / (rm + gp)
-    u = jnp.where(first, ra, 0.0) / ends[0]
-    q = 1.0 / (1.0 + ra / a)  # 0 at r = inf
-    x = jnp.where(inner, hp * (rm - gp) * den, 1.0 - q * (2.0 / Q_TAIL))
-    x = jnp.where(first, 2.0 * u * u - 1.0, x)
+    x, idx, inner, first, d, q = _locate(ra, a, s_top, P)
     n = coef.shape[-1]
     cos = jnp.cos(jnp.arccos(jnp.clip(x, -1.0, 1.0))[..., None] * jnp.arange(n, dtype=ra.dtype))
     if not slope:
         S = jnp.sum(jnp.take(coef, idx, axis=0, mode="clip") * cos, axis=-1)
-        return jnp.where(inner, S, S * q), None
+        return S * q, None
     table = jnp.stack([coef, _derivative_coef(coef, P)], axis=1)  # (P + 1, 2, N)
     S = jnp.sum(jnp.take(table, idx, axis=0, mode="clip") * cos[..., None, :], axis=-1)
     S, Sd = S[..., 0], S[..., 1]
-    # dx/d|r|: 4 |r| / r_1^2 in the first piece, 2 h g / (|r| + g)^2 in the others; the tail
-    # d phi'/d rho = q^2 Sd, rho = |r|/a
-    dx = jnp.where(first, 4.0 * u / ends[0], 2.0 * hp * gp * den * den)
-    phi = jnp.where(inner, S, S * q)
-    d_ra = jnp.where(inner, Sd * dx, Sd * (q * q) / a)
+    # dx/d|r|: 4 |r| / r_1^2 in the first piece, -K d^2 in the others; the tail
+    # d phi'/d rho = q^2 Sd, rho = |r|/a, q = a d
+    r1 = _piece_ends(s_top, P)[0][0]
+    K = _pick(_maps(a, s_top, P)[2], idx)
+    dx = jnp.where(first, 4.0 * jnp.where(first, ra, 0.0) / (r1 * r1), -K * d * d)
+    phi = S * q
+    d_ra = jnp.where(inner, Sd * dx, Sd * (a * d * d))
     return phi, d_ra * sign
 
 
