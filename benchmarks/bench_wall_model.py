@@ -9,6 +9,12 @@ and of value + d/dr, with the exact method (jaxbc, rigid body, planar) and NumPy
 `scipy.special.owens_t` on the closed form measured in the same run as baselines (their
 errors against the exact method are printed too). Medians of `--repeats`.
 
+First, the floor case: rigid planar at `rtol = 1e-13` on `--n` points uniform in [1e-3, 10]
+(what a solver's walls see): the same ratios, the model's elementwise operations per point
+(counted in the compiled HLO, load-independent) and the fraction of this CPU's measured peak
+(benchmarks/peak.py: a matrix product's FLOP/s, STREAM triad) the value reaches, in float64
+and float32 (the same model evaluated at float32 points).
+
 `--calibrate` instead prints the largest certified error over `k` in [0, 1e4] of each size of
 `SIZES` for every law and kinematics, the data behind `jaxbc._src.methods.wall_model.SIZES`.
 
@@ -28,6 +34,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+import peak  # noqa: E402  (benchmarks/peak.py, beside this script)
 
 from jaxbc import wall_model  # noqa: E402
 from jaxbc._src.methods import wall_model as wm  # noqa: E402
@@ -121,6 +128,80 @@ def calibrate():
                 )
 
 
+def floor_case(n, repeats):
+    """Rigid planar, rtol 1e-13, `n` points uniform in [1e-3, 10]: ratios against the exact
+    method and NumPy + owens_t, value + d/dr and jvp over the value, operations per point and
+    the fraction of the measured peak, float64 and float32."""
+    rng = np.random.default_rng(1)
+    r = rng.uniform(1e-3, 10.0, n)
+    k = 3.5 * MU * (1 + E)
+    model = wall_model(make_law("rigid"), rtol=1e-13)
+    rj, kj = jnp.asarray(r), jnp.full(n, k)
+    exact = jax.jit(phi_prime_exact)
+    val = jax.jit(model.__call__)
+    vd = jax.jit(model.value_and_derivative)
+    jvp = jax.jit(lambda x: jax.jvp(model, (x,), (jnp.ones_like(x),)))
+    grad = jax.jit(jax.vmap(jax.grad(model)))
+    for f in (val, vd, jvp, grad):
+        jax.block_until_ready(f(rj))
+    jax.block_until_ready(exact(rj, kj))
+    t_exact = median_time(lambda: exact(rj, kj), repeats)
+    t_np = median_time(lambda: phi_numpy(r, np.full(n, k)), max(3, repeats // 2))
+    t_val = median_time(lambda: val(rj), repeats)
+    t_vd = median_time(lambda: vd(rj), repeats)
+    t_jvp = median_time(lambda: jvp(rj), repeats)
+    t_grad = median_time(lambda: grad(rj), repeats)
+    err = float(np.max(np.abs(np.asarray(val(rj)) / np.asarray(exact(rj, kj)) - 1)))
+    out = {
+        "P x N": f"{model.pieces + 1}x{model.terms}",
+        "exact_s": t_exact,
+        "numpy_owens_t_s": t_np,
+        "value_s": t_val,
+        "x_exact": t_exact / t_val,
+        "x_owens_t": t_np / t_val,
+        "value_and_derivative_ratio": t_val / t_vd,
+        "jvp_ratio": t_val / t_jvp,
+        "grad_ratio": t_val / t_grad,
+        "err_vs_exact": err,
+        "certified": float(model.max_rel_error),
+    }
+    print(
+        f"floor: rigid planar rtol 1e-13 ({out['P x N']}), {n:,} points r in [1e-3, 10]: "
+        f"value {t_val * 1e3:.2f} ms = {out['x_exact']:.1f}x exact ({t_exact * 1e3:.0f} ms), "
+        f"{out['x_owens_t']:.1f}x numpy+owens_t ({t_np * 1e3:.0f} ms); value+d/dr "
+        f"{out['value_and_derivative_ratio']:.2f}, jvp {out['jvp_ratio']:.2f}, grad "
+        f"{out['grad_ratio']:.2f} of the value's throughput; err vs exact {err:.1e} "
+        f"(certified {out['certified']:.1e})",
+        flush=True,
+    )
+    for dt in (jnp.float64, jnp.float32):
+        x = rj.astype(dt)
+        f = jax.jit(model.__call__)
+        jax.block_until_ready(f(x))
+        t = median_time(lambda f=f, x=x: f(x), repeats)
+        ops = peak.ops_per_point(model.__call__, x)
+        fma = peak.fma_peak(dt, repeats)
+        bw = peak.stream_triad(dt, repeats)
+        size = jnp.dtype(dt).itemsize
+        name = jnp.dtype(dt).name
+        out[name] = {
+            "value_s": t,
+            "ops_per_point": ops,
+            "peak_ops_per_s": fma,
+            "stream_bytes_per_s": bw,
+            "fraction_of_arithmetic_peak": ops * n / t / fma,
+            "fraction_of_stream": 2 * size * n / t / bw,
+        }
+        print(
+            f"  {name}: {t * 1e3:.2f} ms, {ops} ops/point -> {ops * n / t / 1e9:.2f} G ops/s, "
+            f"{out[name]['fraction_of_arithmetic_peak']:.2f} of the matrix product's "
+            f"{fma / 1e9:.1f} GFLOP/s; {2 * size * n / t / 1e9:.2f} GB/s moved, "
+            f"{out[name]['fraction_of_stream']:.2f} of STREAM triad ({bw / 1e9:.1f} GB/s)",
+            flush=True,
+        )
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=10**6)
@@ -128,9 +209,19 @@ def main(argv=None):
     p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--json", type=str, default=None)
     p.add_argument("--calibrate", action="store_true")
+    p.add_argument("--floor-only", action="store_true", help="only the floor case")
     args = p.parse_args(argv)
     if args.calibrate:
         calibrate()
+        return
+    import os
+
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs", flush=True)
+    floor = floor_case(args.n, args.repeats)
+    if args.floor_only:
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump({"floor": floor}, fh, indent=1)
         return
 
     rng = np.random.default_rng(0)
@@ -210,6 +301,7 @@ def main(argv=None):
                     "rmax": args.rmax,
                     "exact_s": t_exact,
                     "numpy_owens_t_s": t_np,
+                    "floor": floor,
                     "rows": rows,
                 },
                 fh,

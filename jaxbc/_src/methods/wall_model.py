@@ -14,16 +14,17 @@ varying function of `1/r` (for large `k` the plateau `1/7`, the all-non-sliding 
 `R_T = 5.5 sqrt(1 + k_s^2)` (beyond it the terms `exp(-3 r^2 / (2 (1 + k_s^2)))` are below
 rounding) and `a = 1.5 sqrt(1 + k_s^2)`:
 
-- `|r| < R_T`: `[0, R_T]` is cut into `P` pieces with ends `r_p = sinh(p s_T / P)`, equal in
-  `s = asinh |r|`, `s_T = asinh(R_T)`. `s` is `|r|` near 0 and `log(2|r|)` far away, so
-  pieces equal in `s` resolve both scales for every `k` from 0 to `K_MAX` with the same `P`:
-  the pieces adapt to the wall (their ends are data, from `s_T`), their number does not. The
-  local variable is not `s` (an `asinh` per point) but, on piece `p >= 1`, the Moebius map
+- `|r| < R_T`: `[0, R_T]` is cut into `P` pieces with ends `r_p = tau^-1(p s_T / P)`, equal
+  in `tau(|r|)`, a stand-in for `log2(1 + |r|)` read from the bits of the float `1 + |r|`
+  (its exponent plus a quadratic in its mantissa: `_tau`), `s_T = tau(R_T)`. `tau` is
+  `|r|/ln 2` near 0 and `log2 |r|` far away, so pieces equal in it resolve both scales for
+  every `k` from 0 to `K_MAX` with the same `P`: the pieces adapt to the wall (their ends
+  are data, from `s_T`), their number does not, and a point finds its piece by arithmetic,
+  `floor(tau P / s_T)`. The local variable, on piece `p >= 1`, is the Moebius map
   `x = h_p (|r| - g_p)/(|r| + g_p)` with `g_p = sqrt(r_p r_{p+1})` (a division per point): it
   sends `[r_p, r_{p+1}]` onto `[-1, 1]` and `r = 0`, `r = inf`, where a function of `log |r|`
   is singular, to `x = -+h_p`: Bernstein-ellipse parameter 8.4 for a piece of ratio
-  `r_{p+1}/r_p = 2.6`, against 4.3 for a map affine in `r` (at `k = 1e4`, 12 x 16 reach
-  1.2e-11 with it, 1.6e-11 with `s` as the variable). The first piece is a series
+  `r_{p+1}/r_p = 2.6`, against 4.3 for a map affine in `r`. The first piece is a series
   in `x = 2 (r/r_1)^2 - 1` (`phi'` is even in `r`: `d phi'/dr = 0` at `r = 0`). Each piece
   holds `N` Chebyshev coefficients.
 - `|r| >= R_T`, the tail: with `q = 1/(1 + |r|/a)`, `phi'/q` is a smooth function of `q` on
@@ -34,13 +35,16 @@ is a matrix product, differentiable in the law's parameters). The sizes `(P, N)`
 `rtol` alone (`SIZES`), so every wall built for one
 `rtol` has the same array shapes: one compiled build and one compiled evaluator serve them all.
 
-**Evaluation** is one fused elementwise loop: the piece index is the number of ends `r_p` at
-or below `|r|` (comparisons, no `asinh`); Clenshaw's recurrence runs over the `N` terms and
-takes each coefficient from the point's piece by a gather from the `(P + 1, N)` table, which
-XLA fuses into the loop, so the cost follows `N`, not `P` (a `where` chain over the pieces,
-`P N` selects, was 4x slower at 20 x 12). The derivative (a `custom_jvp`) is a series of its
-own with `N` coefficients per piece (a fixed linear map of the value's: `dS/dx` in the
-pieces, `(1 - x) dS/dx - S` in the tail) times `dx/d|r|`, evaluated by the same loop.
+**Evaluation** is one fused elementwise loop of about 60 operations per point at 25 x 14
+(docs/wall_models.md counts them): the piece index from `tau` (a dozen integer and float
+operations, no search and no `asinh`), one division `d = 1/(|r| + D_p)` that gives the
+local variable `x = H_p + K_p d` of the pieces and of the tail alike, and Horner's rule in
+powers of `x` over the `N` terms, each coefficient taken from the point's piece by a gather
+from the `(P + 1, N)` table. The cost follows `N`, not `P`. Small tables derived from the
+model's fields are computed once per call (`_materialise`), not inside each point's gather.
+The derivative (a `custom_jvp`) is a series of its own with `N` coefficients per piece (a
+fixed linear map of the value's: `dS/dx` in the pieces, `(1 - x) dS/dx - S` in the tail),
+each row times its piece's factor of `dx/d|r|`, evaluated by the same loop.
 
 **Certification.** When the law's parameters are concrete, the model, evaluated by its
 compiled evaluator as a user evaluates it, is compared with the accurate method on `4 N` points
@@ -345,20 +349,36 @@ def _locate(ra, a, s_top, pieces):
     return x, idx, inner, first, d, q
 
 
-def _clenshaw(coef, x, idx):
-    """`sum_j c_j T_j(x)` with each `c_j` taken from the point's piece (row `idx` of `coef`)."""
+@functools.cache
+def _power_basis(n):
+    """`M`, `N x N`: row `j` holds the coefficients of `T_j(x)` in powers of `x`, so that
+    `c @ M` are those of `sum_j c_j T_j`."""
+    from numpy.polynomial import chebyshev as C
+
+    M = np.zeros((n, n))
+    for j in range(n):
+        p = C.cheb2poly(np.eye(n)[j])
+        M[j, : p.size] = p
+    return M
+
+
+def _horner(coef, x, idx):
+    """`sum_j c_j T_j(x)` with the coefficients of the point's piece (row `idx` of `coef`), by
+    Horner's rule in powers of `x` (`N - 1` multiply-adds, against `2 (N - 1)` operations for
+    Clenshaw; the series converge fast, `|c_j| 2^j` falls with `j`, so the power form loses no
+    accuracy the certificate would see: the certified evaluator is this one)."""
     n = coef.shape[-1]
-    x2 = x + x
-    b1 = b2 = jnp.zeros_like(x)
-    for j in range(n - 1, 0, -1):
-        b1, b2 = _pick(coef[:, j], idx) + x2 * b1 - b2, b1
-    return _pick(coef[:, 0], idx) + x * b1 - b2
+    t = _materialise(coef @ jnp.asarray(_power_basis(n), coef.dtype))
+    acc = _pick(t[:, n - 1], idx)
+    for j in range(n - 2, -1, -1):
+        acc = acc * x + _pick(t[:, j], idx)
+    return acc
 
 
 def _series(coef, ra, a, s_top, pieces):
     """`phi'` at `ra = |r|` from the piecewise series `coef` (`(pieces + 1, N)`)."""
     x, idx, _, _, _, q = _locate(ra, a, s_top, pieces)
-    return _clenshaw(coef, x, idx) * q
+    return _horner(coef, x, idx) * q
 
 
 @functools.cache
@@ -386,10 +406,23 @@ def _derivative_coef(coef, pieces):
     return jnp.concatenate([coef[:pieces] @ D, coef[pieces:] @ H], axis=0)
 
 
+def _slope(coef, ra, a, s_top, pieces):
+    """`d phi'/d|r|` alone: one series whose rows carry the piece's factor of `dx/d|r|`
+    (`4/r_1^2` times `|r|` in the first piece, `-K` times `d^2` in the others, `a d^2` in
+    the tail: `d phi'/d rho = q^2 Sd`, `rho = |r|/a`, `q = a d`), so the loop is the value's
+    with one more product."""
+    x, idx, _, first, d, _ = _locate(ra, a, s_top, pieces)
+    r1 = _piece_ends(s_top, pieces)[0][0]
+    K = _maps(a, s_top, pieces)[2]
+    row = jnp.concatenate([(4.0 / (r1 * r1))[None], -K[1:pieces], a[None]])
+    Sd = _horner(_derivative_coef(coef, pieces) * row[:, None], x, idx)
+    return Sd * jnp.where(first, ra, d * d)
+
+
 def _slopes(coef, ra, a, s_top, pieces, with_s=True):
     """`(d phi'/d|r|, d phi'/da, d phi'/ds_T)` at `ra`, from the derivative series."""
     x, idx, inner, first, d, q = _locate(ra, a, s_top, pieces)
-    Sd = _clenshaw(_derivative_coef(coef, pieces), x, idx)
+    Sd = _horner(_derivative_coef(coef, pieces), x, idx)
     ends = _piece_ends(s_top, pieces)[0]
     fin = jnp.isfinite(ra)
     ra_f = jnp.where(fin, ra, 0.0)
@@ -452,7 +485,9 @@ def _apply_jvp(pieces, primals, tangents):
     ra, sign = _abs_and_sign(r)
     phi = _series(coef, ra, a, s_top, pieces)
     out = jnp.zeros_like(phi)
-    if not (_is_zero(da) and _is_zero(ds_top) and _is_zero(dr)):
+    if _is_zero(da) and _is_zero(ds_top) and not _is_zero(dr):
+        out = _slope(coef, _apart(ra), a, s_top, pieces) * sign * dr
+    elif not (_is_zero(da) and _is_zero(ds_top) and _is_zero(dr)):
         d_ra, d_a, d_s = _slopes(coef, _apart(ra), a, s_top, pieces, not _is_zero(ds_top))
         if not _is_zero(dr):
             out = out + d_ra * sign * dr
@@ -482,8 +517,7 @@ _apply_jit = jax.jit(_apply_gain, static_argnums=(5,))
 def _value_and_derivative(coef, a, s_top, r, pieces):
     ra, sign = _abs_and_sign(r)
     phi = _series(coef, ra, a, s_top, pieces)
-    d_ra = _slopes(coef, _apart(ra), a, s_top, pieces, with_s=False)[0]
-    return phi, d_ra * sign
+    return phi, _slope(coef, _apart(ra), a, s_top, pieces) * sign
 
 
 def _solver_value_and_slope(coef, a, s_top, r, pieces, slope=True):
@@ -553,7 +587,7 @@ class WallModel(Method):
     ----------
     coef : jax.Array
         `(pieces + 1, terms)` Chebyshev coefficients: of `phi'` on each of the `pieces` pieces
-        of `[0, sinh(s_top)]` (equal in `asinh |r|`; in the local variable of the module
+        of `[0, R_T]` (equal in `tau(|r|)`; in the local variable of the module
         notes), and (last row) of `phi'/q` in the tail; for `k < K_LINEAR` those of the wall
         at `k = K_LINEAR`.
     gain : jax.Array
@@ -562,7 +596,8 @@ class WallModel(Method):
     scale : jax.Array
         `a`: `q = 1/(1 + |r|/a)` in the tail.
     s_top : jax.Array
-        `asinh(R_T)`, where the tail begins; the pieces' ends are `sinh(p s_top / pieces)`.
+        `tau(R_T)`, where the tail begins; the pieces' ends are `tau^-1(p s_top / pieces)`
+        (`tau`, a stand-in for `log2(1 + |r|)`: the module notes).
     max_rel_error : jax.Array
         The certified error of this wall model, a bound on its relative error against the true
         `phi'`: the largest deviation from the accurate method found when built (see the
