@@ -9,7 +9,13 @@ says what the solvers' own compilation settings (``jaxbc._src.solvers.compile``)
 in the same run. "later solve" is the median of 7 solves after compilation. Float64, CPU.
 
 Every child compiles: `JAX_COMPILATION_CACHE_DIR` is dropped from the children's environment,
-so no persistent compilation cache (the test suite's, or one set by the caller) is read.
+so no persistent compilation cache (the test suite's, or one set by the caller) is read. The
+"second process" rows are the exception: `jaxbc.enable_compilation_cache(dir)` with a fresh
+directory, one process that fills it (first solve and gradient), then the timed one.
+
+The program sizes (jaxpr equations of the first solve, nested ones included, and lines of its
+StableHLO) do not depend on the machine's load: the evidence for a change in compile time
+where the timings are noisy.
 """
 
 from __future__ import annotations
@@ -66,6 +72,44 @@ print(later(couette_solve), later(riser_solve))
 """
 
 
+CACHED = {
+    "couette: second process, first solve": "jax.block_until_ready(couette_solve())",
+    "couette: second process, first solve + gradient": CASES["couette: first solve + gradient"],
+    "riser: second process, first solve": "jax.block_until_ready(riser_solve())",
+    "riser: second process, first solve + gradient": CASES["riser: first solve + gradient"],
+}
+
+SIZES = """
+import jaxbc
+def eqns(j):
+    n = 0
+    for e in j.eqns:
+        n += 1
+        for p in e.params.values():
+            for q in (p if isinstance(p, (list, tuple)) else [p]):
+                inner = getattr(q, "jaxpr", None)
+                if inner is not None:
+                    n += eqns(getattr(inner, "jaxpr", inner))
+    return n
+for name, f in (("couette", lambda m: couette_solve(m).slip),
+                ("riser", lambda m: riser_solve(m).pressure_gradient)):
+    j = jax.make_jaxpr(f)(0.3)
+    hlo = jax.jit(f).lower(0.3).as_text()
+    print(name, eqns(j.jaxpr), len(hlo.splitlines()))
+"""
+
+
+def cached_run(code: str, cache: str) -> float:
+    """Seconds of `code` in a fresh process reading the persistent cache `cache` (filled by an
+    earlier process running the same code)."""
+    pre = f"import jaxbc\njaxbc.enable_compilation_cache({cache!r})\n"
+    script = SETUP + pre + f"t0 = time.perf_counter()\n{code}\nprint(time.perf_counter() - t0)\n"
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, env=child_env()
+    ).stdout
+    return float(out.split()[-1])
+
+
 def child_env() -> dict:
     """This process's environment without `JAX_COMPILATION_CACHE_DIR`: a first call compiles."""
     return {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
@@ -95,6 +139,18 @@ def main(argv=None):
         env=child_env(),
     ).stdout.split()
     rows["couette: later solve"], rows["riser: later solve"] = map(float, later)
+    import tempfile
+
+    for name, code in CACHED.items():
+        with tempfile.TemporaryDirectory() as cache:
+            cached_run(code, cache)  # fills the cache
+            rows[name] = statistics.median(cached_run(code, cache) for _ in range(args.repeats))
+    sizes = subprocess.run(
+        [sys.executable, "-c", SETUP + SIZES], capture_output=True, text=True, check=True,
+        env=child_env(),
+    ).stdout.split()  # fmt: skip
+    program = {sizes[i]: {"jaxpr_eqns": int(sizes[i + 1]), "stablehlo_lines": int(sizes[i + 2])}
+               for i in range(0, len(sizes), 3)}  # fmt: skip
     load = (os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan"), load_before)
     print(f"First calls, fresh processes, median of {args.repeats}; {platform.machine()}, "
           f"{os.cpu_count()} cores, load average {load[1]:.2f} before, {load[0]:.2f} after "
@@ -102,13 +158,17 @@ def main(argv=None):
     for name, t in rows.items():
         unit = f"{1e3 * t:8.1f} ms" if "later" in name else f"{t:8.2f} s "
         print(f"  {name:<52s} {unit}")
+    for solver, sz in program.items():
+        print(f"  {solver}: program of the first solve: {sz['jaxpr_eqns']} jaxpr equations, "
+              f"{sz['stablehlo_lines']} StableHLO lines")  # fmt: skip
     for solver in ("couette", "riser"):
         base = rows[f"{solver}: first solve in the caller's jit (baseline)"]
         print(f"  {solver}: baseline / first solve = {base / rows[f'{solver}: first solve']:.2f}")
     if args.json:
         with open(args.json, "w") as f:
             averages = {"before": load[1], "after": load[0]}
-            doc = {"repeats": args.repeats, "seconds": rows, "load_average": averages}
+            doc = {"repeats": args.repeats, "seconds": rows, "load_average": averages,
+                   "program": program}  # fmt: skip
             json.dump(doc, f, indent=2)
 
 

@@ -30,6 +30,7 @@ if TYPE_CHECKING:
         special,
         surrogate,
     )
+    from ._src.cache import enable_compilation_cache
     from ._src.methods.coefficient import (
         effective_specularity,
         normalised_slip,
@@ -118,6 +119,7 @@ __all__ = [
     "collisional_wall_stress",
     "correlations",
     "effective_specularity",
+    "enable_compilation_cache",
     "energy_flux_residual",
     "exact",
     "export",
@@ -156,6 +158,7 @@ _SUBMODULES = frozenset(
 )
 
 _ATTRIBUTES = {
+    "enable_compilation_cache": "jaxbc._src.cache",
     "effective_specularity": "jaxbc._src.methods.coefficient",
     "normalised_slip": "jaxbc._src.methods.coefficient",
     "specularity": "jaxbc._src.methods.coefficient",

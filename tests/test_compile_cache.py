@@ -15,7 +15,9 @@ import sys
 from pathlib import Path
 
 import jax
+import pytest
 
+import jaxbc
 from tests.compile_count import without_compilation_cache
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,3 +74,44 @@ def test_first_call_benchmarks_read_no_cache(monkeypatch):
         env = _module(name).child_env()
         assert "JAX_COMPILATION_CACHE_DIR" not in env, name
         assert env == without_compilation_cache(), name  # the rest as it is
+
+
+ENABLED = """
+import json, sys, jax, numpy as np
+import jaxbc
+hits = []
+jax.monitoring.register_event_listener(
+    lambda e, **_: hits.append(e) if e == "/jax/compilation_cache/cache_hits" else None)
+jax.block_until_ready(jax.jit(lambda x: x + 1.0)(np.arange(3.0)))  # compiled before the call
+jaxbc.enable_compilation_cache(sys.argv[1])
+y = jaxbc.wall_model(jaxbc.RigidBody(0.3, 0.9), rtol=1e-5)(np.linspace(0.0, 3.0, 7))
+print(json.dumps(dict(hits=len(hits), y=[float(v) for v in y],
+                      dir=jax.config.jax_compilation_cache_dir)))
+"""
+
+
+def test_enable_compilation_cache_serves_a_second_process(tmp_path):
+    """`jaxbc.enable_compilation_cache(path)`, called after an earlier compilation: the first
+    process writes the wall model's programs (each compiles in well under JAX's default 1 s
+    threshold), the second loads them (JAX's own cache-hit events) and gets the same values."""
+    cache = tmp_path / "new" / "cache"
+    env = {**without_compilation_cache(), "PYTHONPATH": str(ROOT), "JAX_PLATFORMS": "cpu"}
+
+    def child():
+        res = subprocess.run(
+            [sys.executable, "-c", ENABLED, str(cache)], capture_output=True, text=True,
+            env=env, cwd=ROOT,
+        )  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+    first, second = child(), child()
+    assert first["hits"] == 0 and first["dir"] == str(cache)
+    assert any(cache.iterdir())  # programs written
+    assert second["hits"] >= 2  # the build and the evaluator, at least
+    assert first["y"] == second["y"]
+
+
+def test_enable_compilation_cache_empty_path():
+    with pytest.raises(ValueError, match="path"):
+        jaxbc.enable_compilation_cache("")
