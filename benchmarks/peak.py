@@ -21,34 +21,24 @@ from __future__ import annotations
 
 import argparse
 import re
-import time
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
+
+from jaxbc.apps.bench import median_time  # noqa: E402  (shared timers)
 
 DOT_N = 1024
 _STREAM_N = 1 << 24
-
-
-def _median(fn, repeats):
-    jax.block_until_ready(fn())
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn())
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
 
 
 def fma_peak(dtype, repeats=7):
     """Floating-point operations per second of a `DOT_N x DOT_N` matrix product."""
     f = jax.jit(jnp.matmul)
     a = jnp.ones((DOT_N, DOT_N), dtype)
-    t = _median(lambda: f(a, a), repeats)
+    t = median_time(lambda: f(a, a), repeats)
     return 2.0 * DOT_N**3 / t
 
 
@@ -57,7 +47,7 @@ def stream_triad(dtype, repeats=7):
     f = jax.jit(lambda b, c: b + 3.0 * c)
     b = jnp.ones(_STREAM_N, dtype)
     c = jnp.ones(_STREAM_N, dtype)
-    t = _median(lambda: f(b, c), repeats)
+    t = median_time(lambda: f(b, c), repeats)
     return 3 * _STREAM_N * jnp.dtype(dtype).itemsize / t
 
 
