@@ -103,8 +103,8 @@ K_MAX = 1e4
 
 #: `(rtol at least, pieces, terms)`: sizes meeting `rtol` for every `k` in `[0, K_MAX]`, every
 #: law and kinematics (`benchmarks/bench_wall_model.py --calibrate`: largest certified errors
-#: 1.5e-7, 3.6e-9, 5.4e-12 (rigid, `k` = 1e4, 1e4, 3e3), and 5.9e-14 full kinematics /
-#: 2.9e-14 rigid planar / 1.4e-12 Wu planar at the floor). The evaluation's cost follows the
+#: 1.5e-7, 3.8e-9, 7.1e-12 (rigid, `k` = 1e4), and 4.4e-14 full kinematics / 2.3e-14 rigid
+#: planar / 1.4e-12 Wu planar at the floor). The evaluation's cost follows the
 #: terms, not the pieces (a gather), so these are many pieces of few terms; fewer terms also
 #: amplify rounding less in `d/dr`.
 SIZES: tuple[tuple[float, int, int], ...] = (
