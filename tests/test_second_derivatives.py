@@ -28,16 +28,37 @@ from tests.reference import rigid_planar
 TOL = 1e-8
 
 
-def _both_hessians(f, x):
+_COMPILED = {}
+
+
+def _compiled(f, what, make):
+    """One compiled `make(f)` per function and kind: a fresh `jax.jit(jax.grad(f))` at every
+    point would compile again at every point."""
+    key = (f, what)
+    if key not in _COMPILED:
+        _COMPILED[key] = jax.jit(make(f))
+    return _COMPILED[key]
+
+
+def _both_hessians(f, x, eager=False):
+    """`jax.hessian` (forward over reverse) and `jacrev(jacfwd)` (reverse over forward) at
+    `x`, compiled; `eager=True` evaluates them op by op as well (the same values, as an eager
+    user gets them) and returns all four."""
     x = jnp.asarray(x, jnp.float64)
-    return np.asarray(jax.hessian(f)(x)), np.asarray(jax.jacrev(jax.jacfwd(f))(x))
+    out = [
+        np.asarray(_compiled(f, "hessian", jax.hessian)(x)),
+        np.asarray(_compiled(f, "jacrev-jacfwd", lambda g: jax.jacrev(jax.jacfwd(g)))(x)),
+    ]
+    if eager:
+        out += [np.asarray(jax.hessian(f)(x)), np.asarray(jax.jacrev(jax.jacfwd(f))(x))]
+    return out
 
 
 def _gradient_differences(f, x, h=1e-3, one_sided=()):
     """Columns of the Hessian by Richardson-extrapolated central differences of `grad f`
     (forward differences for the indices in `one_sided`: a domain edge), and their error
     estimate (the difference of the two step sizes)."""
-    g = jax.jit(jax.grad(f))
+    g = _compiled(f, "grad", jax.grad)
     x = np.asarray(x, float)
     n = x.size
     F, E = np.zeros((n, n)), np.zeros((n, n))
@@ -92,7 +113,7 @@ def test_second_derivatives_exact_against_mpmath(r, k):
     0 (through |r| and sign(r)); `jacrev(jacfwd)` was NaN at r = 0."""
     f = lambda x: jaxbc.effective_specularity(x[0], x[1], method="exact")  # noqa: E731
     ref = _mp_second(r, k)
-    for H in _both_hessians(f, [r, k]):
+    for H in _both_hessians(f, [r, k], eager=True):
         _assert_close(H, ref, 0.0, (r, k))
 
 
@@ -107,7 +128,7 @@ def test_second_derivatives_exact_mixed_at_k_0(r):
         d0 = rigid_planar.phi_prime(r, 0)[1]
         d1 = rigid_planar.phi_prime(r, h)[1]
         ref = float((d1 - d0) / h)
-    for H in _both_hessians(f, [r, 0.0]):
+    for H in _both_hessians(f, [r, 0.0], eager=True):
         assert abs(H[0, 1] - ref) <= 1e-8 * abs(ref), (H, ref)
         assert abs(H[1, 0] - ref) <= 1e-8 * abs(ref), (H, ref)
 
@@ -130,9 +151,9 @@ def test_second_derivatives_match_gradient_differences(name):
     term)."""
     kw = METHODS[name]
     f = lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)  # noqa: E731
-    for r, k in POINTS:
+    for i, (r, k) in enumerate(POINTS):
         F, E = _gradient_differences(f, [r, k])
-        for H in _both_hessians(f, [r, k]):
+        for H in _both_hessians(f, [r, k], eager=i == 0):
             _assert_close(H, F, E, (name, r, k))
 
 
@@ -144,7 +165,7 @@ def test_second_derivatives_wall_model(law):
     f = lambda x: model(x[0])  # noqa: E731
     for r in [0.0, 1e-6, 0.3, 2.9, 10.0, 300.0]:
         F, E = _gradient_differences(f, [r])
-        for H in _both_hessians(f, [r]):
+        for H in _both_hessians(f, [r], eager=r == 0.0):
             _assert_close(H, F, E, (str(law), r))
 
 
@@ -167,7 +188,7 @@ def test_second_derivatives_wall_stress(point, spin):
 
     one_sided = (2,) if point[2] == 0 else ()
     F, E = _gradient_differences(f, point, h=1e-4, one_sided=one_sided)
-    for H in _both_hessians(f, point):
+    for H in _both_hessians(f, point, eager=True):
         _assert_close(H, F, E, point, tol=1e-7 if one_sided else TOL)
 
 
@@ -181,5 +202,5 @@ def test_second_derivatives_specularity(theta):
 
     point = [0.5, theta, 0.3, 0.9]
     F, E = _gradient_differences(f, point, h=1e-4)
-    for H in _both_hessians(f, point):
+    for H in _both_hessians(f, point, eager=theta == 1e-4):
         _assert_close(H, F, E, point)
