@@ -153,7 +153,7 @@ def floor_case(n, repeats):
     t_grad = median_time(lambda: grad(rj), repeats)
     err = float(np.max(np.abs(np.asarray(val(rj)) / np.asarray(exact(rj, kj)) - 1)))
     out = {
-        "P x N": f"{model.pieces + 1}x{model.terms}",
+        "P x N": f"{model.pieces}+1x{model.terms}",
         "exact_s": t_exact,
         "numpy_owens_t_s": t_np,
         "value_s": t_val,
@@ -283,14 +283,14 @@ def main(argv=None):
         rows.append(row)
         e_s = f"{err:9.1e}" if err is not None else f"{'-':>9s}"
         print(
-            f"{name:5s} {kin:6s} {rtol:6.0e} {model.pieces + 1:>2d}x{model.terms:<3d} "
+            f"{name:5s} {kin:6s} {rtol:6.0e} {model.pieces:>2d}+1x{model.terms:<3d} "
             f"{row['certified']:9.1e} {e_s} {first:8.2f}s {first_call:7.2f}s "
             f"{t_build * 1e3:6.1f}ms "
             f"{args.n / t_val / 1e6:7.1f} {row['x_exact']:7.1f} {row['x_owens_t']:7.1f} "
             f"{row['value_and_derivative_ratio']:6.2f} {row['jvp_ratio']:5.2f}",
             flush=True,
         )
-    print("P x N: pieces (incl. the tail) x terms; 1st build / 1st call: in a fresh process")
+    print("P+1 x N: pieces of [0, R_T] + the tail x terms; 1st build / 1st call: in a fresh process")
     print("(compilation included); build: a new wall each time after the first (k 0.02-1e4);")
     print("v+d/dr, jvp: throughput of value+derivative (one pass / jax.jvp) over the value's.")
     if args.json:

@@ -282,7 +282,7 @@ def wall_model_row(law_name, kin, tol, pts, repeats, grads):
     jax.block_until_ready(jaxbc.wall_model(law, kinematics=kin, rtol=tol).coef)
     build = time.perf_counter() - t0
     name = (
-        f"wall model {law_name} {kin} rtol={tol:g} ({model.pieces + 1}x{model.terms}, "
+        f"wall model {law_name} {kin} rtol={tol:g} ({model.pieces}+1x{model.terms}, "
         f"certified {float(model.max_rel_error):.1e})"
     )
     k = np.full_like(r_check, float(law.k))

@@ -754,7 +754,7 @@ def _run_phi(args):
         model = build_wall_model(law, args.kinematics, args.rtol, f"{PROG} phi")
         out["wall_model"] = {
             "rtol": args.rtol,
-            "pieces": model.pieces + 1,
+            "pieces": model.pieces,
             "terms": model.terms,
             "certified_max_rel_error": float(model.max_rel_error),
             "phi_prime": float(jaxbc.effective_specularity(r, law=law, method=model)),
@@ -785,7 +785,7 @@ def _run_phi(args):
     if args.rtol is not None:
         w = out["wall_model"]
         print(
-            f"wall model (rtol {args.rtol:g}, {w['pieces']} pieces x {w['terms']} terms, "
+            f"wall model (rtol {args.rtol:g}, {w['pieces']} + 1 pieces x {w['terms']} terms, "
             f"certified max rel. error {w['certified_max_rel_error']:.3g}): "
             f"phi' = {w['phi_prime']:.10g}"
         )

@@ -204,7 +204,7 @@ def scene(
             reason = f"it cannot be built for k = {number(k)} (its build gives NaN)"
         candidates.append(skip(f"wall model (rtol={rtol:g})", reason))
     else:
-        name = f"wall model ({model.pieces + 1} pieces x {model.terms} terms)"
+        name = f"wall model ({model.pieces} + 1 pieces x {model.terms} terms)"
         certified = float(model.max_rel_error)
         note = f"certified {certified:.3g} on its own check grid, as export reports"
         candidates.append(measure(name, model, certified=certified, note=note))
