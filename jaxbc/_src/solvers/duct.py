@@ -94,8 +94,11 @@ __all__ = [
     "solve_duct",
 ]
 
-#: the solved part of the section: symmetry planes at x = 0 and y = 0, at y = 0, or none
 SECTIONS = ("quarter", "half", "full")
+"""The parts of the section `DuctFlow(section=...)` solves: `"quarter"` (symmetry planes at
+`x = 0` and `y = 0`), `"half"` (at `y = 0`: two different walls) and `"full"`.
+
+Value: `('quarter', 'half', 'full')`."""
 
 
 @pytree
