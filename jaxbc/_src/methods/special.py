@@ -98,8 +98,14 @@ def erfc_pieces(w: jax.Array) -> tuple[jax.Array, jax.Array]:
     return gauss, gauss * g * ((w + _L) * d)
 
 
+def _erf_over_x_terms(dtype) -> int:
+    """Terms of the Taylor series of `erf(x)/x` reaching rounding for `|x| < 1` in `dtype`."""
+    return 19 if jnp.finfo(dtype).bits >= 64 else 12
+
+
 def erf_over_x(x: ArrayLike) -> jax.Array:
-    """`erf(x)/x`, smooth through `x = 0` (value `2/sqrt(pi)`), gradients finite there.
+    """`erf(x)/x`, smooth through `x = 0` (value `2/sqrt(pi)`), derivatives of every order
+    finite and accurate there.
 
     Used by Eq. 42 (= A5) so that its `r = 0` value is the limit, not 0/0
     (:func:`jaxbc.correlations.phi_prime_series`).
@@ -107,7 +113,11 @@ def erf_over_x(x: ArrayLike) -> jax.Array:
     Parameters
     ----------
     x : array_like
-        Any real value; a three-term Taylor series is used for `|x| < 1e-3`.
+        Any real value. For `|x| < 1` its Taylor series (19 terms in float64, 12 in float32,
+        alternating with terms below `1/(n! (2n + 1))`), and `1/|x|` for `|x| >= 6`
+        (`erf(x) = 1` to rounding). The quotient's derivatives,
+        `erf'(x)/x - erf(x)/x^2` and beyond, lose `3 eps/x^2` and `eps/x^4` to cancellation
+        (4e-10 relative at `x = 1e-3` in float64, and 0.2 in float32), the polynomial's do not.
 
     Returns
     -------
@@ -121,12 +131,23 @@ def erf_over_x(x: ArrayLike) -> jax.Array:
         For non-numeric `x` (from `jax.numpy`); nothing else.
     """
     x = jnp.asarray(x)
-    small = jnp.abs(x) < 1e-3
+    if not jnp.issubdtype(x.dtype, jnp.floating):
+        x = x.astype(jnp.result_type(float))
+    small = jnp.abs(x) < 1.0
     xs = jnp.where(small, 1.0, x)
     xq = jnp.where(small, x, 0.0)  # x^2 overflows beyond 1e154: inf * 0 in the gradient
     x2 = xq * xq
-    series = (2.0 / math.sqrt(math.pi)) * (1.0 - x2 / 3.0 + x2 * x2 / 10.0)
-    return jnp.where(small, series, jax.scipy.special.erf(xs) / xs)
+    n = _erf_over_x_terms(x.dtype)
+    series = jnp.full_like(x2, (-1.0) ** (n - 1) / (math.factorial(n - 1) * (2 * n - 1)))
+    for j in range(n - 2, -1, -1):  # Horner in x^2
+        series = series * x2 + (-1.0) ** j / (math.factorial(j) * (2 * j + 1))
+    series = (2.0 / math.sqrt(math.pi)) * series
+    # erf(x) = 1 to rounding beyond 6 (float64): 1/|x|, whose derivatives at x = +-inf are 0
+    # (those of erf(x)/x there are inf * 0 = NaN: the term x exp(-x^2) of the second)
+    big = jnp.abs(x) >= 6.0
+    xb = jnp.where(big, jnp.abs(x), 1.0)
+    xs = jnp.where(big, 1.0, xs)
+    return jnp.where(small, series, jnp.where(big, 1.0 / xb, jax.scipy.special.erf(xs) / xs))
 
 
 def sqrt_pos(a: jax.Array) -> jax.Array:
