@@ -137,13 +137,25 @@ def surrogate_phi_prime(r: ArrayLike, k: ArrayLike, params: dict) -> jax.Array:
     zeta = y * (y / (jnp.hypot(1.0, y) + 1.0)) * ((2.0 / math.sqrt(math.pi)) * a)
     zc = jnp.minimum(zeta, _Z_MAX)
     c = [_horner(C[i], x) for i in range(len(C))]
-    num = c[m - 1]
-    for ci in c[m - 2 :: -1]:
-        num = num * zc + ci
-    den = c[m - 1]
-    for ci in c[: m - 1 : -1]:
-        den = den * zc + ci
-    G = (1.0 + zc * num) / (1.0 + zc * den)
+    # numerator 1 + a_1 z + ... + a_M z^M and denominator 1 + b_1 z + ... + a_M z^M
+    # (coefficients of z^0..z^M); for z > 1 both divided by z^M, in u = 1/z: the quotient
+    # rule's denominator squared (z^(2M) ~ 1e60 at z = 1e6) overflowed float32 (NaN second
+    # derivatives at r ~ 1e4..1e6)
+    num_c = [1.0] + c[:m]
+    den_c = [1.0] + c[m:] + [c[m - 1]]
+    big = zc > 1.0
+    u = 1.0 / jnp.where(big, zc, 1.0)
+    zs = jnp.where(big, 1.0, zc)
+
+    def poly(coefs, z):
+        out = coefs[-1]
+        for ci in coefs[-2::-1]:
+            out = out * z + ci
+        return out
+
+    G = jnp.where(
+        big, poly(num_c[::-1], u) / poly(den_c[::-1], u), poly(num_c, zs) / poly(den_c, zs)
+    )
     return phi0 * G * jax.lax.rsqrt(1.0 + t) * scale
 
 
