@@ -62,7 +62,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax.scipy.special import erf, erfc, i0e, i1e
+from jax.scipy.special import erfc, i0e, i1e
 
 from jaxbc._src.collision import law_kind
 from jaxbc._src.domain import in_float32, is_concrete, nan_where
@@ -181,8 +181,8 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 def _settings(dtype):
     """Numerical settings for `dtype` (:class:`_Settings`)."""
     if jnp.finfo(dtype).bits >= 64:
-        return _Settings(7.5, 9.0, 1e-3, 1e9, 1e-3, 2, 0.1, 5, 1e-9, 1e27)
-    return _Settings(5.0, 6.0, 3e-2, 1e5, 0.5, 5, 0.5, 5, 1e-4, 1e14)
+        return _Settings(7.5, 9.0, 0.25, 1e9, 1e-3, 2, 0.1, 5, 1e-9, 1e27)
+    return _Settings(5.0, 6.0, 0.25, 1e5, 0.5, 5, 0.5, 5, 1e-4, 1e14)
 
 
 class _Settings(NamedTuple):
@@ -446,30 +446,73 @@ def _wu_planar_M(v, a, psi_c, poly):
     return poly + slide
 
 
-def _wu_planar_limit(a, psi_c, poly):
-    """`dM/dv` at `v = 0` (the jump of `g` at `psi_c` contributes `2 J N(b)`)."""
+def _half_moments(b, m_max):
+    """`mu_m = int_0^b w^m N(w) dw` and `nu_m = int_b^inf w^m N(w) dw`, `m = 0..m_max`,
+    `b >= 0`. `nu_m` by its upward recursion `nu_m = b^(m-1) N(b) + (m-1) nu_(m-2)` (positive
+    terms; `b` clamped at 40, where both are complete to rounding). `mu_m`, below `b = 1`: the
+    top two by their alternating series (terms below `2^-j/j!`), the rest by the downward
+    recursion `mu_m = (mu_(m+2) + b^(m+1) N(b))/(m+1)` (positive terms); above, as
+    `int_0^inf - nu_m` (the upward recursion for `mu_m` cancels like `mu_m`'s share of the
+    whole moment)."""
+    bc = jnp.minimum(b, 40.0)
+    nb = _N(bc)
+    pw = [jnp.ones_like(b), bc]  # b^m
+    for _ in range(2, m_max + 2):
+        pw.append(pw[-1] * bc)
+    nu = [_Q(bc), nb]
+    for m in range(2, m_max + 1):
+        nu.append(pw[m - 1] * nb + (m - 1) * nu[m - 2])
+    small = b < 1.0
+    bs = jnp.where(small, bc, 0.0)
+    b2 = bs * bs
+    top = {}
+    for m in (m_max - 1, m_max):
+        ser = jnp.zeros_like(b)
+        for j in range(17, -1, -1):  # Horner in -b^2/2
+            ser = ser * (-0.5 * b2) + 1.0 / (math.factorial(j) * (2 * j + m + 1))
+        top[m] = _INV_SQRT_2PI * jnp.where(small, pw[m + 1], 0.0) * ser
+    nbs = jnp.where(small, nb, 0.0)
+    mu_small = [None] * (m_max + 1)
+    mu_small[m_max - 1], mu_small[m_max] = top[m_max - 1], top[m_max]
+    for m in range(m_max - 2, -1, -1):
+        mu_small[m] = (mu_small[m + 2] + pw[m + 1] * nbs) / (m + 1)
+    mu = []
+    for m in range(m_max + 1):
+        full = 2.0 ** (0.5 * m) * math.gamma(0.5 * (m + 1)) / (2.0 * math.sqrt(math.pi))
+        mu.append(jnp.where(small, mu_small[m], full - nu[m]))
+    return mu, nu
+
+
+def _wu_planar_series(v, a, psi_c, poly):
+    """`M(v, a)/v` for small `v` by its Taylor series in `v` (even): with `H` the odd
+    `h(w) 1{|w| < b} + a sign(w) 1{|w| > b}` (`M = E[H(w)]`, `w ~ N(v, 1)`),
+    `M/v = e^(-v^2/2) sum_j v^(2j)/(2j+1)! 2 int_0^inf H(w) w^(2j+1) N(w) dw` (from
+    `N(w - v) - N(w + v) = 2 N(w) e^(-v^2/2) sinh(wv)`), every term positive and no division by
+    `v`: the closed form's `M/v` loses `eps/v` in value and `3 eps/v^2` in its second
+    derivative (its Hessian asymmetric by 8e4 eps at `r = 3e-3`). Terms: 9 (float64), 6 (float32),
+    below rounding for `v <= 0.25` (the `j`-th is below `(v^2/2)^j / j!`)."""
     c1, c2, c3 = poly
+    n_terms = 9 if jnp.finfo(v.dtype).bits >= 64 else 6
     b = a * psi_c / 7.0
-    nb = _N(b)
-    erfb = erf(b / _SQRT2)
-    # int_{-b}^{b} z^2 N(z) dz, with a series for small b (cancellation)
-    bs = jnp.minimum(b, 0.5)
-    ser = jnp.zeros_like(b)
-    for j in range(7):
-        ser = ser + (-0.5) ** j / math.factorial(j) * bs ** (2 * j + 3) / (2 * j + 3)
-    z2 = jnp.where(b < 0.5, 2.0 * _INV_SQRT_2PI * ser, erfb - 2.0 * b * nb)
-    d0 = _INV_SQRT_2PI * (-jnp.expm1(-0.5 * b * b))  # N(0) - N(b)
-    jump = a * (1.0 - (c1 * psi_c + c2 * psi_c**2 + c3 * psi_c**3))
-    return 7.0 * c1 * erfb + 196.0 * c2 / a * d0 + 1029.0 * c3 / (a * a) * z2 + 2.0 * jump * nb
+    mu, nu = _half_moments(b, 2 * n_terms + 2)
+    inv_a = 1.0 / a
+    v2 = v * v
+    acc = jnp.zeros_like(v * a)
+    for j in range(n_terms - 1, -1, -1):  # Horner in v^2
+        m = 2 * j + 1
+        coef = 7.0 * c1 * mu[m + 1] + inv_a * (
+            49.0 * c2 * mu[m + 2] + 343.0 * c3 * inv_a * mu[m + 3]
+        )
+        acc = acc * v2 + (2.0 / math.factorial(m)) * (coef + a * nu[m])
+    return jnp.exp(-0.5 * v2) * acc
 
 
 def _wu_planar_mean(v, a, small, v0, law: _Law):
     vd = jnp.where(small, v0, v)
     a = jnp.maximum(a, jnp.finfo(a.dtype).tiny ** 0.25)
     direct = _wu_planar_M(vd, a, law.psi_sat, law.poly) / vd
-    lim = _wu_planar_limit(a, law.psi_sat, law.poly)
-    vs = jnp.where(small, v, 0.0)  # (v/v0)^2 overflows float32 at large v (NaN gradients)
-    return jnp.where(small, lim + (direct - lim) * (vs / v0) ** 2, direct)
+    vs = jnp.where(small, v, 0.0)
+    return jnp.where(small, _wu_planar_series(vs, a, law.psi_sat, law.poly), direct)
 
 
 # --------------------------------------------------------------------------------------------
