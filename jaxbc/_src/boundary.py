@@ -137,9 +137,41 @@ def _g0_slopes(alpha, alpha_max):
     return g0, g0_sq_3 / (c * c * alpha_max), -g0_sq_3 * c / alpha_max, (x, c, s, a, d)
 
 
+@jax.custom_jvp
+def _g0_gradient(alpha, alpha_max):
+    """`(dg0/dalpha, dg0/dalpha_max)`, differentiable once more in closed form: autodiff of
+    `g0^2 / (3 c^2 alpha_max)` meets `inf - inf` at `alpha = 0` (NaN where the true
+    `d2 g0/dalpha2` is `-inf`) and `inf * 0` for tiny `alpha`."""
+    _, d_da, d_dm, _ = _g0_slopes(alpha, alpha_max)
+    return d_da, d_dm
+
+
+def _g0_gradient_jvp(primals, tangents):
+    alpha, alpha_max = primals
+    g0, d_da, d_dm, (_, c, _, _, _) = _g0_slopes(alpha, alpha_max)
+    # g0 = G(x), x = alpha/alpha_max, c = x^(1/3), G = 1/(1 - c): with G' = g0^2/(3 c^2),
+    # G'' = 2 g0^3 (2c - 1)/(9 c^5), G' + x G'' = g0^3 (1 + c)/(9 c^2),
+    # 2 x G' + x^2 G'' = 2 g0^3 c (2 - c)/9 (each one product: no inf * 0 at c = 0)
+    m2 = alpha_max * alpha_max
+    g3 = g0 * g0 * g0
+    c2 = c * c
+    h_aa = (2.0 / 9.0) * g3 * (2.0 * c - 1.0) / (c2 * c2 * c * m2)  # -inf at alpha = 0
+    h_am = -g3 * (1.0 + c) / (9.0 * c2 * m2)  # -inf at alpha = 0
+    h_mm = (2.0 / 9.0) * g3 * c * (2.0 - c) / m2
+    da, dm = tangents
+    return (d_da, d_dm), (
+        _linear(zip((h_aa, h_am), (da, dm), strict=True), d_da),
+        _linear(zip((h_am, h_mm), (da, dm), strict=True), d_dm),
+    )
+
+
+_g0_gradient.defjvp(_g0_gradient_jvp, symbolic_zeros=True)
+
+
 def _g0_jvp(primals, tangents):
     alpha, alpha_max = primals
-    g0, d_da, d_dm, _ = _g0_slopes(alpha, alpha_max)
+    g0 = _g0(alpha, alpha_max)
+    d_da, d_dm = _g0_gradient(alpha, alpha_max)
     return g0, _linear(zip((d_da, d_dm), tangents, strict=True), g0)
 
 
