@@ -582,20 +582,8 @@ def test_phi_prime_gradients(combo, dtype):
     prop()
 
 
-#: Found by the property below and not yet fixed (closing note of issue 23): the Wu planar
-#: quadrature's Hessian is asymmetric beyond 1e3 eps at r ~ 1e-4 (its small-v joining); the
-#: surrogates' overflows in float32 at r ~ 1e5; the series' is asymmetric at small r.
-SECOND_OPEN = {
-    ("quadrature", "wu", "planar"),
-    ("surrogate", "rigid", "planar"),
-    ("surrogate", "wu", "planar"),
-    ("series", "rigid", "planar"),
-}
-SECOND_COMBOS = [c for c in COMBOS if c not in SECOND_OPEN]
-
-
 @pytest.mark.parametrize("dtype", DTYPES, ids=["f64", "f32"])
-@pytest.mark.parametrize("combo", SECOND_COMBOS, ids=["-".join(c) for c in SECOND_COMBOS])
+@pytest.mark.parametrize("combo", COMBOS, ids=COMBO_IDS)
 @plan(N, FEW_SETTINGS)
 def test_phi_prime_second_derivatives_finite_symmetric(combo, dtype):
     """Row "second derivatives" of docs/domain.md (issue 23, class 2): the Hessian in `(r, k)`

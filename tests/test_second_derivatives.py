@@ -183,3 +183,94 @@ def test_second_derivatives_specularity(theta):
     F, E = _gradient_differences(f, point, h=1e-4)
     for H in _both_hessians(f, point):
         _assert_close(H, F, E, point)
+
+
+def _mp_erf_over_x(x):
+    return mp.erf(x) / x if x != 0 else 2 / mp.sqrt(mp.pi)
+
+
+@pytest.mark.parametrize("x", [1e-3, 1e-2, 0.3, 0.999, 1.0, 1.5, 5.9, 6.0, 10.0, 1e3])
+def test_second_derivatives_erf_over_x_against_mpmath(x):
+    """Regression (class 2, the series method and every method through E[sign w]/v): the
+    derivatives of `erf(x)/x`, evaluated as the quotient for `|x| >= 1e-3`, lost `3 eps/x^2`
+    (4e-10 relative at `x = 1e-3`; the series method's Hessian was asymmetric by that at
+    `r = 1e-3`); the second derivative was NaN at `x = inf`."""
+    f = jaxbc.special.erf_over_x
+    with mp.workdps(40):
+        ref1 = float(mp.diff(_mp_erf_over_x, mp.mpf(x)))
+        ref2 = float(mp.diff(_mp_erf_over_x, mp.mpf(x), 2))
+    d1 = float(jax.grad(f)(jnp.float64(x)))
+    for d2 in (float(jax.grad(jax.grad(f))(jnp.float64(x))), float(jax.hessian(f)(jnp.float64(x)))):
+        assert abs(d2 - ref2) <= 1e-13 * abs(ref2) + 1e-16, (x, d2, ref2)
+    assert abs(d1 - ref1) <= 1e-14 * abs(ref1), (x, d1, ref1)
+    for x_inf in (jnp.inf, -jnp.inf):
+        assert float(jax.grad(jax.grad(f))(jnp.float64(x_inf))) == 0.0
+
+
+SMALL_R = list(itertools.product([1e-4, 1e-3, 3e-3, 1e-2, 0.05, 0.14], [1e-3, 0.05, 0.5]))
+
+
+@pytest.mark.parametrize(
+    "name,kw",
+    [
+        ("series", dict(method="series")),
+        ("quadrature-wu-planar", dict(method="quadrature", law="wu")),
+    ],
+)
+def test_second_derivatives_small_r(name, kw):
+    """Regression (class 2): at small `r` the Hessian of the series method (through
+    `erf(x)/x`) and of the Wu et al. planar quadrature (its inner mean `M(v)/v` as a quotient,
+    `3 eps/v^2` in the second derivative, and joined to its `v -> 0` limit by a quadratic below
+    `v = 1e-3`) was asymmetric beyond 1e3 eps (8e4 eps at `r = 3e-3`, `k = 1e-4`): equal to
+    Richardson differences of the gradient to 1e-8 and symmetric to 1e-10."""
+    f = lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)  # noqa: E731
+    for r, k in SMALL_R:
+        F, E = _gradient_differences(f, [r, k])  # steps of 1e-3: across r = 0 (even, smooth)
+        for H in _both_hessians(f, [r, k]):
+            _assert_close(H, F, E, (name, r, k))
+
+
+@pytest.mark.parametrize("law", ["rigid", "wu"])
+def test_second_derivatives_surrogate_large_r(law):
+    """Regression (class 2): the surrogates' rational function overflowed float32 in its
+    second derivatives at `r ~ 1e4..1e6` (the quotient rule's denominator squared, `zeta^10`):
+    NaN. Float64 equals Richardson differences of the gradient to 1e-8; float32 is finite and
+    within 1e-4 of float64 on the scale of each entry, `phi' / (s_i s_j)` with
+    `s = (r, k)` (`d2/dk2` is a small correction to `phi'`, linear in `k` at large `r`)."""
+    f = lambda x: jaxbc.effective_specularity(x[0], x[1], law=law, method="surrogate")  # noqa: E731
+    for r, k in itertools.product([1e3, 1e4, 1e5, 1e6], [0.01, 0.5, 5.0]):
+        F, E = _gradient_differences(f, [r, k])
+        for H in _both_hessians(f, [r, k]):
+            _assert_close(H, F, E, (law, r, k))
+        H32 = np.asarray(jax.hessian(f)(jnp.asarray([r, k], jnp.float32)), np.float64)
+        H64 = np.asarray(jax.hessian(f)(jnp.asarray([r, k], jnp.float64)))
+        assert np.all(np.isfinite(H32)), (law, r, k, H32)
+        scale = float(f(jnp.asarray([r, k], jnp.float64))) / np.outer([r, k], [r, k])
+        assert np.all(np.abs(H32 - H64) <= 1e-4 * scale), (law, r, k, H32, H64)
+
+
+def _mp_g0(alpha):
+    return 1 / (1 - mp.cbrt(alpha / mp.mpf("0.65")))
+
+
+@pytest.mark.parametrize("alpha", [1e-10, 1e-3, 0.1, 0.4, 0.6])
+def test_second_derivatives_bagnold_g0(alpha):
+    """Regression (class 5 with class 2): `d2 g0/dalpha2` against mpmath, and at `alpha = 0`
+    its true value `-inf` (it was NaN from `jax.hessian`: `inf - inf` in the derivative of
+    `g0^2/(3 x^(2/3) alpha_max)`); `d2 g0/dalpha_max2` is 0 there."""
+    f = lambda a: jaxbc.bagnold_g0(a, 0.65)  # noqa: E731
+    with mp.workdps(40):
+        ref = float(mp.diff(_mp_g0, mp.mpf(alpha), 2))
+    for d2 in (jax.hessian(f)(jnp.float64(alpha)), jax.jacrev(jax.jacfwd(f))(jnp.float64(alpha))):
+        assert abs(float(d2) - ref) <= 1e-12 * abs(ref), (alpha, float(d2), ref)
+
+
+def test_second_derivatives_bagnold_g0_at_0():
+    """The true limits at `alpha = 0` (see the test above), in both dtypes, under `jit`."""
+    for dt in (jnp.float64, jnp.float32):
+        zero, am = jnp.zeros((), dt), jnp.asarray(0.65, dt)
+        f = lambda a, am=am: jaxbc.bagnold_g0(a, am)  # noqa: E731
+        for h in (jax.hessian(f), jax.jacrev(jax.jacfwd(f)), jax.jit(jax.hessian(f))):
+            assert float(h(zero)) == -np.inf
+        g = lambda m, a=zero: jaxbc.bagnold_g0(a, m)  # noqa: E731
+        assert float(jax.hessian(g)(dt(0.65))) == 0.0
