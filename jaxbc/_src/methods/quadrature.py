@@ -43,9 +43,10 @@ window's start `t_lo = (v - L)/k` begins to move, at the rate `1/k` (up to 9e-4 
 `d ln phi'/d ln r` at `r = 2.89, k = 5.8e-4`; float64, with `L = 7.5`: 2e-12). The
 error follows that split if it is moved (to `v = 7.5`: 2e-3 at `r = 4.33`); not resolved.
 
-**r = 0** is the limit `d M / d v` at `v = 0`, joined smoothly (`v^2`) to the value at a
-small `v_0` where the closed forms would cancel; every branch is guarded (double `where`) so
-gradients stay finite.
+**r = 0** and small `v`: where the closed forms would cancel (`M(v)/v` as a quotient loses
+`eps/v`, its second derivative `3 eps/v^2`) the inner mean is its Taylor series in `v` (rigid
+body below `v_rigid`; Wu et al. below `v_0 = 0.25`, in moments of `N` over `[0, b]` and beyond,
+no division by `v`); every branch is guarded (double `where`) so gradients stay finite.
 
 The node tables are `jaxbc/data/halfrange_gh.json` (made by
 `scripts/make_halfrange_rules.py` in `4n + 60`-digit arithmetic).
