@@ -64,9 +64,10 @@ VALID = {
 }
 
 
-#: Where the true second derivative is infinite: Bagnold's g0 has `d2 g0/d alpha2 ~
-#: alpha^(-5/3)` at alpha = 0 (the cube root; docs/domain.md), and so has the wall stress.
-SINGULAR_CURVATURE = {("bagnold_g0", 0.0), ("wall_stress_alpha", 0.0)}
+#: Where the true second derivative is infinite: the wall stress's in alpha at alpha = 0
+#: (Bagnold's `d2 g0/d alpha2 ~ -alpha^(-5/3)`; docs/domain.md). `bagnold_g0` itself gives
+#: that `-inf` (not NaN), so it is checked in every mode.
+SINGULAR_CURVATURE = {("wall_stress_alpha", 0.0)}
 
 
 @pytest.mark.parametrize("name", sorted(VALID))
