@@ -234,14 +234,16 @@ def test_second_derivatives_small_r(name, kw):
 def test_second_derivatives_surrogate_large_r(law):
     """Regression (class 2): the surrogates' rational function overflowed float32 in its
     second derivatives at `r ~ 1e4..1e6` (the quotient rule's denominator squared, `zeta^10`):
-    NaN. Float64 equals Richardson differences of the gradient to 1e-8; float32 is finite and
+    NaN. Float64 equals Richardson differences of the gradient to 1e-8 (`r <= 1e4`); float32
+    is finite and
     within 1e-4 of float64 on the scale of each entry, `phi' / (s_i s_j)` with
     `s = (r, k)` (`d2/dk2` is a small correction to `phi'`, linear in `k` at large `r`)."""
     f = lambda x: jaxbc.effective_specularity(x[0], x[1], law=law, method="surrogate")  # noqa: E731
     for r, k in itertools.product([1e3, 1e4, 1e5, 1e6], [0.01, 0.5, 5.0]):
-        F, E = _gradient_differences(f, [r, k])
-        for H in _both_hessians(f, [r, k]):
-            _assert_close(H, F, E, (law, r, k))
+        if r <= 1e4:  # beyond, differences of d/dk (~ k/r) resolve d2/dk2 to ~1e-7 only
+            F, E = _gradient_differences(f, [r, k])
+            for H in _both_hessians(f, [r, k]):
+                _assert_close(H, F, E, (law, r, k))
         H32 = np.asarray(jax.hessian(f)(jnp.asarray([r, k], jnp.float32)), np.float64)
         H64 = np.asarray(jax.hessian(f)(jnp.asarray([r, k], jnp.float64)))
         assert np.all(np.isfinite(H32)), (law, r, k, H32)
