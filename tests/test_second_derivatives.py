@@ -235,8 +235,7 @@ def test_second_derivatives_surrogate_large_r(law):
     """Regression (class 2): the surrogates' rational function overflowed float32 in its
     second derivatives at `r ~ 1e4..1e6` (the quotient rule's denominator squared, `zeta^10`):
     NaN. Float64 equals Richardson differences of the gradient to 1e-8 (`r <= 1e4`); float32
-    is finite and
-    within 1e-4 of float64 on the scale of each entry, `phi' / (s_i s_j)` with
+    is finite and within 1e-4 of float64 on the scale of each entry, `phi' / (s_i s_j)` with
     `s = (r, k)` (`d2/dk2` is a small correction to `phi'`, linear in `k` at large `r`)."""
     f = lambda x: jaxbc.effective_specularity(x[0], x[1], law=law, method="surrogate")  # noqa: E731
     for r, k in itertools.product([1e3, 1e4, 1e5, 1e6], [0.01, 0.5, 5.0]):
