@@ -290,7 +290,7 @@ def main(argv=None):
             f"{row['value_and_derivative_ratio']:6.2f} {row['jvp_ratio']:5.2f}",
             flush=True,
         )
-    print("P+1 x N: pieces of [0, R_T] + the tail x terms; 1st build / 1st call: in a fresh process")
+    print("P+1 x N: pieces of [0, R_T] + tail x terms; 1st build / 1st call: in a fresh process")
     print("(compilation included); build: a new wall each time after the first (k 0.02-1e4);")
     print("v+d/dr, jvp: throughput of value+derivative (one pass / jax.jvp) over the value's.")
     if args.json:
