@@ -98,7 +98,7 @@ def test_bench_scipy_integration_warnings_are_counted_not_printed():
 
 def test_bench_exact_row_is_measured_against_mpmath():
     # issue 24: exact's row showed 0.00e+00, its error against itself; against the shipped
-    # 32-digit mpmath table it is a few ulps (4.4e-16, REFERENCE_ERRORS of the wall model)
+    # 40-digit mpmath table it is a few ulps (4.4e-16, REFERENCE_ERRORS of the wall model)
     from jaxbc.apps import bench
 
     tasks, _, _ = bench.plan(quick=True, points=100, repeats=1)

@@ -472,7 +472,7 @@ def test_table_command_and_module_agree():
     from jaxbc.apps.table import render
 
     text = render(table)  # what python -m jaxbc table prints
-    assert "max relative error against 32-digit quadrature" in text
+    assert "max relative error against 40-digit quadrature" in text
     assert all(m in text for m in ("exact", "quadrature", "surrogate", "fit"))
     # python -m jaxbc.table is the same program (both run jaxbc.apps.table.execute)
     res = run_table_module("--help")

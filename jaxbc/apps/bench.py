@@ -304,7 +304,7 @@ def _missing(name):
 
 
 def rigid_reference_set():
-    """`(r, k, phi')` of the shipped 32-digit mpmath table of the rigid body, planar step
+    """`(r, k, phi')` of the shipped 40-digit mpmath table of the rigid body, planar step
     (`jaxbc/data/rigid_planar_reference.json`, 182 points): the exact row's reference."""
     d = json.loads((law_reference_path().parent / RIGID_REFERENCE_NAME).read_text())
     f = lambda key: np.array([float(x[key]) for x in d["rows"]])  # noqa: E731

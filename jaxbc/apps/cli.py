@@ -562,7 +562,7 @@ def _parser() -> _Parser:
         "table",
         help="phi' on a small (r, k) table by every method, with errors and speeds",
         description="Print phi' on a small (r, k) table by every available method, with its "
-        "error against a 32-digit evaluation of the integral definition and its speed (the "
+        "error against a 40-digit evaluation of the integral definition and its speed (the "
         "same as python -m jaxbc.table).",
     )
     table_arguments(a)

@@ -1,6 +1,6 @@
 """Print `phi'` on a small `(r, k)` table by every available method, with its error and speed.
 
-Errors are measured against the shipped 32-digit mpmath evaluation of the integral definition
+Errors are measured against the shipped 40-digit mpmath evaluation of the integral definition
 (`jaxbc/data/rigid_planar_reference.json`: 182 points, `0 <= r <= 1000`,
 `1e-4 <= k <= 1000`), over all of it and over `0.05 <= k <= 10`, where Eq. 44 was fitted;
 speed is the throughput on `10^5` points after compilation, median of 3 runs. Usage:
@@ -99,7 +99,7 @@ def render(table) -> str:
         "",
         "(-: outside the method's stated range of k, where it raises ValueError)",
         "",
-        "max relative error against 32-digit quadrature of the integral definition",
+        "max relative error against 40-digit quadrature of the integral definition",
         f"{'method':>12s} {'k range':>12s} {'all in range':>12s} {'0.05<=k<=10':>12s}"
         f" {'Mpoints/s':>10s}",
     ]
