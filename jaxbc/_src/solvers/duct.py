@@ -62,7 +62,6 @@ from jaxbc._src.domain import check_choice
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import Material, dissipation_rate, lun_closures
-from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS
 from jaxbc._src.solvers.driver import ConvergenceError, Problem, Solution, solve
 from jaxbc._src.solvers.riser import (
     Gas,
@@ -596,7 +595,9 @@ class _Duct(Problem):
     solution = DuctSolution
     error = DuctConvergenceError
     grid_fields = ("x", "y")
-    compile_options = FUSION_OFF_OPTIONS
+    # XLA's defaults: with the fusion emitters off a 16 x 16 quarter's Newton loop (the
+    # scan of 144 x 144 block LUs) ran 3x slower in CPU time and compiled no faster
+    compile_options: dict = {}
 
     def __init__(self, inputs, n_cells):
         super().__init__(inputs, n_cells)
