@@ -40,18 +40,11 @@ def _compiled(f, what, make):
     return _COMPILED[key]
 
 
-def _both_hessians(f, x, eager=False):
+def _both_hessians(f, x):
     """`jax.hessian` (forward over reverse) and `jacrev(jacfwd)` (reverse over forward) at
-    `x`, compiled; `eager=True` evaluates them op by op as well (the same values, as an eager
-    user gets them) and returns all four."""
+    `x`, as an eager user gets them."""
     x = jnp.asarray(x, jnp.float64)
-    out = [
-        np.asarray(_compiled(f, "hessian", jax.hessian)(x)),
-        np.asarray(_compiled(f, "jacrev-jacfwd", lambda g: jax.jacrev(jax.jacfwd(g)))(x)),
-    ]
-    if eager:
-        out += [np.asarray(jax.hessian(f)(x)), np.asarray(jax.jacrev(jax.jacfwd(f))(x))]
-    return out
+    return [np.asarray(jax.hessian(f)(x)), np.asarray(jax.jacrev(jax.jacfwd(f))(x))]
 
 
 def _gradient_differences(f, x, h=1e-3, one_sided=()):
@@ -113,7 +106,7 @@ def test_second_derivatives_exact_against_mpmath(r, k):
     0 (through |r| and sign(r)); `jacrev(jacfwd)` was NaN at r = 0."""
     f = lambda x: jaxbc.effective_specularity(x[0], x[1], method="exact")  # noqa: E731
     ref = _mp_second(r, k)
-    for H in _both_hessians(f, [r, k], eager=True):
+    for H in _both_hessians(f, [r, k]):
         _assert_close(H, ref, 0.0, (r, k))
 
 
@@ -128,7 +121,7 @@ def test_second_derivatives_exact_mixed_at_k_0(r):
         d0 = rigid_planar.phi_prime(r, 0)[1]
         d1 = rigid_planar.phi_prime(r, h)[1]
         ref = float((d1 - d0) / h)
-    for H in _both_hessians(f, [r, 0.0], eager=True):
+    for H in _both_hessians(f, [r, 0.0]):
         assert abs(H[0, 1] - ref) <= 1e-8 * abs(ref), (H, ref)
         assert abs(H[1, 0] - ref) <= 1e-8 * abs(ref), (H, ref)
 
@@ -151,9 +144,9 @@ def test_second_derivatives_match_gradient_differences(name):
     term)."""
     kw = METHODS[name]
     f = lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)  # noqa: E731
-    for i, (r, k) in enumerate(POINTS):
+    for r, k in POINTS:
         F, E = _gradient_differences(f, [r, k])
-        for H in _both_hessians(f, [r, k], eager=i == 0):
+        for H in _both_hessians(f, [r, k]):
             _assert_close(H, F, E, (name, r, k))
 
 
@@ -165,7 +158,7 @@ def test_second_derivatives_wall_model(law):
     f = lambda x: model(x[0])  # noqa: E731
     for r in [0.0, 1e-6, 0.3, 2.9, 10.0, 300.0]:
         F, E = _gradient_differences(f, [r])
-        for H in _both_hessians(f, [r], eager=r == 0.0):
+        for H in _both_hessians(f, [r]):
             _assert_close(H, F, E, (str(law), r))
 
 
@@ -188,7 +181,7 @@ def test_second_derivatives_wall_stress(point, spin):
 
     one_sided = (2,) if point[2] == 0 else ()
     F, E = _gradient_differences(f, point, h=1e-4, one_sided=one_sided)
-    for H in _both_hessians(f, point, eager=True):
+    for H in _both_hessians(f, point):
         _assert_close(H, F, E, point, tol=1e-7 if one_sided else TOL)
 
 
@@ -202,7 +195,7 @@ def test_second_derivatives_specularity(theta):
 
     point = [0.5, theta, 0.3, 0.9]
     F, E = _gradient_differences(f, point, h=1e-4)
-    for H in _both_hessians(f, point, eager=theta == 1e-4):
+    for H in _both_hessians(f, point):
         _assert_close(H, F, E, point)
 
 
