@@ -1,14 +1,19 @@
-"""Test configuration: float64 by default (float32 tests pass float32 arrays explicitly), and
-one persistent XLA compilation cache shared by every process of one test run.
+"""Test configuration: float64 by default (float32 tests pass float32 arrays explicitly), one
+persistent XLA compilation cache shared by the short-lived processes a run starts, and no
+program kept in memory from one test module to the next.
 
-The cache. A program is compiled once per process (JAX's in-memory cache), but one run has
-many processes: the xdist workers, the notebook kernels, the CLI subprocesses of
-`tests/test_cli.py`, the installed wheel's commands. The process that starts the run (the
-xdist controller, or the only process without xdist) makes a fresh, empty directory and
-exports it as `JAX_COMPILATION_CACHE_DIR` (with `JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=0`:
-every program is written), before any worker or subprocess starts; each process of the run,
-this one included, reads and writes it, so a program compiled by one is loaded by the others.
-The directory is removed when the run ends. A run never reads another run's cache.
+The cache. A run starts many short processes besides its xdist workers: the notebook kernels,
+the CLI subprocesses of `tests/test_cli.py`, the installed wheel's commands. The process that
+starts the run (the xdist controller, or the only process without xdist) makes a fresh, empty
+directory and exports it as `JAX_COMPILATION_CACHE_DIR` (with
+`JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=0`: every program is written) before any worker or
+subprocess starts, so a program one of those processes compiled is loaded by the next. The
+directory is removed when the run ends; a run never reads another run's cache.
+
+The test processes themselves (the workers) do not read or write it: in a worker that had
+compiled thousands of programs, XLA's `serialize()` of a new one aborted the process (twice
+in one run, both late, "Fatal Python error: Aborted" in `put_executable_and_time`). A worker
+compiles what it runs.
 
 What the cache does not change:
 
@@ -21,13 +26,19 @@ What the cache does not change:
 - the library never changes JAX's configuration: only this file does, for the tests.
 
 `JAXBC_TEST_XLA_CACHE=0` turns the cache off for a run (each process compiles what it runs).
+
+Memory. JAX keeps every program it compiled for as long as the process lives: a worker that
+runs half the suite grew by about 300 MB a minute, past 7 GB. After each test module, JAX's
+in-memory caches are emptied.
 """
 
+import gc
 import os
 import shutil
 import tempfile
 
 import jax
+import pytest
 
 jax.config.update("jax_enable_x64", True)
 
@@ -38,26 +49,26 @@ _MIN_TIME = "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"
 _OWNER = "JAXBC_TEST_XLA_CACHE_RUN"
 
 
-def _use_cache(directory: str) -> None:
-    jax.config.update("jax_compilation_cache_dir", directory)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+@pytest.fixture(autouse=True, scope="module")
+def _release_compiled_programs():
+    yield
+    jax.clear_caches()
+    gc.collect()
 
 
 def pytest_configure(config):
+    # this process compiles in memory only, whatever its environment says (JAX read it at import)
+    jax.config.update("jax_compilation_cache_dir", None)
     if os.environ.get("JAXBC_TEST_XLA_CACHE", "1") == "0":
-        # off: nor this process nor any it starts reads a cache (not even one set outside)
+        # off: no process this one starts reads a cache (not even one set outside)
         os.environ.pop(CACHE_DIR, None)
-        jax.config.update("jax_compilation_cache_dir", None)
         return
     if os.environ.get(_OWNER) and os.environ.get(_OWNER) == os.environ.get(CACHE_DIR):
-        # an xdist worker (or a nested pytest) of a run that made its cache: use it
-        _use_cache(os.environ[CACHE_DIR])
-        return
+        return  # an xdist worker (or a nested pytest) of a run that made its cache
     directory = tempfile.mkdtemp(prefix="jaxbc-test-xla-cache-")
     config._jaxbc_xla_cache = directory
     os.environ[CACHE_DIR] = os.environ[_OWNER] = directory
     os.environ[_MIN_TIME] = "0"
-    _use_cache(directory)
 
 
 def pytest_unconfigure(config):

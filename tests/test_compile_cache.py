@@ -51,12 +51,12 @@ def test_a_cached_program_counts_as_a_compilation(tmp_path):
     assert first["y"] == second["y"]
 
 
-def test_this_run_uses_one_fresh_cache():
+def test_this_run_gives_its_subprocesses_one_fresh_cache():
+    assert jax.config.jax_compilation_cache_dir is None  # a test process compiles in memory
     if os.environ.get("JAXBC_TEST_XLA_CACHE", "1") == "0":
-        assert jax.config.jax_compilation_cache_dir is None
+        assert "JAX_COMPILATION_CACHE_DIR" not in os.environ
         return
     directory = os.environ["JAX_COMPILATION_CACHE_DIR"]
-    assert jax.config.jax_compilation_cache_dir == directory
     assert os.environ["JAXBC_TEST_XLA_CACHE_RUN"] == directory and os.path.isdir(directory)
 
 
