@@ -16,13 +16,13 @@ from jaxbc.apps.bench import (  # noqa: F401  (re-exported for the notebook)
     error_set,
     jax_row,
     law_set,
-    main,
     owens_t_row,
     phi_numpy,
     plain_gh_row,
     quadax_row,
     scipy_quad_row,
 )
+from jaxbc.apps.cli import main as cli_main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli_main(["bench", *sys.argv[1:]]))

@@ -480,7 +480,10 @@ def test_table_command_and_module_agree():
     import jaxbc.apps.table
     import jaxbc.table
 
-    assert jaxbc.table.main is jaxbc.apps.table.main
+    monkey = pytest.MonkeyPatch()
+    with monkey.context() as m:  # both programs check their arguments, then run `execute`
+        m.setattr(jaxbc.apps.table, "execute", lambda args: 7 if args.json else 8)
+        assert jaxbc.table.main(["--json"]) == main(["table", "--json"]) == 7
 
 
 # ---- the command-line suite (issue 15): bad values exit 2 with one line before any work
@@ -748,17 +751,16 @@ def test_library_exception_is_not_a_usage_error(monkeypatch):
 
 
 def test_parsing_and_checks_import_no_jax():
-    # issue 17: every call imported JAX before parsing (4 s for a usage error). cli.py is run
-    # on its own with jax and jaxbc unimportable: --help and bad arguments still work
+    # issue 17: every call imported JAX before parsing (4 s for a usage error). The CLI runs
+    # with jax, jaxlib and numpy unimportable: --help and bad arguments still work
     code = (
-        "import importlib.util, sys\n"
-        "sys.modules['jax'] = sys.modules['jaxbc'] = None\n"
-        f"path = {str(ROOT / 'jaxbc' / 'apps' / 'cli.py')!r}\n"
-        "spec = importlib.util.spec_from_file_location('cli', path)\n"
-        "cli = importlib.util.module_from_spec(spec)\n"
-        "spec.loader.exec_module(cli)\n"
+        "import sys\n"
+        "sys.modules['jax'] = sys.modules['jaxlib'] = sys.modules['numpy'] = None\n"
+        f"sys.path.insert(0, {str(ROOT)!r})\n"
+        "from jaxbc.apps import cli\n"
         "codes = [cli.main([*a.split()]) for a in sys.argv[1:]]\n"
-        "loaded = [m for m, v in sys.modules.items() if v and m.startswith(('jax', 'numpy'))]\n"
+        "top = ('jax', 'jaxlib', 'numpy', 'scipy')\n"
+        "loaded = [m for m, v in sys.modules.items() if v and m.split('.')[0] in top]\n"
         "print('RESULT', codes, sorted(loaded))\n"
     )
     calls = [f"{c} --help" for c in SUBCOMMANDS] + [
@@ -787,12 +789,12 @@ def test_parsing_and_checks_import_no_jax():
 
 def test_cli_names_match_the_library():
     # the parser writes them out so that it needs no JAX; they must stay the library's
-    from jaxbc.apps import cli
+    from jaxbc.apps import arguments
     from jaxbc.apps.figures import FIGURES
     from jaxbc.methods import METHOD_NAMES
 
-    assert cli.METHODS == METHOD_NAMES
-    assert cli.FIGURE_NAMES == tuple(FIGURES)
+    assert arguments.METHODS == METHOD_NAMES
+    assert arguments.FIGURE_NAMES == tuple(FIGURES)
 
 
 @pytest.mark.parametrize("sub", SUBCOMMANDS)
@@ -830,7 +832,7 @@ def test_bench_text_output_has_no_json_block(monkeypatch, capsys):
 
 def test_output_checks_leave_existing_files_unchanged(tmp_path, capsys):
     # the writability check opens the file: an existing one keeps its contents
-    from jaxbc.apps.cli import UsageError, check_outputs
+    from jaxbc.apps.arguments import UsageError, check_outputs
 
     old = tmp_path / "old.c"
     old.write_text("keep")
@@ -866,7 +868,8 @@ def _checks_only(monkeypatch):
 def test_cli_method_rules_match_the_library():
     # phi's checks judge --method by METHOD_RULES, written out so that they need no JAX: the
     # rules must be the library's (what it supports, its range of k and whether it is open)
-    from jaxbc.apps.cli import KINEMATICS, LAWS, METHOD_RULES, METHODS, _method_used
+    from jaxbc.apps.arguments import KINEMATICS, LAWS, METHOD_RULES, METHODS
+    from jaxbc.apps.cli import _method_used
     from jaxbc.methods import as_method, auto_method
 
     assert set(METHOD_RULES) == set(METHODS) - {"auto"}
@@ -915,7 +918,7 @@ def test_cli_phi_method_checks_refuse_what_the_library_refuses(law, monkeypatch,
 
 def test_cli_numbers_in_messages_are_rounded(monkeypatch, capsys, tmp_path):
     # `k = 1.995`, not the `1.9949999999999999` that 3.5 * 0.3 * 1.9 is in binary
-    from jaxbc.apps.cli import number
+    from jaxbc.apps.arguments import number
 
     assert 3.5 * 0.3 * 1.9 != 1.995 and number(3.5 * 0.3 * 1.9) == "1.995"
     assert number(0.3) == "0.3" and number(1e-17) == "1e-17" and number(6.65e300) == "6.65e+300"
@@ -950,7 +953,7 @@ def test_cli_export_huge_friction_blames_mu_not_rtol(tmp_path):
 
 def test_cli_wall_model_k_max_is_the_library_s():
     from jaxbc._src.methods.wall_model import K_MAX
-    from jaxbc.apps.cli import WALL_MODEL_K_MAX
+    from jaxbc.apps.arguments import WALL_MODEL_K_MAX
 
     assert WALL_MODEL_K_MAX == K_MAX
 
@@ -1032,3 +1035,22 @@ def test_cli_progress_bar_on_a_terminal_only_and_never_on_stdout(tmp_path, monke
     assert main(argv) == 0
     cap = capsys.readouterr()
     assert cap.err == "" and json.loads(cap.out)
+
+
+def test_only_the_entry_points_import_the_cli():
+    # issue 27: bench, scene and table imported `cli` for its helpers (a cycle): they share
+    # `jaxbc.apps.arguments`, and only `python -m jaxbc` and `python -m jaxbc.table` start it
+    import ast
+
+    importers = set()
+    for path in sorted((ROOT / "jaxbc").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                mod = ("." * node.level) + (node.module or "")
+                names = {a.name for a in node.names}
+                if mod.endswith("apps.cli") or (mod.endswith("apps") and "cli" in names):
+                    importers.add(path.relative_to(ROOT).as_posix())
+            elif isinstance(node, ast.Import):
+                if any(a.name == "jaxbc.apps.cli" for a in node.names):
+                    importers.add(path.relative_to(ROOT).as_posix())
+    assert importers == {"jaxbc/__main__.py", "jaxbc/table.py"}, importers

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from jaxbc.apps import cli
+from jaxbc.apps import arguments
 from tests.test_cli import one_error_line, run_cli
 
 WALL = ("export", "--mu", "0.3", "--e-w", "0.9", "--rtol", "1e-6")
@@ -74,12 +74,12 @@ def test_cli_export_paths_file_on_an_openfoam_directory(tmp_path, target):
 
 
 def test_cli_export_paths_file_names_agree_with_the_library():
-    # cli.py reads the OpenFOAM file list without importing JAX: the files the library writes
+    # the CLI reads the OpenFOAM file list without importing JAX: the files the library writes
     import jaxbc
     from jaxbc._src.fitting.openfoam import openfoam_sources
 
     model = jaxbc.wall_model(jaxbc.RigidBody(0.3, 0.2), kinematics="planar")
-    assert cli.OPENFOAM_FILES == tuple(openfoam_sources(model))
+    assert arguments.OPENFOAM_FILES == tuple(openfoam_sources(model))
 
 
 def test_cli_export_paths_beside_the_openfoam_files(tmp_path):
@@ -87,8 +87,8 @@ def test_cli_export_paths_beside_the_openfoam_files(tmp_path):
     res = run_cli(*WALL, "--openfoam", "G", "--c", "G/other.c", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     files = {str(p.relative_to(tmp_path / "G")) for p in (tmp_path / "G").rglob("*") if p.is_file()}
-    assert files == {*cli.OPENFOAM_FILES, "other.c"}
-    assert res.stdout.split() == [f"G/{f}" for f in cli.OPENFOAM_FILES] + ["G/other.c"]
+    assert files == {*arguments.OPENFOAM_FILES, "other.c"}
+    assert res.stdout.split() == [f"G/{f}" for f in arguments.OPENFOAM_FILES] + ["G/other.c"]
 
 
 def test_cli_export_paths_write_openfoam_checks_first(tmp_path):

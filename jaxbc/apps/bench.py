@@ -37,7 +37,7 @@ import jaxbc
 from jaxbc.exact import phi_prime_exact
 from jaxbc.quadrature import phi_prime_quadrature
 
-__all__ = ["error_set", "jax_row", "law_reference_path", "law_set", "main", "run"]
+__all__ = ["error_set", "jax_row", "law_reference_path", "law_set", "run"]
 
 REFERENCE_NAME = "law_reference.json"
 RIGID_REFERENCE_NAME = "rigid_planar_reference.json"
@@ -442,21 +442,6 @@ def run(quick=False, points=None, repeats=None, progress=None, step=None):
     return {"rows": rows, "summary": summary, "notes": notes}
 
 
-def add_arguments(p):
-    """The options of `python -m jaxbc bench` (and of `benchmarks/speed_vs_error.py`)."""
-    from jaxbc.apps.cli import _bench_arguments
-
-    return _bench_arguments(p)
-
-
-def check_output_paths(args):
-    """Raise `jaxbc.apps.cli.UsageError` for output paths that cannot be written, or the same
-    path twice, or `--png` without matplotlib (before any work)."""
-    from jaxbc.apps import cli
-
-    cli._check_bench(args)
-
-
 def _strict(obj):
     """`obj` with non-finite floats as `None`: JSON has no NaN or infinity."""
     if isinstance(obj, dict):
@@ -472,11 +457,11 @@ def execute(args, out=None):
     """Run with parsed, checked `args`; print the table (or JSON); return the exit status.
 
     The table goes to stdout (stderr with `--json`), each row as it is measured, then the
-    notes and the summary; a progress bar on stderr (:func:`jaxbc.apps.cli.progress_bar`).
+    notes and the summary; a progress bar on stderr (:func:`jaxbc.apps.arguments.progress_bar`).
     """
     from tqdm import tqdm
 
-    from jaxbc.apps.cli import progress_bar
+    from jaxbc.apps.arguments import progress_bar
 
     out = out or sys.stdout
     jax.config.update("jax_enable_x64", True)  # an application, not the library
@@ -522,13 +507,6 @@ def execute(args, out=None):
             shown = f"{value:.3g}" if isinstance(value, float) else value
             print(f"  {key.replace('_', ' ')}: {'-' if value is None else shown}", file=out)
     return 0
-
-
-def main(argv=None) -> int:
-    """`benchmarks/speed_vs_error.py`: the same as `python -m jaxbc bench`."""
-    from jaxbc.apps import cli
-
-    return cli.main(["bench", *(sys.argv[1:] if argv is None else argv)])
 
 
 def _header():

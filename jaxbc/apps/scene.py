@@ -115,7 +115,7 @@ def scene(
 
     import jaxbc
     from jaxbc._src.methods.wall_model import reference_error
-    from jaxbc.apps.cli import WALL_MODEL_K_MAX, number
+    from jaxbc.apps.arguments import WALL_MODEL_K_MAX, number
     from jaxbc.methods import Exact, Fit, Quadrature, Surrogate
 
     if law not in LAWS:
@@ -278,7 +278,7 @@ def render(out: dict) -> str:
 
 def execute(args) -> int:
     """Run `python -m jaxbc scene` with parsed, checked `args`; returns the exit status."""
-    from jaxbc.apps.cli import progress_bar
+    from jaxbc.apps.arguments import progress_bar
 
     with progress_bar(args.quiet, total=len(STEPS), desc=f"scene: {STEPS[0]}", unit="step") as bar:
 
@@ -305,7 +305,7 @@ def execute_export(args) -> int:
     accurate method's floor, or not reached) is a usage error: the arguments ask for it.
     """
     import jaxbc
-    from jaxbc.apps.cli import PROG, build_wall_model
+    from jaxbc.apps.arguments import PROG, build_wall_model
 
     wall = _law(args.law, args.mu, args.e_w)
     model = build_wall_model(wall, args.kinematics, args.rtol, f"{PROG} export")

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import pathlib
-import sys
 import time
 
 import numpy as np
@@ -115,18 +114,11 @@ def render(table) -> str:
     return "\n".join(lines)
 
 
-def add_arguments(p):
-    """The options of `python -m jaxbc.table` (and of `python -m jaxbc table`)."""
-    from jaxbc.apps.cli import table_arguments
-
-    return table_arguments(p)
-
-
 def execute(args) -> int:
     """Compute and print the table for parsed `args`; return the exit status."""
     import jax
 
-    from jaxbc.apps.cli import progress_bar
+    from jaxbc.apps.arguments import progress_bar
 
     jax.config.update("jax_enable_x64", True)  # an application, not the library
     with progress_bar(
@@ -140,14 +132,3 @@ def execute(args) -> int:
         table = compute(progress=done)
     print(json.dumps(table) if args.json else render(table))
     return 0
-
-
-def main(argv=None) -> int:
-    """`python -m jaxbc.table [--json]`, the same as `python -m jaxbc table [--json]`."""
-    from jaxbc.apps.cli import main_of
-
-    return main_of("table", "python -m jaxbc.table", __doc__.splitlines()[0].replace("`", ""), argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())
