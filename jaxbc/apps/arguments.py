@@ -476,6 +476,13 @@ def check_bench_outputs(args):
         needs_matplotlib("--png")
 
 
+def law_of(name: str, mu: float, e_w: float):
+    """The collision law `name` (`"rigid"`, `"wu"`) of a wall, as `--law`, `--mu`, `--e-w` ask."""
+    from jaxbc import RigidBody, WuEtAl
+
+    return {"rigid": RigidBody, "wu": WuEtAl}[name](mu, e_w)
+
+
 def build_wall_model(law, kinematics: str, rtol: float, prog: str):
     """`jaxbc.wall_model(law, kinematics=kinematics, rtol=rtol)`, its refusal a usage error.
 

@@ -519,9 +519,9 @@ def _check_export(args):
 
 
 def _run_export(args):
-    from jaxbc.apps import scene
+    from jaxbc.apps import export
 
-    return scene.execute_export(args)
+    return export.execute(args)
 
 
 def _check_figures(args):

@@ -14,9 +14,7 @@ candidate that does not apply to this wall is listed with the reason. For a fric
 (`k = 0`) `phi'` is exactly 0 for every `r` (Eq. 39): an error there is the absolute value a
 method returns.
 
-`python -m jaxbc export` builds the wall model and writes it as Fortran (module
-`jaxbc_wall`, function `jaxbc_phip(uslip, g_theta)` with the arguments of MFiX's
-`PHIP_JJ`) and C (`double jaxbc_phip(double uslip, double g_theta)`).
+`python -m jaxbc export` (:mod:`jaxbc.apps.export`) writes the wall model chosen here.
 
 The arguments are parsed and checked by `jaxbc.apps.cli` before this module is imported.
 """
@@ -25,12 +23,11 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 
 import numpy as np
 
-__all__ = ["execute", "execute_export", "render", "scene"]
+__all__ = ["execute", "render", "scene"]
 
 LAWS = ("rigid", "wu")
 KINEMATICS = ("planar", "full")
@@ -38,12 +35,6 @@ KINEMATICS = ("planar", "full")
 _R_CHECK = np.concatenate([[0.0], np.geomspace(1e-4, 1e6, 500)])
 #: What :func:`scene` reports to `progress`, in order: the reference, then each candidate.
 STEPS = ("reference", "fit", "surrogate", "wall model", "exact", "quadrature")
-
-
-def _law(name, mu, e_w):
-    from jaxbc import RigidBody, WuEtAl
-
-    return {"rigid": RigidBody, "wu": WuEtAl}[name](mu, e_w)
 
 
 def _throughput(fn, n, repeats):
@@ -115,7 +106,7 @@ def scene(
 
     import jaxbc
     from jaxbc._src.methods.wall_model import reference_error
-    from jaxbc.apps.arguments import WALL_MODEL_K_MAX, number
+    from jaxbc.apps.arguments import WALL_MODEL_K_MAX, law_of, number
     from jaxbc.methods import Exact, Fit, Quadrature, Surrogate
 
     if law not in LAWS:
@@ -124,7 +115,7 @@ def scene(
         raise ValueError(f"unknown kinematics {kinematics!r}; choose one of: planar, full.")
     if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
         raise ValueError(f"rtol must be a number in (0, 1); got {rtol!r}.")
-    wall = _law(law, mu, e_w)  # checks mu and e_w
+    wall = law_of(law, mu, e_w)  # checks mu and e_w
     k = float(wall.k)
     if not math.isfinite(k):
         raise ValueError(f"k = 3.5 mu (1 + e_w) overflows for mu = {number(mu)}.")
@@ -295,39 +286,4 @@ def execute(args) -> int:
             progress=done,
         )
     print(json.dumps(out, allow_nan=False) if args.json else render(out))
-    return 0
-
-
-def execute_export(args) -> int:
-    """Run `python -m jaxbc export` with parsed, checked `args`; returns the exit status.
-
-    A wall model that the library refuses to build for this wall and `rtol` (`rtol` below the
-    accurate method's floor, or not reached) is a usage error: the arguments ask for it.
-    """
-    import jaxbc
-    from jaxbc.apps.arguments import PROG, build_wall_model
-
-    wall = _law(args.law, args.mu, args.e_w)
-    model = build_wall_model(wall, args.kinematics, args.rtol, f"{PROG} export")
-    written = []
-    if args.openfoam is not None:
-        written += [str(p) for p in jaxbc.export.write_openfoam(model, args.openfoam)]
-    if args.fortran is not None:
-        jaxbc.export.write_wall_fortran(model, args.fortran)
-        written.append(str(args.fortran))
-    if args.c is not None:
-        jaxbc.export.write_wall_c(model, args.c)
-        written.append(str(args.c))
-    err = float(model.max_rel_error)
-    if args.json:
-        print(json.dumps({"written": written, "certified_max_rel_error": err}))
-    else:
-        for path in written:
-            print(path)
-    if not (args.json or args.quiet):
-        print(
-            f"certified max relative error: {err:.3g} (rtol {args.rtol:g}; a bound on the error "
-            "against the true phi', the accurate method's own error included)",
-            file=sys.stderr,
-        )
     return 0
