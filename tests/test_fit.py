@@ -4,6 +4,7 @@ import jax
 import jax.numpy as jnp
 import mpmath as mp
 import numpy as np
+import optax
 import pytest
 
 from jaxbc.fit import fit, refit_eq44
@@ -35,8 +36,7 @@ def test_fit_adam_and_targets_from_a_method():
         r,
         k,
         method="exact",
-        optimizer="adam",
-        learning_rate=1e-3,
+        optimizer=optax.adam(1e-3),
         schedule=((2.0, 200),),
     )
     assert np.isfinite(res.loss_history).all()
@@ -46,8 +46,27 @@ def test_fit_adam_and_targets_from_a_method():
 def test_fit_rejects_bad_options():
     with pytest.raises(ValueError, match="loss"):
         fit(lambda r, k, p: p, 1.0, [1.0], [1.0], [1.0], loss="l1")
-    with pytest.raises(ValueError, match="optimizer"):
+    with pytest.raises(ValueError, match="optax.GradientTransformation"):
         fit(lambda r, k, p: p, 1.0, [1.0], [1.0], [1.0], optimizer="sgd")
+
+
+def test_fit_takes_any_optax_optimiser():
+    # issue 27: the optimiser was a string ("lbfgs" | "adam"); now an optax transformation,
+    # a chain included. A line x + 2 k: every optimiser reaches it (an exact fit).
+    k = np.linspace(0.1, 2.0, 40)
+
+    def model(r, k, p):
+        return p[0] + p[1] * k
+
+    # L-BFGS converges; Adam at a fixed step of 0.05 ends within a few steps' size
+    for opt, rtol in (
+        (optax.lbfgs(), 1e-8),
+        (optax.chain(optax.clip(10.0), optax.adam(0.05)), 1e-2),
+    ):
+        res = fit(
+            model, jnp.zeros(2), 0 * k, k, 1.0 + 2.0 * k, schedule=((2.0, 400),), optimizer=opt
+        )
+        np.testing.assert_allclose(res.params, [1.0, 2.0], rtol=rtol)
 
 
 def test_fit_requires_float64():

@@ -167,37 +167,38 @@ def _lp_loss(e, p):
     return m * jnp.mean((a / m) ** p) ** (1.0 / p)
 
 
+def _value_and_grad(loss_fn, params, state):
+    """The loss and its gradient at `params`: read from the optimiser's state where a line
+    search left them there (`optax.lbfgs`), computed otherwise."""
+    try:
+        return optax.value_and_grad_from_state(loss_fn)(params, state=state)
+    except (KeyError, ValueError):  # no value in this optimiser's state (at trace time)
+        return jax.value_and_grad(loss_fn)(params)
+
+
 @functools.lru_cache(maxsize=64)
-def _compiled_run(model, loss, optimizer, learning_rate, steps):
+def _compiled_run(model, loss, optimizer, steps):
     """One jitted `lax.scan` of `steps` optimiser steps (cached: one compilation per
     model, settings and data shapes; `p` is an argument)."""
+    extra = isinstance(optimizer, optax.GradientTransformationExtraArgs)
 
     def run(params, r, k, target, w, p):
         def loss_fn(q):
             return _lp_loss(_errors(model, q, r, k, target, w, loss), p)
 
-        if optimizer == "lbfgs":
-            opt = optax.lbfgs()
-            vg = optax.value_and_grad_from_state(loss_fn)
-
-            def step(carry, _):
-                q, state = carry
-                value, grad = vg(q, state=state)
-                updates, state = opt.update(
+        def step(carry, _):
+            q, state = carry
+            value, grad = _value_and_grad(loss_fn, q, state)
+            if extra:  # a line search evaluates the loss itself
+                updates, state = optimizer.update(
                     grad, state, q, value=value, grad=grad, value_fn=loss_fn
                 )
-                return (optax.apply_updates(q, updates), state), value
-        else:
-            opt = optax.adam(learning_rate)
-            vg = jax.value_and_grad(loss_fn)
+            else:
+                updates, state = optimizer.update(grad, state, q)
+            return (optax.apply_updates(q, updates), state), value
 
-            def step(carry, _):
-                q, state = carry
-                value, grad = vg(q)
-                updates, state = opt.update(grad, state, q)
-                return (optax.apply_updates(q, updates), state), value
-
-        (q, _), values = jax.lax.scan(step, (params, opt.init(params)), None, length=steps)
+        init = (params, optimizer.init(params))
+        (q, _), values = jax.lax.scan(step, init, None, length=steps)
         return q, values
 
     return jax.jit(run)
@@ -215,8 +216,7 @@ def fit(
     method: str = "auto",
     loss: str = "relative",
     schedule: Sequence[tuple[float, int]] = MINIMAX_SCHEDULE,
-    optimizer: str = "lbfgs",
-    learning_rate: float = 1e-3,
+    optimizer: optax.GradientTransformation | None = None,
     weights=None,
     seed: int = 0,
     init_noise: float = 0.0,
@@ -245,9 +245,10 @@ def fit(
     schedule : sequence of (p, steps)
         Norm exponent and number of optimiser steps per stage (default
         :data:`MINIMAX_SCHEDULE`).
-    optimizer : {"lbfgs", "adam"}
-        `optax.lbfgs` (zoom line search; deterministic, no learning rate) or `optax.adam`
-        with `learning_rate`.
+    optimizer : optax.GradientTransformation, optional
+        Any optax optimiser (default `optax.lbfgs()`: zoom line search, deterministic, no
+        learning rate; e.g. `optax.adam(1e-3)`). One that takes the loss as extra
+        arguments (`value`, `grad`, `value_fn`: a line search) is given them.
     weights : array_like, optional
         Per-point weights on the error (broadcast with the points).
     seed : int
@@ -258,8 +259,6 @@ def fit(
         Called with one line of text at the end of each stage.
     law, kinematics, method
         Reference `phi'` when `target` is omitted, as for :func:`target_phi_prime`.
-    learning_rate : float
-        Adam's step size (ignored by L-BFGS).
 
     Returns
     -------
@@ -273,7 +272,8 @@ def fit(
     RuntimeError
         If float64 is not enabled.
     ValueError
-        For an unknown `loss` or `optimizer`, or non-positive targets with
+        For an unknown `loss`, an `optimizer` that is not an optax
+        `GradientTransformation`, or non-positive targets with
         `loss="relative"`; for `r`, `k`, `target` or `weights` that are not real
         (complex included; `None` for `r`, `k`) or do not broadcast (naming them); as
         for :func:`target_phi_prime` when `target` is omitted.
@@ -281,8 +281,13 @@ def fit(
     require_float64()
     if loss not in ("relative", "absolute"):
         raise ValueError(f"loss must be 'relative' or 'absolute'; got {loss!r}.")
-    if optimizer not in ("lbfgs", "adam"):
-        raise ValueError(f"optimizer must be 'lbfgs' or 'adam'; got {optimizer!r}.")
+    if optimizer is None:
+        optimizer = optax.lbfgs()
+    if not isinstance(optimizer, optax.GradientTransformation):
+        raise ValueError(
+            "optimizer must be an optax.GradientTransformation, e.g. optax.lbfgs() or "
+            f"optax.adam(1e-3); got {optimizer!r}."
+        )
     check_arrays(r=r, k=k, target=target, weights=weights, optional=("target", "weights"))
     t0 = time.perf_counter()
     r, k = jnp.broadcast_arrays(_f64(r), _f64(k))
@@ -305,7 +310,7 @@ def fit(
     history = []
     ends = []
     for p, steps in schedule:
-        run = _compiled_run(model, loss, optimizer, float(learning_rate), int(steps))
+        run = _compiled_run(model, loss, optimizer, int(steps))
         new, values = run(params, r, k, target, w, jnp.float64(p))
         values = np.asarray(values)
         # keep the stage's result only if it is finite (a line search can fail at huge p)
