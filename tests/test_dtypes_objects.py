@@ -323,3 +323,17 @@ def test_dtypes_half_precision_montecarlo(half):
     ref = 2 * math.atan(K) / (7 * math.pi)
     assert 0 < float(err) < 1e-3
     assert abs(float(mean) - ref) <= 5 * float(err) + float(jnp.finfo(dtype).eps) * ref
+
+
+def test_method_is_an_abstract_base():
+    # issue 27: a Method without `evaluate` was instantiable and failed only when called
+    from jaxbc.methods import Method
+
+    with pytest.raises(TypeError, match="abstract"):
+        Method()
+
+    class NoEvaluate(Method):
+        name = "none"
+
+    with pytest.raises(TypeError, match="evaluate"):
+        NoEvaluate()

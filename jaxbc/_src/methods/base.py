@@ -14,6 +14,7 @@ Nothing here is registered at import: the methods are the classes below.
 
 from __future__ import annotations
 
+import abc
 import math
 from typing import Any, ClassVar
 
@@ -134,11 +135,12 @@ def forward_partials(f, r, k, with_r: bool, with_k: bool):
     return phi, d[0], d[1]
 
 
-class Method:
-    """A way of computing `phi'(r, k)`: what it supports and where it is valid.
+class Method(abc.ABC):
+    """A way of computing `phi'(r, k)`: what it supports and where it is valid (abstract).
 
     Subclasses set :attr:`name`, :attr:`laws` (law kinds `"rigid"`, `"wu"`, `"user"`) and
-    :attr:`supported_kinematics`, and implement :meth:`evaluate`. :meth:`k_range` gives the closed
+    :attr:`supported_kinematics`, and implement :meth:`evaluate` (a subclass without it
+    cannot be instantiated). :meth:`k_range` gives the closed
     interval of `k` on which the method is stated valid for a law kind.
 
     Calling an instance, `method(r, k, law=..., kinematics=...)`, is
@@ -152,10 +154,8 @@ class Method:
     ValueError
         Calling an instance raises what :func:`jaxbc.effective_specularity` raises: `k`
         outside :meth:`k_range` (concrete; NaN under `jit`), a law or kinematics the method
-        does not support (the base class supports none), `k` missing with a law name or
-        given with a law instance whose own `k` differs, non-numeric input.
-    NotImplementedError
-        From :meth:`evaluate` in a subclass that supports a law but does not override it.
+        does not support, `k` missing with a law name or given with a law instance whose
+        own `k` differs, non-numeric input.
     """
 
     name: ClassVar[str] = "method"
@@ -174,9 +174,9 @@ class Method:
         """True when this method can evaluate `phi'` for the law kind and kinematics."""
         return law_kind in self.laws and kinematics in self.supported_kinematics
 
+    @abc.abstractmethod
     def evaluate(self, r, k, law, kinematics: str):
-        """`phi'(r, k)` for arrays of one floating dtype, already checked; override."""
-        raise NotImplementedError
+        """`phi'(r, k)` for arrays of one floating dtype, already checked."""
 
     def partials(self, r, k, law, kinematics: str, with_r: bool = True, with_k: bool = False):
         """`(phi', d phi'/dr, d phi'/dk)` at finite `r`, `k` in one pass, `None` for a
@@ -231,7 +231,9 @@ class Method:
         return None
 
     def check_wall(self, law, k, by_name: bool) -> None:
-        """Raise `ValueError` if this method cannot serve `law` (a wall model's own wall)."""
+        """Raise `ValueError` if this method cannot serve `law` (a wall model's own wall);
+        every law its :attr:`laws` name, by default."""
+        return None
 
     def default_law(self):
         """The law a call without `law=` uses: `"rigid"` (a wall model: its own law)."""
