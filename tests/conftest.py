@@ -27,6 +27,11 @@ What the cache does not change:
 
 `JAXBC_TEST_XLA_CACHE=0` turns the cache off for a run (each process compiles what it runs).
 
+Order. The modules whose tests take longest run first (`SLOW_FIRST`), the rest in their usual
+order: with `-n auto --dist loadgroup` xdist hands out the ungrouped tests one by one in this
+order (after the multi-test groups), so the long ones are not the last to start while the
+other worker idles. Tests within a module keep their order.
+
 Memory. JAX keeps every program it compiled for as long as the process lives: a worker that
 runs half the suite grew by about 300 MB a minute, past 7 GB. After each test module, JAX's
 in-memory caches are emptied.
@@ -54,6 +59,24 @@ def _release_compiled_programs():
     yield
     jax.clear_caches()
     gc.collect()
+
+
+#: The longest modules of a full run (worker-seconds, longest first): they start first.
+SLOW_FIRST = (
+    "test_second_derivatives.py",
+    "test_duct.py",
+    "test_domain_properties.py",
+    "test_hard_methods.py",
+    "test_debug_modes.py",
+    "test_contract.py",
+    "test_dtypes_objects.py",
+    "test_hard_solvers.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(SLOW_FIRST)))  # stable
 
 
 def pytest_configure(config):

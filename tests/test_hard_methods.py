@@ -93,9 +93,9 @@ def test_k_inf_is_the_no_sliding_limit_for_every_method(kw, limit):
     np.testing.assert_allclose(np.asarray(jitted(jnp.asarray(r))), limit, rtol=1e-15)
     # r = inf with k = inf has no limit (phi' depends on r/k there): NaN, never a number
     assert np.isnan(_es(INF, INF, **kw))
-    grads = jax.vmap(jax.grad(lambda a, b: effective_specularity(a, b, **kw), argnums=(0, 1)))(
-        jnp.asarray(r), jnp.full(r.shape, INF)
-    )
+    # compiled (the eager path is the first call's; jit gives the same values)
+    grad = jax.grad(lambda a, b: effective_specularity(a, b, **kw), argnums=(0, 1))
+    grads = jax.jit(jax.vmap(grad))(jnp.asarray(r), jnp.full(r.shape, INF))
     for gr in grads:  # the limit is constant in r and k
         np.testing.assert_array_equal(np.asarray(gr), 0.0)
 
@@ -298,14 +298,12 @@ def test_every_method_at_the_edges(method, law, kin, k_max, dtype):
     assert np.all(np.isfinite(dr[ok]) & np.isfinite(dk[ok]))
     assert np.all(dr[R == 0] == 0)
     assert np.all(jitted[ok & (K == 0)] == 0)  # k = 0 is the frictionless wall
-    # NaN in, NaN out
-    assert np.all(
-        np.isnan(
-            np.asarray(
-                jax.jit(f)(np.asarray([np.nan, 1.0], dtype), np.asarray([0.5, np.nan], dtype))
-            )
-        )
-    )
+    # NaN in, NaN out: (r, k) = (NaN, 0.5) and (1, NaN), in the grid's compiled program
+    r_nan, k_nan = R.copy(), K.copy()
+    r_nan[:2], k_nan[:2] = (np.nan, 1.0), (0.5, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert np.all(np.isnan(np.asarray(jax.jit(f)(r_nan, k_nan))[:2]))
 
 
 @pytest.mark.parametrize("method,law,kin", [(m, a, b) for m, a, b, _ in ALL])
