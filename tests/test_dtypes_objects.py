@@ -171,16 +171,26 @@ def test_dtypes_half_precision_follows_float64(half, name):
 @pytest.mark.parametrize("method", ["exact", "quadrature", "surrogate", "fit"])
 @pytest.mark.parametrize("half", list(HALF))
 def test_dtypes_half_precision_gradients(half, method):
-    # first and second derivatives in r, in the input's dtype, close to float64's
+    # first and second derivatives in r, in the input's dtype (eagerly, as a user calls them:
+    # under jit XLA may drop the cast to the half dtype between two float32 steps), close to
+    # float64's
     dtype = HALF[half]
-
-    def grads(x):
-        f = lambda r: jaxbc.effective_specularity(r, jnp.asarray(K, x.dtype), method=method)  # noqa: E731
-        return jax.vmap(jax.grad(f))(x), jax.vmap(jax.grad(jax.grad(f)))(x)
-
-    got = grads(jnp.asarray(R[1:], dtype))
+    got = _grads_in_r(method, jnp.asarray(R[1:], dtype))
     assert all(g.dtype == dtype for g in got)
-    _close(got, grads(jnp.asarray(R[1:], jnp.float64)), dtype, method)
+    _close(got, _float64_grads(method), dtype, method)
+
+
+def _grads_in_r(method, x):
+    """d phi'/dr and d2 phi'/dr2 at the points `x`, in their dtype."""
+    f = lambda r: jaxbc.effective_specularity(r, jnp.asarray(K, x.dtype), method=method)  # noqa: E731
+    return jax.vmap(jax.grad(f))(x), jax.vmap(jax.grad(jax.grad(f)))(x)
+
+
+@functools.cache
+def _float64_grads(method):
+    """The float64 reference, once per method (both half dtypes compare with it), compiled."""
+    grads = jax.jit(functools.partial(_grads_in_r, method))
+    return tuple(np.asarray(g) for g in grads(jnp.asarray(R[1:], jnp.float64)))
 
 
 def test_dtypes_float16_quadrature_finite_at_r0():
