@@ -54,12 +54,10 @@ def test_contract(method, law, kin, dtype):
         if law == "rigid" and kin == "planar":
             tol = {"exact": 1e-6, "quadrature": 1e-5, "surrogate": 3.3e-3}.get(method.name, 0.1)
             assert v[0] == pytest.approx(2 * math.atan(float(k)) / (7 * math.pi), rel=tol)
-    # k = 0: no friction, no tangential momentum (at r = 0.7, in the program compiled above)
-    r0 = r.at[0].set(0.7)
-    assert float(f(r0, jnp.asarray(0.0, dtype))[0]) == 0.0
-    # vmap agrees with the broadcast call (compiled: jit's values are the eager ones, checked
-    # by tests/test_debug_modes.py and tests/test_hard_methods.py)
-    vm = jax.jit(jax.vmap(lambda a: method(a, k, law=law, kinematics=kin)))(r[:6])
+    # k = 0: no friction, no tangential momentum
+    assert float(f(jnp.asarray(0.7, dtype), jnp.asarray(0.0, dtype))) == 0.0
+    # vmap agrees with the broadcast call
+    vm = jax.vmap(lambda a: method(a, k, law=law, kinematics=kin))(r[:6])
     np.testing.assert_allclose(np.asarray(vm), v[:6], rtol=4 * jnp.finfo(dtype).eps)
     # gradients in r and k finite, including r = 0, large r and r = inf; d/dr = 0 at r = 0
     g = jax.jit(jax.vmap(jax.grad(lambda a, b: method(a, b, law=law, kinematics=kin), (0, 1))))
