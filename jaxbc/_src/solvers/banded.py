@@ -52,6 +52,7 @@ __all__ = [
     "block_tridiagonal_solve",
     "block_tridiagonal_substitute",
     "block_tridiagonal_substitute_transpose",
+    "coloured_jvps",
     "bordered_factor",
     "bordered_solve",
     "bordered_substitute",
@@ -595,6 +596,51 @@ def assemble_block_tridiagonal(
     return _band_blocks(jv, shape, bandwidth)
 
 
+def coloured_jvps(
+    lin: Callable, shape: tuple[int, int], n_border: int, bandwidth: int, dtype: Any, *,
+    with_value: bool = False, grid: tuple[int, int] | None = None,
+):  # fmt: skip
+    """The coloured JVPs and border blocks of :func:`assemble_bordered` (arguments as there).
+
+    Returns `(value, band, layout, b, c, d)`: `value` the map's value with `with_value`
+    (else `None`); `band` the JVPs of the banded seeds, `(colours nvar, rows, nvar)`;
+    `layout` :func:`_grid_layout`'s `(colour, colours, rows, cols)` with `grid` (else
+    `None`); `b = dr/dp` and `c = (ds/dx)^T` of shape `(rows nvar, q)`, `d = ds/dp`.
+    """
+    if n_border < 1:
+        raise ValueError(f"n_border must be >= 1; got {n_border!r}.")
+    rows, nvar, _, _ = _layout(shape, bandwidth)
+    layout = None
+    if grid is not None:
+        reach = bandwidth // grid[1]
+        if grid[0] * grid[1] != rows or reach * grid[1] != bandwidth:
+            raise ValueError(f"grid {grid} does not match rows {rows}, bandwidth {bandwidth}.")
+        layout = _grid_layout(grid, reach)
+        band = _grid_seeds(shape, layout[0], layout[1], dtype)
+    else:
+        band = _seeds(shape, bandwidth, dtype)
+    nb = band.shape[0]
+    eye = jnp.eye(n_border, dtype=dtype)
+    seeds_x = jnp.concatenate([band, jnp.zeros((n_border, rows, nvar), dtype)])
+    seeds_p = jnp.concatenate([jnp.zeros((nb, n_border), dtype), eye])
+    value = None
+    if with_value:
+        value, (jv_r, jv_s) = jax.vmap(lin, out_axes=(None, 0))(seeds_x, seeds_p)
+        tangent = lambda dx, dp: lin(dx, dp)[1]  # noqa: E731
+    else:
+        jv_r, jv_s = jax.vmap(lin)(seeds_x, seeds_p)
+        tangent = lin
+    b = jnp.moveaxis(jv_r[nb:], 0, -1).reshape(rows * nvar, n_border)
+    d = jv_s[nb:].T  # d[i, j] = d s_i / d p_j
+    # Transpose only the border rows of the (already linear) map: jax.vjp would differentiate
+    # lin again and transpose the banded rows too, only for XLA to discard them.
+    zeros = (jnp.zeros(shape, dtype), jnp.zeros(n_border, dtype))
+    border_rows = jax.linear_transpose(lambda dx, dp: tangent(dx, dp)[1], *zeros)
+    c_x, _ = jax.vmap(border_rows)(eye)
+    c = jnp.moveaxis(c_x, 0, -1).reshape(rows * nvar, n_border)
+    return value, jv_r[:nb], layout, b, c, d
+
+
 def assemble_bordered(
     lin: Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]],
     shape: tuple[int, int],
@@ -641,40 +687,15 @@ def assemble_bordered(
     ValueError
         As :func:`assemble_block_tridiagonal`, or if `n_border < 1`.
     """
-    if n_border < 1:
-        raise ValueError(f"n_border must be >= 1; got {n_border!r}.")
+    value, band, layout, b, c, d = coloured_jvps(lin, shape, n_border, bandwidth, dtype,
+                                                  with_value=with_value, grid=grid)  # fmt: skip
+    if grid is not None:
+        matrix = _grid_blocks(band, shape, max(bandwidth, 1), *layout)
+    else:
+        matrix = _band_blocks(band, shape, bandwidth)
     rows, nvar, g, _ = _layout(shape, bandwidth)
     m, k = rows // g, g * nvar
-    if grid is not None:
-        reach = bandwidth // grid[1]
-        if grid[0] * grid[1] != rows or reach * grid[1] != bandwidth:
-            raise ValueError(f"grid {grid} does not match rows {rows}, bandwidth {bandwidth}.")
-        layout = _grid_layout(grid, reach)
-        band = _grid_seeds(shape, layout[0], layout[1], dtype)
-    else:
-        band = _seeds(shape, bandwidth, dtype)
-    nb = band.shape[0]
-    eye = jnp.eye(n_border, dtype=dtype)
-    seeds_x = jnp.concatenate([band, jnp.zeros((n_border, rows, nvar), dtype)])
-    seeds_p = jnp.concatenate([jnp.zeros((nb, n_border), dtype), eye])
-    if with_value:
-        value, (jv_r, jv_s) = jax.vmap(lin, out_axes=(None, 0))(seeds_x, seeds_p)
-        tangent = lambda dx, dp: lin(dx, dp)[1]  # noqa: E731
-    else:
-        jv_r, jv_s = jax.vmap(lin)(seeds_x, seeds_p)
-        tangent = lin
-    if grid is not None:
-        matrix = _grid_blocks(jv_r[:nb], shape, g, *layout)
-    else:
-        matrix = _band_blocks(jv_r[:nb], shape, bandwidth)
-    b = jnp.moveaxis(jv_r[nb:], 0, -1).reshape(m, k, n_border)
-    d = jv_s[nb:].T  # d[i, j] = d s_i / d p_j
-    # Transpose only the border rows of the (already linear) map: jax.vjp would differentiate
-    # lin again and transpose the banded rows too, only for XLA to discard them.
-    zeros = (jnp.zeros(shape, dtype), jnp.zeros(n_border, dtype))
-    border_rows = jax.linear_transpose(lambda dx, dp: tangent(dx, dp)[1], *zeros)
-    c_x, _ = jax.vmap(border_rows)(eye)
-    c = jnp.moveaxis(c_x, 0, -1).reshape(m, k, n_border)
+    b, c = b.reshape(m, k, n_border), c.reshape(m, k, n_border)
     system = Bordered(matrix=matrix, b=b, c=c, d=d)
     return (value, system) if with_value else system
 

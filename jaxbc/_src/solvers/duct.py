@@ -60,7 +60,7 @@ import numpy as np
 
 from jaxbc._src.domain import check_choice
 from jaxbc._src.pytree import pytree
-from jaxbc._src.solvers import banded
+from jaxbc._src.solvers import banded, krylov
 from jaxbc._src.solvers.closures import Material, dissipation_rate, lun_closures
 from jaxbc._src.solvers.driver import ConvergenceError, Problem, Solution, solve
 from jaxbc._src.solvers.riser import (
@@ -568,6 +568,23 @@ def _initial(mat, ug, ws, wg, dpdz, mode, ax, ay, dtype):
     return x.reshape(-1, 4).astype(dtype), p.astype(dtype)
 
 
+LINEAR_SOLVERS = ("auto", "direct", "krylov")
+"""The linear solvers of a Newton step `solve_duct(linear_solver=...)` takes: `"direct"`
+(the block-tridiagonal factorisation of two grid lines per block), `"krylov"` (GMRES with
+a line preconditioner, :mod:`jaxbc._src.solvers.krylov`) or `"auto"`, the faster for the
+grid (:data:`KRYLOV_FROM` cells and more: Krylov).
+
+Value: `('auto', 'direct', 'krylov')`."""
+
+KRYLOV_FROM = 16 * 16
+"""`linear_solver="auto"` takes the Krylov solver from this many cells of the solved part
+(measured: docs/duct.md)."""
+
+
+def _krylov(solver: str, cells: int) -> bool:
+    return solver == "krylov" or (solver == "auto" and cells >= KRYLOV_FROM)
+
+
 def _check_grid(n_cells) -> tuple[int, int]:
     if isinstance(n_cells, int | np.integer) and not isinstance(n_cells, bool):
         n_cells = (n_cells, n_cells)
@@ -605,7 +622,7 @@ class _Duct(Problem):
     def __init__(self, inputs, n_cells):
         super().__init__(inputs, n_cells)
         self.flow, self.gas, self.material, self.wall_x, self.wall_y, sec, self.start = inputs
-        self.section = sec.section
+        self.section, self.solver = sec.section, sec.solver
         self.ax, self.ay = _axes(self.flow, n_cells, self.section)
         a = self.flow.half_width_x
         self.mat, self.ug, self.U, self.stress = _scales(a, self.flow.gravity, self.gas,
@@ -632,6 +649,7 @@ class _Duct(Problem):
         ):
             raise ValueError(f"initial must be a DuctSolution on {grid} cells or None.")
         check_choice("section", sec.section, SECTIONS)
+        check_choice("linear_solver", sec.solver, LINEAR_SOLVERS)
         for name, value, kind in [("flow", flow, DuctFlow), ("gas", gas, Gas),
                                   ("material", material, Material), ("wall_x", wall_x, Wall),
                                   ("wall_y", wall_y, Wall)]:  # fmt: skip
@@ -661,7 +679,8 @@ class _Duct(Problem):
             # symmetric): from the homogeneous guess the full 16 x 16 section with
             # Wall(phi=0.1) on x and Wall(mu=0.3) on y stalled (residual 0.53 after 60 steps)
             frozen = jax.lax.stop_gradient((flow, gas, material, wall_x, wall_y))
-            q = cls.prepare((*frozen, _Section("quarter"), None), quarter, max_iter)
+            q = cls.prepare((*frozen, _Section("quarter", sec.solver), None), quarter,
+                            max_iter)  # fmt: skip
             q = solve(cls, q, n_cells=quarter, max_iter=max_iter, throw=False)
             return flow, gas, material, wall_x, wall_y, sec, _mirrored(q, *full)
         if start is None and flow.mode == "pressure":
@@ -700,10 +719,11 @@ class _Duct(Problem):
         nx, ny = self.ax.n + 2, self.ay.n + 2
         transient = np.zeros((nx, ny, 4))
         transient[1:-1, 1:-1, :3] = 1.0
-        return banded.BorderedNewtonSolver(
-            (nx * ny, 4), self.n_border, 2 * ny, transient.reshape(-1, 4),
-            jnp.result_type(self.ws), grid=(nx, ny),
-        )  # fmt: skip
+        args = ((nx * ny, 4), self.n_border, 2 * ny, transient.reshape(-1, 4),
+                jnp.result_type(self.ws))  # fmt: skip
+        if _krylov(self.solver, self.ax.n * self.ay.n):
+            return krylov.GridKrylovSolver(*args, grid=(nx, ny))
+        return banded.BorderedNewtonSolver(*args, grid=(nx, ny))
 
     def step_size(self, dxp):
         return _step_size(dxp)
@@ -806,11 +826,12 @@ def _dimensional(p: _Duct, xp):
                 gas_flux=wg * mass, solids_flux=ws * mass)  # fmt: skip
 
 
-@pytree(meta=("section",))
+@pytree(meta=("section", "solver"))
 class _Section:
-    """The solved part of the section as a static input (no leaves)."""
+    """The solved part of the section and the linear solver as a static input (no leaves)."""
 
     section: str = "quarter"
+    solver: str = "auto"
 
 
 def solve_duct(
@@ -826,6 +847,7 @@ def solve_duct(
     max_iter: int = 60,
     throw: bool = True,
     initial: DuctSolution | None = None,
+    linear_solver: str = "auto",
 ) -> DuctSolution:
     r"""Solve steady fully developed gas–solid upflow in a rectangular duct.
 
@@ -864,6 +886,12 @@ def solve_duct(
         Start Newton from this solution on the same grid and section (continuation).
         Default: the homogeneous flow; with `dp/dz` given, the solution at a gas flux of
         five terminal velocities (or the homogeneous flow's) first, as the riser's.
+    linear_solver : {"auto", "direct", "krylov"}
+        The linear solve of each Newton step and of the implicit derivatives (static):
+        the direct block-tridiagonal factorisation, `O(n_x n_y^3)`; matrix-free GMRES
+        preconditioned by the grid lines, `O(n_x n_y)` a Krylov iteration; or `"auto"`,
+        direct below :data:`KRYLOV_FROM` cells of the solved part and Krylov from there
+        (the measured crossover, docs/duct.md). The same solution to the tolerance.
 
     Returns
     -------
@@ -880,7 +908,8 @@ def solve_duct(
     """
     wall_y = wall_x if wall_y is None else wall_y
     grid = _check_grid(n_cells)
-    return solve(_Duct, (flow, gas, material, wall_x, wall_y, _Section(section), initial),
+    return solve(_Duct, (flow, gas, material, wall_x, wall_y, _Section(section, linear_solver),
+                 initial),
                  n_cells=grid, tol=tol, max_iter=max_iter, throw=throw)  # fmt: skip
 
 
