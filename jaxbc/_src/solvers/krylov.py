@@ -55,9 +55,7 @@ class StencilPreconditioner:
     block-tridiagonal factors, `Z = M^{-1} B` and the Schur complement `D - C^T Z`."""
 
     stencil: Stencil
-    lines: banded.BlockTridiagonalLU
-    z: jax.Array
-    schur: jax.Array
+    lines: banded.BorderedLU
 
 
 def _offsets(reach: int) -> list[tuple[int, int]]:
@@ -134,55 +132,46 @@ class GridKrylovSolver:
     def factor(self, system: Stencil, sigma) -> StencilPreconditioner:
         """The line preconditioner of `J - sigma D` (and that matrix, for products)."""
         nx, ny = self.grid
-        nvar, g = self.shape[1], self.reach
+        nvar = self.shape[1]
         diag = jnp.abs(jnp.diagonal(system.coef[0], axis1=-2, axis2=-1))
         shift = sigma * diag * jnp.asarray(self.transient, diag.dtype).reshape(diag.shape)
         eye = jnp.eye(nvar, dtype=diag.dtype)
         coef = system.coef.at[0].add(-shift[..., None, :] * eye)
         stencil = dataclasses.replace(system, coef=coef)
-        # line i: blocks of g nodes along j; block K against K + s holds offsets
-        # dj = g s + b - a, |dj| <= reach (the coupling across lines dropped)
-        m = ny // g
-        index = {off: k for k, off in enumerate(_offsets(self.reach))}
-        blocks = jnp.zeros((nx, m, 3, g, nvar, g, nvar), diag.dtype)
-        big_k = np.arange(m)
-        for s in (-1, 0, 1):
-            for a in range(g):
-                for bb in range(g):
-                    dj = g * s + bb - a
-                    if abs(dj) > self.reach or (di_dj := (0, dj)) not in index:
-                        continue
-                    rows = g * big_k + a
-                    ok = (rows + dj >= 0) & (rows + dj < ny)
-                    vals = coef[index[di_dj]][:, rows]  # [i, K, row, col]
-                    vals = jnp.where(ok[None, :, None, None], vals, 0.0)
-                    blocks = blocks.at[:, :, s + 1, a, :, bb, :].set(vals)
-        blocks = blocks.reshape(nx, m, 3, g * nvar, g * nvar)
-        lines = jax.vmap(banded.block_tridiagonal_factor)(
-            banded.BlockTridiagonal(lower=blocks[:, :, 0], diag=blocks[:, :, 1],
-                                    upper=blocks[:, :, 2])  # fmt: skip
-        )
-        z = self._lines_solve(lines, system.b)
-        schur = system.d - system.c.T @ z
-        return StencilPreconditioner(stencil=stencil, lines=lines, z=z, schur=schur)
-
-    def _lines_solve(self, lines, r):
-        """`M^{-1} r` line by line, `r` of shape `(NX NY nvar, ...)`."""
-        nx, ny = self.grid
-        k = self.reach * self.shape[1]
-        rr = r.reshape((nx, ny // self.reach, k) + r.shape[1:])
-        return jax.vmap(banded._bt_solve)(lines, rr).reshape(r.shape)
+        # one block per grid line i: the line's own couplings (along j, exact) and those to
+        # the neighbouring lines (offsets (+-1, 0)); the couplings two lines away (only the
+        # second-order wall and symmetry rows have them) are left to the Krylov iteration
+        blocks = {off: jnp.zeros((nx, ny, nvar, ny, nvar), diag.dtype)
+                  for off in (-1, 0, 1)}  # fmt: skip
+        j = np.arange(ny)
+        for o, (di, dj) in enumerate(_offsets(self.reach)):
+            if abs(di) > 1:
+                continue
+            cols = j + dj
+            ok = (cols >= 0) & (cols < ny)
+            vals = coef[o][:, j[ok]]  # [i, j, row comp, col comp]
+            blocks[di] = blocks[di].at[:, j[ok], :, cols[ok], :].set(
+                jnp.swapaxes(vals, 0, 1)
+            )
+        k = ny * nvar
+        matrix = banded.BlockTridiagonal(*(blocks[d].reshape(nx, k, k) for d in (-1, 0, 1)))
+        q = self.n_border
+        lines = banded.bordered_factor(banded.Bordered(
+            matrix=matrix, b=system.b.reshape(nx, k, q), c=system.c.reshape(nx, k, q),
+            d=system.d,
+        ))  # fmt: skip
+        return StencilPreconditioner(stencil=stencil, lines=lines)
 
     def _precondition(self, factors: StencilPreconditioner, v):
-        """The bordered line preconditioner's solve (Schur complement of `M`)."""
-        n = v.shape[0] - self.n_border
-        y = self._lines_solve(factors.lines, v[:n])
-        p = jnp.linalg.solve(factors.schur, v[n:] - factors.stencil.c.T @ y)
-        return jnp.concatenate([y - factors.z @ p, p])
+        """The preconditioner's solve: the block-tridiagonal line matrix, bordered."""
+        return banded._bordered_solve(factors.lines, v)
 
     def _gmres(self, matvec, precondition, b, tol):
-        x, _ = jax.scipy.sparse.linalg.gmres(matvec, b, tol=tol, restart=self.restart,
-                                             maxiter=self.max_restarts, M=precondition)  # fmt: skip
+        # relative to the preconditioned right-hand side, the norm GMRES minimises here
+        atol = tol * jnp.linalg.norm(precondition(b))
+        x, _ = jax.scipy.sparse.linalg.gmres(matvec, b, tol=0.0, atol=atol,
+                                             restart=self.restart, maxiter=self.max_restarts,
+                                             M=precondition)  # fmt: skip
         return x
 
     def _solve(self, factors: StencilPreconditioner, rhs, tol, transposable):
