@@ -109,7 +109,9 @@ class BorderedLU:
     schur: jax.Array
 
 
-def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
+def block_tridiagonal_factor(
+    matrix: BlockTridiagonal, *, coupling: int | None = None
+) -> BlockTridiagonalLU:
     """Block-Thomas factorisation (a pivoted LU of each eliminated diagonal block).
 
     The eliminated blocks are inverted once here (from their pivoted LU), so that each
@@ -120,6 +122,11 @@ def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
     ----------
     matrix : BlockTridiagonal
         Blocks of shape `(M, k, k)`.
+    coupling : int, optional
+        The `lower` and `upper` blocks are block diagonal, of `k / coupling` blocks of
+        `coupling x coupling` (a grid line against its neighbours, one node each): their
+        products then cost `O(k^2 coupling)`, not `O(k^3)` (static). Entries outside those
+        diagonal blocks are ignored.
 
     Returns
     -------
@@ -131,15 +138,28 @@ def block_tridiagonal_factor(matrix: BlockTridiagonal) -> BlockTridiagonalLU:
     lower, diag, upper = matrix.lower, matrix.diag, matrix.upper
     k = diag.shape[-1]
     eye = jnp.eye(k, dtype=diag.dtype)
+    c = coupling
+
+    def diagonal_blocks(a):  # (k, k) -> (k / c, c, c)
+        a = a.reshape(k // c, c, k // c, c)
+        return jnp.einsum("iaib->iab", a)
 
     def forward(c_prev, blocks):
         lo, di, up = blocks
-        s = di - lo @ c_prev
+        if c is None:
+            s = di - lo @ c_prev
+        else:
+            prod = jnp.einsum("iab,ibk->iak", diagonal_blocks(lo), c_prev.reshape(k // c, c, k))
+            s = di - prod.reshape(k, k)
         # lu_factor/lu_solve: the same LAPACK factorisation; lax.linalg.lu's permutation
         # and triangular solves on the identity cost 15x more at k = 144 (a duct's two grid
         # lines), the same at k <= 8
         inv = jax.scipy.linalg.lu_solve(jax.scipy.linalg.lu_factor(s), eye)
-        c_new = inv @ up
+        if c is None:
+            c_new = inv @ up
+        else:
+            prod = jnp.einsum("kia,iab->kib", inv.reshape(k, k // c, c), diagonal_blocks(up))
+            c_new = prod.reshape(k, k)
         return c_new, (inv, c_new, s)
 
     zero = jnp.zeros((k, k), diag.dtype)
@@ -285,20 +305,22 @@ def block_tridiagonal_solve(matrix: BlockTridiagonal, rhs: jax.Array) -> jax.Arr
     return block_tridiagonal_substitute(block_tridiagonal_factor(matrix), rhs)
 
 
-def bordered_factor(system: Bordered) -> BorderedLU:
+def bordered_factor(system: Bordered, *, coupling: int | None = None) -> BorderedLU:
     """Factor `[A B; C^T D]`: `A` by blocks, then the `q x q` Schur complement.
 
     Parameters
     ----------
     system : Bordered
         The matrix.
+    coupling : int, optional
+        As for :func:`block_tridiagonal_factor`.
 
     Returns
     -------
     BorderedLU
         Factors for :func:`bordered_substitute`.
     """
-    factors = block_tridiagonal_factor(system.matrix)
+    factors = block_tridiagonal_factor(system.matrix, coupling=coupling)
     z = _bt_solve(factors, system.b)
     schur = system.d - jnp.einsum("mkq,mkr->qr", system.c, z)
     return BorderedLU(factors=factors, z=z, c=system.c, schur=schur)

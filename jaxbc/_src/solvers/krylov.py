@@ -159,7 +159,7 @@ class GridKrylovSolver:
         lines = banded.bordered_factor(banded.Bordered(
             matrix=matrix, b=system.b.reshape(nx, k, q), c=system.c.reshape(nx, k, q),
             d=system.d,
-        ))  # fmt: skip
+        ), coupling=nvar)  # fmt: skip
         return StencilPreconditioner(stencil=stencil, lines=lines)
 
     def _precondition(self, factors: StencilPreconditioner, v):
