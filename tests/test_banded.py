@@ -254,3 +254,31 @@ def shifted_blocks(system, shift):
     eye = np.eye(a.diag.shape[-1])
     return banded.Bordered(banded.BlockTridiagonal(a.lower, a.diag + shift * eye, a.upper),
                            system.b, system.c, system.d)  # fmt: skip
+
+
+def test_factor_with_block_diagonal_coupling_matches_dense():
+    # neighbour blocks that couple node to node only (a grid line against its neighbours)
+    rng = np.random.default_rng(7)
+    m, nodes, c, q = 6, 5, 3, 2
+    k = nodes * c
+    system, _ = random_system(rng, m, k, q)
+    keep = np.kron(np.eye(nodes), np.ones((c, c)))
+    a = system.matrix
+    matrix = banded.BlockTridiagonal(a.lower * keep, a.diag, a.upper * keep)
+    system = banded.Bordered(matrix, system.b, system.c, system.d)
+    n = m * k
+    dense = np.zeros((n + q, n + q))
+    for i in range(m):
+        dense[i * k : (i + 1) * k, i * k : (i + 1) * k] = matrix.diag[i]
+        if i > 0:
+            dense[i * k : (i + 1) * k, (i - 1) * k : i * k] = matrix.lower[i]
+        if i < m - 1:
+            dense[i * k : (i + 1) * k, (i + 1) * k : (i + 2) * k] = matrix.upper[i]
+    dense[:n, n:] = np.reshape(system.b, (n, q))
+    dense[n:, :n] = np.reshape(system.c, (n, q)).T
+    dense[n:, n:] = system.d
+    r, s = rng.standard_normal((m, k)), rng.standard_normal(q)
+    factors = jax.jit(lambda sy: banded.bordered_factor(sy, coupling=c))(system)
+    x, p = banded.bordered_substitute(factors, jnp.asarray(r), jnp.asarray(s))
+    ref = np.linalg.solve(dense, np.concatenate([r.ravel(), s]))
+    np.testing.assert_allclose(np.concatenate([np.ravel(x), p]), ref, rtol=0, atol=1e-12)

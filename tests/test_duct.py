@@ -196,3 +196,38 @@ def test_pressure_gradient_given_returns_the_gas_flux(square):
     # continuation: a solve started from a solution converges at once
     again = solve_duct(FLOW, GAS, MAT, WALL, n_cells=8, initial=square)
     assert int(again.iterations) <= 2 and bool(again.converged)
+
+
+def test_krylov_solver_agrees_with_the_direct_solver(mixed):
+    # the same discrete equations through GMRES (the default from 16^2): the direct solve's
+    # root to the Newton tolerance, every budget closed
+    sol = solve_duct(FLOW, GAS, MAT, WALL, WALL_MU, n_cells=8, linear_solver="krylov")
+    assert bool(sol.converged)
+    for name in ("gas_velocity", "solids_velocity", "theta", "alpha", "y_wall_phi"):
+        assert _relative(getattr(sol, name), getattr(mixed, name)) < 1e-11, name
+    np.testing.assert_allclose(float(sol.pressure_gradient), float(mixed.pressure_gradient),
+                               rtol=1e-12)  # fmt: skip
+    b = duct_budgets(sol, FLOW, GAS, MAT, WALL, WALL_MU)
+    assert abs(float(b["momentum_imbalance"])) / float(b["pressure_force"]) < 1e-11
+
+
+def test_krylov_gradient_matches_central_differences():
+    # implicit derivatives through the Krylov solve: forward (GMRES on J) and reverse mode
+    # (GMRES on J^T with the transposed preconditioner)
+    def outputs(mu):
+        wall = Wall(mu=mu, e_w=0.9, method="exact")
+        s = solve_duct(FLOW, GAS, MAT, WALL, wall, n_cells=8, linear_solver="krylov")
+        return jnp.stack([s.pressure_gradient, s.y_wall_slip[0, 0]])
+
+    mu0, h = 0.3, 1e-3
+    jvp = np.asarray(jax.jacfwd(outputs)(jnp.asarray(mu0)))
+    grad = float(jax.grad(lambda m: outputs(m)[1])(jnp.asarray(mu0)))
+    f = lambda m: np.asarray(outputs(jnp.asarray(m)))  # noqa: E731
+    fd = (8 * (f(mu0 + h) - f(mu0 - h)) - (f(mu0 + 2 * h) - f(mu0 - 2 * h))) / (12 * h)
+    np.testing.assert_allclose(jvp, fd, rtol=1e-6)
+    np.testing.assert_allclose(grad, fd[1], rtol=1e-6)
+
+
+def test_bad_linear_solver_raises():
+    with pytest.raises(ValueError, match="linear_solver"):
+        solve_duct(FLOW, GAS, MAT, WALL, linear_solver="cholesky")
