@@ -9,6 +9,8 @@ specularity.
 from jaxbc._src.solvers.closures import Material
 from jaxbc._src.solvers.driver import ConvergenceError, Solution
 from jaxbc._src.solvers.duct import (
+    KRYLOV_FROM,
+    LINEAR_SOLVERS,
     SECTIONS,
     DuctConvergenceError,
     DuctFlow,
@@ -22,6 +24,8 @@ from jaxbc._src.solvers.walls import Wall
 
 __all__ = [
     "DRAG",
+    "KRYLOV_FROM",
+    "LINEAR_SOLVERS",
     "RESULTS",
     "SECTIONS",
     "ConvergenceError",

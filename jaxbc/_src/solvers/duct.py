@@ -39,10 +39,13 @@ Unknowns `(v_g, v_s, log Theta, logit(alpha/alpha_max))` on the nodes, flattened
 j`, and the border `[log P(, dp/dz)]`; lengths in units of `a`, densities `rho_p`,
 velocities `sqrt(g a)`. Rows scaled as the riser's (each cell row by the magnitudes of its
 terms); converged when every row lies within `tol` of its rounding-error bound. The
-Jacobian is bordered and banded in the flattened grid (bandwidth `2 N_y` nodes): assembled
-from `25 x 4 + q` coloured JVPs of one :func:`jax.linearize` and factored as a block
-tridiagonal of two grid lines per block (:mod:`jaxbc._src.solvers.banded`), an `O(N_x
-N_y^3)` direct solve.
+Jacobian is bordered and banded in the flattened grid (bandwidth `2 N_y` nodes), assembled
+from `25 x 4 + q` coloured JVPs of one :func:`jax.linearize`; each Newton step solved
+either directly, a block tridiagonal of two grid lines per block
+(:mod:`jaxbc._src.solvers.banded`, `O(N_x N_y^3)`), or by GMRES preconditioned by the
+block tridiagonal of single grid lines (:mod:`jaxbc._src.solvers.krylov`: its factorisation `O(N_x N_y^3)` with a tenth of the
+direct one's flops, each Krylov iteration `O(N_x N_y^2)`); `solve_duct(
+linear_solver=...)` chooses, by grid size by default (:data:`KRYLOV_FROM`).
 
 The scene is a :class:`~jaxbc._src.solvers.driver.Problem` (`_Duct`) solved by
 :func:`~jaxbc._src.solvers.driver.solve`: checks, dtype, tolerance, compiled programs,
@@ -85,6 +88,8 @@ from jaxbc._src.solvers.walls import (
 )
 
 __all__ = [
+    "KRYLOV_FROM",
+    "LINEAR_SOLVERS",
     "SECTIONS",
     "DuctConvergenceError",
     "DuctFlow",
