@@ -266,17 +266,7 @@ def test_factor_with_block_diagonal_coupling_matches_dense():
     a = system.matrix
     matrix = banded.BlockTridiagonal(a.lower * keep, a.diag, a.upper * keep)
     system = banded.Bordered(matrix, system.b, system.c, system.d)
-    n = m * k
-    dense = np.zeros((n + q, n + q))
-    for i in range(m):
-        dense[i * k : (i + 1) * k, i * k : (i + 1) * k] = matrix.diag[i]
-        if i > 0:
-            dense[i * k : (i + 1) * k, (i - 1) * k : i * k] = matrix.lower[i]
-        if i < m - 1:
-            dense[i * k : (i + 1) * k, (i + 1) * k : (i + 2) * k] = matrix.upper[i]
-    dense[:n, n:] = np.reshape(system.b, (n, q))
-    dense[n:, :n] = np.reshape(system.c, (n, q)).T
-    dense[n:, n:] = system.d
+    dense = blocks_to_dense(system)
     r, s = rng.standard_normal((m, k)), rng.standard_normal(q)
     factors = jax.jit(lambda sy: banded.bordered_factor(sy, coupling=c))(system)
     x, p = banded.bordered_substitute(factors, jnp.asarray(r), jnp.asarray(s))

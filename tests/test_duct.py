@@ -118,10 +118,13 @@ def test_quarter_and_full_section_agree(mixed):
                                rtol=1e-11)  # fmt: skip
 
 
-def test_gradient_wrt_wall_friction_matches_central_differences(mixed):
+# krylov: implicit derivatives by GMRES on J (forward) and on J^T with the transposed
+# preconditioner (reverse)
+@pytest.mark.parametrize("linear_solver", ["auto", "krylov"])
+def test_gradient_wrt_wall_friction_matches_central_differences(linear_solver):
     def outputs(mu):
         wall = Wall(mu=mu, e_w=0.9, method="exact")
-        s = solve_duct(FLOW, GAS, MAT, WALL, wall, n_cells=8)
+        s = solve_duct(FLOW, GAS, MAT, WALL, wall, n_cells=8, linear_solver=linear_solver)
         return jnp.stack([s.pressure_gradient, s.y_wall_slip[0, 0], s.x_wall_slip[0, 3]])
 
     mu0, h = 0.3, 1e-3
@@ -209,23 +212,6 @@ def test_krylov_solver_agrees_with_the_direct_solver(mixed):
                                rtol=1e-12)  # fmt: skip
     b = duct_budgets(sol, FLOW, GAS, MAT, WALL, WALL_MU)
     assert abs(float(b["momentum_imbalance"])) / float(b["pressure_force"]) < 1e-11
-
-
-def test_krylov_gradient_matches_central_differences():
-    # implicit derivatives through the Krylov solve: forward (GMRES on J) and reverse mode
-    # (GMRES on J^T with the transposed preconditioner)
-    def outputs(mu):
-        wall = Wall(mu=mu, e_w=0.9, method="exact")
-        s = solve_duct(FLOW, GAS, MAT, WALL, wall, n_cells=8, linear_solver="krylov")
-        return jnp.stack([s.pressure_gradient, s.y_wall_slip[0, 0]])
-
-    mu0, h = 0.3, 1e-3
-    jvp = np.asarray(jax.jacfwd(outputs)(jnp.asarray(mu0)))
-    grad = float(jax.grad(lambda m: outputs(m)[1])(jnp.asarray(mu0)))
-    f = lambda m: np.asarray(outputs(jnp.asarray(m)))  # noqa: E731
-    fd = (8 * (f(mu0 + h) - f(mu0 - h)) - (f(mu0 + 2 * h) - f(mu0 - 2 * h))) / (12 * h)
-    np.testing.assert_allclose(jvp, fd, rtol=1e-6)
-    np.testing.assert_allclose(grad, fd[1], rtol=1e-6)
 
 
 def test_bad_linear_solver_raises():

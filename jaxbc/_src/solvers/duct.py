@@ -43,9 +43,10 @@ Jacobian is bordered and banded in the flattened grid (bandwidth `2 N_y` nodes),
 from `25 x 4 + q` coloured JVPs of one :func:`jax.linearize`; each Newton step solved
 either directly, a block tridiagonal of two grid lines per block
 (:mod:`jaxbc._src.solvers.banded`, `O(N_x N_y^3)`), or by GMRES preconditioned by the
-block tridiagonal of single grid lines (:mod:`jaxbc._src.solvers.krylov`: its factorisation `O(N_x N_y^3)` with a tenth of the
-direct one's flops, each Krylov iteration `O(N_x N_y^2)`); `solve_duct(
-linear_solver=...)` chooses, by grid size by default (:data:`KRYLOV_FROM`).
+block tridiagonal of single grid lines (:mod:`jaxbc._src.solvers.krylov`: its
+factorisation `O(N_x N_y^3)` with a tenth of the direct one's flops, each Krylov iteration
+`O(N_x N_y^2)`); `solve_duct(linear_solver=...)` chooses, by grid size by default
+(:data:`KRYLOV_FROM`).
 
 The scene is a :class:`~jaxbc._src.solvers.driver.Problem` (`_Duct`) solved by
 :func:`~jaxbc._src.solvers.driver.solve`: checks, dtype, tolerance, compiled programs,

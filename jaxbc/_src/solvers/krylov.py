@@ -150,9 +150,7 @@ class GridKrylovSolver:
             cols = j + dj
             ok = (cols >= 0) & (cols < ny)
             vals = coef[o][:, j[ok]]  # [i, j, row comp, col comp]
-            blocks[di] = blocks[di].at[:, j[ok], :, cols[ok], :].set(
-                jnp.swapaxes(vals, 0, 1)
-            )
+            blocks[di] = blocks[di].at[:, j[ok], :, cols[ok], :].set(jnp.swapaxes(vals, 0, 1))
         k = ny * nvar
         matrix = banded.BlockTridiagonal(*(blocks[d].reshape(nx, k, k) for d in (-1, 0, 1)))
         q = self.n_border
