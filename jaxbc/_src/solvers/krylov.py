@@ -11,10 +11,14 @@ unknowns with as many global equations (the border)::
 `assemble` keeps `A` as a stencil, one `nvar x nvar` coefficient block per node and offset
 of the cross (from the same `(2 reach + 1)^2 nvar` coloured JVPs as the direct solver,
 :func:`~jaxbc._src.solvers.banded.coloured_jvps`), so that a product costs `O(NX NY)`.
-`factor` builds the preconditioner from the line structure: `A` with the coupling across
-grid lines dropped (each line `i` a block-tridiagonal matrix of blocks of `reach` nodes, all
-lines factored at once, :func:`~jaxbc._src.solvers.banded.block_tridiagonal_factor` under
-`vmap`: `O(NX NY)`), bordered exactly by its Schur complement. `substitute` solves by
+`factor` builds the preconditioner from the line structure: `A` with only the couplings
+two grid lines apart dropped (those of the second-order one-sided wall gradients and the
+symmetry rows), a block tridiagonal of one grid line per block (blocks of `NY nvar`, the
+neighbour blocks node to node), factored directly
+(:func:`~jaxbc._src.solvers.banded.bordered_factor` with `coupling`, the border by its
+Schur complement): `O(NX NY^3)`, a tenth of the flops of the two-line blocks the exact
+Jacobian needs. Dropping every coupling across lines instead (`O(NX NY)`) left GMRES
+stalled on a 32 x 32 duct (docs/duct.md). `substitute` solves by
 restarted GMRES (:func:`jax.scipy.sparse.linalg.gmres`) preconditioned by that, wrapped
 in :func:`jax.lax.custom_linear_solve` whose transpose is GMRES on the transposed stencil
 with the transposed preconditioner (reverse-mode implicit derivatives). The Newton steps
@@ -51,8 +55,8 @@ class Stencil:
 
 @pytree
 class StencilPreconditioner:
-    """The stencil (for products) and the factors of its line preconditioner: each line's
-    block-tridiagonal factors, `Z = M^{-1} B` and the Schur complement `D - C^T Z`."""
+    """The stencil of `J - sigma D` (for products) and the bordered factors of its line
+    preconditioner (:class:`~jaxbc._src.solvers.banded.BorderedLU`, one block a line)."""
 
     stencil: Stencil
     lines: banded.BorderedLU
