@@ -118,10 +118,13 @@ def test_quarter_and_full_section_agree(mixed):
                                rtol=1e-11)  # fmt: skip
 
 
-def test_gradient_wrt_wall_friction_matches_central_differences(mixed):
+# krylov: implicit derivatives by GMRES on J (forward) and on J^T with the transposed
+# preconditioner (reverse)
+@pytest.mark.parametrize("linear_solver", ["auto", "krylov"])
+def test_gradient_wrt_wall_friction_matches_central_differences(linear_solver):
     def outputs(mu):
         wall = Wall(mu=mu, e_w=0.9, method="exact")
-        s = solve_duct(FLOW, GAS, MAT, WALL, wall, n_cells=8)
+        s = solve_duct(FLOW, GAS, MAT, WALL, wall, n_cells=8, linear_solver=linear_solver)
         return jnp.stack([s.pressure_gradient, s.y_wall_slip[0, 0], s.x_wall_slip[0, 3]])
 
     mu0, h = 0.3, 1e-3
@@ -196,3 +199,21 @@ def test_pressure_gradient_given_returns_the_gas_flux(square):
     # continuation: a solve started from a solution converges at once
     again = solve_duct(FLOW, GAS, MAT, WALL, n_cells=8, initial=square)
     assert int(again.iterations) <= 2 and bool(again.converged)
+
+
+def test_krylov_solver_agrees_with_the_direct_solver(mixed):
+    # the same discrete equations through GMRES (the default from 16^2): the direct solve's
+    # root to the Newton tolerance, every budget closed
+    sol = solve_duct(FLOW, GAS, MAT, WALL, WALL_MU, n_cells=8, linear_solver="krylov")
+    assert bool(sol.converged)
+    for name in ("gas_velocity", "solids_velocity", "theta", "alpha", "y_wall_phi"):
+        assert _relative(getattr(sol, name), getattr(mixed, name)) < 1e-11, name
+    np.testing.assert_allclose(float(sol.pressure_gradient), float(mixed.pressure_gradient),
+                               rtol=1e-12)  # fmt: skip
+    b = duct_budgets(sol, FLOW, GAS, MAT, WALL, WALL_MU)
+    assert abs(float(b["momentum_imbalance"])) / float(b["pressure_force"]) < 1e-11
+
+
+def test_bad_linear_solver_raises():
+    with pytest.raises(ValueError, match="linear_solver"):
+        solve_duct(FLOW, GAS, MAT, WALL, linear_solver="cholesky")
