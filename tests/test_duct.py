@@ -217,3 +217,23 @@ def test_krylov_solver_agrees_with_the_direct_solver(mixed):
 def test_bad_linear_solver_raises():
     with pytest.raises(ValueError, match="linear_solver"):
         solve_duct(FLOW, GAS, MAT, WALL, linear_solver="cholesky")
+
+
+def test_krylov_derivative_solve_that_does_not_converge_is_nan():
+    # a derivative's GMRES solve that runs out of restarts gave a plausible, wrong vector (no
+    # failure is reported by GMRES): it is NaN. A 1-D Laplacian of 200 unknowns, no
+    # preconditioner: 2 Krylov vectors, 1 restart cannot reach 1e-11; 200 vectors can
+    from jaxbc._src.solvers.krylov import GridKrylovSolver
+
+    n = 200
+    A = 2.0 * np.eye(n) - np.eye(n, k=1) - np.eye(n, k=-1)
+    b = jnp.asarray(np.random.default_rng(0).standard_normal(n))
+    args = dict(shape=(1, 1), n_border=0, bandwidth=1, transient=np.zeros(1, bool),
+                dtype=jnp.float64, grid=(1, 1))  # fmt: skip
+    matvec, identity = (lambda v: jnp.asarray(A) @ v), (lambda v: v)
+    short = GridKrylovSolver(**args, restart=2, max_restarts=1)
+    assert np.isnan(np.asarray(short._gmres(matvec, identity, b, 1e-11, checked=True))).all()
+    assert np.isfinite(np.asarray(short._gmres(matvec, identity, b, 1e-11))).all()  # a step
+    full = GridKrylovSolver(**args, restart=n, max_restarts=2)
+    x = np.asarray(full._gmres(matvec, identity, b, 1e-11, checked=True))
+    np.testing.assert_allclose(x, np.linalg.solve(A, np.asarray(b)), rtol=1e-7)

@@ -35,6 +35,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxbc._src.domain import nan_where
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 
@@ -168,12 +169,17 @@ class GridKrylovSolver:
         """The preconditioner's solve: the block-tridiagonal line matrix, bordered."""
         return banded._bordered_solve(factors.lines, v)
 
-    def _gmres(self, matvec, precondition, b, tol):
+    def _gmres(self, matvec, precondition, b, tol, checked=False):
         # relative to the preconditioned right-hand side, the norm GMRES minimises here
         atol = tol * jnp.linalg.norm(precondition(b))
         x, _ = jax.scipy.sparse.linalg.gmres(matvec, b, tol=0.0, atol=atol,
                                              restart=self.restart, maxiter=self.max_restarts,
                                              M=precondition)  # fmt: skip
+        if checked:
+            # GMRES reports no failure: a derivative whose solve ran out of restarts is NaN,
+            # not a plausible number (a Newton step needs no such check: its residual decides)
+            left = jnp.linalg.norm(precondition(matvec(x) - b))
+            x = nan_where(~(left <= 10.0 * atol), x)
         return x
 
     def _solve(self, factors: StencilPreconditioner, rhs, tol, transposable):
@@ -187,8 +193,8 @@ class GridKrylovSolver:
             precondition_t = lambda v: jax.linear_transpose(precondition, zero)(v)[0]  # noqa: E731
             out = jax.lax.custom_linear_solve(
                 apply, b,
-                lambda _, v: self._gmres(apply, precondition, v, tol),
-                lambda _, v: self._gmres(apply_t, precondition_t, v, tol),
+                lambda _, v: self._gmres(apply, precondition, v, tol, checked=True),
+                lambda _, v: self._gmres(apply_t, precondition_t, v, tol, checked=True),
             )  # fmt: skip
         else:
             out = self._gmres(apply, precondition, b, tol)
