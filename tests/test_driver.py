@@ -260,3 +260,25 @@ def test_compile_notes_are_silent_by_default(tmp_path):
     )
     assert shown.returncode == 0, shown.stderr
     assert "jaxbc.couette: compiling the solver for n_cells=8" in shown.stderr
+
+
+def test_problem_is_an_abstract_base():
+    # issue 27: a scene missing a required method was instantiable and failed inside a solve
+    from jaxbc._src.solvers.driver import Problem
+
+    class NoResidual(Problem):
+        @classmethod
+        def check(cls, inputs, n_cells, tol, max_iter):
+            return True
+
+        def initial(self):
+            return 0.0
+
+        def linear_solver(self):
+            return None
+
+        def outputs(self, x):
+            return {}
+
+    with pytest.raises(TypeError, match="residual"):
+        NoResidual((), 8)

@@ -28,6 +28,7 @@ The outcome codes, their messages and the error class are in
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 from collections.abc import Callable
 from typing import Any, ClassVar
@@ -97,10 +98,11 @@ def default_tol(dtype) -> float:
     return 1e-12 if jnp.finfo(dtype).bits >= 64 else 1e-4
 
 
-class Problem:
+class Problem(abc.ABC):
     r"""A scene's discrete equations: what :func:`solve` needs to know, and nothing else.
 
-    Subclass it, set the class attributes, and define the methods marked *required*. The
+    Subclass it, set the class attributes, and define the methods marked *required* (an
+    abstract base: a subclass without one of them cannot be instantiated). The
     driver builds one instance per program from the scene's `inputs` (a tuple of pytrees,
     every floating leaf already cast to one dtype, possibly traced) and the static grid size
     `n_cells`; the instance holds whatever the equations need (nondimensional parameters,
@@ -182,23 +184,28 @@ class Problem:
         self.n_cells = n_cells
 
     @classmethod
+    @abc.abstractmethod
     def check(cls, inputs: tuple, n_cells: int, tol: Any, max_iter: Any) -> Any:
-        raise NotImplementedError
+        """*Required*: see the class docstring."""
 
+    @abc.abstractmethod
     def initial(self) -> Any:
-        raise NotImplementedError
+        """*Required*: see the class docstring."""
 
+    @abc.abstractmethod
     def residual(self, x: Any) -> Any:
-        raise NotImplementedError
+        """*Required*: see the class docstring."""
 
     def residual_with_aux(self, x: Any) -> tuple[Any, Any]:
         raise NotImplementedError  # optional: see the class docstring
 
+    @abc.abstractmethod
     def linear_solver(self) -> Any:
-        raise NotImplementedError
+        """*Required*: see the class docstring."""
 
+    @abc.abstractmethod
     def outputs(self, x: Any) -> dict:
-        raise NotImplementedError
+        """*Required*: see the class docstring."""
 
     def step_size(self, dx: Any) -> jax.Array:
         return jnp.max(jnp.stack([jnp.max(jnp.abs(a)) for a in jax.tree_util.tree_leaves(dx)]))
