@@ -235,12 +235,15 @@ def _Q(x):
     return 0.5 * erfc(x / _SQRT2)
 
 
+@partial(jax.custom_jvp, nondiff_argnums=(1,))
 def _exp1(x, rolled=False):
     """Exponential integral `E_1(x)`, `x > 0`, to ~1e-13 relative (small, fast program).
 
     Series `-gamma - ln x - sum (-x)^n / (n n!)` for `x < 3`; continued fraction
     `e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))` (30 levels) above. `rolled`: both loops
-    as scans (the same operations; a small program for a solver's wall).
+    as scans (the same operations; a small program for a solver's wall). The derivative is
+    the exact `E_1' = -e^-x / x` (:func:`_exp1_jvp`), not the loops differentiated: a
+    Hessian's program then holds them once, not four times.
     """
     small = x < 3.0
     xs = jnp.where(small, x, 1.0)
@@ -266,6 +269,12 @@ def _exp1(x, rolled=False):
             f, _ = fraction_level(f, float(n))
     series = -0.5772156649015329 - jnp.log(xs) - carry[1]
     return jnp.where(small, series, jnp.exp(-xl) / f)
+
+
+@_exp1.defjvp
+def _exp1_jvp(rolled, primals, tangents):
+    (x,), (dx,) = primals, tangents
+    return _exp1(x, rolled), -jnp.exp(-x) / x * dx
 
 
 @partial(jax.custom_jvp, nondiff_argnums=(2,))
@@ -416,7 +425,11 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
 def _trunc_moments(lo, hi, v):
     """`E[w^j 1{lo < w < hi}]`, `j = 0..3`, `w ~ N(v, 1)`."""
     al, be = lo - v, hi - v
-    m0 = jnp.where(al > 0, _Q(al) - _Q(be), _Phi(be) - _Phi(al))
+    # Q(al) - Q(be) for al > 0, else Phi(be) - Phi(al) = Q(-be) - Q(-al) (no cancellation):
+    # the same two erfc calls, chosen by their arguments, not four
+    pos = al > 0
+    q = _Q(jnp.stack([jnp.where(pos, al, -be), jnp.where(pos, be, -al)]))
+    m0 = q[0] - q[1]
     na, nb = _N(al), _N(be)
     m1 = na - nb
     m2 = m0 + al * na - be * nb
@@ -459,41 +472,58 @@ def _wu_planar_M(v, a, psi_c, poly):
     return poly + slide
 
 
+def _powers(x, n):
+    """`x^i`, `i = 0..n-1`, on a new last axis (by doubling: a few operations for any `n`)."""
+    p = jnp.stack([jnp.ones_like(x), x], axis=-1)
+    while p.shape[-1] < n:
+        p = jnp.concatenate([p, p * (p[..., -1:] * x[..., None])], axis=-1)
+    return p[..., :n]
+
+
+def _half_moment_tables(m_max):
+    """Constant matrices of :func:`_half_moments` (NumPy, float64).
+
+    `nu_m = N(b) sum_i A[i, m] b^i + d[m] Q(b)` (the upward recursion unrolled: `A >= 0`,
+    `d[m] = (m-1)!!` for even `m`, else 0); `mu_m = N(0) b^(m+1) sum_j B[j, m] (-b^2/2)^j`
+    with `B[j, m] = 1/(j! (2j + m + 1))` (18 terms); `full[m] = int_0^inf w^m N(w) dw`.
+    """
+    A = np.zeros((m_max + 1, m_max + 1))
+    d = np.zeros(m_max + 1)
+    d[0] = 1.0
+    A[0, 1] = 1.0
+    for m in range(2, m_max + 1):
+        A[:, m] = (m - 1) * A[:, m - 2]
+        A[m - 1, m] += 1.0
+        d[m] = (m - 1) * d[m - 2]
+    B = np.array(
+        [[1.0 / (math.factorial(j) * (2 * j + m + 1)) for m in range(m_max + 1)] for j in range(18)]
+    )
+    full = np.array(
+        [
+            2.0 ** (0.5 * m) * math.gamma(0.5 * (m + 1)) / (2.0 * math.sqrt(math.pi))
+            for m in range(m_max + 1)
+        ]
+    )
+    return A, d, B, full
+
+
 def _half_moments(b, m_max):
     """`mu_m = int_0^b w^m N(w) dw` and `nu_m = int_b^inf w^m N(w) dw`, `m = 0..m_max`,
-    `b >= 0`. `nu_m` by its upward recursion `nu_m = b^(m-1) N(b) + (m-1) nu_(m-2)` (positive
-    terms; `b` clamped at 40, where both are complete to rounding). `mu_m`, below `b = 1`: the
-    top two by their alternating series (terms below `2^-j/j!`), the rest by the downward
-    recursion `mu_m = (mu_(m+2) + b^(m+1) N(b))/(m+1)` (positive terms); above, as
-    `int_0^inf - nu_m` (the upward recursion for `mu_m` cancels like `mu_m`'s share of the
-    whole moment)."""
+    `b >= 0`, on a new last axis. `nu_m` by its upward recursion
+    `nu_m = b^(m-1) N(b) + (m-1) nu_(m-2)` unrolled into a polynomial in `b` with positive
+    coefficients (`b` clamped at 40, where both are complete to rounding). `mu_m`, below
+    `b = 1`: its alternating series (terms below `2^-j/j!`, the sum within a factor `e` of
+    its first term); above, as `int_0^inf - nu_m` (the upward recursion for `mu_m` cancels
+    like `mu_m`'s share of the whole moment). Vectorised over `m` (a few matrix products: a
+    small program, whose derivatives are small too)."""
+    A, d, B, full = (jnp.asarray(c, b.dtype) for c in _half_moment_tables(m_max))
     bc = jnp.minimum(b, 40.0)
-    nb = _N(bc)
-    pw = [jnp.ones_like(b), bc]  # b^m
-    for _ in range(2, m_max + 2):
-        pw.append(pw[-1] * bc)
-    nu = [_Q(bc), nb]
-    for m in range(2, m_max + 1):
-        nu.append(pw[m - 1] * nb + (m - 1) * nu[m - 2])
+    nu = _N(bc)[..., None] * (_powers(bc, m_max + 1) @ A) + d * _Q(bc)[..., None]
     small = b < 1.0
     bs = jnp.where(small, bc, 0.0)
-    b2 = bs * bs
-    top = {}
-    for m in (m_max - 1, m_max):
-        ser = jnp.zeros_like(b)
-        for j in range(17, -1, -1):  # Horner in -b^2/2
-            ser = ser * (-0.5 * b2) + 1.0 / (math.factorial(j) * (2 * j + m + 1))
-        top[m] = _INV_SQRT_2PI * jnp.where(small, pw[m + 1], 0.0) * ser
-    nbs = jnp.where(small, nb, 0.0)
-    mu_small = [None] * (m_max + 1)
-    mu_small[m_max - 1], mu_small[m_max] = top[m_max - 1], top[m_max]
-    for m in range(m_max - 2, -1, -1):
-        mu_small[m] = (mu_small[m + 2] + pw[m + 1] * nbs) / (m + 1)
-    mu = []
-    for m in range(m_max + 1):
-        full = 2.0 ** (0.5 * m) * math.gamma(0.5 * (m + 1)) / (2.0 * math.sqrt(math.pi))
-        mu.append(jnp.where(small, mu_small[m], full - nu[m]))
-    return mu, nu
+    ser = _powers(-0.5 * bs * bs, B.shape[0]) @ B
+    mu_small = _INV_SQRT_2PI * _powers(bs, m_max + 2)[..., 1:] * ser
+    return jnp.where(small[..., None], mu_small, full - nu), nu
 
 
 def _wu_planar_series(v, a, psi_c, poly):
@@ -508,16 +538,16 @@ def _wu_planar_series(v, a, psi_c, poly):
     n_terms = 9 if jnp.finfo(v.dtype).bits >= 64 else 6
     b = a * psi_c / 7.0
     mu, nu = _half_moments(b, 2 * n_terms + 2)
-    inv_a = 1.0 / a
-    v2 = v * v
-    acc = jnp.zeros_like(v * a)
-    for j in range(n_terms - 1, -1, -1):  # Horner in v^2
-        m = 2 * j + 1
-        coef = 7.0 * c1 * mu[m + 1] + inv_a * (
-            49.0 * c2 * mu[m + 2] + 343.0 * c3 * inv_a * mu[m + 3]
-        )
-        acc = acc * v2 + (2.0 / math.factorial(m)) * (coef + a * nu[m])
-    return jnp.exp(-0.5 * v2) * acc
+    ia = (1.0 / a)[..., None]
+    e = 2 * n_terms  # moments m + 1, m + 2, m + 3 and nu_m of m = 2j + 1, j < n_terms
+    coef = (
+        7.0 * c1 * mu[..., 2 : e + 1 : 2]
+        + ia * (49.0 * c2 * mu[..., 3 : e + 2 : 2] + 343.0 * c3 * ia * mu[..., 4 : e + 3 : 2])
+        + a[..., None] * nu[..., 1:e:2]
+    )
+    fac = np.array([2.0 / math.factorial(2 * j + 1) for j in range(n_terms)])
+    terms = jnp.asarray(fac, v.dtype) * coef * _powers(v * v, n_terms)
+    return jnp.exp(-0.5 * v * v) * jnp.sum(terms, axis=-1)
 
 
 def _wu_planar_mean(v, a, small, v0, law: _Law):
@@ -742,13 +772,13 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     kz = k >= k_lin
     ks = jnp.where(kz, k, 1.0)
     sf = _slide_factor(v, kinematics)
-    small = v < v0
+    vn = v[..., None]  # per point, against the outer nodes on the last axis
 
     if law.kernel == "clipped" and kinematics == "planar":
-        a_coef = _rigid_a_coefficients(v, st.a_series) if st.a_series else None
+        a_coef = _rigid_a_coefficients(vn, st.a_series) if st.a_series else None
         mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
     elif law.kernel == "cubic" and kinematics == "planar":
-        mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
+        mean = lambda vv, a: (_wu_planar_mean(vv, a, vv < v0, v0, law), False)  # noqa: E731
     else:
         mean = lambda vv, a: _inner_quadrature(vv, a, law, kinematics, _inner_nodes(n), L)  # noqa: E731
 
@@ -779,31 +809,32 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     gh_start = t_lo if law.psi_sat is not None else jnp.zeros_like(t_lo)
 
     def panels(xi, wi, ti, whi):
-        """(t, weight) of node i in each panel of the outer integral."""
+        """(t, weight) of the nodes of each panel of the outer integral (nodes last)."""
+        use_gh_, gh_start_, t_lo_, half_, t_hi_ = (
+            z[..., None] for z in (use_gh, gh_start, t_lo, half, t_hi)
+        )
         # window: half-range Gauss-Hermite from its start (k < 1) or Gauss-Legendre on it
         out = [
             (
-                jnp.where(use_gh, gh_start + ti, t_lo + half * (xi + 1.0)),
-                jnp.where(use_gh, whi, half * wi),
+                jnp.where(use_gh_, gh_start_ + ti, t_lo_ + half_ * (xi + 1.0)),
+                jnp.where(use_gh_, whi, half_ * wi),
             )
         ]
         if law.psi_sat is None:  # no closed form below t_lo: Gauss-Legendre on [0, t_lo]
-            out.append((0.5 * t_lo * (xi + 1.0), jnp.where(use_gh, 0.0, 0.5 * t_lo * wi)))
+            out.append((0.5 * t_lo_ * (xi + 1.0), jnp.where(use_gh_, 0.0, 0.5 * t_lo_ * wi)))
         if not analytic_tail:  # half-range Gauss-Hermite on [t_hi, inf)
-            out.append((t_hi + ti, jnp.where(use_gh, 0.0, whi)))
+            out.append((t_hi_ + ti, jnp.where(use_gh_, 0.0, whi)))
         return out
 
-    def body(carry, node):
-        acc, bad = carry
-        for t, wt in panels(*node):
-            m, b = mean(v, ks * t)
-            acc = acc + wt * _N(t) * m
-            bad = bad | b
-        return (acc, bad), None
-
-    consts = tuple(jnp.asarray(c, dtype) for c in (xg, wg, th, wh))
-    init = (jnp.zeros_like(v), jnp.zeros(v.shape, bool))
-    (integral, bad), _ = jax.lax.scan(body, init, consts)
+    # the nodes on a last axis, not a scan over them: the program (and its derivatives', a
+    # Hessian's four passes) holds the inner mean once, without a loop's carried residuals
+    integral = jnp.zeros_like(v)
+    bad = jnp.zeros(v.shape, bool)
+    for t, wt in panels(*(jnp.asarray(c, dtype) for c in (xg, wg, th, wh))):
+        m, b = mean(vn, ks[..., None] * t)
+        integral = integral + jnp.sum(wt * _N(t) * m, axis=-1)
+        if b is not False:
+            bad = bad | jnp.any(b, axis=-1)
 
     phi = (2.0 / 7.0) * (slide + integral + tail)
     linear = (2.0 / 7.0) * _INV_SQRT_2PI * sf * k if law.psi_sat is not None else 0.0

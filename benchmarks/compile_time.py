@@ -1,0 +1,91 @@
+"""Trace and compile time of the quadrature's value, gradient and Hessian programs (float64).
+
+For `f = lambda x: effective_specularity(x[0], x[1], **kw)` and each `kw` of CASES, the
+programs `jit(vmap(f))`, `jit(vmap(grad(f)))` and `jit(vmap(hessian(f)))` on 64 points are
+traced (`.lower`) and compiled (`.compile`), each in a fresh process (no cache of JAX's or
+XLA's is shared), `--repeats` times; the medians are printed with the HLO text's size and the
+machine's load (1-minute average) beside them: compile times on a shared CPU vary with it.
+What a user waits for on a first call of a derivative; the run time after it is not measured
+here (benchmarks/method_speed.py).
+
+Usage: python benchmarks/compile_time.py [--repeats 3] [--cases wu,wu_full,rigid]
+[--orders value,grad,hessian]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+CASES = {
+    "wu": dict(method="quadrature", law="wu"),
+    "wu_full": dict(method="quadrature", law="wu", kinematics="full"),
+    "rigid": dict(method="quadrature"),
+}
+ORDERS = ("value", "grad", "hessian")
+
+
+def child(case: str, order: str) -> None:
+    """Trace and compile one program; print its times as JSON."""
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    import numpy as np
+
+    import jaxbc
+
+    kw = CASES[case]
+    f = lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)  # noqa: E731
+    g = {"value": f, "grad": jax.grad(f), "hessian": jax.hessian(f)}[order]
+    x = np.stack([np.linspace(0.0, 10.0, 64), np.linspace(0.01, 3.0, 64)], -1)
+    load = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    lowered = jax.jit(jax.vmap(g)).lower(x)
+    t1 = time.perf_counter()
+    compiled = lowered.compile()
+    t2 = time.perf_counter()
+    jax.block_until_ready(compiled(x))
+    print(json.dumps(dict(trace=t1 - t0, compile=t2 - t1, hlo=len(lowered.as_text()), load=load)))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--cases", default=",".join(CASES))
+    p.add_argument("--orders", default=",".join(ORDERS))
+    p.add_argument("--child", nargs=2, metavar=("CASE", "ORDER"), help=argparse.SUPPRESS)
+    a = p.parse_args()
+    if a.child:
+        child(*a.child)
+        return
+    print(f"load before: {os.getloadavg()[0]:.1f} ({os.cpu_count()} CPUs)", flush=True)
+    print(
+        f"{'case':8s} {'program':8s} {'trace s':>8s} {'compile s':>10s} {'HLO MB':>7s} {'load':>5s}"
+    )
+    for case in a.cases.split(","):
+        for order in a.orders.split(","):
+            runs = []
+            for _ in range(a.repeats):
+                out = subprocess.run(
+                    [sys.executable, __file__, "--child", case, order],
+                    check=True,
+                    capture_output=True,
+                    text=True,
+                )
+                runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+            med = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+            print(
+                f"{case:8s} {order:8s} {med['trace']:8.2f} {med['compile']:10.2f}"
+                f" {med['hlo'] / 1e6:7.2f} {med['load']:5.1f}",
+                flush=True,
+            )
+    print(f"load after: {os.getloadavg()[0]:.1f}")
+
+
+if __name__ == "__main__":
+    main()
