@@ -6,7 +6,10 @@ traced (`.lower`) and compiled (`.compile`), each in a fresh process (no cache o
 XLA's is shared), `--repeats` times; the medians are printed with the HLO text's size and the
 machine's load (1-minute average) beside them: compile times on a shared CPU vary with it.
 What a user waits for on a first call of a derivative; the run time after it is not measured
-here (benchmarks/method_speed.py).
+here (benchmarks/method_speed.py). The program's size (jaxpr equations, nested ones included,
+and the HLO text's length) does not depend on the load: the evidence where timings are noisy.
+No persistent compilation cache is read (`JAX_COMPILATION_CACHE_DIR` is dropped from the
+children's environment).
 
 Usage: python benchmarks/compile_time.py [--repeats 3] [--cases wu,wu_full,rigid]
 [--orders value,grad,hessian]
@@ -30,6 +33,22 @@ CASES = {
 ORDERS = ("value", "grad", "hessian")
 
 
+def _equations(jaxpr) -> int:
+    """Equations of a jaxpr, those of the jaxprs nested in its equations included."""
+    from jax.extend.core import ClosedJaxpr, Jaxpr
+
+    n = 0
+    for eqn in jaxpr.eqns:
+        n += 1
+        for param in eqn.params.values():
+            for p in param if isinstance(param, (tuple, list)) else (param,):
+                if isinstance(p, ClosedJaxpr):
+                    n += _equations(p.jaxpr)
+                elif isinstance(p, Jaxpr):
+                    n += _equations(p)
+    return n
+
+
 def child(case: str, order: str) -> None:
     """Trace and compile one program; print its times as JSON."""
     import jax
@@ -50,7 +69,9 @@ def child(case: str, order: str) -> None:
     compiled = lowered.compile()
     t2 = time.perf_counter()
     jax.block_until_ready(compiled(x))
-    print(json.dumps(dict(trace=t1 - t0, compile=t2 - t1, hlo=len(lowered.as_text()), load=load)))
+    eqns = _equations(jax.make_jaxpr(jax.vmap(g))(x).jaxpr)
+    out = dict(trace=t1 - t0, compile=t2 - t1, hlo=len(lowered.as_text()), eqns=eqns, load=load)
+    print(json.dumps(out))
 
 
 def main() -> None:
@@ -64,9 +85,9 @@ def main() -> None:
         child(*a.child)
         return
     print(f"load before: {os.getloadavg()[0]:.1f} ({os.cpu_count()} CPUs)", flush=True)
-    print(
-        f"{'case':8s} {'program':8s} {'trace s':>8s} {'compile s':>10s} {'HLO MB':>7s} {'load':>5s}"
-    )
+    head = f"{'case':8s} {'program':8s} {'trace s':>8s} {'compile s':>10s} {'HLO MB':>7s}"
+    print(head + f" {'eqns':>6s} {'load':>5s}")
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
     for case in a.cases.split(","):
         for order in a.orders.split(","):
             runs = []
@@ -76,12 +97,13 @@ def main() -> None:
                     check=True,
                     capture_output=True,
                     text=True,
+                    env=env,
                 )
                 runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
             med = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
             print(
                 f"{case:8s} {order:8s} {med['trace']:8.2f} {med['compile']:10.2f}"
-                f" {med['hlo'] / 1e6:7.2f} {med['load']:5.1f}",
+                f" {med['hlo'] / 1e6:7.2f} {med['eqns']:6.0f} {med['load']:5.1f}",
                 flush=True,
             )
     print(f"load after: {os.getloadavg()[0]:.1f}")

@@ -718,19 +718,19 @@ def _mean_abs_full(v):
     return jnp.where(big, asym, bessel)
 
 
-def _tail_rigid_wu(v, k, T, law: _Law, kinematics, rolled=False):
-    """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`."""
+def _tail_rigid_wu(v, k, T, law: _Law, kinematics, sf, rolled=False):
+    """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`; `sf` is
+    :func:`_slide_factor` at `v` (the caller's, shared)."""
     qt = _Q(T)
     if law.kernel == "clipped":
         return qt
     c1, c2, c3 = law.poly
-    erf_over = erf_over_x(v / _SQRT2) / _SQRT2
     if kinematics == "planar":
-        # E[w|w|]/v and E[w^3]/v, w ~ N(v, 1)
-        m2 = (v * v + 1.0) * erf_over + 2.0 * _N(v)
+        # E[w|w|]/v and E[w^3]/v, w ~ N(v, 1); sf = E[sign w]/v = erf(v/sqrt2)/(sqrt2 v)
+        m2 = (v * v + 1.0) * sf + 2.0 * _N(v)
         m3 = v * v + 3.0
     else:
-        m2 = _mean_abs_full(v) + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
+        m2 = _mean_abs_full(v) + sf  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
         m3 = v * v + 4.0
     Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
     inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts, rolled)  # int_T^inf N/t
@@ -803,7 +803,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     half = 0.5 * (t_hi - t_lo)
     analytic_tail = law.kernel is not None
     if analytic_tail:
-        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics, rolled))
+        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics, sf, rolled))
     else:
         tail = jnp.zeros_like(v)
     gh_start = t_lo if law.psi_sat is not None else jnp.zeros_like(t_lo)
