@@ -772,13 +772,13 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     kz = k >= k_lin
     ks = jnp.where(kz, k, 1.0)
     sf = _slide_factor(v, kinematics)
-    vn = v[..., None]  # per point, against the outer nodes on the last axis
+    small = v < v0
 
     if law.kernel == "clipped" and kinematics == "planar":
-        a_coef = _rigid_a_coefficients(vn, st.a_series) if st.a_series else None
+        a_coef = _rigid_a_coefficients(v, st.a_series) if st.a_series else None
         mean = lambda vv, a: (_rigid_planar_mean(vv, a, st, a_coef), False)  # noqa: E731
     elif law.kernel == "cubic" and kinematics == "planar":
-        mean = lambda vv, a: (_wu_planar_mean(vv, a, vv < v0, v0, law), False)  # noqa: E731
+        mean = lambda vv, a: (_wu_planar_mean(vv, a, small, v0, law), False)  # noqa: E731
     else:
         mean = lambda vv, a: _inner_quadrature(vv, a, law, kinematics, _inner_nodes(n), L)  # noqa: E731
 
@@ -809,32 +809,31 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     gh_start = t_lo if law.psi_sat is not None else jnp.zeros_like(t_lo)
 
     def panels(xi, wi, ti, whi):
-        """(t, weight) of the nodes of each panel of the outer integral (nodes last)."""
-        use_gh_, gh_start_, t_lo_, half_, t_hi_ = (
-            z[..., None] for z in (use_gh, gh_start, t_lo, half, t_hi)
-        )
+        """(t, weight) of node i in each panel of the outer integral."""
         # window: half-range Gauss-Hermite from its start (k < 1) or Gauss-Legendre on it
         out = [
             (
-                jnp.where(use_gh_, gh_start_ + ti, t_lo_ + half_ * (xi + 1.0)),
-                jnp.where(use_gh_, whi, half_ * wi),
+                jnp.where(use_gh, gh_start + ti, t_lo + half * (xi + 1.0)),
+                jnp.where(use_gh, whi, half * wi),
             )
         ]
         if law.psi_sat is None:  # no closed form below t_lo: Gauss-Legendre on [0, t_lo]
-            out.append((0.5 * t_lo_ * (xi + 1.0), jnp.where(use_gh_, 0.0, 0.5 * t_lo_ * wi)))
+            out.append((0.5 * t_lo * (xi + 1.0), jnp.where(use_gh, 0.0, 0.5 * t_lo * wi)))
         if not analytic_tail:  # half-range Gauss-Hermite on [t_hi, inf)
-            out.append((t_hi_ + ti, jnp.where(use_gh_, 0.0, whi)))
+            out.append((t_hi + ti, jnp.where(use_gh, 0.0, whi)))
         return out
 
-    # the nodes on a last axis, not a scan over them: the program (and its derivatives', a
-    # Hessian's four passes) holds the inner mean once, without a loop's carried residuals
-    integral = jnp.zeros_like(v)
-    bad = jnp.zeros(v.shape, bool)
-    for t, wt in panels(*(jnp.asarray(c, dtype) for c in (xg, wg, th, wh))):
-        m, b = mean(vn, ks[..., None] * t)
-        integral = integral + jnp.sum(wt * _N(t) * m, axis=-1)
-        if b is not False:
-            bad = bad | jnp.any(b, axis=-1)
+    def body(carry, node):
+        acc, bad = carry
+        for t, wt in panels(*node):
+            m, b = mean(v, ks * t)
+            acc = acc + wt * _N(t) * m
+            bad = bad | b
+        return (acc, bad), None
+
+    consts = tuple(jnp.asarray(c, dtype) for c in (xg, wg, th, wh))
+    init = (jnp.zeros_like(v), jnp.zeros(v.shape, bool))
+    (integral, bad), _ = jax.lax.scan(body, init, consts)
 
     phi = (2.0 / 7.0) * (slide + integral + tail)
     linear = (2.0 / 7.0) * _INV_SQRT_2PI * sf * k if law.psi_sat is not None else 0.0
