@@ -472,58 +472,41 @@ def _wu_planar_M(v, a, psi_c, poly):
     return poly + slide
 
 
-def _powers(x, n):
-    """`x^i`, `i = 0..n-1`, on a new last axis (by doubling: a few operations for any `n`)."""
-    p = jnp.stack([jnp.ones_like(x), x], axis=-1)
-    while p.shape[-1] < n:
-        p = jnp.concatenate([p, p * (p[..., -1:] * x[..., None])], axis=-1)
-    return p[..., :n]
-
-
-def _half_moment_tables(m_max):
-    """Constant matrices of :func:`_half_moments` (NumPy, float64).
-
-    `nu_m = N(b) sum_i A[i, m] b^i + d[m] Q(b)` (the upward recursion unrolled: `A >= 0`,
-    `d[m] = (m-1)!!` for even `m`, else 0); `mu_m = N(0) b^(m+1) sum_j B[j, m] (-b^2/2)^j`
-    with `B[j, m] = 1/(j! (2j + m + 1))` (18 terms); `full[m] = int_0^inf w^m N(w) dw`.
-    """
-    A = np.zeros((m_max + 1, m_max + 1))
-    d = np.zeros(m_max + 1)
-    d[0] = 1.0
-    A[0, 1] = 1.0
-    for m in range(2, m_max + 1):
-        A[:, m] = (m - 1) * A[:, m - 2]
-        A[m - 1, m] += 1.0
-        d[m] = (m - 1) * d[m - 2]
-    B = np.array(
-        [[1.0 / (math.factorial(j) * (2 * j + m + 1)) for m in range(m_max + 1)] for j in range(18)]
-    )
-    full = np.array(
-        [
-            2.0 ** (0.5 * m) * math.gamma(0.5 * (m + 1)) / (2.0 * math.sqrt(math.pi))
-            for m in range(m_max + 1)
-        ]
-    )
-    return A, d, B, full
-
-
 def _half_moments(b, m_max):
     """`mu_m = int_0^b w^m N(w) dw` and `nu_m = int_b^inf w^m N(w) dw`, `m = 0..m_max`,
-    `b >= 0`, on a new last axis. `nu_m` by its upward recursion
-    `nu_m = b^(m-1) N(b) + (m-1) nu_(m-2)` unrolled into a polynomial in `b` with positive
-    coefficients (`b` clamped at 40, where both are complete to rounding). `mu_m`, below
-    `b = 1`: its alternating series (terms below `2^-j/j!`, the sum within a factor `e` of
-    its first term); above, as `int_0^inf - nu_m` (the upward recursion for `mu_m` cancels
-    like `mu_m`'s share of the whole moment). Vectorised over `m` (a few matrix products: a
-    small program, whose derivatives are small too)."""
-    A, d, B, full = (jnp.asarray(c, b.dtype) for c in _half_moment_tables(m_max))
+    `b >= 0`. `nu_m` by its upward recursion `nu_m = b^(m-1) N(b) + (m-1) nu_(m-2)` (positive
+    terms; `b` clamped at 40, where both are complete to rounding). `mu_m`, below `b = 1`: the
+    top two by their alternating series (terms below `2^-j/j!`), the rest by the downward
+    recursion `mu_m = (mu_(m+2) + b^(m+1) N(b))/(m+1)` (positive terms); above, as
+    `int_0^inf - nu_m` (the upward recursion for `mu_m` cancels like `mu_m`'s share of the
+    whole moment)."""
     bc = jnp.minimum(b, 40.0)
-    nu = _N(bc)[..., None] * (_powers(bc, m_max + 1) @ A) + d * _Q(bc)[..., None]
+    nb = _N(bc)
+    pw = [jnp.ones_like(b), bc]  # b^m
+    for _ in range(2, m_max + 2):
+        pw.append(pw[-1] * bc)
+    nu = [_Q(bc), nb]
+    for m in range(2, m_max + 1):
+        nu.append(pw[m - 1] * nb + (m - 1) * nu[m - 2])
     small = b < 1.0
     bs = jnp.where(small, bc, 0.0)
-    ser = _powers(-0.5 * bs * bs, B.shape[0]) @ B
-    mu_small = _INV_SQRT_2PI * _powers(bs, m_max + 2)[..., 1:] * ser
-    return jnp.where(small[..., None], mu_small, full - nu), nu
+    b2 = bs * bs
+    top = {}
+    for m in (m_max - 1, m_max):
+        ser = jnp.zeros_like(b)
+        for j in range(17, -1, -1):  # Horner in -b^2/2
+            ser = ser * (-0.5 * b2) + 1.0 / (math.factorial(j) * (2 * j + m + 1))
+        top[m] = _INV_SQRT_2PI * jnp.where(small, pw[m + 1], 0.0) * ser
+    nbs = jnp.where(small, nb, 0.0)
+    mu_small = [None] * (m_max + 1)
+    mu_small[m_max - 1], mu_small[m_max] = top[m_max - 1], top[m_max]
+    for m in range(m_max - 2, -1, -1):
+        mu_small[m] = (mu_small[m + 2] + pw[m + 1] * nbs) / (m + 1)
+    mu = []
+    for m in range(m_max + 1):
+        full = 2.0 ** (0.5 * m) * math.gamma(0.5 * (m + 1)) / (2.0 * math.sqrt(math.pi))
+        mu.append(jnp.where(small, mu_small[m], full - nu[m]))
+    return mu, nu
 
 
 def _wu_planar_series(v, a, psi_c, poly):
@@ -538,16 +521,16 @@ def _wu_planar_series(v, a, psi_c, poly):
     n_terms = 9 if jnp.finfo(v.dtype).bits >= 64 else 6
     b = a * psi_c / 7.0
     mu, nu = _half_moments(b, 2 * n_terms + 2)
-    ia = (1.0 / a)[..., None]
-    e = 2 * n_terms  # moments m + 1, m + 2, m + 3 and nu_m of m = 2j + 1, j < n_terms
-    coef = (
-        7.0 * c1 * mu[..., 2 : e + 1 : 2]
-        + ia * (49.0 * c2 * mu[..., 3 : e + 2 : 2] + 343.0 * c3 * ia * mu[..., 4 : e + 3 : 2])
-        + a[..., None] * nu[..., 1:e:2]
-    )
-    fac = np.array([2.0 / math.factorial(2 * j + 1) for j in range(n_terms)])
-    terms = jnp.asarray(fac, v.dtype) * coef * _powers(v * v, n_terms)
-    return jnp.exp(-0.5 * v * v) * jnp.sum(terms, axis=-1)
+    inv_a = 1.0 / a
+    v2 = v * v
+    acc = jnp.zeros_like(v * a)
+    for j in range(n_terms - 1, -1, -1):  # Horner in v^2
+        m = 2 * j + 1
+        coef = 7.0 * c1 * mu[m + 1] + inv_a * (
+            49.0 * c2 * mu[m + 2] + 343.0 * c3 * inv_a * mu[m + 3]
+        )
+        acc = acc * v2 + (2.0 / math.factorial(m)) * (coef + a * nu[m])
+    return jnp.exp(-0.5 * v2) * acc
 
 
 def _wu_planar_mean(v, a, small, v0, law: _Law):
