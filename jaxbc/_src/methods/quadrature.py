@@ -235,12 +235,15 @@ def _Q(x):
     return 0.5 * erfc(x / _SQRT2)
 
 
+@partial(jax.custom_jvp, nondiff_argnums=(1,))
 def _exp1(x, rolled=False):
     """Exponential integral `E_1(x)`, `x > 0`, to ~1e-13 relative (small, fast program).
 
     Series `-gamma - ln x - sum (-x)^n / (n n!)` for `x < 3`; continued fraction
     `e^-x / (x + 1 - 1/(x + 3 - 4/(x + 5 - ...)))` (30 levels) above. `rolled`: both loops
-    as scans (the same operations; a small program for a solver's wall).
+    as scans (the same operations; a small program for a solver's wall). The derivative is
+    the exact `E_1' = -e^-x / x` (:func:`_exp1_jvp`), not the loops differentiated: a
+    Hessian's program then holds them once, not four times.
     """
     small = x < 3.0
     xs = jnp.where(small, x, 1.0)
@@ -266,6 +269,12 @@ def _exp1(x, rolled=False):
             f, _ = fraction_level(f, float(n))
     series = -0.5772156649015329 - jnp.log(xs) - carry[1]
     return jnp.where(small, series, jnp.exp(-xl) / f)
+
+
+@_exp1.defjvp
+def _exp1_jvp(rolled, primals, tangents):
+    (x,), (dx,) = primals, tangents
+    return _exp1(x, rolled), -jnp.exp(-x) / x * dx
 
 
 @partial(jax.custom_jvp, nondiff_argnums=(2,))
@@ -416,7 +425,11 @@ def _rigid_planar_mean(v, a, s: _Settings, a_coef):
 def _trunc_moments(lo, hi, v):
     """`E[w^j 1{lo < w < hi}]`, `j = 0..3`, `w ~ N(v, 1)`."""
     al, be = lo - v, hi - v
-    m0 = jnp.where(al > 0, _Q(al) - _Q(be), _Phi(be) - _Phi(al))
+    # Q(al) - Q(be) for al > 0, else Phi(be) - Phi(al) = Q(-be) - Q(-al) (no cancellation):
+    # the same two erfc calls, chosen by their arguments, not four
+    pos = al > 0
+    q = _Q(jnp.stack([jnp.where(pos, al, -be), jnp.where(pos, be, -al)]))
+    m0 = q[0] - q[1]
     na, nb = _N(al), _N(be)
     m1 = na - nb
     m2 = m0 + al * na - be * nb
@@ -688,19 +701,19 @@ def _mean_abs_full(v):
     return jnp.where(big, asym, bessel)
 
 
-def _tail_rigid_wu(v, k, T, law: _Law, kinematics, rolled=False):
-    """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`."""
+def _tail_rigid_wu(v, k, T, law: _Law, kinematics, sf, rolled=False):
+    """`int_T^inf N(t) M(v, k t)/v dt` where `M` is a polynomial in `1/(kt)`; `sf` is
+    :func:`_slide_factor` at `v` (the caller's, shared)."""
     qt = _Q(T)
     if law.kernel == "clipped":
         return qt
     c1, c2, c3 = law.poly
-    erf_over = erf_over_x(v / _SQRT2) / _SQRT2
     if kinematics == "planar":
-        # E[w|w|]/v and E[w^3]/v, w ~ N(v, 1)
-        m2 = (v * v + 1.0) * erf_over + 2.0 * _N(v)
+        # E[w|w|]/v and E[w^3]/v, w ~ N(v, 1); sf = E[sign w]/v = erf(v/sqrt2)/(sqrt2 v)
+        m2 = (v * v + 1.0) * sf + 2.0 * _N(v)
         m3 = v * v + 3.0
     else:
-        m2 = _mean_abs_full(v) + _slide_factor(v, "full")  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
+        m2 = _mean_abs_full(v) + sf  # E[|w| w1]/v = E|w| + E[w1/|w|]/v
         m3 = v * v + 4.0
     Ts = jnp.maximum(T, jnp.finfo(T.dtype).tiny ** 0.25)
     inv_t = 0.5 * _INV_SQRT_2PI * _exp1(0.5 * Ts * Ts, rolled)  # int_T^inf N/t
@@ -773,7 +786,7 @@ def _phi_prime(r, k, law: _Law, kinematics, n, rolled=False):
     half = 0.5 * (t_hi - t_lo)
     analytic_tail = law.kernel is not None
     if analytic_tail:
-        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics, rolled))
+        tail = jnp.where(use_gh, 0.0, _tail_rigid_wu(v, ks, t_hi_raw, law, kinematics, sf, rolled))
     else:
         tail = jnp.zeros_like(v)
     gh_start = t_lo if law.psi_sat is not None else jnp.zeros_like(t_lo)
