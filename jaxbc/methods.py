@@ -16,7 +16,6 @@ from jaxbc._src.methods.base import (
     Surrogate,
     as_method,
     auto_method,
-    resolve_kinematics,
 )
 from jaxbc._src.methods.montecarlo import Estimate, MonteCarlo
 from jaxbc._src.methods.wall_model import WallModel, wall_model
@@ -35,6 +34,5 @@ __all__ = [
     "WallModel",
     "as_method",
     "auto_method",
-    "resolve_kinematics",
     "wall_model",
 ]

@@ -19,7 +19,7 @@ from jax.extend import core as jcore
 
 import jaxbc
 from jaxbc._src.collision import resolve_law
-from jaxbc._src.methods.coefficient import phi_prime_in_range
+from jaxbc._src.methods.evaluation import phi_prime_in_range
 from jaxbc._src.solvers import walls as walls_impl
 from jaxbc._src.solvers.closures import Material
 from jaxbc.methods import Exact, Fit, Quadrature, Series, Surrogate

@@ -47,7 +47,8 @@ from jaxbc._src.domain import (
     value_now,
 )
 from jaxbc._src.methods.base import Method
-from jaxbc._src.methods.coefficient import agreeing, specularity_times_slip, wall_law
+from jaxbc._src.methods.coefficient import specularity_times_slip
+from jaxbc._src.methods.evaluation import agreeing, wall_law
 
 __all__ = [
     "bagnold_g0",

@@ -33,6 +33,7 @@ import numpy as np
 import optax
 
 from jaxbc._src.domain import check_arrays
+from jaxbc._src.methods.coefficient import effective_specularity
 from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44, phi_prime_fit
 
 __all__ = [
@@ -107,8 +108,6 @@ def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", *
         (concrete `k` outside the method's range, a law instance with `k`, an unknown or
         unsupported law, kinematics or method, an option the method does not take).
     """
-    from jaxbc._src.methods.coefficient import effective_specularity
-
     require_float64()
     check_arrays(r=r, k=k)
     r, k = jnp.broadcast_arrays(_f64(r), _f64(k))

@@ -23,7 +23,12 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from jaxbc._src.collision import law_kind
-from jaxbc._src.domain import UNKNOWN, check_range, nan_where, value_now
+from jaxbc._src.domain import UNKNOWN, check_range, in_float32, nan_where, value_now
+from jaxbc._src.methods import evaluation
+from jaxbc._src.methods.correlations import phi_prime_fit, phi_prime_series
+from jaxbc._src.methods.exact import partials_finite, phi_prime_exact_unchecked
+from jaxbc._src.methods.quadrature import check_nodes, quadrature_phi_prime
+from jaxbc._src.methods.surrogate import load_surrogate, surrogate_phi_prime
 from jaxbc._src.pytree import pytree
 
 __all__ = [
@@ -40,7 +45,6 @@ __all__ = [
     "forward_partials",
     "no_sliding_limit",
     "phi_prime_bound",
-    "resolve_kinematics",
 ]
 
 KINEMATICS = ("planar", "full")
@@ -181,7 +185,7 @@ class Method(abc.ABC):
     def partials(self, r, k, law, kinematics: str, with_r: bool = True, with_k: bool = False):
         """`(phi', d phi'/dr, d phi'/dk)` at finite `r`, `k` in one pass, `None` for a
         derivative not asked for: what the solvers' wall evaluates and differentiates
-        (:func:`jaxbc._src.methods.coefficient.phi_prime_in_range`).
+        (:func:`jaxbc._src.methods.evaluation.phi_prime_in_range`).
 
         The default is :meth:`evaluate` and its forward-mode derivatives
         (:func:`forward_partials`); methods override it where their own expression gives the
@@ -239,13 +243,23 @@ class Method(abc.ABC):
         """The law a call without `law=` uses: `"rigid"` (a wall model: its own law)."""
         return "rigid"
 
-    def __call__(self, r, k=None, *, law=None, kinematics: str | None = None):
-        """`jaxbc.effective_specularity(r, k, law=law, kinematics=kinematics, method=self)`,
-        the one call signature of every method; `law=None` is :meth:`default_law` (a wall
-        model's own law, whose `k` may then be given or left out)."""
-        from jaxbc._src.methods.coefficient import effective_specularity
+    def require(self, law_kind: str, kinematics: str) -> None:
+        """Raise `ValueError` unless this method :meth:`supports` the law kind and kinematics
+        (the message lists the methods that do)."""
+        if not self.supports(law_kind, kinematics):
+            able = [n for n, cls in _ALIASES.items() if cls().supports(law_kind, kinematics)]
+            raise ValueError(
+                f"method {self.name!r} does not support law={law_kind!r} with kinematics="
+                f"{kinematics!r}; it supports laws {list(self.laws)} with kinematics "
+                f"{list(self.supported_kinematics)}. Available here: {able}."
+            )
 
-        return effective_specularity(r, k, law=law, kinematics=kinematics, method=self)
+    @in_float32
+    def __call__(self, r, k=None, *, law=None, kinematics: str | None = None):
+        """`phi'(r, k)`: :func:`jaxbc.effective_specularity` with `method=` this method, the
+        one call signature of every method; `law=None` is :meth:`default_law` (a wall
+        model's own law, whose `k` may then be given or left out)."""
+        return evaluation.call(self, r, k, law, kinematics)
 
 
 @pytree
@@ -267,13 +281,9 @@ class Exact(Method):
     laws: ClassVar[tuple[str, ...]] = ("rigid",)
 
     def evaluate(self, r, k, law, kinematics):
-        from jaxbc._src.methods.exact import phi_prime_exact_unchecked
-
         return phi_prime_exact_unchecked(r, k)
 
     def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
-        from jaxbc._src.methods.exact import partials_finite
-
         return partials_finite(r, k, with_r, with_k)
 
 
@@ -302,8 +312,6 @@ class Series(Method):
     k_hi_open: ClassVar[bool] = True
 
     def evaluate(self, r, k, law, kinematics):
-        from jaxbc._src.methods.correlations import phi_prime_series
-
         return phi_prime_series(r, k)
 
 
@@ -349,8 +357,6 @@ class Fit(Method):
         return jnp.asarray(phi0, dtype)
 
     def evaluate(self, r, k, law, kinematics):
-        from jaxbc._src.methods.correlations import phi_prime_fit
-
         if self.phi0 is None:
             return phi_prime_fit(r, k)
         phi0 = jnp.asarray(self.phi0, r.dtype)
@@ -388,18 +394,12 @@ class Quadrature(Method):
 
     def __post_init__(self):
         if self.nodes is not None:
-            from jaxbc._src.methods.quadrature import check_nodes
-
             check_nodes(self.nodes)
 
     def evaluate(self, r, k, law, kinematics):
-        from jaxbc._src.methods.quadrature import quadrature_phi_prime
-
         return quadrature_phi_prime(r, k, law, kinematics, self.nodes)
 
     def partials(self, r, k, law, kinematics, with_r=True, with_k=False):
-        from jaxbc._src.methods.quadrature import quadrature_phi_prime
-
         def f(r_, k_):
             return quadrature_phi_prime(r_, k_, law, kinematics, self.nodes, rolled=True)
 
@@ -453,8 +453,6 @@ class Surrogate(Method):
             )
 
     def evaluate(self, r, k, law, kinematics):
-        from jaxbc._src.methods.surrogate import load_surrogate, surrogate_phi_prime
-
         phi = surrogate_phi_prime(r, k, load_surrogate(law.kind)["params"])
         # the fitted phi'(0, k) overshoots the bound by up to 9e-4 for k >~ 600 (rigid)
         phi = jnp.minimum(phi, law.phi_prime_bound)
@@ -511,36 +509,6 @@ def auto_method(law_kind: str, kinematics: str) -> Method:
     if law_kind == "rigid" and kinematics == "planar":
         return Exact()
     return Quadrature()
-
-
-def resolve_kinematics(method, kinematics: str | None) -> str:
-    """`kinematics`, or the one the method is tied to (a wall model's), or `"planar"`.
-
-    Parameters
-    ----------
-    method : str or Method
-        The method asked for.
-    kinematics : {"planar", "full"} or None
-        The kinematics asked for (`None`: not given).
-
-    Returns
-    -------
-    str
-        The kinematics to use.
-
-    Raises
-    ------
-    ValueError
-        If `kinematics` conflicts with the method's own (a wall model built for the other).
-    """
-    own = method.own_kinematics() if isinstance(method, Method) else None
-    if own is None:
-        return "planar" if kinematics is None else kinematics
-    if kinematics is not None and kinematics != own:
-        raise ValueError(
-            f"kinematics={kinematics!r} conflicts with the method, built for {own!r} kinematics."
-        )
-    return own
 
 
 def as_method(
@@ -617,11 +585,5 @@ def as_method(
             f"unknown method {method!r}; choose one of {list(METHOD_NAMES)} or pass a method "
             "object (jaxbc.methods.Exact(), Quadrature(nodes=...), Fit(phi0=...), ...)."
         )
-    if not m.supports(law_kind, kinematics):
-        able = [n for n, cls in _ALIASES.items() if cls().supports(law_kind, kinematics)]
-        raise ValueError(
-            f"method {m.name!r} does not support law={law_kind!r} with kinematics="
-            f"{kinematics!r}; it supports laws {list(m.laws)} with kinematics "
-            f"{list(m.supported_kinematics)}. Available here: {able}."
-        )
+    m.require(law_kind, kinematics)
     return m

@@ -1,11 +1,8 @@
 """Specularity coefficients: effective `phi'(r, k)` (Eq. 39–44), `phi` with spin (Eq. 45–46).
 
-:func:`effective_specularity` resolves the law (:func:`jaxbc.collision.resolve_law`) and the
-method (:func:`jaxbc.methods.as_method`: a method object, or a name; `"auto"` is
-:func:`jaxbc.methods.auto_method`), enforces the method's range of `k`
-(:meth:`jaxbc.methods.Method.check_k`) and evaluates it. :func:`phi_prime_in_range` is the
-solvers' entry: no checks, and one derivative rule for every method (value and partials in one
-pass, :meth:`jaxbc.methods.Method.partials`).
+:func:`effective_specularity` resolves the method (:func:`jaxbc.methods.as_method`: a method
+object, or a name; `"auto"` is :func:`jaxbc.methods.auto_method`) and calls it: the checks and
+the evaluation are those of every method (:mod:`jaxbc._src.methods.evaluation`).
 """
 
 from __future__ import annotations
@@ -24,87 +21,23 @@ from jaxbc._src.domain import (
     disagreement,
     in_float32,
     nan_where,
-    value_now,
 )
-from jaxbc._src.methods.base import Method, as_method, resolve_kinematics
-from jaxbc._src.tangents import is_zero as _is_zero
+from jaxbc._src.methods.base import Method, Quadrature, as_method
+from jaxbc._src.methods.evaluation import (
+    describe_law,
+    first_value,
+    resolve_kinematics,
+    wall_law,
+)
 
 __all__ = [
     "effective_specularity",
+    "phi_prime_quadrature",
     "normalised_slip",
     "specularity",
     "specularity_times_slip",
     "wall_law",
 ]
-
-
-def _describe_law(law) -> str:
-    return law if isinstance(law, str) else type(law).__name__
-
-
-def wall_law(law, method):
-    """`law`, or where it is `None` the method's default (:meth:`Method.default_law`): a wall
-    model's own law, `"rigid"` for every other method."""
-    if law is not None:
-        return law
-    return method.default_law() if isinstance(method, Method) else "rigid"
-
-
-def _first(x) -> str:
-    """The first entry of a value known now, for a message: 6 significant digits
-    (`k = 1.995`, not `1.9949999999999999`)."""
-    return f"{float(np.ravel(np.asarray(value_now(x)))[0]):.6g}"
-
-
-def agreeing(name, given, own, law, what):
-    """`given` (beside a law instance) checked against the instance's own value `own`: a
-    mask, `True` where it is NaN or (traced) differs, for :func:`nan_where`.
-
-    Raises
-    ------
-    ValueError
-        Where the values are known now and differ beyond rounding (:func:`disagreement`).
-    """
-    bad = disagreement(given, own)
-    if bad is True:
-        g, o = _first(given), _first(own)
-        if g == o:  # equal to 6 digits: show all of them
-            g, o = (repr(float(np.ravel(np.asarray(value_now(x)))[0])) for x in (given, own))
-        raise ValueError(
-            f"{name} conflicts with law={_describe_law(law)}(...): {name} = {g} "
-            f"given, the law's own {what} is {o}. Pass the "
-            f"law instance alone (or with its own {name}), or law='rigid'/'wu' with {name}."
-        )
-    nan = jnp.isnan(jnp.asarray(given))
-    return nan if bad is False else bad | nan
-
-
-def law_and_k(law, k: ArrayLike | None):
-    """The resolved law and `k`: `k` is given with a law name, taken from a law instance.
-
-    A `k` given with a law instance must be the instance's own (to rounding): then the
-    instance's `k` is used, NaN where the given one is NaN (or, traced, differs).
-
-    Raises
-    ------
-    ValueError
-        For `k` missing with a name, `k` given with an instance and known to differ from its
-        own, or an unknown law.
-    """
-    law_obj = resolve_law(law)
-    if isinstance(law, str):
-        if k is None:
-            raise ValueError(
-                f"k is required when law is given by name ({law!r}); pass k = 3.5*mu*(1+e_w), "
-                "or a law instance such as RigidBody(mu, e_w), which carries its own k."
-            )
-        return law_obj, k
-    own = k_parameter(law_obj.mu, law_obj.e_w)
-    if k is None:
-        return law_obj, own
-    check_number("k", k)
-    bad = agreeing("k", k, own, law, "k = 3.5*mu*(1+e_w)")
-    return law_obj, nan_where(bad, jnp.asarray(own, jnp.result_type(own, float)))
 
 
 @in_float32
@@ -191,110 +124,51 @@ def effective_specularity(
         where a :class:`~jaxbc.methods.Fit`'s `phi0` is outside `[0, 1/7]`, give NaN.
     """
     check_arrays(r=r, k=k, phi0=phi0, optional=("k", "phi0"))
-    law = wall_law(law, method)
-    law_obj, k = law_and_k(law, k)
-    kind = law_kind(law_obj)
-    kinematics = resolve_kinematics(method, kinematics)
-    m = as_method(method, kind, kinematics, nodes=nodes, phi0=phi0)
-    m.check_wall(law_obj, k, isinstance(law, str))
-    check_number("r", r)
-    k = m.check_k(k, law_obj)
-    r, k = as_float(r, k)
-    if kind == "user":
-        # not compiled here: a user law's checks (g finite, >= 0) raise in eager mode
-        return _evaluate_impl(m, r, k, law_obj, kinematics)
-    return _evaluate(m, r, k, law_obj, kinematics)
+    kind = law_kind(resolve_law(wall_law(law, method)))
+    m = as_method(method, kind, resolve_kinematics(method, kinematics), nodes=nodes, phi0=phi0)
+    return m(r, k, law=law, kinematics=kinematics)
 
 
-def _evaluate_impl(method: Method, r, k, law, kinematics):
-    r, k = jnp.broadcast_arrays(r, k)
-    if law_kind(law) != "user":
-        law = jax.tree_util.tree_map(lambda a: jnp.asarray(a, r.dtype), law)
-    # r = +-inf (Theta -> 0 with slip) is the limit 0 for every method, and k = inf (no
-    # collision slides) the method's k_inf_limit (1/7 rigid); both are evaluated at finite
-    # values and replaced, so that no method sees inf and gradients there are 0, not NaN.
-    # r = k = inf has no limit (phi' depends on r/k there): NaN.
-    r_inf = jnp.isinf(r)
-    k_inf = jnp.isinf(k)
-    phi = method.evaluate(jnp.where(r_inf, 0.0, r), jnp.where(k_inf, 1.0, k), law, kinematics)
-    phi = jnp.where(r_inf, 0.0, phi)
-    k_lim = nan_where(r_inf, method.k_inf_limit(law, kinematics, phi.dtype))
-    phi = jnp.where(k_inf, k_lim, phi)
-    # out-of-range k became NaN: it must stay NaN whatever guards a method has at k = 0
-    return nan_where(jnp.isnan(r) | jnp.isnan(k), phi)
+@in_float32
+def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
+    r"""Effective specularity coefficient `phi'(r, k)` by quadrature (Eq. 39–41, docs/model.md).
 
+    Works for the rigid-body law (Eq. 15–19), the law of Wu et al. (Eq. 21–23) and any user law
+    with an impulse-ratio method `g(psi)`, with the paper's planar step (Eq. 40) or the full
+    kinematics. Differentiable in `r`, `k` and the law's parameters. The same as
+    `effective_specularity(r, k, law=law, kinematics=kinematics, method=Quadrature(nodes))`.
 
-def phi_prime_in_range(method: Method, r, k, law, kinematics):
-    """`phi'` without the argument checks (a solver's wall, validated once): NaN where `k`
-    is outside the method's range, as :func:`effective_specularity` gives under `jit`.
+    Parameters
+    ----------
+    r : array_like
+        Normalised slip `u / sqrt(3 Theta)` (`phi'` is even in `r`; `+-inf` gives 0).
+    k : array_like, optional
+        `k = (7/2) mu (1 + e_w) >= 0` (Eq. 15), with `law` given by name; a law instance
+        carries its own `k` (passing both is an error).
+    law : {"rigid", "wu"} or collision law pytree
+        A user law may also define `psi_breaks` (ascending `psi` where `g` is not smooth)
+        and `psi_sat` (`g = 1` for `psi >= psi_sat`); both speed up and sharpen the rule.
+    kinematics : {"planar", "full"}
+        With or without the planar step `|(u + C_y, C_z)| ~ |u + C_y|` of Eq. 40.
+    nodes : int, optional
+        Nodes of the outer (and, where used, of each inner) rule; one of
+        :data:`QUADRATURE_SIZES`. Default :data:`DEFAULT_NODES`.
 
-    Differentiated by one rule for every method (`custom_jvp`): the value and `d phi'/dr`
-    (and `d phi'/dk` only where `k` carries a tangent) in one pass of the method's
-    :meth:`~jaxbc.methods.Method.partials`, with the limits at `r = +-inf` and `k = inf` set
-    once. Where the method's own array parameters carry a tangent (`Fit.phi0`, a wall model's
-    coefficients) the rule differentiates the plain evaluation instead.
+    Returns
+    -------
+    jax.Array
+        `phi'` in the floating dtype of `r` and `k`.
+
+    Raises
+    ------
+    ValueError
+        For `nodes` not shipped, concrete `k < 0`, `k` given with a law instance, or
+        (eager mode) a user law whose `g` is not finite or negative at the quadrature points;
+        under `jit` such entries are NaN.
     """
-    k = method.mask_k(k, law)
-    if law_kind(law) == "user":
-        return _evaluate_impl(method, r, k, law, kinematics)
-    r, k = jnp.broadcast_arrays(r, k)
-    law = jax.tree_util.tree_map(lambda a: jnp.asarray(a, r.dtype), law)
-    return _in_solver(kinematics, (method, law), r, k)
-
-
-def _limits(method: Method, r, k, law, kinematics, with_r: bool, with_k: bool):
-    """`(phi', d phi'/dr, d phi'/dk)` (`None` where not asked for) with `r = +-inf` (0),
-    `k = inf` (the method's limit) and NaN input (NaN value) set here, once; the
-    derivatives are 0 at those points, as differentiating :func:`_evaluate_impl` gives."""
-    r_inf = jnp.isinf(r)
-    k_inf = jnp.isinf(k)
-    nan_in = jnp.isnan(r) | jnp.isnan(k)
-    phi, dr, dk = method.partials(
-        jnp.where(r_inf, 0.0, r), jnp.where(k_inf, 1.0, k), law, kinematics, with_r, with_k
+    return effective_specularity(
+        r, k, law=law, kinematics=kinematics, method=Quadrature(nodes=nodes)
     )
-    k_lim = nan_where(r_inf, method.k_inf_limit(law, kinematics, phi.dtype))
-    phi = jnp.where(k_inf, k_lim, jnp.where(r_inf, 0.0, phi))
-    phi = nan_where(nan_in, phi)
-    special = r_inf | k_inf | nan_in
-    dr, dk = (None if d is None else jnp.where(special, 0.0, d) for d in (dr, dk))
-    return phi, dr, dk
-
-
-def _in_solver_value(kinematics, params, r, k):
-    method, law = params
-    return _limits(method, r, k, law, kinematics, False, False)[0]
-
-
-_in_solver = jax.custom_jvp(_in_solver_value, nondiff_argnums=(0,))
-
-
-def _in_solver_jvp(kinematics, primals, tangents):
-    params, r, k = primals
-    dparams, dr, dk = tangents
-    method, law = params
-    if not all(_is_zero(t) for t in jax.tree_util.tree_leaves(dparams)):
-        # the method's (or law's) own parameters move: differentiate the evaluation itself
-        def inst(t, x):
-            return jnp.zeros_like(x) if _is_zero(t) else t
-
-        ts = jax.tree_util.tree_map(inst, tangents, primals, is_leaf=_is_zero)
-        plain = lambda p, r_, k_: _evaluate_impl(p[0], r_, k_, p[1], kinematics)  # noqa: E731
-        return jax.jvp(plain, primals, ts)
-    phi, pr, pk = _limits(method, r, k, law, kinematics, not _is_zero(dr), not _is_zero(dk))
-    out = jnp.zeros_like(phi)
-    if pr is not None:
-        out = out + pr * dr
-    if pk is not None:
-        out = out + pk * dk
-    return phi, out
-
-
-_in_solver.defjvp(_in_solver_jvp, symbolic_zeros=True)
-
-
-# Compiled once per method, law type, shape and dtype: eagerly, the few hundred operations of a
-# method would each be dispatched. Inside a user's jit it is inlined.
-_evaluate = jax.jit(_evaluate_impl, static_argnums=(4,))
 
 
 def slip_over_root(u, theta):
@@ -381,10 +255,10 @@ def _wall_k(mu, e_w, law):
     bad = {n: disagreement(v, getattr(law, n)) for n, v in given.items()}
     known = [n for n, b in bad.items() if b is True]
     if known:
-        own = ", ".join(f"{n} = {_first(getattr(law, n))}" for n in given)
+        own = ", ".join(f"{n} = {first_value(getattr(law, n))}" for n in given)
         raise ValueError(
             f"{' and '.join(known)} conflict{'s' if len(known) == 1 else ''} with "
-            f"law={_describe_law(law)}(...), which carries its own mu and e_w ({own}). Pass "
+            f"law={describe_law(law)}(...), which carries its own mu and e_w ({own}). Pass "
             "the law instance alone (or with its own values), "
             "or law='rigid'/'wu' with mu and e_w."
         )

@@ -66,7 +66,7 @@ import numpy as np
 from jax.scipy.special import erfc, i0e, i1e
 
 from jaxbc._src.collision import law_kind
-from jaxbc._src.domain import in_float32, is_concrete, nan_where
+from jaxbc._src.domain import is_concrete, nan_where
 from jaxbc._src.methods.special import erf_over_x
 
 __all__ = [
@@ -74,7 +74,6 @@ __all__ = [
     "QUADRATURE_SIZES",
     "gauss_legendre",
     "halfrange_gauss_hermite",
-    "phi_prime_quadrature",
 ]
 
 _DATA = json.loads(resources.files("jaxbc").joinpath("data/halfrange_gh.json").read_text())
@@ -839,48 +838,3 @@ def quadrature_phi_prime(r, k, law, kinematics: str, nodes: int | None = None, r
     info = _law_info(law, r.dtype)
     n = DEFAULT_NODES[(info.kind, kinematics)] if nodes is None else check_nodes(nodes)
     return _phi_prime(r, k, info, kinematics, n, rolled)
-
-
-@in_float32
-def phi_prime_quadrature(r, k=None, *, law="rigid", kinematics="planar", nodes=None):
-    r"""Effective specularity coefficient `phi'(r, k)` by quadrature (Eq. 39–41, docs/model.md).
-
-    Works for the rigid-body law (Eq. 15–19), the law of Wu et al. (Eq. 21–23) and any user law
-    with an impulse-ratio method `g(psi)`, with the paper's planar step (Eq. 40) or the full
-    kinematics. Differentiable in `r`, `k` and the law's parameters. The same as
-    `effective_specularity(r, k, law=law, kinematics=kinematics, method=Quadrature(nodes))`.
-
-    Parameters
-    ----------
-    r : array_like
-        Normalised slip `u / sqrt(3 Theta)` (`phi'` is even in `r`; `+-inf` gives 0).
-    k : array_like, optional
-        `k = (7/2) mu (1 + e_w) >= 0` (Eq. 15), with `law` given by name; a law instance
-        carries its own `k` (passing both is an error).
-    law : {"rigid", "wu"} or collision law pytree
-        A user law may also define `psi_breaks` (ascending `psi` where `g` is not smooth)
-        and `psi_sat` (`g = 1` for `psi >= psi_sat`); both speed up and sharpen the rule.
-    kinematics : {"planar", "full"}
-        With or without the planar step `|(u + C_y, C_z)| ~ |u + C_y|` of Eq. 40.
-    nodes : int, optional
-        Nodes of the outer (and, where used, of each inner) rule; one of
-        :data:`QUADRATURE_SIZES`. Default :data:`DEFAULT_NODES`.
-
-    Returns
-    -------
-    jax.Array
-        `phi'` in the floating dtype of `r` and `k`.
-
-    Raises
-    ------
-    ValueError
-        For `nodes` not shipped, concrete `k < 0`, `k` given with a law instance, or
-        (eager mode) a user law whose `g` is not finite or negative at the quadrature points;
-        under `jit` such entries are NaN.
-    """
-    from jaxbc._src.methods.base import Quadrature
-    from jaxbc._src.methods.coefficient import effective_specularity
-
-    return effective_specularity(
-        r, k, law=law, kinematics=kinematics, method=Quadrature(nodes=nodes)
-    )

@@ -8,7 +8,7 @@ walls) are evaluated in one vectorised call, and walls whose methods differ only
 parameters (a wall model on both walls, cast separately; two `Fit(phi0=...)`) in one call under
 `vmap`, so the specularity code is traced and compiled once per solve, not once per wall;
 `phi'` and its derivative come from one pass of the method
-(:func:`jaxbc._src.methods.coefficient.phi_prime_in_range`), and the contact factor is computed
+(:func:`jaxbc._src.methods.evaluation.phi_prime_in_range`), and the contact factor is computed
 once for `S` and `D`. Every solver (Couette, riser) uses these and nothing else.
 """
 
@@ -26,8 +26,9 @@ from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import UNKNOWN, is_concrete, value_now
 from jaxbc._src.domain import _describe as _range
-from jaxbc._src.methods.base import as_method, resolve_kinematics
-from jaxbc._src.methods.coefficient import phi_prime_in_range, slip_over_root
+from jaxbc._src.methods.base import as_method
+from jaxbc._src.methods.coefficient import slip_over_root
+from jaxbc._src.methods.evaluation import phi_prime_in_range, resolve_kinematics
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.closures import Material, contact_factor
 
