@@ -46,6 +46,7 @@ from jaxbc._src.domain import (
     nan_where,
     value_now,
 )
+from jaxbc._src.kinematics import Kinematics
 from jaxbc._src.methods.base import Method
 from jaxbc._src.methods.coefficient import specularity_times_slip
 from jaxbc._src.methods.evaluation import agreeing, wall_law
@@ -297,7 +298,7 @@ def collisional_wall_stress(
     g0: ArrayLike | None = None,
     law: str | CollisionLaw | None = None,
     method: str | Method = "auto",
-    kinematics: str | None = None,
+    kinematics: Kinematics | None = None,
 ) -> jax.Array:
     r"""Collisional wall stress `S_c^b` (Eq. 30, the second term of Eq. 27).
 

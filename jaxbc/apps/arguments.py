@@ -1,7 +1,8 @@
 """The command line's shared vocabulary: constants, argument types, output-path checks,
 progress bars and the one-line usage error of `python -m jaxbc` and of the apps it runs.
 
-Imports only the standard library (and `tqdm` and JAX inside the functions that need them), so
+Imports only the standard library and :mod:`jaxbc._src.kinematics` (and `tqdm` and JAX inside
+the functions that need them), so
 that every argument is parsed and checked before JAX is imported; nothing here imports
 :mod:`jaxbc.apps.cli`, which imports this module and the apps.
 """
@@ -17,9 +18,10 @@ import tempfile
 from importlib.util import find_spec
 from pathlib import Path
 
+from jaxbc._src.kinematics import KINEMATICS
+
 PROG = "python -m jaxbc"
 LAWS = ("rigid", "wu")
-KINEMATICS = ("planar", "full")
 #: `jaxbc.methods.METHOD_NAMES`, written out so that parsing needs no JAX (a test keeps them equal)
 METHODS = ("auto", "exact", "series", "fit", "quadrature", "surrogate")
 #: What `jaxbc.methods` states of each named method, written out for the same reason (a test

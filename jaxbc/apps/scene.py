@@ -27,10 +27,11 @@ import time
 
 import numpy as np
 
+from jaxbc._src.kinematics import check_kinematics
+
 __all__ = ["execute", "render", "scene"]
 
 LAWS = ("rigid", "wu")
-KINEMATICS = ("planar", "full")
 #: Check grid: `r = 0` and a geometric grid to `r = 1e6` (all sliding beyond ~10).
 _R_CHECK = np.concatenate([[0.0], np.geomspace(1e-4, 1e6, 500)])
 #: What :func:`scene` reports to `progress`, in order: the reference, then each candidate.
@@ -111,8 +112,7 @@ def scene(
 
     if law not in LAWS:
         raise ValueError(f"unknown law {law!r}; choose one of: {', '.join(LAWS)}.")
-    if kinematics not in KINEMATICS:
-        raise ValueError(f"unknown kinematics {kinematics!r}; choose one of: planar, full.")
+    check_kinematics(kinematics)
     if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
         raise ValueError(f"rtol must be a number in (0, 1); got {rtol!r}.")
     wall = law_of(law, mu, e_w)  # checks mu and e_w

@@ -23,6 +23,7 @@ import numpy as np
 
 from jaxbc._src.collision import k_parameter
 from jaxbc._src.domain import check_choice, check_range
+from jaxbc._src.kinematics import Kinematics, check_kinematics
 from jaxbc._src.methods import correlations as _correlations
 from jaxbc._src.methods.base import Fit, Surrogate
 from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44
@@ -30,7 +31,6 @@ from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44
 #: `phi'_0 = 2k/(7 pi)` for `k <= 0.2` in MFiX (one source: jaxbc's Eq. 44 module)
 _LINEAR_SLOPE = _correlations.MFIX_LINEAR_SLOPE
 _LAWS = ("rigid", "wu")
-_KINEMATICS = ("planar", "full")
 
 __all__ = [
     "eq44_c",
@@ -57,7 +57,7 @@ def _fitted_for(law, kinematics, reference, max_rel_error, method=None):
     """Header text: what the snippet was fitted for, its error against that reference and the
     range of `k` jaxbc states for `method` (a :class:`jaxbc.methods.Method`) with the law."""
     law = check_choice("law", law, _LAWS)
-    kinematics = check_choice("kinematics", kinematics, _KINEMATICS)
+    kinematics = check_kinematics("planar" if kinematics is None else kinematics)
     if reference is None:
         reference = "exact" if (law, kinematics) == ("rigid", "planar") else "quadrature"
     text = f"Fitted for law = {law}, kinematics = {kinematics}, reference = {reference}."
@@ -113,7 +113,7 @@ def eq44_c(
     max_rel_error: float | None = None,
     name: str = "jaxbc_phip0",
     law: str = "rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     reference: str | None = None,
 ) -> str:
     """C function `double name(double k)`: Eq. 44 with MFiX's `k <= 0.2` branch.
@@ -140,8 +140,8 @@ def eq44_c(
         identifier of the target language).
     law : {"rigid", "wu"}
         Collision law the coefficients were fitted for (header comment only).
-    kinematics : {"planar", "full"}
-        Kinematics they were fitted for (header comment only).
+    kinematics : {"planar", "full"}, optional
+        Kinematics they were fitted for (header comment only); default `"planar"`.
     reference : str, optional
         Reference method they were measured against; default `"exact"` for `law="rigid"`
         with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).
@@ -180,7 +180,7 @@ def eq44_fortran(
     max_rel_error: float | None = None,
     name: str = "jaxbc_phip0",
     law: str = "rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     reference: str | None = None,
 ) -> str:
     """Fortran function `name(k)`: Eq. 44 with MFiX's `k <= 0.2` branch.
@@ -203,8 +203,8 @@ def eq44_fortran(
         identifier of the target language).
     law : {"rigid", "wu"}
         Collision law the coefficients were fitted for (header comment only).
-    kinematics : {"planar", "full"}
-        Kinematics they were fitted for (header comment only).
+    kinematics : {"planar", "full"}, optional
+        Kinematics they were fitted for (header comment only); default `"planar"`.
     reference : str, optional
         Reference method they were measured against; default `"exact"` for `law="rigid"`
         with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).
@@ -272,7 +272,7 @@ def surrogate_c(
     max_rel_error: float | None = None,
     name: str = "jaxbc_phip",
     law: str = "rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     reference: str | None = None,
 ) -> str:
     """C function `double name(double r, double k)`: the surrogate `phi'` (C99, <math.h>).
@@ -298,8 +298,8 @@ def surrogate_c(
         identifier of the target language).
     law : {"rigid", "wu"}
         Collision law the coefficients were fitted for (header comment only).
-    kinematics : {"planar", "full"}
-        Kinematics they were fitted for (header comment only).
+    kinematics : {"planar", "full"}, optional
+        Kinematics they were fitted for (header comment only); default `"planar"`.
     reference : str, optional
         Reference method they were measured against; default `"exact"` for `law="rigid"`
         with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).
@@ -363,7 +363,7 @@ def surrogate_fortran(
     max_rel_error: float | None = None,
     name: str = "jaxbc_phip",
     law: str = "rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     reference: str | None = None,
 ) -> str:
     """Fortran function `name(r, k)`: the surrogate `phi'` (double precision).
@@ -388,8 +388,8 @@ def surrogate_fortran(
         identifier of the target language).
     law : {"rigid", "wu"}
         Collision law the coefficients were fitted for (header comment only).
-    kinematics : {"planar", "full"}
-        Kinematics they were fitted for (header comment only).
+    kinematics : {"planar", "full"}, optional
+        Kinematics they were fitted for (header comment only); default `"planar"`.
     reference : str, optional
         Reference method they were measured against; default `"exact"` for `law="rigid"`
         with `kinematics="planar"`, `"quadrature"` otherwise (header comment only).

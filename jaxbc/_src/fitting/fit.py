@@ -33,6 +33,7 @@ import numpy as np
 import optax
 
 from jaxbc._src.domain import check_arrays
+from jaxbc._src.kinematics import Kinematics
 from jaxbc._src.methods.coefficient import effective_specularity
 from jaxbc._src.methods.correlations import EQ44_COEFFICIENTS, phi0_eq44, phi_prime_fit
 
@@ -81,7 +82,7 @@ def _f64(x):
     return jnp.asarray(x, jnp.float64)
 
 
-def target_phi_prime(r, k, *, law="rigid", kinematics="planar", method="auto", **options):
+def target_phi_prime(r, k, *, law="rigid", kinematics=None, method="auto", **options):
     """`phi'(r, k)` by :func:`jaxbc.effective_specularity`, in float64, as fit targets.
 
     Parameters
@@ -211,7 +212,7 @@ def fit(
     target=None,
     *,
     law="rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     method: str = "auto",
     loss: str = "relative",
     schedule: Sequence[tuple[float, int]] = MINIMAX_SCHEDULE,
@@ -419,7 +420,7 @@ class Eq44Fit:
 
 
 def _phi0_target(k, law, kinematics, method):
-    if law == "rigid" and kinematics == "planar" and method in ("auto", "exact"):
+    if law == "rigid" and kinematics in (None, "planar") and method in ("auto", "exact"):
         return 2.0 * jnp.arctan(k) / (7.0 * math.pi)  # docs/model.md, exact
     return target_phi_prime(jnp.zeros_like(k), k, law=law, kinematics=kinematics, method=method)
 
@@ -428,7 +429,7 @@ def eq44_error_table(
     coefficients=EQ44_COEFFICIENTS,
     *,
     law="rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     method: str = "auto",
     k_min: float = 0.2,
     k_max: float = 10.0,
@@ -510,7 +511,7 @@ def eq44_error_table(
 def refit_eq44(
     *,
     law="rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     method: str = "auto",
     k_min: float = 0.2,
     k_max: float = 10.0,

@@ -13,6 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbc._src.fitting.fit import fit, require_float64, target_phi_prime
+from jaxbc._src.kinematics import Kinematics
 from jaxbc._src.methods.surrogate import surrogate_phi_prime
 
 __all__ = [
@@ -91,7 +92,7 @@ def _initial_params(m, dq, da):
 def fit_surrogate(
     law="rigid",
     *,
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     method: str = "auto",
     m: int = M_DEFAULT,
     dq: int = DQ_DEFAULT,
@@ -194,7 +195,7 @@ def fit_surrogate(
         history.append(res.loss_history)
     return {
         "law": law if isinstance(law, str) else type(law).__name__,
-        "kinematics": kinematics,
+        "kinematics": "planar" if kinematics is None else kinematics,
         "method": method,
         "params": {"A": np.asarray(params["A"]), "C": np.asarray(params["C"])},
         "loss_history": np.concatenate(history),
@@ -280,7 +281,7 @@ def surrogate_errors(
     params,
     *,
     law="rigid",
-    kinematics: str = "planar",
+    kinematics: Kinematics | None = None,
     method: str = "auto",
     k_ranges=((0.01, 10.0), (0.01, 100.0)),
     n_k: int = 120,

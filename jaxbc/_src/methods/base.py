@@ -24,6 +24,7 @@ from jax.typing import ArrayLike
 
 from jaxbc._src.collision import law_kind
 from jaxbc._src.domain import UNKNOWN, check_range, in_float32, nan_where, value_now
+from jaxbc._src.kinematics import KINEMATICS, Kinematics, check_kinematics
 from jaxbc._src.methods import evaluation
 from jaxbc._src.methods.correlations import phi_prime_fit, phi_prime_series
 from jaxbc._src.methods.exact import partials_finite, phi_prime_exact_unchecked
@@ -47,11 +48,6 @@ __all__ = [
     "phi_prime_bound",
 ]
 
-KINEMATICS = ("planar", "full")
-"""The kinematics of the average accepted as `kinematics=`: `"planar"` (the paper's step,
-Eq. 40) and `"full"` (without it).
-
-Value: `('planar', 'full')`."""
 _INF = math.inf
 
 
@@ -255,7 +251,7 @@ class Method(abc.ABC):
             )
 
     @in_float32
-    def __call__(self, r, k=None, *, law=None, kinematics: str | None = None):
+    def __call__(self, r, k=None, *, law=None, kinematics: Kinematics | None = None):
         """`phi'(r, k)`: :func:`jaxbc.effective_specularity` with `method=` this method, the
         one call signature of every method; `law=None` is :meth:`default_law` (a wall
         model's own law, whose `k` may then be given or left out)."""
@@ -551,8 +547,7 @@ def as_method(
         message lists those that do), or an option value the method refuses (`nodes` not
         shipped; concrete `phi0` outside `[0, 1/7]` or non-numeric).
     """
-    if not isinstance(kinematics, str) or kinematics not in KINEMATICS:
-        raise ValueError(f"unknown kinematics {kinematics!r}; choose one of: 'planar', 'full'.")
+    check_kinematics(kinematics)
     options = {"nodes": nodes, "phi0": phi0}
     given = [name for name, v in options.items() if v is not None]
     if isinstance(method, Method):

@@ -22,6 +22,7 @@ from jaxbc._src.domain import (
     in_float32,
     nan_where,
 )
+from jaxbc._src.kinematics import Kinematics
 from jaxbc._src.methods.base import Method, Quadrature, as_method
 from jaxbc._src.methods.evaluation import (
     describe_law,
@@ -46,7 +47,7 @@ def effective_specularity(
     k: ArrayLike | None = None,
     *,
     law: str | CollisionLaw | None = None,
-    kinematics: str | None = None,
+    kinematics: Kinematics | None = None,
     method: str | Method = "auto",
     nodes: int | None = None,
     phi0: ArrayLike | None = None,
@@ -304,7 +305,7 @@ def specularity_times_slip(
     dudn: ArrayLike | None = None,
     law: str | CollisionLaw | None = None,
     method: str | Method = "auto",
-    kinematics: str | None = None,
+    kinematics: Kinematics | None = None,
 ) -> jax.Array:
     r"""`phi * u_slip`, finite everywhere, `u_slip = 0` with spin included.
 
@@ -343,7 +344,7 @@ def specularity(
     dudn: ArrayLike | None = None,
     law: str | CollisionLaw | None = None,
     method: str | Method = "auto",
-    kinematics: str | None = None,
+    kinematics: Kinematics | None = None,
 ) -> jax.Array:
     r"""Specularity coefficient `phi` of the Johnson–Jackson conditions (Eq. 41, 45–46).
 

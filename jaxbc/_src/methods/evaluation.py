@@ -29,6 +29,7 @@ from jaxbc._src.domain import (
     nan_where,
     value_now,
 )
+from jaxbc._src.kinematics import Kinematics
 from jaxbc._src.tangents import is_zero as _is_zero
 
 __all__ = [
@@ -141,7 +142,7 @@ def resolve_kinematics(method, kinematics: str | None) -> str:
     return own
 
 
-def call(method, r, k=None, law=None, kinematics: str | None = None) -> jax.Array:
+def call(method, r, k=None, law=None, kinematics: Kinematics | None = None) -> jax.Array:
     """`phi'(r, k)` by `method` (a method object) with every check of
     :func:`jaxbc.effective_specularity`: what calling the method does.
 

@@ -40,6 +40,7 @@ from jax.typing import ArrayLike
 
 from jaxbc._src.collision import CollisionLaw
 from jaxbc._src.domain import check_arrays
+from jaxbc._src.kinematics import Kinematics
 from jaxbc._src.methods.base import KINEMATICS, Method, no_sliding_limit
 from jaxbc._src.methods.coefficient import effective_specularity
 from jaxbc._src.pytree import pytree
@@ -232,7 +233,7 @@ class MonteCarlo(Method):
         k: ArrayLike | None = None,
         *,
         law: str | CollisionLaw | None = None,
-        kinematics: str | None = None,
+        kinematics: Kinematics | None = None,
     ) -> Estimate:
         """The estimate of `phi'(r, k)` and its standard error, in one pass over the samples.
 

@@ -72,13 +72,13 @@ import numpy as np
 
 from jaxbc._src.collision import k_parameter, law_kind
 from jaxbc._src.domain import (
-    check_choice,
     differs,
     disagreement,
     in_float32,
     is_concrete,
     nan_where,
 )
+from jaxbc._src.kinematics import check_kinematics
 from jaxbc._src.methods.base import Exact, Method, auto_method
 from jaxbc._src.methods.exact import phi_prime_exact
 from jaxbc._src.methods.quadrature import quadrature_phi_prime
@@ -936,7 +936,7 @@ def wall_model(law, *, kinematics="planar", rtol=None, certify=None) -> WallMode
         `[0, 1e4]` (NaN coefficients when traced), or a concrete certified build whose error
         exceeds `rtol`.
     """
-    check_choice("kinematics", kinematics, ("planar", "full"))
+    check_kinematics(kinematics)
     if not callable(getattr(law, "g", None)) or getattr(law, "mu", None) is None:
         raise ValueError(f"law {law!r} is not a collision law (needs mu, e_w and g(psi)).")
     leaves = jax.tree_util.tree_leaves(law)

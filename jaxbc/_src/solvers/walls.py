@@ -26,6 +26,7 @@ from jaxbc._src.boundary import dissipation_kernel, stress_kernel
 from jaxbc._src.collision import k_parameter, law_kind, resolve_law
 from jaxbc._src.domain import UNKNOWN, is_concrete, value_now
 from jaxbc._src.domain import _describe as _range
+from jaxbc._src.kinematics import Kinematics
 from jaxbc._src.methods.base import as_method
 from jaxbc._src.methods.coefficient import slip_over_root
 from jaxbc._src.methods.evaluation import phi_prime_in_range, resolve_kinematics
@@ -110,7 +111,7 @@ class Wall:
     method: Any = "auto"
     spin: bool = False
     law: str = "rigid"
-    kinematics: str | None = None
+    kinematics: Kinematics | None = None
 
     def __post_init__(self):
         # Also runs in dataclasses.replace (stack_walls): method is then an object (or None).
