@@ -120,6 +120,37 @@ def test_jit_and_vmap_agree_with_eager_solves(scene):
     assert float(gs[1]) == pytest.approx(float(scene["dlam_dh"]), rel=1e-10)
 
 
+def test_second_derivatives_are_those_of_the_implicit_function(scene):
+    # jax.hessian of a solve differentiates its derivative rule: the root and the Jacobian's
+    # factors must move with the parameters there (they did not: the Couette solve's
+    # d2 slip / d mu2 was 1.72 where central differences of its gradient give 5.08)
+    solve, wall = scene["solve_heating"], scene["RobinWall"]
+
+    def source(p):
+        return solve(wall(p[0], p[1]), U_MEAN, n_cells=16).source
+
+    p0 = jnp.array([H, 0.1])
+    hess = np.asarray(jax.hessian(source)(p0))
+    assert hess[0, 1] == pytest.approx(hess[1, 0], rel=1e-10)  # symmetric
+    d = 1e-4
+    grad = jax.grad(source)
+    for j in range(2):  # central differences of the implicit gradient, the level below
+        e = np.eye(2)[j] * d
+        fd = (np.asarray(grad(p0 + e)) - np.asarray(grad(p0 - e))) / (2 * d)
+        np.testing.assert_allclose(hess[:, j], fd, rtol=2e-6, atol=1e-10)
+    # of the continuous problem: d2 lambda / d h2 by mpmath's central difference of the
+    # closed form (40 digits), to the discretisation error of 16 cells
+    step = mp.mpf("1e-8")
+    with mp.workdps(40):
+        lam = lambda h: _closed_form(h, u_inf=mp.mpf("0.1"), dps=40)[1]  # noqa: E731
+        h0 = mp.mpf(H)
+        exact = (lam(h0 + step) - 2 * lam(h0) + lam(h0 - step)) / step**2
+    assert hess[0, 0] == pytest.approx(float(exact), rel=2e-2)
+    # under jit and vmap, the same numbers
+    batched = jax.jit(jax.vmap(jax.hessian(source)))(jnp.stack([p0, p0]))
+    np.testing.assert_allclose(batched[1], hess, rtol=1e-10)
+
+
 def test_one_compiled_solve_per_grid(scene):
     solve, wall = scene["solve_heating"], scene["RobinWall"]
     solve(wall(1.0, 0.0), 0.3, n_cells=64)  # compiled by the docs block already, or now

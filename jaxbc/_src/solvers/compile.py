@@ -58,7 +58,8 @@ def _top_level(args) -> bool:
     return all(is_concrete(a) for a in jax.tree_util.tree_leaves(args))
 
 
-def _use_fast(args) -> bool:
+def use_fast(args) -> bool:
+    """Whether a call with `args` is compiled with the solvers' options (top level, CPU)."""
     # under `jax.disable_jit()` an ahead-of-time program cannot run (JAX refuses it): the
     # plain `jax.jit` then evaluates the solve op by op, the same answer, slower
     return (
@@ -88,7 +89,7 @@ class _Program:
         self.compiled: dict = {}
 
     def __call__(self, *args):
-        if not _use_fast(args):
+        if not use_fast(args):
             return self.plain(*args)
         n = self.static_argnum
         static, dynamic = args[n], args[:n] + args[n + 1 :]
@@ -114,6 +115,7 @@ def implicit_solver(
     static_argnum: int,
     name: str,
     options: dict = FAST_COMPILE_OPTIONS,
+    chunk: int = 32,
 ) -> Callable:
     """A solver compiled as three programs: the solve, its linearisation, the tangents.
 
@@ -132,6 +134,9 @@ def implicit_solver(
     Top-level calls, also those of an eager `jax.grad` (whose primal values are concrete),
     compile the first two with `options` (a subset of :data:`FAST_COMPILE_OPTIONS`) on a
     CPU. `name` labels the compile note (logged at INFO on `jaxbc.solvers`).
+
+    Under `vmap` the solve maps over the batch in chunks of `chunk` members, each chunk one
+    batched Newton loop (:func:`_chunked_vmap`); derivatives are unchanged.
     """
 
     def insert(static, others):
@@ -157,23 +162,82 @@ def implicit_solver(
         linearise, static_argnum + 1, f"{name}: compiling the solver's derivatives", options
     )
 
+    batched_programs: dict = {}
+
+    def chunked(*args):
+        """`solve_program`, whose `vmap` is a map over chunks (:func:`_chunked_vmap`)."""
+        if _top_level(args):  # concrete: the ahead-of-time program
+            return solve_program(*args)
+        static = args[static_argnum]
+        program = batched_programs.get(static)
+        if program is None:
+            program = batched_programs[static] = _chunked_vmap(
+                lambda *others: solve_program(*insert(static, others)), chunk
+            )
+        return program(*args[:static_argnum], *args[static_argnum + 1 :])
+
     @functools.partial(jax.custom_jvp, nondiff_argnums=(static_argnum,))
     def solve(*args):
-        return solve_program(*args)[0]
+        return chunked(*args)[0]
 
     def solve_jvp(static, primals, tangents):
         args = insert(static, primals)
-        solution, state = solve_program(*args)
         leaves = [jax.tree_util.tree_leaves(t, is_leaf=_is_zero) for t in tangents]
         moving = tuple(not all(map(_is_zero, ts)) for ts in leaves)
         varied = [jax.tree_util.tree_map(_instantiate, t, is_leaf=_is_zero)
                   for t, m in zip(tangents, moving, strict=True) if m]  # fmt: skip
-        linear = linear_program(state, *insert((static, moving), primals))
-        return solution, _apply(linear, varied)
+        if _top_level(primals):
+            solution, state = solve_program(*args)
+            linear = linear_program(state, *insert((static, moving), primals))
+            return solution, _apply(linear, varied)
+        return traced_jvp(static, moving, primals, varied)
+
+    @functools.partial(jax.jit, static_argnums=(0, 1))
+    def traced_jvp(static, moving, primals, varied):
+        # traced (inside a user's jit or vmap, or a second derivative): the solution and its
+        # tangent from `finish` at the root, whose implicit derivatives hold to every order
+        # (the forward solve's own derivatives, through Newton's loop, would not)
+        args = insert(static, primals)
+        state = chunked(*insert(static, jax.lax.stop_gradient(primals)))[1]
+        factors = factor(state, *args)
+
+        def finish_of(*moved):
+            it = iter(moved)
+            a = [next(it) if m else arg for arg, m in zip(primals, moving, strict=True)]
+            return finish(state, factors, *insert(static, a))
+
+        at = [arg for arg, m in zip(primals, moving, strict=True) if m]
+        return jax.jvp(finish_of, at, varied)
 
     solve.defjvp(solve_jvp, symbolic_zeros=True)
 
     return solve
+
+
+def _chunked_vmap(fun: Callable, chunk: int) -> Callable:
+    """`fun`, whose `vmap` is `jax.lax.map(fun, batch, batch_size=chunk)` over the batched
+    arguments (the others held fixed): a batched `while_loop` runs until its slowest member
+    converges and computes every branch of its `cond`s for all members, so one loop over a
+    large batch costs more per member than a single solve; a scan over chunks keeps each
+    loop short and its data in cache (measured in `benchmarks/batch.py`). Only the solve's
+    forward program is wrapped: it is never differentiated (the derivatives are implicit)."""
+    wrapped = jax.custom_batching.custom_vmap(fun)
+
+    @wrapped.def_vmap
+    def rule(axis_size, in_batched, *args):
+        flat, tree = jax.tree_util.tree_flatten(args)
+        flags = jax.tree_util.tree_leaves(in_batched)
+        batched = [a for a, b in zip(flat, flags, strict=True) if b]
+
+        def one(members):
+            it = iter(members)
+            leaves = [next(it) if b else a for a, b in zip(flat, flags, strict=True)]
+            return fun(*jax.tree_util.tree_unflatten(tree, leaves))
+
+        out = jax.lax.map(one, batched, batch_size=min(chunk, axis_size))
+        return out, jax.tree_util.tree_map(lambda _: True, out)
+
+    return wrapped
 
 
 def _instantiate(t):

@@ -38,7 +38,8 @@ import jax.numpy as jnp
 
 from jaxbc._src.domain import nan_where
 from jaxbc._src.pytree import pytree
-from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS, implicit_solver
+from jaxbc._src.solvers.batch import batch_shape, solve_batched
+from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS, implicit_solver, use_fast
 from jaxbc._src.solvers.newton import NewtonSolution, implicit_root, newton_iterate
 from jaxbc._src.solvers.results import (
     RESULTS,
@@ -356,6 +357,28 @@ def _programs(problem: type[Problem]) -> Callable:
 
 
 _PROGRAMS: dict[type, Callable] = {}
+_BATCHED: dict[type, Callable] = {}
+
+
+def _batched(problem: type[Problem], run: Callable) -> Callable:
+    """The batched solve of a scene (:mod:`jaxbc._src.solvers.batch`): one program per grid,
+    batch shape and input structure, compiled with the scene's options for a top-level
+    call on a CPU (as its single solves are)."""
+    fun = _BATCHED.get(problem)
+    if fun is None:
+
+        def batched(inputs, grid, tol, max_iter, shape):
+            return solve_batched(lambda ins: run(ins, grid, tol, max_iter), inputs, shape)
+
+        fast = jax.jit(batched, static_argnums=(1, 4), compiler_options=problem.compile_options)
+        plain = jax.jit(batched, static_argnums=(1, 4))
+
+        def fun(inputs, grid, tol, max_iter, shape):
+            top = use_fast((inputs, tol, max_iter))
+            return (fast if top else plain)(inputs, grid, tol, max_iter, shape)
+
+        _BATCHED[problem] = fun
+    return fun
 
 
 def solve(
@@ -420,7 +443,11 @@ def solve(
         run = _PROGRAMS[problem] = _programs(problem)
     # the grid is static: an int, or a tuple of ints (a two-dimensional scene)
     grid = tuple(map(int, n_cells)) if isinstance(n_cells, tuple) else int(n_cells)
-    sol = run(tuple(inputs), grid, tol, max_iter)
+    shape = batch_shape(inputs)
+    if shape:
+        sol = _batched(problem, run)(tuple(inputs), grid, tol, max_iter, shape)
+    else:
+        sol = run(tuple(inputs), grid, tol, max_iter)
     if throw:
         what = f"{problem.title or problem.name} solve"
         raise_on_failure(sol, tol, problem.error, what, problem.failure_hint)

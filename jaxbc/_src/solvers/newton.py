@@ -267,6 +267,21 @@ def factor_at(fun: Callable[[Any], Any], x: Any, linear_solver: LinearSolver) ->
 
 
 def _implicit_root(residual, consts, x, linear_solver, factors=None):
+    def factors_at(x_, consts_):
+        return factor_at(lambda y: residual(y, *consts_), x_, linear_solver)
+
+    @jax.custom_jvp
+    def known(factors, x, consts):
+        return factors
+
+    @known.defjvp
+    def known_jvp(primals, tangents):
+        # factors computed beforehand, standing for those at (x, consts): their value, and the
+        # derivative of the factorisation, which only a second derivative asks for
+        factors, x, consts = primals
+        _, dx, dc = tangents
+        return factors, jax.jvp(factors_at, (x, consts), (dx, dc))[1]
+
     @jax.custom_jvp
     def root(consts, x, factors):
         return x
@@ -274,11 +289,14 @@ def _implicit_root(residual, consts, x, linear_solver, factors=None):
     @root.defjvp
     def root_jvp(primals, tangents):
         consts, x, factors = primals
+        # the root and the factors as functions of `consts` again, so that differentiating
+        # this rule (a second derivative) sees dx/dconsts and dJ/dconsts: without them the
+        # Hessian of a Couette solve was 1.72 where central differences give 5.08
+        x = root(consts, x, factors)
+        fac = factors_at(x, consts) if factors is None else known(factors, x, consts)
         _, rhs = jax.jvp(lambda c: residual(x, *c), (consts,), (tangents[0],))
         rhs = jax.tree_util.tree_map(jnp.negative, rhs)
-        if factors is None:
-            factors = factor_at(lambda y: residual(y, *consts), x, linear_solver)
-        return x, linear_solver.substitute(factors, rhs)
+        return x, linear_solver.substitute(fac, rhs)
 
     stop = jax.lax.stop_gradient
     return root(tuple(consts), stop(x), None if factors is None else stop(factors))

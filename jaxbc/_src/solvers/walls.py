@@ -182,7 +182,8 @@ def cast_leaves(tree: Any, dtype: Any) -> Any:
 
 
 class Spec(NamedTuple):
-    """One scalar input of a solver and its domain `lo <= value <= hi` (ends open as flagged).
+    """One input of a solver (a scalar, or a batch of them) and its domain
+    `lo <= value <= hi` (ends open as flagged).
 
     `lo` and `hi` may be inputs themselves (`alpha_mean < alpha_max`); `value` may be a
     callable of no arguments, evaluated only once the inputs it uses have passed (a ratio).
@@ -195,6 +196,8 @@ class Spec(NamedTuple):
     lo_open: bool = False
     hi_open: bool = False
     hint: str = ""
+    #: refuse an array (a Newton control); other inputs may carry a batch
+    scalar: bool = False
 
 
 def _check_real(name: str, x) -> None:
@@ -238,9 +241,10 @@ def check_specs(specs: Sequence[Spec]) -> Any:
     """Check a solver's scalar inputs: raise for concrete ones, a mask for traced ones.
 
     Concrete inputs (an eager call) raise `ValueError` naming the input and what it takes when
-    they are `None`, not real (strings, complex, objects), not scalars (a list or an array:
-    batch with `jax.vmap`), not finite (NaN, inf) or out of range; nothing is compiled (NumPy
-    only). Traced inputs (under `jit`, `vmap`, `grad`) cannot raise: the returned boolean
+    they are `None`, not real (strings, complex, objects), not finite (NaN, inf) or out of
+    range, checking every entry of an array (a batch of solves; the Newton controls must be
+    scalars); nothing is compiled (NumPy only). Traced inputs (under `jit`, `vmap`, `grad`)
+    cannot raise: the returned boolean
     (`True` when every input is concrete) is `False` where one is non-finite or out of range,
     and the solvers then report `RESULTS.nonfinite` with NaN profiles (never a plausible
     number, never `successful`).
@@ -257,22 +261,23 @@ def check_specs(specs: Sequence[Spec]) -> Any:
                 raise ValueError(f"{spec.name} must be {what}; got {x!r}.")
             _check_real(spec.name, x)
             a = np.asarray(x)
-            if a.ndim:
-                raise ValueError(
-                    f"{spec.name} must be a scalar (batch solves with jax.vmap); got an array "
-                    f"of shape {a.shape}."
-                )
-            if not np.isfinite(a):
-                raise ValueError(f"{spec.name} must be {what}; got {a.item()!r}.")
+            if a.ndim and spec.scalar:
+                raise ValueError(f"{spec.name} must be a scalar; got an array of shape {a.shape}.")
+            # an array is a batch of solves (jaxbc._src.solvers.batch): every entry checked
+            finite = np.isfinite(a)
+            if not np.all(finite):
+                raise ValueError(f"{spec.name} must be {what}; got {a[~finite].flat[0]!r}.")
             lo, hi = float(np.asarray(spec.lo)), float(np.asarray(spec.hi))
             # as check_range, in NumPy: it would end with a JAX conversion, compiled once
             below = a <= lo if spec.lo_open else a < lo
             above = a >= hi if spec.hi_open else a > hi
-            if below or above:
+            out = np.broadcast_to(below | above, a.shape)
+            if np.any(out):
                 # a solver's inputs are finite (refused above): an unbounded end is open
                 where = _range(lo, hi, spec.lo_open, spec.hi_open or hi == np.inf)
                 hint = f" {spec.hint}" if spec.hint else ""
-                raise ValueError(f"{spec.name} must lie in {where}; got {a.item()!r}.{hint}")
+                got = a[out].flat[0].item() if a.ndim else a.item()
+                raise ValueError(f"{spec.name} must lie in {where}; got {got!r}.{hint}")
             continue
         if x is None:
             raise ValueError(f"{spec.name} must be a real number; got {x!r}.")
@@ -301,7 +306,8 @@ def control_specs(tol, max_iter) -> list[Spec]:
     if is_concrete(max_iter) and not isinstance(max_iter, bool) and max_iter is not None:
         if np.asarray(max_iter).dtype.kind not in "iu":
             raise ValueError(f"max_iter must be an integer >= 1; got {max_iter!r}.")
-    return [Spec("tol", tol, 0.0, lo_open=True), Spec("max_iter", max_iter, 1.0)]
+    return [Spec("tol", tol, 0.0, lo_open=True, scalar=True),
+            Spec("max_iter", max_iter, 1.0, scalar=True)]  # fmt: skip
 
 
 def checked_pair(np_op, jnp_op, a, b):
@@ -340,7 +346,7 @@ def check_wall(name: str, wall: Wall) -> Any:
     if wall.phi is not None or mu is UNKNOWN or e_w is UNKNOWN:
         return ok
     # k (Eq. 15) in NumPy: no JAX operation (and no compilation) before the solve
-    k = 3.5 * float(mu) * (1.0 + float(e_w))
+    k = k_parameter(np.asarray(mu, float), np.asarray(e_w, float))
     wall.method.check_k(k, resolve_law(wall.law), name=f"{name}: k = 3.5 mu (1 + e_w)")
     return ok
 
