@@ -10,15 +10,17 @@ Each measurement runs in a fresh Python process (imports excluded), float64, CPU
 - **batch**: `jax.jit(jax.vmap(solve))` over `--batch` walls, `mu` from 0.1 to 0.6
   (`Wall(mu, e_w=0.9, method="exact")` on both Couette walls; the riser's wall; with
   `--chunk K`, `jax.lax.map(solve, mus, batch_size=K)` instead: a scan over chunks of `K`
-  walls, each a `vmap`: a chunk's Newton loop waits only for its own slowest wall), its
-  first call split into tracing, lowering, XLA compilation and the first run, then later runs
-  (median of 3, 2 with `--quick`) per solve. `--options fast` compiles the batch with the
+  walls, each a `vmap`: a chunk's Newton loop waits only for its own slowest wall; the
+  solvers' `vmap` rule does the same in chunks of 32), its first call split into tracing,
+  lowering, XLA compilation and the first run, then later runs (median of 3, 2 with
+  `--quick`) per solve. `--chunk -1` times the solvers' own batched solve instead (the wall
+  given an array of `mu`; its first call is not split). `--options fast` compiles the batch with the
   solvers' `FAST_COMPILE_OPTIONS` (`jax.jit(..., compiler_options=...)`), `default` with
   XLA's defaults (what a user's own `jit` gets).
 
 Printed: the times, the StableHLO size of the batch program, the Newton iterations across the
 batch (a batched `while_loop` runs until its slowest entry converges) and the two ratios of
-the targets: batch time per solve / single later solve (target <= 0.2) and batch compile and
+the targets: batch time per solve / single later solve (target <= 0.15) and batch compile and
 first run / single first call (target <= 1.5). Couette: 200 cells; riser: 100 cells, mode (b).
 
 Every child compiles: `JAX_COMPILATION_CACHE_DIR` is dropped from the children's environment,
@@ -74,6 +76,24 @@ print(json.dumps(dict(first_call=first, later_solve=later, converged=bool(s.conv
                       iterations=int(s.iterations), middle_output=float(OUTPUT(middle)))))
 """
 
+BATCHED_FIELDS = """
+mus = jnp.linspace(0.1, 0.6, {batch})
+t0 = time.perf_counter()
+s = jax.block_until_ready(SOLVE(mus))  # a batched field: the solvers' own batched solve
+first = time.perf_counter() - t0
+later = median_time(lambda: SOLVE(mus), {repeats})
+it = np.asarray(s.iterations)
+print(json.dumps(dict(
+    trace=float("nan"), lower=float("nan"), compile=float("nan"), first_run=float("nan"),
+    compile_and_first_run=first, later_run=later, later_per_solve=later / {batch},
+    stablehlo_lines=0,
+    all_converged=bool(np.all(np.asarray(s.converged))),
+    failed_mu=[float(m) for m in np.asarray(mus)[~np.asarray(s.converged)]],
+    iterations=dict(min=int(it.min()), median=float(np.median(it)), max=int(it.max())),
+    middle_output=float(OUTPUT(jax.tree_util.tree_map(lambda a: a[{batch} // 2], s))),
+)))
+"""
+
 BATCH = """
 mus = jnp.linspace(0.1, 0.6, {batch})
 options = dict(default=None, fast=FAST_COMPILE_OPTIONS, fusion_off=FUSION_OFF_OPTIONS)[{options!r}]
@@ -125,7 +145,8 @@ def measure(scene: str, args) -> dict:
     fmt = dict(scene=scene, cells=args.cells, riser_cells=args.riser_cells,
                batch=args.batch, options=args.options, chunk=args.chunk)  # fmt: skip
     single = child(SINGLE, repeats=3 if args.quick else 7, **fmt)
-    batch = child(BATCH, repeats=2 if args.quick else 3, **fmt)
+    code = BATCHED_FIELDS if args.chunk < 0 else BATCH
+    batch = child(code, repeats=2 if args.quick else 3, **fmt)
     # the batch's middle entry against the same wall solved alone (top-level, other options)
     one, many = single["middle_output"], batch["middle_output"]
     return dict(
@@ -139,7 +160,7 @@ def measure(scene: str, args) -> dict:
     )
 
 
-TARGETS = dict(per_solve=0.2, compile=1.5)
+TARGETS = dict(per_solve=0.15, compile=1.5)
 
 
 def main(argv=None):
@@ -151,7 +172,8 @@ def main(argv=None):
                     help="XLA options of the batch's jit (default: XLA's)")  # fmt: skip
     ap.add_argument("--chunk", type=int, default=0,
                     help="0: jax.vmap over the batch (default); K >= 1: jax.lax.map, "
-                    "batch_size=K (a scan over chunks of K walls; 1: one by one)")  # fmt: skip
+                    "batch_size=K (a scan over chunks of K walls; 1: one by one); -1: the "
+                    "solvers' own batched solve (a wall with an array of mu)")  # fmt: skip
     ap.add_argument("--scenes", default="couette,riser", help="comma-separated")
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     ap.add_argument("--json", metavar="PATH", help="write the results as JSON ('-': stdout)")

@@ -22,7 +22,7 @@ def test_batch_benchmark_quick_json():
     assert res.returncode == 0, res.stderr
     doc = json.loads(res.stdout)  # all of stdout: one JSON object
     assert (doc["batch"], doc["cells"], doc["quick"], doc["options"]) == (4, 16, True, "fast")
-    assert doc["targets"] == {"per_solve": 0.2, "compile": 1.5}
+    assert doc["targets"] == {"per_solve": 0.15, "compile": 1.5}
     assert set(doc["scenes"]) == {"couette"}
     r = doc["scenes"]["couette"]
     single, batch, ratios = r["single"], r["batch"], r["ratios"]

@@ -39,7 +39,12 @@ import jax.numpy as jnp
 from jaxbc._src.domain import nan_where
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.batch import batch_shape, solve_batched
-from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS, implicit_solver, use_fast
+from jaxbc._src.solvers.compile import (
+    FAST_COMPILE_OPTIONS,
+    FUSION_OFF_OPTIONS,
+    implicit_solver,
+    use_fast,
+)
 from jaxbc._src.solvers.newton import NewtonSolution, implicit_root, newton_iterate
 from jaxbc._src.solvers.results import (
     RESULTS,
@@ -126,6 +131,9 @@ class Problem(abc.ABC):
     compile_options : dict
         XLA:CPU options of the top-level programs
         (:data:`~jaxbc._src.solvers.compile.FAST_COMPILE_OPTIONS` or a subset).
+    batch_compile_options : dict
+        XLA:CPU options of a top-level batched solve (:mod:`~jaxbc._src.solvers.batch`);
+        default :data:`~jaxbc._src.solvers.compile.FUSION_OFF_OPTIONS`.
 
     Methods
     -------
@@ -173,6 +181,9 @@ class Problem(abc.ABC):
     error: ClassVar[type] = ConvergenceError
     grid_fields: ClassVar[tuple[str, ...]] = ()
     compile_options: ClassVar[dict] = FAST_COMPILE_OPTIONS
+    #: XLA:CPU options of a top-level batched solve: the fusion emitters off, LLVM optimised
+    #: (a batch's run time weighs more than a single solve's; `benchmarks/batch.py`)
+    batch_compile_options: ClassVar[dict] = FUSION_OFF_OPTIONS
     #: `noise(x)`, or `None`: override with a method to give the rounding-noise bound
     noise: ClassVar[Callable[[Any], Any] | None] = None
     #: appended to the failure message: the scene's documented range that converges
@@ -370,7 +381,8 @@ def _batched(problem: type[Problem], run: Callable) -> Callable:
         def batched(inputs, grid, tol, max_iter, shape):
             return solve_batched(lambda ins: run(ins, grid, tol, max_iter), inputs, shape)
 
-        fast = jax.jit(batched, static_argnums=(1, 4), compiler_options=problem.compile_options)
+        options = problem.batch_compile_options
+        fast = jax.jit(batched, static_argnums=(1, 4), compiler_options=options)
         plain = jax.jit(batched, static_argnums=(1, 4))
 
         def fun(inputs, grid, tol, max_iter, shape):
