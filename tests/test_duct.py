@@ -1,9 +1,11 @@
 """Fully developed gas–solid upflow in a rectangular duct: independent checks.
 
 Symmetry of a square duct under `x <-> y`, a quarter against the full section (with two
-different walls), the axial momentum balance of the section recomputed from the returned
-fields, the two operating modes against each other, implicit gradients against central
-differences, bad inputs, convergence from the default start on 8^2 to 64^2 cells.
+different walls), the axial momentum and granular energy balances of the section recomputed
+from the returned fields, a wide duct's mid-width against the planar channel of the riser,
+float32 against float64, the two operating modes against each other, implicit gradients
+against central differences, bad inputs, convergence from the default start on 8^2 to 64^2
+cells. The discrete operator's order: tests/test_duct_operator.py.
 """
 
 import dataclasses
@@ -13,16 +15,18 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxbc.couette import solids_pressure
+from jaxbc.couette import shear_viscosity, solids_pressure
 from jaxbc.duct import (
     RESULTS,
     DuctFlow,
+    DuctSolution,
     Gas,
     Material,
     Wall,
     duct_budgets,
     solve_duct,
 )
+from jaxbc.riser import RiserFlow, solve_riser
 
 MAT = Material(e=0.9, d_p=1.5e-4, rho_p=1500.0)
 GAS = Gas(rho=1.2, mu=1.8e-5)
@@ -92,6 +96,109 @@ def test_momentum_budget_closes(which, request):
     assert abs(pressure - weight - shear) / pressure < 1e-11
     assert abs(float(b["momentum_imbalance"])) / float(b["pressure_force"]) < 1e-11
     assert 0 < weight < pressure and shear > 0
+
+
+@pytest.mark.parametrize("which", ["square", "mixed"])
+def test_energy_budget_closes(which, request):
+    # summed over the cells the energy rows telescope: shear production + net wall flux
+    # (v S - D, Eq. 28) = collisional + drag dissipation. Each cell's row, divided by the
+    # magnitudes it cancels from, is within tol = 1e-12 (plus its rounding bound) at the
+    # root, and the rows' magnitudes sum to a few times the largest term: 1e-10 of it holds
+    sol = request.getfixturevalue(which)
+    wall_y = WALL if which == "square" else WALL_MU
+    b = duct_budgets(sol, FLOW, GAS, MAT, WALL, wall_y)
+    terms = [float(b[k]) for k in ("shear_production", "wall_slip_work", "wall_dissipation",
+                                   "collisional_dissipation", "drag_dissipation")]  # fmt: skip
+    assert all(t > 0 for t in terms)
+    assert abs(float(b["energy_imbalance"])) < 1e-10 * max(terms)
+    # the production recomputed here as the telescoped face sum: interior faces mean(mu_s)
+    # (dv)^2 / h, wall faces -S (v_w - v_1) (the wall law's S, not the solver's gradient)
+    h = FLOW.half_width_x / 8
+    vs, mu = np.asarray(sol.solids_velocity), np.asarray(shear_viscosity(sol.alpha, sol.theta,
+                                                                         MAT))  # fmt: skip
+    prod = sum(np.sum(0.5 * (np.take(mu, range(1, 8), k) + np.take(mu, range(7), k))
+                      * np.diff(vs, axis=k) ** 2) for k in (0, 1))  # fmt: skip
+    prod -= h * np.sum(np.asarray(sol.x_wall_solids_stress[0]) * (np.asarray(sol.x_wall_slip[0])
+                                                                  - vs[-1]))  # fmt: skip
+    prod -= h * np.sum(np.asarray(sol.y_wall_solids_stress[0]) * (np.asarray(sol.y_wall_slip[0])
+                                                                  - vs[:, -1]))  # fmt: skip
+    np.testing.assert_allclose(prod, terms[0], rtol=1e-10)
+    imbalance = prod + terms[1] - terms[2] - terms[3] - terms[4]
+    assert abs(imbalance) < 1e-10 * max(terms)
+
+
+def test_float32_agrees_with_float64(square):
+    # every input float32: the solve converges in float32 and the fields agree with float64
+    # to float32's attainable accuracy (Newton to tol 1e-4 of the rows' rounding bounds;
+    # eps_32 = 1.2e-7 times the conditioning of the 8^2 problem): 1e-4 relative
+    f32 = lambda tree: jax.tree_util.tree_map(np.float32, tree)  # noqa: E731
+    sol = solve_duct(f32(FLOW), f32(GAS), f32(MAT), f32(WALL), n_cells=8)
+    assert bool(sol.converged) and sol.alpha.dtype == jnp.float32
+    for name in ("gas_velocity", "solids_velocity", "theta", "alpha", "x_wall_slip"):
+        assert getattr(sol, name).dtype == jnp.float32
+        assert _relative(getattr(sol, name), getattr(square, name)) < 1e-4, name
+    np.testing.assert_allclose(float(sol.pressure_gradient), float(square.pressure_gradient),
+                               rtol=1e-4)  # fmt: skip
+
+
+def _extruded(channel, ny, b):
+    """The channel's profile along x repeated on every cell line in y, as a duct start."""
+    nx = channel.r.shape[0]
+    rep = lambda v: jnp.repeat(jnp.asarray(v)[:, None], ny, 1)  # noqa: E731
+    zx, zy = jnp.zeros((1, ny)), jnp.zeros((1, nx))
+    along = lambda v: jnp.full((1, ny), v)  # noqa: E731
+    return DuctSolution(
+        x=channel.r, y=(jnp.arange(ny) + 0.5) * b / ny,
+        gas_velocity=rep(channel.gas_velocity), solids_velocity=rep(channel.solids_velocity),
+        theta=rep(channel.theta), alpha=rep(channel.alpha),
+        solids_flux_profile=rep(channel.solids_flux_profile),
+        x_wall_slip=along(channel.slip), x_wall_theta=along(channel.theta_wall),
+        x_wall_alpha=along(channel.alpha_wall), x_wall_phi=zx, x_wall_solids_stress=zx,
+        x_wall_gas_stress=zx, y_wall_slip=channel.solids_velocity[None],
+        y_wall_theta=channel.theta[None], y_wall_alpha=channel.alpha[None], y_wall_phi=zy,
+        y_wall_solids_stress=zy, y_wall_gas_stress=zy,
+        pressure_gradient=channel.pressure_gradient, solids_pressure=channel.solids_pressure,
+        gas_flux=channel.gas_flux, solids_flux=channel.solids_flux,
+        converged=channel.converged, iterations=channel.iterations,
+        residual=channel.residual, result=channel.result,
+    )  # fmt: skip
+
+
+def test_wide_duct_mid_width_is_the_planar_channel():
+    # b = 50 a. Along x the duct's discretisation is the channel's (riser, geometry="channel",
+    # the same 8 cells, symmetry plane and one-sided wall gradient), so where the y
+    # derivatives vanish a duct's cell line solves the channel's discrete equations exactly.
+    # 8 cells in y (each 6.25 a wide) suffice: the y walls' influence falls by a factor 20-80
+    # a cell (measured), so at the mid-width line, 7 cells from the y wall, it is below
+    # rounding; the end region itself is not resolved (nor needed here).
+    # Fluxes: a duct at given section-mean fluxes carries, at mid-width, not those fluxes
+    # (the end region near the y walls carries less solids: at b = 50 a the mid-width
+    # line's W_s is 20.37, not 20, and its alpha is 2.7 % above the channel at the means,
+    # an O(end region / b) effect). So the channel is solved at the mid-width line's own
+    # fluxes (two numbers read from the duct); then its dp/dz (an output) and its whole
+    # profile must be the duct's: to rounding (measured 8e-15 for dp/dz, 2e-15 for the
+    # fields). Asserted 1e-10, the Newton tolerance's reach; the channel's own
+    # discretisation error is far larger (dp/dz -180.7 on 8 cells against -186.4 on 32).
+    a, b = 0.015, 0.75
+    channel = lambda ws, wg: solve_riser(RiserFlow(half_width=a, geometry="channel",  # noqa: E731
+                                                   solids_flux=ws, gas_flux=wg),
+                                         GAS, MAT, WALL, n_cells=8)  # fmt: skip
+    start = channel(20.0, 6.0)
+    flow = DuctFlow(half_width_x=a, half_width_y=b, solids_flux=20.0, gas_flux=6.0)
+    sol = solve_duct(flow, GAS, MAT, WALL, n_cells=8, initial=_extruded(start, 8, b))
+    assert bool(sol.converged)
+    al, vs, vg = (np.asarray(v)[:, 0] for v in (sol.alpha, sol.solids_velocity,
+                                               sol.gas_velocity))  # fmt: skip
+    ws, wg = MAT.rho_p * np.mean(al * vs), GAS.rho * np.mean((1 - al) * vg)
+    assert 0.01 < ws / 20.0 - 1 < 0.05  # the mid-width line is not the section mean
+    mid = channel(ws, wg)
+    np.testing.assert_allclose(float(sol.pressure_gradient), float(mid.pressure_gradient),
+                               rtol=1e-10)  # fmt: skip
+    for name in ("gas_velocity", "solids_velocity", "theta", "alpha"):
+        assert _relative(np.asarray(getattr(sol, name))[:, 0], getattr(mid, name)) < 1e-10
+    np.testing.assert_allclose(float(sol.x_wall_slip[0, 0]), float(mid.slip), rtol=1e-10)
+    # and the y walls matter: the line beside them is not the channel
+    assert _relative(np.asarray(sol.alpha)[:, -1], mid.alpha) > 0.1
 
 
 def test_quarter_and_full_section_agree(mixed):

@@ -760,6 +760,17 @@ def _mirrored(q: DuctSolution, full_x: bool, full_y: bool) -> DuctSolution:
     return DuctSolution(**out)
 
 
+def _nodes(a, cell, wx, wy, ax: _Axis, ay: _Axis):
+    """The node array `a` `(n_x + 2, n_y + 2)` with its cells and wall faces set (`wx`
+    `(walls, n_y)`, `wy` `(walls, n_x)`, low wall first)."""
+    a = a.at[1:-1, 1:-1].set(cell)
+    for k, side in enumerate(ax.walls):
+        a = a.at[side, 1:-1].set(wx[k])
+    for k, side in enumerate(ay.walls):
+        a = a.at[1:-1, side].set(wy[k])
+    return a
+
+
 def _from_solution(p: _Duct, sol: DuctSolution):
     """The unknowns of a solution on the same grid: its cells and wall faces; symmetry faces
     and corners by their own rows."""
@@ -767,13 +778,7 @@ def _from_solution(p: _Duct, sol: DuctSolution):
     nx, ny = ax.n + 2, ay.n + 2
     walls_x, walls_y = len(ax.walls), len(ay.walls)
 
-    def nodes(cell, wx, wy):
-        a = jnp.zeros((nx, ny), cell.dtype).at[1:-1, 1:-1].set(cell)
-        for k, side in enumerate(ax.walls):
-            a = a.at[side, 1:-1].set(wx[k])
-        for k, side in enumerate(ay.walls):
-            a = a.at[1:-1, side].set(wy[k])
-        return a
+    nodes = lambda cell, wx, wy: _nodes(jnp.zeros((nx, ny), cell.dtype), cell, wx, wy, ax, ay)  # noqa: E731
 
     dtype = sol.gas_velocity.dtype
     zero_x, zero_y = jnp.zeros((walls_x, ay.n), dtype), jnp.zeros((walls_y, ax.n), dtype)
@@ -926,10 +931,13 @@ def duct_budgets(solution: DuctSolution, flow: DuctFlow, gas: Gas, material: Mat
     From the returned fields and wall-face values (the solver's own face fluxes):
     `pressure_force = A (-dp/dz)`, `weight = sum V (eps rho_g + alpha rho_p) g`,
     `wall_shear = sum_f L_f (tau_g,f + S_f)` along the solved walls' perimeter,
-    `momentum_imbalance = pressure_force - weight - wall_shear` (N/m); `wall_slip_work =
-    sum L_f v_f S_f`, `wall_dissipation = sum L_f D_f`, `collisional_dissipation`,
-    `drag_dissipation` (W/m). Both the momentum imbalance and the telescoping of the energy
-    terms vanish to the solver tolerance.
+    `momentum_imbalance = pressure_force - weight - wall_shear` (N/m); `shear_production =
+    sum V mu_s |grad v_s|^2` (the solver's telescoping face sum), `wall_slip_work = sum L_f
+    v_f S_f`, `wall_dissipation = sum L_f D_f`, `wall_flux = wall_slip_work -
+    wall_dissipation` (net, into the flow: Eq. 28), `collisional_dissipation`,
+    `drag_dissipation` and `energy_imbalance = shear_production + wall_flux -
+    collisional_dissipation - drag_dissipation` (W/m). Both imbalances vanish to the solver
+    tolerance.
 
     Parameters
     ----------
@@ -972,13 +980,36 @@ def duct_budgets(solution: DuctSolution, flow: DuctFlow, gas: Gas, material: Mat
     beta = drag_coefficient(solution.alpha, dv, gas, material, slip_floor=floor)
     gamma = vol * jnp.sum(dissipation_rate(solution.alpha, solution.theta, material))
     damp = vol * jnp.sum(3.0 * beta * solution.theta) if gas.damping else 0.0 * gamma
+    prod = vol * jnp.sum(_shear_production(solution, material))
+    wall_d = hy * jnp.sum(d_x) + hx * jnp.sum(d_y)
     return dict(
         pressure_force=pressure_force,
         weight=weight,
         wall_shear=wall_shear,
         momentum_imbalance=pressure_force - weight - wall_shear,
+        shear_production=prod,
+        wall_flux=work - wall_d,
         wall_slip_work=work,
-        wall_dissipation=hy * jnp.sum(d_x) + hx * jnp.sum(d_y),
+        wall_dissipation=wall_d,
         collisional_dissipation=gamma,
         drag_dissipation=damp,
+        energy_imbalance=prod + work - wall_d - gamma - damp,
     )
+
+
+def _shear_production(solution: DuctSolution, material: Material):
+    """The solver's shear production per unit volume in the cells (SI), from the returned
+    cells and wall faces (symmetry and corner nodes, which no flux reads, the next cell's)."""
+    x, y = solution.x, solution.y
+    lo_x, lo_y = solution.x_wall_slip.shape[-2] == 2, solution.y_wall_slip.shape[-2] == 2
+    ax = _Axis(x.shape[-1], x[1] - x[0], x[0] - 0.5 * (x[1] - x[0]), lo_x)
+    ay = _Axis(y.shape[-1], y[1] - y[0], y[0] - 0.5 * (y[1] - y[0]), lo_y)
+
+    def nodes(cell, wx, wy):
+        return _nodes(jnp.pad(cell, 1, mode="edge"), cell, wx, wy, ax, ay)
+
+    al = nodes(solution.alpha, solution.x_wall_alpha, solution.y_wall_alpha)
+    th = nodes(solution.theta, solution.x_wall_theta, solution.y_wall_theta)
+    vs = nodes(solution.solids_velocity, solution.x_wall_slip, solution.y_wall_slip)
+    mu = lun_closures(al, th, material).viscosity
+    return _production(_flux(mu, vs, 0, ax), _flux(mu, vs, 1, ay), vs, ax, ay)
