@@ -3,8 +3,9 @@ with ``--orders`` the observed orders of `dp/dz` and of the wall slip under refi
 
 Usage: ``python benchmarks/bench_duct.py [--sizes 32 64 128] [--repeats 3]
 [--linear-solver auto|direct|krylov ...] [--orders] [--json PATH]``: each size with each
-linear solver given (default `auto`, the library's choice by size). ``--repeats 0`` times the
-first call only.
+linear solver given (default `auto`, the library's choice by size). ``--repeats 0`` runs the
+first call only: its "later solve" and cost per iteration are then the first call's,
+compilation included (no speed figure; for ``--orders``).
 
 Each grid size `n` (a quarter section of `n x n` cells, the documented square duct: `a = b =
 15 mm`, `W_s = 20`, `W_g = 6 kg/m^2/s`, `Wall(phi=0.1, e_w=0.9)`, float64, CPU) runs in a

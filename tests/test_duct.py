@@ -225,6 +225,12 @@ def test_quarter_and_full_section_agree(mixed):
         )
     np.testing.assert_allclose(float(full.pressure_gradient), float(mixed.pressure_gradient),
                                rtol=1e-11)  # fmt: skip
+    # the budgets of the full section (walls on both sides of each axis) are four quarters'
+    b = duct_budgets(full, FLOW, GAS, MAT, WALL, WALL_MU)
+    q = duct_budgets(mixed, FLOW, GAS, MAT, WALL, WALL_MU)
+    for key in ("shear_production", "wall_slip_work", "collisional_dissipation"):
+        np.testing.assert_allclose(float(b[key]), 4 * float(q[key]), rtol=1e-9)
+    assert abs(float(b["energy_imbalance"])) < 1e-10 * float(b["wall_slip_work"])
 
 
 # krylov: implicit derivatives by GMRES on J (forward) and on J^T with the transposed
