@@ -266,7 +266,7 @@ def check_specs(specs: Sequence[Spec]) -> Any:
             # an array is a batch of solves (jaxbc._src.solvers.batch): every entry checked
             finite = np.isfinite(a)
             if not np.all(finite):
-                raise ValueError(f"{spec.name} must be {what}; got {a[~finite].flat[0]!r}.")
+                raise ValueError(f"{spec.name} must be {what}; got {a[~finite].flat[0].item()!r}.")
             lo, hi = float(np.asarray(spec.lo)), float(np.asarray(spec.hi))
             # as check_range, in NumPy: it would end with a JAX conversion, compiled once
             below = a <= lo if spec.lo_open else a < lo
@@ -347,6 +347,7 @@ def check_wall(name: str, wall: Wall) -> Any:
         return ok
     # k (Eq. 15) in NumPy: no JAX operation (and no compilation) before the solve
     k = k_parameter(np.asarray(mu, float), np.asarray(e_w, float))
+    k = float(k) if np.ndim(k) == 0 else k  # a Python float: check_k converts without compiling
     wall.method.check_k(k, resolve_law(wall.law), name=f"{name}: k = 3.5 mu (1 + e_w)")
     return ok
 
