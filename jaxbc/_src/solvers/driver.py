@@ -35,8 +35,9 @@ from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-from jaxbc._src.domain import nan_where
+from jaxbc._src.domain import is_concrete, nan_where
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers.compile import FAST_COMPILE_OPTIONS, implicit_solver
 from jaxbc._src.solvers.newton import NewtonSolution, implicit_root, newton_iterate
@@ -163,6 +164,13 @@ class Problem(abc.ABC):
     prepare(inputs, n_cells, max_iter)
         Optional (classmethod): called eagerly after the checks, before the cast; returns
         the inputs (the riser computes its grid-sequenced start here).
+    retry(inputs, n_cells, max_iter)
+        Optional (classmethod): a second start strategy, taken once when the solve from
+        :meth:`prepare`'s start failed and its outcome is known now (an eager call; under
+        `jit`/`vmap` the outcome is traced and nothing is retried). Called with the caller's
+        `inputs` (before :meth:`prepare`); returns the inputs to solve instead, already
+        prepared (e.g. with a coarse grid's solution as the start: grid sequencing), or
+        `None` (the default): no retry, the failure stands.
     """
 
     name: ClassVar[str] = "solve"
@@ -220,6 +228,10 @@ class Problem(abc.ABC):
     @classmethod
     def prepare(cls, inputs: tuple, n_cells: int, max_iter: Any) -> tuple:
         return inputs
+
+    @classmethod
+    def retry(cls, inputs: tuple, n_cells: int, max_iter: Any) -> tuple | None:
+        return None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -358,6 +370,11 @@ def _programs(problem: type[Problem]) -> Callable:
 _PROGRAMS: dict[type, Callable] = {}
 
 
+def _failed_now(result) -> bool:
+    """Whether a solve's outcome is known now (eager) and not `successful` for every member."""
+    return is_concrete(result) and bool(np.any(np.asarray(result) != RESULTS.successful))
+
+
 def solve(
     problem: type[Problem],
     inputs: tuple,
@@ -371,8 +388,9 @@ def solve(
 
     Checks the inputs (:meth:`Problem.check`), prepares them (:meth:`Problem.prepare`),
     casts every leaf to the solve's floating dtype, runs the scene's compiled solve (three
-    programs per scene and configuration, see :mod:`jaxbc._src.solvers.compile`) and
-    raises on failure when `throw` is set. Differentiable with respect to every floating
+    programs per scene and configuration, see :mod:`jaxbc._src.solvers.compile`), solves
+    once more from the scene's second start (:meth:`Problem.retry`) when an eager solve
+    failed, and raises on failure when `throw` is set. Differentiable with respect to every floating
     leaf of `inputs` (implicit function theorem at the root); `jit`- and `vmap`-able.
 
     Parameters
@@ -412,16 +430,24 @@ def solve(
     problem.check(inputs, n_cells, 1.0 if tol is None else tol, max_iter)
     if tol is None:
         tol = default_tol(problem.dtype(inputs))
-    inputs = problem.prepare(inputs, n_cells, max_iter)
-    # every leaf an array of one dtype: Python floats and arrays then share a compiled solve
-    inputs, tol, max_iter = _cast(problem, inputs, tol, max_iter)
     run = _PROGRAMS.get(problem)
     if run is None:
         run = _PROGRAMS[problem] = _programs(problem)
     # the grid is static: an int, or a tuple of ints (a two-dimensional scene)
     grid = tuple(map(int, n_cells)) if isinstance(n_cells, tuple) else int(n_cells)
-    sol = run(tuple(inputs), grid, tol, max_iter)
+
+    def attempt(prepared):
+        # every leaf an array of one dtype: Python floats and arrays then share a compiled
+        # solve
+        cast, tol_, max_iter_ = _cast(problem, prepared, tol, max_iter)
+        return run(tuple(cast), grid, tol_, max_iter_), tol_
+
+    sol, tol_used = attempt(problem.prepare(inputs, n_cells, max_iter))
+    if _failed_now(sol.result):
+        again = problem.retry(inputs, n_cells, max_iter)
+        if again is not None:
+            sol, tol_used = attempt(again)
     if throw:
         what = f"{problem.title or problem.name} solve"
-        raise_on_failure(sol, tol, problem.error, what, problem.failure_hint)
+        raise_on_failure(sol, tol_used, problem.error, what, problem.failure_hint)
     return sol

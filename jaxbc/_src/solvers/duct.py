@@ -450,6 +450,16 @@ def _walls_at(f, mat, walls, ax, ay):
     return s, d, dvs
 
 
+def _energy_scale(f, vw, s, d, ax, ay):
+    """The scale of a wall face's energy row (Eq. 28), `|v S| + D + kappa_w Theta_w` (units
+    of `a`): the wall's terms and a conductive flux, not the row's own gradient. Scaled by
+    `|q_n| + |v S| + D` the row is `1` wherever `q_n <= 0` and `S = 0` (`phi = 0`, `mu = 0`),
+    whatever the unknowns: a flat row, a singular Jacobian (five zero singular values on 8^2
+    cells) and a stalled Newton; nearly so where `S` is small."""
+    at = lambda a: _wall_faces(a, ax, ay)  # noqa: E731
+    return jnp.abs(vw * s) + d + at(f["bulk"].conductivity) * at(f["th"])
+
+
 def _residual(xp, mat, ug, walls, targets, dpdz_given, n_border, ax, ay, area):
     x, p = xp
     logp = p[0]
@@ -478,8 +488,8 @@ def _residual(xp, mat, ug, walls, targets, dpdz_given, n_border, ax, ay, area):
     q_n = -coef_k * _outward_gradients(f["th"], ax, ay)
     vw = at(f["vs"])
     wall_rows = jnp.stack(
-        [at(f["vg"]), tau_n + s,
-         (-q_n - (vw * s - d)) / (jnp.abs(q_n) + jnp.abs(vw * s) + d), at(log_p)], axis=-1,
+        [at(f["vg"]), tau_n + s, (-q_n - (vw * s - d)) / _energy_scale(f, vw, s, d, ax, ay),
+         at(log_p)], axis=-1,
     )  # fmt: skip
     r = jnp.zeros(f["vg"].shape + (4,), x.dtype)
     x3 = x.reshape(r.shape)
@@ -491,7 +501,7 @@ def _residual(xp, mat, ug, walls, targets, dpdz_given, n_border, ax, ay, area):
     border = [ws / targets[0] - 1.0]
     if n_border == 2:
         border.append(wg / targets[1] - 1.0)
-    aux = dict(f, cells=None, tau_n=tau_n, q_n=q_n, s=s, prod=prod, m_g=m_g, m_s=m_s + drag,
+    aux = dict(f, cells=None, tau_n=tau_n, q_n=q_n, s=s, d=d, prod=prod, m_g=m_g, m_s=m_s + drag,
                e_cell=e_cell)  # fmt: skip
     del aux["cells"]
     return (r.reshape(x.shape), jnp.stack(border)), aux
@@ -529,11 +539,12 @@ def _noise(xp, f, ug, targets, n_border, ax, ay, area):
                       (e_q + e_prod) / f["e_cell"] + 1.0, logp[c]], axis=-1)  # fmt: skip
     at = lambda a: _wall_faces(a, ax, ay)  # noqa: E731
     s_abs = jnp.abs(f["tau_n"])  # S by what balances it at the root (no second phi trace)
-    q_w = 2.0 * jnp.abs(f["q_n"]) + jnp.abs(at(f["vs"])) * s_abs
+    work = jnp.abs(at(f["vs"])) * s_abs
     e_sw = at(f["bulk"].viscosity) * _outward_spread(f["vs"], ax, ay)
     e_qw = at(f["bulk"].conductivity) * _outward_spread(f["th"], ax, ay)
+    scale = _energy_scale(f, at(f["vs"]), s_abs, f["d"], ax, ay)
     wall_rows = jnp.stack([jnp.abs(at(f["vg"])), e_sw + s_abs,
-                           e_qw / q_w + 1.0, at(logp)], axis=-1)  # fmt: skip
+                           (e_qw + work + f["d"]) / scale + 1.0, at(logp)], axis=-1)  # fmt: skip
     r = jnp.zeros(f["vg"].shape + (4,), x.dtype)
     x3 = x.reshape(r.shape)
     for where, row in _symmetry_rows(x3, ax, ay, True) + _corner_rows(x3, True):
@@ -589,6 +600,17 @@ KRYLOV_FROM = 16 * 16
 
 def _krylov(solver: str, cells: int) -> bool:
     return solver == "krylov" or (solver == "auto" and cells >= KRYLOV_FROM)
+
+
+def _coarse_grid(grid: tuple[int, int]) -> tuple[int, int]:
+    """The grid a failed default start is retried from (:meth:`_Duct.retry`): `grid` halved
+    at most three times (a refinement of at most 8, as the riser's grid sequence) while both
+    sides stay even and the shorter one keeps at least 8 cells; `grid` itself if none."""
+    nx, ny = grid
+    k = 1
+    while k < 8 and min(nx, ny) // (2 * k) >= 8 and nx % (4 * k) == 0 and ny % (4 * k) == 0:
+        k *= 2
+    return nx // k, ny // k
 
 
 def _check_grid(n_cells) -> tuple[int, int]:
@@ -649,12 +671,16 @@ class _Duct(Problem):
     @classmethod
     def check(cls, inputs, n_cells, tol, max_iter):
         flow, gas, material, wall_x, wall_y, sec, start = inputs
-        grid = _check_grid(n_cells)
-        if start is not None and (
-            not isinstance(start, DuctSolution) or (start.x.shape[-1], start.y.shape[-1]) != grid
-        ):
-            raise ValueError(f"initial must be a DuctSolution on {grid} cells or None.")
+        _check_grid(n_cells)
         check_choice("section", sec.section, SECTIONS)
+        walls = (1 if sec.section == "quarter" else 2, 2 if sec.section == "full" else 1)
+        if start is not None and (
+            not isinstance(start, DuctSolution)
+            or (start.x_wall_slip.shape[-2], start.y_wall_slip.shape[-2]) != walls
+        ):
+            raise ValueError(
+                f"initial must be a DuctSolution of a {sec.section} section (any grid) or None."
+            )
         check_choice("linear_solver", sec.solver, LINEAR_SOLVERS)
         for name, value, kind in [("flow", flow, DuctFlow), ("gas", gas, Gas),
                                   ("material", material, Material), ("wall_x", wall_x, Wall),
@@ -699,6 +725,20 @@ class _Duct(Problem):
             start = solve(cls, (probe, *frozen[1:], sec, None), n_cells=n_cells,
                           max_iter=max_iter, throw=False)  # fmt: skip
         return flow, gas, material, wall_x, wall_y, sec, start
+
+    @classmethod
+    def retry(cls, inputs, n_cells, max_iter):
+        # a failed default start is retried from a coarse grid's solution (grid
+        # sequencing): from the homogeneous guess, Theta ~ 130 U^2 against ~ 0.03 U^2 at the
+        # root, Wall(mu=0, e_w=0.9, method="exact") on every face stalled on 16^2 cells and
+        # converged on 8^2, and 16^2 and 32^2 from the 8^2 solution in 6 steps
+        flow, gas, material, wall_x, wall_y, sec, start = inputs
+        coarse = _coarse_grid(n_cells)
+        if start is not None or coarse == tuple(n_cells):
+            return None
+        frozen = jax.lax.stop_gradient((flow, gas, material, wall_x, wall_y))
+        q = solve(cls, (*frozen, sec, None), n_cells=coarse, max_iter=max_iter, throw=False)
+        return flow, gas, material, wall_x, wall_y, sec, q
 
     def initial(self):
         dtype = jnp.result_type(self.ws)
@@ -761,9 +801,12 @@ def _mirrored(q: DuctSolution, full_x: bool, full_y: bool) -> DuctSolution:
 
 
 def _from_solution(p: _Duct, sol: DuctSolution):
-    """The unknowns of a solution on the same grid: its cells and wall faces; symmetry faces
-    and corners by their own rows."""
-    U, mat, ax, ay = p.U, p.material, p.ax, p.ay
+    """The unknowns of a solution of the same section, on the same or a coarser grid: its
+    cells and wall faces, symmetry faces and corners by their own rows, then (another grid)
+    interpolated linearly along `x` and `y` in the unknowns' variables between the nodes."""
+    U, mat = p.U, p.material
+    # the solution's own grid: its nodes first
+    ax, ay = _axes(p.flow, (sol.x.shape[-1], sol.y.shape[-1]), p.section)
     nx, ny = ax.n + 2, ay.n + 2
     walls_x, walls_y = len(ax.walls), len(ay.walls)
 
@@ -775,6 +818,12 @@ def _from_solution(p: _Duct, sol: DuctSolution):
             a = a.at[1:-1, side].set(wy[k])
         return a
 
+    def own_rows(x, ax, ay):  # each row solved for its own node (coefficient 1)
+        for rows in (lambda v: _symmetry_rows(v, ax, ay), _corner_rows):
+            for where, row in rows(x):
+                x = x.at[where].add(-row)
+        return x
+
     dtype = sol.gas_velocity.dtype
     zero_x, zero_y = jnp.zeros((walls_x, ay.n), dtype), jnp.zeros((walls_y, ax.n), dtype)
     logit = lambda al: jnp.log(al / (mat.alpha_max - al))  # noqa: E731
@@ -785,10 +834,16 @@ def _from_solution(p: _Duct, sol: DuctSolution):
               jnp.log(sol.y_wall_theta / U**2)),
         nodes(logit(sol.alpha), logit(sol.x_wall_alpha), logit(sol.y_wall_alpha)),
     ], axis=-1)  # fmt: skip
-    # each row solved for its own node (coefficient 1): the symmetry faces, then the corners
-    for rows in (lambda v: _symmetry_rows(v, ax, ay), _corner_rows):
-        for where, row in rows(x):
-            x = x.at[where].add(-row)
+    x = own_rows(x, ax, ay)
+    if (ax.n, ay.n) != (p.ax.n, p.ay.n):
+        along = lambda new, old: jax.vmap(  # noqa: E731
+            lambda col: jnp.interp(new, old, col), in_axes=1, out_axes=1)
+        for axis, (fine, coarse) in enumerate([(p.ax, ax), (p.ay, ay)]):
+            new, old = fine.nodes(dtype), coarse.nodes(dtype)
+            x = jnp.moveaxis(x, axis, 0)
+            x = jax.vmap(along(new, old), in_axes=2, out_axes=2)(x)
+            x = jnp.moveaxis(x, 0, axis)
+        x = own_rows(x, p.ax, p.ay)
     logp = jnp.log(sol.solids_pressure / p.stress)
     dpdz = sol.pressure_gradient / (mat.rho_p * p.flow.gravity)
     border = jnp.stack([logp, dpdz]) if p.flow.mode == "fluxes" else logp[None]

@@ -103,7 +103,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbc._src.domain import check_choice, is_concrete
+from jaxbc._src.domain import check_choice
 from jaxbc._src.pytree import pytree
 from jaxbc._src.solvers import banded
 from jaxbc._src.solvers.closures import (
@@ -114,12 +114,9 @@ from jaxbc._src.solvers.closures import (
 )
 from jaxbc._src.solvers.compile import FUSION_OFF_OPTIONS
 from jaxbc._src.solvers.driver import (
-    RESULTS,
     ConvergenceError,
     Problem,
     Solution,
-    default_tol,
-    raise_on_failure,
     solve,
 )
 from jaxbc._src.solvers.walls import (
@@ -918,24 +915,8 @@ def solve_riser(
         With `throw=True` when the Newton solve fails (under `jit`/`vmap` when the program
         runs, as a `jax.errors.JaxRuntimeError` carrying its message).
     """
-    args = dict(n_cells=n_cells, tol=tol, max_iter=max_iter)
-    _Riser.check((flow, gas, material, wall, initial), n_cells, 1.0 if tol is None else tol,
-                 max_iter)  # fmt: skip
-    direct = initial is None and not _levels(int(n_cells), flow.mode)[:-1] and n_cells > _COARSE
-    if not direct:
-        return solve(_Riser, (flow, gas, material, wall, initial), throw=throw, **args)
-    sol = solve(_Riser, (flow, gas, material, wall, None), throw=False, **args)
-    # a direct start that failed (concrete, eagerly) is retried from the coarse grid's
-    # solution: mode (b) on <= 128 cells starts directly to save a compiled program, and
-    # Newton can stall from the homogeneous guess (100 cells, mu = 0.2 did)
-    if is_concrete(sol.result) and np.any(np.asarray(sol.result) != RESULTS.successful):
-        frozen = jax.lax.stop_gradient((flow, gas, material, wall))
-        start = solve_riser(*frozen, n_cells=_COARSE, max_iter=max_iter, throw=False)
-        sol = solve(_Riser, (flow, gas, material, wall, start), throw=False, **args)
-    if throw:
-        tol_used = default_tol(_Riser.dtype((flow, gas, material, wall))) if tol is None else tol
-        raise_on_failure(sol, tol_used, _Riser.error, "riser solve", _Riser.failure_hint)
-    return sol
+    return solve(_Riser, (flow, gas, material, wall, initial), n_cells=n_cells, tol=tol,
+                 max_iter=max_iter, throw=throw)  # fmt: skip
 
 
 #: The documented range that converges from the default start (docs/riser.md, measured on the
@@ -987,6 +968,18 @@ class _Riser(Problem):
         if initial is None:
             initial = _sequence(flow, gas, material, wall, n_cells, max_iter)
         return flow, gas, material, wall, initial
+
+    @classmethod
+    def retry(cls, inputs, n_cells, max_iter):
+        # a direct start that failed is retried from the coarse grid's solution: mode (b)
+        # on <= 128 cells starts directly to save a compiled program, and Newton can stall
+        # from the homogeneous guess (100 cells, mu = 0.2 did)
+        flow, gas, material, wall, initial = inputs
+        if initial is not None or _levels(int(n_cells), flow.mode)[:-1] or n_cells <= _COARSE:
+            return None
+        frozen = jax.lax.stop_gradient((flow, gas, material, wall))
+        start = solve_riser(*frozen, n_cells=_COARSE, max_iter=max_iter, throw=False)
+        return flow, gas, material, wall, start
 
     def initial(self):
         n, mode = self.n_cells, self.flow.mode
