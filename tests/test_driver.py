@@ -186,6 +186,45 @@ def test_throw_raises_under_jit_and_vmap(scene):
     assert float(g[0]) == float(g[1]) == pytest.approx(float(scene["dlam_dh"]), rel=1e-12)
 
 
+def test_retry_hook_solves_once_more_from_the_scenes_second_start(scene):
+    # a scene whose start is shifted by an input: at +1e3, exp(u) overflows (nonfinite at
+    # the first pass); its retry hook restarts from the unshifted start. Eagerly the driver
+    # takes it once; under jit the outcome is traced and nothing is retried (reported).
+    heating, robin = scene["Heating"], scene["RobinWall"]
+    calls = []
+
+    class Shifted(heating):
+        name = "heating-shifted"
+
+        def __init__(self, inputs, n_cells):
+            driver.Problem.__init__(self, inputs, n_cells)
+            self.wall, self.u_mean, self.shift = inputs
+
+        @classmethod
+        def check(cls, inputs, n_cells, tol, max_iter):
+            return heating.check(inputs[:2], n_cells, tol, max_iter)
+
+        @classmethod
+        def retry(cls, inputs, n_cells, max_iter):
+            calls.append(n_cells)
+            return (*inputs[:2], 0.0 * inputs[2])
+
+        def initial(self):
+            x, log_lam = super().initial()
+            return x + self.shift, log_lam
+
+    def run(shift, throw=True):
+        return driver.solve(Shifted, (robin(H, U_INF), U_MEAN, shift), n_cells=64, throw=throw)
+
+    sol = run(1e3)
+    _, lam, _ = _closed_form(H)
+    assert bool(sol.converged) and calls == [64]
+    assert float(sol.source) == pytest.approx(float(lam), rel=1e-4)  # as the docs' scene
+    s = jax.jit(lambda t: run(t, throw=False))(1e3)
+    assert int(s.result) == RESULTS.nonfinite and calls == [64]
+    assert bool(run(0.0).converged) and calls == [64]  # a converged solve: no retry
+
+
 def _equations(jaxpr) -> int:
     n = 0
     for e in jaxpr.eqns:

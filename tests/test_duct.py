@@ -237,3 +237,53 @@ def test_krylov_derivative_solve_that_does_not_converge_is_nan():
     full = GridKrylovSolver(**args, restart=n, max_restarts=2)
     x = np.asarray(full._gmres(matvec, identity, b, 1e-11, checked=True))
     np.testing.assert_allclose(x, np.linalg.solve(A, np.asarray(b)), rtol=1e-7)
+
+
+def _continued(mus, n):
+    """The solution at `mus[-1]` by continuation in the friction of an exact wall on every
+    face, each step started from the previous root (from `mu = 5`, which converges from the
+    default start): a start independent of the default start and its retry."""
+    sol = None
+    for mu in mus:
+        wall = Wall(mu=mu, e_w=0.9, method="exact")
+        sol = solve_duct(FLOW, GAS, MAT, wall, wall, n_cells=n, initial=sol)
+    return sol
+
+
+@pytest.mark.parametrize("n", [8, 16])
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_exact_wall_on_every_face_converges_from_the_default_start(mu, n):
+    # Wall(mu, "exact") on both families used to stall (line_search_failed after 26-52
+    # steps on 8^2 cells): the wall energy rows, scaled by their own conductive flux, were
+    # flat where the slip work is small (identically 1 at S = 0). Checks independent of the
+    # start: the section's momentum balance, x <-> y symmetry, and (8^2) the same root as a
+    # continuation in mu from mu = 5.
+    wall = Wall(mu=mu, e_w=0.9, method="exact")
+    sol = solve_duct(FLOW, GAS, MAT, wall, wall, n_cells=n)
+    assert bool(sol.converged)
+    b = duct_budgets(sol, FLOW, GAS, MAT, wall, wall)
+    assert abs(float(b["momentum_imbalance"])) / float(b["pressure_force"]) < 1e-11
+    for name in ("gas_velocity", "solids_velocity", "theta", "alpha"):
+        v = np.asarray(getattr(sol, name))
+        assert _relative(v, v.T) < 1e-12, name
+    for name in ("slip", "theta", "alpha", "phi", "solids_stress"):
+        np.testing.assert_allclose(getattr(sol, f"x_wall_{name}"),
+                                   getattr(sol, f"y_wall_{name}"), rtol=1e-11)  # fmt: skip
+    if mu == 0.0:  # frictionless: no solids stress at the walls, phi = 0
+        assert np.all(np.asarray(sol.x_wall_solids_stress) == 0.0)
+    if n == 8:
+        path = (5.0, 2.0, 1.0, 0.5, 0.3) + ((0.1, 0.03, 0.01, 0.0) if mu == 0.0 else ())
+        ref = _continued(path, n)
+        assert _relative(sol.pressure_gradient, ref.pressure_gradient) < 1e-10
+        for name in ("solids_velocity", "theta", "alpha", "x_wall_slip", "x_wall_theta"):
+            assert _relative(getattr(sol, name), getattr(ref, name)) < 1e-9, name
+
+
+def test_a_coarse_grids_solution_starts_a_finer_grid(square):
+    # initial= on another grid of the same section: interpolated (the retry's start)
+    sol = solve_duct(FLOW, GAS, MAT, WALL, n_cells=16, initial=square)
+    direct = solve_duct(FLOW, GAS, MAT, WALL, n_cells=16)
+    assert bool(sol.converged) and int(sol.iterations) < int(direct.iterations)
+    assert _relative(sol.solids_velocity, direct.solids_velocity) < 1e-10
+    with pytest.raises(ValueError, match="initial"):
+        solve_duct(FLOW, GAS, MAT, WALL, n_cells=16, section="half", initial=square)
