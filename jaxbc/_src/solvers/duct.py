@@ -50,7 +50,9 @@ factorisation `O(N_x N_y^3)` with a tenth of the direct one's flops, each Krylov
 
 The scene is a :class:`~jaxbc._src.solvers.driver.Problem` (`_Duct`) solved by
 :func:`~jaxbc._src.solvers.driver.solve`: checks, dtype, tolerance, compiled programs,
-`throw`, implicit derivatives with respect to every input.
+`throw`, implicit derivatives with respect to every input; its start strategies are the
+driver's hooks (`prepare`: a half or full section from the quarter mirrored, `dp/dz` given
+from the probe flow; `retry`: a failed default start from a coarse grid's solution).
 """
 
 from __future__ import annotations
@@ -944,9 +946,12 @@ def solve_duct(
         Raise :class:`DuctConvergenceError` when the solve fails (eagerly, or from the
         compiled program under `jit`/`vmap`/`grad`).
     initial : DuctSolution, optional
-        Start Newton from this solution on the same grid and section (continuation).
-        Default: the homogeneous flow; with `dp/dz` given, the solution at a gas flux of
-        five terminal velocities (or the homogeneous flow's) first, as the riser's.
+        Start Newton from this solution of the same section, on the same grid or another
+        (interpolated; continuation). Default: the homogeneous flow; with `dp/dz` given, the
+        solution at a gas flux of five terminal velocities (or the homogeneous flow's)
+        first, as the riser's. A default start that fails in an eager call is retried once
+        from the solution on a coarser grid (:func:`_coarse_grid`, a refinement of at most
+        8); under `jit`/`vmap` it is not.
     linear_solver : {"auto", "direct", "krylov"}
         The linear solve of each Newton step and of the implicit derivatives (static):
         the direct block-tridiagonal factorisation, `O(n_x n_y^3)`; matrix-free GMRES
