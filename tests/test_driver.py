@@ -158,6 +158,7 @@ def test_non_convergence_raises_the_error_class(scene):
         solve(w, U_MEAN, max_iter=1)
     assert info.value.result == RESULTS.max_steps_reached
     assert int(info.value.solution.result) == RESULTS.max_steps_reached
+    assert info.value.scene == "heating"  # the one error class names the scene
 
 
 def test_throw_raises_under_jit_and_vmap(scene):

@@ -449,5 +449,6 @@ def solve(
             sol, tol_used = attempt(again)
     if throw:
         what = f"{problem.title or problem.name} solve"
-        raise_on_failure(sol, tol_used, problem.error, what, problem.failure_hint)
+        raise_on_failure(sol, tol_used, problem.error, what, problem.failure_hint,
+                         scene=problem.name)  # fmt: skip
     return sol

@@ -138,6 +138,9 @@ class ConvergenceError(RuntimeError):
         Why (the first failing code of a batch).
     solution : Solution or None
         The flagged, NaN-filled solution (`None` when raised inside a compiled program).
+    scene : str or None
+        The scene's name (`"couette"`, `"riser"`, `"duct"`: its `Problem.name`), so one
+        `except ConvergenceError` can tell the scenes apart; `None` when not given.
 
     Attributes
     ----------
@@ -145,12 +148,16 @@ class ConvergenceError(RuntimeError):
         As given.
     solution : Solution or None
         As given.
+    scene : str or None
+        As given.
     """
 
-    def __init__(self, message: str, result: RESULTS, solution: Any = None):
+    def __init__(self, message: str, result: RESULTS, solution: Any = None,
+                 scene: str | None = None):  # fmt: skip
         super().__init__(message)
         self.result = result
         self.solution = solution
+        self.scene = scene
 
 
 def _failure_message(what, codes, iterations, residual, tol, hint="") -> tuple[str, RESULTS] | None:
@@ -174,8 +181,9 @@ def raise_on_failure(
     error: type[Exception] = ConvergenceError,
     what: str = "solve",
     hint: str = "",
+    scene: str | None = None,
 ) -> None:
-    """Raise `error(message, code, solution)` if any entry of `solution.result` failed.
+    """Raise `error(message, code, solution, scene)` if any entry of `solution.result` failed.
 
     A concrete `solution` is checked now. A traced one (under `jit`, `vmap`, `grad`) gets
     a runtime check: a :func:`jax.debug.callback` that raises `error(message, code)` when
@@ -193,6 +201,8 @@ def raise_on_failure(
         Names the solve in the message ("riser solve").
     hint : str
         Appended to the message (the scene's documented range that converges).
+    scene : str, optional
+        The scene's name, carried by the error (`ConvergenceError.scene`).
 
     Raises
     ------
@@ -203,12 +213,12 @@ def raise_on_failure(
     if all(map(is_concrete, fields)):
         failed = _failure_message(what, *fields, hint)
         if failed is not None:
-            raise error(*failed, solution)
+            raise error(*failed, solution, scene=scene)
         return
 
     def check(*values):
         failed = _failure_message(what, *values, hint)
         if failed is not None:
-            raise error(*failed)
+            raise error(*failed, scene=scene)
 
     jax.debug.callback(check, *(jax.lax.stop_gradient(f) for f in fields))
