@@ -115,6 +115,11 @@ def phi_prime_bound(law) -> float:
     return float(getattr(_law_of(law), "phi_prime_bound", math.inf))
 
 
+def _kind(law) -> str:
+    """The kind of a law, or the kind itself."""
+    return law if isinstance(law, str) else law_kind(law)
+
+
 def forward_partials(f, r, k, with_r: bool, with_k: bool):
     """`(f(r, k), df/dr, df/dk)` of an elementwise `f` by forward mode, `None` for a derivative
     not asked for; with both, the two directions are one batched tangent (`vmap` over the
@@ -166,8 +171,9 @@ class Method(abc.ABC):
     #: What to use instead outside :meth:`k_range`.
     instead: ClassVar[str] = "'exact' (rigid, planar) or 'quadrature'"
 
-    def k_range(self, law_kind: str) -> tuple[float, float]:
-        """Closed interval of `k` on which this method is valid for `law_kind`."""
+    def k_range(self, law) -> tuple[float, float]:
+        """Closed interval of `k` on which this method is valid for `law` (a law or its
+        kind, as every range hook takes it)."""
         return (0.0, _INF)
 
     def supports(self, law_kind: str, kinematics: str) -> bool:
@@ -202,7 +208,7 @@ class Method(abc.ABC):
             For a concrete `k` outside the range, naming `name`, the range, the method and
             (for a finite upper end) what to use instead. Traced entries outside become NaN.
         """
-        kind = law if isinstance(law, str) else law_kind(law)
+        kind = _kind(law)
         lo, hi = self.k_range(kind)
         hint = ""
         if math.isfinite(hi):
@@ -215,7 +221,7 @@ class Method(abc.ABC):
     def mask_k(self, k, law):
         """`k` with NaN where it is outside :meth:`k_range` for `law`, without raising (a
         solver's wall, checked once by :meth:`check_k`)."""
-        lo, hi = self.k_range(law_kind(law))
+        lo, hi = self.k_range(law)
         bad = k < lo
         if math.isfinite(hi):
             bad = bad | ((k >= hi) if self.k_hi_open else (k > hi))
@@ -230,9 +236,10 @@ class Method(abc.ABC):
         """The kinematics this method is tied to (a wall model's), or `None`."""
         return None
 
-    def check_wall(self, law, k, by_name: bool) -> None:
-        """Raise `ValueError` if this method cannot serve `law` (a wall model's own wall);
-        every law its :attr:`laws` name, by default."""
+    def check_wall(self, k, law, by_name: bool) -> None:
+        """Raise `ValueError` if this method cannot serve the wall `(k, law)` (a wall model:
+        its own wall only; `by_name`: the law was given by name, with `k`); every law its
+        :attr:`laws` name, by default."""
         return None
 
     def default_law(self):
@@ -302,7 +309,7 @@ class Series(Method):
     laws: ClassVar[tuple[str, ...]] = ("rigid",)
     instead: ClassVar[str] = "'exact'"
 
-    def k_range(self, law_kind):
+    def k_range(self, law):
         return (0.0, 1.0)
 
     k_hi_open: ClassVar[bool] = True
@@ -343,7 +350,7 @@ class Fit(Method):
         if self.phi0 is not None:
             object.__setattr__(self, "phi0", check_range("phi0", self.phi0, 0.0, 1.0 / 7.0))
 
-    def k_range(self, law_kind):
+    def k_range(self, law):
         return (0.0, 10.0) if self.phi0 is None else (0.0, _INF)
 
     def k_inf_limit(self, law, kinematics, dtype):
@@ -429,10 +436,10 @@ class Surrogate(Method):
     laws: ClassVar[tuple[str, ...]] = ("rigid", "wu")
     instead: ClassVar[str] = "'quadrature'"
 
-    def k_range(self, law_kind):
-        return (0.0, 10.0) if law_kind == "wu" else (0.0, _INF)
+    def k_range(self, law):
+        return (0.0, 10.0) if _kind(law) == "wu" else (0.0, _INF)
 
-    def check_wall(self, law, k, by_name):
+    def check_wall(self, k, law, by_name):
         """Raise `ValueError` for a Wu et al. law whose `nu` is known now and is not 0.3."""
         if law_kind(law) != "wu":
             return

@@ -156,7 +156,7 @@ def call(method, r, k=None, law=None, kinematics: Kinematics | None = None) -> j
     law_obj, k = law_and_k(law, k)
     kinematics = resolve_kinematics(method, kinematics)
     method.require(law_kind(law_obj), kinematics)
-    method.check_wall(law_obj, k, isinstance(law, str))
+    method.check_wall(k, law_obj, isinstance(law, str))
     check_number("r", r)
     k = method.check_k(k, law_obj)
     r, k = as_float(r, k)

@@ -713,7 +713,7 @@ class WallModel(Method):
         """The kinematics the model was built with."""
         return self.kinematics
 
-    def check_wall(self, law, k, by_name: bool) -> None:
+    def check_wall(self, k, law, by_name: bool) -> None:
         """Raise `ValueError` if a concrete `law` (or `k`) is not the wall's own.
 
         A law given by name carries only its shape (`nu`): then `k` is compared.

@@ -149,7 +149,7 @@ class Wall:
         elif method is not None:
             kinematics = resolve_kinematics(method, self.kinematics)
             method = as_method(method, kind, kinematics)
-            method.check_wall(law, _k_now(self.mu, self.e_w), True)
+            method.check_wall(_k_now(self.mu, self.e_w), law, True)
             object.__setattr__(self, "kinematics", kinematics)
         object.__setattr__(self, "method", method)
 
