@@ -33,8 +33,12 @@ order (after the multi-test groups), so the long ones are not the last to start 
 other worker idles. Tests within a module keep their order.
 
 Memory. JAX keeps every program it compiled for as long as the process lives: a worker that
-runs half the suite grew by about 300 MB a minute, past 7 GB. After each test module, JAX's
-in-memory caches are emptied.
+runs half the suite grew by about 300 MB a minute, past 7 GB. After a test module, JAX's
+in-memory caches are emptied when the process's resident memory is above
+`JAXBC_TEST_KEEP_PROGRAMS_MB` (default 2048; 0 empties them after every module; where
+`/proc/self/statm` is missing, after every module): below it, the next module reuses what this
+one compiled (the library's own `jit`s and their derivatives: the Wu et al. quadrature's take
+up to a minute each to compile).
 """
 
 import gc
@@ -54,11 +58,26 @@ _MIN_TIME = "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"
 _OWNER = "JAXBC_TEST_XLA_CACHE_RUN"
 
 
+#: Resident memory (MB) above which a finished module's compiled programs are released.
+KEEP_PROGRAMS_MB = float(os.environ.get("JAXBC_TEST_KEEP_PROGRAMS_MB", "2048"))
+
+
+def _resident_mb() -> float:
+    """This process's resident memory in MB (infinite where Linux's /proc is missing)."""
+    try:
+        with open("/proc/self/statm") as f:
+            pages = int(f.read().split()[1])
+    except (OSError, ValueError, IndexError):
+        return float("inf")
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
 @pytest.fixture(autouse=True, scope="module")
 def _release_compiled_programs():
     yield
-    jax.clear_caches()
-    gc.collect()
+    if _resident_mb() > KEEP_PROGRAMS_MB:
+        jax.clear_caches()
+        gc.collect()
 
 
 #: The longest modules of a full run (worker-seconds, longest first): they start first.
