@@ -46,8 +46,22 @@ import os
 import shutil
 import tempfile
 
-import jax
-import pytest
+# XLA's optimisation level for the run's programs (workers and subprocesses), off unless asked:
+# `JAXBC_TEST_XLA_OPT_LEVEL=0` compiles with `--xla_backend_optimization_level=0` (LLVM's
+# optimisation off). Measured (2-core CPU, float64): the Wu et al. planar quadrature's
+# `jit(hessian)` compiled in 31.4 s of CPU time against 41.6 s; a whole test of its eager
+# Hessians, 115 s against 124 s. The tests would then check programs compiled at a lower
+# level than users get. Set here, at import, before JAX starts its backend.
+if os.environ.get("JAXBC_TEST_XLA_OPT_LEVEL") and "optimization_level" not in os.environ.get(
+    "XLA_FLAGS", ""
+):
+    _level = int(os.environ["JAXBC_TEST_XLA_OPT_LEVEL"])
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + f" --xla_backend_optimization_level={_level}"
+    ).strip()
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
