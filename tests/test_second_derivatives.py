@@ -14,6 +14,7 @@ forward) are compared, so that every `custom_jvp` rule is differentiated in both
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import jax
@@ -134,16 +135,32 @@ METHODS = {
     "surrogate-wu": dict(method="surrogate", law="wu"),
 }
 POINTS = list(itertools.product([0.0, 1e-6, 0.3, 2.9, 10.0, 300.0], [0.01, 0.5, 3.0]))
+#: The Wu et al. planar quadrature's derivatives take two minutes to compile: the tests of it
+#: run on one xdist worker, one after the other, and share its compiled programs (and `_phi`).
+_WU_PLANAR = pytest.mark.xdist_group("second-derivatives-wu-planar")
 
 
-@pytest.mark.parametrize("name", sorted(METHODS))
+@functools.cache
+def _phi(name):
+    """`phi'(x[0], x[1])` of a method of `METHODS` (or the series): one function per method,
+    so that `_compiled` compiles its gradient once for all the tests of that method."""
+    kw = dict(method="series") if name == "series" else METHODS[name]
+    return lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=_WU_PLANAR) if n == "quadrature-wu-planar" else n
+        for n in sorted(METHODS)
+    ],
+)
 def test_second_derivatives_match_gradient_differences(name):
     """Regression (class 2): every method's Hessian in (r, k) is finite, symmetric and equal
     to central differences of its gradient to 1e-8 relative (quadrature's curvature at r = 0
     was 0; its full kinematics' was off by 17x, the series of I1e(z)/z lacking its z^2
     term)."""
-    kw = METHODS[name]
-    f = lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)  # noqa: E731
+    f = _phi(name)
     for r, k in POINTS:
         F, E = _gradient_differences(f, [r, k])
         for H in _both_hessians(f, [r, k]):
@@ -224,20 +241,14 @@ def test_second_derivatives_erf_over_x_against_mpmath(x):
 SMALL_R = list(itertools.product([1e-4, 1e-3, 3e-3, 1e-2, 0.05, 0.14], [1e-3, 0.05, 0.5]))
 
 
-@pytest.mark.parametrize(
-    "name,kw",
-    [
-        ("series", dict(method="series")),
-        ("quadrature-wu-planar", dict(method="quadrature", law="wu")),
-    ],
-)
-def test_second_derivatives_small_r(name, kw):
+@pytest.mark.parametrize("name", ["series", pytest.param("quadrature-wu-planar", marks=_WU_PLANAR)])
+def test_second_derivatives_small_r(name):
     """Regression (class 2): at small `r` the Hessian of the series method (through
     `erf(x)/x`) and of the Wu et al. planar quadrature (its inner mean `M(v)/v` as a quotient,
     `3 eps/v^2` in the second derivative, and joined to its `v -> 0` limit by a quadratic below
     `v = 1e-3`) was asymmetric beyond 1e3 eps (8e4 eps at `r = 3e-3`, `k = 1e-4`): equal to
     Richardson differences of the gradient to 1e-8 and symmetric to 1e-10."""
-    f = lambda x: jaxbc.effective_specularity(x[0], x[1], **kw)  # noqa: E731
+    f = _phi(name)
     for r, k in SMALL_R:
         F, E = _gradient_differences(f, [r, k])  # steps of 1e-3: across r = 0 (even, smooth)
         for H in _both_hessians(f, [r, k]):
