@@ -168,7 +168,15 @@ def test_dtypes_half_precision_follows_float64(half, name):
     _close(got, _call(name, jnp.float64), dtype, name)
 
 
-@pytest.mark.parametrize("method", ["exact", "quadrature", "surrogate", "fit"])
+# both half dtypes of a method on one xdist worker: they share its float64 reference and its
+# float32 programs (float16 and bfloat16 are computed in float32), compiled once
+@pytest.mark.parametrize(
+    "method",
+    [
+        pytest.param(m, marks=pytest.mark.xdist_group(f"half-gradients-{m}"))
+        for m in ["exact", "quadrature", "surrogate", "fit"]
+    ],
+)
 @pytest.mark.parametrize("half", list(HALF))
 def test_dtypes_half_precision_gradients(half, method):
     # first and second derivatives in r, in the input's dtype (eagerly, as a user calls them:
