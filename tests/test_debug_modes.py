@@ -79,16 +79,18 @@ def test_debug_nans_no_nan_created_on_valid_input(name):
     e_w=0.9)` raised `FloatingPointError` (a NaN constant in an eager `jnp.where` of the slip
     ratio); so did every wall term taking `mu`/`e_w`, and their gradients."""
     f, points = VALID[name]
+    # made once, not at each point: a fresh `jax.jit(jax.grad(f))` compiles again
+    all_modes = [
+        ("eager", f),
+        ("jit", jax.jit(f)),
+        ("grad", jax.grad(f)),
+        ("jit-grad", jax.jit(jax.grad(f))),
+        ("hessian", jax.hessian(f)),
+    ]
     with jax.debug_nans(True):
         for x in points:
             x = jnp.float64(x)
-            modes = [
-                ("eager", f),
-                ("jit", jax.jit(f)),
-                ("grad", jax.grad(f)),
-                ("jit-grad", jax.jit(jax.grad(f))),
-                ("hessian", jax.hessian(f)),
-            ]
+            modes = all_modes
             if (name, float(x)) in SINGULAR_CURVATURE:
                 modes = modes[:-1]
             for mode, g in modes:
