@@ -83,12 +83,12 @@ def test_stated_range_enforced(method, law, kin):
     lo, hi = method.k_range(law)
     with pytest.raises(ValueError, match=r"k must lie in \[0, "):
         method(0.5, -1.0, law=law, kinematics=kin)
-    assert np.isnan(float(jax.jit(lambda b: method(0.5, b, law=law, kinematics=kin))(-1.0)))
+    fj = jax.jit(lambda b: method(0.5, b, law=law, kinematics=kin))  # one program for both
+    assert np.isnan(float(fj(-1.0)))
     if math.isfinite(hi):
         with pytest.raises(ValueError, match=f"stated range of method '{method.name}'.*use"):
             method(0.5, 2 * hi, law=law, kinematics=kin)
-        beyond = jax.jit(lambda b: method(0.5, b, law=law, kinematics=kin))(2 * hi)
-        assert np.isnan(float(beyond))
+        assert np.isnan(float(fj(2 * hi)))
 
 
 @pytest.mark.parametrize("method", [Exact(), Series(), Fit(), Surrogate()], ids=lambda m: m.name)
