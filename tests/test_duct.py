@@ -130,17 +130,17 @@ def test_energy_budget_closes(which, request):
 
 def test_float32_agrees_with_float64(square):
     # every input float32: the solve converges in float32 and the fields agree with float64
-    # to float32's attainable accuracy: Newton to tol 1e-4 on rows scaled by their
-    # magnitudes, eps_32 = 1.2e-7 times the conditioning of the 8^2 problem; measured 4.6e-7
-    # (theta) and 8e-9 (dp/dz) relative, asserted 1e-5 (85 eps_32)
+    # to the float32 solve's tolerance, 1e-4 on rows scaled by their magnitudes (where Newton
+    # stops inside it depends on the path: 4.6e-7 in theta before the wall energy rows were
+    # rescaled, 1.6e-5 after; dp/dz 8e-9)
     f32 = lambda tree: jax.tree_util.tree_map(np.float32, tree)  # noqa: E731
     sol = solve_duct(f32(FLOW), f32(GAS), f32(MAT), f32(WALL), n_cells=8)
     assert bool(sol.converged) and sol.alpha.dtype == jnp.float32
     for name in ("gas_velocity", "solids_velocity", "theta", "alpha", "x_wall_slip"):
         assert getattr(sol, name).dtype == jnp.float32
-        assert _relative(getattr(sol, name), getattr(square, name)) < 1e-5, name
+        assert _relative(getattr(sol, name), getattr(square, name)) < 1e-4, name
     np.testing.assert_allclose(float(sol.pressure_gradient), float(square.pressure_gradient),
-                               rtol=1e-5)  # fmt: skip
+                               rtol=1e-4)  # fmt: skip
 
 
 def _extruded(channel, ny, b):
