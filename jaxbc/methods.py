@@ -5,8 +5,8 @@ Public namespace; the implementation is in `jaxbc._src.methods.base` and
 Carlo estimate with its standard error).
 """
 
+from jaxbc._src.kinematics import KINEMATICS
 from jaxbc._src.methods.base import (
-    KINEMATICS,
     METHOD_NAMES,
     Exact,
     Fit,

@@ -955,8 +955,8 @@ def solve_duct(
         (interpolated; continuation). Default: the homogeneous flow; with `dp/dz` given, the
         solution at a gas flux of five terminal velocities (or the homogeneous flow's)
         first, as the riser's. A default start that fails in an eager call is retried once
-        from the solution on a coarser grid (:func:`_coarse_grid`, a refinement of at most
-        8); under `jit`/`vmap` it is not.
+        from the solution on a coarser grid (halved while the shorter side keeps 8 cells, a
+        refinement of at most 8); under `jit`/`vmap` it is not.
     linear_solver : {"auto", "direct", "krylov"}
         The linear solve of each Newton step and of the implicit derivatives (static):
         the direct block-tridiagonal factorisation, `O(n_x n_y^3)`; matrix-free GMRES
