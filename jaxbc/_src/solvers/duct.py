@@ -844,7 +844,8 @@ def _from_solution(p: _Duct, sol: DuctSolution):
     x = own_rows(x, ax, ay)
     if (ax.n, ay.n) != (p.ax.n, p.ay.n):
         along = lambda new, old: jax.vmap(  # noqa: E731
-            lambda col: jnp.interp(new, old, col), in_axes=1, out_axes=1)
+            lambda col: jnp.interp(new, old, col), in_axes=1, out_axes=1
+        )
         for axis, (fine, coarse) in enumerate([(p.ax, ax), (p.ay, ay)]):
             new, old = fine.nodes(dtype), coarse.nodes(dtype)
             x = jnp.moveaxis(x, axis, 0)
