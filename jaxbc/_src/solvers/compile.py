@@ -150,9 +150,7 @@ def implicit_solver(
         factors = factor(state, *insert(static, others))
 
         def finish_of(*varied):
-            it = iter(varied)
-            a = [next(it) if m else arg for arg, m in zip(others, moving, strict=True)]
-            return finish(state, factors, *insert(static, a))
+            return finish(state, factors, *insert(static, _merged(others, varied, moving)))
 
         varied = [arg for arg, m in zip(others, moving, strict=True) if m]
         return jax.linearize(finish_of, *varied)[1]
@@ -202,9 +200,7 @@ def implicit_solver(
         factors = factor(state, *args)
 
         def finish_of(*moved):
-            it = iter(moved)
-            a = [next(it) if m else arg for arg, m in zip(primals, moving, strict=True)]
-            return finish(state, factors, *insert(static, a))
+            return finish(state, factors, *insert(static, _merged(primals, moved, moving)))
 
         at = [arg for arg, m in zip(primals, moving, strict=True) if m]
         return jax.jvp(finish_of, at, varied)
@@ -212,6 +208,12 @@ def implicit_solver(
     solve.defjvp(solve_jvp, symbolic_zeros=True)
 
     return solve
+
+
+def _merged(base, new, flags) -> list:
+    """`base` with the entries where `flags` is set replaced, in order, by those of `new`."""
+    it = iter(new)
+    return [next(it) if f else b for b, f in zip(base, flags, strict=True)]
 
 
 def _chunked_vmap(fun: Callable, chunk: int) -> Callable:
@@ -230,9 +232,7 @@ def _chunked_vmap(fun: Callable, chunk: int) -> Callable:
         batched = [a for a, b in zip(flat, flags, strict=True) if b]
 
         def one(members):
-            it = iter(members)
-            leaves = [next(it) if b else a for a, b in zip(flat, flags, strict=True)]
-            return fun(*jax.tree_util.tree_unflatten(tree, leaves))
+            return fun(*jax.tree_util.tree_unflatten(tree, _merged(flat, members, flags)))
 
         out = jax.lax.map(one, batched, batch_size=min(chunk, axis_size))
         return out, jax.tree_util.tree_map(lambda _: True, out)

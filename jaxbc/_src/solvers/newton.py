@@ -290,8 +290,7 @@ def _implicit_root(residual, consts, x, linear_solver, factors=None):
     def root_jvp(primals, tangents):
         consts, x, factors = primals
         # the root and the factors as functions of `consts` again, so that differentiating
-        # this rule (a second derivative) sees dx/dconsts and dJ/dconsts: without them the
-        # Hessian of a Couette solve was 1.72 where central differences give 5.08
+        # this rule (a second derivative) sees dx/dconsts and dJ/dconsts
         x = root(consts, x, factors)
         fac = factors_at(x, consts) if factors is None else known(factors, x, consts)
         _, rhs = jax.jvp(lambda c: residual(x, *c), (consts,), (tangents[0],))
